@@ -1,0 +1,149 @@
+#include "floornav/app/bench_runner.h"
+
+#include <cstdio>
+#include <filesystem>
+#include <map>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "floornav/core/log.h"
+
+namespace floornav::app {
+namespace fs = std::filesystem;
+
+std::string DefaultBenchDir() {
+  if (const char* env = std::getenv("FLOORNAV_BENCH_DIR")) return env;
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    for (const auto& candidate : {exe.parent_path() / "bench", exe.parent_path().parent_path() / "bench"}) {
+      if (fs::is_directory(candidate, ec)) return candidate.string();
+    }
+  }
+  return FLOORNAV_DEFAULT_BENCH_DIR;
+}
+
+namespace {
+
+Expected<std::string> RunAndCapture(const std::string& command) {
+  std::FILE* pipe = ::popen(command.c_str(), "r");
+  if (!pipe) return MakeError(ErrorCode::kIo, "cannot run {}", command);
+  std::string out;
+  char buffer[4096];
+  while (std::size_t n = std::fread(buffer, 1, sizeof buffer, pipe)) out.append(buffer, n);
+  const int status = ::pclose(pipe);
+  if (status != 0) return MakeError(ErrorCode::kIo, "{} exited with status {}", command, status);
+  return out;
+}
+
+std::string ShellQuote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) {
+    if (c == '\'') q += "'\\''";
+    else q += c;
+  }
+  return q + "'";
+}
+
+}  // namespace
+
+Expected<std::vector<BenchRow>> RunBenchmarks(const BenchOptions& options) {
+  std::error_code ec;
+  if (!fs::is_directory(options.bench_dir, ec)) {
+    return MakeError(ErrorCode::kNotFound,
+                     "benchmark folder {} not found (build with FLOORNAV_BUILD_BENCHMARKS=ON)",
+                     options.bench_dir);
+  }
+  std::vector<fs::path> binaries;
+  for (const auto& entry : fs::directory_iterator(options.bench_dir)) {
+    const auto name = entry.path().filename().string();
+    if (entry.is_regular_file() && name.size() > 6 && name.ends_with("_bench")) {
+      binaries.push_back(entry.path());
+    }
+  }
+  std::sort(binaries.begin(), binaries.end());
+  std::vector<BenchRow> rows;
+  for (const auto& binary : binaries) {
+    spdlog::info("running {}", binary.string());
+    std::fprintf(stderr, "bench: %s\n", binary.filename().c_str());
+    std::string command = ShellQuote(binary.string()) +
+                          " --benchmark_format=json --benchmark_report_aggregates_only=true" +
+                          fmt::format(" --benchmark_repetitions={}", options.repetitions) +
+                          fmt::format(" --benchmark_min_time={}", options.min_time_s);
+    if (!options.filter.empty()) command += " --benchmark_filter=" + ShellQuote(options.filter);
+    command += " 2>/dev/null";
+    auto output = RunAndCapture(command);
+    if (!output) return tl::unexpected(output.error());
+    nlohmann::json doc;
+    try {
+      doc = nlohmann::json::parse(*output);
+    } catch (const nlohmann::json::exception& e) {
+      return MakeError(ErrorCode::kParse, "{}: unreadable benchmark output: {}",
+                       binary.filename().string(), e.what());
+    }
+    std::map<std::string, BenchRow> medians;
+    std::vector<std::string> order;
+    for (const auto& b : doc.value("benchmarks", nlohmann::json::array())) {
+      if (b.value("aggregate_name", "") != "median") continue;
+      BenchRow row;
+      row.binary = binary.filename().string();
+      row.name = b.value("run_name", b.value("name", ""));
+      row.median = b.value("real_time", 0.0);
+      row.unit = b.value("time_unit", "ns");
+      row.label = b.value("label", "");
+      if (!medians.count(row.name)) order.push_back(row.name);
+      medians[row.name] = row;
+    }
+    for (const auto& name : order) {
+      if (name.ends_with(".peer")) continue;
+      BenchRow row = medians[name];
+      if (auto peer = medians.find(name + ".peer"); peer != medians.end()) {
+        row.has_peer = true;
+        row.peer_median = peer->second.median;
+        row.peer_label = peer->second.label;
+        if (peer->second.unit != row.unit) {
+          return MakeError(ErrorCode::kInternal, "{}: peer uses another time unit", name);
+        }
+      }
+      rows.push_back(row);
+    }
+  }
+  return rows;
+}
+
+std::string FormatBenchTable(const std::vector<BenchRow>& rows) {
+  std::size_t width = 4;
+  for (const auto& r : rows) width = std::max(width, r.name.size());
+  std::string out = fmt::format("{:<{}}  {:>12}  {:>4}  {:>12}  {:>8}  {}\n", "name", width,
+                                "median", "unit", "peer median", "peer/us", "notes");
+  for (const auto& r : rows) {
+    std::string notes = r.label;
+    if (r.has_peer && !r.peer_label.empty()) notes += (notes.empty() ? "" : "; ") + ("peer: " + r.peer_label);
+    if (r.has_peer) {
+      out += fmt::format("{:<{}}  {:>12.4g}  {:>4}  {:>12.4g}  {:>7.2f}x  {}\n", r.name, width,
+                         r.median, r.unit, r.peer_median, r.peer_median / r.median, notes);
+    } else {
+      out += fmt::format("{:<{}}  {:>12.4g}  {:>4}  {:>12}  {:>8}  {}\n", r.name, width, r.median,
+                         r.unit, "-", "-", notes);
+    }
+  }
+  return out;
+}
+
+std::string BenchRowsToJson(const std::vector<BenchRow>& rows) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const auto& r : rows) {
+    nlohmann::json j{{"binary", r.binary}, {"name", r.name},     {"median", r.median},
+                     {"unit", r.unit},     {"label", r.label}};
+    if (r.has_peer) {
+      j["peer_median"] = r.peer_median;
+      j["peer_label"] = r.peer_label;
+      j["ratio_peer_over_ours"] = r.peer_median / r.median;
+    }
+    out.push_back(j);
+  }
+  return out.dump(2) + "\n";
+}
+
+}  // namespace floornav::app

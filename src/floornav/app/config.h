@@ -1,0 +1,25 @@
+// The whole of floornav's configuration: one section per module, each the module's own options
+// struct. `floornav print-config` dumps it; `--config FILE` and `--set` load into it.
+// To add a section: include the module's options header, add a field and one visit line.
+#pragma once
+
+#include <cstdint>
+
+#include "floornav/core/config.h"
+
+namespace floornav::app {
+
+struct FloornavConfig {
+  std::uint64_t random_seed = 1;  // every random process derives its seed from this
+};
+
+template <class V>
+void VisitFields(FloornavConfig& c, V& v) {
+  v("random_seed", c.random_seed);
+}
+
+// Defaults, then the --config file, then the --set overrides.
+struct GlobalOptions;
+Expected<FloornavConfig> LoadFloornavConfig(const GlobalOptions& globals);
+
+}  // namespace floornav::app

@@ -1,0 +1,3 @@
+#include "floornav/app/command.h"
+
+int main(int argc, char** argv) { return floornav::app::RunCli(argc, argv); }

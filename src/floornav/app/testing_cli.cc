@@ -1,0 +1,31 @@
+#include "floornav/app/testing_cli.h"
+
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+#include "floornav/core/testing/test_support.h"
+
+namespace floornav::app::testing {
+
+CliResult RunFloornav(const std::string& exe, const std::string& args) {
+  floornav::testing::TempDir dir;
+  const std::string out = dir.File("out"), err = dir.File("err");
+  const std::string command = exe + " " + args + " >" + out + " 2>" + err + " </dev/null";
+  const int status = std::system(command.c_str());
+  CliResult r;
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  auto slurp = [](const std::string& p) {
+    std::ifstream in(p);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+  };
+  r.out = slurp(out);
+  r.err = slurp(err);
+  return r;
+}
+
+}  // namespace floornav::app::testing

@@ -1,0 +1,67 @@
+#include "floornav/core/file_util.h"
+
+#include <filesystem>
+
+#include <gtest/gtest.h>
+#include <opencv2/core.hpp>
+
+#include "floornav/core/image_io.h"
+#include "floornav/core/testing/test_support.h"
+
+namespace floornav {
+namespace {
+
+TEST(FileUtilTest, AtomicWriteReplacesContentAndLeavesNoTemporaries) {
+  testing::TempDir dir;
+  const auto path = dir.File("out.txt");
+  ASSERT_TRUE(WriteFileAtomic(path, "first"));
+  ASSERT_TRUE(WriteFileAtomic(path, "second"));
+  EXPECT_EQ(*ReadFile(path), "second");
+  int files = 0;
+  for (const auto& e : std::filesystem::directory_iterator(dir.path())) {
+    (void)e;
+    ++files;
+  }
+  EXPECT_EQ(files, 1);
+}
+
+TEST(FileUtilTest, WriteIntoMissingDirectoryFailsClearly) {
+  testing::TempDir dir;
+  auto result = WriteFileAtomic(dir.File("missing/out.txt"), "x");
+  ASSERT_FALSE(result);
+  EXPECT_EQ(result.error().code, ErrorCode::kNotFound);
+}
+
+TEST(FileUtilTest, FailedWriteKeepsTheOldFile) {
+  testing::TempDir dir;
+  const auto path = dir.File("keep.txt");
+  ASSERT_TRUE(WriteFileAtomic(path, "old"));
+  auto result = WriteViaTempFile(path, [](const std::string&) { return false; });
+  EXPECT_FALSE(result);
+  EXPECT_EQ(*ReadFile(path), "old");
+}
+
+TEST(ImageIoTest, CorruptAndMissingImagesGiveSpecificErrors) {
+  testing::TempDir dir;
+  EXPECT_EQ(ReadColorImage(dir.File("none.png")).error().code, ErrorCode::kNotFound);
+  ASSERT_TRUE(WriteFileAtomic(dir.File("bad.png"), "\x89PNG garbage"));
+  EXPECT_EQ(ReadColorImage(dir.File("bad.png")).error().code, ErrorCode::kParse);
+}
+
+TEST(ImageIoTest, GraySixteenBitAndAlphaImagesBecomeBgr8) {
+  testing::TempDir dir;
+  cv::Mat gray16(4, 5, CV_16UC1, cv::Scalar(65535));
+  ASSERT_TRUE(WriteImageAtomic(dir.File("g16.png"), gray16));
+  auto bgr = ReadColorImage(dir.File("g16.png"));
+  ASSERT_TRUE(bgr);
+  EXPECT_EQ(bgr->type(), CV_8UC3);
+  EXPECT_EQ(bgr->at<cv::Vec3b>(0, 0)[0], 255);
+  cv::Mat rgba(3, 3, CV_8UC4, cv::Scalar(10, 20, 30, 40));
+  ASSERT_TRUE(WriteImageAtomic(dir.File("a.png"), rgba));
+  auto from_alpha = ReadColorImage(dir.File("a.png"));
+  ASSERT_TRUE(from_alpha);
+  EXPECT_EQ(from_alpha->at<cv::Vec3b>(1, 1), cv::Vec3b(10, 20, 30));
+}
+
+}  // namespace
+}  // namespace floornav
