@@ -1,10 +1,10 @@
 #include "floornav/app/bench_runner.h"
 
+#include <fmt/format.h>
+
 #include <cstdio>
 #include <filesystem>
 #include <map>
-
-#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include "floornav/core/log.h"
@@ -17,7 +17,8 @@ std::string DefaultBenchDir() {
   std::error_code ec;
   const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
   if (!ec) {
-    for (const auto& candidate : {exe.parent_path() / "bench", exe.parent_path().parent_path() / "bench"}) {
+    for (const auto& candidate :
+         {exe.parent_path() / "bench", exe.parent_path().parent_path() / "bench"}) {
       if (fs::is_directory(candidate, ec)) return candidate.string();
     }
   }
@@ -40,8 +41,10 @@ Expected<std::string> RunAndCapture(const std::string& command) {
 std::string ShellQuote(const std::string& s) {
   std::string q = "'";
   for (char c : s) {
-    if (c == '\'') q += "'\\''";
-    else q += c;
+    if (c == '\'')
+      q += "'\\''";
+    else
+      q += c;
   }
   return q + "'";
 }
@@ -119,7 +122,8 @@ std::string FormatBenchTable(const std::vector<BenchRow>& rows) {
                                 "median", "unit", "peer median", "peer/us", "notes");
   for (const auto& r : rows) {
     std::string notes = r.label;
-    if (r.has_peer && !r.peer_label.empty()) notes += (notes.empty() ? "" : "; ") + ("peer: " + r.peer_label);
+    if (r.has_peer && !r.peer_label.empty())
+      notes += (notes.empty() ? "" : "; ") + ("peer: " + r.peer_label);
     if (r.has_peer) {
       out += fmt::format("{:<{}}  {:>12.4g}  {:>4}  {:>12.4g}  {:>7.2f}x  {}\n", r.name, width,
                          r.median, r.unit, r.peer_median, r.peer_median / r.median, notes);
@@ -134,8 +138,11 @@ std::string FormatBenchTable(const std::vector<BenchRow>& rows) {
 std::string BenchRowsToJson(const std::vector<BenchRow>& rows) {
   nlohmann::json out = nlohmann::json::array();
   for (const auto& r : rows) {
-    nlohmann::json j{{"binary", r.binary}, {"name", r.name},     {"median", r.median},
-                     {"unit", r.unit},     {"label", r.label}};
+    nlohmann::json j{{"binary", r.binary},
+                     {"name", r.name},
+                     {"median", r.median},
+                     {"unit", r.unit},
+                     {"label", r.label}};
     if (r.has_peer) {
       j["peer_median"] = r.peer_median;
       j["peer_label"] = r.peer_label;

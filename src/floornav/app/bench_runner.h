@@ -24,8 +24,8 @@ struct BenchRow {
 };
 
 struct BenchOptions {
-  std::string bench_dir;   // folder of *_bench binaries
-  std::string filter;      // passed as --benchmark_filter
+  std::string bench_dir;  // folder of *_bench binaries
+  std::string filter;     // passed as --benchmark_filter
   int repetitions = 5;
   double min_time_s = 0.05;
 };

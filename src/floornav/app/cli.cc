@@ -66,8 +66,7 @@ int RunCli(int argc, char** argv) {
       result = MakeError(ErrorCode::kInternal, "unexpected exception: {}", e.what());
     }
     if (result) return 0;
-    std::cerr << "floornav " << cmd->get_name() << ": error: " << result.error().message
-              << "\n";
+    std::cerr << "floornav " << cmd->get_name() << ": error: " << result.error().message << "\n";
     return result.error().code == ErrorCode::kUsage ? 2 : 1;
   }
   return 2;

@@ -1,7 +1,7 @@
-#include <fstream>
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include <fstream>
 
 #include "floornav/app/testing_cli.h"
 #include "floornav/core/testing/test_support.h"

@@ -10,12 +10,11 @@
 // A command returns an Error for runtime failures (exit 1) or an Error with kUsage (exit 2).
 #pragma once
 
+#include <CLI/CLI.hpp>
 #include <functional>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <CLI/CLI.hpp>
 
 #include "floornav/core/error.h"
 
@@ -52,8 +51,8 @@ int RunCli(int argc, char** argv);
 }  // namespace floornav::app
 
 // id: a C++ identifier unique among commands; name: the subcommand as typed ("print-config").
-#define FLOORNAV_COMMAND(id, name, description)                                    \
-  static ::floornav::app::CommandRun floornav_setup_##id(CLI::App& cmd);           \
-  static const ::floornav::app::CommandRegistrar floornav_registrar_##id(          \
-      name, description, floornav_setup_##id);                                     \
+#define FLOORNAV_COMMAND(id, name, description)                                                \
+  static ::floornav::app::CommandRun floornav_setup_##id(CLI::App& cmd);                       \
+  static const ::floornav::app::CommandRegistrar floornav_registrar_##id(name, description,    \
+                                                                         floornav_setup_##id); \
   static ::floornav::app::CommandRun floornav_setup_##id(CLI::App& cmd)

@@ -55,7 +55,8 @@ Expected<FloorCamera> MakeFloorCamera(int width_px, int height_px,
                      width_px, height_px);
   }
   if (!AllFinite(H_image_floor) || !IsFinite(T_base_floor)) {
-    return MakeError(ErrorCode::kInvalidArgument, "homography or floor-to-robot transform is not finite");
+    return MakeError(ErrorCode::kInvalidArgument,
+                     "homography or floor-to-robot transform is not finite");
   }
   const double det = H_image_floor.determinant();
   const double scale = H_image_floor.norm();

@@ -9,10 +9,9 @@
 // pixels lie on or above the horizon.
 #pragma once
 
+#include <Eigen/Core>
 #include <optional>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "floornav/core/error.h"
 #include "floornav/core/geometry.h"

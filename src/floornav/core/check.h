@@ -5,19 +5,19 @@
 #include <cstdio>
 #include <cstdlib>
 
-#define FLOORNAV_CHECK(cond)                                                              \
-  do {                                                                                    \
-    if (!(cond)) {                                                                        \
+#define FLOORNAV_CHECK(cond)                                                                 \
+  do {                                                                                       \
+    if (!(cond)) {                                                                           \
       std::fprintf(stderr, "%s:%d: FLOORNAV_CHECK failed: %s\n", __FILE__, __LINE__, #cond); \
-      std::abort();                                                                       \
-    }                                                                                     \
+      std::abort();                                                                          \
+    }                                                                                        \
   } while (false)
 
-#define FLOORNAV_CHECK_MSG(cond, msg)                                                       \
-  do {                                                                                      \
-    if (!(cond)) {                                                                          \
+#define FLOORNAV_CHECK_MSG(cond, msg)                                                            \
+  do {                                                                                           \
+    if (!(cond)) {                                                                               \
       std::fprintf(stderr, "%s:%d: FLOORNAV_CHECK failed: %s (%s)\n", __FILE__, __LINE__, #cond, \
-                   msg);                                                                    \
-      std::abort();                                                                         \
-    }                                                                                       \
+                   msg);                                                                         \
+      std::abort();                                                                              \
+    }                                                                                            \
   } while (false)

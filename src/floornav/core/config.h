@@ -14,6 +14,8 @@
 // std::optional<T>, std::vector<T> and nested configurable structs.
 #pragma once
 
+#include <yaml-cpp/yaml.h>
+
 #include <cmath>
 #include <concepts>
 #include <cstdint>
@@ -23,8 +25,6 @@
 #include <string_view>
 #include <type_traits>
 #include <vector>
-
-#include <yaml-cpp/yaml.h>
 
 #include "floornav/core/error.h"
 #include "floornav/core/geometry.h"

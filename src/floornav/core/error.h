@@ -4,12 +4,12 @@
 // enumerated code, which callers branch on, and a readable one-line message, which users see.
 #pragma once
 
+#include <fmt/format.h>
+
 #include <string>
 #include <string_view>
-#include <utility>
-
-#include <fmt/format.h>
 #include <tl/expected.hpp>
+#include <utility>
 
 namespace floornav {
 

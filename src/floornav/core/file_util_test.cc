@@ -1,8 +1,8 @@
 #include "floornav/core/file_util.h"
 
-#include <filesystem>
-
 #include <gtest/gtest.h>
+
+#include <filesystem>
 #include <opencv2/core.hpp>
 
 #include "floornav/core/image_io.h"

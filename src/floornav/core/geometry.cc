@@ -8,9 +8,7 @@ double NormalizeAngle(double angle_rad) {
   return a - kPi;
 }
 
-double AngleDifference(double to_rad, double from_rad) {
-  return NormalizeAngle(to_rad - from_rad);
-}
+double AngleDifference(double to_rad, double from_rad) { return NormalizeAngle(to_rad - from_rad); }
 
 Pose2 Compose(const Pose2& T_a_b, const Pose2& T_b_c) {
   const Point2 t = Apply(T_a_b, T_b_c.translation());

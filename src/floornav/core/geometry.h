@@ -24,8 +24,16 @@ struct Point2 {
   double x = 0.0;
   double y = 0.0;
 
-  Point2& operator+=(Point2 o) { x += o.x; y += o.y; return *this; }
-  Point2& operator-=(Point2 o) { x -= o.x; y -= o.y; return *this; }
+  Point2& operator+=(Point2 o) {
+    x += o.x;
+    y += o.y;
+    return *this;
+  }
+  Point2& operator-=(Point2 o) {
+    x -= o.x;
+    y -= o.y;
+    return *this;
+  }
   friend Point2 operator+(Point2 a, Point2 b) { return {a.x + b.x, a.y + b.y}; }
   friend Point2 operator-(Point2 a, Point2 b) { return {a.x - b.x, a.y - b.y}; }
   friend Point2 operator-(Point2 a) { return {-a.x, -a.y}; }

@@ -1,8 +1,8 @@
 #include "floornav/core/geometry.h"
 
-#include <random>
-
 #include <gtest/gtest.h>
+
+#include <random>
 
 namespace floornav {
 namespace {

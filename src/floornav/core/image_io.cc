@@ -1,7 +1,6 @@
 #include "floornav/core/image_io.h"
 
 #include <filesystem>
-
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -42,9 +41,15 @@ Expected<cv::Mat> ToBgr8(const cv::Mat& image, const std::string& what) {
   }
   cv::Mat bgr;
   switch (eight.channels()) {
-    case 1: cv::cvtColor(eight, bgr, cv::COLOR_GRAY2BGR); break;
-    case 3: bgr = eight; break;
-    case 4: cv::cvtColor(eight, bgr, cv::COLOR_BGRA2BGR); break;
+    case 1:
+      cv::cvtColor(eight, bgr, cv::COLOR_GRAY2BGR);
+      break;
+    case 3:
+      bgr = eight;
+      break;
+    case 4:
+      cv::cvtColor(eight, bgr, cv::COLOR_BGRA2BGR);
+      break;
     default:
       return MakeError(ErrorCode::kUnsupported, "{}: unsupported channel count {}", what,
                        eight.channels());
@@ -62,8 +67,8 @@ Expected<cv::Mat> ReadGrayImage(const std::string& path) {
   auto image = ReadAny(path);
   if (!image) return image;
   if (image->channels() != 1) {
-    return MakeError(ErrorCode::kUnsupported, "{}: expected a single-channel image, got {}",
-                     path, image->channels());
+    return MakeError(ErrorCode::kUnsupported, "{}: expected a single-channel image, got {}", path,
+                     image->channels());
   }
   if (image->depth() == CV_16U) {
     cv::Mat eight;

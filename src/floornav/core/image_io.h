@@ -3,9 +3,8 @@
 // way everywhere.
 #pragma once
 
-#include <string>
-
 #include <opencv2/core.hpp>
+#include <string>
 
 #include "floornav/core/error.h"
 

@@ -1,9 +1,9 @@
 // Logging goes through spdlog to stderr, so stdout stays for results (and --json).
 #pragma once
 
-#include <string_view>
-
 #include <spdlog/spdlog.h>
+
+#include <string_view>
 
 #include "floornav/core/error.h"
 

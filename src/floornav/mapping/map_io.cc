@@ -1,9 +1,9 @@
 #include "floornav/mapping/map_io.h"
 
+#include <yaml-cpp/yaml.h>
+
 #include <cmath>
 #include <filesystem>
-
-#include <yaml-cpp/yaml.h>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -42,7 +42,7 @@ Expected<RosMapMetadata> ParseMetadata(const std::string& yaml_path) {
   if (!root->IsMap()) return MakeError(ErrorCode::kParse, "{}: not a map_server YAML", yaml_path);
   for (const auto& entry : *root) {
     const std::string key = entry.first.Scalar();
-    static const char* kKnown[] = {"image", "resolution", "origin", "negate",
+    static const char* kKnown[] = {"image",           "resolution",  "origin", "negate",
                                    "occupied_thresh", "free_thresh", "mode"};
     if (std::find(std::begin(kKnown), std::end(kKnown), key) == std::end(kKnown)) {
       spdlog::warn("{}: ignoring key '{}' (not a map_server key)", yaml_path, key);
@@ -69,8 +69,8 @@ Expected<RosMapMetadata> ParseMetadata(const std::string& yaml_path) {
   m.origin = {(*origin)[0], (*origin)[1], (*origin)[2]};
   if (std::abs(m.origin.yaw_rad) > 1e-9) {
     return MakeError(ErrorCode::kUnsupported,
-                     "{}: origin yaw {} rad is not supported (rotate the image instead)",
-                     yaml_path, m.origin.yaw_rad);
+                     "{}: origin yaw {} rad is not supported (rotate the image instead)", yaml_path,
+                     m.origin.yaw_rad);
   }
   if ((*root)["negate"]) {
     auto negate = Required<int>(*root, "negate", yaml_path);
@@ -93,8 +93,8 @@ Expected<RosMapMetadata> ParseMetadata(const std::string& yaml_path) {
     m.mode = *mode;
   }
   if (m.mode != "trinary" && m.mode != "scale" && m.mode != "raw") {
-    return MakeError(ErrorCode::kParse, "{}: unknown mode '{}' (trinary, scale or raw)",
-                     yaml_path, m.mode);
+    return MakeError(ErrorCode::kParse, "{}: unknown mode '{}' (trinary, scale or raw)", yaml_path,
+                     m.mode);
   }
   if (!(m.free_thresh >= 0 && m.free_thresh <= m.occupied_thresh && m.occupied_thresh <= 1)) {
     return MakeError(ErrorCode::kParse,
@@ -152,14 +152,13 @@ Expected<OccupancyGrid> LoadRosMap(const std::string& yaml_path, RosMapMetadata*
     for (int r = 0; r < image.rows; ++r) {
       for (int c = 0; c < image.cols; ++c) {
         const cv::Vec3b px = image.at<cv::Vec3b>(r, c);
-        gray.at<std::uint8_t>(r, c) =
-            static_cast<std::uint8_t>((px[0] + px[1] + px[2]) / 3);
+        gray.at<std::uint8_t>(r, c) = static_cast<std::uint8_t>((px[0] + px[1] + px[2]) / 3);
       }
     }
     image = gray;
   }
-  GridGeometry geometry{image.cols, image.rows, meta->resolution_m,
-                        {meta->origin.x, meta->origin.y}};
+  GridGeometry geometry{
+      image.cols, image.rows, meta->resolution_m, {meta->origin.x, meta->origin.y}};
   OccupancyGrid grid(geometry);
   auto& cells = grid.mutable_cells();
   for (int row = 0; row < image.rows; ++row) {
@@ -183,9 +182,15 @@ Expected<void> SaveRosMap(const OccupancyGrid& grid, const std::string& yaml_pat
     std::uint8_t* dst = image.ptr<std::uint8_t>(grid.height() - 1 - y);
     for (int x = 0; x < grid.width(); ++x) {
       switch (grid.at(x, y)) {
-        case CellState::kOccupied: dst[x] = 0; break;
-        case CellState::kFree: dst[x] = 254; break;
-        case CellState::kUnknown: dst[x] = 205; break;
+        case CellState::kOccupied:
+          dst[x] = 0;
+          break;
+        case CellState::kFree:
+          dst[x] = 254;
+          break;
+        case CellState::kUnknown:
+          dst[x] = 205;
+          break;
       }
     }
   }

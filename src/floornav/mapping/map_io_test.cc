@@ -1,9 +1,9 @@
 #include "floornav/mapping/map_io.h"
 
-#include <fstream>
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include <fstream>
 
 #include "floornav/core/testing/test_support.h"
 

@@ -6,9 +6,8 @@
 // (kTimeout, kProtocol, kIo), never an exception.
 #pragma once
 
-#include <vector>
-
 #include <opencv2/core.hpp>
+#include <vector>
 
 #include "floornav/core/clock.h"
 #include "floornav/core/error.h"
@@ -18,9 +17,9 @@ namespace floornav::robot {
 
 struct Odometry {
   Timestamp stamp{0};
-  Pose2 T_odom_base;          // dead-reckoned pose; drifts, never corrected by floornav
-  double linear_mps = 0.0;    // measured forward speed
-  double angular_radps = 0.0; // measured yaw rate
+  Pose2 T_odom_base;           // dead-reckoned pose; drifts, never corrected by floornav
+  double linear_mps = 0.0;     // measured forward speed
+  double angular_radps = 0.0;  // measured yaw rate
 };
 
 struct SonarTransducer {

@@ -7,7 +7,8 @@
 namespace floornav::app {
 namespace {
 
-FLOORNAV_COMMAND(bench, "bench", "Run the benchmarks and print one table (peers measured in the same run)") {
+FLOORNAV_COMMAND(bench, "bench",
+                 "Run the benchmarks and print one table (peers measured in the same run)") {
   auto options = std::make_shared<BenchOptions>();
   options->bench_dir = DefaultBenchDir();
   cmd.add_option("--filter", options->filter, "only benchmarks matching this regex");

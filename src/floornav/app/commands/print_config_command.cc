@@ -6,7 +6,8 @@
 namespace floornav::app {
 namespace {
 
-FLOORNAV_COMMAND(print_config, "print-config", "Print the effective configuration (defaults, --config, --set)") {
+FLOORNAV_COMMAND(print_config, "print-config",
+                 "Print the effective configuration (defaults, --config, --set)") {
   (void)cmd;
   return [](const GlobalOptions& globals) -> Expected<void> {
     auto config = LoadFloornavConfig(globals);

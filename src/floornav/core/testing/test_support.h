@@ -29,9 +29,9 @@ class TempDir {
 }  // namespace floornav::testing
 
 // Skips the current test, with a message, when a shared data path does not exist.
-#define FLOORNAV_REQUIRE_DATA(relative)                                                \
-  do {                                                                                 \
-    if (!std::filesystem::exists(::floornav::testing::DataPath(relative))) {           \
+#define FLOORNAV_REQUIRE_DATA(relative)                                                     \
+  do {                                                                                      \
+    if (!std::filesystem::exists(::floornav::testing::DataPath(relative))) {                \
       GTEST_SKIP() << "shared data not found: " << ::floornav::testing::DataPath(relative); \
-    }                                                                                  \
+    }                                                                                       \
   } while (false)
