@@ -1,0 +1,179 @@
+// Floor segmentation (paper §3, DESIGN §2): every camera frame becomes a binary image,
+// 255 = floor (free), 0 = not floor (obstacle, wall, anything else).
+//
+// The `paper` profile is the paper's statistical method, step by step:
+//   1. per channel c, local mean mu_c and 4th-order central moment m_c over a w x w window,
+//      computed on a grid of stride k and interpolated bilinearly in between;
+//   2. normalised moment mn_c = m_c / max(m_c) over the image;
+//   3. contrast image new_c = mu_c + (I_c - mu_c) * mn_c            (eq. 10);
+//   4. HSL of `new` (H in degrees, S and L in [0, 1]);
+//   5. reference patch at the bottom centre: circular mean hue H_ref, mean lightness L_ref;
+//   6. f = (3 - sum_c mn_c) / 3                                     (eq. 11);
+//   7. floor where |L - L_ref| < a_L + b_L f and hue distance < a_H + b_H f
+//      (hue counts as matching where the saturation is below `min_saturation`);
+//   8. morphological opening and closing; 255 floor, 0 not floor.
+// Other profiles add measured improvements (see ProfileNames() and docs/vision.md).
+//
+// FloorSegmenter is the fast implementation (box sums on the stride grid, one fused
+// per-pixel pass, reusable buffers); SegmentReference is the straightforward OpenCV version
+// of the same equations at every pixel, the oracle of the tests and the benchmark's peer.
+#pragma once
+
+#include <memory>
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "floornav/core/error.h"
+
+namespace floornav::vision {
+
+struct SegmentationOptions {
+  // "paper", "default" or another name from ProfileNames(). A named profile fixes the
+  // pipeline switches marked [profile] below; "custom" takes them from this struct.
+  // Numeric parameters apply to every profile.
+  std::string profile = "default";
+
+  // Steps 1-3: window side w (odd, >= 3) and grid stride k (>= 1), in working pixels.
+  int window_px = 7;
+  int stride_px = 4;
+  // [profile] Working resolution: the frame is area-averaged by this integer factor before
+  // segmenting and the mask is scaled back (1 = full resolution).
+  int downsample = 1;
+
+  // Step 5: the reference floor patch, as fractions of the image size: centred at
+  // `patch_center_x_frac`, its bottom edge `patch_bottom_frac` above the image bottom.
+  double patch_width_frac = 0.2;
+  double patch_height_frac = 0.1;
+  double patch_center_x_frac = 0.5;
+  double patch_bottom_frac = 0.0;
+
+  // Step 7: thresholds T_L = a_L + b_L f (lightness, [0, 1] units) and T_H = a_H + b_H f
+  // (hue, degrees). Hue matches anywhere the HSL saturation is below min_saturation.
+  double a_lightness = 0.08;
+  double b_lightness = 0.06;
+  double a_hue_deg = 12.0;
+  double b_hue_deg = 12.0;
+  double min_saturation = 0.15;
+
+  // Step 8: morphology, square structuring elements (0 = skip): opening removes isolated
+  // floor specks, closing fills small holes. Side in working pixels.
+  int open_px = 3;
+  int close_px = 5;
+
+  // [profile] Improvements beyond the paper (each measured in docs/vision.md):
+  // keep only floor 8-connected to the reference patch;
+  bool connect_to_reference = false;
+  // per column, floor is the run from the bottom up to the first non-floor gap taller than
+  // column_gap_frac of the image height (0 = off);
+  double column_gap_frac = 0.0;
+  // lightness threshold below L_ref multiplied by this factor (shadows), above it by
+  // reflection_tolerance (reflections); 1 and 1 = the paper's symmetric test;
+  double shadow_tolerance = 1.0;
+  double reflection_tolerance = 1.0;
+  // temporal reference model: L_ref/H_ref blend with the previous frame's by this weight of
+  // the past (0 = every frame on its own). Only FloorSegmenter keeps state; see Reset().
+  double temporal_weight = 0.0;
+
+  // Fill LastDebug() on every Segment call (costs time; for docs and the web page).
+  bool keep_debug = false;
+  // Worker threads for the per-pixel pass (1 = the calling thread only).
+  int threads = 1;
+};
+
+template <class V>
+void VisitFields(SegmentationOptions& o, V& v) {
+  v("profile", o.profile);
+  v("window_px", o.window_px);
+  v("stride_px", o.stride_px);
+  v("downsample", o.downsample);
+  v("patch_width_frac", o.patch_width_frac);
+  v("patch_height_frac", o.patch_height_frac);
+  v("patch_center_x_frac", o.patch_center_x_frac);
+  v("patch_bottom_frac", o.patch_bottom_frac);
+  v("a_lightness", o.a_lightness);
+  v("b_lightness", o.b_lightness);
+  v("a_hue_deg", o.a_hue_deg);
+  v("b_hue_deg", o.b_hue_deg);
+  v("min_saturation", o.min_saturation);
+  v("open_px", o.open_px);
+  v("close_px", o.close_px);
+  v("connect_to_reference", o.connect_to_reference);
+  v("column_gap_frac", o.column_gap_frac);
+  v("shadow_tolerance", o.shadow_tolerance);
+  v("reflection_tolerance", o.reflection_tolerance);
+  v("temporal_weight", o.temporal_weight);
+  v("keep_debug", o.keep_debug);
+  v("threads", o.threads);
+}
+
+// Checks ranges (window odd >= 3, stride >= 1, fractions in [0, 1], thresholds >= 0, a known
+// profile, ...); kConfig-style message naming the field.
+Expected<void> Validate(const SegmentationOptions& options);
+
+// Every profile name SegmentationOptions::profile accepts ("paper", "default", ...).
+std::vector<std::string> ProfileNames();
+// The options with the profile's switches applied (profile "custom": unchanged).
+// kInvalidArgument for an unknown profile name.
+Expected<SegmentationOptions> ResolveProfile(const SegmentationOptions& options);
+
+// Intermediate images of the last frame, at the input's size, for docs and the web page.
+struct DebugImages {
+  cv::Mat moment;       // CV_8UC1: sum_c mn_c / 3 scaled to 0..255 (bright = texture/edges)
+  cv::Mat contrast;     // CV_8UC3: the contrast image `new` of eq. 10 (BGR)
+  cv::Mat threshold_l;  // CV_8UC1: T_L scaled by 255
+  cv::Mat threshold_h;  // CV_8UC1: T_H in degrees, clamped to 255
+  cv::Mat raw_mask;     // CV_8UC1: step 7 before morphology and the profile's stages
+  cv::Mat overlay;      // CV_8UC3: the frame with floor tinted green and the patch outlined
+  double l_ref = 0.0;   // reference lightness, [0, 1]
+  double h_ref_deg = 0.0;
+};
+
+// The fast implementation. Buffers are kept between calls, so a stream of same-sized frames
+// allocates nothing after the first. Not thread-safe: one segmenter per camera stream.
+class FloorSegmenter {
+ public:
+  // FLOORNAV_CHECKs that Validate(options) passes: validate user input first.
+  explicit FloorSegmenter(SegmentationOptions options);
+  ~FloorSegmenter();
+  FloorSegmenter(FloorSegmenter&&) noexcept;
+  FloorSegmenter& operator=(FloorSegmenter&&) noexcept;
+
+  // `bgr`: CV_8UC3 (CV_8UC1 and CV_8UC4 are converted). Returns CV_8UC1 of the same size,
+  // 255 floor, 0 not floor. Errors: kInvalidArgument for an empty image, another depth, or
+  // an image smaller than the window or whose reference patch is empty.
+  // The returned Mat owns its data (safe to keep).
+  Expected<cv::Mat> Segment(const cv::Mat& bgr);
+
+  // Forgets the temporal reference model (start of a new sequence).
+  void Reset();
+  // The options in force, profile resolved.
+  const SegmentationOptions& options() const;
+  // Valid after a successful Segment with keep_debug set; empty images otherwise.
+  const DebugImages& LastDebug() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// Straightforward OpenCV version of the same profile at every pixel (boxFilter moments,
+// cvtColor to HLS, comparisons). Stateless: temporal_weight has no effect. Same contract and
+// errors as FloorSegmenter::Segment (plus kInvalidArgument when Validate fails).
+Expected<cv::Mat> SegmentReference(const cv::Mat& bgr, const SegmentationOptions& options);
+
+// Floor-class scores of a mask against ground truth (both CV_8UC1, same size, > 127 = floor).
+// Empty union gives iou 1; no predicted floor gives precision 1; no true floor gives recall 1.
+struct MaskScore {
+  double iou = 0.0;
+  double precision = 0.0;
+  double recall = 0.0;
+};
+MaskScore ScoreMask(const cv::Mat& mask, const cv::Mat& truth);
+// Fraction of pixels where two masks agree (both CV_8UC1, same size, > 127 = floor).
+double MaskAgreement(const cv::Mat& a, const cv::Mat& b);
+
+// The frame with floor pixels tinted green and the rest left as is (CV_8UC3, frame's size).
+cv::Mat MakeOverlay(const cv::Mat& bgr, const cv::Mat& mask);
+
+}  // namespace floornav::vision
