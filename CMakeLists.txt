@@ -53,7 +53,12 @@ include(cmake/floornav.cmake)
 
 # Modules in dependency order (see ARCHITECTURE.md). A module's folder exists once it has code.
 set(FLOORNAV_MODULES core camera vision mapping planning localization robot sim nav app)
+# For working on a few modules while others are mid-edit: -DFLOORNAV_ONLY="core;robot".
+set(FLOORNAV_ONLY "" CACHE STRING "Configure only these modules (empty: all)")
 foreach(module IN LISTS FLOORNAV_MODULES)
+  if(FLOORNAV_ONLY AND NOT module IN_LIST FLOORNAV_ONLY)
+    continue()
+  endif()
   if(EXISTS "${CMAKE_SOURCE_DIR}/src/floornav/${module}/CMakeLists.txt")
     add_subdirectory(src/floornav/${module})
   endif()

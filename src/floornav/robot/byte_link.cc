@@ -1,0 +1,131 @@
+#include "floornav/robot/byte_link.h"
+
+#include <fcntl.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <termios.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+
+namespace floornav::robot {
+
+FdByteLink::FdByteLink(int fd, std::string name) : fd_(fd), name_(std::move(name)) {}
+
+FdByteLink::~FdByteLink() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+Expected<void> FdByteLink::Write(std::span<const std::uint8_t> bytes) {
+  std::size_t done = 0;
+  while (done < bytes.size()) {
+    const ssize_t n = ::write(fd_, bytes.data() + done, bytes.size() - done);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      if (errno == EAGAIN) {
+        pollfd p{fd_, POLLOUT, 0};
+        ::poll(&p, 1, 100);
+        continue;
+      }
+      return MakeError(ErrorCode::kIo, "{}: write failed: {}", name_, std::strerror(errno));
+    }
+    done += static_cast<std::size_t>(n);
+  }
+  return {};
+}
+
+Expected<std::size_t> FdByteLink::Read(std::span<std::uint8_t> buffer, Duration timeout) {
+  pollfd p{fd_, POLLIN, 0};
+  const int ms = static_cast<int>(std::chrono::duration_cast<std::chrono::milliseconds>(timeout).count());
+  const int ready = ::poll(&p, 1, std::max(0, ms));
+  if (ready < 0) {
+    if (errno == EINTR) return std::size_t{0};
+    return MakeError(ErrorCode::kIo, "{}: poll failed: {}", name_, std::strerror(errno));
+  }
+  if (ready == 0) return std::size_t{0};
+  if (p.revents & (POLLERR | POLLNVAL)) {
+    return MakeError(ErrorCode::kIo, "{}: link error", name_);
+  }
+  const ssize_t n = ::read(fd_, buffer.data(), buffer.size());
+  if (n < 0) {
+    if (errno == EAGAIN || errno == EINTR) return std::size_t{0};
+    return MakeError(ErrorCode::kIo, "{}: read failed: {}", name_, std::strerror(errno));
+  }
+  if (n == 0 && (p.revents & POLLHUP)) {
+    return MakeError(ErrorCode::kIo, "{}: the other end closed the link", name_);
+  }
+  return static_cast<std::size_t>(n);
+}
+
+namespace {
+Expected<speed_t> BaudConstant(int baud) {
+  switch (baud) {
+    case 9600: return B9600;
+    case 19200: return B19200;
+    case 38400: return B38400;
+    case 57600: return B57600;
+    case 115200: return B115200;
+    default: return MakeError(ErrorCode::kInvalidArgument, "unsupported baud rate {}", baud);
+  }
+}
+}  // namespace
+
+Expected<std::unique_ptr<FdByteLink>> OpenSerialPort(const std::string& device, int baud) {
+  auto speed = BaudConstant(baud);
+  if (!speed) return tl::unexpected(speed.error());
+  std::error_code ec;
+  if (!std::filesystem::exists(device, ec)) {
+    return MakeError(ErrorCode::kNotFound, "{}: no such serial device", device);
+  }
+  const int fd = ::open(device.c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK);
+  if (fd < 0) {
+    return MakeError(ErrorCode::kIo, "{}: cannot open: {}", device, std::strerror(errno));
+  }
+  auto link = std::make_unique<FdByteLink>(fd, device);
+  termios tio{};
+  if (::tcgetattr(fd, &tio) != 0) {
+    return MakeError(ErrorCode::kIo, "{}: not a serial device: {}", device, std::strerror(errno));
+  }
+  ::cfmakeraw(&tio);
+  tio.c_cflag |= CLOCAL | CREAD;
+  tio.c_cflag &= ~(CSTOPB | PARENB | CRTSCTS);
+  tio.c_cc[VMIN] = 0;
+  tio.c_cc[VTIME] = 0;
+  ::cfsetispeed(&tio, *speed);
+  ::cfsetospeed(&tio, *speed);
+  if (::tcsetattr(fd, TCSANOW, &tio) != 0) {
+    return MakeError(ErrorCode::kIo, "{}: cannot configure: {}", device, std::strerror(errno));
+  }
+  ::tcflush(fd, TCIOFLUSH);
+  return link;
+}
+
+Expected<std::pair<std::unique_ptr<FdByteLink>, std::unique_ptr<FdByteLink>>> MakeLinkPair() {
+  int fds[2];
+  if (::socketpair(AF_UNIX, SOCK_STREAM | SOCK_NONBLOCK, 0, fds) != 0) {
+    return MakeError(ErrorCode::kIo, "socketpair failed: {}", std::strerror(errno));
+  }
+  return std::make_pair(std::make_unique<FdByteLink>(fds[0], "link-a"),
+                        std::make_unique<FdByteLink>(fds[1], "link-b"));
+}
+
+Expected<PseudoTerminal> OpenPseudoTerminal() {
+  const int fd = ::posix_openpt(O_RDWR | O_NOCTTY | O_NONBLOCK);
+  if (fd < 0) return MakeError(ErrorCode::kIo, "posix_openpt failed: {}", std::strerror(errno));
+  auto master = std::make_unique<FdByteLink>(fd, "pty-master");
+  if (::grantpt(fd) != 0 || ::unlockpt(fd) != 0) {
+    return MakeError(ErrorCode::kIo, "cannot unlock pseudo-terminal: {}", std::strerror(errno));
+  }
+  const char* name = ::ptsname(fd);
+  if (!name) return MakeError(ErrorCode::kIo, "ptsname failed");
+  termios tio{};
+  ::tcgetattr(fd, &tio);
+  ::cfmakeraw(&tio);
+  ::tcsetattr(fd, TCSANOW, &tio);
+  return PseudoTerminal{std::move(master), name};
+}
+
+}  // namespace floornav::robot

@@ -1,0 +1,238 @@
+#include "floornav/robot/p2os_robot.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "floornav/core/log.h"
+
+namespace floornav::robot {
+
+using p2os::Command;
+
+P2osRobot::P2osRobot(std::unique_ptr<ByteLink> link, const Clock& clock, P2osOptions options)
+    : link_(std::move(link)), clock_(clock), options_(std::move(options)) {
+  auto profile = p2os::ProfileFor(options_.profile.empty() ? "p3dx" : options_.profile);
+  SetProfile(profile ? *profile : p2os::RobotProfile{});
+  state_since_ = clock_.Now();
+}
+
+P2osRobot::~P2osRobot() {
+  if (state_ == State::kConnected) {
+    (void)Send(p2os::EncodeCommand(Command::kStop));
+    (void)Send(p2os::EncodeCommand(Command::kClose));
+  }
+}
+
+const P2osStats& P2osRobot::stats() const {
+  stats_.bad_checksums = parser_.bad_checksums();
+  stats_.skipped_bytes = parser_.skipped_bytes();
+  return stats_;
+}
+
+void P2osRobot::SetProfile(const p2os::RobotProfile& profile) {
+  profile_ = profile;
+  unwrapper_ = p2os::OdometryUnwrapper(profile_);
+  layout_.clear();
+  for (const auto& pose : profile_.sonar_poses) layout_.push_back({pose});
+  ranges_m_.assign(layout_.size(), options_.sonar_max_range_m);
+}
+
+Expected<void> P2osRobot::Send(const std::vector<std::uint8_t>& packet) {
+  last_sent_ = clock_.Now();
+  return link_->Write(packet);
+}
+
+Expected<void> P2osRobot::StartSync() {
+  state_ = State::kSync0;
+  state_since_ = last_sync_sent_ = clock_.Now();
+  sips_this_connection_ = 0;
+  return Send(p2os::EncodeCommand(Command::kSync0));
+}
+
+Expected<void> P2osRobot::Service() {
+  const Timestamp now = clock_.Now();
+  std::uint8_t buffer[512];
+  while (true) {
+    auto n = link_->Read(buffer, Duration{0});
+    if (!n) return tl::unexpected(n.error());
+    if (*n == 0) break;
+    for (const auto& payload : parser_.Feed({buffer, *n})) {
+      if (auto ok = HandlePacket(payload); !ok) return ok;
+    }
+  }
+  const double since_sync = ToSeconds(now - last_sync_sent_);
+  switch (state_) {
+    case State::kSync0:
+    case State::kSync1:
+    case State::kSync2:
+      if (since_sync > options_.sync_retry_s) {
+        // Start over from SYNC0: a half-done handshake is not resumable.
+        return StartSync();
+      }
+      break;
+    case State::kClosingStale:
+      if (ToSeconds(now - state_since_) > 0.2) return StartSync();
+      break;
+    case State::kConnected: {
+      const Timestamp reference = sips_this_connection_ > 0 ? last_sip_ : state_since_;
+      if (ToSeconds(now - reference) > options_.link_timeout_s) {
+        spdlog::warn("p2os: no data for {:.1f} s, reconnecting", ToSeconds(now - reference));
+        T_odom_connection_ = T_odom_connection_ * T_connection_base_;
+        T_connection_base_ = Pose2{};
+        unwrapper_.Reset();
+        return StartSync();
+      }
+      if (ToSeconds(now - last_sent_) > options_.keepalive_s) {
+        return Send(p2os::EncodeCommand(Command::kPulse));
+      }
+      break;
+    }
+  }
+  return {};
+}
+
+Expected<void> P2osRobot::HandlePacket(const std::vector<std::uint8_t>& payload) {
+  if (p2os::IsSip(payload)) {
+    if (state_ == State::kConnected) return HandleSip(payload);
+    if (state_ == State::kSync0) {
+      // The robot is still open from an earlier session: close it, then synchronise again.
+      ++stats_.closes_of_stale_session;
+      state_ = State::kClosingStale;
+      state_since_ = clock_.Now();
+      return Send(p2os::EncodeCommand(Command::kClose));
+    }
+    return {};
+  }
+  const std::uint8_t type = payload[0];
+  switch (state_) {
+    case State::kSync0:
+      if (payload.size() == 1 && type == 0) {
+        state_ = State::kSync1;
+        last_sync_sent_ = clock_.Now();
+        return Send(p2os::EncodeCommand(Command::kSync1));
+      }
+      break;
+    case State::kSync1:
+      if (payload.size() == 1 && type == 1) {
+        state_ = State::kSync2;
+        last_sync_sent_ = clock_.Now();
+        return Send(p2os::EncodeCommand(Command::kSync2));
+      }
+      break;
+    case State::kSync2:
+      if (type == 2 && payload.size() > 1) return FinishHandshake(payload);
+      break;
+    default:
+      break;
+  }
+  return {};
+}
+
+Expected<void> P2osRobot::FinishHandshake(const std::vector<std::uint8_t>& payload) {
+  auto identity = p2os::DecodeSync2Reply(payload);
+  if (!identity) return tl::unexpected(identity.error());
+  identity_ = *identity;
+  if (options_.profile.empty()) {
+    auto profile = p2os::ProfileFor(identity_.subclass);
+    if (!profile) {
+      return MakeError(ErrorCode::kUnsupported,
+                       "robot announces profile '{}', which floornav does not know; set "
+                       "robot.profile to p3dx or p3dx-sh if it matches one",
+                       identity_.subclass);
+    }
+    SetProfile(*profile);
+  }
+  state_ = State::kConnected;
+  state_since_ = last_sip_ = clock_.Now();
+  ++stats_.connections;
+  for (const auto& packet : {p2os::EncodeCommand(Command::kOpen), p2os::EncodeCommand(Command::kPulse),
+                             p2os::EncodeCommand(Command::kEnable, 1),
+                             p2os::EncodeCommand(Command::kSonar, options_.enable_sonar ? 1 : 0)}) {
+    if (auto ok = Send(packet); !ok) return ok;
+  }
+  return {};
+}
+
+Expected<void> P2osRobot::HandleSip(const std::vector<std::uint8_t>& payload) {
+  auto sip = p2os::DecodeSip(payload);
+  if (!sip) {
+    spdlog::debug("p2os: dropping SIP: {}", sip.error().message);
+    return {};
+  }
+  ++stats_.sips;
+  ++sips_this_connection_;
+  last_sip_ = clock_.Now();
+  T_connection_base_ = unwrapper_.Update(*sip);
+  linear_mps_ = 0.5 * (sip->left_vel + sip->right_vel) * profile_.vel_conv_mps_per_unit;
+  angular_radps_ =
+      (sip->right_vel - sip->left_vel) * profile_.vel_conv_mps_per_unit / profile_.wheel_base_m;
+  for (const auto& reading : sip->sonar) {
+    if (reading.index < 0 || reading.index >= static_cast<int>(ranges_m_.size())) continue;
+    ranges_m_[reading.index] =
+        std::min(options_.sonar_max_range_m, reading.range_raw * profile_.range_conv_m_per_unit);
+  }
+  return {};
+}
+
+Expected<void> P2osRobot::Connect(Duration timeout, const std::function<void()>& between) {
+  const Timestamp start = clock_.Now();
+  if (state_ != State::kConnected) {
+    if (auto ok = StartSync(); !ok) return ok;
+  }
+  while (!connected()) {
+    if (auto ok = Service(); !ok) return ok;
+    if (connected()) break;
+    if (clock_.Now() - start > timeout) {
+      return MakeError(ErrorCode::kTimeout,
+                       "no P2OS robot answered within {:.1f} s (check the port, the baud rate "
+                       "and that the robot is switched on)",
+                       ToSeconds(timeout));
+    }
+    if (between) between();
+  }
+  return {};
+}
+
+Expected<void> P2osRobot::SetVelocity(double linear_mps, double angular_radps) {
+  if (!std::isfinite(linear_mps) || !std::isfinite(angular_radps)) {
+    return MakeError(ErrorCode::kInvalidArgument, "velocity command is not finite");
+  }
+  if (state_ != State::kConnected) {
+    return MakeError(ErrorCode::kProtocol, "not connected to the robot");
+  }
+  const double v = std::clamp(linear_mps, -options_.max_linear_mps, options_.max_linear_mps);
+  const double w =
+      std::clamp(angular_radps, -options_.max_angular_radps, options_.max_angular_radps);
+  if (auto ok = Send(p2os::EncodeCommand(Command::kVel, static_cast<int>(std::lround(v * 1000))));
+      !ok)
+    return ok;
+  return Send(p2os::EncodeCommand(Command::kRvel, static_cast<int>(std::lround(RadToDeg(w)))));
+}
+
+Expected<void> P2osRobot::Stop() {
+  if (state_ != State::kConnected) return {};
+  return Send(p2os::EncodeCommand(Command::kStop));
+}
+
+Expected<Odometry> P2osRobot::ReadOdometry() {
+  if (auto ok = Service(); !ok) return tl::unexpected(ok.error());
+  if (!connected()) return MakeError(ErrorCode::kTimeout, "no odometry from the robot yet");
+  Odometry odometry;
+  odometry.stamp = last_sip_;
+  odometry.T_odom_base = T_odom_connection_ * T_connection_base_;
+  odometry.linear_mps = linear_mps_;
+  odometry.angular_radps = angular_radps_;
+  return odometry;
+}
+
+Expected<SonarScan> P2osRobot::ReadSonar() {
+  if (auto ok = Service(); !ok) return tl::unexpected(ok.error());
+  if (!connected()) return MakeError(ErrorCode::kTimeout, "no sonar from the robot yet");
+  SonarScan scan;
+  scan.stamp = last_sip_;
+  scan.ranges_m = ranges_m_;
+  scan.max_range_m = options_.sonar_max_range_m;
+  return scan;
+}
+
+}  // namespace floornav::robot

@@ -1,0 +1,108 @@
+// RobotBase over the P2OS/ARCOS serial protocol (MobileRobots Pioneer family): the modern
+// analog of the paper's Robuter, a differential drive with a sonar ring and onboard dead
+// reckoning behind a serial link.
+//
+// The driver never blocks: Service() reads whatever arrived, advances the handshake
+// (SYNC0, SYNC1, SYNC2, OPEN, ENABLE, SONAR), decodes SIPs into odometry and sonar, sends a
+// PULSE keep-alive well inside the robot's 2 s watchdog, and reconnects after a silent link
+// (odometry stays continuous across the reconnect although the robot restarts its counters).
+// A robot still open from an earlier session (it streams SIPs instead of echoing SYNC0) is
+// closed and synchronised again.
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "floornav/core/clock.h"
+#include "floornav/robot/byte_link.h"
+#include "floornav/robot/p2os_protocol.h"
+#include "floornav/robot/robot_base.h"
+
+namespace floornav::robot {
+
+struct P2osOptions {
+  std::string profile;             // empty: use the subclass the robot announces in SYNC2
+  double sync_retry_s = 0.3;       // resend a SYNC packet when unanswered this long
+  double keepalive_s = 0.5;        // PULSE when no command was sent this long
+  double link_timeout_s = 1.0;     // no SIP this long while connected: the link is lost
+  double max_linear_mps = 0.75;    // commands are clamped to these
+  double max_angular_radps = 1.75;
+  double sonar_max_range_m = 5.0;
+  bool enable_sonar = true;
+};
+
+template <class V>
+void VisitFields(P2osOptions& o, V& v) {
+  v("profile", o.profile);
+  v("sync_retry_s", o.sync_retry_s);
+  v("keepalive_s", o.keepalive_s);
+  v("link_timeout_s", o.link_timeout_s);
+  v("max_linear_mps", o.max_linear_mps);
+  v("max_angular_radps", o.max_angular_radps);
+  v("sonar_max_range_m", o.sonar_max_range_m);
+  v("enable_sonar", o.enable_sonar);
+}
+
+struct P2osStats {
+  int connections = 0;    // completed handshakes (1 + reconnects)
+  int sips = 0;
+  int bad_checksums = 0;
+  int skipped_bytes = 0;
+  int closes_of_stale_session = 0;
+};
+
+class P2osRobot final : public RobotBase {
+ public:
+  // `clock` must outlive the driver.
+  P2osRobot(std::unique_ptr<ByteLink> link, const Clock& clock, P2osOptions options = {});
+  ~P2osRobot() override;
+
+  // Reads and answers what arrived, sends keep-alives, detects a lost link. Call every cycle.
+  Expected<void> Service();
+  // Services until connected or `timeout` passes; `between` runs after each service (sleep on
+  // hardware; advance the emulator and the manual clock in simulation).
+  Expected<void> Connect(Duration timeout, const std::function<void()>& between);
+  bool connected() const { return state_ == State::kConnected && sips_this_connection_ > 0; }
+  const p2os::RobotIdentity& identity() const { return identity_; }
+  const P2osStats& stats() const;
+
+  Expected<void> SetVelocity(double linear_mps, double angular_radps) override;
+  Expected<void> Stop() override;
+  Expected<Odometry> ReadOdometry() override;
+  Expected<SonarScan> ReadSonar() override;
+  const std::vector<SonarTransducer>& SonarLayout() const override { return layout_; }
+
+ private:
+  enum class State { kSync0, kSync1, kSync2, kClosingStale, kConnected };
+  Expected<void> Send(const std::vector<std::uint8_t>& packet);
+  Expected<void> StartSync();
+  Expected<void> HandlePacket(const std::vector<std::uint8_t>& payload);
+  Expected<void> HandleSip(const std::vector<std::uint8_t>& payload);
+  Expected<void> FinishHandshake(const std::vector<std::uint8_t>& payload);
+  void SetProfile(const p2os::RobotProfile& profile);
+
+  std::unique_ptr<ByteLink> link_;
+  const Clock& clock_;
+  P2osOptions options_;
+  State state_ = State::kSync0;
+  p2os::PacketParser parser_;
+  p2os::RobotIdentity identity_;
+  p2os::RobotProfile profile_;
+  p2os::OdometryUnwrapper unwrapper_{profile_};
+  std::vector<SonarTransducer> layout_;
+  mutable P2osStats stats_;
+  Timestamp last_sent_{0};
+  Timestamp last_sync_sent_{0};
+  Timestamp last_sip_{0};
+  Timestamp state_since_{0};
+  int sips_this_connection_ = 0;
+  Pose2 T_odom_connection_;  // keeps odometry continuous across reconnects
+  Pose2 T_connection_base_;  // the robot's own odometry in this connection
+  double linear_mps_ = 0;
+  double angular_radps_ = 0;
+  std::vector<double> ranges_m_;
+};
+
+}  // namespace floornav::robot
