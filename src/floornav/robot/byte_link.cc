@@ -39,7 +39,8 @@ Expected<void> FdByteLink::Write(std::span<const std::uint8_t> bytes) {
 
 Expected<std::size_t> FdByteLink::Read(std::span<std::uint8_t> buffer, Duration timeout) {
   pollfd p{fd_, POLLIN, 0};
-  const int ms = static_cast<int>(std::chrono::duration_cast<std::chrono::milliseconds>(timeout).count());
+  const int ms =
+      static_cast<int>(std::chrono::duration_cast<std::chrono::milliseconds>(timeout).count());
   const int ready = ::poll(&p, 1, std::max(0, ms));
   if (ready < 0) {
     if (errno == EINTR) return std::size_t{0};
@@ -63,12 +64,18 @@ Expected<std::size_t> FdByteLink::Read(std::span<std::uint8_t> buffer, Duration 
 namespace {
 Expected<speed_t> BaudConstant(int baud) {
   switch (baud) {
-    case 9600: return B9600;
-    case 19200: return B19200;
-    case 38400: return B38400;
-    case 57600: return B57600;
-    case 115200: return B115200;
-    default: return MakeError(ErrorCode::kInvalidArgument, "unsupported baud rate {}", baud);
+    case 9600:
+      return B9600;
+    case 19200:
+      return B19200;
+    case 38400:
+      return B38400;
+    case 57600:
+      return B57600;
+    case 115200:
+      return B115200;
+    default:
+      return MakeError(ErrorCode::kInvalidArgument, "unsupported baud rate {}", baud);
   }
 }
 }  // namespace

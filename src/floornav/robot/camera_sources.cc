@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cctype>
 #include <filesystem>
-
 #include <opencv2/videoio.hpp>
 
 #include "floornav/core/image_io.h"

@@ -20,7 +20,7 @@ class OpenCvCameraSource final : public CameraSource {
   // `spec`: a device index ("0", "/dev/video0") or a video file path. kNotFound when it cannot
   // be opened. Frames are stamped with `clock`, which must outlive the source.
   static Expected<std::unique_ptr<OpenCvCameraSource>> Open(const std::string& spec,
-                                                           const Clock& clock);
+                                                            const Clock& clock);
   ~OpenCvCameraSource() override;
   Expected<Frame> Capture() override;
 
@@ -39,7 +39,7 @@ class ImageSequenceSource final : public CameraSource {
   ImageSequenceSource(std::vector<std::string> paths, Duration period);
   // Every image file in a folder (png, jpg, jpeg, bmp, ppm), sorted by name.
   static Expected<std::unique_ptr<ImageSequenceSource>> FromFolder(const std::string& folder,
-                                                                  Duration period);
+                                                                   Duration period);
   Expected<Frame> Capture() override;
   std::size_t size() const { return paths_.size(); }
 

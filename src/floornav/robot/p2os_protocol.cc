@@ -74,8 +74,8 @@ std::vector<std::vector<std::uint8_t>> PacketParser::Feed(std::span<const std::u
     if (pos + 3 + count > buffer_.size()) break;  // wait for the rest
     const auto* payload = buffer_.data() + pos + 3;
     const std::size_t payload_size = count - 2;
-    const std::uint16_t sent = static_cast<std::uint16_t>(
-        (buffer_[pos + 3 + payload_size] << 8) | buffer_[pos + 4 + payload_size]);
+    const std::uint16_t sent = static_cast<std::uint16_t>((buffer_[pos + 3 + payload_size] << 8) |
+                                                          buffer_[pos + 4 + payload_size]);
     if (sent == Checksum({payload, payload_size})) {
       packets.emplace_back(payload, payload + payload_size);
       pos += 3 + count;
@@ -220,12 +220,13 @@ std::vector<std::uint8_t> EncodeSipPayload(const Sip& sip) {
 std::vector<Pose2> PioneerP3dxSonarPoses() {
   // x mm, y mm, heading deg (p2os robot parameters of the P3-DX).
   constexpr double kTable[16][3] = {
-      {69, 136, 90},     {114, 119, 50},    {148, 78, 30},     {166, 27, 10},
-      {166, -27, -10},   {148, -78, -30},   {114, -119, -50},  {69, -136, -90},
+      {69, 136, 90},     {114, 119, 50},     {148, 78, 30},     {166, 27, 10},
+      {166, -27, -10},   {148, -78, -30},    {114, -119, -50},  {69, -136, -90},
       {-157, -136, -90}, {-203, -119, -130}, {-236, -78, -150}, {-253, -27, -170},
-      {-253, 27, 170},   {-236, 78, 150},   {-203, 119, 130},  {-157, 136, 90}};
+      {-253, 27, 170},   {-236, 78, 150},    {-203, 119, 130},  {-157, 136, 90}};
   std::vector<Pose2> poses;
-  for (const auto& row : kTable) poses.push_back({row[0] / 1000.0, row[1] / 1000.0, DegToRad(row[2])});
+  for (const auto& row : kTable)
+    poses.push_back({row[0] / 1000.0, row[1] / 1000.0, DegToRad(row[2])});
   return poses;
 }
 

@@ -122,12 +122,12 @@ struct RobotProfile {
   std::string subclass = "p3dx";
   double dist_conv_m_per_unit = 0.000485;  // position counters
   double angle_conv_rad_per_unit = 2.0 * kPi / 4096.0;
-  double vel_conv_mps_per_unit = 0.001;    // wheel speeds in SIPs
-  double range_conv_m_per_unit = 0.001;    // sonar ranges
-  double vel2_m_per_unit = 0.020;          // VEL2 increments
-  double wheel_base_m = 0.330;             // for VEL2 and wheel-speed odometry
+  double vel_conv_mps_per_unit = 0.001;  // wheel speeds in SIPs
+  double range_conv_m_per_unit = 0.001;  // sonar ranges
+  double vel2_m_per_unit = 0.020;        // VEL2 increments
+  double wheel_base_m = 0.330;           // for VEL2 and wheel-speed odometry
   int sonar_count = 16;
-  std::vector<Pose2> sonar_poses;          // T_base_sonar, in the profile's order
+  std::vector<Pose2> sonar_poses;  // T_base_sonar, in the profile's order
 };
 // Known profiles: "p3dx" and "p3dx-sh" (1 mm per position unit). kNotFound otherwise.
 Expected<RobotProfile> ProfileFor(const std::string& subclass);

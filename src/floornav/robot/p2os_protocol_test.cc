@@ -1,10 +1,10 @@
 #include "floornav/robot/p2os_protocol.h"
 
+#include <gtest/gtest.h>
+
 #include <fstream>
 #include <random>
 #include <sstream>
-
-#include <gtest/gtest.h>
 
 #include "floornav/core/testing/test_support.h"
 
@@ -66,17 +66,28 @@ TEST_P(CaptureTest, OurCommandsAreByteForByteTheCapturedOnes) {
     if (f.from_robot) continue;
     std::vector<std::uint8_t> ours;
     const std::string& c = f.comment;
-    if (c == "SYNC0" || c == "PULSE") ours = EncodeCommand(Command::kSync0);
-    else if (c == "SYNC1" || c == "OPEN") ours = EncodeCommand(Command::kOpen);
-    else if (c == "SYNC2" || c == "CLOSE") ours = EncodeCommand(Command::kClose);
-    else if (c == "ENABLE 1") ours = EncodeCommand(Command::kEnable, 1);
-    else if (c == "SONAR 1") ours = EncodeCommand(Command::kSonar, 1);
-    else if (c == "VEL 200 mm/s") ours = EncodeCommand(Command::kVel, 200);
-    else if (c == "VEL -100 mm/s") ours = EncodeCommand(Command::kVel, -100);
-    else if (c == "RVEL 20 deg/s") ours = EncodeCommand(Command::kRvel, 20);
-    else if (c == "RVEL 0") ours = EncodeCommand(Command::kRvel, 0);
-    else if (c == "STOP") ours = EncodeCommand(Command::kStop);
-    else FAIL() << "unexpected command in capture: " << c;
+    if (c == "SYNC0" || c == "PULSE")
+      ours = EncodeCommand(Command::kSync0);
+    else if (c == "SYNC1" || c == "OPEN")
+      ours = EncodeCommand(Command::kOpen);
+    else if (c == "SYNC2" || c == "CLOSE")
+      ours = EncodeCommand(Command::kClose);
+    else if (c == "ENABLE 1")
+      ours = EncodeCommand(Command::kEnable, 1);
+    else if (c == "SONAR 1")
+      ours = EncodeCommand(Command::kSonar, 1);
+    else if (c == "VEL 200 mm/s")
+      ours = EncodeCommand(Command::kVel, 200);
+    else if (c == "VEL -100 mm/s")
+      ours = EncodeCommand(Command::kVel, -100);
+    else if (c == "RVEL 20 deg/s")
+      ours = EncodeCommand(Command::kRvel, 20);
+    else if (c == "RVEL 0")
+      ours = EncodeCommand(Command::kRvel, 0);
+    else if (c == "STOP")
+      ours = EncodeCommand(Command::kStop);
+    else
+      FAIL() << "unexpected command in capture: " << c;
     EXPECT_EQ(ours, f.bytes) << c;
     ++checked;
   }

@@ -145,9 +145,10 @@ Expected<void> P2osRobot::FinishHandshake(const std::vector<std::uint8_t>& paylo
   state_ = State::kConnected;
   state_since_ = last_sip_ = clock_.Now();
   ++stats_.connections;
-  for (const auto& packet : {p2os::EncodeCommand(Command::kOpen), p2os::EncodeCommand(Command::kPulse),
-                             p2os::EncodeCommand(Command::kEnable, 1),
-                             p2os::EncodeCommand(Command::kSonar, options_.enable_sonar ? 1 : 0)}) {
+  for (const auto& packet :
+       {p2os::EncodeCommand(Command::kOpen), p2os::EncodeCommand(Command::kPulse),
+        p2os::EncodeCommand(Command::kEnable, 1),
+        p2os::EncodeCommand(Command::kSonar, options_.enable_sonar ? 1 : 0)}) {
     if (auto ok = Send(packet); !ok) return ok;
   }
   return {};

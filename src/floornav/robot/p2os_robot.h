@@ -23,11 +23,11 @@
 namespace floornav::robot {
 
 struct P2osOptions {
-  std::string profile;             // empty: use the subclass the robot announces in SYNC2
-  double sync_retry_s = 0.3;       // resend a SYNC packet when unanswered this long
-  double keepalive_s = 0.5;        // PULSE when no command was sent this long
-  double link_timeout_s = 1.0;     // no SIP this long while connected: the link is lost
-  double max_linear_mps = 0.75;    // commands are clamped to these
+  std::string profile;           // empty: use the subclass the robot announces in SYNC2
+  double sync_retry_s = 0.3;     // resend a SYNC packet when unanswered this long
+  double keepalive_s = 0.5;      // PULSE when no command was sent this long
+  double link_timeout_s = 1.0;   // no SIP this long while connected: the link is lost
+  double max_linear_mps = 0.75;  // commands are clamped to these
   double max_angular_radps = 1.75;
   double sonar_max_range_m = 5.0;
   bool enable_sonar = true;
@@ -46,7 +46,7 @@ void VisitFields(P2osOptions& o, V& v) {
 }
 
 struct P2osStats {
-  int connections = 0;    // completed handshakes (1 + reconnects)
+  int connections = 0;  // completed handshakes (1 + reconnects)
   int sips = 0;
   int bad_checksums = 0;
   int skipped_bytes = 0;

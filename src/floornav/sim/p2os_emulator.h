@@ -1,0 +1,84 @@
+// The robot side of the P2OS/ARCOS protocol, in front of any RobotBase (normally the
+// simulator), so floornav's real P2OS driver runs in every simulated mission
+// (`--robot p2os-sim`) and can be tested against faults a real serial link shows.
+//
+// It answers SYNC0/1/2 with the robot's identity, OPEN starts the SIP stream (every 100 ms of
+// the time given to Service) with odometry counted from zero in robot units (wrapping 15-bit
+// position counters) and the sonar ring, ENABLE gates the motors, VEL/RVEL/VEL2/STOP drive
+// them, a 2 s command watchdog stops them, CLOSE ends the session.
+#pragma once
+
+#include <cstdint>
+#include <deque>
+#include <random>
+
+#include "floornav/core/clock.h"
+#include "floornav/robot/byte_link.h"
+#include "floornav/robot/p2os_protocol.h"
+#include "floornav/robot/robot_base.h"
+
+namespace floornav::sim {
+
+struct P2osEmulatorOptions {
+  robot::p2os::RobotIdentity identity{"floornav-sim", "Pioneer", "p3dx"};
+  double sip_period_s = 0.1;
+  double watchdog_s = 2.0;
+  // Faults, for driver tests:
+  bool start_open = false;           // still open from an earlier session: streams SIPs at once
+  int corrupt_every_nth_packet = 0;  // flip a checksum bit in every Nth packet sent (0: never)
+  int garbage_bytes_per_packet = 0;  // random bytes written before each packet
+  int max_bytes_per_service = 0;     // split writes: at most this many bytes per Service (0: all)
+  double silent_from_s = -1;         // the link goes silent (nothing read or sent) from here...
+  double silent_for_s = 0;           // ...for this long
+  bool reset_after_silence = false;  // after the silence the robot behaves as power-cycled
+  std::uint64_t seed = 1;
+};
+
+struct P2osEmulatorStats {
+  int commands = 0;
+  int sips_sent = 0;
+  int bad_checksums_received = 0;
+  int sessions_opened = 0;
+  int watchdog_stops = 0;
+};
+
+class P2osEmulator {
+ public:
+  // `base` must outlive the emulator; it receives the velocity commands and provides odometry
+  // and sonar.
+  P2osEmulator(robot::RobotBase& base, P2osEmulatorOptions options);
+
+  // Reads what the driver sent on `link`, answers, and sends a SIP when one is due at `now`.
+  Expected<void> Service(Timestamp now, robot::ByteLink& link);
+  const P2osEmulatorStats& stats() const { return stats_; }
+  bool is_open() const { return state_ == State::kOpen; }
+  bool motors_enabled() const { return motors_enabled_; }
+
+ private:
+  enum class State { kWaitSync0, kWaitSync1, kWaitSync2, kSynced, kOpen };
+  Expected<void> Handle(const std::vector<std::uint8_t>& payload, Timestamp now);
+  Expected<void> Open(Timestamp now);
+  void Queue(std::vector<std::uint8_t> packet);
+  Expected<void> SendSip(Timestamp now);
+  Expected<void> ApplyVelocity();
+
+  robot::RobotBase& base_;
+  P2osEmulatorOptions options_;
+  robot::p2os::RobotProfile profile_;
+  State state_ = State::kWaitSync0;
+  robot::p2os::PacketParser parser_;
+  std::deque<std::uint8_t> outgoing_;
+  std::mt19937_64 rng_;
+  P2osEmulatorStats stats_;
+  int packets_sent_ = 0;
+  bool motors_enabled_ = false;
+  bool sonar_enabled_ = true;
+  bool was_silent_ = false;
+  double linear_mps_ = 0;
+  double angular_radps_ = 0;
+  Timestamp next_sip_{0};
+  Timestamp last_command_{0};
+  Pose2 T_odom_session_;  // the base's odometry pose when the session opened
+};
+
+}  // namespace floornav::sim

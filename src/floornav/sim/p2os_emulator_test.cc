@@ -1,0 +1,224 @@
+// The real P2OS driver (robot/p2os_robot.h) against the emulator, with the faults a serial link
+// to a Pioneer shows: bad checksums, garbage, split reads, a stale open session, counter wrap,
+// a silent link, and the robot's watchdog.
+#include "floornav/sim/p2os_emulator.h"
+
+#include <gtest/gtest.h>
+
+#include <thread>
+
+#include "floornav/robot/p2os_robot.h"
+
+namespace floornav::sim {
+namespace {
+
+// A minimal exact differential drive behind RobotBase (the emulator only needs the interface).
+class FakeBase final : public robot::RobotBase {
+ public:
+  Expected<void> SetVelocity(double v, double w) override {
+    v_ = v;
+    w_ = w;
+    return {};
+  }
+  Expected<void> Stop() override { return SetVelocity(0, 0); }
+  Expected<robot::Odometry> ReadOdometry() override {
+    return robot::Odometry{Timestamp{0}, pose_, v_, w_};
+  }
+  Expected<robot::SonarScan> ReadSonar() override {
+    robot::SonarScan scan;
+    scan.ranges_m.assign(16, 2.5);
+    scan.ranges_m[3] = 0.42;
+    return scan;
+  }
+  const std::vector<robot::SonarTransducer>& SonarLayout() const override { return layout_; }
+  void Step(double dt) { pose_ = pose_ * Pose2{v_ * dt, 0, w_ * dt}; }
+  double v() const { return v_; }
+  Pose2 pose() const { return pose_; }
+
+ private:
+  double v_ = 0, w_ = 0;
+  Pose2 pose_;
+  std::vector<robot::SonarTransducer> layout_;
+};
+
+// Driver + emulator over a socket pair, stepped on one manual clock.
+struct Rig {
+  explicit Rig(P2osEmulatorOptions emulator_options = {}, robot::P2osOptions driver_options = {}) {
+    auto pair = robot::MakeLinkPair();
+    EXPECT_TRUE(pair);
+    robot_end = std::move(pair->second);
+    emulator = std::make_unique<P2osEmulator>(base, emulator_options);
+    driver = std::make_unique<robot::P2osRobot>(std::move(pair->first), clock, driver_options);
+  }
+  void Tick(double dt = 0.01) {
+    clock.Advance(FromSeconds(dt));
+    base.Step(dt);
+    ASSERT_TRUE(emulator->Service(clock.Now(), *robot_end));
+  }
+  Expected<void> Connect() {
+    return driver->Connect(FromSeconds(10), [this] { Tick(); });
+  }
+  // Runs `seconds` of time, servicing the driver every tick.
+  void Run(double seconds) {
+    for (double t = 0; t < seconds; t += 0.01) {
+      Tick();
+      ASSERT_TRUE(driver->Service());
+    }
+  }
+
+  ManualClock clock;
+  FakeBase base;
+  std::unique_ptr<robot::FdByteLink> robot_end;
+  std::unique_ptr<P2osEmulator> emulator;
+  std::unique_ptr<robot::P2osRobot> driver;
+};
+
+TEST(P2osDriverTest, HandshakeThenVelocityMovesTheRobotAndOdometryFollows) {
+  Rig rig;
+  ASSERT_TRUE(rig.Connect());
+  EXPECT_EQ(rig.driver->identity().subclass, "p3dx");
+  ASSERT_TRUE(rig.driver->SetVelocity(0.2, 0.0));
+  rig.Run(2.0);
+  auto odometry = rig.driver->ReadOdometry();
+  ASSERT_TRUE(odometry) << odometry.error().message;
+  EXPECT_NEAR(odometry->T_odom_base.x, rig.base.pose().x, 0.03);  // one SIP period behind at most
+  EXPECT_NEAR(odometry->T_odom_base.x, 0.4, 0.04);
+  EXPECT_NEAR(odometry->linear_mps, 0.2, 0.01);
+  auto sonar = rig.driver->ReadSonar();
+  ASSERT_TRUE(sonar);
+  ASSERT_EQ(sonar->ranges_m.size(), 16u);
+  EXPECT_NEAR(sonar->ranges_m[3], 0.42, 0.001);
+}
+
+TEST(P2osDriverTest, TurnCommandsAreInDegreesPerSecondOnTheWire) {
+  Rig rig;
+  ASSERT_TRUE(rig.Connect());
+  ASSERT_TRUE(rig.driver->SetVelocity(0.0, DegToRad(30)));
+  rig.Run(1.0);
+  auto odometry = rig.driver->ReadOdometry();
+  ASSERT_TRUE(odometry);
+  EXPECT_NEAR(RadToDeg(odometry->T_odom_base.yaw_rad), 30.0, 3.5);
+}
+
+TEST(P2osDriverTest, SurvivesBadChecksumsGarbageAndSplitReads) {
+  P2osEmulatorOptions faults;
+  faults.corrupt_every_nth_packet = 4;
+  faults.garbage_bytes_per_packet = 5;
+  faults.max_bytes_per_service = 12;  // ~1200 bytes/s: a 9600-baud link carries 960
+  Rig rig(faults);
+  ASSERT_TRUE(rig.Connect());
+  ASSERT_TRUE(rig.driver->SetVelocity(0.3, 0.0));
+  rig.Run(2.0);
+  auto odometry = rig.driver->ReadOdometry();
+  ASSERT_TRUE(odometry);
+  EXPECT_NEAR(odometry->T_odom_base.x, rig.base.pose().x, 0.06);
+  EXPECT_GT(rig.driver->stats().bad_checksums, 0);
+  EXPECT_GT(rig.driver->stats().skipped_bytes, 0);
+}
+
+TEST(P2osDriverTest, ClosesARobotStillOpenFromAnEarlierSession) {
+  P2osEmulatorOptions faults;
+  faults.start_open = true;
+  Rig rig(faults);
+  ASSERT_TRUE(rig.Connect());
+  EXPECT_EQ(rig.driver->stats().closes_of_stale_session, 1);
+  EXPECT_TRUE(rig.emulator->is_open());
+}
+
+TEST(P2osDriverTest, OdometryUnwrapsPositionCountersOverLongDrives) {
+  Rig rig;  // p3dx: 0.485 mm per unit, the 15-bit counter wraps every 15.9 m
+  ASSERT_TRUE(rig.Connect());
+  ASSERT_TRUE(rig.driver->SetVelocity(0.75, 0.0));
+  rig.Run(54.0);  // about 40 m
+  auto odometry = rig.driver->ReadOdometry();
+  ASSERT_TRUE(odometry);
+  EXPECT_GT(rig.base.pose().x, 39.0);
+  EXPECT_NEAR(odometry->T_odom_base.x, rig.base.pose().x, 0.1);
+}
+
+TEST(P2osDriverTest, KeepAliveHoldsTheWatchdogOff) {
+  Rig rig;
+  ASSERT_TRUE(rig.Connect());
+  ASSERT_TRUE(rig.driver->SetVelocity(0.1, 0.0));
+  rig.Run(5.0);  // no new commands, only Service(): PULSEs must keep the robot going
+  EXPECT_NEAR(rig.base.v(), 0.1, 1e-9);
+  EXPECT_EQ(rig.emulator->stats().watchdog_stops, 0);
+}
+
+TEST(P2osDriverTest, RobotWatchdogStopsMotorsWhenTheDriverFallsSilent) {
+  Rig rig;
+  ASSERT_TRUE(rig.Connect());
+  ASSERT_TRUE(rig.driver->SetVelocity(0.1, 0.0));
+  for (int i = 0; i < 300; ++i) rig.Tick();  // 3 s without servicing the driver
+  EXPECT_EQ(rig.base.v(), 0.0);
+  EXPECT_EQ(rig.emulator->stats().watchdog_stops, 1);
+}
+
+TEST(P2osDriverTest, ReconnectsAfterASilentLinkWithContinuousOdometry) {
+  P2osEmulatorOptions faults;
+  faults.silent_from_s = 3.0;
+  faults.silent_for_s = 2.0;
+  faults.reset_after_silence = true;  // the robot came back as if power-cycled
+  Rig rig(faults);
+  ASSERT_TRUE(rig.Connect());
+  ASSERT_TRUE(rig.driver->SetVelocity(0.2, 0.0));
+  rig.Run(2.5);
+  const double before = rig.driver->ReadOdometry()->T_odom_base.x;
+  rig.Run(4.0);  // through the silence and the reconnect
+  EXPECT_EQ(rig.driver->stats().connections, 2);
+  EXPECT_TRUE(rig.driver->connected());
+  ASSERT_TRUE(rig.driver->SetVelocity(0.2, 0.0));
+  rig.Run(1.0);
+  auto after = rig.driver->ReadOdometry();
+  ASSERT_TRUE(after);
+  // The robot restarted its counters; the driver's odometry must not jump back to zero.
+  EXPECT_GT(after->T_odom_base.x, before);
+}
+
+TEST(P2osDriverTest, CommandsBeforeTheConnectionAreRefusedClearly) {
+  Rig rig;
+  auto result = rig.driver->SetVelocity(0.1, 0);
+  ASSERT_FALSE(result);
+  EXPECT_EQ(result.error().code, ErrorCode::kProtocol);
+  EXPECT_FALSE(rig.driver->ReadOdometry());
+  EXPECT_FALSE(rig.driver->SetVelocity(std::nan(""), 0));
+}
+
+TEST(P2osDriverTest, NobodyAnsweringTimesOut) {
+  auto pair = robot::MakeLinkPair();
+  ASSERT_TRUE(pair);
+  ManualClock clock;
+  robot::P2osRobot driver(std::move(pair->first), clock);
+  auto result = driver.Connect(FromSeconds(2), [&] { clock.Advance(FromSeconds(0.05)); });
+  ASSERT_FALSE(result);
+  EXPECT_EQ(result.error().code, ErrorCode::kTimeout);
+}
+
+TEST(P2osDriverTest, ConnectsThroughAPseudoTerminalLikeASerialPort) {
+  auto pty = robot::OpenPseudoTerminal();
+  ASSERT_TRUE(pty) << pty.error().message;
+  auto port = robot::OpenSerialPort(pty->slave_path, 9600);
+  ASSERT_TRUE(port) << port.error().message;
+  ManualClock clock;
+  FakeBase base;
+  P2osEmulator emulator(base, {});
+  robot::P2osRobot driver(std::move(*port), clock);
+  // A pseudo-terminal delivers bytes asynchronously: give it real time between services.
+  auto result = driver.Connect(FromSeconds(10), [&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    clock.Advance(FromSeconds(0.01));
+    ASSERT_TRUE(emulator.Service(clock.Now(), *pty->master));
+  });
+  ASSERT_TRUE(result) << result.error().message;
+  EXPECT_EQ(driver.identity().name, "floornav-sim");
+}
+
+TEST(SerialPortTest, MissingDeviceIsNotFound) {
+  auto port = robot::OpenSerialPort("/dev/floornav-no-such-tty", 9600);
+  ASSERT_FALSE(port);
+  EXPECT_EQ(port.error().code, ErrorCode::kNotFound);
+  EXPECT_EQ(robot::OpenSerialPort("/dev/null", 12345).error().code, ErrorCode::kInvalidArgument);
+}
+
+}  // namespace
+}  // namespace floornav::sim
