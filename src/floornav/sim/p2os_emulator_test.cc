@@ -8,6 +8,7 @@
 #include <thread>
 
 #include "floornav/robot/p2os_robot.h"
+#include "floornav/sim/p2os_sim_robot.h"
 
 namespace floornav::sim {
 namespace {
@@ -218,6 +219,33 @@ TEST(SerialPortTest, MissingDeviceIsNotFound) {
   ASSERT_FALSE(port);
   EXPECT_EQ(port.error().code, ErrorCode::kNotFound);
   EXPECT_EQ(robot::OpenSerialPort("/dev/null", 12345).error().code, ErrorCode::kInvalidArgument);
+}
+
+}  // namespace
+}  // namespace floornav::sim
+
+namespace floornav::sim {
+namespace {
+
+TEST(P2osSimRobotTest, ASimulatedBaseIsDrivenThroughTheWireProtocol) {
+  ManualClock clock;
+  FakeBase base;
+  auto robot = P2osSimRobot::Create(base, clock, [&] {
+    clock.Advance(FromSeconds(0.01));
+    base.Step(0.01);
+  });
+  ASSERT_TRUE(robot) << robot.error().message;
+  ASSERT_TRUE((*robot)->SetVelocity(0.25, 0.0));
+  EXPECT_NEAR(base.v(), 0.25, 1e-9);  // the command crossed the link at once
+  for (int i = 0; i < 200; ++i) {
+    clock.Advance(FromSeconds(0.01));
+    base.Step(0.01);
+    ASSERT_TRUE((*robot)->Pump());
+  }
+  auto odometry = (*robot)->ReadOdometry();
+  ASSERT_TRUE(odometry);
+  EXPECT_NEAR(odometry->T_odom_base.x, 0.5, 0.04);
+  EXPECT_EQ((*robot)->SonarLayout().size(), 16u);
 }
 
 }  // namespace
