@@ -1,0 +1,198 @@
+// Self-localization by map matching (paper §5, DESIGN §6): where does a local map, built from
+// scratch, sit in the global map?
+//
+//   1. Vectorize: the boundary between occupied and free cells is traced as chains of cell
+//      edges (free space always on the LEFT of the walking direction), cut into straight
+//      segments by split-and-merge with a fit tolerance in metres; short segments are dropped.
+//   2. Angles: a segment whose end lies within join_distance_m of the start of another one
+//      forms an angle with it. Conventions (so the paper's "90 or 180 degrees" comes out):
+//        amplitude_deg   the opening of the wedge of FREE space between the two walls, in
+//                        [0, 360]: an inside room corner is 90, two collinear pieces of one
+//                        wall (or the two jambs of a door) 180, an outside corner of a pillar
+//                        or a wall end 270, the tip of a thin wall ~360.
+//        orientation_rad the direction of the wedge's bisector, pointing into the free space.
+//        vertex          where the two walls' lines cross (the middle of the gap between the
+//                        two ends when the walls are nearly parallel).
+//   3. Voting: every local angle against every global angle gives a pose hypothesis
+//      (yaw = global orientation - local orientation; the vertices then fix the translation)
+//      with the eq. 12 weight 10 * exp(-|amp1 - amp2| / 180). A Gaussian of that height sits on
+//      each hypothesis in (x, y, yaw); their sum is evaluated at the hypotheses themselves
+//      (binned, so the cost is linear in the number of hypotheses) and its highest, mutually
+//      distinct maxima are the candidates.
+//   4. Verification: each candidate is refined (least squares on the matched segments) and
+//      scored by segment matching: a local segment matches a global one when their directions
+//      differ by less than segment_angle_threshold_deg, their centroids are closer than half
+//      the longer segment and their largest distance is below segment_max_distance_m; each
+//      local segment adds K * exp(-|d_angle| / K1) * exp(-max_distance / K2) (eq. 13) for its
+//      best match. score = angle_vote + segment_score; the best candidate wins.
+//   5. Confidence = (score - runner-up score) / score, runner-up being the best candidate that
+//      is a genuinely different pose. Small margin -> kAmbiguous (e.g. a long symmetric
+//      corridor); too little of the local walls explained, or no corners -> kNotLocalized.
+//
+// Frames: T_global_local maps points of the local map's frame into the global map's frame
+// (p_global = T_global_local * p_local). Maps may have different resolutions (each is
+// vectorized in metres); a resolution ratio above max_resolution_ratio is refused.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "floornav/core/error.h"
+#include "floornav/core/geometry.h"
+#include "floornav/mapping/occupancy_grid.h"
+
+namespace floornav::localization {
+
+struct LocalizerOptions {
+  // --- Vectorization ---
+  double fit_tolerance_m = 0.08;       // split-and-merge: max point-to-segment distance
+  double min_segment_length_m = 0.35;  // shorter segments are dropped
+  // --- Angles ---
+  double join_distance_m = 0.35;  // the paper's user parameter: max end-to-start gap
+  // --- Voting (eq. 12) ---
+  double vote_height = 10.0;                 // the 10 of eq. 12
+  double amplitude_scale_deg = 180.0;        // the 180 of eq. 12
+  double max_amplitude_difference_deg = 60;  // pairs worse than this cast no vote (360 = all)
+  double sigma_xy_m = 0.25;                  // Gaussian width in x and y
+  double sigma_theta_deg = 4.0;              // Gaussian width in yaw
+  int top_candidates = 16;                   // maxima of the vote surface that get verified
+  double distinct_xy_m = 0.6;                // two poses closer than this ...
+  double distinct_yaw_deg = 8.0;             // ... and this are the same candidate
+  // --- Verification (eq. 13) ---
+  double segment_angle_threshold_deg = 10.0;  // max direction difference of matched segments
+  double segment_max_distance_m = 0.25;       // max distance of matched segments
+  double K = 10.0;                            // eq. 13 height
+  double K1_deg = 10.0;                       // eq. 13 angle scale
+  double K2_m = 0.1;                          // eq. 13 distance scale
+  int refine_iterations = 6;                  // least-squares refinement passes (0 = none)
+  // --- Decision ---
+  double ambiguity_margin = 0.12;     // confidence below this -> kAmbiguous
+  double min_matched_fraction = 0.4;  // fraction of local wall length matched for a pose
+  int min_local_angles = 2;           // fewer local angles -> kNotLocalized
+  double max_resolution_ratio = 4.0;  // larger ratio of the two maps' cell sizes is refused
+};
+
+template <class V>
+void VisitFields(LocalizerOptions& o, V& v) {
+  v("fit_tolerance_m", o.fit_tolerance_m);
+  v("min_segment_length_m", o.min_segment_length_m);
+  v("join_distance_m", o.join_distance_m);
+  v("vote_height", o.vote_height);
+  v("amplitude_scale_deg", o.amplitude_scale_deg);
+  v("max_amplitude_difference_deg", o.max_amplitude_difference_deg);
+  v("sigma_xy_m", o.sigma_xy_m);
+  v("sigma_theta_deg", o.sigma_theta_deg);
+  v("top_candidates", o.top_candidates);
+  v("distinct_xy_m", o.distinct_xy_m);
+  v("distinct_yaw_deg", o.distinct_yaw_deg);
+  v("segment_angle_threshold_deg", o.segment_angle_threshold_deg);
+  v("segment_max_distance_m", o.segment_max_distance_m);
+  v("K", o.K);
+  v("K1_deg", o.K1_deg);
+  v("K2_m", o.K2_m);
+  v("refine_iterations", o.refine_iterations);
+  v("ambiguity_margin", o.ambiguity_margin);
+  v("min_matched_fraction", o.min_matched_fraction);
+  v("min_local_angles", o.min_local_angles);
+  v("max_resolution_ratio", o.max_resolution_ratio);
+}
+
+Expected<void> Validate(const LocalizerOptions& o);
+
+// A straight piece of wall; free space lies on the left when walking from start to end.
+struct Segment {
+  Point2 start;
+  Point2 end;
+  int chain = 0;  // index of the boundary chain it was cut from
+
+  double length_m() const { return Distance(start, end); }
+  Point2 centroid() const { return 0.5 * (start + end); }
+  double direction_rad() const { return std::atan2(end.y - start.y, end.x - start.x); }
+};
+
+// Two walls meeting (see the conventions at the top of this file).
+struct Angle {
+  Point2 vertex;
+  double orientation_rad = 0.0;  // bisector of the free wedge, pointing into free space
+  double amplitude_deg = 0.0;    // opening of the free wedge, [0, 360]
+  int first = -1;                // segment arriving at the vertex
+  int second = -1;               // segment leaving it
+};
+
+// Map -> wall segments (map-frame metres). Empty for a map without occupied/free boundaries.
+std::vector<Segment> Vectorize(const mapping::OccupancyGrid& grid, const LocalizerOptions& options);
+std::vector<Angle> ExtractAngles(const std::vector<Segment>& segments,
+                                 const LocalizerOptions& options);
+
+struct Candidate {
+  Pose2 T_global_local;
+  double angle_vote = 0.0;        // value of the summed Gaussians at the (unrefined) maximum
+  double segment_score = 0.0;     // eq. 13 sum over the local segments
+  double score = 0.0;             // angle_vote + segment_score
+  double matched_fraction = 0.0;  // local wall length with a matching global segment / total
+};
+
+struct LocalizationResult {
+  enum Status { kLocalized, kAmbiguous, kNotLocalized };
+
+  Pose2 T_global_local;   // the best candidate (meaningful unless kNotLocalized)
+  double score = 0.0;     // best candidate's score
+  double confidence = 0;  // (best - runner-up) / best, in [0, 1]
+  Status status = kNotLocalized;
+  std::vector<Candidate> candidates;  // verified, best first, mutually distinct poses
+  std::string reason;                 // why kAmbiguous / kNotLocalized, for people
+  // Sizes, for reports and benchmarks.
+  int local_segments = 0;
+  int local_angles = 0;
+  int global_angles = 0;
+  std::int64_t hypotheses = 0;
+};
+
+const char* ToString(LocalizationResult::Status status);
+
+// Precomputes the global map's segments and angles (and a spatial index) once; Match is const
+// and may be called from several threads.
+class MapMatcher {
+ public:
+  MapMatcher(const mapping::OccupancyGrid& global, LocalizerOptions options);
+
+  // Pose of the local map's frame in the global map, searched everywhere. Errors only for
+  // unusable input (kInvalidArgument: empty or invalid grid; kUnsupported: resolution ratio);
+  // "no corners" or "no good match" are results with status kNotLocalized.
+  Expected<LocalizationResult> Match(const mapping::OccupancyGrid& local) const;
+
+  // For navigation: the local map is built in the odom frame along the recent path, the prior
+  // is the current map->odom estimate; only hypotheses within search_radius_m and
+  // search_yaw_rad of it are considered. The result's T_global_local is the corrected
+  // T_map_odom (odometry itself is never teleported).
+  Expected<LocalizationResult> MatchNear(const mapping::OccupancyGrid& local,
+                                         const Pose2& prior_T_global_local, double search_radius_m,
+                                         double search_yaw_rad) const;
+
+  const std::vector<Segment>& global_segments() const { return segments_; }
+  const std::vector<Angle>& global_angles() const { return angles_; }
+  const LocalizerOptions& options() const { return options_; }
+
+ private:
+  struct Prior {
+    Pose2 pose;
+    double radius_m;
+    double yaw_rad;
+  };
+  Expected<LocalizationResult> DoMatch(const mapping::OccupancyGrid& local,
+                                       const Prior* prior) const;
+
+  LocalizerOptions options_;
+  double resolution_m_ = 0.0;
+  std::vector<Segment> segments_;
+  std::vector<Angle> angles_;
+  // Spatial index of global segments: cell -> segment ids.
+  Point2 index_origin_;
+  double index_cell_m_ = 1.0;
+  int index_width_ = 0;
+  int index_height_ = 0;
+  std::vector<std::vector<int>> index_;
+};
+
+}  // namespace floornav::localization
