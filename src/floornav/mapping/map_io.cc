@@ -3,11 +3,13 @@
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "floornav/core/check.h"
 #include "floornav/core/config.h"
 #include "floornav/core/file_util.h"
 #include "floornav/core/log.h"
@@ -134,70 +136,237 @@ Expected<OccupancyGrid> LoadRosMap(const std::string& yaml_path, RosMapMetadata*
     return MakeError(ErrorCode::kNotFound, "{}: map image {} not found", yaml_path,
                      image_path.string());
   }
-  cv::Mat image = cv::imread(image_path.string(), cv::IMREAD_UNCHANGED);
-  if (image.empty()) {
-    return MakeError(ErrorCode::kParse, "{}: map image {} is not a readable image", yaml_path,
-                     image_path.string());
-  }
-  if (image.depth() == CV_16U) image.convertTo(image, CV_8U, 1.0 / 257.0);
-  if (image.depth() != CV_8U) {
-    return MakeError(ErrorCode::kUnsupported, "{}: unsupported map image depth", yaml_path);
-  }
-  if (image.channels() == 4) {
-    cv::cvtColor(image, image, cv::COLOR_BGRA2BGR);
-  }
-  if (image.channels() == 3) {
-    // map_server averages the colour channels.
-    cv::Mat gray(image.rows, image.cols, CV_8UC1);
-    for (int r = 0; r < image.rows; ++r) {
-      for (int c = 0; c < image.cols; ++c) {
-        const cv::Vec3b px = image.at<cv::Vec3b>(r, c);
-        gray.at<std::uint8_t>(r, c) = static_cast<std::uint8_t>((px[0] + px[1] + px[2]) / 3);
-      }
+  auto bytes = ReadFile(image_path.string());
+  if (!bytes) return tl::unexpected(bytes.error());
+  cv::Mat image;
+  cv::Mat alpha;  // scale mode: fully transparent pixels are unknown (as map_server does)
+  const std::string ext = image_path.extension().string();
+  const bool pnm_magic =
+      bytes->size() >= 2 && (*bytes)[0] == 'P' && ((*bytes)[1] == '2' || (*bytes)[1] == '5');
+  if (pnm_magic) {
+    auto pgm = DecodePgm(*bytes, image_path.string());
+    if (!pgm) return tl::unexpected(Annotate(pgm.error(), yaml_path));
+    image = *pgm;
+  } else {
+    if (ext == ".pgm") {
+      return MakeError(ErrorCode::kParse,
+                       "{}: map image {} is not a PGM (wrong magic number, expected P5 or P2)",
+                       yaml_path, image_path.string());
     }
-    image = gray;
+    const cv::Mat raw(1, static_cast<int>(bytes->size()), CV_8UC1, bytes->data());
+    image = cv::imdecode(raw, cv::IMREAD_UNCHANGED);
+    if (image.empty()) {
+      return MakeError(ErrorCode::kParse, "{}: map image {} is not a readable image", yaml_path,
+                       image_path.string());
+    }
+    if (image.depth() == CV_16U) image.convertTo(image, CV_8U, 1.0 / 257.0);
+    if (image.depth() != CV_8U) {
+      return MakeError(ErrorCode::kUnsupported, "{}: unsupported map image depth", yaml_path);
+    }
+    if (image.channels() == 4) {
+      cv::extractChannel(image, alpha, 3);
+      cv::cvtColor(image, image, cv::COLOR_BGRA2BGR);
+    } else if (image.channels() == 2) {
+      cv::extractChannel(image, alpha, 1);
+      cv::extractChannel(image, image, 0);
+    }
+    if (image.channels() == 3) {
+      // map_server averages the colour channels.
+      cv::Mat gray(image.rows, image.cols, CV_8UC1);
+      for (int r = 0; r < image.rows; ++r) {
+        const cv::Vec3b* src = image.ptr<cv::Vec3b>(r);
+        std::uint8_t* dst = gray.ptr<std::uint8_t>(r);
+        for (int c = 0; c < image.cols; ++c) {
+          dst[c] = static_cast<std::uint8_t>((src[c][0] + src[c][1] + src[c][2]) / 3);
+        }
+      }
+      image = gray;
+    }
+  }
+  if (image.cols <= 0 || image.rows <= 0) {
+    return MakeError(ErrorCode::kParse, "{}: map image {} is empty", yaml_path,
+                     image_path.string());
   }
   GridGeometry geometry{
       image.cols, image.rows, meta->resolution_m, {meta->origin.x, meta->origin.y}};
   OccupancyGrid grid(geometry);
+  // One classification per grey level.
+  CellState table[256];
+  for (int v = 0; v < 256; ++v) table[v] = Classify(v, *meta);
+  const bool use_alpha = !alpha.empty() && meta->mode == "scale";
   auto& cells = grid.mutable_cells();
   for (int row = 0; row < image.rows; ++row) {
     const std::uint8_t* src = image.ptr<std::uint8_t>(row);
-    const int y = image.rows - 1 - row;  // first image row is the top of the map
+    const std::uint8_t* a = use_alpha ? alpha.ptr<std::uint8_t>(row) : nullptr;
+    CellState* dst = &cells[static_cast<std::size_t>(image.rows - 1 - row) * image.cols];
     for (int x = 0; x < image.cols; ++x) {
-      cells[static_cast<std::size_t>(y) * image.cols + x] = Classify(src[x], *meta);
+      dst[x] = (a && a[x] == 0) ? CellState::kUnknown : table[src[x]];
     }
   }
   if (metadata) *metadata = *meta;
   return grid;
 }
 
+Expected<cv::Mat> DecodePgm(const std::string& bytes, const std::string& source) {
+  std::size_t pos = 0;
+  if (bytes.size() < 2 || bytes[0] != 'P' || (bytes[1] != '5' && bytes[1] != '2')) {
+    return MakeError(ErrorCode::kParse, "{}: not a PGM (wrong magic number, expected P5 or P2)",
+                     source);
+  }
+  const bool ascii = bytes[1] == '2';
+  pos = 2;
+  auto is_space = [](char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r'; };
+  auto skip_space_and_comments = [&] {
+    while (pos < bytes.size()) {
+      if (is_space(bytes[pos])) {
+        ++pos;
+      } else if (bytes[pos] == '#') {
+        while (pos < bytes.size() && bytes[pos] != '\n') ++pos;
+      } else {
+        break;
+      }
+    }
+  };
+  auto read_int = [&](const char* what) -> Expected<long> {
+    skip_space_and_comments();
+    long value = 0;
+    int digits = 0;
+    while (pos < bytes.size() && bytes[pos] >= '0' && bytes[pos] <= '9' && digits < 10) {
+      value = value * 10 + (bytes[pos] - '0');
+      ++pos;
+      ++digits;
+    }
+    if (digits == 0 || digits >= 10) {
+      return MakeError(ErrorCode::kParse, "{}: PGM header: bad {}", source, what);
+    }
+    return value;
+  };
+  auto width = read_int("width");
+  if (!width) return tl::unexpected(width.error());
+  auto height = read_int("height");
+  if (!height) return tl::unexpected(height.error());
+  auto maxval = read_int("maximum value");
+  if (!maxval) return tl::unexpected(maxval.error());
+  if (*width <= 0 || *height <= 0 || *width > 100000 || *height > 100000) {
+    return MakeError(ErrorCode::kParse, "{}: PGM size {}x{} is out of range", source, *width,
+                     *height);
+  }
+  if (*maxval <= 0 || *maxval > 65535) {
+    return MakeError(ErrorCode::kParse, "{}: PGM maximum value {} is out of range", source,
+                     *maxval);
+  }
+  const int w = static_cast<int>(*width), h = static_cast<int>(*height);
+  const std::size_t n = static_cast<std::size_t>(w) * h;
+  cv::Mat image(h, w, CV_8UC1);
+  std::uint8_t* out = image.ptr<std::uint8_t>(0);
+  const long mv = *maxval;
+  auto scale8 = [mv](long v) {
+    return static_cast<std::uint8_t>(mv == 255 ? v : (v * 255 + mv / 2) / mv);
+  };
+  if (ascii) {
+    for (std::size_t i = 0; i < n; ++i) {
+      auto v = read_int("pixel value");
+      if (!v) {
+        return MakeError(ErrorCode::kParse,
+                         "{}: PGM header says {}x{} ({} values) but the data ends after {}", source,
+                         w, h, n, i);
+      }
+      if (*v > mv) {
+        return MakeError(ErrorCode::kParse, "{}: PGM value {} exceeds the maximum {}", source, *v,
+                         mv);
+      }
+      out[i] = scale8(*v);
+    }
+    skip_space_and_comments();
+    if (pos != bytes.size()) {
+      return MakeError(ErrorCode::kParse,
+                       "{}: PGM header says {}x{} but the file holds more values", source, w, h);
+    }
+    return image;
+  }
+  // Binary: exactly one whitespace byte after the maximum value, then the raster.
+  if (pos >= bytes.size() || !is_space(bytes[pos])) {
+    return MakeError(ErrorCode::kParse, "{}: PGM header is not followed by pixel data", source);
+  }
+  ++pos;
+  const std::size_t bpp = mv < 256 ? 1 : 2;
+  const std::size_t need = n * bpp;
+  const std::size_t have = bytes.size() - pos;
+  if (have < need) {
+    return MakeError(ErrorCode::kParse,
+                     "{}: PGM header says {}x{} ({} bytes of pixels) but the file holds {}", source,
+                     w, h, need, have);
+  }
+  for (std::size_t i = pos + need; i < bytes.size(); ++i) {
+    if (!is_space(bytes[i])) {
+      return MakeError(ErrorCode::kParse,
+                       "{}: PGM header says {}x{} ({} bytes of pixels) but the file holds {}",
+                       source, w, h, need, have);
+    }
+  }
+  const auto* src = reinterpret_cast<const std::uint8_t*>(bytes.data() + pos);
+  if (bpp == 1) {
+    if (mv == 255) {
+      std::memcpy(out, src, n);
+    } else {
+      for (std::size_t i = 0; i < n; ++i) {
+        if (src[i] > mv) {
+          return MakeError(ErrorCode::kParse, "{}: PGM value {} exceeds the maximum {}", source,
+                           src[i], mv);
+        }
+        out[i] = scale8(src[i]);
+      }
+    }
+  } else {
+    for (std::size_t i = 0; i < n; ++i) {
+      const long v = (static_cast<long>(src[2 * i]) << 8) | src[2 * i + 1];
+      if (v > mv) {
+        return MakeError(ErrorCode::kParse, "{}: PGM value {} exceeds the maximum {}", source, v,
+                         mv);
+      }
+      out[i] = scale8(v);
+    }
+  }
+  return image;
+}
+
+std::string EncodePgm(const cv::Mat& image) {
+  FLOORNAV_CHECK(image.type() == CV_8UC1);
+  std::string out = fmt::format("P5\n{} {}\n255\n", image.cols, image.rows);
+  const std::size_t header = out.size();
+  out.resize(header + static_cast<std::size_t>(image.cols) * image.rows);
+  for (int r = 0; r < image.rows; ++r) {
+    std::memcpy(&out[header + static_cast<std::size_t>(r) * image.cols], image.ptr(r),
+                static_cast<std::size_t>(image.cols));
+  }
+  return out;
+}
+
 Expected<void> SaveRosMap(const OccupancyGrid& grid, const std::string& yaml_path) {
   if (auto ok = Validate(grid.geometry()); !ok) return ok;
+  if (grid.width() == 0 || grid.height() == 0) {
+    return MakeError(ErrorCode::kInvalidArgument, "{}: the map is empty ({}x{} cells)", yaml_path,
+                     grid.width(), grid.height());
+  }
   const fs::path yaml(yaml_path);
+  if (yaml.extension() != ".yaml" && yaml.extension() != ".yml") {
+    return MakeError(ErrorCode::kInvalidArgument, "{}: a map file name must end in .yaml",
+                     yaml_path);
+  }
   const std::string image_name = yaml.stem().string() + ".pgm";
   const fs::path image_path = yaml.parent_path() / image_name;
   cv::Mat image(grid.height(), grid.width(), CV_8UC1);
+  const auto& cells = grid.cells();
   for (int y = 0; y < grid.height(); ++y) {
     std::uint8_t* dst = image.ptr<std::uint8_t>(grid.height() - 1 - y);
+    const CellState* src = &cells[static_cast<std::size_t>(y) * grid.width()];
     for (int x = 0; x < grid.width(); ++x) {
-      switch (grid.at(x, y)) {
-        case CellState::kOccupied:
-          dst[x] = 0;
-          break;
-        case CellState::kFree:
-          dst[x] = 254;
-          break;
-        case CellState::kUnknown:
-          dst[x] = 205;
-          break;
-      }
+      dst[x] = src[x] == CellState::kOccupied ? 0 : src[x] == CellState::kFree ? 254 : 205;
     }
   }
-  auto written = WriteViaTempFile(image_path.string(), [&](const std::string& temp) {
-    return cv::imwrite(temp, image, {cv::IMWRITE_PXM_BINARY, 1});
-  });
-  if (!written) return written;
+  if (auto written = WriteFileAtomic(image_path.string(), EncodePgm(image)); !written) {
+    return written;
+  }
   const auto& o = grid.geometry().origin;
   const std::string text = fmt::format(
       "image: {}\nmode: trinary\nresolution: {}\norigin: [{}, {}, 0.0]\nnegate: 0\n"

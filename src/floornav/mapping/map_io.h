@@ -5,9 +5,16 @@
 // and "scale"); "raw" takes the values as 0..100 occupancy with 255 unknown. The image's first
 // row is the top of the map; `origin` is the pose of the lower-left pixel. A non-zero origin
 // yaw is refused (kUnsupported), never ignored.
-// Saving writes trinary PGM (0 occupied, 254 free, 205 unknown) and its YAML, both atomically.
+// Saving writes trinary PGM (0 occupied, 254 free, 205 unknown) and its YAML, both atomically
+// (the image first, so a YAML never names a missing image).
+//
+// "scale" mode: values between the thresholds are unknown in our trinary grid, and fully
+// transparent pixels (PNG alpha 0) are unknown, as map_server does. PGM files (P5 binary, P2
+// ASCII, 8 or 16 bit) are parsed here, so a header that disagrees with the data, a wrong magic
+// number or a value above the maximum is a clear kParse error; other formats go through OpenCV.
 #pragma once
 
+#include <opencv2/core.hpp>
 #include <string>
 
 #include "floornav/core/error.h"
@@ -29,6 +36,12 @@ Expected<OccupancyGrid> LoadRosMap(const std::string& yaml_path);
 // Also returns the metadata, for tools that need to write the map back the same way.
 Expected<OccupancyGrid> LoadRosMap(const std::string& yaml_path, RosMapMetadata* metadata);
 // Writes yaml_path and an image beside it named after the YAML's stem (map.yaml -> map.pgm).
+// kInvalidArgument for an empty grid, a non-finite geometry or a name not ending in .yaml.
 Expected<void> SaveRosMap(const OccupancyGrid& grid, const std::string& yaml_path);
+
+// PGM codec: decoding gives CV_8UC1 (16-bit and other maximum values scaled to 0..255);
+// `source` names the file in errors. Encoding writes binary P5 with maximum 255.
+Expected<cv::Mat> DecodePgm(const std::string& bytes, const std::string& source);
+std::string EncodePgm(const cv::Mat& image_8uc1);
 
 }  // namespace floornav::mapping
