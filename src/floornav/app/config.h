@@ -6,16 +6,19 @@
 #include <cstdint>
 
 #include "floornav/core/config.h"
+#include "floornav/mapping/mapping_options.h"
 
 namespace floornav::app {
 
 struct FloornavConfig {
   std::uint64_t random_seed = 1;  // every random process derives its seed from this
+  mapping::MappingOptions mapping;
 };
 
 template <class V>
 void VisitFields(FloornavConfig& c, V& v) {
   v("random_seed", c.random_seed);
+  v("mapping", c.mapping);
 }
 
 // Defaults, then the --config file, then the --set overrides.
