@@ -30,7 +30,7 @@ bench: build
 	$(BUILD)/bin/floornav bench
 
 sanitize: deps
-	cmake -S . -B $(SAN_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Debug -DFLOORNAV_SANITIZE=ON \
+	cmake -S . -B $(SAN_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DFLOORNAV_SANITIZE=ON \
 	  -DFLOORNAV_BUILD_BENCHMARKS=OFF $(CMAKE_FLAGS)
 	cmake --build $(SAN_BUILD) -j $(JOBS)
 	FLOORNAV_SANITIZED=1 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
