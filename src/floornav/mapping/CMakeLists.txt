@@ -6,3 +6,4 @@ floornav_add_library(mapping
 floornav_add_test(map_io_test DEPS floornav_mapping)
 floornav_add_test(vote_grid_test DEPS floornav_mapping)
 floornav_add_test(frame_integrator_test DEPS floornav_mapping)
+floornav_add_benchmark(mapping_bench DEPS floornav_mapping)

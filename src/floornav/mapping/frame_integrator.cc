@@ -2,8 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <opencv2/imgproc.hpp>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "floornav/core/check.h"
 
@@ -159,29 +164,60 @@ Expected<FrameIntegrator> FrameIntegrator::Make(const camera::FloorCamera& camer
 std::vector<int> FrameIntegrator::FindFeet(const cv::Mat& mask) const {
   FLOORNAV_CHECK(mask.type() == CV_8UC1 && mask.cols == width_ && mask.rows == height_);
   const int W = width_;
-  std::vector<std::int16_t> run(W, 0);
-  std::vector<std::int16_t> foot(W, -1);
-  const std::int16_t min_run = static_cast<std::int16_t>(options_.min_obstacle_run_px);
-  std::int16_t* run_p = run.data();
-  std::int16_t* foot_p = foot.data();
-  int rows_since_check = 0;
-  for (int v = height_ - 1; v >= top_row_; --v) {
-    const std::uint8_t* row = mask.ptr<std::uint8_t>(v);
-    const std::int16_t foot_row = static_cast<std::int16_t>(v + min_run - 1);
-    // Branch-free so the compiler vectorises it: run counts non-floor pixels upward (saturating
-    // at min_run); the first run to reach min_run fixes the foot at its lowest pixel.
-    for (int u = 0; u < W; ++u) {
-      const std::int16_t nf = row[u] < 128;
-      const std::int16_t r = static_cast<std::int16_t>(nf * std::min<int>(run_p[u] + 1, min_run));
-      run_p[u] = r;
-      foot_p[u] = (r == min_run && foot_p[u] < 0) ? foot_row : foot_p[u];
+  // Columns in groups of 16 bytes: a group whose pixels are all floor (or whose columns already
+  // have their foot) and that has no non-floor run in progress is skipped with one SIMD test,
+  // so the common case (floor) costs one 16-byte load per 16 pixels.
+  constexpr int kGroup = 16;
+  const int groups = (W + kGroup - 1) / kGroup;
+  const int padded = groups * kGroup;
+  std::vector<std::uint8_t> run(padded, 0);
+  std::vector<std::uint8_t> done(padded, 0);  // 0xff once the column has its foot
+  for (int u = W; u < padded; ++u) done[u] = 0xff;
+  std::vector<std::uint8_t> active(groups, 0);  // some run in the group is non-zero
+  std::vector<int> foot(W, -1);
+  int remaining = W;
+  const int min_run = options_.min_obstacle_run_px;
+  std::vector<std::uint8_t> row_copy(padded, 0xff);
+  for (int v = height_ - 1; v >= top_row_ && remaining > 0; --v) {
+    const std::uint8_t* src = mask.ptr<std::uint8_t>(v);
+    if (padded != W) {  // the last group would read past the row: use a padded copy
+      std::memcpy(row_copy.data(), src, static_cast<std::size_t>(W));
+      src = row_copy.data();
     }
-    if (++rows_since_check == 32) {
-      rows_since_check = 0;
-      if (std::all_of(foot.begin(), foot.end(), [](std::int16_t f) { return f >= 0; })) break;
+    for (int g = 0; g < groups; ++g) {
+      const int u0 = g * kGroup;
+      if (!active[g]) {
+#if defined(__SSE2__)
+        const __m128i px = _mm_loadu_si128(reinterpret_cast<const __m128i*>(src + u0));
+        const __m128i dn = _mm_loadu_si128(reinterpret_cast<const __m128i*>(done.data() + u0));
+        if (_mm_movemask_epi8(_mm_or_si128(px, dn)) == 0xffff) continue;
+#else
+        std::uint64_t p0, p1, d0, d1;
+        std::memcpy(&p0, src + u0, 8);
+        std::memcpy(&p1, src + u0 + 8, 8);
+        std::memcpy(&d0, done.data() + u0, 8);
+        std::memcpy(&d1, done.data() + u0 + 8, 8);
+        constexpr std::uint64_t kHigh = 0x8080808080808080ull;
+        if ((((p0 | d0) & kHigh) == kHigh) && (((p1 | d1) & kHigh) == kHigh)) continue;
+#endif
+      }
+      std::uint8_t any = 0;
+      for (int u = u0; u < u0 + kGroup && u < W; ++u) {
+        if (done[u]) continue;
+        if (src[u] >= 128) {
+          run[u] = 0;
+        } else if (++run[u] >= min_run) {
+          foot[u] = v + min_run - 1;
+          done[u] = 0xff;
+          run[u] = 0;
+          --remaining;
+        }
+        any |= run[u];
+      }
+      active[g] = any != 0;
     }
   }
-  return std::vector<int>(foot.begin(), foot.end());
+  return foot;
 }
 
 Expected<IntegrationStats> FrameIntegrator::Integrate(const cv::Mat& mask, const Pose2& T_map_base,
@@ -252,17 +288,22 @@ Expected<IntegrationStats> FrameIntegrator::Integrate(const cv::Mat& mask, const
       foot_cells.push_back({static_cast<int>(std::floor((mx - anchor.x) / res)),
                             static_cast<int>(std::floor((my - anchor.y) / res))});
     }
-    std::sort(foot_cells.begin(), foot_cells.end(),
-              [](CellIndex a, CellIndex b) { return a.y != b.y ? a.y < b.y : a.x < b.x; });
-    foot_cells.erase(std::unique(foot_cells.begin(), foot_cells.end()), foot_cells.end());
   }
+  // Deduplicate through the window bitmap (feet of neighbouring columns share cells).
   thread_local std::vector<std::uint8_t> is_foot;
   is_foot.assign(static_cast<std::size_t>(win_w) * win_h, 0);
-  for (const CellIndex f : foot_cells) {
-    const int ix = f.x - cx_min, iy = f.y - cy_min;
-    if (ix >= 0 && iy >= 0 && ix < win_w && iy < win_h) {
-      is_foot[static_cast<std::size_t>(iy) * win_w + ix] = 1;
+  {
+    std::size_t kept = 0;
+    for (const CellIndex f : foot_cells) {
+      const int ix = f.x - cx_min, iy = f.y - cy_min;
+      if (ix >= 0 && iy >= 0 && ix < win_w && iy < win_h) {
+        std::uint8_t& mark = is_foot[static_cast<std::size_t>(iy) * win_w + ix];
+        if (mark) continue;
+        mark = 1;
+      }
+      foot_cells[kept++] = f;
     }
+    foot_cells.resize(kept);
   }
 
   // Free pass: each map cell in the hull, once; its centre back to base_link, to the lattice,
