@@ -1,0 +1,77 @@
+// Recording folders: what `floornav record` writes (simulator) and the real robot's recorder
+// writes too, and what mapping replays. Format: docs/recording-format.md.
+//
+//   DIR/recording.json    header: format version, world name, camera options, the true
+//                         FloorCamera (H_image_floor, T_base_floor), image size
+//   DIR/frames.jsonl      one JSON object per line, one per frame (RecordedFrame)
+//   DIR/frames/NNNNNN.png camera images; DIR/labels/NNNNNN.png ground-truth labels (sim only)
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "floornav/camera/floor_camera.h"
+#include "floornav/core/error.h"
+#include "floornav/core/geometry.h"
+
+namespace floornav::sim {
+
+inline constexpr int kRecordingFormatVersion = 1;
+
+struct RecordingHeader {
+  int format_version = kRecordingFormatVersion;
+  std::string source = "sim";       // "sim" or "robot"
+  std::string world;                // world name (sim) or free text
+  camera::FloorCamera camera;       // the true (sim) or calibrated (robot) floor camera
+  std::string camera_options_yaml;  // SimCameraOptions as YAML text (sim), may be empty
+  std::vector<Pose2> sonar_poses;   // transducer poses in base_link
+  double sonar_max_range_m = 5.0;
+};
+
+struct RecordedFrame {
+  int index = 0;
+  double time_s = 0.0;
+  std::optional<Pose2> true_pose;  // world frame, sim only
+  Pose2 odom_pose;                 // T_odom_base from the robot's odometry
+  std::vector<double> sonar_ranges_m;
+  std::string image;   // path relative to the recording folder
+  std::string labels;  // relative path of the ground-truth label PNG, "" if none
+  int collisions = 0;  // sim: collision count so far
+};
+
+// Writes the header and frames.jsonl incrementally (each line appended, the header atomic).
+class RecordingWriter {
+ public:
+  // Creates DIR, DIR/frames and DIR/labels. kIo on failure.
+  static Expected<RecordingWriter> Create(const std::string& dir, const RecordingHeader& header);
+  // Appends one frame line (the images are written by the caller; see FramePath()).
+  Expected<void> Append(const RecordedFrame& frame);
+  // "frames/000042.png" and "labels/000042.png".
+  static std::string FramePath(int index);
+  static std::string LabelPath(int index);
+  const std::string& dir() const { return dir_; }
+  // Rewrites frames.jsonl atomically with every line appended so far (called by Append).
+ private:
+  RecordingWriter(std::string dir) : dir_(std::move(dir)) {}
+  std::string dir_;
+  std::string lines_;
+};
+
+struct Recording {
+  std::string dir;
+  RecordingHeader header;
+  std::vector<RecordedFrame> frames;
+};
+
+// Reads DIR/recording.json and DIR/frames.jsonl. Errors name the file and line: kNotFound,
+// kParse (bad JSON, missing keys, non-finite numbers), kUnsupported (newer format version).
+Expected<Recording> ReadRecording(const std::string& dir);
+
+// JSON text of one frame line / the header (for tools and tests).
+std::string FrameToJson(const RecordedFrame& frame);
+Expected<RecordedFrame> FrameFromJson(const std::string& line, const std::string& where);
+std::string HeaderToJson(const RecordingHeader& header);
+Expected<RecordingHeader> HeaderFromJson(const std::string& text, const std::string& where);
+
+}  // namespace floornav::sim

@@ -1,0 +1,688 @@
+#include "floornav/sim/renderer.h"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "floornav/core/check.h"
+#include "floornav/sim/internal/scene.h"
+
+namespace floornav::sim {
+namespace {
+
+using internal::Circle;
+using internal::Prism;
+using internal::Shade;
+
+constexpr int kTile = 16;
+constexpr float kInf = std::numeric_limits<float>::infinity();
+
+inline std::uint64_t SplitMix(std::uint64_t x) {
+  x += 0x9e3779b97f4a7c15ULL;
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
+  return x ^ (x >> 31);
+}
+
+inline std::uint32_t Hash2(std::int32_t x, std::int32_t y, std::uint32_t salt) {
+  std::uint32_t h = static_cast<std::uint32_t>(x) * 0x8da6b343u ^
+                    static_cast<std::uint32_t>(y) * 0xd8163841u ^ salt * 0xcb1ab31fu;
+  h ^= h >> 13;
+  h *= 0x5bd1e995u;
+  h ^= h >> 15;
+  return h;
+}
+inline float Hash01(std::int32_t x, std::int32_t y, std::uint32_t salt) {
+  return static_cast<float>(Hash2(x, y, salt) >> 8) * (1.0f / 16777216.0f);
+}
+inline float ValueNoise(float x, float y, std::uint32_t salt) {
+  const float fx = std::floor(x), fy = std::floor(y);
+  const std::int32_t ix = static_cast<std::int32_t>(fx), iy = static_cast<std::int32_t>(fy);
+  float tx = x - fx, ty = y - fy;
+  tx = tx * tx * (3 - 2 * tx);
+  ty = ty * ty * (3 - 2 * ty);
+  const float a = Hash01(ix, iy, salt), b = Hash01(ix + 1, iy, salt);
+  const float c = Hash01(ix, iy + 1, salt), d = Hash01(ix + 1, iy + 1, salt);
+  return (a + (b - a) * tx) + ((c + (d - c) * tx) - (a + (b - a) * tx)) * ty;
+}
+
+// Texture at surface coordinates (s, t) in metres: a brightness factor and a grout flag.
+inline float Texture(const Shade& sh, float s, float t, bool* grout) {
+  *grout = false;
+  const float k = sh.contrast;
+  switch (sh.texture) {
+    case internal::kPlain:
+      return 1.0f + k * (ValueNoise(s * 2.0f, t * 2.0f, 7) - 0.5f);
+    case internal::kSpeckle: {
+      const float g = sh.scale_m / 30.0f;
+      const float v = Hash01(static_cast<std::int32_t>(std::floor(s / g)),
+                             static_cast<std::int32_t>(std::floor(t / g)), 11);
+      return 1.0f + 2.0f * k * (v - 0.5f);
+    }
+    case internal::kCarpet: {
+      const float g = sh.scale_m / 30.0f;
+      const float v = Hash01(static_cast<std::int32_t>(std::floor(s / g)),
+                             static_cast<std::int32_t>(std::floor(t / g)), 13);
+      const float blot = ValueNoise(s / sh.scale_m, t / sh.scale_m, 17);
+      return 1.0f + 1.4f * k * (v - 0.5f) + 1.2f * k * (blot - 0.5f);
+    }
+    case internal::kTiles: {
+      const float a = s / sh.scale_m, b = t / sh.scale_m;
+      const float fa = std::floor(a), fb = std::floor(b);
+      const float ga = (a - fa) * sh.scale_m, gb = (b - fb) * sh.scale_m;
+      const float w = sh.grout_width_m * 0.5f;
+      if (ga < w || ga > sh.scale_m - w || gb < w || gb > sh.scale_m - w) {
+        *grout = true;
+        return 1.0f;
+      }
+      const float tone = Hash01(static_cast<std::int32_t>(fa), static_cast<std::int32_t>(fb), 19);
+      const float g = sh.scale_m / 40.0f;
+      const float v = Hash01(static_cast<std::int32_t>(std::floor(s / g)),
+                             static_cast<std::int32_t>(std::floor(t / g)), 23);
+      return 1.0f + k * (tone - 0.5f) + 0.6f * k * (v - 0.5f);
+    }
+    case internal::kPlanks: {
+      const float row = std::floor(t / sh.scale_m);
+      const std::int32_t irow = static_cast<std::int32_t>(row);
+      const float len = 6.0f * sh.scale_m;
+      const float shift = Hash01(irow, 0, 29) * len;
+      const float col = std::floor((s + shift) / len);
+      const std::int32_t icol = static_cast<std::int32_t>(col);
+      const float tone = Hash01(icol, irow, 31);
+      const float within_t = t - row * sh.scale_m;
+      const float within_s = s + shift - col * len;
+      if (within_t < 0.002f || within_s < 0.003f) {
+        *grout = true;
+        return 1.0f;
+      }
+      const float grain =
+          std::sin(within_t * 180.0f + 8.0f * ValueNoise(s * 1.5f, t * 6.0f, 37) + tone * 6.0f);
+      return 1.0f + k * (tone - 0.5f) * 1.6f + 0.5f * k * grain;
+    }
+    default:
+      return 1.0f;
+  }
+}
+
+struct PixelRay {
+  float dx, dy, dz;  // base-frame direction, t along it = optical depth
+};
+
+struct TileInfo {
+  double bearing = 0;     // base frame, rad
+  double half_width = 0;  // rad
+  double range = 0;       // horizontal distance bound from the camera, m
+};
+
+struct Hit {
+  float t = kInf;
+  int kind = 0;  // 0 none, 1 floor, 2 prism, 3 circle, 4 person
+  int id = -1;
+  float nx = 0, ny = 0, nz = 0;
+};
+
+}  // namespace
+
+Point2 PersonPositionAt(const Person& person, double time_s) {
+  const auto& w = person.waypoints;
+  if (w.empty()) return {};
+  if (w.size() == 1) return w[0];
+  double total = 0;
+  for (std::size_t i = 0; i < w.size(); ++i) total += Distance(w[i], w[(i + 1) % w.size()]);
+  if (total <= 0) return w[0];
+  double s = std::fmod(person.start_offset_m + person.speed_mps * time_s, total);
+  if (s < 0) s += total;
+  for (std::size_t i = 0; i < w.size(); ++i) {
+    const Point2 a = w[i], b = w[(i + 1) % w.size()];
+    const double len = Distance(a, b);
+    if (s <= len || i + 1 == w.size()) {
+      return len > 0 ? a + (std::min(s, len) / len) * (b - a) : a;
+    }
+    s -= len;
+  }
+  return w[0];
+}
+
+struct Renderer::Impl {
+  World world;
+  SimCameraOptions options;
+  internal::Scene scene;
+  internal::GridIndex index;
+  std::vector<Shade> person_shades;
+  int width = 0, height = 0;
+  std::vector<PixelRay> rays;
+  int tiles_x = 0, tiles_y = 0;
+  std::vector<TileInfo> tiles;
+  Eigen::Vector3d cam_base;
+  // Distance to the nearest floor-standing static obstacle, for the base darkening.
+  cv::Mat dist_field;  // CV_32F, metres
+  Point2 dist_origin;
+  double dist_res = 0.05;
+  std::array<std::uint8_t, 4096> gamma_lut{};
+  float fx = 1;
+
+  Impl(const World& w, const SimCameraOptions& o) : world(w), options(o) {
+    FLOORNAV_CHECK_MSG(Validate(options).has_value(), "invalid SimCameraOptions");
+    FillDefaultBounds(world);
+    scene = internal::BuildScene(world);
+    index = internal::GridIndex(scene, 0.5);
+    for (const auto& p : world.people) person_shades.push_back(internal::MakeShade(p.material));
+    width = options.intrinsics.width_px;
+    height = options.intrinsics.height_px;
+    fx = static_cast<float>(options.intrinsics.fx_px);
+    cam_base = CameraCenterInBase(options.mount);
+    BuildRays();
+    BuildTiles();
+    BuildDistanceField();
+    for (int i = 0; i < 4096; ++i) {
+      const double lin = (i + 0.5) / 4096.0 * 1.25;  // covers 0..1.25 linear
+      gamma_lut[i] =
+          static_cast<std::uint8_t>(std::clamp(255.0 * std::pow(lin, 1 / 2.2) + 0.5, 0.0, 255.0));
+    }
+  }
+
+  void BuildRays() {
+    rays.resize(static_cast<std::size_t>(width) * height);
+    const auto& k = options.intrinsics;
+    const Eigen::Matrix3d R = R_base_camera(options.mount);
+    std::vector<cv::Point2f> distorted, undistorted;
+    const bool lens = !options.distortion.empty();
+    if (lens) {
+      distorted.reserve(rays.size());
+      for (int v = 0; v < height; ++v)
+        for (int u = 0; u < width; ++u) distorted.emplace_back(u, v);
+      cv::Mat K(3, 3, CV_64F);
+      const Eigen::Matrix3d Ke = CameraMatrix(k);
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) K.at<double>(r, c) = Ke(r, c);
+      cv::Mat D(1, static_cast<int>(options.distortion.size()), CV_64F);
+      for (std::size_t i = 0; i < options.distortion.size(); ++i)
+        D.at<double>(0, static_cast<int>(i)) = options.distortion[i];
+      cv::undistortPoints(
+          distorted, undistorted, K, D, cv::noArray(), cv::noArray(),
+          cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 20, 1e-10));
+    }
+    for (int v = 0; v < height; ++v) {
+      for (int u = 0; u < width; ++u) {
+        double xn, yn;
+        if (lens) {
+          const auto& p = undistorted[static_cast<std::size_t>(v) * width + u];
+          xn = p.x;
+          yn = p.y;
+        } else {
+          yn = (v - k.cy_px) / k.fy_px;
+          xn = (u - k.cx_px - k.skew * yn) / k.fx_px;
+        }
+        const Eigen::Vector3d d = R * Eigen::Vector3d(xn, yn, 1.0);
+        rays[static_cast<std::size_t>(v) * width + u] = {
+            static_cast<float>(d.x()), static_cast<float>(d.y()), static_cast<float>(d.z())};
+      }
+    }
+  }
+
+  void BuildTiles() {
+    tiles_x = (width + kTile - 1) / kTile;
+    tiles_y = (height + kTile - 1) / kTile;
+    tiles.resize(static_cast<std::size_t>(tiles_x) * tiles_y);
+    const double h = cam_base.z();
+    for (int ty = 0; ty < tiles_y; ++ty) {
+      for (int tx = 0; tx < tiles_x; ++tx) {
+        TileInfo& info = tiles[static_cast<std::size_t>(ty) * tiles_x + tx];
+        const int u0 = tx * kTile, v0 = ty * kTile;
+        const int u1 = std::min(width, u0 + kTile), v1 = std::min(height, v0 + kTile);
+        // Centre bearing, then the largest deviation from it.
+        const PixelRay& c = rays[static_cast<std::size_t>((v0 + v1) / 2) * width + (u0 + u1) / 2];
+        const double bc = std::atan2(c.dy, c.dx);
+        double dev = 0, range = 0;
+        bool up = false;
+        for (int v = v0; v < v1; ++v) {
+          for (int u = u0; u < u1; ++u) {
+            const PixelRay& r = rays[static_cast<std::size_t>(v) * width + u];
+            const double hor = std::hypot(r.dx, r.dy);
+            if (hor < 1e-9) continue;  // looking straight down: covered by any range
+            dev = std::max(dev, std::abs(AngleDifference(std::atan2(r.dy, r.dx), bc)));
+            if (r.dz >= 0) {
+              up = true;
+            } else {
+              range = std::max(range, h * hor / -r.dz);
+            }
+          }
+        }
+        info.bearing = bc;
+        info.half_width = dev + 1e-6;
+        info.range = up ? options.max_range_m : std::min(options.max_range_m, range * 1.001 + 1e-3);
+      }
+    }
+  }
+
+  void BuildDistanceField() {
+    const mapping::OccupancyGrid occ = RasterizeWorld(world, dist_res);
+    const auto& g = occ.geometry();
+    dist_origin = g.origin;
+    cv::Mat free_mask(g.height, g.width, CV_8UC1);
+    for (int y = 0; y < g.height; ++y)
+      for (int x = 0; x < g.width; ++x)
+        free_mask.at<std::uint8_t>(y, x) = occ.at(x, y) == mapping::CellState::kOccupied ? 0 : 255;
+    cv::distanceTransform(free_mask, dist_field, cv::DIST_L2, 5);
+    dist_field *= dist_res;
+  }
+
+  float StaticDistanceAt(float x, float y) const {
+    const int ix = static_cast<int>(std::floor((x - dist_origin.x) / dist_res));
+    const int iy = static_cast<int>(std::floor((y - dist_origin.y) / dist_res));
+    if (ix < 0 || iy < 0 || ix >= dist_field.cols || iy >= dist_field.rows) return 10.0f;
+    return dist_field.at<float>(iy, ix);
+  }
+
+  // Wedge polygon (world frame) covering what a tile can see.
+  std::vector<Point2> TileRegion(const TileInfo& t, Point2 c, double yaw) const {
+    const double R = t.range;
+    std::vector<Point2> poly;
+    if (t.half_width > DegToRad(75)) {
+      return {c + Point2{-R, -R}, c + Point2{R, -R}, c + Point2{R, R}, c + Point2{-R, R}};
+    }
+    const double b = t.bearing + yaw, hw = t.half_width;
+    auto dir = [](double a) { return Point2{std::cos(a), std::sin(a)}; };
+    const double Rt = R / std::cos(hw / 2);
+    poly = {c, c + R * dir(b - hw), c + Rt * dir(b - hw / 2), c + Rt * dir(b + hw / 2),
+            c + R * dir(b + hw)};
+    return poly;
+  }
+
+  // Nearest hit with a prism, updating `hit` when nearer.
+  static void IntersectPrism(const Prism& p, int id, float cx, float cy, float cz, float dx,
+                             float dy, float dz, Hit* hit) {
+    float t_enter = 1e-4f, t_exit = hit->t;
+    int face = -3;  // -1 top, -2 bottom, >= 0 edge; -3 = started inside
+    if (std::abs(dz) > 1e-12f) {
+      float t0 = (static_cast<float>(p.zmin) - cz) / dz;
+      float t1 = (static_cast<float>(p.zmax) - cz) / dz;
+      int f0 = -2, f1 = -1;
+      if (t0 > t1) {
+        std::swap(t0, t1);
+        std::swap(f0, f1);
+      }
+      if (t0 > t_enter) {
+        t_enter = t0;
+        face = f0;
+      }
+      t_exit = std::min(t_exit, t1);
+    } else if (cz < p.zmin || cz > p.zmax) {
+      return;
+    }
+    if (t_enter > t_exit) return;
+    const std::size_t n = p.poly.size();
+    for (std::size_t i = 0; i < n; ++i) {
+      const float nx = static_cast<float>(p.normals[i].x), ny = static_cast<float>(p.normals[i].y);
+      const float denom = nx * dx + ny * dy;
+      const float num = static_cast<float>(p.offsets[i]) - (nx * cx + ny * cy);
+      if (std::abs(denom) < 1e-12f) {
+        if (num < 0) return;
+        continue;
+      }
+      const float t = num / denom;
+      if (denom < 0) {
+        if (t > t_enter) {
+          t_enter = t;
+          face = static_cast<int>(i);
+        }
+      } else {
+        t_exit = std::min(t_exit, t);
+      }
+      if (t_enter > t_exit) return;
+    }
+    if (face == -3) return;  // the camera is inside the prism
+    hit->t = t_enter;
+    hit->kind = 2;
+    hit->id = id;
+    if (face >= 0) {
+      hit->nx = static_cast<float>(p.normals[face].x);
+      hit->ny = static_cast<float>(p.normals[face].y);
+      hit->nz = 0;
+    } else {
+      hit->nx = hit->ny = 0;
+      hit->nz = face == -1 ? 1.0f : -1.0f;
+    }
+  }
+
+  static void IntersectCircle(float ccx, float ccy, float r, float zmin, float zmax, int kind,
+                              int id, float cx, float cy, float cz, float dx, float dy, float dz,
+                              Hit* hit) {
+    const float ox = cx - ccx, oy = cy - ccy;
+    const float a = dx * dx + dy * dy;
+    float t_enter = 1e-4f, t_exit = hit->t;
+    int face = -3;
+    if (a < 1e-18f) {
+      if (ox * ox + oy * oy > r * r) return;
+    } else {
+      const float b = ox * dx + oy * dy;
+      const float c = ox * ox + oy * oy - r * r;
+      const float disc = b * b - a * c;
+      if (disc < 0) return;
+      const float sq = std::sqrt(disc);
+      const float t0 = (-b - sq) / a, t1 = (-b + sq) / a;
+      if (t0 > t_enter) {
+        t_enter = t0;
+        face = 0;
+      }
+      t_exit = std::min(t_exit, t1);
+      if (t_enter > t_exit) return;
+    }
+    if (std::abs(dz) > 1e-12f) {
+      float t0 = (zmin - cz) / dz, t1 = (zmax - cz) / dz;
+      int f0 = -2, f1 = -1;
+      if (t0 > t1) {
+        std::swap(t0, t1);
+        std::swap(f0, f1);
+      }
+      if (t0 > t_enter) {
+        t_enter = t0;
+        face = f0;
+      }
+      t_exit = std::min(t_exit, t1);
+    } else if (cz < zmin || cz > zmax) {
+      return;
+    }
+    if (t_enter > t_exit || face == -3) return;
+    hit->t = t_enter;
+    hit->kind = kind;
+    hit->id = id;
+    if (face == 0) {
+      const float px = ox + t_enter * dx, py = oy + t_enter * dy;
+      const float inv = 1.0f / std::max(1e-6f, std::sqrt(px * px + py * py));
+      hit->nx = px * inv;
+      hit->ny = py * inv;
+      hit->nz = 0;
+    } else {
+      hit->nx = hit->ny = 0;
+      hit->nz = face == -1 ? 1.0f : -1.0f;
+    }
+  }
+
+  RenderOutput Render(const Pose2& T_world_base, double time_s, const std::vector<Point2>& persons,
+                      bool brute) const {
+    RenderOutput out;
+    out.labels.create(height, width, CV_8UC1);
+    out.depth_m.create(height, width, CV_32F);
+    out.floor_xy_m.create(height, width, CV_32FC2);
+    cv::Mat radiance(height, width, CV_8UC3);
+    const double cyaw = std::cos(T_world_base.yaw_rad), syaw = std::sin(T_world_base.yaw_rad);
+    const Point2 cam_xy = T_world_base * Point2{cam_base.x(), cam_base.y()};
+    const float cx = static_cast<float>(cam_xy.x), cy = static_cast<float>(cam_xy.y);
+    const float cz = static_cast<float>(cam_base.z());
+    const float rc = static_cast<float>(cyaw), rs = static_cast<float>(syaw);
+    const float max_range2 = static_cast<float>(options.max_range_m * options.max_range_m);
+    const float bx0 = static_cast<float>(world.bounds_min.x),
+                by0 = static_cast<float>(world.bounds_min.y);
+    const float bx1 = static_cast<float>(world.bounds_max.x),
+                by1 = static_cast<float>(world.bounds_max.y);
+
+    const std::size_t np = scene.prisms.size(), nc = scene.circles.size();
+    std::vector<std::uint32_t> stamp(np + nc, 0);
+    std::uint32_t tile_stamp = 0;
+    std::vector<int> cand_prisms, cand_circles, cand_people;
+    std::vector<int> cells;
+    if (brute) {
+      for (std::size_t i = 0; i < np; ++i) cand_prisms.push_back(static_cast<int>(i));
+      for (std::size_t i = 0; i < nc; ++i) cand_circles.push_back(static_cast<int>(i));
+      for (std::size_t i = 0; i < persons.size(); ++i) cand_people.push_back(static_cast<int>(i));
+    }
+    const auto& lights = world.lighting.lights;
+    const float ambient = static_cast<float>(world.lighting.ambient);
+    const float darkening = static_cast<float>(world.lighting.base_darkening);
+    const float dark_inv = 1.0f / static_cast<float>(world.lighting.base_darkening_m);
+    const float exposure = static_cast<float>(options.exposure);
+
+    for (int ty = 0; ty < tiles_y; ++ty) {
+      for (int tx = 0; tx < tiles_x; ++tx) {
+        const TileInfo& tile = tiles[static_cast<std::size_t>(ty) * tiles_x + tx];
+        if (!brute) {
+          ++tile_stamp;
+          cand_prisms.clear();
+          cand_circles.clear();
+          cand_people.clear();
+          index.CellsInPolygon(TileRegion(tile, cam_xy, T_world_base.yaw_rad), &cells);
+          for (int cell : cells) {
+            for (const std::int32_t* it = index.cell_begin(cell); it != index.cell_end(cell);
+                 ++it) {
+              const std::int32_t id = *it;
+              const std::size_t slot = id >= 0 ? static_cast<std::size_t>(id) : np + ~id;
+              if (stamp[slot] == tile_stamp) continue;
+              stamp[slot] = tile_stamp;
+              if (id >= 0) {
+                cand_prisms.push_back(id);
+              } else {
+                cand_circles.push_back(~id);
+              }
+            }
+          }
+          for (std::size_t i = 0; i < persons.size(); ++i) {
+            if (Distance(persons[i], cam_xy) - world.people[i].radius_m <= tile.range)
+              cand_people.push_back(static_cast<int>(i));
+          }
+        }
+        const int u0 = tx * kTile, v0 = ty * kTile;
+        const int u1 = std::min(width, u0 + kTile), v1 = std::min(height, v0 + kTile);
+        for (int v = v0; v < v1; ++v) {
+          std::uint8_t* lab = out.labels.ptr<std::uint8_t>(v);
+          float* dep = out.depth_m.ptr<float>(v);
+          float* fxy = out.floor_xy_m.ptr<float>(v);
+          std::uint8_t* rad = radiance.ptr<std::uint8_t>(v);
+          for (int u = u0; u < u1; ++u) {
+            const PixelRay& r = rays[static_cast<std::size_t>(v) * width + u];
+            const float dx = rc * r.dx - rs * r.dy, dy = rs * r.dx + rc * r.dy, dz = r.dz;
+            Hit hit;
+            if (dz < 0) {
+              const float t = -cz / dz;
+              const float px = cx + t * dx, py = cy + t * dy;
+              const float hx = px - cx, hy = py - cy;
+              if (px >= bx0 && px <= bx1 && py >= by0 && py <= by1 &&
+                  hx * hx + hy * hy <= max_range2) {
+                hit.t = t;
+                hit.kind = 1;
+                hit.nz = 1;
+              } else {
+                hit.t = t;  // nothing under the floor is visible either
+                hit.kind = 0;
+              }
+            }
+            for (int id : cand_prisms)
+              IntersectPrism(scene.prisms[id], id, cx, cy, cz, dx, dy, dz, &hit);
+            for (int id : cand_circles) {
+              const Circle& c = scene.circles[id];
+              IntersectCircle(static_cast<float>(c.c.x), static_cast<float>(c.c.y),
+                              static_cast<float>(c.r), static_cast<float>(c.zmin),
+                              static_cast<float>(c.zmax), 3, id, cx, cy, cz, dx, dy, dz, &hit);
+            }
+            for (int id : cand_people) {
+              const Person& p = world.people[id];
+              IntersectCircle(static_cast<float>(persons[id].x), static_cast<float>(persons[id].y),
+                              static_cast<float>(p.radius_m), 0.0f, static_cast<float>(p.height_m),
+                              4, id, cx, cy, cz, dx, dy, dz, &hit);
+            }
+            if (hit.kind >= 2) {
+              const float hx = hit.t * dx, hy = hit.t * dy;
+              if (hx * hx + hy * hy > max_range2) hit.kind = 0;
+            }
+            const int i3 = 3 * u;
+            if (hit.kind == 0) {
+              lab[u] = kLabelBeyond;
+              dep[u] = 0;
+              fxy[2 * u] = fxy[2 * u + 1] = 0;
+              rad[i3] = 70;
+              rad[i3 + 1] = 62;
+              rad[i3 + 2] = 58;
+              continue;
+            }
+            const float px = cx + hit.t * dx, py = cy + hit.t * dy, pz = cz + hit.t * dz;
+            dep[u] = hit.t;
+            const Shade* sh;
+            float s_coord, t_coord;
+            float occlusion = 1.0f;
+            if (hit.kind == 1) {
+              lab[u] = kLabelFloor;
+              fxy[2 * u] = px;
+              fxy[2 * u + 1] = py;
+              sh = &scene.shades[0];
+              s_coord = px;
+              t_coord = py;
+              float d = StaticDistanceAt(px, py);
+              for (std::size_t i = 0; i < persons.size(); ++i) {
+                const float ex = px - static_cast<float>(persons[i].x);
+                const float ey = py - static_cast<float>(persons[i].y);
+                d = std::min(
+                    d, std::sqrt(ex * ex + ey * ey) - static_cast<float>(world.people[i].radius_m));
+              }
+              occlusion = 1.0f - darkening * std::exp(-std::max(0.0f, d) * dark_inv);
+            } else {
+              lab[u] = kLabelObstacle;
+              fxy[2 * u] = fxy[2 * u + 1] = 0;
+              sh = hit.kind == 4   ? &person_shades[hit.id]
+                   : hit.kind == 2 ? &scene.shades[scene.prisms[hit.id].shade]
+                                   : &scene.shades[scene.circles[hit.id].shade];
+              if (hit.nz != 0) {
+                s_coord = px;
+                t_coord = py;
+              } else {
+                s_coord = -hit.ny * px + hit.nx * py;
+                t_coord = pz;
+                occlusion = 1.0f - darkening * std::exp(-pz * dark_inv);
+              }
+            }
+            bool grout = false;
+            const float tex = Texture(*sh, s_coord, t_coord, &grout);
+            const std::array<float, 3>& base = grout ? sh->grout_bgr : sh->bgr;
+            std::array<float, 3> color = {base[0] * tex, base[1] * tex, base[2] * tex};
+            if (hit.kind == 1) {
+              for (const auto& sq : world.floor_squares) {
+                const float qx = px - static_cast<float>(sq.pose.x);
+                const float qy = py - static_cast<float>(sq.pose.y);
+                const float half = static_cast<float>(sq.side_m / 2);
+                if (std::abs(qx) > half * 1.5f + 0.05f || std::abs(qy) > half * 1.5f + 0.05f)
+                  continue;
+                const float ca = static_cast<float>(std::cos(sq.pose.yaw_rad));
+                const float sa = static_cast<float>(std::sin(sq.pose.yaw_rad));
+                const float lx = ca * qx + sa * qy, ly = -sa * qx + ca * qy;
+                // Signed distance inside the square and the pixel's footprint on the floor.
+                const float inside = half - std::max(std::abs(lx), std::abs(ly));
+                const float norm = std::sqrt(dx * dx + dy * dy + dz * dz);
+                const float foot = hit.t * norm * norm / (fx * std::max(1e-3f, -dz));
+                const float cover = std::clamp(0.5f + inside / std::max(1e-5f, foot), 0.0f, 1.0f);
+                if (cover <= 0) continue;
+                const float sb = std::pow(sq.color_rgb[2] / 255.0f, 2.2f);
+                const float sg = std::pow(sq.color_rgb[1] / 255.0f, 2.2f);
+                const float sr = std::pow(sq.color_rgb[0] / 255.0f, 2.2f);
+                color = {color[0] + cover * (sb - color[0]), color[1] + cover * (sg - color[1]),
+                         color[2] + cover * (sr - color[2])};
+              }
+            }
+            float light = ambient;
+            float spec = 0;
+            const float vnorm = 1.0f / std::sqrt(dx * dx + dy * dy + dz * dz);
+            for (const auto& L : lights) {
+              const float lx = static_cast<float>(L.position.x) - px;
+              const float ly = static_cast<float>(L.position.y) - py;
+              const float lz = static_cast<float>(L.height_m) - pz;
+              const float d2 = lx * lx + ly * ly + lz * lz;
+              const float inv_d = 1.0f / std::sqrt(d2);
+              const float cosi = (lx * hit.nx + ly * hit.ny + lz * hit.nz) * inv_d;
+              if (cosi <= 0) continue;
+              const float f = static_cast<float>(L.falloff_m);
+              const float atten = static_cast<float>(L.intensity) / (1.0f + d2 / (f * f));
+              light += atten * cosi;
+              if (hit.kind == 1 && sh->gloss > 0) {
+                const float hxv = lx * inv_d - dx * vnorm, hyv = ly * inv_d - dy * vnorm;
+                const float hzv = lz * inv_d - dz * vnorm;
+                const float hn = hzv / std::sqrt(hxv * hxv + hyv * hyv + hzv * hzv);
+                if (hn > 0.9f) {
+                  float p = hn * hn;  // hn^32
+                  p *= p;
+                  p *= p;
+                  p *= p;
+                  p *= p;
+                  spec += sh->gloss * atten * p;
+                }
+              }
+            }
+            const float gain = light * occlusion * exposure;
+            const float specular = spec * occlusion * exposure;
+            for (int ch = 0; ch < 3; ++ch) {
+              const float lin = color[ch] * gain + specular;
+              const int idx = std::clamp(static_cast<int>(lin * (4096.0f / 1.25f)), 0, 4095);
+              rad[i3 + ch] = gamma_lut[idx];
+            }
+          }
+        }
+      }
+    }
+
+    if (options.blur_sigma_px > 0) {
+      cv::GaussianBlur(radiance, out.bgr, cv::Size(0, 0), options.blur_sigma_px);
+    } else {
+      out.bgr = radiance;
+    }
+    if (options.noise_sigma > 0) {
+      std::uint64_t seed = SplitMix(options.seed);
+      std::uint64_t bits;
+      std::memcpy(&bits, &time_s, sizeof bits);
+      seed = SplitMix(seed ^ bits);
+      for (double v : {T_world_base.x, T_world_base.y, T_world_base.yaw_rad}) {
+        std::memcpy(&bits, &v, sizeof bits);
+        seed = SplitMix(seed ^ bits);
+      }
+      // Sum of four 16-bit uniforms: mean 2, variance 4/12 -> scale to sigma.
+      const float scale = static_cast<float>(options.noise_sigma) * std::sqrt(3.0f);
+      for (int v = 0; v < height; ++v) {
+        std::uint8_t* p = out.bgr.ptr<std::uint8_t>(v);
+        std::uint64_t state = SplitMix(seed + static_cast<std::uint64_t>(v));
+        for (int i = 0; i < 3 * width; ++i) {
+          state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+          const std::uint64_t z = state ^ (state >> 29);
+          const float s4 = static_cast<float>(z & 0xffff) + static_cast<float>((z >> 16) & 0xffff) +
+                           static_cast<float>((z >> 32) & 0xffff) + static_cast<float>(z >> 48);
+          const float n = (s4 * (1.0f / 65536.0f) - 2.0f) * scale;
+          p[i] = static_cast<std::uint8_t>(
+              std::clamp(static_cast<int>(std::lround(p[i] + n)), 0, 255));
+        }
+      }
+    }
+    return out;
+  }
+
+  std::vector<Point2> PeopleAt(double time_s) const {
+    std::vector<Point2> out;
+    for (const auto& p : world.people) out.push_back(PersonPositionAt(p, time_s));
+    return out;
+  }
+};
+
+Renderer::Renderer(const World& world, const SimCameraOptions& options)
+    : impl_(std::make_unique<Impl>(world, options)) {}
+Renderer::~Renderer() = default;
+Renderer::Renderer(Renderer&&) noexcept = default;
+Renderer& Renderer::operator=(Renderer&&) noexcept = default;
+
+RenderOutput Renderer::Render(const Pose2& T_world_base, double time_s) const {
+  return impl_->Render(T_world_base, time_s, impl_->PeopleAt(time_s), false);
+}
+
+RenderOutput Renderer::Render(const Pose2& T_world_base, double time_s,
+                              const std::vector<Point2>& person_positions) const {
+  FLOORNAV_CHECK(person_positions.size() == impl_->world.people.size());
+  return impl_->Render(T_world_base, time_s, person_positions, false);
+}
+
+const SimCameraOptions& Renderer::options() const { return impl_->options; }
+
+RenderOutput Renderer::RenderBruteForce(const Pose2& T_world_base, double time_s) const {
+  return impl_->Render(T_world_base, time_s, impl_->PeopleAt(time_s), true);
+}
+
+const World& Renderer::world() const { return impl_->world; }
+
+}  // namespace floornav::sim
