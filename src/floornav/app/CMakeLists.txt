@@ -6,6 +6,7 @@ foreach(module camera vision mapping planning localization robot sim nav)
     list(APPEND FLOORNAV_APP_DEPS floornav_${module})
   endif()
 endforeach()
+add_subdirectory(web)  # floornav_web (the operator's web server); appends it to FLOORNAV_APP_DEPS
 
 floornav_add_library(app
   SOURCES cli.cc config.cc bench_runner.cc

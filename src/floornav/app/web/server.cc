@@ -1,0 +1,586 @@
+#include "floornav/app/web/server.h"
+
+#include <httplib.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <map>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <regex>
+#include <thread>
+
+#include "floornav/core/file_util.h"
+#include "floornav/core/log.h"
+
+namespace floornav::app::web {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+constexpr std::size_t kMaxTrajectoryPoints = 600;
+
+double Round3(double v) { return std::isfinite(v) ? std::round(v * 1000.0) / 1000.0 : 0.0; }
+
+json PointJson(Point2 p) { return json::array({Round3(p.x), Round3(p.y)}); }
+
+json PoseJson(const Pose2& p) {
+  return {{"x", Round3(p.x)}, {"y", Round3(p.y)}, {"yaw_rad", Round3(p.yaw_rad)}};
+}
+
+json PointsJson(const std::vector<Point2>& points, std::size_t max_points) {
+  json out = json::array();
+  if (points.empty()) return out;
+  const std::size_t stride = (points.size() + max_points - 1) / max_points;
+  for (std::size_t i = 0; i < points.size(); i += stride) out.push_back(PointJson(points[i]));
+  if ((points.size() - 1) % stride != 0) out.push_back(PointJson(points.back()));
+  return out;
+}
+
+json SnapshotJson(const SessionSnapshot& s) {
+  json sonar = json::array();
+  for (const auto& r : s.sonar) {
+    sonar.push_back({{"x", Round3(r.T_base_sonar.x)},
+                     {"y", Round3(r.T_base_sonar.y)},
+                     {"yaw_rad", Round3(r.T_base_sonar.yaw_rad)},
+                     {"range_m", Round3(r.range_m)}});
+  }
+  return {
+      {"sequence", s.sequence},
+      {"time_s", Round3(s.time_s)},
+      {"mode", s.mode},
+      {"status", s.status_text},
+      {"pose", PoseJson(s.T_map_base)},
+      {"true_pose", s.true_pose ? PoseJson(*s.true_pose) : json(nullptr)},
+      {"goal", s.goal ? PointJson(*s.goal) : json(nullptr)},
+      {"path", PointsJson(s.path, 10000)},
+      {"trajectory", PointsJson(s.trajectory, kMaxTrajectoryPoints)},
+      {"linear_mps", Round3(s.linear_mps)},
+      {"angular_radps", Round3(s.angular_radps)},
+      {"localization_confidence", Round3(s.localization_confidence)},
+      {"cycle_hz", Round3(s.cycle_hz)},
+      {"camera_hz", Round3(s.camera_hz)},
+      {"sonar",
+       {{"beam_width_rad", Round3(s.sonar_beam_width_rad)},
+        {"max_range_m", Round3(s.sonar_max_range_m)},
+        {"readings", sonar}}},
+      {"robot_radius_m", Round3(s.robot_radius_m)},
+      {"map_version", s.map_version},
+      {"image_version", s.image_version},
+  };
+}
+
+std::string Base64(const std::vector<std::uint8_t>& bytes) {
+  static constexpr char kAlphabet[] =
+      "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  out.reserve((bytes.size() + 2) / 3 * 4);
+  std::size_t i = 0;
+  for (; i + 2 < bytes.size(); i += 3) {
+    const unsigned v = (bytes[i] << 16) | (bytes[i + 1] << 8) | bytes[i + 2];
+    out += kAlphabet[(v >> 18) & 63];
+    out += kAlphabet[(v >> 12) & 63];
+    out += kAlphabet[(v >> 6) & 63];
+    out += kAlphabet[v & 63];
+  }
+  if (i < bytes.size()) {
+    const bool two = i + 1 < bytes.size();
+    const unsigned v = (bytes[i] << 16) | (two ? bytes[i + 1] << 8 : 0);
+    out += kAlphabet[(v >> 18) & 63];
+    out += kAlphabet[(v >> 12) & 63];
+    out += two ? kAlphabet[(v >> 6) & 63] : '=';
+    out += '=';
+  }
+  return out;
+}
+
+json MapJson(const MapLayer& layer, std::string_view name) {
+  const auto& g = layer.grid.geometry();
+  std::vector<std::uint8_t> cells(layer.grid.cells().size());
+  std::transform(layer.grid.cells().begin(), layer.grid.cells().end(), cells.begin(),
+                 [](mapping::CellState c) { return static_cast<std::uint8_t>(c); });
+  return {
+      {"layer", name},
+      {"version", layer.version},
+      {"width", g.width},
+      {"height", g.height},
+      {"resolution_m", g.resolution_m},
+      {"origin", json::array({g.origin.x, g.origin.y})},
+      {"encoding", "base64 uint8 row-major, row 0 at the bottom: 0 unknown, 1 free, 2 occupied"},
+      {"cells", Base64(cells)}};
+}
+
+std::string CodeName(ErrorCode code) {
+  if (code == ErrorCode::kIo) return "io";
+  std::string s(ToString(code));
+  std::replace_if(
+      s.begin(), s.end(), [](char c) { return c == ' ' || c == '-'; }, '_');
+  return s;
+}
+
+int HttpStatusFor(ErrorCode code) {
+  switch (code) {
+    case ErrorCode::kInvalidArgument:
+    case ErrorCode::kParse:
+    case ErrorCode::kConfig:
+    case ErrorCode::kUsage:
+      return 400;
+    case ErrorCode::kNotFound:
+      return 404;
+    case ErrorCode::kGoalBlocked:
+    case ErrorCode::kStartBlocked:
+    case ErrorCode::kNoPath:
+    case ErrorCode::kOutOfMap:
+      return 422;
+    case ErrorCode::kUnsupported:
+    case ErrorCode::kNotLocalized:
+    case ErrorCode::kNotConverged:
+    case ErrorCode::kIllPosed:
+      return 409;
+    case ErrorCode::kTimeout:
+      return 504;
+    default:
+      return 500;
+  }
+}
+
+void SendJson(httplib::Response& res, int status, const json& body) {
+  res.status = status;
+  res.set_header("Cache-Control", "no-store");
+  res.set_content(body.dump(), "application/json");
+}
+
+void SendError(httplib::Response& res, int status, std::string_view code,
+               std::string_view message) {
+  SendJson(res, status, {{"error", {{"code", code}, {"message", message}}}});
+}
+
+void SendError(httplib::Response& res, const Error& error) {
+  SendError(res, HttpStatusFor(error.code), CodeName(error.code), error.message);
+}
+
+std::string ContentTypeFor(const fs::path& path) {
+  static const std::map<std::string, std::string> kTypes = {
+      {".html", "text/html; charset=utf-8"},
+      {".js", "text/javascript; charset=utf-8"},
+      {".mjs", "text/javascript; charset=utf-8"},
+      {".css", "text/css; charset=utf-8"},
+      {".json", "application/json"},
+      {".map", "application/json"},
+      {".png", "image/png"},
+      {".jpg", "image/jpeg"},
+      {".svg", "image/svg+xml"},
+      {".ico", "image/x-icon"},
+      {".txt", "text/plain; charset=utf-8"},
+      {".woff2", "font/woff2"},
+  };
+  const auto it = kTypes.find(path.extension().string());
+  return it == kTypes.end() ? "application/octet-stream" : it->second;
+}
+
+struct StaticFile {
+  std::string content_type;
+  std::string body;
+};
+
+Expected<std::map<std::string, StaticFile>> LoadStaticFiles(const std::string& dir,
+                                                            std::size_t max_bytes) {
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) {
+    return MakeError(ErrorCode::kNotFound,
+                     "page folder '{}' not found (build the page: it is part of the build)", dir);
+  }
+  std::map<std::string, StaticFile> files;
+  std::size_t total = 0;
+  // The default options do not follow directory symlinks; file symlinks are skipped below.
+  for (auto it = fs::recursive_directory_iterator(dir, ec); !ec && it != fs::end(it);
+       it.increment(ec)) {
+    if (it->is_symlink(ec) || !it->is_regular_file(ec)) continue;
+    const std::string relative = fs::relative(it->path(), dir, ec).generic_string();
+    if (ec || relative.empty() || relative.starts_with("..")) continue;
+    auto body = ReadFile(it->path().string());
+    if (!body) return tl::unexpected(body.error());
+    total += body->size();
+    if (total > max_bytes) {
+      return MakeError(ErrorCode::kInvalidArgument, "page folder '{}' holds more than {} bytes",
+                       dir, max_bytes);
+    }
+    files["/" + relative] = {ContentTypeFor(it->path()), std::move(*body)};
+  }
+  if (ec) return MakeError(ErrorCode::kIo, "cannot list page folder '{}': {}", dir, ec.message());
+  if (!files.count("/index.html")) {
+    return MakeError(ErrorCode::kNotFound, "page folder '{}' has no index.html", dir);
+  }
+  return files;
+}
+
+bool ConstantTimeEquals(std::string_view a, std::string_view b) {
+  if (a.size() != b.size()) return false;
+  unsigned diff = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    diff |= static_cast<unsigned char>(a[i]) ^ static_cast<unsigned char>(b[i]);
+  }
+  return diff == 0;
+}
+
+// The host part of a Host header: "127.0.0.1:8080" -> "127.0.0.1", "[::1]:80" -> "::1".
+std::string HostName(const std::string& host_header) {
+  if (host_header.starts_with("[")) {
+    const auto end = host_header.find(']');
+    return end == std::string::npos ? host_header : host_header.substr(1, end - 1);
+  }
+  return host_header.substr(0, host_header.find(':'));
+}
+
+// Reads a finite number field; an error message otherwise.
+Expected<double> NumberField(const json& body, const char* name) {
+  const auto it = body.find(name);
+  if (it == body.end()) return MakeError(ErrorCode::kInvalidArgument, "missing field '{}'", name);
+  if (!it->is_number()) {
+    return MakeError(ErrorCode::kInvalidArgument, "field '{}' must be a number, got {}", name,
+                     it->dump());
+  }
+  const double v = it->get<double>();
+  if (!std::isfinite(v)) {
+    return MakeError(ErrorCode::kInvalidArgument, "field '{}' must be finite", name);
+  }
+  return v;
+}
+
+}  // namespace
+
+bool IsLoopbackAddress(const std::string& address) {
+  return address == "localhost" || address == "::1" || address.starts_with("127.");
+}
+
+Expected<void> Validate(const ServerOptions& o) {
+  if (o.bind_address.empty()) return MakeError(ErrorCode::kInvalidArgument, "empty bind address");
+  if (!IsLoopbackAddress(o.bind_address) && o.token.empty()) {
+    return MakeError(ErrorCode::kInvalidArgument,
+                     "binding to '{}' (not the loopback) requires --token", o.bind_address);
+  }
+  if (!o.token.empty() && o.token.size() < 8) {
+    return MakeError(ErrorCode::kInvalidArgument, "the token must be at least 8 characters");
+  }
+  if (o.port < 0 || o.port > 65535) {
+    return MakeError(ErrorCode::kInvalidArgument, "port {} out of range 0..65535", o.port);
+  }
+  if (o.max_body_bytes == 0 || o.max_event_streams < 1 || !(o.event_rate_hz > 0.0) ||
+      o.event_rate_hz > 100.0) {
+    return MakeError(ErrorCode::kInvalidArgument,
+                     "body limit, event streams and event rate (0, 100] Hz must be positive");
+  }
+  return {};
+}
+
+struct WebServer::Impl {
+  Session& session;
+  ServerOptions options;
+  std::map<std::string, StaticFile> files;
+  httplib::Server http;
+  std::thread thread;
+  int port = 0;
+  std::atomic<bool> stopping{false};
+  std::shared_ptr<std::atomic<int>> open_streams = std::make_shared<std::atomic<int>>(0);
+  std::once_flag stopped;
+
+  Impl(Session& s, ServerOptions o) : session(s), options(std::move(o)) {}
+
+  bool Authorized(const httplib::Request& req) const {
+    if (options.token.empty()) return true;
+    std::string given;
+    const std::string auth = req.get_header_value("Authorization");
+    if (auth.starts_with("Bearer ")) {
+      given = auth.substr(7);
+    } else if (req.has_param("token")) {
+      given = req.get_param_value("token");
+    }
+    return !given.empty() && ConstantTimeEquals(given, options.token);
+  }
+
+  // Parses a POST body as a JSON object ({} when empty); sends the 4xx itself on failure.
+  std::optional<json> Body(const httplib::Request& req, httplib::Response& res) const {
+    const std::string type = req.get_header_value("Content-Type");
+    if (!type.starts_with("application/json")) {
+      SendError(res, 415, "unsupported_media_type",
+                "POST bodies must be JSON: send Content-Type: application/json");
+      return std::nullopt;
+    }
+    if (req.body.empty()) return json::object();
+    json body = json::parse(req.body, nullptr, /*allow_exceptions=*/false);
+    if (body.is_discarded() || !body.is_object()) {
+      SendError(res, 400, "bad_request", "the body must be a JSON object");
+      return std::nullopt;
+    }
+    return body;
+  }
+
+  void Routes();
+  void ServeEvents(const httplib::Request& req, httplib::Response& res);
+};
+
+void WebServer::Impl::Routes() {
+  http.set_payload_max_length(options.max_body_bytes);
+  http.set_keep_alive_timeout(2);
+  http.set_read_timeout(5);
+  http.set_write_timeout(5);
+  const std::size_t threads = static_cast<std::size_t>(options.max_event_streams) + 8;
+  http.new_task_queue = [threads] { return new httplib::ThreadPool(threads); };
+
+  http.set_pre_routing_handler([this](const httplib::Request& req, httplib::Response& res) {
+    if (options.token.empty()) {
+      // Loopback only: refuse pages of other origins reached through DNS rebinding.
+      const std::string host = HostName(req.get_header_value("Host"));
+      if (!IsLoopbackAddress(host)) {
+        SendError(res, 403, "forbidden", "Host must be a loopback address (start with --token)");
+        return httplib::Server::HandlerResponse::Handled;
+      }
+    }
+    if (req.path.starts_with("/api/") && !Authorized(req)) {
+      SendError(res, 401, "unauthorized",
+                "missing or wrong token (Authorization: Bearer T, or ?token=T)");
+      return httplib::Server::HandlerResponse::Handled;
+    }
+    return httplib::Server::HandlerResponse::Unhandled;
+  });
+  http.set_error_handler([](const httplib::Request& req, httplib::Response& res) {
+    if (!res.body.empty()) return;
+    if (res.status == 404) {
+      SendError(res, 404, "not_found", "no such resource: " + req.path);
+    } else if (res.status == 413) {
+      SendError(res, 413, "payload_too_large", "request body too large");
+    } else {
+      SendError(res, res.status, "bad_request",
+                fmt::format("the request failed with HTTP status {}", res.status));
+    }
+  });
+  http.set_exception_handler(
+      [](const httplib::Request&, httplib::Response& res, std::exception_ptr e) {
+        std::string what = "unexpected exception";
+        try {
+          if (e) std::rethrow_exception(e);
+        } catch (const std::exception& ex) {
+          what = ex.what();
+        } catch (...) {
+        }
+        SendError(res, 500, "internal", what);
+      });
+
+  http.Get("/api/info", [this](const httplib::Request&, httplib::Response& res) {
+    SendJson(res, 200,
+             {{"name", "floornav"},
+              {"version", "0.1.0"},
+              {"event_rate_hz", options.event_rate_hz},
+              {"token_required", !options.token.empty()}});
+  });
+  http.Get("/api/state", [this](const httplib::Request&, httplib::Response& res) {
+    SendJson(res, 200, SnapshotJson(session.Snapshot()));
+  });
+  http.Get("/api/map", [this](const httplib::Request& req, httplib::Response& res) {
+    const std::string name = req.has_param("layer") ? req.get_param_value("layer") : "map";
+    if (name != "map" && name != "grown") {
+      SendError(res, 400, "bad_request", "layer must be 'map' or 'grown', got '" + name + "'");
+      return;
+    }
+    auto layer = session.Map(name == "grown" ? Layer::kGrown : Layer::kMap);
+    if (!layer) return SendError(res, layer.error());
+    SendJson(res, 200, MapJson(*layer, name));
+  });
+  auto image = [this](bool mask) {
+    return [this, mask](const httplib::Request&, httplib::Response& res) {
+      const cv::Mat img = mask ? session.FloorMask() : session.CameraImage();
+      if (img.empty()) return SendError(res, 404, "not_found", "no camera frame yet");
+      std::vector<unsigned char> bytes;
+      const bool ok = mask ? cv::imencode(".png", img, bytes)
+                           : cv::imencode(".jpg", img, bytes, {cv::IMWRITE_JPEG_QUALITY, 80});
+      if (!ok) return SendError(res, 500, "internal", "cannot encode the image");
+      res.set_header("Cache-Control", "no-store");
+      res.set_content(std::string(bytes.begin(), bytes.end()), mask ? "image/png" : "image/jpeg");
+    };
+  };
+  http.Get("/api/camera.jpg", image(false));
+  http.Get("/api/mask.png", image(true));
+  http.Get("/api/events",
+           [this](const httplib::Request& req, httplib::Response& res) { ServeEvents(req, res); });
+
+  http.Post("/api/goal", [this](const httplib::Request& req, httplib::Response& res) {
+    auto body = Body(req, res);
+    if (!body) return;
+    auto x = NumberField(*body, "x");
+    auto y = NumberField(*body, "y");
+    if (!x) return SendError(res, x.error());
+    if (!y) return SendError(res, y.error());
+    auto answer = session.SetGoal({*x, *y});
+    if (!answer) return SendError(res, answer.error());
+    SendJson(res, 200,
+             {{"ok", true},
+              {"goal", PointJson({*x, *y})},
+              {"path", PointsJson(answer->path, 10000)},
+              {"length_m", Round3(answer->length_m)}});
+  });
+  http.Post("/api/pose", [this](const httplib::Request& req, httplib::Response& res) {
+    auto body = Body(req, res);
+    if (!body) return;
+    auto x = NumberField(*body, "x");
+    auto y = NumberField(*body, "y");
+    auto yaw = NumberField(*body, "yaw_rad");
+    for (const auto* v : {&x, &y, &yaw}) {
+      if (!*v) return SendError(res, v->error());
+    }
+    if (auto ok = session.SetPose({*x, *y, NormalizeAngle(*yaw)}); !ok) {
+      return SendError(res, ok.error());
+    }
+    SendJson(res, 200, {{"ok", true}, {"pose", PoseJson({*x, *y, NormalizeAngle(*yaw)})}});
+  });
+  const std::vector<std::pair<std::string, std::function<Expected<void>()>>> commands = {
+      {"/api/stop", [this] { return session.Stop(); }},
+      {"/api/resume", [this] { return session.Resume(); }},
+      {"/api/explore", [this] { return session.Explore(); }},
+      {"/api/home", [this] { return session.ReturnHome(); }},
+      {"/api/relocalize", [this] { return session.Relocalize(); }},
+  };
+  for (const auto& [path, command] : commands) {
+    http.Post(path, [this, command](const httplib::Request& req, httplib::Response& res) {
+      if (!Body(req, res)) return;
+      if (auto ok = command(); !ok) return SendError(res, ok.error());
+      SendJson(res, 200, {{"ok", true}});
+    });
+  }
+  http.Post("/api/map/save", [this](const httplib::Request& req, httplib::Response& res) {
+    auto body = Body(req, res);
+    if (!body) return;
+    std::string name = "map";
+    if (body->contains("name")) {
+      if (!(*body)["name"].is_string()) {
+        return SendError(res, 400, "bad_request", "field 'name' must be a string");
+      }
+      name = (*body)["name"].get<std::string>();
+    }
+    static const std::regex kName("[A-Za-z0-9][A-Za-z0-9_-]{0,63}");
+    if (!std::regex_match(name, kName)) {
+      return SendError(res, 400, "bad_request",
+                       "map name must be 1-64 letters, digits, '_' or '-' (no folders)");
+    }
+    const std::string yaml = (fs::path(options.map_dir) / (name + ".yaml")).string();
+    if (auto ok = session.SaveMap(yaml); !ok) return SendError(res, ok.error());
+    SendJson(res, 200, {{"ok", true}, {"yaml", yaml}});
+  });
+  // A GET of a POST-only endpoint: say so instead of a bare 404.
+  for (const char* path : {"/api/goal", "/api/pose", "/api/stop", "/api/resume", "/api/explore",
+                           "/api/home", "/api/relocalize", "/api/map/save"}) {
+    http.Get(path, [](const httplib::Request&, httplib::Response& res) {
+      res.set_header("Allow", "POST");
+      SendError(res, 405, "method_not_allowed", "use POST with a JSON body");
+    });
+  }
+  http.Get(R"(/api/.*)", [](const httplib::Request& req, httplib::Response& res) {
+    SendError(res, 404, "not_found", "no such API endpoint: " + req.path);
+  });
+  http.Get(R"(/.*)", [this](const httplib::Request& req, httplib::Response& res) {
+    const std::string path = req.path == "/" ? "/index.html" : req.path;
+    const auto it = files.find(path);
+    if (it == files.end()) return SendError(res, 404, "not_found", "no such file: " + req.path);
+    res.set_header("Cache-Control", "no-cache");
+    res.set_header("X-Content-Type-Options", "nosniff");
+    res.set_content(it->second.body, it->second.content_type);
+  });
+}
+
+void WebServer::Impl::ServeEvents(const httplib::Request&, httplib::Response& res) {
+  if (open_streams->fetch_add(1) >= options.max_event_streams) {
+    open_streams->fetch_sub(1);
+    return SendError(res, 503, "too_many_streams", "too many open event streams");
+  }
+  res.set_header("Cache-Control", "no-store");
+  res.set_header("X-Accel-Buffering", "no");
+  const auto period = std::chrono::duration_cast<Duration>(
+      std::chrono::duration<double>(1.0 / options.event_rate_hz));
+  auto last_sent = std::make_shared<std::uint64_t>(0);
+  auto next = std::make_shared<std::chrono::steady_clock::time_point>();
+  res.set_chunked_content_provider(
+      "text/event-stream",
+      [this, period, last_sent, next](std::size_t, httplib::DataSink& sink) {
+        if (stopping) return false;
+        if (*last_sent == 0) {
+          const std::string hello = "retry: 1000\n\n";
+          if (!sink.write(hello.data(), hello.size())) return false;
+        }
+        std::this_thread::sleep_until(*next);
+        // Wait in short slices so Stop() and closed connections end the stream quickly.
+        bool fresh = false;
+        for (int i = 0; i < 10 && !fresh; ++i) {
+          if (stopping || !sink.is_writable()) return false;
+          fresh = session.WaitForUpdate(*last_sent, std::chrono::milliseconds(100));
+        }
+        std::string chunk;
+        if (fresh) {
+          const SessionSnapshot snapshot = session.Snapshot();
+          *last_sent = snapshot.sequence;
+          chunk = "event: state\ndata: " + SnapshotJson(snapshot).dump() + "\n\n";
+        } else {
+          chunk = ": idle\n\n";  // keeps proxies and dead-connection detection honest
+        }
+        *next = std::chrono::steady_clock::now() + period;
+        return sink.write(chunk.data(), chunk.size());
+      },
+      [streams = open_streams](bool) { streams->fetch_sub(1); });
+}
+
+WebServer::WebServer(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+
+WebServer::~WebServer() { Stop(); }
+
+Expected<std::unique_ptr<WebServer>> WebServer::Start(Session& session, ServerOptions options) {
+  if (auto ok = Validate(options); !ok) return tl::unexpected(ok.error());
+  auto files = LoadStaticFiles(options.web_dir, options.max_static_bytes);
+  if (!files) return tl::unexpected(files.error());
+  auto impl = std::make_unique<Impl>(session, std::move(options));
+  impl->files = std::move(*files);
+  impl->Routes();
+  const ServerOptions& o = impl->options;
+  if (o.port == 0) {
+    impl->port = impl->http.bind_to_any_port(o.bind_address);
+    if (impl->port <= 0) {
+      return MakeError(ErrorCode::kIo, "cannot bind to {} on any port", o.bind_address);
+    }
+  } else {
+    if (!impl->http.bind_to_port(o.bind_address, o.port)) {
+      return MakeError(ErrorCode::kIo, "cannot bind to {}:{} (address in use or not local?)",
+                       o.bind_address, o.port);
+    }
+    impl->port = o.port;
+  }
+  Impl* raw = impl.get();
+  impl->thread = std::thread([raw] { raw->http.listen_after_bind(); });
+  // Stop() only ends a server that is already listening: wait (bounded) until it is.
+  for (int i = 0; i < 500 && !impl->http.is_running(); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return std::unique_ptr<WebServer>(new WebServer(std::move(impl)));
+}
+
+int WebServer::port() const { return impl_->port; }
+
+std::string WebServer::Url() const {
+  const std::string& host = impl_->options.bind_address;
+  const std::string shown = host.find(':') != std::string::npos ? "[" + host + "]" : host;
+  std::string url = fmt::format("http://{}:{}/", shown, impl_->port);
+  if (!impl_->options.token.empty()) url += "?token=" + impl_->options.token;
+  return url;
+}
+
+void WebServer::Stop() {
+  if (!impl_) return;
+  std::call_once(impl_->stopped, [this] {
+    impl_->stopping = true;
+    impl_->http.stop();
+    if (impl_->thread.joinable()) impl_->thread.join();
+  });
+}
+
+}  // namespace floornav::app::web
