@@ -7,18 +7,21 @@
 
 #include "floornav/core/config.h"
 #include "floornav/mapping/mapping_options.h"
+#include "floornav/vision/floor_segmenter.h"
 
 namespace floornav::app {
 
 struct FloornavConfig {
   std::uint64_t random_seed = 1;  // every random process derives its seed from this
   mapping::MappingOptions mapping;
+  vision::SegmentationOptions vision;
 };
 
 template <class V>
 void VisitFields(FloornavConfig& c, V& v) {
   v("random_seed", c.random_seed);
   v("mapping", c.mapping);
+  v("vision", c.vision);
 }
 
 // Defaults, then the --config file, then the --set overrides.

@@ -1,0 +1,414 @@
+// The fast implementation of DESIGN §2: exact integer box sums of the centred powers on the
+// stride grid only, bilinear expansion of the node statistics, then one fused per-pixel pass
+// (interpolation, contrast image, HSL, thresholds) written as straight-line float code the
+// compiler vectorises.
+#include "floornav/vision/internal/fast_segmenter.h"
+
+#include <algorithm>
+#include <cfloat>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+#include <thread>
+
+#include "floornav/core/check.h"
+#include "floornav/vision/internal/stages.h"
+
+namespace floornav::vision::internal {
+
+namespace {
+
+// Moments below this (grey levels^4) are rounding noise of perfectly flat windows: the
+// reference, which works in doubles, sees ~1e-5 there; both treat them as zero.
+constexpr double kMinMoment = 1e-3;
+
+inline int Reflect101(int i, int n) {
+  if (i < 0) return -i;
+  if (i >= n) return 2 * n - 2 - i;
+  return i;
+}
+
+// The per-pixel classification shared by the fused pass, the patch and the debug images.
+struct PixelParams {
+  float l_ref, h_ref;
+  float a_l, b_l, a_h, b_h;
+  float min_sat, shadow, reflection;
+};
+
+struct Hsl {
+  float h, l;
+  bool low_saturation;
+};
+
+// `bgr`: contrast image values in [0, 1]. Same formulas as OpenCV's float BGR2HLS.
+inline Hsl ToHsl(float b, float g, float r, float min_sat) {
+  const float vmax = std::max(std::max(r, g), b);
+  const float vmin = std::min(std::min(r, g), b);
+  const float diff = vmax - vmin;
+  const float l = (vmax + vmin) * 0.5f;
+  const bool chroma = diff > FLT_EPSILON;
+  const float denom = l < 0.5f ? vmax + vmin : 2.0f - vmax - vmin;
+  const float k = 60.0f / (chroma ? diff : 1.0f);
+  float h = vmax == r ? (g - b) * k : (vmax == g ? (b - r) * k + 120.0f : (r - g) * k + 240.0f);
+  h = h < 0.0f ? h + 360.0f : h;
+  h = chroma ? h : 0.0f;
+  const bool low_saturation = !chroma || diff < min_sat * denom;
+  return {h, l, low_saturation};
+}
+
+inline bool IsFloor(const Hsl& p, float f, const PixelParams& q) {
+  const float t_l = q.a_l + q.b_l * f;
+  const float t_h = q.a_h + q.b_h * f;
+  float dh = std::fabs(p.h - q.h_ref);
+  dh = std::min(dh, 360.0f - dh);
+  const bool light_ok = (q.l_ref - p.l < t_l * q.shadow) & (p.l - q.l_ref < t_l * q.reflection);
+  return light_ok & (p.low_saturation | (dh < t_h));
+}
+
+}  // namespace
+
+void GridAxis::Build(int n_px, int stride_px) {
+  nodes.clear();
+  for (int x = 0; x < n_px - 1; x += stride_px) nodes.push_back(x);
+  nodes.push_back(n_px - 1);
+  if (nodes.size() == 1) nodes.push_back(n_px - 1);  // n_px == 1: a degenerate segment
+  left.resize(n_px);
+  weight.resize(n_px);
+  int j = 0;
+  for (int x = 0; x < n_px; ++x) {
+    while (j + 2 < static_cast<int>(nodes.size()) && x >= nodes[j + 1]) ++j;
+    left[x] = j;
+    const int span = nodes[j + 1] - nodes[j];
+    weight[x] = span > 0 ? static_cast<float>(x - nodes[j]) / static_cast<float>(span) : 0.0f;
+  }
+}
+
+FastSegmenter::FastSegmenter(const SegmentationOptions& options)
+    : options_(options), workers_(static_cast<std::size_t>(std::max(1, options.threads))) {}
+
+template <class F>
+void FastSegmenter::Parallel(int n, F&& body) {
+  const int threads = std::min<int>(static_cast<int>(workers_.size()), n);
+  if (threads <= 1) {
+    body(0, n, workers_[0]);
+    return;
+  }
+  std::vector<std::thread> pool;
+  pool.reserve(static_cast<std::size_t>(threads - 1));
+  for (int t = 1; t < threads; ++t) {
+    const int begin = n * t / threads, end = n * (t + 1) / threads;
+    pool.emplace_back([&, begin, end, t] { body(begin, end, workers_[t]); });
+  }
+  body(0, n / threads, workers_[0]);
+  for (auto& th : pool) th.join();
+}
+
+void FastSegmenter::Resize(cv::Size working) {
+  if (working == size_) return;
+  size_ = working;
+  ax_.Build(working.width, options_.stride_px);
+  ay_.Build(working.height, options_.stride_px);
+  const std::size_t n_nodes = ax_.nodes.size() * ay_.nodes.size();
+  for (int c = 0; c < 3; ++c) {
+    node_mu_[c].assign(n_nodes, 0.0f);
+    node_m_[c].assign(n_nodes, 0.0);
+  }
+  for (auto& w : workers_) {
+    for (auto& s : w.sums123) s.assign(working.width, 0);
+    for (auto& s : w.sums4_u32) s.assign(working.width, 0);
+    for (auto& s : w.sums4_f64) s.assign(working.width, 0.0);
+  }
+  expanded_.create(static_cast<int>(ay_.nodes.size()) * 6, working.width, CV_32F);
+}
+
+namespace {
+
+// Adds the centred powers of one image row to the column sums (the hot loop of the
+// statistics; int16 products widen to int32 so the vectoriser can use 16-bit multiplies).
+template <class Acc4>
+void AccumulateRow(const std::uint8_t* __restrict p, int n, std::int32_t* __restrict s1,
+                   std::int32_t* __restrict s2, std::int32_t* __restrict s3, Acc4* __restrict s4) {
+  for (int x = 0; x < n; ++x) {
+    const std::int16_t v = static_cast<std::int16_t>(p[x] - 128);
+    const std::int16_t v2 = static_cast<std::int16_t>(v * v);
+    s1[x] += v;
+    s2[x] += v2;
+    s3[x] += static_cast<std::int32_t>(v2) * v;
+    s4[x] += static_cast<Acc4>(static_cast<std::int32_t>(v2) * v2);
+  }
+}
+
+}  // namespace
+
+void FastSegmenter::NodeRows(int j_begin, int j_end, Worker& worker) {
+  const int w = size_.width, h = size_.height;
+  const int half = options_.window_px / 2;
+  const bool small_window = options_.window_px <= 15;
+  const int nx = static_cast<int>(ax_.nodes.size());
+  const double n = static_cast<double>(options_.window_px) * options_.window_px;
+  for (int j = j_begin; j < j_end; ++j) {
+    const int yc = ay_.nodes[j];
+    for (int c = 0; c < 3; ++c) {
+      std::int32_t* s1 = worker.sums123[3 * c].data();
+      std::int32_t* s2 = worker.sums123[3 * c + 1].data();
+      std::int32_t* s3 = worker.sums123[3 * c + 2].data();
+      std::fill(s1, s1 + w, 0);
+      std::fill(s2, s2 + w, 0);
+      std::fill(s3, s3 + w, 0);
+      if (small_window) {
+        std::fill(worker.sums4_u32[c].begin(), worker.sums4_u32[c].end(), 0u);
+      } else {
+        std::fill(worker.sums4_f64[c].begin(), worker.sums4_f64[c].end(), 0.0);
+      }
+      for (int t = -half; t <= half; ++t) {
+        const std::uint8_t* p = planes_[c].ptr<std::uint8_t>(Reflect101(yc + t, h));
+        if (small_window) {
+          AccumulateRow(p, w, s1, s2, s3, worker.sums4_u32[c].data());
+        } else {
+          AccumulateRow(p, w, s1, s2, s3, worker.sums4_f64[c].data());
+        }
+      }
+      const std::uint32_t* s4u = worker.sums4_u32[c].data();
+      const double* s4d = worker.sums4_f64[c].data();
+      for (int i = 0; i < nx; ++i) {
+        const int xc = ax_.nodes[i];
+        std::int64_t t1 = 0, t2 = 0, t3 = 0;
+        double t4 = 0.0;
+        if (xc - half >= 0 && xc + half < w) {
+          for (int x = xc - half; x <= xc + half; ++x) {
+            t1 += s1[x];
+            t2 += s2[x];
+            t3 += s3[x];
+            t4 += small_window ? static_cast<double>(s4u[x]) : s4d[x];
+          }
+        } else {
+          for (int t = -half; t <= half; ++t) {
+            const int x = Reflect101(xc + t, w);
+            t1 += s1[x];
+            t2 += s2[x];
+            t3 += s3[x];
+            t4 += small_window ? static_cast<double>(s4u[x]) : s4d[x];
+          }
+        }
+        const double e1 = static_cast<double>(t1) / n, e2 = static_cast<double>(t2) / n;
+        const double e3 = static_cast<double>(t3) / n, e4 = t4 / n;
+        const double e1s = e1 * e1;
+        double m = e4 - 4.0 * e1 * e3 + 6.0 * e1s * e2 - 3.0 * e1s * e1s;
+        m = m < kMinMoment ? 0.0 : m;
+        const std::size_t idx = static_cast<std::size_t>(j) * nx + i;
+        node_mu_[c][idx] = static_cast<float>(e1 + 128.0);
+        node_m_[c][idx] = m;
+      }
+    }
+  }
+}
+
+void FastSegmenter::ExpandNodeRows(int j_begin, int j_end) {
+  const int w = size_.width;
+  const int nx = static_cast<int>(ax_.nodes.size());
+  const int* left = ax_.left.data();
+  const float* weight = ax_.weight.data();
+  std::vector<float> scaled(static_cast<std::size_t>(nx));
+  for (int j = j_begin; j < j_end; ++j) {
+    for (int q = 0; q < 6; ++q) {
+      const float* node = nullptr;
+      if (q < 3) {
+        node = node_mu_[q].data() + static_cast<std::size_t>(j) * nx;
+      } else {
+        // node_m_ holds the normalised moment after Segment's normalisation step.
+        const double* m = node_m_[q - 3].data() + static_cast<std::size_t>(j) * nx;
+        for (int i = 0; i < nx; ++i) scaled[i] = static_cast<float>(m[i]);
+        node = scaled.data();
+      }
+      float* out = expanded_.ptr<float>(6 * j + q);
+      for (int x = 0; x < w; ++x) {
+        const float a = node[left[x]], b = node[left[x] + 1];
+        out[x] = a + weight[x] * (b - a);
+      }
+    }
+  }
+}
+
+void FastSegmenter::PixelRows(int y_begin, int y_end, float l_ref, float h_ref, bool use_hue) {
+  const int w = size_.width;
+  const PixelParams q{l_ref,
+                      h_ref,
+                      static_cast<float>(options_.a_lightness),
+                      static_cast<float>(options_.b_lightness),
+                      use_hue ? static_cast<float>(options_.a_hue_deg) : 360.0f,
+                      use_hue ? static_cast<float>(options_.b_hue_deg) : 0.0f,
+                      static_cast<float>(options_.min_saturation),
+                      static_cast<float>(options_.shadow_tolerance),
+                      static_cast<float>(options_.reflection_tolerance)};
+  constexpr float kInv255 = 1.0f / 255.0f;
+  for (int y = y_begin; y < y_end; ++y) {
+    const int j = ay_.left[y];
+    const float t = ay_.weight[y];
+    const float* __restrict top = expanded_.ptr<float>(6 * j);
+    const float* __restrict bot = expanded_.ptr<float>(6 * (j + 1));
+    const std::uint8_t* __restrict pb = planes_[0].ptr<std::uint8_t>(y);
+    const std::uint8_t* __restrict pg = planes_[1].ptr<std::uint8_t>(y);
+    const std::uint8_t* __restrict pr = planes_[2].ptr<std::uint8_t>(y);
+    std::uint8_t* __restrict out = mask_.ptr<std::uint8_t>(y);
+    for (int x = 0; x < w; ++x) {
+      float v[6];
+      for (int k = 0; k < 6; ++k) {
+        const float a = top[k * w + x];
+        v[k] = a + t * (bot[k * w + x] - a);
+      }
+      const float b = (v[0] + (static_cast<float>(pb[x]) - v[0]) * v[3]) * kInv255;
+      const float g = (v[1] + (static_cast<float>(pg[x]) - v[1]) * v[4]) * kInv255;
+      const float r = (v[2] + (static_cast<float>(pr[x]) - v[2]) * v[5]) * kInv255;
+      const float f = (3.0f - (v[3] + v[4] + v[5])) * (1.0f / 3.0f);
+      out[x] = IsFloor(ToHsl(b, g, r, q.min_sat), f, q) ? 255 : 0;
+    }
+  }
+}
+
+Expected<cv::Mat> FastSegmenter::Segment(const cv::Mat& image, DebugImages* debug) {
+  auto input = PrepareInput(image);
+  if (!input) return input;
+  const cv::Size working = WorkingSize(input->size(), options_);
+  auto patch = ReferencePatch(working, options_);
+  if (!patch) return tl::unexpected(patch.error());
+  Resize(working);
+  if (options_.downsample > 1) {
+    cv::resize(*input, work_, working, 0, 0, cv::INTER_AREA);
+  } else {
+    work_ = *input;
+  }
+  cv::split(work_, planes_);
+
+  // Steps 1-2: statistics on the grid, normalised by the per-channel maxima.
+  const int ny = static_cast<int>(ay_.nodes.size());
+  Parallel(ny, [this](int b, int e, Worker& wk) { NodeRows(b, e, wk); });
+  for (int c = 0; c < 3; ++c) {
+    const double max_m = *std::max_element(node_m_[c].begin(), node_m_[c].end());
+    const double scale = max_m > kMinMoment ? 1.0 / max_m : 0.0;
+    for (double& m : node_m_[c]) m *= scale;
+  }
+  Parallel(ny, [this](int b, int e, Worker&) { ExpandNodeRows(b, e); });
+
+  // Step 5: reference values from the patch (same per-pixel code as the fused pass).
+  // Hue: circular mean over the patch's saturated pixels only (hue is meaningless below
+  // min_saturation); with none, the hue test is off for this frame.
+  double sum_l = 0.0, sum_cos = 0.0, sum_sin = 0.0;
+  long n_saturated = 0;
+  const float min_sat = static_cast<float>(options_.min_saturation);
+  {
+    const int w = size_.width;
+    for (int y = patch->y; y < patch->y + patch->height; ++y) {
+      const int j = ay_.left[y];
+      const float t = ay_.weight[y];
+      const float* top = expanded_.ptr<float>(6 * j);
+      const float* bot = expanded_.ptr<float>(6 * (j + 1));
+      for (int x = patch->x; x < patch->x + patch->width; ++x) {
+        float v[6];
+        for (int k = 0; k < 6; ++k) v[k] = top[k * w + x] + t * (bot[k * w + x] - top[k * w + x]);
+        const float i_c[3] = {static_cast<float>(planes_[0].at<std::uint8_t>(y, x)),
+                              static_cast<float>(planes_[1].at<std::uint8_t>(y, x)),
+                              static_cast<float>(planes_[2].at<std::uint8_t>(y, x))};
+        float bgr[3];
+        for (int c = 0; c < 3; ++c) bgr[c] = (v[c] + (i_c[c] - v[c]) * v[3 + c]) / 255.0f;
+        const Hsl p = ToHsl(bgr[0], bgr[1], bgr[2], min_sat);
+        sum_l += p.l;
+        if (p.low_saturation) continue;
+        const double rad = p.h * CV_PI / 180.0;
+        sum_cos += std::cos(rad);
+        sum_sin += std::sin(rad);
+        ++n_saturated;
+      }
+    }
+  }
+  const double n_patch = static_cast<double>(patch->area());
+  const double n_hue = static_cast<double>(std::max(1L, n_saturated));
+  double l_ref = sum_l / n_patch, mean_cos = sum_cos / n_hue, mean_sin = sum_sin / n_hue;
+  bool use_hue = n_saturated > 0;
+  if (options_.temporal_weight > 0.0) {
+    if (have_previous_) {
+      const double a = options_.temporal_weight;
+      l_ref = a * previous_l_ + (1.0 - a) * l_ref;
+      mean_cos = a * previous_cos_ + (1.0 - a) * mean_cos;
+      mean_sin = a * previous_sin_ + (1.0 - a) * mean_sin;
+      use_hue = use_hue || previous_use_hue_;
+    }
+    previous_use_hue_ = use_hue;
+    have_previous_ = true;
+    previous_l_ = l_ref;
+    previous_cos_ = mean_cos;
+    previous_sin_ = mean_sin;
+  }
+  double h_ref = std::atan2(mean_sin, mean_cos) * 180.0 / CV_PI;
+  if (h_ref < 0.0) h_ref += 360.0;
+
+  // Steps 3-4, 6-7: the fused per-pixel pass.
+  mask_.create(working, CV_8UC1);
+  const float lf = static_cast<float>(l_ref), hf = static_cast<float>(h_ref);
+  Parallel(working.height,
+           [this, lf, hf, use_hue](int b, int e, Worker&) { PixelRows(b, e, lf, hf, use_hue); });
+
+  // Step 8 and the profile's stages.
+  cv::Mat raw;
+  if (debug) raw = mask_.clone();
+  PostProcess(mask_, *patch, options_, scratch_);
+  cv::Mat out;
+  if (mask_.size() != input->size()) {
+    cv::resize(mask_, out, input->size(), 0, 0, cv::INTER_NEAREST);
+  } else {
+    out = mask_.clone();
+  }
+  if (debug) {
+    debug->raw_mask = raw;
+    FillDebug(*input, *patch, lf, hf, *debug);
+    debug->overlay = MakeOverlay(*input, out);
+    const double s = static_cast<double>(input->cols) / working.width;
+    const cv::Rect p(static_cast<int>(patch->x * s), static_cast<int>(patch->y * s),
+                     static_cast<int>(patch->width * s), static_cast<int>(patch->height * s));
+    cv::rectangle(debug->overlay, p, cv::Scalar(255, 128, 0), 2);
+  }
+  return out;
+}
+
+void FastSegmenter::FillDebug(const cv::Mat& input, const cv::Rect& patch, float l_ref, float h_ref,
+                              DebugImages& debug) {
+  (void)patch;
+  const cv::Size s = size_;
+  cv::Mat moment(s, CV_8UC1), contrast(s, CV_8UC3), t_l(s, CV_8UC1), t_h(s, CV_8UC1);
+  const int w = s.width;
+  for (int y = 0; y < s.height; ++y) {
+    const int j = ay_.left[y];
+    const float t = ay_.weight[y];
+    const float* top = expanded_.ptr<float>(6 * j);
+    const float* bot = expanded_.ptr<float>(6 * (j + 1));
+    for (int x = 0; x < w; ++x) {
+      float v[6];
+      for (int k = 0; k < 6; ++k) v[k] = top[k * w + x] + t * (bot[k * w + x] - top[k * w + x]);
+      cv::Vec3b& cpx = contrast.at<cv::Vec3b>(y, x);
+      for (int c = 0; c < 3; ++c) {
+        const float i_c = static_cast<float>(planes_[c].at<std::uint8_t>(y, x));
+        cpx[c] = cv::saturate_cast<std::uint8_t>(v[c] + (i_c - v[c]) * v[3 + c]);
+      }
+      const float mn = (v[3] + v[4] + v[5]) / 3.0f;
+      const float f = 1.0f - mn;
+      moment.at<std::uint8_t>(y, x) = cv::saturate_cast<std::uint8_t>(255.0f * mn);
+      t_l.at<std::uint8_t>(y, x) = cv::saturate_cast<std::uint8_t>(
+          255.0 * (options_.a_lightness + options_.b_lightness * f));
+      t_h.at<std::uint8_t>(y, x) =
+          cv::saturate_cast<std::uint8_t>(options_.a_hue_deg + options_.b_hue_deg * f);
+    }
+  }
+  auto full = [&](const cv::Mat& m, int interp) {
+    if (m.size() == input.size()) return m;
+    cv::Mat r;
+    cv::resize(m, r, input.size(), 0, 0, interp);
+    return r;
+  };
+  debug.moment = full(moment, cv::INTER_LINEAR);
+  debug.contrast = full(contrast, cv::INTER_LINEAR);
+  debug.threshold_l = full(t_l, cv::INTER_LINEAR);
+  debug.threshold_h = full(t_h, cv::INTER_LINEAR);
+  debug.raw_mask = full(debug.raw_mask, cv::INTER_NEAREST);
+  debug.l_ref = l_ref;
+  debug.h_ref_deg = h_ref;
+}
+
+}  // namespace floornav::vision::internal

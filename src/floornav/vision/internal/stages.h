@@ -1,0 +1,40 @@
+// Pieces shared by the fast and the reference segmenters (vision/*.cc only).
+#pragma once
+
+#include <opencv2/core.hpp>
+
+#include "floornav/core/error.h"
+#include "floornav/vision/floor_segmenter.h"
+
+namespace floornav::vision::internal {
+
+// Converts any accepted input to CV_8UC3 BGR (shares data when already BGR) or fails.
+Expected<cv::Mat> PrepareInput(const cv::Mat& image);
+
+// Checks that an image of `size` (working resolution) can be segmented with `options`:
+// window not larger than the image, reference patch not empty. Returns the patch.
+Expected<cv::Rect> ReferencePatch(cv::Size size, const SegmentationOptions& options);
+
+// The working size for a frame of `size` (area-averaged by options.downsample).
+cv::Size WorkingSize(cv::Size size, const SegmentationOptions& options);
+
+// Reference values of the patch from per-pixel L (0..1) and H (degrees) images, CV_32F.
+struct Reference {
+  double l_ref = 0.0;
+  double h_ref_deg = 0.0;
+};
+
+// Hue distance on the circle, degrees in [0, 180].
+inline float HueDistanceDeg(float a, float b) {
+  float d = a - b;
+  d = d < 0.f ? -d : d;
+  return d > 180.f ? 360.f - d : d;
+}
+
+// Step 8 and the profile's stages after the per-pixel classification: morphology,
+// connectivity to the patch, column scan. `mask` is CV_8UC1 0/255 at working resolution,
+// modified in place; `scratch` is a reusable buffer.
+void PostProcess(cv::Mat& mask, const cv::Rect& patch, const SegmentationOptions& options,
+                 cv::Mat& scratch);
+
+}  // namespace floornav::vision::internal

@@ -1,0 +1,106 @@
+#include "floornav/vision/internal/stages.h"
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+#include <vector>
+
+#include "floornav/core/image_io.h"
+
+namespace floornav::vision::internal {
+
+Expected<cv::Mat> PrepareInput(const cv::Mat& image) {
+  if (image.empty()) return MakeError(ErrorCode::kInvalidArgument, "segment: empty image");
+  if (image.type() == CV_8UC3) return image;
+  auto bgr = ToBgr8(image, "segment");
+  if (!bgr) {
+    return MakeError(ErrorCode::kInvalidArgument, "{}", bgr.error().message);
+  }
+  return bgr;
+}
+
+cv::Size WorkingSize(cv::Size size, const SegmentationOptions& options) {
+  const int d = std::max(1, options.downsample);
+  return {std::max(1, size.width / d), std::max(1, size.height / d)};
+}
+
+Expected<cv::Rect> ReferencePatch(cv::Size size, const SegmentationOptions& options) {
+  if (size.width < options.window_px || size.height < options.window_px) {
+    return MakeError(ErrorCode::kInvalidArgument,
+                     "segment: image {}x{} (working resolution) is smaller than the {} px window",
+                     size.width, size.height, options.window_px);
+  }
+  const int w = std::max(1, static_cast<int>(std::lround(options.patch_width_frac * size.width)));
+  const int h = std::max(1, static_cast<int>(std::lround(options.patch_height_frac * size.height)));
+  const int x0 = static_cast<int>(std::lround(options.patch_center_x_frac * size.width - w / 2.0));
+  const int y1 =
+      size.height - static_cast<int>(std::lround(options.patch_bottom_frac * size.height));
+  const cv::Rect patch = cv::Rect(x0, y1 - h, w, h) & cv::Rect(0, 0, size.width, size.height);
+  if (patch.area() <= 0) {
+    return MakeError(ErrorCode::kInvalidArgument,
+                     "segment: the reference patch (centre x {}, bottom {}, {}x{} of the image) "
+                     "lies outside the {}x{} image",
+                     options.patch_center_x_frac, options.patch_bottom_frac,
+                     options.patch_width_frac, options.patch_height_frac, size.width, size.height);
+  }
+  return patch;
+}
+
+namespace {
+
+void Morphology(cv::Mat& mask, int op, int side, cv::Mat& scratch) {
+  if (side <= 1) return;
+  const cv::Mat kernel = cv::getStructuringElement(cv::MORPH_RECT, {side, side});
+  cv::morphologyEx(mask, scratch, op, kernel);
+  std::swap(mask, scratch);
+}
+
+void KeepConnectedToPatch(cv::Mat& mask, const cv::Rect& patch) {
+  constexpr uchar kMark = 128;
+  for (int y = patch.y; y < patch.y + patch.height; ++y) {
+    const uchar* row = mask.ptr<uchar>(y);
+    for (int x = patch.x; x < patch.x + patch.width; ++x) {
+      if (row[x] == 255) {
+        cv::floodFill(mask, cv::Point(x, y), kMark, nullptr, 0, 0, 8 | cv::FLOODFILL_FIXED_RANGE);
+      }
+    }
+  }
+  for (int y = 0; y < mask.rows; ++y) {
+    uchar* row = mask.ptr<uchar>(y);
+    for (int x = 0; x < mask.cols; ++x) row[x] = row[x] == kMark ? 255 : 0;
+  }
+}
+
+void ColumnScan(cv::Mat& mask, double gap_frac) {
+  const int gap_px = std::max(1, static_cast<int>(std::lround(gap_frac * mask.rows)));
+  std::vector<int> top(mask.cols, mask.rows);
+  std::vector<int> gap(mask.cols, 0);
+  for (int y = mask.rows - 1; y >= 0; --y) {
+    const uchar* row = mask.ptr<uchar>(y);
+    for (int x = 0; x < mask.cols; ++x) {
+      if (gap[x] > gap_px) continue;
+      if (row[x]) {
+        gap[x] = 0;
+        top[x] = y;
+      } else {
+        ++gap[x];
+      }
+    }
+  }
+  for (int y = 0; y < mask.rows; ++y) {
+    uchar* row = mask.ptr<uchar>(y);
+    for (int x = 0; x < mask.cols; ++x) row[x] = y >= top[x] ? 255 : 0;
+  }
+}
+
+}  // namespace
+
+void PostProcess(cv::Mat& mask, const cv::Rect& patch, const SegmentationOptions& options,
+                 cv::Mat& scratch) {
+  Morphology(mask, cv::MORPH_OPEN, options.open_px, scratch);
+  Morphology(mask, cv::MORPH_CLOSE, options.close_px, scratch);
+  if (options.connect_to_reference) KeepConnectedToPatch(mask, patch);
+  if (options.column_gap_frac > 0.0) ColumnScan(mask, options.column_gap_frac);
+}
+
+}  // namespace floornav::vision::internal
