@@ -1,3 +1,13 @@
 floornav_add_library(camera
-  SOURCES floor_camera.cc
-  DEPS floornav_core)
+  SOURCES floor_camera.cc square_detector.cc target.cc calibration.cc camera_file.cc
+          floor_lookup.cc internal/least_squares.cc
+  DEPS floornav_core opencv_core opencv_imgproc opencv_calib3d Eigen3::Eigen yaml-cpp)
+
+# Test-only: synthetic floor images through a known homography.
+add_library(floornav_camera_testing testing/synthetic_floor.cc)
+target_link_libraries(floornav_camera_testing PUBLIC floornav_core Eigen3::Eigen opencv_core)
+
+floornav_add_test(square_detector_test DEPS floornav_camera floornav_camera_testing)
+floornav_add_test(calibration_test DEPS floornav_camera floornav_camera_testing)
+floornav_add_test(camera_file_test DEPS floornav_camera floornav_camera_testing)
+floornav_add_test(floor_lookup_test DEPS floornav_camera floornav_camera_testing)

@@ -8,8 +8,10 @@ namespace floornav::camera {
 namespace {
 bool AllFinite(const Eigen::Matrix3d& m) { return m.allFinite(); }
 
+}  // namespace
+
 // Lens undistortion by fixed-point iteration (the same scheme as OpenCV's undistortPoints).
-Point2 Undistort(const LensModel& lens, Point2 pixel) {
+Point2 UndistortPixel(const LensModel& lens, Point2 pixel) {
   const double fx = lens.K(0, 0), fy = lens.K(1, 1), cx = lens.K(0, 2), cy = lens.K(1, 2);
   const double skew = lens.K(0, 1);
   const auto& d = lens.distortion;
@@ -30,7 +32,7 @@ Point2 Undistort(const LensModel& lens, Point2 pixel) {
   return {fx * x + skew * y + cx, fy * y + cy};
 }
 
-Point2 Distort(const LensModel& lens, Point2 pixel) {
+Point2 DistortPixel(const LensModel& lens, Point2 pixel) {
   const double fx = lens.K(0, 0), fy = lens.K(1, 1), cx = lens.K(0, 2), cy = lens.K(1, 2);
   const double skew = lens.K(0, 1);
   const auto& d = lens.distortion;
@@ -45,7 +47,6 @@ Point2 Distort(const LensModel& lens, Point2 pixel) {
   const double yd = y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y;
   return {fx * xd + skew * yd + cx, fy * yd + cy};
 }
-}  // namespace
 
 Expected<FloorCamera> MakeFloorCamera(int width_px, int height_px,
                                       const Eigen::Matrix3d& H_image_floor,
@@ -81,10 +82,25 @@ Expected<FloorCamera> MakeFloorCamera(int width_px, int height_px,
 }
 
 std::optional<Point2> PixelToBase(const FloorCamera& camera, Point2 pixel) {
-  if (camera.lens) pixel = Undistort(*camera.lens, pixel);
+  if (camera.lens) pixel = UndistortPixel(*camera.lens, pixel);
   const Eigen::Vector3d f = camera.H_floor_image * Eigen::Vector3d(pixel.x, pixel.y, 1.0);
   if (!(f.z() > 1e-12)) return std::nullopt;
   return camera.T_base_floor * Point2{f.x() / f.z(), f.y() / f.z()};
+}
+
+std::optional<Point2> PixelToFloor(const FloorCamera& camera, Point2 pixel) {
+  if (camera.lens) pixel = UndistortPixel(*camera.lens, pixel);
+  const Eigen::Vector3d f = camera.H_floor_image * Eigen::Vector3d(pixel.x, pixel.y, 1.0);
+  if (!(f.z() > 1e-12)) return std::nullopt;
+  return Point2{f.x() / f.z(), f.y() / f.z()};
+}
+
+Eigen::Matrix3d BaseFromPixelMatrix(const FloorCamera& camera) {
+  const double c = std::cos(camera.T_base_floor.yaw_rad);
+  const double s = std::sin(camera.T_base_floor.yaw_rad);
+  Eigen::Matrix3d T;
+  T << c, -s, camera.T_base_floor.x, s, c, camera.T_base_floor.y, 0, 0, 1;
+  return T * camera.H_floor_image;
 }
 
 std::optional<Point2> BaseToPixel(const FloorCamera& camera, Point2 p_base) {
@@ -92,7 +108,7 @@ std::optional<Point2> BaseToPixel(const FloorCamera& camera, Point2 p_base) {
   const Eigen::Vector3d q = camera.H_image_floor * Eigen::Vector3d(p_floor.x, p_floor.y, 1.0);
   if (!(q.z() > 1e-12)) return std::nullopt;
   Point2 pixel{q.x() / q.z(), q.y() / q.z()};
-  if (camera.lens) pixel = Distort(*camera.lens, pixel);
+  if (camera.lens) pixel = DistortPixel(*camera.lens, pixel);
   return pixel;
 }
 

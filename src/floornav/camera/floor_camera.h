@@ -48,4 +48,17 @@ std::optional<Point2> PixelToBase(const FloorCamera& camera, Point2 pixel);
 // The pixel may lie outside the image; callers check bounds.
 std::optional<Point2> BaseToPixel(const FloorCamera& camera, Point2 p_base);
 
+// Pixel to the floor frame F of phase 1 (H^-1 only, no T). nullopt above the horizon.
+std::optional<Point2> PixelToFloor(const FloorCamera& camera, Point2 pixel);
+
+// The lens model applied to one pixel: raw (distorted) pixel to the ideal pinhole pixel, and
+// back. Undistortion iterates (as OpenCV's undistortPoints does); both are identity-free
+// of the image size.
+Point2 UndistortPixel(const LensModel& lens, Point2 pixel);
+Point2 DistortPixel(const LensModel& lens, Point2 pixel);
+
+// The 3x3 matrix A with p_base ~ A * [u, v, 1] (T_base_floor folded into H^-1), for pixels
+// already undistorted. w > 0 exactly for pixels below the horizon.
+Eigen::Matrix3d BaseFromPixelMatrix(const FloorCamera& camera);
+
 }  // namespace floornav::camera
