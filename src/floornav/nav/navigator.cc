@@ -1,0 +1,1009 @@
+#include "floornav/nav/navigator.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+#include "floornav/core/check.h"
+#include "floornav/mapping/sonar_votes.h"
+#include "floornav/nav/grid_tools.h"
+
+namespace floornav::nav {
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+double MsSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+Expected<void> Positive(double v, const char* name) {
+  if (!(v > 0) || !std::isfinite(v)) return MakeError(ErrorCode::kConfig, "{} must be > 0", name);
+  return {};
+}
+Expected<void> NonNegative(double v, const char* name) {
+  if (!(v >= 0) || !std::isfinite(v)) return MakeError(ErrorCode::kConfig, "{} must be >= 0", name);
+  return {};
+}
+
+#define FLOORNAV_NAV_TRY(expr)               \
+  do {                                       \
+    if (auto ok_ = (expr); !ok_) return ok_; \
+  } while (false)
+
+#define FLOORNAV_NAV_TRY_SECTION(expr, section)              \
+  do {                                                       \
+    if (auto ok_ = (expr); !ok_) {                           \
+      return tl::unexpected(Annotate(ok_.error(), section)); \
+    }                                                        \
+  } while (false)
+
+}  // namespace
+
+Expected<void> Validate(const ReplanOptions& o) {
+  FLOORNAV_NAV_TRY(Positive(o.path_check_period_s, "path_check_period_s"));
+  FLOORNAV_NAV_TRY(Positive(o.off_path_m, "off_path_m"));
+  FLOORNAV_NAV_TRY(Positive(o.improvement_check_period_s, "improvement_check_period_s"));
+  if (!(o.improvement_ratio >= 0 && o.improvement_ratio < 1))
+    return MakeError(ErrorCode::kConfig, "improvement_ratio must lie in [0, 1)");
+  FLOORNAV_NAV_TRY(NonNegative(o.planning_pad_m, "planning_pad_m"));
+  FLOORNAV_NAV_TRY(NonNegative(o.sonar_obstacle_lifetime_s, "sonar_obstacle_lifetime_s"));
+  FLOORNAV_NAV_TRY(NonNegative(o.failure_retry_s, "failure_retry_s"));
+  if (o.max_plan_failures < 1)
+    return MakeError(ErrorCode::kConfig, "max_plan_failures must be >= 1");
+  return {};
+}
+
+Expected<void> Validate(const RecoveryOptions& o) {
+  FLOORNAV_NAV_TRY(Positive(o.stuck_window_s, "stuck_window_s"));
+  FLOORNAV_NAV_TRY(Positive(o.stuck_progress_m, "stuck_progress_m"));
+  FLOORNAV_NAV_TRY(NonNegative(o.back_off_m, "back_off_m"));
+  FLOORNAV_NAV_TRY(Positive(o.back_off_mps, "back_off_mps"));
+  FLOORNAV_NAV_TRY(NonNegative(o.look_around_rad, "look_around_rad"));
+  FLOORNAV_NAV_TRY(Positive(o.look_around_radps, "look_around_radps"));
+  FLOORNAV_NAV_TRY(Positive(o.step_timeout_s, "step_timeout_s"));
+  if (o.max_consecutive < 1) return MakeError(ErrorCode::kConfig, "max_consecutive must be >= 1");
+  return {};
+}
+
+Expected<void> Validate(const RelocalizationOptions& o) {
+  FLOORNAV_NAV_TRY(Positive(o.period_s, "period_s"));
+  FLOORNAV_NAV_TRY(Positive(o.local_map_travel_m, "local_map_travel_m"));
+  FLOORNAV_NAV_TRY(Positive(o.search_radius_m, "search_radius_m"));
+  FLOORNAV_NAV_TRY(Positive(o.search_yaw_rad, "search_yaw_rad"));
+  FLOORNAV_NAV_TRY(NonNegative(o.min_confidence, "min_confidence"));
+  FLOORNAV_NAV_TRY(Positive(o.max_correction_m, "max_correction_m"));
+  FLOORNAV_NAV_TRY(Positive(o.global_turn_radps, "global_turn_radps"));
+  FLOORNAV_NAV_TRY(Positive(o.global_attempt_period_s, "global_attempt_period_s"));
+  FLOORNAV_NAV_TRY(NonNegative(o.global_min_confidence, "global_min_confidence"));
+  if (o.global_confirmations < 1)
+    return MakeError(ErrorCode::kConfig, "global_confirmations must be >= 1");
+  FLOORNAV_NAV_TRY(NonNegative(o.global_move_m, "global_move_m"));
+  FLOORNAV_NAV_TRY(Positive(o.global_timeout_s, "global_timeout_s"));
+  return {};
+}
+
+Expected<void> Validate(const ExploreOptions& o) {
+  if (o.strategy != "frontier" && o.strategy != "paper")
+    return MakeError(ErrorCode::kConfig, "strategy must be 'frontier' or 'paper', got '{}'",
+                     o.strategy);
+  if (o.min_frontier_cells < 1)
+    return MakeError(ErrorCode::kConfig, "min_frontier_cells must be >= 1");
+  FLOORNAV_NAV_TRY(Positive(o.frontier_reached_m, "frontier_reached_m"));
+  FLOORNAV_NAV_TRY(Positive(o.target_check_period_s, "target_check_period_s"));
+  FLOORNAV_NAV_TRY(NonNegative(o.size_weight_m, "size_weight_m"));
+  FLOORNAV_NAV_TRY(Positive(o.paper_goal_distance_m, "paper_goal_distance_m"));
+  FLOORNAV_NAV_TRY(NonNegative(o.max_time_s, "max_time_s"));
+  return {};
+}
+
+Expected<void> Validate(const NavigatorOptions& o) {
+  FLOORNAV_NAV_TRY_SECTION(vision::Validate(o.vision), "vision");
+  FLOORNAV_NAV_TRY_SECTION(mapping::Validate(o.mapping.grid), "mapping.grid");
+  FLOORNAV_NAV_TRY_SECTION(mapping::Validate(o.mapping.frame), "mapping.frame");
+  FLOORNAV_NAV_TRY_SECTION(mapping::Validate(o.mapping.sonar), "mapping.sonar");
+  FLOORNAV_NAV_TRY_SECTION(planning::Validate(o.planning), "planning");
+  FLOORNAV_NAV_TRY_SECTION(localization::Validate(o.localization), "localization");
+  FLOORNAV_NAV_TRY_SECTION(Validate(o.follower), "follower");
+  FLOORNAV_NAV_TRY_SECTION(Validate(o.safety), "safety");
+  FLOORNAV_NAV_TRY_SECTION(Validate(o.replanning), "replanning");
+  FLOORNAV_NAV_TRY_SECTION(Validate(o.recovery), "recovery");
+  FLOORNAV_NAV_TRY_SECTION(Validate(o.relocalization), "relocalization");
+  FLOORNAV_NAV_TRY_SECTION(Validate(o.explore), "explore");
+  FLOORNAV_NAV_TRY(NonNegative(o.frame_min_period_s, "frame_min_period_s"));
+  FLOORNAV_NAV_TRY(Positive(o.trajectory_spacing_m, "trajectory_spacing_m"));
+  FLOORNAV_NAV_TRY(NonNegative(o.goal_timeout_s, "goal_timeout_s"));
+  return {};
+}
+
+struct Navigator::Impl {
+  struct SonarObstacle {
+    Point2 p_map;
+    Timestamp expires{0};
+  };
+  enum class RecoveryStep { kBackOff, kLookAround };
+  enum class LocalizePhase { kTurn, kMove };
+
+  Impl(camera::FloorCamera cam, NavigatorOptions opts,
+       const std::vector<robot::SonarTransducer>& sonar_layout)
+      : camera(std::move(cam)),
+        options(std::move(opts)),
+        layout(sonar_layout),
+        segmenter(options.vision),
+        integrator(camera, options.mapping.frame, options.mapping.grid.resolution_m),
+        live(options.mapping.grid),
+        local(options.mapping.grid),
+        planner(options.planning),
+        follower(options.follower) {}
+
+  // --- configuration and modules ---
+  camera::FloorCamera camera;
+  NavigatorOptions options;
+  std::vector<robot::SonarTransducer> layout;
+  vision::FloorSegmenter segmenter;
+  mapping::FrameIntegrator integrator;
+  mapping::VoteGrid live;   // map frame
+  mapping::VoteGrid local;  // odom frame, recent travel (relocalization)
+  planning::VisibilityPlanner planner;
+  std::optional<mapping::OccupancyGrid> reference;
+  std::unique_ptr<localization::MapMatcher> matcher;
+  PathFollower follower;
+
+  // --- state ---
+  NavigatorState st;
+  Mode paused_from = Mode::kIdle;
+  bool have_time = false;
+  Timestamp now{0};
+  Timestamp last_time{0};
+  bool have_odom = false;
+  std::optional<Pose2> pending_pose;  // SetPose before the first odometry
+  bool have_frame_time = false;
+  Timestamp last_frame_time{0};
+  cv::Mat last_mask;
+  cv::Mat last_frame;
+  std::uint64_t checked_map_version = 0;
+  std::uint64_t planner_map_version = std::numeric_limits<std::uint64_t>::max();
+  Timestamp last_path_check{0};
+  Timestamp last_improvement_check{0};
+  Timestamp last_frontier_check{0};
+  Timestamp last_failure{0};
+  Timestamp goal_start{0};
+  bool replan_requested = false;
+  bool first_plan_of_goal = true;
+  int plan_failures = 0;
+  std::vector<SonarObstacle> sonar_obstacles;
+  SafetyAssessment safety;
+  Timestamp safety_time{0};
+  bool have_safety = false;
+  bool blocked = false;
+  Timestamp blocked_since{0};
+  // Progress and recovery.
+  double best_remaining = kInf;
+  Timestamp progress_time{0};
+  int consecutive_recoveries = 0;
+  RecoveryStep recovery_step = RecoveryStep::kBackOff;
+  Timestamp recovery_step_start{0};
+  Pose2 recovery_start_odom;
+  double recovery_turned = 0.0;
+  Pose2 last_odom_pose;
+  // Exploration.
+  bool explore_paper = false;
+  Point2 paper_goal;
+  std::vector<Point2> visited_frontiers;
+  Timestamp explore_start{0};
+  // Localization.
+  LocalizePhase localize_phase = LocalizePhase::kTurn;
+  Timestamp localize_start{0};
+  Timestamp last_localize_attempt{0};
+  double localize_turned = 0.0;
+  double localize_moved = 0.0;
+  int confirmations = 0;
+  Pose2 last_candidate;
+  Timestamp last_track{0};
+  double local_travel = 0.0;
+  double trajectory_last_yaw = 0.0;
+  bool home_set = false;
+
+  double Seconds(Timestamp a, Timestamp b) const { return ToSeconds(a - b); }
+
+  bool Moving(Mode m) const {
+    return m == Mode::kGoTo || m == Mode::kExplore || m == Mode::kReturnHome;
+  }
+
+  void SetStatus(std::string text) { st.status_text = std::move(text); }
+
+  void ResetProgress() {
+    best_remaining = kInf;
+    progress_time = now;
+  }
+
+  void StartGoal(Mode mode) {
+    st.mode = mode;
+    follower.Clear();
+    st.path = {};
+    goal_start = now;
+    first_plan_of_goal = true;
+    plan_failures = 0;
+    consecutive_recoveries = 0;
+    replan_requested = true;
+    last_improvement_check = now;
+    ResetProgress();
+  }
+
+  void Fail(const std::string& why) {
+    st.mode = Mode::kFailed;
+    follower.Clear();
+    SetStatus("failed: " + why);
+  }
+
+  // --- maps ---
+
+  std::vector<Point2> ActiveSonarPoints() {
+    std::vector<Point2> points;
+    sonar_obstacles.erase(std::remove_if(sonar_obstacles.begin(), sonar_obstacles.end(),
+                                         [&](const SonarObstacle& o) { return o.expires <= now; }),
+                          sonar_obstacles.end());
+    points.reserve(sonar_obstacles.size());
+    for (const auto& o : sonar_obstacles) points.push_back(o.p_map);
+    return points;
+  }
+
+  mapping::OccupancyGrid ComposeGrid(const std::vector<Point2>& include) {
+    const mapping::OccupancyGrid live_grid = live.ToOccupancyGrid();
+    return ComposePlanningGrid(reference ? &*reference : nullptr, live_grid, ActiveSonarPoints(),
+                               include, options.replanning.planning_pad_m,
+                               options.mapping.grid.resolution_m, 4.0);
+  }
+
+  // Brings the planner's map up to date with the live map (and the goal's surroundings).
+  Expected<void> RefreshPlannerMap() {
+    std::vector<Point2> include = {st.T_map_base.translation()};
+    if (st.goal) include.push_back(*st.goal);
+    const auto t0 = std::chrono::steady_clock::now();
+    const mapping::OccupancyGrid grid = ComposeGrid(include);
+    auto ok = planner.HasMap() ? planner.UpdateMap(grid) : planner.SetMap(grid);
+    st.timings.plan_ms = MsSince(t0);
+    planner_map_version = st.map_version;
+    return ok;
+  }
+
+  Expected<planning::PlanResult> PlanToGoal() {
+    FLOORNAV_CHECK(st.goal.has_value());
+    if (auto ok = RefreshPlannerMap(); !ok) return tl::unexpected(ok.error());
+    const auto t0 = std::chrono::steady_clock::now();
+    auto result = planner.Plan(st.T_map_base.translation(), *st.goal);
+    st.timings.plan_ms += MsSince(t0);
+    ++st.timings.plans;
+    return result;
+  }
+
+  void AdoptPath(const planning::PlanResult& result) {
+    std::vector<Point2> waypoints = result.path.waypoints;
+    if (result.start_escaped) waypoints.insert(waypoints.begin(), st.T_map_base.translation());
+    planning::Path path{waypoints, PolylineLength(waypoints)};
+    if (!first_plan_of_goal) ++st.timings.replans;
+    first_plan_of_goal = false;
+    const bool final_goal = st.mode != Mode::kExplore || explore_paper;
+    follower.SetPath(waypoints, final_goal ? st.goal_yaw_rad : std::nullopt);
+    st.path = path;
+    ResetProgress();
+  }
+
+  // --- frames, sonar ---
+
+  void ProcessFrame(const robot::Frame& frame) {
+    if (frame.bgr.empty()) return;
+    if (have_frame_time && options.frame_min_period_s > 0 &&
+        Seconds(now, last_frame_time) < options.frame_min_period_s)
+      return;
+    const auto t0 = std::chrono::steady_clock::now();
+    auto mask = segmenter.Segment(frame.bgr);
+    st.timings.segment_ms = MsSince(t0);
+    if (!mask) {
+      SetStatus("frame skipped: " + mask.error().message);
+      return;
+    }
+    have_frame_time = true;
+    last_frame_time = now;
+    last_mask = *mask;
+    last_frame = frame.bgr;
+    ++st.timings.frames;
+    const auto t1 = std::chrono::steady_clock::now();
+    bool changed = false;
+    if (st.localized) {
+      auto stats = integrator.Integrate(last_mask, st.T_map_base, live);
+      if (!stats) {
+        SetStatus("frame skipped: " + stats.error().message);
+      } else if (stats->free_cells + stats->occupied_cells > 0) {
+        changed = true;
+      }
+    }
+    if (reference) {
+      (void)integrator.Integrate(last_mask, st.T_odom_base, local);
+    }
+    st.timings.integrate_ms = MsSince(t1);
+    if (changed) ++st.map_version;
+  }
+
+  void ProcessSonar(const robot::SonarScan& scan) {
+    safety = AssessScan(scan, layout, options.safety);
+    safety_time = now;
+    have_safety = true;
+    if (options.mapping.use_sonar && st.localized) {
+      std::vector<mapping::SonarReading> readings;
+      const std::size_t n = std::min(scan.ranges_m.size(), layout.size());
+      for (std::size_t i = 0; i < n; ++i)
+        readings.push_back({layout[i].T_base_sonar, scan.ranges_m[i]});
+      if (auto ok = mapping::IntegrateSonar(readings, st.T_map_base, options.mapping.sonar, live);
+          ok && ok->free_cells + ok->occupied_cells > 0)
+        ++st.map_version;
+    }
+  }
+
+  // --- modes ---
+
+  VelocityCommand FollowPath(double dt) {
+    const double limit = ForwardSpeedLimit(safety.front_clearance_m, st.command.linear_mps,
+                                           options.follower.max_linear_mps, options.safety);
+    const FollowerOutput out =
+        follower.Step(st.T_map_base, dt, st.command, options.safety.enabled ? limit : 1e9);
+    // Progress bookkeeping.
+    if (out.remaining_m < best_remaining - options.recovery.stuck_progress_m ||
+        best_remaining == kInf) {
+      if (best_remaining != kInf) consecutive_recoveries = 0;
+      best_remaining = out.remaining_m;
+      progress_time = now;
+    }
+    if (out.cross_track_m > options.replanning.off_path_m) replan_requested = true;
+    if (out.done) OnPathDone();
+    return out.command;
+  }
+
+  void OnPathDone() {
+    follower.Clear();
+    st.path = {};
+    if (st.mode == Mode::kExplore && !explore_paper) {
+      if (st.goal) visited_frontiers.push_back(*st.goal);
+      st.goal.reset();
+      replan_requested = true;
+      return;
+    }
+    st.mode = Mode::kReached;
+    SetStatus(st.mode == Mode::kReached && explore_paper ? "reached the exploration goal"
+                                                         : "goal reached");
+  }
+
+  // A plan failed: decide between retry, recovery and giving up.
+  void OnPlanFailure(const Error& error) {
+    if (st.mode == Mode::kExplore && explore_paper &&
+        (error.code == ErrorCode::kNoPath || error.code == ErrorCode::kGoalBlocked)) {
+      st.mode = Mode::kReached;
+      follower.Clear();
+      st.path = {};
+      SetStatus("exploration complete: every route to the unreachable goal is ruled out");
+      return;
+    }
+    ++plan_failures;
+    last_failure = now;
+    follower.Clear();
+    st.path = {};
+    if (plan_failures >= options.replanning.max_plan_failures) {
+      Fail(std::string(ToString(error.code)) + ": " + error.message);
+      return;
+    }
+    SetStatus(fmt::format("planning failed ({}), recovering", error.message));
+    StartRecovery(error.code == ErrorCode::kStartBlocked ? RecoveryStep::kBackOff
+                                                         : RecoveryStep::kLookAround);
+  }
+
+  bool SelectFrontier() {
+    if (auto ok = RefreshPlannerMap(); !ok) return false;
+    const mapping::OccupancyGrid grid = live.ToOccupancyGrid();
+    std::vector<Frontier> frontiers = FindFrontiers(grid, options.explore.min_frontier_cells);
+    const Point2 robot = st.T_map_base.translation();
+    struct Scored {
+      double cost;
+      Point2 target;
+    };
+    std::vector<Scored> scored;
+    const planning::CSpaceGrid& cspace = planner.CSpace();
+    for (const Frontier& f : frontiers) {
+      // The cell nearest the centroid that the robot can stand on.
+      double best = kInf;
+      std::optional<Point2> target;
+      for (Point2 c : f.cells) {
+        if (cspace.IsBlocked(c)) continue;
+        const double d = SquaredNorm(c - f.centroid);
+        if (d < best) {
+          best = d;
+          target = c;
+        }
+      }
+      if (!target) continue;
+      bool visited = false;
+      for (Point2 v : visited_frontiers)
+        if (Distance(v, *target) < 2.0 * options.explore.frontier_reached_m) visited = true;
+      if (visited) continue;
+      scored.push_back(
+          {Distance(robot, *target) - options.explore.size_weight_m * f.size_cells, *target});
+    }
+    st.frontiers = static_cast<int>(scored.size());
+    std::sort(scored.begin(), scored.end(),
+              [](const Scored& a, const Scored& b) { return a.cost < b.cost; });
+    int tries = 0;
+    for (const Scored& s : scored) {
+      if (++tries > 6) break;
+      const auto t0 = std::chrono::steady_clock::now();
+      auto result = planner.Plan(robot, s.target);
+      st.timings.plan_ms += MsSince(t0);
+      ++st.timings.plans;
+      if (!result) {
+        visited_frontiers.push_back(s.target);
+        continue;
+      }
+      st.goal = s.target;
+      AdoptPath(*result);
+      SetStatus(fmt::format("exploring: frontier at ({:.1f}, {:.1f}), {} left", s.target.x,
+                            s.target.y, scored.size()));
+      return true;
+    }
+    return false;
+  }
+
+  VelocityCommand NavigateStep(double dt) {
+    const auto& ro = options.replanning;
+    if (options.goal_timeout_s > 0 && Seconds(now, goal_start) > options.goal_timeout_s) {
+      Fail(fmt::format("goal not reached within {:.0f} s", options.goal_timeout_s));
+      return {};
+    }
+    // Exploration by frontiers: pick or re-check the target.
+    if (st.mode == Mode::kExplore && !explore_paper) {
+      if (options.explore.max_time_s > 0 &&
+          Seconds(now, explore_start) > options.explore.max_time_s) {
+        st.mode = Mode::kReached;
+        follower.Clear();
+        st.path = {};
+        SetStatus("exploration time limit reached");
+        return {};
+      }
+      const bool recheck =
+          Seconds(now, last_frontier_check) >= options.explore.target_check_period_s;
+      bool target_stale = false;
+      if (st.goal && recheck) {
+        // A target that is no longer next to unknown space is done.
+        const mapping::CellState s = live.StateAt(*st.goal);
+        bool unknown_near = false;
+        const double r = options.mapping.grid.resolution_m;
+        for (int dy = -1; dy <= 1 && !unknown_near; ++dy)
+          for (int dx = -1; dx <= 1 && !unknown_near; ++dx)
+            if (live.StateAt(*st.goal + Point2{dx * r, dy * r}) == mapping::CellState::kUnknown)
+              unknown_near = true;
+        target_stale = s != mapping::CellState::kFree || !unknown_near;
+        last_frontier_check = now;
+      }
+      if (!st.goal || target_stale || (replan_requested && !follower.HasPath())) {
+        if (st.goal && target_stale) visited_frontiers.push_back(*st.goal);
+        st.goal.reset();
+        replan_requested = false;
+        if (plan_failures > 0 && Seconds(now, last_failure) < ro.failure_retry_s) return {};
+        if (!SelectFrontier()) {
+          st.mode = Mode::kReached;
+          follower.Clear();
+          st.path = {};
+          SetStatus("exploration complete: no reachable frontier left");
+          return {};
+        }
+        last_frontier_check = now;
+      }
+    }
+
+    // Path validity against new votes.
+    if (follower.HasPath() && st.map_version != checked_map_version &&
+        Seconds(now, last_path_check) >= ro.path_check_period_s) {
+      last_path_check = now;
+      checked_map_version = st.map_version;
+      if (RefreshPlannerMap()) {
+        const PathProjection proj =
+            ProjectOntoPath(follower.path(), st.T_map_base.translation(), 0);
+        std::vector<Point2> rest = {proj.point};
+        rest.insert(rest.end(), follower.path().begin() + proj.segment + 1, follower.path().end());
+        if (!planner.IsPathFree(planning::Path{rest, PolylineLength(rest)}))
+          replan_requested = true;
+      }
+    }
+    // A clearly better path?
+    if (follower.HasPath() && !replan_requested &&
+        Seconds(now, last_improvement_check) >= ro.improvement_check_period_s) {
+      last_improvement_check = now;
+      auto result = PlanToGoal();
+      if (result) {
+        const PathProjection proj = ProjectOntoPath(follower.path(), st.T_map_base.translation());
+        const double remaining = RemainingLength(follower.path(), proj) + proj.distance_m;
+        if (result->path.length_m < (1.0 - ro.improvement_ratio) * remaining) AdoptPath(*result);
+      }
+    }
+    if (replan_requested || !follower.HasPath()) {
+      if (plan_failures > 0 && Seconds(now, last_failure) < ro.failure_retry_s) return {};
+      replan_requested = false;
+      auto result = PlanToGoal();
+      if (!result) {
+        OnPlanFailure(result.error());
+        return {};
+      }
+      plan_failures = 0;
+      AdoptPath(*result);
+      if (st.mode == Mode::kGoTo || st.mode == Mode::kReturnHome)
+        SetStatus(fmt::format("driving to ({:.2f}, {:.2f}), {:.1f} m", st.goal->x, st.goal->y,
+                              st.path.length_m));
+    }
+    VelocityCommand cmd = FollowPath(dt);
+    if (!Moving(st.mode)) return {};
+    // Stuck?
+    if (Seconds(now, progress_time) > options.recovery.stuck_window_s) {
+      SetStatus("no progress: recovering");
+      StartRecovery(RecoveryStep::kBackOff);
+      return {};
+    }
+    return cmd;
+  }
+
+  void StartRecovery(RecoveryStep step) {
+    if (st.mode != Mode::kRecovering) st.resume_mode = st.mode;
+    ++consecutive_recoveries;
+    ++st.timings.recoveries;
+    if (consecutive_recoveries > options.recovery.max_consecutive) {
+      st.mode = st.resume_mode;
+      Fail(fmt::format("stuck after {} recoveries", options.recovery.max_consecutive));
+      return;
+    }
+    st.mode = Mode::kRecovering;
+    recovery_step = step;
+    recovery_step_start = now;
+    recovery_start_odom = st.T_odom_base;
+    recovery_turned = 0.0;
+  }
+
+  void EndRecovery() {
+    st.mode = st.resume_mode;
+    replan_requested = true;
+    ResetProgress();
+    follower.Clear();
+    st.path = {};
+  }
+
+  VelocityCommand RecoveryStepCommand() {
+    const auto& o = options.recovery;
+    const double elapsed = Seconds(now, recovery_step_start);
+    if (recovery_step == RecoveryStep::kBackOff) {
+      const double moved =
+          Distance(st.T_odom_base.translation(), recovery_start_odom.translation());
+      const bool rear_blocked =
+          have_safety && safety.rear_clearance_m <= options.safety.stop_distance_m * 0.5;
+      if (moved >= o.back_off_m || elapsed > o.step_timeout_s || rear_blocked ||
+          o.back_off_m <= 0) {
+        recovery_step = RecoveryStep::kLookAround;
+        recovery_step_start = now;
+        recovery_turned = 0.0;
+        return {};
+      }
+      SetStatus("recovering: backing off");
+      return {-o.back_off_mps, 0.0};
+    }
+    if (recovery_turned >= o.look_around_rad || elapsed > o.step_timeout_s) {
+      EndRecovery();
+      return {};
+    }
+    SetStatus("recovering: looking around");
+    return {0.0, o.look_around_radps};
+  }
+
+  // --- localization ---
+
+  void ApplyCorrection(const Pose2& T_map_odom) {
+    st.T_map_odom = T_map_odom;
+    st.T_map_base = st.T_map_odom * st.T_odom_base;
+    ++st.timings.relocalizations;
+  }
+
+  VelocityCommand LocalizeStep(double dt) {
+    const auto& o = options.relocalization;
+    if (Seconds(now, localize_start) > o.global_timeout_s) {
+      st.mode = st.resume_mode;
+      Fail(fmt::format("not localized within {:.0f} s", o.global_timeout_s));
+      return {};
+    }
+    if (Seconds(now, last_localize_attempt) >= o.global_attempt_period_s && localize_turned > 1.0) {
+      last_localize_attempt = now;
+      auto result = MatchLocal(/*global=*/true);
+      if (result && result->status == localization::LocalizationResult::kLocalized &&
+          result->confidence >= o.global_min_confidence) {
+        const Pose2 delta = Inverse(last_candidate) * result->T_global_local;
+        const bool agrees =
+            confirmations > 0 && Norm(delta.translation()) < 0.3 && std::abs(delta.yaw_rad) < 0.1;
+        confirmations = agrees ? confirmations + 1 : 1;
+        last_candidate = result->T_global_local;
+        SetStatus(fmt::format("localizing: candidate ({:.2f}, {:.2f}, {:.0f} deg), conf {:.2f}",
+                              last_candidate.x, last_candidate.y, RadToDeg(last_candidate.yaw_rad),
+                              result->confidence));
+        if (confirmations >= o.global_confirmations) {
+          ApplyCorrection(result->T_global_local);
+          st.localization_confidence = result->confidence;
+          st.localized = true;
+          last_track = now;
+          st.mode = st.resume_mode;
+          if (Moving(st.mode)) {
+            StartGoal(st.mode);
+          } else {
+            SetStatus("localized");
+          }
+          return {};
+        }
+      } else {
+        confirmations = 0;
+        SetStatus(result ? fmt::format("localizing: {} ({})",
+                                       localization::ToString(result->status), result->reason)
+                         : "localizing: " + result.error().message);
+      }
+    }
+    if (localize_phase == LocalizePhase::kTurn) {
+      if (localize_turned >= 2.0 * kPi + 0.3 && o.global_move_m > 0) {
+        localize_phase = LocalizePhase::kMove;
+        localize_moved = 0.0;
+      }
+      return {0.0, o.global_turn_radps};
+    }
+    // Move: drive forward where the sonar says it is free, else keep turning.
+    const double limit =
+        ForwardSpeedLimit(safety.front_clearance_m, st.command.linear_mps, 0.25, options.safety);
+    if (limit <= 0.05 || localize_moved >= o.global_move_m) {
+      if (localize_moved >= o.global_move_m) {
+        localize_phase = LocalizePhase::kTurn;
+        localize_turned = 0.0;
+      }
+      return {0.0, o.global_turn_radps};
+    }
+    (void)dt;
+    return {limit, 0.0};
+  }
+
+  Expected<localization::LocalizationResult> MatchLocal(bool global) {
+    if (!matcher) return MakeError(ErrorCode::kNotLocalized, "no reference map");
+    const mapping::OccupancyGrid local_grid = local.ToOccupancyGrid();
+    if (local_grid.width() == 0) return MakeError(ErrorCode::kNotLocalized, "local map is empty");
+    const auto t0 = std::chrono::steady_clock::now();
+    auto result = global ? matcher->Match(local_grid)
+                         : matcher->MatchNear(local_grid, st.T_map_odom,
+                                              options.relocalization.search_radius_m,
+                                              options.relocalization.search_yaw_rad);
+    st.timings.localize_ms = MsSince(t0);
+    return result;
+  }
+
+  void TrackStep() {
+    const auto& o = options.relocalization;
+    if (!matcher || !o.tracking || !st.localized) return;
+    if (Seconds(now, last_track) < o.period_s) return;
+    last_track = now;
+    if (local_travel < 0.3 * o.local_map_travel_m) return;
+    auto result = MatchLocal(/*global=*/false);
+    if (result && result->status == localization::LocalizationResult::kLocalized &&
+        result->confidence >= o.min_confidence) {
+      const Pose2 delta = Inverse(st.T_map_odom) * result->T_global_local;
+      const Point2 moved_base =
+          (result->T_global_local * st.T_odom_base).translation() - st.T_map_base.translation();
+      if (Norm(moved_base) <= o.max_correction_m && std::abs(delta.yaw_rad) < o.search_yaw_rad) {
+        ApplyCorrection(result->T_global_local);
+        st.localization_confidence = result->confidence;
+        replan_requested = follower.HasPath();
+      }
+    }
+    if (local_travel > o.local_map_travel_m) {
+      local = mapping::VoteGrid(options.mapping.grid);
+      local_travel = 0.0;
+    }
+  }
+
+  // --- the cycle ---
+
+  VelocityCommand Update(const SensorInputs& in) {
+    const auto t_start = std::chrono::steady_clock::now();
+    now = in.now;
+    double dt = have_time ? std::clamp(Seconds(now, last_time), 0.0, 1.0) : 0.0;
+    have_time = true;
+    last_time = now;
+    ++st.timings.cycles;
+
+    if (!IsFinite(in.odometry.T_odom_base)) {
+      SetStatus("odometry is not finite: stopped");
+      st.command = {};
+      return {};
+    }
+    // Odometry.
+    const Pose2 odom = in.odometry.T_odom_base;
+    if (have_odom) {
+      const double d = Distance(odom.translation(), last_odom_pose.translation());
+      st.distance_driven_m += d;
+      local_travel += d;
+      const double turn = std::abs(AngleDifference(odom.yaw_rad, last_odom_pose.yaw_rad));
+      recovery_turned += turn;
+      localize_turned += turn;
+      localize_moved += d;
+    }
+    const bool first_odometry = !have_odom;
+    have_odom = true;
+    last_odom_pose = odom;
+    st.T_odom_base = odom;
+    if (pending_pose) {
+      st.T_map_odom = *pending_pose * Inverse(odom);
+      pending_pose.reset();
+    }
+    st.T_map_base = st.T_map_odom * st.T_odom_base;
+    if (first_odometry && !home_set) st.home = st.T_map_base.translation();
+    RecordTrajectory();
+
+    if (in.sonar) ProcessSonar(*in.sonar);
+    if (have_safety && Seconds(now, safety_time) > options.safety.max_scan_age_s) {
+      safety = {};
+      have_safety = false;
+    }
+    if (in.frame) ProcessFrame(*in.frame);
+    TrackStep();
+
+    VelocityCommand cmd;
+    switch (st.mode) {
+      case Mode::kGoTo:
+      case Mode::kExplore:
+      case Mode::kReturnHome:
+        cmd = NavigateStep(dt);
+        break;
+      case Mode::kRecovering:
+        cmd = RecoveryStepCommand();
+        break;
+      case Mode::kLocalizing:
+        cmd = LocalizeStep(dt);
+        break;
+      case Mode::kIdle:
+      case Mode::kPaused:
+      case Mode::kReached:
+      case Mode::kFailed:
+        break;
+    }
+
+    // Sonar safety, last word before the wheels.
+    const SafetyFilterResult filtered =
+        FilterCommand(cmd, safety, in.odometry.linear_mps, options.safety);
+    st.front_blocked = filtered.front_blocked;
+    st.front_clearance_m = safety.front_clearance_m;
+    const bool wants_forward = cmd.linear_mps > 0.0 || follower.HasPath();
+    if (Moving(st.mode) && filtered.front_blocked && wants_forward) {
+      if (!blocked) {
+        blocked = true;
+        blocked_since = now;
+        ++st.timings.sonar_stops;
+      } else if (Seconds(now, blocked_since) > options.safety.blocked_wait_s) {
+        MarkSonarObstacles();
+        blocked_since = now;  // another mark after another wait
+      }
+      if (!st.status_text.starts_with("stopped"))
+        SetStatus(fmt::format("stopped: obstacle {:.2f} m ahead", safety.front_clearance_m));
+    } else if (!filtered.front_blocked) {
+      blocked = false;
+    }
+    cmd = filtered.command;
+    if (!std::isfinite(cmd.linear_mps) || !std::isfinite(cmd.angular_radps)) cmd = {};
+    st.command = cmd;
+    st.timings.cycle_ms = MsSince(t_start);
+    return cmd;
+  }
+
+  void MarkSonarObstacles() {
+    if (safety.front_obstacles_base.empty()) return;
+    const Timestamp expires = now + FromSeconds(options.replanning.sonar_obstacle_lifetime_s);
+    for (Point2 p_base : safety.front_obstacles_base) {
+      sonar_obstacles.push_back({st.T_map_base * p_base, expires});
+    }
+    ++st.timings.sonar_obstacles;
+    ++st.map_version;
+    replan_requested = true;
+    SetStatus("obstacle stays: marked into the map, replanning");
+  }
+
+  void RecordTrajectory() {
+    if (st.trajectory.empty() ||
+        Distance(st.trajectory.back().translation(), st.T_map_base.translation()) >=
+            options.trajectory_spacing_m ||
+        std::abs(AngleDifference(st.T_map_base.yaw_rad, trajectory_last_yaw)) > 0.2) {
+      st.trajectory.push_back(st.T_map_base);
+      trajectory_last_yaw = st.T_map_base.yaw_rad;
+    }
+  }
+};
+
+Navigator::Navigator(camera::FloorCamera camera, NavigatorOptions options,
+                     const std::vector<robot::SonarTransducer>& sonar_layout) {
+  FLOORNAV_CHECK_MSG(Validate(options).has_value(), "invalid NavigatorOptions");
+  impl_ = std::make_unique<Impl>(std::move(camera), std::move(options), sonar_layout);
+  impl_->SetStatus("idle");
+}
+
+Navigator::~Navigator() = default;
+Navigator::Navigator(Navigator&&) noexcept = default;
+Navigator& Navigator::operator=(Navigator&&) noexcept = default;
+
+Expected<planning::PlanResult> Navigator::SetGoal(Point2 goal_map,
+                                                  std::optional<double> goal_yaw_rad) {
+  Impl& m = *impl_;
+  if (!IsFinite(goal_map) || (goal_yaw_rad && !std::isfinite(*goal_yaw_rad)))
+    return MakeError(ErrorCode::kInvalidArgument, "goal ({}, {}) is not finite", goal_map.x,
+                     goal_map.y);
+  m.st.goal = goal_map;
+  m.st.goal_yaw_rad = goal_yaw_rad;
+  m.explore_paper = false;
+  if (m.st.mode == Mode::kLocalizing) {
+    m.st.resume_mode = Mode::kGoTo;
+    m.SetStatus("goal kept until the robot is localized");
+    return planning::PlanResult{};
+  }
+  m.StartGoal(Mode::kGoTo);
+  auto result = m.PlanToGoal();
+  if (!result) {
+    m.Fail(std::string(ToString(result.error().code)) + ": " + result.error().message);
+    return result;
+  }
+  m.replan_requested = false;
+  m.AdoptPath(*result);
+  m.SetStatus(fmt::format("driving to ({:.2f}, {:.2f}), {:.1f} m", goal_map.x, goal_map.y,
+                          result->path.length_m));
+  return result;
+}
+
+void Navigator::Explore(std::optional<Point2> paper_goal) {
+  Impl& m = *impl_;
+  m.explore_paper = m.options.explore.strategy == "paper" || paper_goal.has_value();
+  m.visited_frontiers.clear();
+  m.explore_start = m.now;
+  m.st.goal_yaw_rad.reset();
+  if (m.explore_paper) {
+    const Pose2& p = m.st.T_map_base;
+    m.paper_goal = paper_goal.value_or(p * Point2{m.options.explore.paper_goal_distance_m, 0.0});
+    m.st.goal = m.paper_goal;
+  } else {
+    m.st.goal.reset();
+  }
+  if (m.st.mode == Mode::kLocalizing) {
+    m.st.resume_mode = Mode::kExplore;
+    return;
+  }
+  m.StartGoal(Mode::kExplore);
+  m.SetStatus(m.explore_paper ? "exploring toward an unreachable goal" : "exploring frontiers");
+}
+
+void Navigator::Pause() {
+  Impl& m = *impl_;
+  if (m.st.mode == Mode::kPaused) return;
+  m.paused_from = m.st.mode;
+  m.st.mode = Mode::kPaused;
+  m.SetStatus("paused");
+}
+
+void Navigator::Resume() {
+  Impl& m = *impl_;
+  if (m.st.mode != Mode::kPaused) return;
+  m.st.mode = m.paused_from;
+  m.ResetProgress();
+  m.recovery_step_start = m.now;
+  m.replan_requested = m.Moving(m.st.mode);
+  m.SetStatus("resumed");
+}
+
+void Navigator::ReturnHome() {
+  Impl& m = *impl_;
+  m.st.goal = m.st.home;
+  m.st.goal_yaw_rad.reset();
+  m.explore_paper = false;
+  if (m.st.mode == Mode::kLocalizing) {
+    m.st.resume_mode = Mode::kReturnHome;
+    return;
+  }
+  m.StartGoal(Mode::kReturnHome);
+  m.SetStatus("returning home");
+}
+
+void Navigator::Cancel() {
+  Impl& m = *impl_;
+  m.st.mode = Mode::kIdle;
+  m.st.goal.reset();
+  m.follower.Clear();
+  m.st.path = {};
+  m.SetStatus("idle");
+}
+
+void Navigator::SetReferenceMap(mapping::OccupancyGrid reference) {
+  Impl& m = *impl_;
+  m.matcher = std::make_unique<localization::MapMatcher>(reference, m.options.localization);
+  m.reference = std::move(reference);
+  m.local = mapping::VoteGrid(m.options.mapping.grid);
+  m.local_travel = 0.0;
+  m.last_track = m.now;
+  ++m.st.map_version;
+}
+
+bool Navigator::HasReferenceMap() const { return impl_->reference.has_value(); }
+
+Expected<localization::LocalizationResult> Navigator::Relocalize() {
+  Impl& m = *impl_;
+  auto result = m.MatchLocal(/*global=*/true);
+  if (result && result->status == localization::LocalizationResult::kLocalized) {
+    m.ApplyCorrection(result->T_global_local);
+    m.st.localization_confidence = result->confidence;
+    m.st.localized = true;
+    m.replan_requested = m.follower.HasPath();
+  }
+  return result;
+}
+
+bool Navigator::LocalizeGlobally() {
+  Impl& m = *impl_;
+  if (!m.reference) return false;
+  if (m.st.mode != Mode::kLocalizing) {
+    m.st.resume_mode =
+        (m.st.mode == Mode::kPaused || m.st.mode == Mode::kRecovering) ? Mode::kIdle : m.st.mode;
+    if (m.st.resume_mode == Mode::kReached || m.st.resume_mode == Mode::kFailed)
+      m.st.resume_mode = Mode::kIdle;
+  }
+  m.st.mode = Mode::kLocalizing;
+  m.st.localized = false;
+  m.st.localization_confidence = 0.0;
+  m.live = mapping::VoteGrid(m.options.mapping.grid);
+  m.local = mapping::VoteGrid(m.options.mapping.grid);
+  m.local_travel = 0.0;
+  m.follower.Clear();
+  m.st.path = {};
+  m.sonar_obstacles.clear();
+  m.localize_phase = Impl::LocalizePhase::kTurn;
+  m.localize_start = m.now;
+  m.last_localize_attempt = m.now;
+  m.localize_turned = 0.0;
+  m.confirmations = 0;
+  // Odometry keeps its frame: the local map is built in odom, T_map_odom is unknown.
+  m.st.T_map_odom = {};
+  m.st.T_map_base = m.st.T_odom_base;
+  ++m.st.map_version;
+  m.SetStatus("localizing: building a local map");
+  return true;
+}
+
+void Navigator::SetPose(const Pose2& T_map_base) {
+  Impl& m = *impl_;
+  if (!IsFinite(T_map_base)) return;
+  if (!m.have_odom) {
+    m.pending_pose = T_map_base;
+  } else {
+    m.st.T_map_odom = T_map_base * Inverse(m.st.T_odom_base);
+    m.st.T_map_base = T_map_base;
+  }
+  m.st.home = T_map_base.translation();
+  m.home_set = true;
+  m.st.localized = true;
+  m.replan_requested = m.follower.HasPath();
+}
+
+VelocityCommand Navigator::Update(const SensorInputs& inputs) { return impl_->Update(inputs); }
+
+NavigatorState Navigator::State() const { return impl_->st; }
+const mapping::VoteGrid& Navigator::Map() const { return impl_->live; }
+mapping::OccupancyGrid Navigator::MapSnapshot() const {
+  Impl& m = *impl_;
+  const mapping::OccupancyGrid live_grid = m.live.ToOccupancyGrid();
+  return ComposePlanningGrid(m.reference ? &*m.reference : nullptr, live_grid, {}, {}, 0.0,
+                             m.options.mapping.grid.resolution_m);
+}
+const planning::VisibilityPlanner& Navigator::Planner() const { return impl_->planner; }
+const cv::Mat& Navigator::LastMask() const { return impl_->last_mask; }
+const cv::Mat& Navigator::LastFrame() const { return impl_->last_frame; }
+const NavigatorOptions& Navigator::options() const { return impl_->options; }
+const camera::FloorCamera& Navigator::camera() const { return impl_->camera; }
+
+}  // namespace floornav::nav

@@ -1,0 +1,316 @@
+// The navigator: the paper's whole loop (Fig. 1, DESIGN §5) as one steppable object.
+//
+//   frame -> floor segmentation -> vote grid (map frame, via T_map_odom * odometry)
+//   vote grid (+ reference map + sonar obstacles) -> planning grid -> visibility planner -> path
+//   path -> follower -> sonar safety -> velocity command
+//   recent local map (odom frame) -> map matcher against the reference map -> T_map_odom
+//
+// One Update() is one control cycle; the caller owns the robot, the camera and the clock and
+// passes their readings in SensorInputs (time comes from inputs.now: no clock is read here, no
+// file is touched). The same object runs on the simulator, on a recording and on a robot.
+//
+// Modes (NavigatorState::mode):
+//   kGoTo        SetGoal(): plan with unknown space as free, drive, replan when new votes cut
+//                the path (checked every replanning.path_check_period_s) or the robot leaves
+//                it (replanning.off_path_m); a clearly shorter path (improvement_ratio) replaces
+//                the current one. Reached = within follower.goal_tolerance_m, then the goal
+//                heading if one was given.
+//   kExplore     Explore(): "frontier" (default) drives to the nearest frontier between free and
+//                unknown space until none is left; "paper" heads for an unreachable goal with
+//                unknown space planned as free until every route is ruled out (kNoPath), which
+//                maps everything reachable on the way.
+//   kReturnHome  ReturnHome(): go to the home position (first pose, or the last SetPose()).
+//   kLocalizing  with a reference map and an unknown start (LocalizeGlobally()): turn in place
+//                and move a little to build a local map, match it (MapMatcher::Match) until a
+//                confident pose is found, then continue with the pending goal.
+//   kRecovering  stuck (no progress for recovery.stuck_window_s) or blocked for too long: back
+//                off, then turn in place to look around; each step is time-limited; after
+//                recovery.max_consecutive recoveries without progress the goal fails.
+//   kPaused      Pause(); Resume() returns to the previous mode.
+//   kReached / kFailed / kIdle: the robot stands still; status_text says why.
+//
+// Sonar safety: forward motion stops when an echo lies in the forward corridor closer than
+// safety.stop_distance_m; turning in place and backing out stay allowed. An obstacle that stays
+// longer than safety.blocked_wait_s is put into the planning map (for
+// replanning.sonar_obstacle_lifetime_s) and the robot switches to another path.
+//
+// Relocalization: with a reference map, every relocalization.period_s of driving the recent
+// local map (built in the odom frame) is matched near the current map->odom estimate; a
+// confident match corrects T_map_odom (never the odometry). SetPose() does the same by hand.
+//
+// Thread safety: none. A caller that runs Update() in a background thread (the web server)
+// serialises every call (Update, State, Map, SetGoal, ...) with its own mutex.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <opencv2/core.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "floornav/camera/floor_camera.h"
+#include "floornav/core/clock.h"
+#include "floornav/core/error.h"
+#include "floornav/core/geometry.h"
+#include "floornav/localization/map_matcher.h"
+#include "floornav/mapping/frame_integrator.h"
+#include "floornav/mapping/mapping_options.h"
+#include "floornav/mapping/occupancy_grid.h"
+#include "floornav/mapping/vote_grid.h"
+#include "floornav/nav/path_follower.h"
+#include "floornav/nav/sonar_safety.h"
+#include "floornav/nav/types.h"
+#include "floornav/planning/planner.h"
+#include "floornav/robot/robot_base.h"
+#include "floornav/vision/floor_segmenter.h"
+
+namespace floornav::nav {
+
+struct ReplanOptions {
+  double path_check_period_s = 0.5;         // how often new votes are checked against the path
+  double off_path_m = 0.5;                  // farther from the path than this: replan
+  double improvement_check_period_s = 3.0;  // how often a possibly better path is looked for
+  double improvement_ratio = 0.15;          // a new path replaces the current one only when it is
+                                            // shorter than (1 - ratio) * the remaining length
+  double planning_pad_m = 3.0;              // the planning grid extends this far around start,
+                                            // goal and the known map (unknown = free space)
+  double sonar_obstacle_lifetime_s = 20.0;  // a sonar-marked obstacle is forgotten after this
+  double failure_retry_s = 2.0;             // a failed plan is retried after this long
+  int max_plan_failures = 4;                // consecutive failed plans (with recoveries) -> kFailed
+};
+Expected<void> Validate(const ReplanOptions& o);
+
+template <class V>
+void VisitFields(ReplanOptions& o, V& v) {
+  v("path_check_period_s", o.path_check_period_s);
+  v("off_path_m", o.off_path_m);
+  v("improvement_check_period_s", o.improvement_check_period_s);
+  v("improvement_ratio", o.improvement_ratio);
+  v("planning_pad_m", o.planning_pad_m);
+  v("sonar_obstacle_lifetime_s", o.sonar_obstacle_lifetime_s);
+  v("failure_retry_s", o.failure_retry_s);
+  v("max_plan_failures", o.max_plan_failures);
+}
+
+struct RecoveryOptions {
+  double stuck_window_s = 12.0;     // no progress for this long -> recovery
+  double stuck_progress_m = 0.2;    // progress = the remaining distance shrinking by this much
+  double back_off_m = 0.25;         // first recovery step: drive backwards this far ...
+  double back_off_mps = 0.12;       // ... at this speed
+  double look_around_rad = 6.2832;  // second step: turn in place this much ...
+  double look_around_radps = 0.7;   // ... at this rate
+  double step_timeout_s = 12.0;     // each step ends after this long whatever happened
+  int max_consecutive = 4;          // recoveries without progress before the goal fails
+};
+Expected<void> Validate(const RecoveryOptions& o);
+
+template <class V>
+void VisitFields(RecoveryOptions& o, V& v) {
+  v("stuck_window_s", o.stuck_window_s);
+  v("stuck_progress_m", o.stuck_progress_m);
+  v("back_off_m", o.back_off_m);
+  v("back_off_mps", o.back_off_mps);
+  v("look_around_rad", o.look_around_rad);
+  v("look_around_radps", o.look_around_radps);
+  v("step_timeout_s", o.step_timeout_s);
+  v("max_consecutive", o.max_consecutive);
+}
+
+struct RelocalizationOptions {
+  bool tracking = true;             // periodic map->odom correction when a reference is set
+  double period_s = 8.0;            // time between two tracking matches
+  double local_map_travel_m = 6.0;  // the local map keeps about this much of recent travel
+  double search_radius_m = 1.0;     // tracking: hypotheses this close to the current estimate
+  double search_yaw_rad = 0.35;
+  double min_confidence = 0.15;   // weaker matches are not applied
+  double max_correction_m = 0.8;  // tracking corrections larger than this are refused
+  // Global localization (unknown start):
+  double global_turn_radps = 0.5;        // rotation rate while building the local map
+  double global_attempt_period_s = 2.5;  // time between two global matches
+  double global_min_confidence = 0.2;
+  int global_confirmations = 2;     // consecutive agreeing matches needed
+  double global_move_m = 1.0;       // between full turns, drive this far into free space
+  double global_timeout_s = 150.0;  // then kFailed
+};
+Expected<void> Validate(const RelocalizationOptions& o);
+
+template <class V>
+void VisitFields(RelocalizationOptions& o, V& v) {
+  v("tracking", o.tracking);
+  v("period_s", o.period_s);
+  v("local_map_travel_m", o.local_map_travel_m);
+  v("search_radius_m", o.search_radius_m);
+  v("search_yaw_rad", o.search_yaw_rad);
+  v("min_confidence", o.min_confidence);
+  v("max_correction_m", o.max_correction_m);
+  v("global_turn_radps", o.global_turn_radps);
+  v("global_attempt_period_s", o.global_attempt_period_s);
+  v("global_min_confidence", o.global_min_confidence);
+  v("global_confirmations", o.global_confirmations);
+  v("global_move_m", o.global_move_m);
+  v("global_timeout_s", o.global_timeout_s);
+}
+
+struct ExploreOptions {
+  std::string strategy = "frontier";   // "frontier" or "paper" (an unreachable goal)
+  int min_frontier_cells = 6;          // smaller frontier clusters are ignored
+  double frontier_reached_m = 0.5;     // a frontier target counts as visited this close
+  double target_check_period_s = 2.0;  // how often the frontier target is re-evaluated
+  double size_weight_m = 0.02;         // cost = distance - size_weight_m * cluster cells
+  // "paper": the unreachable goal when Explore() is given none, this far ahead of the robot.
+  double paper_goal_distance_m = 40.0;
+  double max_time_s = 0.0;  // 0 = unlimited; then the exploration ends as reached
+};
+Expected<void> Validate(const ExploreOptions& o);
+
+template <class V>
+void VisitFields(ExploreOptions& o, V& v) {
+  v("strategy", o.strategy);
+  v("min_frontier_cells", o.min_frontier_cells);
+  v("frontier_reached_m", o.frontier_reached_m);
+  v("target_check_period_s", o.target_check_period_s);
+  v("size_weight_m", o.size_weight_m);
+  v("paper_goal_distance_m", o.paper_goal_distance_m);
+  v("max_time_s", o.max_time_s);
+}
+
+struct NavigatorOptions {
+  vision::SegmentationOptions vision;
+  mapping::MappingOptions mapping;
+  planning::PlannerOptions planning{.robot_width_m = 0.5, .safety_margin_m = 0.06};
+  localization::LocalizerOptions localization;
+  FollowerOptions follower;
+  SafetyOptions safety;
+  ReplanOptions replanning;
+  RecoveryOptions recovery;
+  RelocalizationOptions relocalization;
+  ExploreOptions explore;
+  double frame_min_period_s = 0.0;     // frames closer than this to the last one are skipped
+  double trajectory_spacing_m = 0.05;  // a trajectory point every this much travel (or 0.2 rad)
+  double goal_timeout_s = 0.0;         // 0 = none; else a goal fails after this long
+};
+// Validates every section (the modules' own Validate included); kConfig naming the field.
+Expected<void> Validate(const NavigatorOptions& o);
+
+template <class V>
+void VisitFields(NavigatorOptions& o, V& v) {
+  v("vision", o.vision);
+  v("mapping", o.mapping);
+  v("planning", o.planning);
+  v("localization", o.localization);
+  v("follower", o.follower);
+  v("safety", o.safety);
+  v("replanning", o.replanning);
+  v("recovery", o.recovery);
+  v("relocalization", o.relocalization);
+  v("explore", o.explore);
+  v("frame_min_period_s", o.frame_min_period_s);
+  v("trajectory_spacing_m", o.trajectory_spacing_m);
+  v("goal_timeout_s", o.goal_timeout_s);
+}
+
+struct SensorInputs {
+  Timestamp now{0};
+  robot::Odometry odometry;
+  std::optional<robot::SonarScan> sonar;
+  std::optional<robot::Frame> frame;
+};
+
+// Cost of the last cycle and running counters.
+struct NavigatorTimings {
+  double segment_ms = 0.0;    // last frame's segmentation
+  double integrate_ms = 0.0;  // last frame's integration
+  double plan_ms = 0.0;       // last planning (grid composition + C-space update + A*)
+  double localize_ms = 0.0;   // last map match
+  double cycle_ms = 0.0;      // the whole last Update()
+  std::int64_t cycles = 0;
+  std::int64_t frames = 0;
+  std::int64_t plans = 0;            // planner queries
+  std::int64_t replans = 0;          // path changes after the first plan of a goal
+  std::int64_t sonar_stops = 0;      // times the sonar stopped forward motion
+  std::int64_t sonar_obstacles = 0;  // obstacles the sonar put into the map
+  std::int64_t recoveries = 0;
+  std::int64_t relocalizations = 0;  // corrections applied to T_map_odom
+};
+
+struct NavigatorState {
+  Mode mode = Mode::kIdle;
+  Mode resume_mode = Mode::kIdle;  // what kPaused / kRecovering / kLocalizing return to
+  std::optional<Point2> goal;      // current goal (frontier target while exploring)
+  std::optional<double> goal_yaw_rad;
+  Point2 home;
+  Pose2 T_map_odom;
+  Pose2 T_map_base;
+  Pose2 T_odom_base;
+  planning::Path path;                   // current path, map frame
+  std::vector<Pose2> trajectory;         // estimated poses (map frame), spaced, oldest first
+  VelocityCommand command;               // last command returned by Update()
+  bool front_blocked = false;            // the sonar stops forward motion now
+  double front_clearance_m = 0.0;        // sonar corridor clearance (inf when clear)
+  double localization_confidence = 0.0;  // last accepted match, 0 before any
+  bool localized = true;                 // false while the start is unknown
+  int frontiers = 0;                     // frontier clusters left (explore mode)
+  double distance_driven_m = 0.0;        // from odometry
+  std::uint64_t map_version = 0;         // grows whenever the map changes
+  std::string status_text;               // one readable line for the operator
+  NavigatorTimings timings;
+};
+
+class Navigator {
+ public:
+  // Checks Validate(options) (FLOORNAV_CHECK: validate user input first). The camera must be
+  // valid for mapping::FrameIntegrator.
+  Navigator(camera::FloorCamera camera, NavigatorOptions options,
+            const std::vector<robot::SonarTransducer>& sonar_layout);
+  ~Navigator();
+  Navigator(Navigator&&) noexcept;
+  Navigator& operator=(Navigator&&) noexcept;
+
+  // Plans from the current pose and starts driving (mode kGoTo). Returns the planner's answer:
+  // kGoalBlocked (goal inside a known obstacle), kNoPath, kStartBlocked, kInvalidArgument
+  // (non-finite goal); the mode is then kFailed (status_text says why). While localizing, the
+  // goal is kept and planned once the pose is known (the answer is then an empty path).
+  Expected<planning::PlanResult> SetGoal(Point2 goal_map,
+                                         std::optional<double> goal_yaw_rad = std::nullopt);
+  // Explore with options.explore.strategy; `paper_goal` overrides the unreachable goal.
+  void Explore(std::optional<Point2> paper_goal = std::nullopt);
+  void Pause();
+  void Resume();
+  void ReturnHome();
+  // Stops and forgets the goal (mode kIdle).
+  void Cancel();
+
+  // The map to localize against (e.g. the operator's map, or the map built before).
+  void SetReferenceMap(mapping::OccupancyGrid reference);
+  bool HasReferenceMap() const;
+  // One global match of the recent local map against the reference (kNotLocalized error
+  // without a reference); a confident result (kLocalized) is applied to T_map_odom.
+  Expected<localization::LocalizationResult> Relocalize();
+  // Forget the pose ("kidnapped"): clears the live map and the local map and enters
+  // kLocalizing; the current or next goal waits until the robot is localized. Needs a
+  // reference map (else nothing happens and false is returned).
+  bool LocalizeGlobally();
+  // The operator sets the pose: changes map->odom (never odometry); also the home position.
+  void SetPose(const Pose2& T_map_base);
+
+  // One control cycle. Never blocks and never throws; bad inputs (a frame of the wrong size,
+  // non-finite odometry) are skipped with a status message and a stop command.
+  VelocityCommand Update(const SensorInputs& inputs);
+
+  NavigatorState State() const;
+  const mapping::VoteGrid& Map() const;
+  // The live map merged with the reference map (what the planner sees, before growth).
+  mapping::OccupancyGrid MapSnapshot() const;
+  const planning::VisibilityPlanner& Planner() const;
+  const cv::Mat& LastMask() const;
+  const cv::Mat& LastFrame() const;
+  const NavigatorOptions& options() const;
+  const camera::FloorCamera& camera() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace floornav::nav

@@ -1,0 +1,78 @@
+// Sonar safety (DESIGN §5): the camera sees only ahead and obstacles are grown by half the robot
+// width only, so frontal collisions and people are the sonar's job.
+//
+// Each echo becomes points in base_link (beam centre and both cone edges at the measured range).
+// A point inside the robot's forward corridor (|y| <= half width + margin) closer than the stop
+// distance in front of the robot blocks forward motion; the same behind blocks backing up.
+// Turning in place is always allowed, so a stop never deadlocks the robot. Between the stop and
+// the slow-down distance the forward speed limit falls linearly.
+#pragma once
+
+#include <optional>
+#include <vector>
+
+#include "floornav/core/error.h"
+#include "floornav/core/geometry.h"
+#include "floornav/nav/types.h"
+#include "floornav/robot/robot_base.h"
+
+namespace floornav::nav {
+
+struct SafetyOptions {
+  bool enabled = true;
+  double robot_front_m = 0.21;       // base_link origin to the front bumper
+  double robot_rear_m = 0.26;        // ... to the rear bumper
+  double robot_half_width_m = 0.19;  // half the body width
+  double corridor_margin_m = 0.06;   // extra width of the corridor that must stay clear
+  double stop_distance_m = 0.35;     // bumper to echo: forward motion stops below this
+  double slow_distance_m = 1.0;      // speed limit falls from full here to slow_fraction at stop
+  double slow_fraction = 0.25;       // fraction of the cruise speed just outside the stop zone
+  double speed_stop_gain_s = 0.4;    // stop distance grows by speed * this (braking, latency)
+  double blocked_wait_s = 2.5;       // a block lasting longer marks the obstacle into the map
+  double max_scan_age_s = 0.5;       // older scans are ignored (and the robot slows down)
+};
+Expected<void> Validate(const SafetyOptions& o);
+
+template <class V>
+void VisitFields(SafetyOptions& o, V& v) {
+  v("enabled", o.enabled);
+  v("robot_front_m", o.robot_front_m);
+  v("robot_rear_m", o.robot_rear_m);
+  v("robot_half_width_m", o.robot_half_width_m);
+  v("corridor_margin_m", o.corridor_margin_m);
+  v("stop_distance_m", o.stop_distance_m);
+  v("slow_distance_m", o.slow_distance_m);
+  v("slow_fraction", o.slow_fraction);
+  v("speed_stop_gain_s", o.speed_stop_gain_s);
+  v("blocked_wait_s", o.blocked_wait_s);
+  v("max_scan_age_s", o.max_scan_age_s);
+}
+
+struct SafetyAssessment {
+  // Free distance ahead / behind along the corridor (bumper to nearest echo), infinity if clear.
+  double front_clearance_m = std::numeric_limits<double>::infinity();
+  double rear_clearance_m = std::numeric_limits<double>::infinity();
+  // Echo points (base_link) inside the forward corridor within slow_distance_m.
+  std::vector<Point2> front_obstacles_base;
+};
+
+// Evaluates one scan against the layout (ranges.size() may be smaller than the layout).
+SafetyAssessment AssessScan(const robot::SonarScan& scan,
+                            const std::vector<robot::SonarTransducer>& layout,
+                            const SafetyOptions& options);
+
+// The forward speed cap for a clearance (0 inside the stop zone, given the current speed).
+double ForwardSpeedLimit(double clearance_m, double current_linear_mps, double cruise_mps,
+                         const SafetyOptions& options);
+
+// Clamps a command: no forward motion when the front is blocked, no backward motion when the
+// rear is; turning in place is always kept.
+struct SafetyFilterResult {
+  VelocityCommand command;
+  bool front_blocked = false;
+  bool rear_blocked = false;
+};
+SafetyFilterResult FilterCommand(const VelocityCommand& wanted, const SafetyAssessment& assessment,
+                                 double current_linear_mps, const SafetyOptions& options);
+
+}  // namespace floornav::nav

@@ -1,0 +1,103 @@
+#include "floornav/nav/sonar_safety.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace floornav::nav {
+namespace {
+
+// Eight front sonars at -90..90 degrees on a 0.2 m radius and eight at the back, like a Pioneer.
+std::vector<robot::SonarTransducer> Ring() {
+  std::vector<robot::SonarTransducer> ring;
+  for (double deg : {90.0, 50.0, 30.0, 10.0, -10.0, -30.0, -50.0, -90.0}) {
+    const double a = DegToRad(deg);
+    ring.push_back({{0.2 * std::cos(a), 0.2 * std::sin(a), a}});
+  }
+  for (double deg : {-90.0, -130.0, -150.0, -170.0, 170.0, 150.0, 130.0, 90.0}) {
+    const double a = DegToRad(deg);
+    ring.push_back({{0.2 * std::cos(a), 0.2 * std::sin(a), a}});
+  }
+  return ring;
+}
+
+robot::SonarScan Clear() {
+  robot::SonarScan scan;
+  scan.ranges_m.assign(16, scan.max_range_m);
+  return scan;
+}
+
+TEST(SonarSafetyTest, ObstacleDeadAheadBelowStopDistanceBlocksForwardOnly) {
+  SafetyOptions o;
+  robot::SonarScan scan = Clear();
+  scan.ranges_m[3] = 0.3;  // +10 degrees: 0.5 m ahead of the axle, 0.29 m from the bumper
+  scan.ranges_m[4] = 0.3;
+  const SafetyAssessment a = AssessScan(scan, Ring(), o);
+  EXPECT_LT(a.front_clearance_m, o.stop_distance_m);
+  const SafetyFilterResult fwd = FilterCommand({0.4, 0.3}, a, 0.0, o);
+  EXPECT_TRUE(fwd.front_blocked);
+  EXPECT_EQ(fwd.command.linear_mps, 0.0);
+  EXPECT_EQ(fwd.command.angular_radps, 0.3);  // turning stays allowed
+  const SafetyFilterResult back = FilterCommand({-0.1, 0.0}, a, 0.0, o);
+  EXPECT_EQ(back.command.linear_mps, -0.1);  // backing out stays allowed
+}
+
+TEST(SonarSafetyTest, WallBesideTheRobotDoesNotBlock) {
+  SafetyOptions o;
+  robot::SonarScan scan = Clear();
+  scan.ranges_m[0] = 0.15;  // +90 degrees: a wall 0.35 m to the left
+  scan.ranges_m[1] = 0.25;  // +50: far outside the corridor sideways
+  const SafetyAssessment a = AssessScan(scan, Ring(), o);
+  const SafetyFilterResult r = FilterCommand({0.4, 0.0}, a, 0.4, o);
+  EXPECT_FALSE(r.front_blocked);
+  EXPECT_EQ(r.command.linear_mps, 0.4);
+}
+
+TEST(SonarSafetyTest, ObstacleBehindBlocksBackingUp) {
+  SafetyOptions o;
+  robot::SonarScan scan = Clear();
+  scan.ranges_m[11] = 0.05;  // -170 degrees
+  scan.ranges_m[12] = 0.05;
+  const SafetyAssessment a = AssessScan(scan, Ring(), o);
+  const SafetyFilterResult r = FilterCommand({-0.2, 0.0}, a, 0.0, o);
+  EXPECT_TRUE(r.rear_blocked);
+  EXPECT_EQ(r.command.linear_mps, 0.0);
+}
+
+TEST(SonarSafetyTest, SpeedLimitFallsMonotonicallyTowardTheStopZone) {
+  SafetyOptions o;
+  double previous = 1e9;
+  for (double d = o.slow_distance_m + 0.5; d >= 0.0; d -= 0.05) {
+    const double v = ForwardSpeedLimit(d, 0.0, 0.5, o);
+    EXPECT_LE(v, previous + 1e-12);
+    previous = v;
+    if (d <= o.stop_distance_m) {
+      EXPECT_EQ(v, 0.0);
+    }
+    if (d >= o.slow_distance_m) {
+      EXPECT_EQ(v, 0.5);
+    }
+  }
+}
+
+TEST(SonarSafetyTest, NoEchoAndShortScansAreSafe) {
+  SafetyOptions o;
+  robot::SonarScan scan = Clear();
+  scan.ranges_m.resize(3);
+  scan.ranges_m[1] = std::nan("");
+  const SafetyAssessment a = AssessScan(scan, Ring(), o);
+  EXPECT_TRUE(std::isinf(a.front_clearance_m));
+  EXPECT_FALSE(FilterCommand({0.3, 0}, a, 0.3, o).front_blocked);
+}
+
+TEST(SonarSafetyTest, DisabledSafetyPassesCommandsThrough) {
+  SafetyOptions o;
+  o.enabled = false;
+  robot::SonarScan scan = Clear();
+  scan.ranges_m[3] = 0.05;
+  const SafetyAssessment a = AssessScan(scan, Ring(), o);
+  EXPECT_EQ(FilterCommand({0.3, 0}, a, 0.0, o).command.linear_mps, 0.3);
+}
+
+}  // namespace
+}  // namespace floornav::nav
