@@ -6,6 +6,8 @@
 #include <limits>
 #include <vector>
 
+#include "floornav/localization/internal/wall_mask.h"
+
 namespace floornav::localization {
 namespace {
 
@@ -125,6 +127,11 @@ MapMatcher::MapMatcher(const mapping::OccupancyGrid& global, LocalizerOptions op
     : options_(options), resolution_m_(global.resolution_m()) {
   segments_ = Vectorize(global, options_);
   angles_ = ExtractAngles(segments_, options_);
+  global_geometry_ = global.geometry();
+  global_cells_ = global.cells();
+  wall_distance_ = internal::ChamferDistance(
+      internal::WallMask(global, internal::WallReachCells(options_.wall_reach_m, resolution_m_)),
+      global.width(), global.height());
   // Spatial index: every global segment in each cell its (padded) bounding box touches.
   if (segments_.empty()) return;
   double min_x = std::numeric_limits<double>::max(), min_y = min_x;
@@ -217,6 +224,45 @@ Expected<LocalizationResult> MapMatcher::DoMatch(const mapping::OccupancyGrid& l
     total_length += s.length_m();
   }
   ref = ref / total_length;
+
+  // Points along the local walls (every cell) for the agreement check.
+  std::vector<Point2> local_surface;
+  for (const Segment& seg : local_segments) {
+    const int n = std::max(1, static_cast<int>(seg.length_m() / local.resolution_m()));
+    for (int k = 0; k <= n; ++k) {
+      local_surface.push_back(seg.start + (static_cast<double>(k) / n) * (seg.end - seg.start));
+    }
+  }
+  const double third_m = resolution_m_ / 3.0;
+  auto agreement = [&](const Pose2& T) {
+    if (local_surface.empty()) return 0.0;
+    double sum = 0;
+    auto lookup = [&](Point2 p, int& dist, mapping::CellState& st) {
+      const auto c = global_geometry_.WorldToCell(p);
+      if (!c) {
+        dist = 255;
+        st = mapping::CellState::kUnknown;
+        return;
+      }
+      const std::size_t i = static_cast<std::size_t>(c->y) * global_geometry_.width + c->x;
+      dist = wall_distance_[i];
+      st = global_cells_[i];
+    };
+    for (Point2 p : local_surface) {
+      int dist;
+      mapping::CellState st;
+      lookup(T * p, dist, st);
+      const double d = dist * third_m;
+      if (d <= 0.1) {
+        sum += 1;
+      } else if (d <= 0.25) {
+        sum += (0.25 - d) / 0.15;
+      } else if (d > 0.3 && st == mapping::CellState::kFree) {
+        sum -= 1;
+      }
+    }
+    return std::clamp(sum / local_surface.size(), 0.0, 1.0);
+  };
 
   // --- Hypotheses (eq. 12) ---
   std::vector<Hypothesis> hyps;
@@ -481,7 +527,8 @@ Expected<LocalizationResult> MapMatcher::DoMatch(const mapping::OccupancyGrid& l
       if (terms[i].global >= 0) matched_len += local_segments[i].length_m();
     }
     cand.matched_fraction = matched_len / total_length;
-    cand.score = cand.angle_vote + cand.segment_score;
+    cand.agreement = agreement(T);
+    cand.score = (cand.angle_vote + cand.segment_score) * cand.agreement;
     if (prior) {
       const Point2 landed = T * ref;
       if (Distance(landed, prior_ref) > prior->radius_m ||

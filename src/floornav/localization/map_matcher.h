@@ -1,8 +1,9 @@
 // Self-localization by map matching (paper §5, DESIGN §6): where does a local map, built from
 // scratch, sit in the global map?
 //
-//   1. Vectorize: the boundary between occupied and free cells is traced as chains of cell
-//      edges (free space always on the LEFT of the walking direction), cut into straight
+//   1. Vectorize: the edge of the free space where it meets walls (non-free cells within
+//      wall_reach_m of an occupied cell) is traced as chains of cell edges (free space
+//      always on the LEFT of the walking direction), cut into straight
 //      segments by split-and-merge with a fit tolerance in metres; short segments are dropped.
 //   2. Angles: a segment whose end lies within join_distance_m of the start of another one
 //      forms an angle with it. Conventions (so the paper's "90 or 180 degrees" comes out):
@@ -24,7 +25,9 @@
 //      differ by less than segment_angle_threshold_deg, their centroids are closer than half
 //      the longer segment and their largest distance is below segment_max_distance_m; each
 //      local segment adds K * exp(-|d_angle| / K1) * exp(-max_distance / K2) (eq. 13) for its
-//      best match. score = angle_vote + segment_score; the best candidate wins.
+//      best match. score = (angle_vote + segment_score) * agreement, where agreement checks
+//      the local walls point by point against the global map's cells (on a global wall: +1,
+//      in global free space: -1); the best candidate wins.
 //   5. Confidence = (score - runner-up score) / score, runner-up being the best candidate that
 //      is a genuinely different pose. Small margin -> kAmbiguous (e.g. a long symmetric
 //      corridor); too little of the local walls explained, or no corners -> kNotLocalized.
@@ -48,6 +51,7 @@ struct LocalizerOptions {
   // --- Vectorization ---
   double fit_tolerance_m = 0.08;       // split-and-merge: max point-to-segment distance
   double min_segment_length_m = 0.35;  // shorter segments are dropped
+  double wall_reach_m = 0.1;           // a non-free cell this close to an occupied one is wall
   // --- Angles ---
   double join_distance_m = 0.35;  // the paper's user parameter: max end-to-start gap
   // --- Voting (eq. 12) ---
@@ -77,6 +81,7 @@ template <class V>
 void VisitFields(LocalizerOptions& o, V& v) {
   v("fit_tolerance_m", o.fit_tolerance_m);
   v("min_segment_length_m", o.min_segment_length_m);
+  v("wall_reach_m", o.wall_reach_m);
   v("join_distance_m", o.join_distance_m);
   v("vote_height", o.vote_height);
   v("amplitude_scale_deg", o.amplitude_scale_deg);
@@ -131,6 +136,9 @@ struct Candidate {
   double segment_score = 0.0;     // eq. 13 sum over the local segments
   double score = 0.0;             // angle_vote + segment_score
   double matched_fraction = 0.0;  // local wall length with a matching global segment / total
+  // Agreement in [0, 1]: points along the local walls that land on global walls, minus those
+  // that land in global free space, per point.
+  double agreement = 0.0;
 };
 
 struct LocalizationResult {
@@ -193,6 +201,10 @@ class MapMatcher {
   int index_width_ = 0;
   int index_height_ = 0;
   std::vector<std::vector<int>> index_;
+  // Global cells: chamfer distance to the nearest wall cell (thirds of a cell) and states.
+  mapping::GridGeometry global_geometry_;
+  std::vector<std::uint8_t> wall_distance_;
+  std::vector<mapping::CellState> global_cells_;
 };
 
 }  // namespace floornav::localization

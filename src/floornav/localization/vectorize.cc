@@ -6,6 +6,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "floornav/localization/internal/wall_mask.h"
 #include "floornav/localization/map_matcher.h"
 
 namespace floornav::localization {
@@ -101,6 +102,79 @@ Segment FitSegment(const std::vector<Point2>& pts, int first, int last) {
 
 }  // namespace
 
+namespace internal {
+
+int WallReachCells(double wall_reach_m, double resolution_m) {
+  return std::max(0, static_cast<int>(std::lround(wall_reach_m / resolution_m)));
+}
+
+std::vector<std::uint8_t> WallMask(const OccupancyGrid& grid, int reach) {
+  const int w = grid.width(), h = grid.height();
+  const auto& cells = grid.cells();
+  std::vector<std::uint8_t> wall(static_cast<std::size_t>(w) * h, 0);
+  std::vector<std::uint8_t> row_max(wall.size(), 0);
+  auto at = [w](int x, int y) { return static_cast<std::size_t>(y) * w + x; };
+  for (int y = 0; y < h; ++y) {
+    int last = -1000000;
+    for (int x = 0; x < w; ++x) {
+      if (cells[at(x, y)] == CellState::kOccupied) last = x;
+      if (x - last <= reach) row_max[at(x, y)] = 1;
+    }
+    last = 1000000;
+    for (int x = w - 1; x >= 0; --x) {
+      if (cells[at(x, y)] == CellState::kOccupied) last = x;
+      if (last - x <= reach) row_max[at(x, y)] = 1;
+    }
+  }
+  for (int x = 0; x < w; ++x) {
+    int last = -1000000;
+    for (int y = 0; y < h; ++y) {
+      if (row_max[at(x, y)]) last = y;
+      if (y - last <= reach && cells[at(x, y)] != CellState::kFree) wall[at(x, y)] = 1;
+    }
+    last = 1000000;
+    for (int y = h - 1; y >= 0; --y) {
+      if (row_max[at(x, y)]) last = y;
+      if (last - y <= reach && cells[at(x, y)] != CellState::kFree) wall[at(x, y)] = 1;
+    }
+  }
+  return wall;
+}
+
+std::vector<std::uint8_t> ChamferDistance(const std::vector<std::uint8_t>& mask, int w, int h) {
+  std::vector<std::uint8_t> d(mask.size(), 255);
+  auto at = [w](int x, int y) { return static_cast<std::size_t>(y) * w + x; };
+  auto relax = [&](std::size_t i, int x, int y, int cost) {
+    if (x < 0 || y < 0 || x >= w || y >= h) return;
+    const int v = d[at(x, y)] + cost;
+    if (v < d[i]) d[i] = static_cast<std::uint8_t>(v);
+  };
+  for (std::size_t i = 0; i < mask.size(); ++i) {
+    if (mask[i]) d[i] = 0;
+  }
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const std::size_t i = at(x, y);
+      relax(i, x - 1, y, 3);
+      relax(i, x, y - 1, 3);
+      relax(i, x - 1, y - 1, 4);
+      relax(i, x + 1, y - 1, 4);
+    }
+  }
+  for (int y = h - 1; y >= 0; --y) {
+    for (int x = w - 1; x >= 0; --x) {
+      const std::size_t i = at(x, y);
+      relax(i, x + 1, y, 3);
+      relax(i, x, y + 1, 3);
+      relax(i, x + 1, y + 1, 4);
+      relax(i, x - 1, y + 1, 4);
+    }
+  }
+  return d;
+}
+
+}  // namespace internal
+
 std::vector<Segment> Vectorize(const OccupancyGrid& grid, const LocalizerOptions& options) {
   std::vector<Segment> segments;
   const int w = grid.width();
@@ -119,12 +193,17 @@ std::vector<Segment> Vectorize(const OccupancyGrid& grid, const LocalizerOptions
     int to;
     int dir;  // 0 +x, 1 +y, 2 -x, 3 -y
   };
+  // Wall cells: not free and within wall_reach of an occupied cell (real maps draw walls as
+  // dotted or grey lines: the free space's edge is the reliable wall surface).
+  const std::vector<std::uint8_t> wall =
+      internal::WallMask(grid, internal::WallReachCells(options.wall_reach_m, grid.resolution_m()));
   std::vector<Edge> edges;
   static constexpr std::array<std::array<int, 2>, 4> kNeighbours = {
       {{0, 1}, {-1, 0}, {0, -1}, {1, 0}}};
   for (int y = 0; y < h; ++y) {
     for (int x = 0; x < w; ++x) {
-      if (cells[static_cast<std::size_t>(y) * w + x] != CellState::kOccupied) continue;
+      const std::size_t i = static_cast<std::size_t>(y) * w + x;
+      if (!wall[i]) continue;
       for (const auto& n : kNeighbours) {
         if (state(x + n[0], y + n[1]) != CellState::kFree) continue;
         // Direction = the neighbour offset turned clockwise, so the free cell is on the left.
