@@ -248,6 +248,22 @@ void FastSegmenter::PixelRows(int y_begin, int y_end, float l_ref, float h_ref, 
     const std::uint8_t* __restrict pb = planes_[0].ptr<std::uint8_t>(y);
     const std::uint8_t* __restrict pg = planes_[1].ptr<std::uint8_t>(y);
     const std::uint8_t* __restrict pr = planes_[2].ptr<std::uint8_t>(y);
+    if (options_.colour_model) {
+      std::uint16_t* __restrict bin = bins_.ptr<std::uint16_t>(y);
+      const int levels = options_.model_bins;
+      for (int x = 0; x < w; ++x) {
+        float v[6];
+        for (int k = 0; k < 6; ++k) {
+          const float a = top[k * w + x];
+          v[k] = a + t * (bot[k * w + x] - a);
+        }
+        const float b = v[0] + (static_cast<float>(pb[x]) - v[0]) * v[3];
+        const float g = v[1] + (static_cast<float>(pg[x]) - v[1]) * v[4];
+        const float r = v[2] + (static_cast<float>(pr[x]) - v[2]) * v[5];
+        bin[x] = ColourBin(b, g, r, levels);
+      }
+      continue;
+    }
     std::uint8_t* __restrict out = mask_.ptr<std::uint8_t>(y);
     for (int x = 0; x < w; ++x) {
       float v[6];
@@ -342,9 +358,14 @@ Expected<cv::Mat> FastSegmenter::Segment(const cv::Mat& image, DebugImages* debu
 
   // Steps 3-4, 6-7: the fused per-pixel pass.
   mask_.create(working, CV_8UC1);
+  if (options_.colour_model) bins_.create(working, CV_16UC1);
   const float lf = static_cast<float>(l_ref), hf = static_cast<float>(h_ref);
   Parallel(working.height,
            [this, lf, hf, use_hue](int b, int e, Worker&) { PixelRows(b, e, lf, hf, use_hue); });
+
+  if (options_.colour_model) {
+    ClassifyWithColourModel(bins_, options_, mask_, floor_hist_, top_hist_, lut_);
+  }
 
   // Step 8 and the profile's stages.
   cv::Mat raw;

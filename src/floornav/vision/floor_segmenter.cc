@@ -19,15 +19,22 @@ struct Profile {
   double shadow_tolerance;
   double reflection_tolerance;
   double temporal_weight;
+  bool colour_model;
 };
 
 // "default" must stay the best-scoring profile on the real photos (docs/vision.md).
+// clang-format off
 constexpr Profile kProfiles[] = {
-    {"paper", 1, false, 0.0, 1.0, 1.0, 0.0},   {"connected", 1, true, 0.0, 1.0, 1.0, 0.0},
-    {"column", 1, false, 0.05, 1.0, 1.0, 0.0}, {"shadow", 1, true, 0.0, 2.0, 1.5, 0.0},
-    {"temporal", 1, true, 0.0, 1.0, 1.0, 0.7}, {"fast", 2, true, 0.0, 1.0, 1.0, 0.0},
-    {"default", 2, true, 0.0, 1.0, 1.0, 0.0},
+    // name        down  connect column shadow reflect temporal model
+    {"paper",      1,    false,  0.0,   1.0,   1.0,    0.0,     false},
+    {"connected",  1,    true,   0.0,   1.0,   1.0,    0.0,     false},
+    {"column",     1,    false,  0.05,  1.0,   1.0,    0.0,     false},
+    {"shadow",     1,    true,   0.0,   2.0,   1.5,    0.0,     false},
+    {"temporal",   1,    true,   0.0,   1.0,   1.0,    0.7,     false},
+    {"model",      1,    true,   0.0,   1.0,   1.0,    0.0,     true},
+    {"default",    2,    true,   0.0,   1.0,   1.0,    0.0,     true},
 };
+// clang-format on
 
 template <class... Args>
 Expected<void> Invalid(fmt::format_string<Args...> format, Args&&... args) {
@@ -54,6 +61,7 @@ Expected<SegmentationOptions> ResolveProfile(const SegmentationOptions& options)
     o.shadow_tolerance = p.shadow_tolerance;
     o.reflection_tolerance = p.reflection_tolerance;
     o.temporal_weight = p.temporal_weight;
+    o.colour_model = p.colour_model;
     return o;
   }
   std::string names;
@@ -77,7 +85,11 @@ Expected<void> Validate(const SegmentationOptions& o) {
       {"patch_width_frac", o.patch_width_frac},       {"patch_height_frac", o.patch_height_frac},
       {"patch_center_x_frac", o.patch_center_x_frac}, {"patch_bottom_frac", o.patch_bottom_frac},
       {"min_saturation", o.min_saturation},           {"column_gap_frac", o.column_gap_frac},
-      {"temporal_weight", o.temporal_weight}};
+      {"temporal_weight", o.temporal_weight},
+      {"model_floor_height_frac", o.model_floor_height_frac},
+      {"model_floor_width_frac", o.model_floor_width_frac},
+      {"model_top_frac", o.model_top_frac},
+      {"model_min_share", o.model_min_share}};
   for (const auto& [name, value] : fractions) {
     if (!(value >= 0.0 && value <= 1.0))
       return Invalid("{} must be in [0, 1], got {}", name, value);
@@ -102,6 +114,15 @@ Expected<void> Validate(const SegmentationOptions& o) {
   }
   if (o.open_px < 0 || o.open_px > 63 || o.close_px < 0 || o.close_px > 63) {
     return Invalid("open_px and close_px must be in [0, 63], got {} and {}", o.open_px, o.close_px);
+  }
+  if (o.model_bins < 2 || o.model_bins > 64) {
+    return Invalid("model_bins must be in [2, 64], got {}", o.model_bins);
+  }
+  if (!(o.model_ratio >= 0.0 && o.model_ratio < 1e6)) {
+    return Invalid("model_ratio must be >= 0, got {}", o.model_ratio);
+  }
+  if (!(o.model_floor_height_frac > 0.0 && o.model_floor_width_frac > 0.0)) {
+    return Invalid("the colour model's floor strip must have a positive size");
   }
   if (o.threads < 1 || o.threads > 64)
     return Invalid("threads must be in [1, 64], got {}", o.threads);

@@ -74,6 +74,18 @@ struct SegmentationOptions {
   // temporal reference model: L_ref/H_ref blend with the previous frame's by this weight of
   // the past (0 = every frame on its own). Only FloorSegmenter keeps state; see Reset().
   double temporal_weight = 0.0;
+  // colour model instead of the L/H thresholds (after Ulrich & Nourbakhsh 2000): a pixel is
+  // floor when its contrast-image colour (model_bins levels per channel) is more than
+  // model_ratio times as frequent in the floor strip (bottom model_floor_height_frac of the
+  // image, central model_floor_width_frac) as in the top model_top_frac of the image, and
+  // its share of the floor strip is at least model_min_share.
+  bool colour_model = false;
+  double model_floor_height_frac = 0.15;
+  double model_floor_width_frac = 0.6;
+  double model_top_frac = 0.3;
+  double model_ratio = 1.0;
+  double model_min_share = 1e-4;
+  int model_bins = 16;
 
   // Fill LastDebug() on every Segment call (costs time; for docs and the web page).
   bool keep_debug = false;
@@ -103,6 +115,13 @@ void VisitFields(SegmentationOptions& o, V& v) {
   v("shadow_tolerance", o.shadow_tolerance);
   v("reflection_tolerance", o.reflection_tolerance);
   v("temporal_weight", o.temporal_weight);
+  v("colour_model", o.colour_model);
+  v("model_floor_height_frac", o.model_floor_height_frac);
+  v("model_floor_width_frac", o.model_floor_width_frac);
+  v("model_top_frac", o.model_top_frac);
+  v("model_ratio", o.model_ratio);
+  v("model_min_share", o.model_min_share);
+  v("model_bins", o.model_bins);
   v("keep_debug", o.keep_debug);
   v("threads", o.threads);
 }

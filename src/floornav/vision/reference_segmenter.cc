@@ -93,6 +93,20 @@ Expected<cv::Mat> SegmentReference(const cv::Mat& image, const SegmentationOptio
   hue_diff = cv::min(hue_diff, 360.0f - hue_diff);
   const cv::Mat hue_ok = (sat < o.min_saturation) | (hue_diff < t_h);
   cv::Mat mask = below & above & hue_ok;
+  if (o.colour_model) {
+    cv::Mat bins(work.size(), CV_16UC1);
+    for (int y = 0; y < work.rows; ++y) {
+      for (int x = 0; x < work.cols; ++x) {
+        const cv::Vec3d c = contrast.at<cv::Vec3d>(y, x);
+        bins.at<std::uint16_t>(y, x) =
+            internal::ColourBin(static_cast<float>(c[0]), static_cast<float>(c[1]),
+                                static_cast<float>(c[2]), o.model_bins);
+      }
+    }
+    std::vector<float> floor_hist, top_hist;
+    std::vector<std::uint8_t> lut;
+    internal::ClassifyWithColourModel(bins, o, mask, floor_hist, top_hist, lut);
+  }
 
   // Step 8 and the profile's stages.
   cv::Mat scratch;

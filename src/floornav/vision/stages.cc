@@ -95,6 +95,70 @@ void ColumnScan(cv::Mat& mask, double gap_frac) {
 
 }  // namespace
 
+namespace {
+
+void AddStrip(const cv::Mat& bins, const cv::Rect& strip, std::vector<float>& hist) {
+  for (int y = strip.y; y < strip.y + strip.height; ++y) {
+    const std::uint16_t* row = bins.ptr<std::uint16_t>(y);
+    for (int x = strip.x; x < strip.x + strip.width; ++x) hist[row[x]] += 1.0f;
+  }
+}
+
+// A 3-tap box blur along each colour axis, so near colours share their evidence.
+void SmoothHistogram(std::vector<float>& hist, int bins, std::vector<float>& tmp) {
+  const int strides[3] = {bins * bins, bins, 1};
+  tmp.resize(hist.size());
+  for (const int stride : strides) {
+    for (int i = 0; i < static_cast<int>(hist.size()); ++i) {
+      const int level = (i / stride) % bins;
+      float v = hist[i];
+      if (level > 0) v += hist[i - stride];
+      if (level + 1 < bins) v += hist[i + stride];
+      tmp[i] = v;
+    }
+    std::swap(hist, tmp);
+  }
+}
+
+}  // namespace
+
+void ClassifyWithColourModel(const cv::Mat& bins, const SegmentationOptions& o, cv::Mat& mask,
+                             std::vector<float>& floor_hist, std::vector<float>& top_hist,
+                             std::vector<std::uint8_t>& lut) {
+  const int b = o.model_bins;
+  const std::size_t n_bins = static_cast<std::size_t>(b) * b * b;
+  floor_hist.assign(n_bins, 0.0f);
+  top_hist.assign(n_bins, 0.0f);
+  lut.assign(n_bins, 0);
+  const cv::Rect image(0, 0, bins.cols, bins.rows);
+  const int fw = std::max(1, static_cast<int>(std::lround(o.model_floor_width_frac * bins.cols)));
+  const int fh =
+      std::max(1, static_cast<int>(std::lround(o.model_floor_height_frac * bins.rows)));
+  const cv::Rect floor_strip = cv::Rect((bins.cols - fw) / 2, bins.rows - fh, fw, fh) & image;
+  const int th = static_cast<int>(std::lround(o.model_top_frac * bins.rows));
+  const cv::Rect top_strip = cv::Rect(0, 0, bins.cols, th) & image;
+  AddStrip(bins, floor_strip, floor_hist);
+  AddStrip(bins, top_strip, top_hist);
+  std::vector<float> tmp;
+  SmoothHistogram(floor_hist, b, tmp);
+  SmoothHistogram(top_hist, b, tmp);
+  // Shares of each strip (the smoothing spreads every count over 27 bins).
+  const float n_floor = std::max(1.0f, 27.0f * static_cast<float>(floor_strip.area()));
+  const float n_top = std::max(1.0f, 27.0f * static_cast<float>(top_strip.area()));
+  const float ratio = static_cast<float>(o.model_ratio);
+  const float min_share = static_cast<float>(o.model_min_share);
+  for (std::size_t i = 0; i < n_bins; ++i) {
+    const float pf = floor_hist[i] / n_floor, pt = top_hist[i] / n_top;
+    lut[i] = (pf >= min_share && pf > ratio * pt) ? 255 : 0;
+  }
+  mask.create(bins.size(), CV_8UC1);
+  for (int y = 0; y < bins.rows; ++y) {
+    const std::uint16_t* in = bins.ptr<std::uint16_t>(y);
+    std::uint8_t* out = mask.ptr<std::uint8_t>(y);
+    for (int x = 0; x < bins.cols; ++x) out[x] = lut[in[x]];
+  }
+}
+
 void PostProcess(cv::Mat& mask, const cv::Rect& patch, const SegmentationOptions& options,
                  cv::Mat& scratch) {
   Morphology(mask, cv::MORPH_OPEN, options.open_px, scratch);

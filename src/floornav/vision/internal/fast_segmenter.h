@@ -56,7 +56,9 @@ class FastSegmenter {
   std::array<std::vector<double>, 3> node_m_;
   // Node rows interpolated along x: per node row, 6 rows of width W (mu_bgr, mn_bgr).
   cv::Mat expanded_;
-  cv::Mat mask_, scratch_;
+  cv::Mat mask_, scratch_, bins_;
+  std::vector<float> floor_hist_, top_hist_;
+  std::vector<std::uint8_t> lut_;
   bool have_previous_ = false, previous_use_hue_ = false;
   double previous_l_ = 0.0, previous_cos_ = 1.0, previous_sin_ = 0.0;
 };

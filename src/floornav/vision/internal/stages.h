@@ -1,7 +1,10 @@
 // Pieces shared by the fast and the reference segmenters (vision/*.cc only).
 #pragma once
 
+#include <algorithm>
+#include <cstdint>
 #include <opencv2/core.hpp>
+#include <vector>
 
 #include "floornav/core/error.h"
 #include "floornav/vision/floor_segmenter.h"
@@ -29,6 +32,22 @@ inline float HueDistanceDeg(float a, float b) {
   float d = a - b;
   d = d < 0.f ? -d : d;
   return d > 180.f ? 360.f - d : d;
+}
+
+// The colour model: from a CV_16UC1 image of colour-bin indices (b * B^2 + g * B + r, B =
+// model_bins levels per channel of the contrast image), builds the floor-strip and top-strip
+// histograms and writes 255 where the bin is floor-like, 0 elsewhere, into `mask`.
+// `floor_hist`, `top_hist` and `lut` are reusable buffers.
+void ClassifyWithColourModel(const cv::Mat& bins, const SegmentationOptions& options,
+                             cv::Mat& mask, std::vector<float>& floor_hist,
+                             std::vector<float>& top_hist, std::vector<std::uint8_t>& lut);
+// Bin index of a contrast-image colour (values in [0, 255]).
+inline std::uint16_t ColourBin(float b, float g, float r, int bins) {
+  const float s = static_cast<float>(bins) / 256.0f;
+  const int qb = std::min(bins - 1, std::max(0, static_cast<int>(b * s)));
+  const int qg = std::min(bins - 1, std::max(0, static_cast<int>(g * s)));
+  const int qr = std::min(bins - 1, std::max(0, static_cast<int>(r * s)));
+  return static_cast<std::uint16_t>((qb * bins + qg) * bins + qr);
 }
 
 // Step 8 and the profile's stages after the per-pixel classification: morphology,
