@@ -55,7 +55,8 @@ struct OdometryErrorOptions {
 };
 Expected<void> Validate(const OdometryErrorOptions& o);
 
-// A realistic default error model (a few mm per metre and about a degree per turn).
+// A realistic error model (about 1 cm per metre and a degree per turn): the default of
+// SimulatorOptions. Tests that need exact odometry set `odometry = {}`.
 OdometryErrorOptions TypicalOdometryError();
 
 struct SonarOptions {
@@ -75,7 +76,7 @@ std::vector<Pose2> PioneerP3dxSonarPoses();
 
 struct SimulatorOptions {
   DiffDriveOptions drive;
-  OdometryErrorOptions odometry;
+  OdometryErrorOptions odometry = TypicalOdometryError();
   SonarOptions sonar;
   SimCameraOptions camera;
   double step_s = 0.01;               // physics step; Step(dt) runs ceil(dt / step_s) of them
@@ -152,7 +153,8 @@ class Simulator : public robot::RobotBase, public robot::CameraSource {
   std::vector<Point2> PersonPositions() const { return person_pos_; }
   const World& world() const { return world_; }
   const SimulatorOptions& options() const { return options_; }
-  const Renderer& renderer() const { return *renderer_; }
+  // The camera renderer (built on first use: building it takes a few tens of ms).
+  const Renderer& renderer() const;
   // The exact floor camera of the simulated camera (floor frame = base_link).
   camera::FloorCamera TrueCamera() const;
   // The last frame Capture() rendered (labels, depth: ground truth); empty before the first.
@@ -180,7 +182,7 @@ class Simulator : public robot::RobotBase, public robot::CameraSource {
 
   World world_;
   SimulatorOptions options_;
-  std::unique_ptr<Renderer> renderer_;
+  mutable std::unique_ptr<Renderer> renderer_;
   struct Geometry;  // the collision and sonar index of the static scene
   std::unique_ptr<Geometry> geometry_;
   std::vector<robot::SonarTransducer> sonars_;

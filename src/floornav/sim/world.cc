@@ -242,7 +242,7 @@ World MakeOfficeWorld() {
   w.tables.push_back(table2);
 
   Person person;
-  person.waypoints = {{3.0, 7.2}, {17.0, 7.2}, {17.0, 7.8}, {3.0, 7.8}};
+  person.waypoints = {{3.0, 6.95}, {17.0, 6.95}, {17.0, 8.05}, {3.0, 8.05}};
   person.speed_mps = 0.7;
   person.start_offset_m = 12.0;
   w.people.push_back(person);

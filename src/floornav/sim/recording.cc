@@ -1,0 +1,257 @@
+#include "floornav/sim/recording.h"
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "floornav/core/file_util.h"
+
+namespace floornav::sim {
+namespace {
+
+using nlohmann::json;
+
+json PoseJson(const Pose2& p) { return json::array({p.x, p.y, p.yaw_rad}); }
+
+json MatrixJson(const Eigen::Matrix3d& m) {
+  json rows = json::array();
+  for (int r = 0; r < 3; ++r) rows.push_back(json::array({m(r, 0), m(r, 1), m(r, 2)}));
+  return rows;
+}
+
+struct Reader {
+  const std::string& where;
+  Expected<void> status{};
+
+  const json* Get(const json& j, const char* key, bool required = true) {
+    if (!status) return nullptr;
+    auto it = j.find(key);
+    if (it == j.end()) {
+      if (required) status = MakeError(ErrorCode::kParse, "{}: missing key '{}'", where, key);
+      return nullptr;
+    }
+    return &*it;
+  }
+  double Number(const json& j, const char* key) {
+    const json* v = Get(j, key);
+    if (!v) return 0;
+    if (!v->is_number() || !std::isfinite(v->get<double>())) {
+      status = MakeError(ErrorCode::kParse, "{}: '{}' must be a finite number", where, key);
+      return 0;
+    }
+    return v->get<double>();
+  }
+  std::vector<double> Numbers(const json& j, const char* key, std::size_t n = 0) {
+    const json* v = Get(j, key);
+    std::vector<double> out;
+    if (!v) return out;
+    if (!v->is_array()) {
+      status = MakeError(ErrorCode::kParse, "{}: '{}' must be a list of numbers", where, key);
+      return out;
+    }
+    for (const auto& e : *v) {
+      if (!e.is_number() || !std::isfinite(e.get<double>())) {
+        status = MakeError(ErrorCode::kParse, "{}: '{}' must hold finite numbers", where, key);
+        return {};
+      }
+      out.push_back(e.get<double>());
+    }
+    if (n && out.size() != n) {
+      status = MakeError(ErrorCode::kParse, "{}: '{}' must have {} numbers", where, key, n);
+      return {};
+    }
+    return out;
+  }
+  Pose2 PoseOf(const json& j, const char* key) {
+    auto v = Numbers(j, key, 3);
+    if (v.size() != 3) return {};
+    return {v[0], v[1], v[2]};
+  }
+  std::string String(const json& j, const char* key, bool required = true) {
+    const json* v = Get(j, key, required);
+    if (!v) return {};
+    if (!v->is_string()) {
+      status = MakeError(ErrorCode::kParse, "{}: '{}' must be a string", where, key);
+      return {};
+    }
+    return v->get<std::string>();
+  }
+  Eigen::Matrix3d Matrix(const json& j, const char* key) {
+    Eigen::Matrix3d m = Eigen::Matrix3d::Identity();
+    const json* v = Get(j, key);
+    if (!v) return m;
+    if (!v->is_array() || v->size() != 3) {
+      status = MakeError(ErrorCode::kParse, "{}: '{}' must be a 3x3 matrix (3 rows)", where, key);
+      return m;
+    }
+    for (int r = 0; r < 3; ++r) {
+      const json& row = (*v)[r];
+      if (!row.is_array() || row.size() != 3) {
+        status = MakeError(ErrorCode::kParse, "{}: '{}' row {} must have 3 numbers", where, key, r);
+        return m;
+      }
+      for (int c = 0; c < 3; ++c) {
+        if (!row[c].is_number() || !std::isfinite(row[c].get<double>())) {
+          status = MakeError(ErrorCode::kParse, "{}: '{}' must hold finite numbers", where, key);
+          return m;
+        }
+        m(r, c) = row[c].get<double>();
+      }
+    }
+    return m;
+  }
+};
+
+}  // namespace
+
+std::string FrameToJson(const RecordedFrame& f) {
+  json j;
+  j["index"] = f.index;
+  j["time_s"] = f.time_s;
+  if (f.true_pose) j["true_pose"] = PoseJson(*f.true_pose);
+  j["odom_pose"] = PoseJson(f.odom_pose);
+  j["sonar_ranges_m"] = f.sonar_ranges_m;
+  j["image"] = f.image;
+  if (!f.labels.empty()) j["labels"] = f.labels;
+  j["collisions"] = f.collisions;
+  return j.dump();
+}
+
+Expected<RecordedFrame> FrameFromJson(const std::string& line, const std::string& where) {
+  json j = json::parse(line, nullptr, false);
+  if (j.is_discarded() || !j.is_object())
+    return MakeError(ErrorCode::kParse, "{}: not a JSON object", where);
+  Reader r{where};
+  RecordedFrame f;
+  f.index = static_cast<int>(r.Number(j, "index"));
+  f.time_s = r.Number(j, "time_s");
+  if (j.contains("true_pose")) f.true_pose = r.PoseOf(j, "true_pose");
+  f.odom_pose = r.PoseOf(j, "odom_pose");
+  f.sonar_ranges_m = r.Numbers(j, "sonar_ranges_m");
+  f.image = r.String(j, "image");
+  f.labels = r.String(j, "labels", false);
+  if (j.contains("collisions")) f.collisions = static_cast<int>(r.Number(j, "collisions"));
+  if (!r.status) return tl::unexpected(r.status.error());
+  return f;
+}
+
+std::string HeaderToJson(const RecordingHeader& h) {
+  json j;
+  j["format_version"] = h.format_version;
+  j["source"] = h.source;
+  j["world"] = h.world;
+  json cam;
+  cam["width_px"] = h.camera.width_px;
+  cam["height_px"] = h.camera.height_px;
+  cam["H_image_floor"] = MatrixJson(h.camera.H_image_floor);
+  cam["T_base_floor"] = PoseJson(h.camera.T_base_floor);
+  if (h.camera.lens) {
+    cam["K"] = MatrixJson(h.camera.lens->K);
+    cam["distortion"] = h.camera.lens->distortion;
+  }
+  j["camera"] = cam;
+  j["camera_options_yaml"] = h.camera_options_yaml;
+  json sonars = json::array();
+  for (const auto& p : h.sonar_poses) sonars.push_back(PoseJson(p));
+  j["sonar_poses"] = sonars;
+  j["sonar_max_range_m"] = h.sonar_max_range_m;
+  return j.dump(2) + "\n";
+}
+
+Expected<RecordingHeader> HeaderFromJson(const std::string& text, const std::string& where) {
+  json j = json::parse(text, nullptr, false);
+  if (j.is_discarded() || !j.is_object())
+    return MakeError(ErrorCode::kParse, "{}: not a JSON object", where);
+  Reader r{where};
+  RecordingHeader h;
+  h.format_version = static_cast<int>(r.Number(j, "format_version"));
+  if (r.status && h.format_version > kRecordingFormatVersion)
+    return MakeError(ErrorCode::kUnsupported, "{}: format_version {} is newer than {}", where,
+                     h.format_version, kRecordingFormatVersion);
+  h.source = r.String(j, "source");
+  h.world = r.String(j, "world", false);
+  const json* cam = r.Get(j, "camera");
+  if (cam) {
+    const int w = static_cast<int>(r.Number(*cam, "width_px"));
+    const int ht = static_cast<int>(r.Number(*cam, "height_px"));
+    const Eigen::Matrix3d H = r.Matrix(*cam, "H_image_floor");
+    const Pose2 T = r.PoseOf(*cam, "T_base_floor");
+    if (r.status) {
+      auto fc = camera::MakeFloorCamera(w, ht, H, T);
+      if (!fc) return tl::unexpected(Annotate(fc.error(), where));
+      h.camera = *fc;
+      if (cam->contains("K")) {
+        camera::LensModel lens;
+        lens.K = r.Matrix(*cam, "K");
+        lens.distortion = r.Numbers(*cam, "distortion");
+        h.camera.lens = lens;
+      }
+    }
+  }
+  h.camera_options_yaml = r.String(j, "camera_options_yaml", false);
+  if (const json* s = r.Get(j, "sonar_poses", false)) {
+    if (!s->is_array())
+      return MakeError(ErrorCode::kParse, "{}: 'sonar_poses' must be a list", where);
+    for (const auto& p : *s) {
+      json wrap;
+      wrap["p"] = p;
+      h.sonar_poses.push_back(r.PoseOf(wrap, "p"));
+    }
+  }
+  if (j.contains("sonar_max_range_m")) h.sonar_max_range_m = r.Number(j, "sonar_max_range_m");
+  if (!r.status) return tl::unexpected(r.status.error());
+  return h;
+}
+
+Expected<RecordingWriter> RecordingWriter::Create(const std::string& dir,
+                                                  const RecordingHeader& header) {
+  for (const std::string sub : {"", "/frames", "/labels"}) {
+    if (auto ok = EnsureDirectory(dir + sub); !ok) return tl::unexpected(ok.error());
+  }
+  if (auto ok = WriteFileAtomic(dir + "/recording.json", HeaderToJson(header)); !ok)
+    return tl::unexpected(ok.error());
+  RecordingWriter w(dir);
+  if (auto ok = WriteFileAtomic(dir + "/frames.jsonl", ""); !ok) return tl::unexpected(ok.error());
+  return w;
+}
+
+Expected<void> RecordingWriter::Append(const RecordedFrame& frame) {
+  lines_ += FrameToJson(frame) + "\n";
+  return WriteFileAtomic(dir_ + "/frames.jsonl", lines_);
+}
+
+std::string RecordingWriter::FramePath(int index) {
+  return fmt::format("frames/{:06d}.png", index);
+}
+std::string RecordingWriter::LabelPath(int index) {
+  return fmt::format("labels/{:06d}.png", index);
+}
+
+Expected<Recording> ReadRecording(const std::string& dir) {
+  Recording rec;
+  rec.dir = dir;
+  const std::string header_path = dir + "/recording.json";
+  auto text = ReadFile(header_path);
+  if (!text) return tl::unexpected(text.error());
+  auto header = HeaderFromJson(*text, header_path);
+  if (!header) return tl::unexpected(header.error());
+  rec.header = std::move(*header);
+  const std::string frames_path = dir + "/frames.jsonl";
+  auto frames = ReadFile(frames_path);
+  if (!frames) return tl::unexpected(frames.error());
+  std::istringstream in(*frames);
+  std::string line;
+  int n = 0;
+  while (std::getline(in, line)) {
+    ++n;
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    auto f = FrameFromJson(line, fmt::format("{}:{}", frames_path, n));
+    if (!f) return tl::unexpected(f.error());
+    rec.frames.push_back(std::move(*f));
+  }
+  return rec;
+}
+
+}  // namespace floornav::sim

@@ -1,0 +1,70 @@
+#include "floornav/sim/recording.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "floornav/core/testing/test_support.h"
+#include "floornav/sim/camera_model.h"
+
+namespace floornav::sim {
+namespace {
+
+using ::testing::HasSubstr;
+
+TEST(RecordingTest, WriteThenReadRoundTrips) {
+  floornav::testing::TempDir dir;
+  RecordingHeader h;
+  h.world = "office";
+  h.camera = TrueFloorCamera(SimCameraOptions{});
+  h.sonar_poses = {{0.1, 0.2, 0.3}};
+  auto w = RecordingWriter::Create(dir.File("rec"), h);
+  ASSERT_TRUE(w) << w.error().ToString();
+  for (int i = 0; i < 3; ++i) {
+    RecordedFrame f;
+    f.index = i;
+    f.time_s = 0.1 * i;
+    f.true_pose = Pose2{1.0 + i, 2.0, 0.5};
+    f.odom_pose = {0.01 * i, 0, 0};
+    f.sonar_ranges_m = {1.0, 2.5};
+    f.image = RecordingWriter::FramePath(i);
+    f.labels = RecordingWriter::LabelPath(i);
+    ASSERT_TRUE(w->Append(f));
+  }
+  auto r = ReadRecording(dir.File("rec"));
+  ASSERT_TRUE(r) << r.error().ToString();
+  EXPECT_EQ(r->header.world, "office");
+  EXPECT_LT((r->header.camera.H_image_floor - h.camera.H_image_floor).norm(), 1e-9);
+  ASSERT_EQ(r->frames.size(), 3u);
+  EXPECT_EQ(r->frames[2].image, "frames/000002.png");
+  EXPECT_EQ(*r->frames[2].true_pose, (Pose2{3.0, 2.0, 0.5}));
+  EXPECT_EQ(r->frames[1].sonar_ranges_m[1], 2.5);
+  EXPECT_EQ(r->header.sonar_poses[0], (Pose2{0.1, 0.2, 0.3}));
+}
+
+TEST(RecordingTest, BadFrameLinesNameFileLineAndKey) {
+  floornav::testing::TempDir dir;
+  RecordingHeader h;
+  h.camera = TrueFloorCamera(SimCameraOptions{});
+  ASSERT_TRUE(RecordingWriter::Create(dir.File("rec"), h));
+  std::ofstream(dir.File("rec/frames.jsonl"))
+      << R"({"index":0,"time_s":0,"odom_pose":[0,0,0],"sonar_ranges_m":[],"image":"a.png"})"
+      << "\n"
+      << R"({"index":1,"time_s":0.1,"sonar_ranges_m":[],"image":"b.png"})"
+      << "\n";
+  auto r = ReadRecording(dir.File("rec"));
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.error().code, ErrorCode::kParse);
+  EXPECT_THAT(r.error().message, HasSubstr("frames.jsonl:2"));
+  EXPECT_THAT(r.error().message, HasSubstr("odom_pose"));
+}
+
+TEST(RecordingTest, MissingFolderIsNotFound) {
+  auto r = ReadRecording("no/such/recording");
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.error().code, ErrorCode::kNotFound);
+}
+
+}  // namespace
+}  // namespace floornav::sim
