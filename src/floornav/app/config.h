@@ -7,6 +7,7 @@
 
 #include "floornav/core/config.h"
 #include "floornav/mapping/mapping_options.h"
+#include "floornav/sim/simulator.h"
 #include "floornav/vision/floor_segmenter.h"
 
 namespace floornav::app {
@@ -15,6 +16,7 @@ struct FloornavConfig {
   std::uint64_t random_seed = 1;  // every random process derives its seed from this
   mapping::MappingOptions mapping;
   vision::SegmentationOptions vision;
+  sim::SimulatorOptions sim;
 };
 
 template <class V>
@@ -22,6 +24,7 @@ void VisitFields(FloornavConfig& c, V& v) {
   v("random_seed", c.random_seed);
   v("mapping", c.mapping);
   v("vision", c.vision);
+  v("sim", c.sim);
 }
 
 // Defaults, then the --config file, then the --set overrides.
