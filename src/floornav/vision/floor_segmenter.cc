@@ -16,6 +16,7 @@ struct Profile {
   int downsample;
   bool connect_to_reference;
   double column_gap_frac;
+  double column_smooth_frac;
   double shadow_tolerance;
   double reflection_tolerance;
   double temporal_weight;
@@ -25,14 +26,15 @@ struct Profile {
 // "default" must stay the best-scoring profile on the real photos (docs/vision.md).
 // clang-format off
 constexpr Profile kProfiles[] = {
-    // name        down  connect column shadow reflect temporal model
-    {"paper",      1,    false,  0.0,   1.0,   1.0,    0.0,     false},
-    {"connected",  1,    true,   0.0,   1.0,   1.0,    0.0,     false},
-    {"column",     1,    false,  0.05,  1.0,   1.0,    0.0,     false},
-    {"shadow",     1,    true,   0.0,   2.0,   1.5,    0.0,     false},
-    {"temporal",   1,    true,   0.0,   1.0,   1.0,    0.7,     false},
-    {"model",      1,    true,   0.0,   1.0,   1.0,    0.0,     true},
-    {"default",    2,    true,   0.0,   1.0,   1.0,    0.0,     true},
+    // name        down  connect column smooth shadow reflect temporal model
+    {"paper",      1,    false,  0.0,   0.0,   1.0,   1.0,    0.0,     false},
+    {"connected",  1,    true,   0.0,   0.0,   1.0,   1.0,    0.0,     false},
+    {"column",     1,    true,   0.05,  0.2,   1.0,   1.0,    0.0,     false},
+    {"shadow",     1,    true,   0.0,   0.0,   2.0,   1.5,    0.0,     false},
+    {"temporal",   1,    true,   0.0,   0.0,   1.0,   1.0,    0.7,     false},
+    {"model",      1,    true,   0.0,   0.0,   1.0,   1.0,    0.0,     true},
+    {"model-column", 1,  true,   0.05,  0.2,   1.0,   1.0,    0.0,     true},
+    {"default",    2,    true,   0.05,  0.2,   1.0,   1.0,    0.0,     true},
 };
 // clang-format on
 
@@ -58,6 +60,7 @@ Expected<SegmentationOptions> ResolveProfile(const SegmentationOptions& options)
     o.downsample = p.downsample;
     o.connect_to_reference = p.connect_to_reference;
     o.column_gap_frac = p.column_gap_frac;
+    o.column_smooth_frac = p.column_smooth_frac;
     o.shadow_tolerance = p.shadow_tolerance;
     o.reflection_tolerance = p.reflection_tolerance;
     o.temporal_weight = p.temporal_weight;
@@ -82,9 +85,13 @@ Expected<void> Validate(const SegmentationOptions& o) {
     return Invalid("downsample must be in [1, 16], got {}", o.downsample);
   }
   const std::pair<const char*, double> fractions[] = {
-      {"patch_width_frac", o.patch_width_frac},       {"patch_height_frac", o.patch_height_frac},
-      {"patch_center_x_frac", o.patch_center_x_frac}, {"patch_bottom_frac", o.patch_bottom_frac},
-      {"min_saturation", o.min_saturation},           {"column_gap_frac", o.column_gap_frac},
+      {"patch_width_frac", o.patch_width_frac},
+      {"patch_height_frac", o.patch_height_frac},
+      {"patch_center_x_frac", o.patch_center_x_frac},
+      {"patch_bottom_frac", o.patch_bottom_frac},
+      {"min_saturation", o.min_saturation},
+      {"column_gap_frac", o.column_gap_frac},
+      {"column_smooth_frac", o.column_smooth_frac},
       {"temporal_weight", o.temporal_weight},
       {"model_floor_height_frac", o.model_floor_height_frac},
       {"model_floor_width_frac", o.model_floor_width_frac},

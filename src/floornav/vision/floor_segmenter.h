@@ -51,10 +51,10 @@ struct SegmentationOptions {
   // Step 7: thresholds T_L = a_L + b_L f (lightness, [0, 1] units) and T_H = a_H + b_H f
   // (hue, degrees). Hue matches anywhere the HSL saturation is below min_saturation.
   double a_lightness = 0.08;
-  double b_lightness = 0.06;
-  double a_hue_deg = 12.0;
-  double b_hue_deg = 12.0;
-  double min_saturation = 0.15;
+  double b_lightness = 0.05;
+  double a_hue_deg = 15.0;
+  double b_hue_deg = 0.0;
+  double min_saturation = 0.1;
 
   // Step 8: morphology, square structuring elements (0 = skip): opening removes isolated
   // floor specks, closing fills small holes. Side in working pixels.
@@ -67,6 +67,9 @@ struct SegmentationOptions {
   // per column, floor is the run from the bottom up to the first non-floor gap taller than
   // column_gap_frac of the image height (0 = off);
   double column_gap_frac = 0.0;
+  // with the column scan, the floor's top edge is median-filtered across columns over this
+  // fraction of the image width (removes spikes that climb walls of the floor's colour);
+  double column_smooth_frac = 0.0;
   // lightness threshold below L_ref multiplied by this factor (shadows), above it by
   // reflection_tolerance (reflections); 1 and 1 = the paper's symmetric test;
   double shadow_tolerance = 1.0;
@@ -83,9 +86,9 @@ struct SegmentationOptions {
   double model_floor_height_frac = 0.15;
   double model_floor_width_frac = 0.6;
   double model_top_frac = 0.3;
-  double model_ratio = 1.0;
+  double model_ratio = 0.7;
   double model_min_share = 1e-4;
-  int model_bins = 16;
+  int model_bins = 32;
 
   // Fill LastDebug() on every Segment call (costs time; for docs and the web page).
   bool keep_debug = false;
@@ -112,6 +115,7 @@ void VisitFields(SegmentationOptions& o, V& v) {
   v("close_px", o.close_px);
   v("connect_to_reference", o.connect_to_reference);
   v("column_gap_frac", o.column_gap_frac);
+  v("column_smooth_frac", o.column_smooth_frac);
   v("shadow_tolerance", o.shadow_tolerance);
   v("reflection_tolerance", o.reflection_tolerance);
   v("temporal_weight", o.temporal_weight);

@@ -71,7 +71,7 @@ void KeepConnectedToPatch(cv::Mat& mask, const cv::Rect& patch) {
   }
 }
 
-void ColumnScan(cv::Mat& mask, double gap_frac) {
+void ColumnScan(cv::Mat& mask, double gap_frac, double smooth_frac) {
   const int gap_px = std::max(1, static_cast<int>(std::lround(gap_frac * mask.rows)));
   std::vector<int> top(mask.cols, mask.rows);
   std::vector<int> gap(mask.cols, 0);
@@ -86,6 +86,17 @@ void ColumnScan(cv::Mat& mask, double gap_frac) {
         ++gap[x];
       }
     }
+  }
+  const int half = static_cast<int>(std::lround(smooth_frac * mask.cols / 2.0));
+  if (half > 0) {
+    std::vector<int> smoothed(top.size()), window;
+    for (int x = 0; x < mask.cols; ++x) {
+      window.assign(top.begin() + std::max(0, x - half),
+                    top.begin() + std::min(mask.cols, x + half + 1));
+      std::nth_element(window.begin(), window.begin() + window.size() / 2, window.end());
+      smoothed[x] = window[window.size() / 2];
+    }
+    top.swap(smoothed);
   }
   for (int y = 0; y < mask.rows; ++y) {
     uchar* row = mask.ptr<uchar>(y);
@@ -132,8 +143,7 @@ void ClassifyWithColourModel(const cv::Mat& bins, const SegmentationOptions& o, 
   lut.assign(n_bins, 0);
   const cv::Rect image(0, 0, bins.cols, bins.rows);
   const int fw = std::max(1, static_cast<int>(std::lround(o.model_floor_width_frac * bins.cols)));
-  const int fh =
-      std::max(1, static_cast<int>(std::lround(o.model_floor_height_frac * bins.rows)));
+  const int fh = std::max(1, static_cast<int>(std::lround(o.model_floor_height_frac * bins.rows)));
   const cv::Rect floor_strip = cv::Rect((bins.cols - fw) / 2, bins.rows - fh, fw, fh) & image;
   const int th = static_cast<int>(std::lround(o.model_top_frac * bins.rows));
   const cv::Rect top_strip = cv::Rect(0, 0, bins.cols, th) & image;
@@ -164,7 +174,8 @@ void PostProcess(cv::Mat& mask, const cv::Rect& patch, const SegmentationOptions
   Morphology(mask, cv::MORPH_OPEN, options.open_px, scratch);
   Morphology(mask, cv::MORPH_CLOSE, options.close_px, scratch);
   if (options.connect_to_reference) KeepConnectedToPatch(mask, patch);
-  if (options.column_gap_frac > 0.0) ColumnScan(mask, options.column_gap_frac);
+  if (options.column_gap_frac > 0.0)
+    ColumnScan(mask, options.column_gap_frac, options.column_smooth_frac);
 }
 
 }  // namespace floornav::vision::internal

@@ -38,9 +38,9 @@ inline float HueDistanceDeg(float a, float b) {
 // model_bins levels per channel of the contrast image), builds the floor-strip and top-strip
 // histograms and writes 255 where the bin is floor-like, 0 elsewhere, into `mask`.
 // `floor_hist`, `top_hist` and `lut` are reusable buffers.
-void ClassifyWithColourModel(const cv::Mat& bins, const SegmentationOptions& options,
-                             cv::Mat& mask, std::vector<float>& floor_hist,
-                             std::vector<float>& top_hist, std::vector<std::uint8_t>& lut);
+void ClassifyWithColourModel(const cv::Mat& bins, const SegmentationOptions& options, cv::Mat& mask,
+                             std::vector<float>& floor_hist, std::vector<float>& top_hist,
+                             std::vector<std::uint8_t>& lut);
 // Bin index of a contrast-image colour (values in [0, 255]).
 inline std::uint16_t ColourBin(float b, float g, float r, int bins) {
   const float s = static_cast<float>(bins) / 256.0f;

@@ -1,0 +1,82 @@
+// Floor segmentation speed on one core (OpenCV's own threads off for both sides).
+// "<case>.peer" is the straightforward OpenCV reference with the same options.
+#include <benchmark/benchmark.h>
+
+#include <filesystem>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+#include <random>
+
+#include "floornav/core/image_io.h"
+#include "floornav/core/testing/test_support.h"
+#include "floornav/vision/floor_segmenter.h"
+
+namespace floornav::vision {
+namespace {
+
+// A real corridor photo scaled to the size (a synthetic frame when the data is absent).
+cv::Mat Frame(cv::Size size) {
+  const auto path = testing::DataPath("vision/hospital-floor/images/floor7.png");
+  cv::Mat frame;
+  if (std::filesystem::exists(path)) {
+    if (auto image = ReadColorImage(path.string())) {
+      cv::resize(*image, frame, size, 0, 0, cv::INTER_LINEAR);
+      return frame;
+    }
+  }
+  frame.create(size, CV_8UC3);
+  cv::randu(frame, cv::Scalar::all(90), cv::Scalar::all(110));
+  frame(cv::Rect(0, 0, size.width, size.height / 2)).setTo(cv::Scalar(200, 180, 160));
+  return frame;
+}
+
+void BM_Fast(benchmark::State& state, const char* profile, int width, int height) {
+  cv::setNumThreads(1);
+  const cv::Mat frame = Frame({width, height});
+  SegmentationOptions o;
+  o.profile = profile;
+  FloorSegmenter segmenter(o);
+  for (auto _ : state) {
+    auto mask = segmenter.Segment(frame);
+    benchmark::DoNotOptimize(mask);
+  }
+}
+
+void BM_Reference(benchmark::State& state, const char* profile, int width, int height) {
+  cv::setNumThreads(1);
+  const cv::Mat frame = Frame({width, height});
+  SegmentationOptions o;
+  o.profile = profile;
+  for (auto _ : state) {
+    auto mask = SegmentReference(frame, o);
+    benchmark::DoNotOptimize(mask);
+  }
+}
+
+BENCHMARK_CAPTURE(BM_Fast, d768, "default", 768, 512)
+    ->Name("segment_default_768x512")
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Reference, d768, "default", 768, 512)
+    ->Name("segment_default_768x512.peer")
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Fast, d640, "default", 640, 480)
+    ->Name("segment_default_640x480")
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Reference, d640, "default", 640, 480)
+    ->Name("segment_default_640x480.peer")
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Fast, d1280, "default", 1280, 720)
+    ->Name("segment_default_1280x720")
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Reference, d1280, "default", 1280, 720)
+    ->Name("segment_default_1280x720.peer")
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Fast, p768, "paper", 768, 512)
+    ->Name("segment_paper_768x512")
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Reference, p768, "paper", 768, 512)
+    ->Name("segment_paper_768x512.peer")
+    ->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace floornav::vision
