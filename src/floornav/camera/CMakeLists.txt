@@ -1,6 +1,6 @@
 floornav_add_library(camera
   SOURCES floor_camera.cc square_detector.cc target.cc calibration.cc camera_file.cc
-          floor_lookup.cc internal/least_squares.cc
+          floor_lookup.cc procedure.cc internal/least_squares.cc
   DEPS floornav_core opencv_core opencv_imgproc opencv_calib3d Eigen3::Eigen yaml-cpp)
 
 # Test-only: synthetic floor images through a known homography.
@@ -11,3 +11,5 @@ floornav_add_test(square_detector_test DEPS floornav_camera floornav_camera_test
 floornav_add_test(calibration_test DEPS floornav_camera floornav_camera_testing)
 floornav_add_test(camera_file_test DEPS floornav_camera floornav_camera_testing)
 floornav_add_test(floor_lookup_test DEPS floornav_camera floornav_camera_testing)
+floornav_add_test(procedure_test DEPS floornav_camera)
+floornav_add_test(chessboard_real_test DEPS floornav_camera opencv_imgcodecs)
