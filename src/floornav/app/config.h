@@ -6,6 +6,7 @@
 #include <cstdint>
 
 #include "floornav/core/config.h"
+#include "floornav/localization/map_matcher.h"
 #include "floornav/mapping/mapping_options.h"
 #include "floornav/sim/simulator.h"
 #include "floornav/vision/floor_segmenter.h"
@@ -17,6 +18,7 @@ struct FloornavConfig {
   mapping::MappingOptions mapping;
   vision::SegmentationOptions vision;
   sim::SimulatorOptions sim;
+  localization::LocalizerOptions localization;
 };
 
 template <class V>
@@ -25,6 +27,7 @@ void VisitFields(FloornavConfig& c, V& v) {
   v("mapping", c.mapping);
   v("vision", c.vision);
   v("sim", c.sim);
+  v("localization", c.localization);
 }
 
 // Defaults, then the --config file, then the --set overrides.
