@@ -7,3 +7,8 @@ floornav_add_test(map_io_test DEPS floornav_mapping)
 floornav_add_test(vote_grid_test DEPS floornav_mapping)
 floornav_add_test(frame_integrator_test DEPS floornav_mapping)
 floornav_add_benchmark(mapping_bench DEPS floornav_mapping)
+
+# Accuracy against the simulator's ground truth (tests may link sim; mapping itself does not).
+if(EXISTS "${CMAKE_SOURCE_DIR}/src/floornav/sim/CMakeLists.txt")
+  floornav_add_test(mapping_sim_test DEPS floornav_mapping floornav_sim)
+endif()

@@ -207,7 +207,11 @@ std::vector<int> FrameIntegrator::FindFeet(const cv::Mat& mask) const {
         if (src[u] >= 128) {
           run[u] = 0;
         } else if (++run[u] >= min_run) {
-          foot[u] = v + min_run - 1;
+          // A run from the image's bottom row hides its own base (nearer than the nearest
+          // visible floor): the column is blind, nothing in it is seen.
+          foot[u] = v + min_run - 1 == height_ - 1 && options_.blind_when_foot_hidden
+                        ? height_
+                        : v + min_run - 1;
           done[u] = 0xff;
           run[u] = 0;
           --remaining;
@@ -279,7 +283,7 @@ Expected<IntegrationStats> FrameIntegrator::Integrate(const cv::Mat& mask, const
     foot_cells.reserve(feet.size());
     for (int u = 0; u < width_; ++u) {
       const int v = feet[u];
-      if (v < 0) continue;
+      if (v < 0 || v >= height_) continue;  // no foot, or a blind column
       const std::size_t i = static_cast<std::size_t>(v - top_row_) * width_ + u;
       const float fx = pixel_base_x_[i], fy = pixel_base_y_[i];
       if (std::isnan(fx)) continue;

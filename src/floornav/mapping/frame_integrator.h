@@ -5,6 +5,9 @@
 // - an obstacle pixel is above the floor, so its floor projection means nothing; only the FOOT
 //   of the obstacle (the lowest non-floor pixel of each image column, after a run-length filter
 //   that ignores non-floor runs shorter than min_obstacle_run_px) says "occupied";
+// - a column whose obstacle starts at the image's bottom row shows no foot at all (the base is
+//   nearer than the nearest visible floor, e.g. a wall right in front): it votes nothing, since
+//   the bottom pixel's floor point would put the obstacle behind the real one;
 // - everything beyond the foot in that column is unseen and keeps its vote;
 // - floor beyond max_range_m is ignored (far pixels are coarse and badly calibrated).
 //
@@ -27,11 +30,12 @@
 namespace floornav::mapping {
 
 struct FrameIntegratorOptions {
-  double max_range_m = 4.0;     // floor points farther from base_link are ignored
-  double min_range_m = 0.0;     // and nearer ones too (e.g. the robot's own bumper in view)
-  int min_obstacle_run_px = 3;  // shorter non-floor runs (noise) do not make a foot
-  bool vote_free = true;        // floor pixels vote free
-  bool vote_obstacles = true;   // feet vote occupied
+  double max_range_m = 4.0;            // floor points farther from base_link are ignored
+  double min_range_m = 0.0;            // and nearer ones too (e.g. the robot's own bumper in view)
+  int min_obstacle_run_px = 3;         // shorter non-floor runs (noise) do not make a foot
+  bool vote_free = true;               // floor pixels vote free
+  bool vote_obstacles = true;          // feet vote occupied
+  bool blind_when_foot_hidden = true;  // see above; false: the bottom pixel is the foot
 };
 
 template <class V>
@@ -41,6 +45,7 @@ void VisitFields(FrameIntegratorOptions& o, V& v) {
   v("min_obstacle_run_px", o.min_obstacle_run_px);
   v("vote_free", o.vote_free);
   v("vote_obstacles", o.vote_obstacles);
+  v("blind_when_foot_hidden", o.blind_when_foot_hidden);
 }
 
 // kInvalidArgument: ranges not finite, max <= min, min < 0, run < 1 or > 255.
@@ -68,7 +73,8 @@ class FrameIntegrator {
   Expected<IntegrationStats> Integrate(const cv::Mat& floor_mask, const Pose2& T_map_base,
                                        VoteGrid& grid) const;
 
-  // The foot row of each column for this mask (-1: no foot in range). For tests and pictures.
+  // The foot row of each column for this mask (-1: no foot in range; height_px(): blind
+  // column). For tests and pictures.
   std::vector<int> FindFeet(const cv::Mat& floor_mask) const;
 
   const FrameIntegratorOptions& options() const { return options_; }
