@@ -20,6 +20,7 @@ using internal::Prism;
 using internal::Shade;
 
 constexpr int kTile = 16;
+constexpr float DegToRadF(float d) { return d * 3.14159265f / 180.0f; }
 constexpr float kInf = std::numeric_limits<float>::infinity();
 
 inline std::uint64_t SplitMix(std::uint64_t x) {
@@ -114,9 +115,21 @@ struct PixelRay {
 };
 
 struct TileInfo {
-  double bearing = 0;     // base frame, rad
-  double half_width = 0;  // rad
-  double range = 0;       // horizontal distance bound from the camera, m
+  double bearing = 0;               // base frame, rad
+  double half_width = 0;            // rad
+  double range = 0;                 // horizontal distance bound from the camera, m
+  float cdx = 0, cdy = 0, cdz = 1;  // unit centre ray, base frame
+  float cos_radius = 1;             // cos of the largest angle between a ray and the centre ray
+};
+
+struct LightF {
+  float x, y, z, intensity, inv_falloff2;
+};
+
+// A prism with a quadrilateral footprint in floats, for the per-pixel loop.
+struct PrismF {
+  float nx[4], ny[4], off[4];
+  float zmin, zmax;
 };
 
 struct Hit {
@@ -161,6 +174,11 @@ struct Renderer::Impl {
   Eigen::Vector3d cam_base;
   // Distance to the nearest floor-standing static obstacle, for the base darkening.
   cv::Mat dist_field;  // CV_32F, metres
+  // Floor brightness without people: ambient + point lights (diffuse) times the darkening at
+  // obstacle bases, on the same grid as dist_field (samples at cell centres).
+  cv::Mat light_map;  // CV_32F
+  std::vector<PrismF> fprisms;
+  std::vector<LightF> flights;
   Point2 dist_origin;
   double dist_res = 0.05;
   std::array<std::uint8_t, 4096> gamma_lut{};
@@ -179,6 +197,24 @@ struct Renderer::Impl {
     BuildRays();
     BuildTiles();
     BuildDistanceField();
+    BuildLightMap();
+    for (const auto& L : world.lighting.lights) {
+      flights.push_back({static_cast<float>(L.position.x), static_cast<float>(L.position.y),
+                         static_cast<float>(L.height_m), static_cast<float>(L.intensity),
+                         static_cast<float>(1.0 / (L.falloff_m * L.falloff_m))});
+    }
+    for (const auto& p : scene.prisms) {
+      FLOORNAV_CHECK(p.poly.size() == 4);
+      PrismF f{};
+      for (int i = 0; i < 4; ++i) {
+        f.nx[i] = static_cast<float>(p.normals[i].x);
+        f.ny[i] = static_cast<float>(p.normals[i].y);
+        f.off[i] = static_cast<float>(p.offsets[i]);
+      }
+      f.zmin = static_cast<float>(p.zmin);
+      f.zmax = static_cast<float>(p.zmax);
+      fprisms.push_back(f);
+    }
     for (int i = 0; i < 4096; ++i) {
       const double lin = (i + 0.5) / 4096.0 * 1.25;  // covers 0..1.25 linear
       gamma_lut[i] =
@@ -253,6 +289,21 @@ struct Renderer::Impl {
             }
           }
         }
+        {
+          const float n = std::sqrt(c.dx * c.dx + c.dy * c.dy + c.dz * c.dz);
+          info.cdx = c.dx / n;
+          info.cdy = c.dy / n;
+          info.cdz = c.dz / n;
+          float worst = 1;
+          for (int v = v0; v < v1; ++v) {
+            for (int u = u0; u < u1; ++u) {
+              const PixelRay& r = rays[static_cast<std::size_t>(v) * width + u];
+              const float rn = std::sqrt(r.dx * r.dx + r.dy * r.dy + r.dz * r.dz);
+              worst = std::min(worst, (r.dx * info.cdx + r.dy * info.cdy + r.dz * info.cdz) / rn);
+            }
+          }
+          info.cos_radius = worst;
+        }
         info.bearing = bc;
         info.half_width = dev + 1e-6;
         info.range = up ? options.max_range_m : std::min(options.max_range_m, range * 1.001 + 1e-3);
@@ -270,6 +321,43 @@ struct Renderer::Impl {
         free_mask.at<std::uint8_t>(y, x) = occ.at(x, y) == mapping::CellState::kOccupied ? 0 : 255;
     cv::distanceTransform(free_mask, dist_field, cv::DIST_L2, 5);
     dist_field *= dist_res;
+  }
+
+  void BuildLightMap() {
+    light_map.create(dist_field.rows, dist_field.cols, CV_32F);
+    const float darkening = static_cast<float>(world.lighting.base_darkening);
+    const float dark_inv = 1.0f / static_cast<float>(world.lighting.base_darkening_m);
+    for (int y = 0; y < light_map.rows; ++y) {
+      for (int x = 0; x < light_map.cols; ++x) {
+        const double px = dist_origin.x + (x + 0.5) * dist_res;
+        const double py = dist_origin.y + (y + 0.5) * dist_res;
+        double light = world.lighting.ambient;
+        for (const auto& L : world.lighting.lights) {
+          const double lx = L.position.x - px, ly = L.position.y - py, lz = L.height_m;
+          const double d2 = lx * lx + ly * ly + lz * lz;
+          light += L.intensity / (1 + d2 / (L.falloff_m * L.falloff_m)) * lz / std::sqrt(d2);
+        }
+        const float occ = 1.0f - darkening * std::exp(-dist_field.at<float>(y, x) * dark_inv);
+        light_map.at<float>(y, x) = static_cast<float>(light) * occ;
+      }
+    }
+  }
+
+  // Bilinear lookup of the light map (clamped at its border).
+  float FloorLightAt(float x, float y) const {
+    const float fx = (x - static_cast<float>(dist_origin.x)) / static_cast<float>(dist_res) - 0.5f;
+    const float fy = (y - static_cast<float>(dist_origin.y)) / static_cast<float>(dist_res) - 0.5f;
+    const float cx = std::clamp(fx, 0.0f, static_cast<float>(light_map.cols - 1) - 1e-3f);
+    const float cy = std::clamp(fy, 0.0f, static_cast<float>(light_map.rows - 1) - 1e-3f);
+    const int ix = std::min(static_cast<int>(cx), light_map.cols - 2 < 0 ? 0 : light_map.cols - 2);
+    const int iy = std::min(static_cast<int>(cy), light_map.rows - 2 < 0 ? 0 : light_map.rows - 2);
+    const float tx = cx - ix, ty = cy - iy;
+    const float* r0 = light_map.ptr<float>(iy);
+    const float* r1 = light_map.ptr<float>(std::min(iy + 1, light_map.rows - 1));
+    const int ix1 = std::min(ix + 1, light_map.cols - 1);
+    const float a = r0[ix] + (r0[ix1] - r0[ix]) * tx;
+    const float b = r1[ix] + (r1[ix1] - r1[ix]) * tx;
+    return a + (b - a) * ty;
   }
 
   float StaticDistanceAt(float x, float y) const {
@@ -295,13 +383,13 @@ struct Renderer::Impl {
   }
 
   // Nearest hit with a prism, updating `hit` when nearer.
-  static void IntersectPrism(const Prism& p, int id, float cx, float cy, float cz, float dx,
-                             float dy, float dz, Hit* hit) {
+  static void IntersectPrism(const PrismF& p, int id, float cx, float cy, float cz, float dx,
+                             float dy, float dz, float inv_dz, Hit* hit) {
     float t_enter = 1e-4f, t_exit = hit->t;
     int face = -3;  // -1 top, -2 bottom, >= 0 edge; -3 = started inside
-    if (std::abs(dz) > 1e-12f) {
-      float t0 = (static_cast<float>(p.zmin) - cz) / dz;
-      float t1 = (static_cast<float>(p.zmax) - cz) / dz;
+    if (dz != 0.0f) {
+      float t0 = (p.zmin - cz) * inv_dz;
+      float t1 = (p.zmax - cz) * inv_dz;
       int f0 = -2, f1 = -1;
       if (t0 > t1) {
         std::swap(t0, t1);
@@ -316,12 +404,10 @@ struct Renderer::Impl {
       return;
     }
     if (t_enter > t_exit) return;
-    const std::size_t n = p.poly.size();
-    for (std::size_t i = 0; i < n; ++i) {
-      const float nx = static_cast<float>(p.normals[i].x), ny = static_cast<float>(p.normals[i].y);
-      const float denom = nx * dx + ny * dy;
-      const float num = static_cast<float>(p.offsets[i]) - (nx * cx + ny * cy);
-      if (std::abs(denom) < 1e-12f) {
+    for (int i = 0; i < 4; ++i) {
+      const float denom = p.nx[i] * dx + p.ny[i] * dy;
+      const float num = p.off[i] - (p.nx[i] * cx + p.ny[i] * cy);
+      if (denom == 0.0f) {
         if (num < 0) return;
         continue;
       }
@@ -329,7 +415,7 @@ struct Renderer::Impl {
       if (denom < 0) {
         if (t > t_enter) {
           t_enter = t;
-          face = static_cast<int>(i);
+          face = i;
         }
       } else {
         t_exit = std::min(t_exit, t);
@@ -341,8 +427,8 @@ struct Renderer::Impl {
     hit->kind = 2;
     hit->id = id;
     if (face >= 0) {
-      hit->nx = static_cast<float>(p.normals[face].x);
-      hit->ny = static_cast<float>(p.normals[face].y);
+      hit->nx = p.nx[face];
+      hit->ny = p.ny[face];
       hit->nz = 0;
     } else {
       hit->nx = hit->ny = 0;
@@ -427,6 +513,7 @@ struct Renderer::Impl {
     std::uint32_t tile_stamp = 0;
     std::vector<int> cand_prisms, cand_circles, cand_people;
     std::vector<int> cells;
+    std::vector<int> spec_lights;
     if (brute) {
       for (std::size_t i = 0; i < np; ++i) cand_prisms.push_back(static_cast<int>(i));
       for (std::size_t i = 0; i < nc; ++i) cand_circles.push_back(static_cast<int>(i));
@@ -466,6 +553,25 @@ struct Renderer::Impl {
               cand_people.push_back(static_cast<int>(i));
           }
         }
+        // Lights whose floor highlight can fall in this tile. With M the light mirrored by the
+        // floor and P a floor point on the pixel ray d, the angle between the mirrored view ray
+        // and the light direction equals angle(d, PM) >= angle(d, CM) (exterior angle of the
+        // triangle C P M), so a highlight (cos > 0.9, 25.9 deg) needs angle(d, CM) < 25.9 deg:
+        // an exact cull with the tile's radius added.
+        spec_lights.clear();
+        if (scene.shades[0].gloss > 0) {
+          const float wx = rc * tile.cdx - rs * tile.cdy, wy = rs * tile.cdx + rc * tile.cdy;
+          const float cos_lim = std::cos(std::min(
+              3.1f, DegToRadF(25.9f) + std::acos(std::clamp(tile.cos_radius, -1.0f, 1.0f))));
+          for (std::size_t li = 0; li < lights.size(); ++li) {
+            const float mx = static_cast<float>(lights[li].position.x) - cx;
+            const float my = static_cast<float>(lights[li].position.y) - cy;
+            const float mz = -static_cast<float>(lights[li].height_m) - cz;
+            const float mn = std::sqrt(mx * mx + my * my + mz * mz);
+            if ((mx * wx + my * wy + mz * tile.cdz) / mn >= cos_lim)
+              spec_lights.push_back(static_cast<int>(li));
+          }
+        }
         const int u0 = tx * kTile, v0 = ty * kTile;
         const int u1 = std::min(width, u0 + kTile), v1 = std::min(height, v0 + kTile);
         for (int v = v0; v < v1; ++v) {
@@ -491,8 +597,9 @@ struct Renderer::Impl {
                 hit.kind = 0;
               }
             }
+            const float inv_dz = dz != 0.0f ? 1.0f / dz : 0.0f;
             for (int id : cand_prisms)
-              IntersectPrism(scene.prisms[id], id, cx, cy, cz, dx, dy, dz, &hit);
+              IntersectPrism(fprisms[id], id, cx, cy, cz, dx, dy, dz, inv_dz, &hit);
             for (int id : cand_circles) {
               const Circle& c = scene.circles[id];
               IntersectCircle(static_cast<float>(c.c.x), static_cast<float>(c.c.y),
@@ -524,6 +631,7 @@ struct Renderer::Impl {
             const Shade* sh;
             float s_coord, t_coord;
             float occlusion = 1.0f;
+            float floor_light = 0.0f;
             if (hit.kind == 1) {
               lab[u] = kLabelFloor;
               fxy[2 * u] = px;
@@ -531,14 +639,16 @@ struct Renderer::Impl {
               sh = &scene.shades[0];
               s_coord = px;
               t_coord = py;
-              float d = StaticDistanceAt(px, py);
+              floor_light = FloorLightAt(px, py);
               for (std::size_t i = 0; i < persons.size(); ++i) {
                 const float ex = px - static_cast<float>(persons[i].x);
                 const float ey = py - static_cast<float>(persons[i].y);
-                d = std::min(
-                    d, std::sqrt(ex * ex + ey * ey) - static_cast<float>(world.people[i].radius_m));
+                const float rr = static_cast<float>(world.people[i].radius_m);
+                const float reach = rr + 6.0f / dark_inv;
+                if (ex * ex + ey * ey > reach * reach) continue;
+                const float d = std::max(0.0f, std::sqrt(ex * ex + ey * ey) - rr);
+                occlusion = std::min(occlusion, 1.0f - darkening * std::exp(-d * dark_inv));
               }
-              occlusion = 1.0f - darkening * std::exp(-std::max(0.0f, d) * dark_inv);
             } else {
               lab[u] = kLabelObstacle;
               fxy[2 * u] = fxy[2 * u + 1] = 0;
@@ -551,7 +661,7 @@ struct Renderer::Impl {
               } else {
                 s_coord = -hit.ny * px + hit.nx * py;
                 t_coord = pz;
-                occlusion = 1.0f - darkening * std::exp(-pz * dark_inv);
+                if (pz * dark_inv < 6.0f) occlusion = 1.0f - darkening * std::exp(-pz * dark_inv);
               }
             }
             bool grout = false;
@@ -583,30 +693,36 @@ struct Renderer::Impl {
             }
             float light = ambient;
             float spec = 0;
-            const float vnorm = 1.0f / std::sqrt(dx * dx + dy * dy + dz * dz);
-            for (const auto& L : lights) {
-              const float lx = static_cast<float>(L.position.x) - px;
-              const float ly = static_cast<float>(L.position.y) - py;
-              const float lz = static_cast<float>(L.height_m) - pz;
-              const float d2 = lx * lx + ly * ly + lz * lz;
-              const float inv_d = 1.0f / std::sqrt(d2);
-              const float cosi = (lx * hit.nx + ly * hit.ny + lz * hit.nz) * inv_d;
-              if (cosi <= 0) continue;
-              const float f = static_cast<float>(L.falloff_m);
-              const float atten = static_cast<float>(L.intensity) / (1.0f + d2 / (f * f));
-              light += atten * cosi;
-              if (hit.kind == 1 && sh->gloss > 0) {
-                const float hxv = lx * inv_d - dx * vnorm, hyv = ly * inv_d - dy * vnorm;
-                const float hzv = lz * inv_d - dz * vnorm;
-                const float hn = hzv / std::sqrt(hxv * hxv + hyv * hyv + hzv * hzv);
-                if (hn > 0.9f) {
-                  float p = hn * hn;  // hn^32
+            if (hit.kind == 1) {
+              light = floor_light;
+              if (sh->gloss > 0 && !spec_lights.empty()) {
+                // Phong: the view ray mirrored by the floor against the direction to the light;
+                // (r . l)^32, rejected without a square root when r . l < 0.9.
+                const float vnorm = 1.0f / std::sqrt(dx * dx + dy * dy + dz * dz);
+                const float rx = dx * vnorm, ry = dy * vnorm, rz = -dz * vnorm;
+                for (int li : spec_lights) {
+                  const LightF& L = flights[li];
+                  const float lx = L.x - px, ly = L.y - py, lz = L.z;
+                  const float dot = rx * lx + ry * ly + rz * lz;
+                  if (dot <= 0) continue;
+                  const float d2 = lx * lx + ly * ly + lz * lz;
+                  if (dot * dot < 0.81f * d2) continue;
+                  const float cosr = dot / std::sqrt(d2);
+                  float p = cosr * cosr;  // cosr^32
                   p *= p;
                   p *= p;
                   p *= p;
                   p *= p;
-                  spec += sh->gloss * atten * p;
+                  spec += sh->gloss * L.intensity / (1.0f + d2 * L.inv_falloff2) * p;
                 }
+              }
+            } else {
+              for (const LightF& L : flights) {
+                const float lx = L.x - px, ly = L.y - py, lz = L.z - pz;
+                const float cosi_d = lx * hit.nx + ly * hit.ny + lz * hit.nz;
+                if (cosi_d <= 0) continue;
+                const float d2 = lx * lx + ly * ly + lz * lz;
+                light += L.intensity / (1.0f + d2 * L.inv_falloff2) * cosi_d / std::sqrt(d2);
               }
             }
             const float gain = light * occlusion * exposure;
@@ -646,8 +762,7 @@ struct Renderer::Impl {
           const float s4 = static_cast<float>(z & 0xffff) + static_cast<float>((z >> 16) & 0xffff) +
                            static_cast<float>((z >> 32) & 0xffff) + static_cast<float>(z >> 48);
           const float n = (s4 * (1.0f / 65536.0f) - 2.0f) * scale;
-          p[i] = static_cast<std::uint8_t>(
-              std::clamp(static_cast<int>(std::lround(p[i] + n)), 0, 255));
+          p[i] = static_cast<std::uint8_t>(std::clamp(static_cast<int>(p[i] + n + 0.5f), 0, 255));
         }
       }
     }
