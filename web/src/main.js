@@ -100,7 +100,9 @@ function showStatus(s) {
   $('st-mode').textContent = s.mode;
   $('st-speed').textContent = `${fmt(s.linear_mps)} m/s, ${fmt(s.angular_radps)} rad/s`;
   $('st-goal').textContent = s.goal ? `(${fmt(s.goal[0])}, ${fmt(s.goal[1])})` : 'none';
-  $('st-loc').textContent = `${Math.round(100 * s.localization_confidence)} %`;
+  $('st-loc').textContent = !s.reference_map ? 'odometry only'
+      : !s.localized ? 'searching…'
+      : `${Math.round(100 * s.localization_confidence)} % confident`;
   $('st-cycle').textContent = `${fmt(s.cycle_hz, 1)} Hz`;
   $('st-camera').textContent = `${fmt(s.camera_hz, 1)} Hz`;
   $('st-page').textContent = `${fmt(pageRate(), 1)} updates/s`;

@@ -8,9 +8,11 @@
 
 #include "floornav/app/command.h"
 #include "floornav/app/config.h"
-#include "floornav/app/web/fake_session.h"
+#include "floornav/app/web/live_session.h"
 #include "floornav/app/web/server.h"
 #include "floornav/app/web/web_dir.h"
+#include "floornav/mapping/map_io.h"
+#include "floornav/sim/world.h"
 
 namespace floornav::app {
 namespace {
@@ -18,7 +20,9 @@ namespace {
 struct ServeArgs {
   std::string world = "office";
   std::string robot = "sim";
+  std::string reference_map;  // ROS map to relocalize against
   web::ServerOptions server;
+  web::LiveSessionOptions session;
   double duration_s = 0.0;  // 0: until interrupted
 };
 
@@ -65,6 +69,13 @@ FLOORNAV_COMMAND(serve, "serve",
                  "the built page's folder (default: the build's)");
   cmd.add_option("--map-dir", args->server.map_dir, "folder where 'save map' writes")
       ->default_val(".");
+  cmd.add_option("--reference-map", args->reference_map,
+                 "ROS map (YAML) the navigator relocalizes against (Relocalize button)");
+  cmd.add_option("--camera-rate", args->session.camera_rate_hz, "camera frames per second")
+      ->default_val(5.0);
+  cmd.add_option("--time-scale", args->session.time_scale,
+                 "simulated seconds per real second (1: real time)")
+      ->default_val(1.0);
   cmd.add_option("--duration", args->duration_s, "stop after this many seconds (0: never)")
       ->default_val(0.0);
   return [args](const GlobalOptions& globals) -> Expected<void> {
@@ -78,10 +89,26 @@ FLOORNAV_COMMAND(serve, "serve",
     if (auto ok = web::Validate(args->server); !ok) {
       return MakeError(ErrorCode::kUsage, "{}", ok.error().message);
     }
+    if (auto ok = web::Validate(args->session); !ok) {
+      return MakeError(ErrorCode::kUsage, "{}", ok.error().message);
+    }
+    auto world = sim::LoadWorld(args->world);
+    if (!world) return tl::unexpected(world.error());
+    std::optional<mapping::OccupancyGrid> reference;
+    if (!args->reference_map.empty()) {
+      auto map = mapping::LoadRosMap(args->reference_map);
+      if (!map) return tl::unexpected(map.error());
+      reference = std::move(*map);
+    }
+    nav::NavigatorOptions nav_options;
+    nav_options.vision = config->vision;
+    nav_options.mapping = config->mapping;
     SignalWaiter signals;  // before any thread starts
-    auto session = std::make_unique<web::FakeSession>();
-    session->StartRealTime(20.0);
-    auto server = web::WebServer::Start(*session, args->server);
+    auto session = web::LiveSession::CreateSimulated(std::move(*world), config->sim, nav_options,
+                                                     args->session, std::move(reference));
+    if (!session) return tl::unexpected(session.error());
+    (*session)->Start();
+    auto server = web::WebServer::Start(**session, args->server);
     if (!server) return tl::unexpected(server.error());
     if (globals.json) {
       std::printf(

@@ -6,8 +6,8 @@ pkg_check_modules(CPPHTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 
 set(FLOORNAV_WEB_DIR "${CMAKE_BINARY_DIR}/web")
 floornav_add_library(web
-  SOURCES server.cc fake_session.cc web_dir.cc
-  DEPS floornav_core floornav_mapping
+  SOURCES server.cc fake_session.cc live_session.cc web_dir.cc
+  DEPS floornav_core floornav_mapping floornav_sim floornav_nav
   PRIVATE_DEPS PkgConfig::CPPHTTPLIB nlohmann_json::nlohmann_json)
 target_compile_definitions(floornav_web PRIVATE FLOORNAV_DEFAULT_WEB_DIR="${FLOORNAV_WEB_DIR}")
 set(FLOORNAV_APP_DEPS ${FLOORNAV_APP_DEPS} floornav_web PARENT_SCOPE)
@@ -43,3 +43,8 @@ if(FLOORNAV_NODE AND FLOORNAV_NPM AND NOT FLOORNAV_SANITIZE)
 elseif(NOT FLOORNAV_SANITIZE)
   message(WARNING "node/npm not found: the operator's web page and its browser test are not built")
 endif()
+
+floornav_add_test(live_session_test DEPS floornav_web floornav_sim)
+floornav_add_test(serve_cli_test SOURCES ../serve_cli_test.cc ../testing_cli.cc DEPS floornav_core)
+target_compile_definitions(serve_cli_test PRIVATE FLOORNAV_EXE="$<TARGET_FILE:floornav>")
+add_dependencies(serve_cli_test floornav)

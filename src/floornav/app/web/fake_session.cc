@@ -63,6 +63,7 @@ FakeSession::FakeSession() : map_(MakeRoom()), grown_(Grow(map_, kRobotRadiusM))
   snapshot_.T_map_base = {1.0, 1.0, 0.0};
   snapshot_.true_pose = snapshot_.T_map_base;
   snapshot_.localization_confidence = 1.0;
+  snapshot_.has_reference_map = true;
   snapshot_.robot_radius_m = kRobotRadiusM;
   snapshot_.map_version = 1;
   for (int i = 0; i < 8; ++i) {

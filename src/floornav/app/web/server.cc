@@ -63,6 +63,8 @@ json SnapshotJson(const SessionSnapshot& s) {
       {"linear_mps", Round3(s.linear_mps)},
       {"angular_radps", Round3(s.angular_radps)},
       {"localization_confidence", Round3(s.localization_confidence)},
+      {"localized", s.localized},
+      {"reference_map", s.has_reference_map},
       {"cycle_hz", Round3(s.cycle_hz)},
       {"camera_hz", Round3(s.camera_hz)},
       {"sonar",

@@ -39,7 +39,9 @@ struct SessionSnapshot {
   std::vector<Point2> trajectory;  // driven path (estimated poses), oldest first
   double linear_mps = 0.0;
   double angular_radps = 0.0;
-  double localization_confidence = 0.0;  // 0..1
+  double localization_confidence = 0.0;  // 0..1, of the last accepted map match
+  bool localized = true;                 // false while the pose is being searched for
+  bool has_reference_map = false;        // false: the pose is odometry only
   double cycle_hz = 0.0;                 // measured control-loop rate
   double camera_hz = 0.0;                // measured camera-frame rate
   std::vector<SonarReading> sonar;
