@@ -1,0 +1,278 @@
+// floornav map --recording DIR [--camera camera.yaml] [--use-truth-pose] [--use-labels]
+//              -o map.yaml [--png map.png] [--votes map.votes] [--resume map.votes]
+//              [--every N] [--max-frames N] [--json]
+// Replays a recording folder (sim/recording.h) into the vote grid (paper §4): each frame is
+// segmented (vision module; or the recording's ground-truth labels with --use-labels), placed
+// with the odometry pose (aligned to the first true pose when there is one) or the true pose,
+// and integrated. Writes a ROS map_server map, optionally a picture and the raw votes.
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "floornav/app/command.h"
+#include "floornav/app/config.h"
+#include "floornav/camera/camera_file.h"
+#include "floornav/core/image_io.h"
+#include "floornav/core/progress.h"
+#include "floornav/mapping/frame_integrator.h"
+#include "floornav/mapping/map_image.h"
+#include "floornav/mapping/map_io.h"
+#include "floornav/mapping/sonar_votes.h"
+#include "floornav/mapping/vote_grid.h"
+#include "floornav/mapping/vote_io.h"
+#include "floornav/sim/recording.h"
+#include "floornav/sim/renderer.h"
+#include "floornav/vision/floor_segmenter.h"
+
+namespace floornav::app {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct MapArgs {
+  std::string recording;
+  std::string camera;
+  bool use_truth_pose = false;
+  bool use_labels = false;
+  std::string output;
+  std::string png;
+  std::string votes;
+  std::string resume;
+  int every = 1;
+  int max_frames = 0;
+  int png_scale = 2;
+};
+
+double Ms(std::chrono::steady_clock::duration d) {
+  return std::chrono::duration<double, std::milli>(d).count();
+}
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
+}
+
+Expected<void> CheckOutputPath(const std::string& path, const char* flag, const char* ext) {
+  if (path.empty()) return {};
+  const fs::path p(path);
+  if (p.extension() != ext && !(std::string(ext) == ".yaml" && p.extension() == ".yml")) {
+    return MakeError(ErrorCode::kUsage, "{} must name a {} file, got '{}'", flag, ext, path);
+  }
+  std::error_code ec;
+  if (!p.parent_path().empty() && !fs::is_directory(p.parent_path(), ec)) {
+    return MakeError(ErrorCode::kUsage, "{}: directory {} does not exist", flag,
+                     p.parent_path().string());
+  }
+  return {};
+}
+
+Expected<cv::Mat> LabelsToMask(const std::string& path) {
+  auto labels = ReadGrayImage(path);
+  if (!labels) return tl::unexpected(labels.error());
+  cv::Mat mask;
+  cv::compare(*labels, cv::Scalar(sim::kLabelFloor), mask, cv::CMP_EQ);
+  return mask;
+}
+
+Expected<void> Run(const MapArgs& args, const GlobalOptions& globals) {
+  for (auto check :
+       {CheckOutputPath(args.output, "-o", ".yaml"), CheckOutputPath(args.png, "--png", ".png"),
+        CheckOutputPath(args.votes, "--votes", ".votes")}) {
+    if (!check) return check;
+  }
+  auto config = LoadFloornavConfig(globals);
+  if (!config) return tl::unexpected(config.error());
+  const mapping::MappingOptions& options = config->mapping;
+
+  auto recording = sim::ReadRecording(args.recording);
+  if (!recording) return tl::unexpected(recording.error());
+  if (recording->frames.empty()) {
+    return MakeError(ErrorCode::kInvalidArgument, "{}: the recording has no frames",
+                     args.recording);
+  }
+  camera::FloorCamera cam = recording->header.camera;
+  if (!args.camera.empty()) {
+    auto file = camera::LoadCameraFile(args.camera);
+    if (!file) return tl::unexpected(file.error());
+    cam = file->camera;
+  }
+  auto integrator = mapping::FrameIntegrator::Make(cam, options.frame, options.grid.resolution_m);
+  if (!integrator) return tl::unexpected(Annotate(integrator.error(), "camera"));
+
+  mapping::VoteGrid grid(options.grid);
+  if (!args.resume.empty()) {
+    auto loaded = mapping::LoadVotes(args.resume);
+    if (!loaded) return tl::unexpected(loaded.error());
+    if (std::abs(loaded->resolution_m() - options.grid.resolution_m) > 1e-9) {
+      return MakeError(ErrorCode::kInvalidArgument,
+                       "{}: votes at {} m resolution, but mapping.grid.resolution_m is {} m",
+                       args.resume, loaded->resolution_m(), options.grid.resolution_m);
+    }
+    grid = std::move(*loaded);
+  }
+
+  std::optional<vision::FloorSegmenter> segmenter;
+  if (!args.use_labels) segmenter.emplace(config->vision);
+
+  // Odometry is in its own frame; put its start on the first true pose when the recording has
+  // one, so odometry and truth maps are comparable (and drift shows).
+  Pose2 T_map_odom;
+  const auto& first = recording->frames.front();
+  if (first.true_pose) T_map_odom = *first.true_pose * Inverse(first.odom_pose);
+
+  const bool sonar = options.use_sonar && !recording->header.sonar_poses.empty();
+  mapping::SonarVoteOptions sonar_options = options.sonar;
+  sonar_options.max_range_m =
+      std::min(sonar_options.max_range_m, recording->header.sonar_max_range_m);
+
+  std::vector<double> integrate_ms, segment_ms;
+  std::vector<Pose2> true_traj, est_traj;
+  long frames_used = 0;
+  const long total = static_cast<long>(recording->frames.size());
+  Progress progress("map", total, stderr, !globals.json);
+  const auto t_start = std::chrono::steady_clock::now();
+  for (long k = 0; k < total; ++k) {
+    const sim::RecordedFrame& frame = recording->frames[k];
+    progress.Update(k);
+    if (k % std::max(1, args.every) != 0) continue;
+    if (args.max_frames > 0 && frames_used >= args.max_frames) break;
+    const std::string where = fmt::format("{}: frame {}", args.recording, frame.index);
+    Pose2 T_map_base;
+    if (args.use_truth_pose) {
+      if (!frame.true_pose) {
+        return MakeError(ErrorCode::kInvalidArgument,
+                         "{} has no true pose (a robot recording?): drop --use-truth-pose", where);
+      }
+      T_map_base = *frame.true_pose;
+    } else {
+      T_map_base = T_map_odom * frame.odom_pose;
+    }
+    if (frame.true_pose) true_traj.push_back(*frame.true_pose);
+    est_traj.push_back(T_map_base);
+
+    cv::Mat mask;
+    const auto t_seg = std::chrono::steady_clock::now();
+    if (args.use_labels) {
+      if (frame.labels.empty()) {
+        return MakeError(ErrorCode::kInvalidArgument,
+                         "{} has no label image (not a simulator recording?): drop --use-labels",
+                         where);
+      }
+      auto m = LabelsToMask((fs::path(args.recording) / frame.labels).string());
+      if (!m) return tl::unexpected(Annotate(m.error(), where));
+      mask = *m;
+    } else {
+      auto image = ReadColorImage((fs::path(args.recording) / frame.image).string());
+      if (!image) return tl::unexpected(Annotate(image.error(), where));
+      auto m = segmenter->Segment(*image);
+      if (!m) return tl::unexpected(Annotate(m.error(), where));
+      mask = *m;
+    }
+    const auto t_int = std::chrono::steady_clock::now();
+    auto stats = integrator->Integrate(mask, T_map_base, grid);
+    const auto t_done = std::chrono::steady_clock::now();
+    if (!stats) return tl::unexpected(Annotate(stats.error(), where));
+    if (sonar && frame.sonar_ranges_m.size() == recording->header.sonar_poses.size()) {
+      std::vector<mapping::SonarReading> readings;
+      for (std::size_t i = 0; i < frame.sonar_ranges_m.size(); ++i) {
+        readings.push_back({recording->header.sonar_poses[i], frame.sonar_ranges_m[i]});
+      }
+      auto s = mapping::IntegrateSonar(readings, T_map_base, sonar_options, grid);
+      if (!s) return tl::unexpected(Annotate(s.error(), where));
+    }
+    segment_ms.push_back(Ms(t_int - t_seg));
+    integrate_ms.push_back(Ms(t_done - t_int));
+    ++frames_used;
+  }
+  progress.Finish();
+  const double total_ms = Ms(std::chrono::steady_clock::now() - t_start);
+
+  const mapping::OccupancyGrid occ = grid.ToOccupancyGrid();
+  if (occ.width() == 0) {
+    return MakeError(ErrorCode::kInvalidArgument,
+                     "{}: no frame voted anything (is the camera file for this recording?)",
+                     args.recording);
+  }
+  if (auto ok = mapping::SaveRosMap(occ, args.output); !ok) return ok;
+  if (!args.votes.empty()) {
+    if (auto ok = mapping::SaveVotes(grid, args.votes); !ok) return ok;
+  }
+  if (!args.png.empty()) {
+    mapping::MapDrawing drawing;
+    drawing.true_trajectory = true_traj;
+    drawing.estimated_trajectory = args.use_truth_pose ? std::vector<Pose2>{} : est_traj;
+    if (!est_traj.empty()) drawing.robot = est_traj.back();
+    drawing.scale = args.png_scale;
+    if (auto ok = mapping::SaveMapImage(mapping::RenderVoteGridImage(grid, drawing), args.png);
+        !ok) {
+      return ok;
+    }
+  }
+  const mapping::VoteGridStats s = grid.Stats();
+  const double area_m2 =
+      (s.free_cells + s.occupied_cells) * grid.resolution_m() * grid.resolution_m();
+  if (globals.json) {
+    nlohmann::json j;
+    j["frames"] = frames_used;
+    j["poses"] = args.use_truth_pose ? "truth" : "odometry";
+    j["masks"] = args.use_labels ? "labels" : "vision";
+    j["free_cells"] = s.free_cells;
+    j["occupied_cells"] = s.occupied_cells;
+    j["tiles"] = s.tiles;
+    j["bytes"] = s.bytes_allocated;
+    j["mapped_m2"] = area_m2;
+    j["bytes_per_mapped_m2"] = s.bytes_per_mapped_m2;
+    j["integrate_ms_median"] = Median(integrate_ms);
+    j["segment_ms_median"] = Median(segment_ms);
+    j["total_ms"] = total_ms;
+    j["map"] = args.output;
+    j["width"] = occ.width();
+    j["height"] = occ.height();
+    std::printf("%s\n", j.dump().c_str());
+    return {};
+  }
+  std::printf("frames: %ld integrated (%s poses, %s masks)\n", frames_used,
+              args.use_truth_pose ? "true" : "odometry", args.use_labels ? "label" : "vision");
+  std::printf("cells: %zu free, %zu obstacle (%.1f m2 mapped)\n", s.free_cells, s.occupied_cells,
+              area_m2);
+  std::printf("memory: %zu tiles, %zu bytes (%.0f bytes per mapped m2)\n", s.tiles,
+              s.bytes_allocated, s.bytes_per_mapped_m2);
+  std::printf("time per frame: integrate %.3f ms, %s %.2f ms (medians); total %.1f s\n",
+              Median(integrate_ms), args.use_labels ? "read labels" : "segment", Median(segment_ms),
+              total_ms / 1000);
+  std::printf("map: %s (%d x %d cells, %.3f m)\n", args.output.c_str(), occ.width(), occ.height(),
+              grid.resolution_m());
+  return {};
+}
+
+FLOORNAV_COMMAND(map, "map", "Build a vote-grid map from a recording (ROS map_server output)") {
+  auto args = std::make_shared<MapArgs>();
+  cmd.add_option("--recording", args->recording, "recording folder (floornav record)")->required();
+  cmd.add_option("--camera", args->camera,
+                 "camera file (default: the camera stored in the recording)");
+  cmd.add_flag("--use-truth-pose", args->use_truth_pose,
+               "place frames at the true poses (simulator recordings; for evaluation)");
+  cmd.add_flag("--use-labels", args->use_labels,
+               "use the recording's ground-truth labels instead of segmenting the images");
+  cmd.add_option("-o,--output", args->output, "map YAML to write (image beside it, .pgm)")
+      ->required();
+  cmd.add_option("--png", args->png, "also write a picture of the map and trajectories");
+  cmd.add_option("--png-scale", args->png_scale, "picture pixels per cell")
+      ->check(CLI::Range(1, 16));
+  cmd.add_option("--votes", args->votes, "also write the raw votes (lossless, for --resume)");
+  cmd.add_option("--resume", args->resume, "start from these raw votes");
+  cmd.add_option("--every", args->every, "integrate every Nth frame")->check(CLI::Range(1, 1000));
+  cmd.add_option("--max-frames", args->max_frames, "stop after N integrated frames (0: all)")
+      ->check(CLI::Range(0, 100000000));
+  return [args](const GlobalOptions& globals) { return Run(*args, globals); };
+}
+
+}  // namespace
+}  // namespace floornav::app
