@@ -13,3 +13,9 @@ floornav_add_test(camera_file_test DEPS floornav_camera floornav_camera_testing)
 floornav_add_test(floor_lookup_test DEPS floornav_camera floornav_camera_testing)
 floornav_add_test(procedure_test DEPS floornav_camera)
 floornav_add_test(chessboard_real_test DEPS floornav_camera opencv_imgcodecs)
+
+# The calibration CLI (floornav calibrate / project), run through the floornav executable.
+floornav_add_test(calibration_cli_test SOURCES ../app/calibration_cli_test.cc ../app/testing_cli.cc
+  DEPS floornav_camera floornav_camera_testing opencv_imgcodecs nlohmann_json::nlohmann_json)
+target_compile_definitions(calibration_cli_test PRIVATE FLOORNAV_EXE="$<TARGET_FILE:floornav>")
+add_dependencies(calibration_cli_test floornav)

@@ -1,8 +1,10 @@
 #include "floornav/camera/procedure.h"
 
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <cstdlib>
+#include <opencv2/imgproc.hpp>
 #include <sstream>
 
 #include "floornav/core/check.h"
@@ -17,6 +19,28 @@ Expected<std::vector<Point2>> DetectTarget(const cv::Mat& image, const TargetDes
   auto square = DetectSquare(image, options);
   if (!square) return tl::unexpected(square.error());
   return std::vector<Point2>(square->vertices_px.begin(), square->vertices_px.end());
+}
+
+cv::Mat DrawTarget(const cv::Mat& image, const TargetDescription& target,
+                   const std::vector<Point2>& points) {
+  if (target.kind == TargetDescription::Kind::kSquare && points.size() == 4) {
+    SquareDetection d;
+    for (int i = 0; i < 4; ++i) d.vertices_px[i] = points[i];
+    return DrawSquareDetection(image, d);
+  }
+  cv::Mat out;
+  if (image.channels() == 1) {
+    cv::cvtColor(image, out, cv::COLOR_GRAY2BGR);
+  } else {
+    out = image.clone();
+  }
+  const int r = std::max(3, out.cols / 300);
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    cv::circle(out, cv::Point(cvRound(points[i].x), cvRound(points[i].y)), r,
+               i == 0 ? cv::Scalar(0, 0, 255) : cv::Scalar(0, 200, 0), std::max(1, r / 2),
+               cv::LINE_AA);
+  }
+  return out;
 }
 
 std::vector<Point2> UndistortPoints(const std::optional<LensModel>& lens,

@@ -21,6 +21,11 @@ namespace floornav::camera {
 Expected<std::vector<Point2>> DetectTarget(const cv::Mat& image, const TargetDescription& target,
                                            const SquareDetectorOptions& options = {});
 
+// The detected target drawn on a copy of the image (numbered square vertices, or board
+// corners with corner 0 in red), for --save-detections and the docs.
+cv::Mat DrawTarget(const cv::Mat& image, const TargetDescription& target,
+                   const std::vector<Point2>& points);
+
 // Pixels through the lens model (identity without one).
 std::vector<Point2> UndistortPoints(const std::optional<LensModel>& lens,
                                     const std::vector<Point2>& pixels);
