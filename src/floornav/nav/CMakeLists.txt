@@ -8,3 +8,14 @@ floornav_add_library(nav
 floornav_add_test(path_follower_test DEPS floornav_nav)
 floornav_add_test(sonar_safety_test DEPS floornav_nav)
 floornav_add_test(grid_tools_test DEPS floornav_nav)
+# The navigator against fakes (links the simulator only for its exact camera model).
+if(TARGET floornav_sim)
+  floornav_add_test(navigator_test DEPS floornav_nav floornav_sim)
+endif()
+
+# `floornav mission` / `floornav acceptance` end to end (the binary is defined later; the
+# generator expression resolves at generate time).
+floornav_add_test(mission_cli_test SOURCES ../app/mission_cli_test.cc ../app/testing_cli.cc
+  DEPS floornav_core nlohmann_json::nlohmann_json)
+target_compile_definitions(mission_cli_test PRIVATE FLOORNAV_EXE="$<TARGET_FILE:floornav>")
+add_dependencies(mission_cli_test floornav)

@@ -99,13 +99,9 @@ Expected<void> Validate(const ExploreOptions& o) {
   return {};
 }
 
-Expected<void> Validate(const NavigatorOptions& o) {
-  FLOORNAV_NAV_TRY_SECTION(vision::Validate(o.vision), "vision");
-  FLOORNAV_NAV_TRY_SECTION(mapping::Validate(o.mapping.grid), "mapping.grid");
-  FLOORNAV_NAV_TRY_SECTION(mapping::Validate(o.mapping.frame), "mapping.frame");
-  FLOORNAV_NAV_TRY_SECTION(mapping::Validate(o.mapping.sonar), "mapping.sonar");
-  FLOORNAV_NAV_TRY_SECTION(planning::Validate(o.planning), "planning");
-  FLOORNAV_NAV_TRY_SECTION(localization::Validate(o.localization), "localization");
+Expected<void> Validate(const NavigatorTuning& o) {
+  FLOORNAV_NAV_TRY(Positive(o.robot_width_m, "robot_width_m"));
+  FLOORNAV_NAV_TRY(NonNegative(o.safety_margin_m, "safety_margin_m"));
   FLOORNAV_NAV_TRY_SECTION(Validate(o.follower), "follower");
   FLOORNAV_NAV_TRY_SECTION(Validate(o.safety), "safety");
   FLOORNAV_NAV_TRY_SECTION(Validate(o.replanning), "replanning");
@@ -117,6 +113,41 @@ Expected<void> Validate(const NavigatorOptions& o) {
   FLOORNAV_NAV_TRY(NonNegative(o.goal_timeout_s, "goal_timeout_s"));
   return {};
 }
+
+Expected<void> Validate(const NavigatorOptions& o) {
+  FLOORNAV_NAV_TRY(Validate(static_cast<const NavigatorTuning&>(o)));
+  FLOORNAV_NAV_TRY_SECTION(vision::Validate(o.vision), "vision");
+  FLOORNAV_NAV_TRY_SECTION(mapping::Validate(o.mapping.grid), "mapping.grid");
+  FLOORNAV_NAV_TRY_SECTION(mapping::Validate(o.mapping.frame), "mapping.frame");
+  FLOORNAV_NAV_TRY_SECTION(mapping::Validate(o.mapping.sonar), "mapping.sonar");
+  FLOORNAV_NAV_TRY_SECTION(planning::Validate(o.planning), "planning");
+  FLOORNAV_NAV_TRY_SECTION(localization::Validate(o.localization), "localization");
+  return {};
+}
+
+NavigatorOptions MakeNavigatorOptions(const NavigatorTuning& nav,
+                                      const vision::SegmentationOptions& vision,
+                                      const mapping::MappingOptions& mapping,
+                                      const planning::PlannerOptions& planning,
+                                      const localization::LocalizerOptions& localization) {
+  NavigatorOptions o;
+  static_cast<NavigatorTuning&>(o) = nav;
+  o.vision = vision;
+  o.mapping = mapping;
+  o.planning = planning;
+  o.localization = localization;
+  return o;
+}
+
+namespace {
+planning::PlannerOptions NavPlannerOptions(const NavigatorOptions& o) {
+  planning::PlannerOptions p = o.planning;
+  p.robot_width_m = o.robot_width_m;
+  p.safety_margin_m = o.safety_margin_m;
+  p.unknown = "free";
+  return p;
+}
+}  // namespace
 
 struct Navigator::Impl {
   struct SonarObstacle {
@@ -135,7 +166,7 @@ struct Navigator::Impl {
         integrator(camera, options.mapping.frame, options.mapping.grid.resolution_m),
         live(options.mapping.grid),
         local(options.mapping.grid),
-        planner(options.planning),
+        planner(NavPlannerOptions(options)),
         follower(options.follower) {}
 
   // --- configuration and modules ---

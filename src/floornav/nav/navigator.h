@@ -175,11 +175,13 @@ void VisitFields(ExploreOptions& o, V& v) {
   v("max_time_s", o.max_time_s);
 }
 
-struct NavigatorOptions {
-  vision::SegmentationOptions vision;
-  mapping::MappingOptions mapping;
-  planning::PlannerOptions planning{.robot_width_m = 0.5, .safety_margin_m = 0.06};
-  localization::LocalizerOptions localization;
+// The navigator's own tunables (the `nav` section of floornav's configuration).
+struct NavigatorTuning {
+  // The robot the planner plans for: these override planning.robot_width_m and
+  // planning.safety_margin_m. Visibility-graph paths touch the grown obstacles' corners, so the
+  // margin is what keeps the body clear while it follows the path and turns in place.
+  double robot_width_m = 0.5;
+  double safety_margin_m = 0.08;
   FollowerOptions follower;
   SafetyOptions safety;
   ReplanOptions replanning;
@@ -190,15 +192,12 @@ struct NavigatorOptions {
   double trajectory_spacing_m = 0.05;  // a trajectory point every this much travel (or 0.2 rad)
   double goal_timeout_s = 0.0;         // 0 = none; else a goal fails after this long
 };
-// Validates every section (the modules' own Validate included); kConfig naming the field.
-Expected<void> Validate(const NavigatorOptions& o);
+Expected<void> Validate(const NavigatorTuning& o);
 
 template <class V>
-void VisitFields(NavigatorOptions& o, V& v) {
-  v("vision", o.vision);
-  v("mapping", o.mapping);
-  v("planning", o.planning);
-  v("localization", o.localization);
+void VisitFields(NavigatorTuning& o, V& v) {
+  v("robot_width_m", o.robot_width_m);
+  v("safety_margin_m", o.safety_margin_m);
   v("follower", o.follower);
   v("safety", o.safety);
   v("replanning", o.replanning);
@@ -209,6 +208,32 @@ void VisitFields(NavigatorOptions& o, V& v) {
   v("trajectory_spacing_m", o.trajectory_spacing_m);
   v("goal_timeout_s", o.goal_timeout_s);
 }
+
+// Everything the navigator needs: its tunables plus the options it passes down to the modules.
+struct NavigatorOptions : NavigatorTuning {
+  vision::SegmentationOptions vision;
+  mapping::MappingOptions mapping;
+  planning::PlannerOptions planning;  // robot_width_m / safety_margin_m come from the tuning
+  localization::LocalizerOptions localization;
+};
+// Validates every section (the modules' own Validate included); kConfig naming the field.
+Expected<void> Validate(const NavigatorOptions& o);
+
+template <class V>
+void VisitFields(NavigatorOptions& o, V& v) {
+  VisitFields(static_cast<NavigatorTuning&>(o), v);
+  v("vision", o.vision);
+  v("mapping", o.mapping);
+  v("planning", o.planning);
+  v("localization", o.localization);
+}
+
+// The options from floornav's configuration sections.
+NavigatorOptions MakeNavigatorOptions(const NavigatorTuning& nav,
+                                      const vision::SegmentationOptions& vision,
+                                      const mapping::MappingOptions& mapping,
+                                      const planning::PlannerOptions& planning,
+                                      const localization::LocalizerOptions& localization);
 
 struct SensorInputs {
   Timestamp now{0};

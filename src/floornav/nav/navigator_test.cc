@@ -1,0 +1,289 @@
+// The navigator's state machine, follower and sonar safety against fakes: a perfect unicycle
+// for odometry, a sonar ring that sees circular obstacles, and (mostly) no camera, so the map
+// stays unknown and is planned through as free space.
+#include "floornav/nav/navigator.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "floornav/sim/camera_model.h"
+
+namespace floornav::nav {
+namespace {
+
+using mapping::CellState;
+
+struct Circle {
+  Point2 c;
+  double r;
+};
+
+std::vector<robot::SonarTransducer> Ring() {
+  std::vector<robot::SonarTransducer> ring;
+  for (int i = 0; i < 16; ++i) {
+    const double a = DegToRad(-180.0 + 22.5 * i);
+    ring.push_back({{0.2 * std::cos(a), 0.2 * std::sin(a), a}});
+  }
+  return ring;
+}
+
+class FakeWorld {
+ public:
+  explicit FakeWorld(Pose2 start = {}) : pose_(start) {}
+
+  // Exact unicycle step; returns false (no motion) when the body would touch an obstacle.
+  void Step(const VelocityCommand& c, double dt) {
+    if (wheels_blocked) return;
+    Pose2 next = pose_;
+    next.yaw_rad = NormalizeAngle(pose_.yaw_rad + c.angular_radps * dt);
+    next.x += c.linear_mps * dt * std::cos(pose_.yaw_rad);
+    next.y += c.linear_mps * dt * std::sin(pose_.yaw_rad);
+    for (const Circle& o : obstacles) {
+      if (Distance(next.translation(), o.c) < o.r + body_radius_m) {
+        ++collisions;
+        return;
+      }
+    }
+    pose_ = next;
+    time_s += dt;
+  }
+
+  robot::SonarScan Scan(const std::vector<robot::SonarTransducer>& ring) const {
+    robot::SonarScan scan;
+    scan.stamp = FromSeconds(time_s);
+    for (const auto& t : ring) {
+      const Pose2 s = pose_ * t.T_base_sonar;
+      double best = scan.max_range_m;
+      const Point2 d{std::cos(s.yaw_rad), std::sin(s.yaw_rad)};
+      for (const Circle& o : obstacles) {
+        const Point2 f = s.translation() - o.c;
+        const double b = Dot(f, d);
+        const double cc = SquaredNorm(f) - o.r * o.r;
+        const double disc = b * b - cc;
+        if (disc < 0) continue;
+        const double tt = -b - std::sqrt(disc);
+        if (tt > 0) best = std::min(best, tt);
+      }
+      scan.ranges_m.push_back(best);
+    }
+    return scan;
+  }
+
+  SensorInputs Inputs(const std::vector<robot::SonarTransducer>& ring, double now_s) const {
+    SensorInputs in;
+    in.now = FromSeconds(now_s);
+    in.odometry.stamp = in.now;
+    in.odometry.T_odom_base = pose_;
+    in.sonar = Scan(ring);
+    return in;
+  }
+
+  const Pose2& pose() const { return pose_; }
+  std::vector<Circle> obstacles;
+  bool wheels_blocked = false;
+  double body_radius_m = 0.25;
+  int collisions = 0;
+  double time_s = 0;
+
+ private:
+  Pose2 pose_;
+};
+
+NavigatorOptions TestOptions() {
+  NavigatorOptions o;
+  o.recovery.stuck_window_s = 6.0;
+  return o;
+}
+
+Navigator MakeNavigator(const NavigatorOptions& o = TestOptions()) {
+  return Navigator(sim::TrueFloorCamera(sim::SimCameraOptions{}), o, Ring());
+}
+
+// Runs until the mode leaves the moving modes or max_s passes; returns the final mode.
+struct RunStats {
+  Mode mode = Mode::kIdle;
+  double min_obstacle_clearance_m = 1e9;
+  double max_linear_near_obstacle = 0.0;
+  bool saw_recovery = false;
+  double t = 0;
+};
+
+RunStats RunNavigator(Navigator& nav, FakeWorld& world, double max_s, double dt = 0.1,
+                      double t0 = 0.0) {
+  RunStats r;
+  const auto ring = Ring();
+  double t = t0;
+  for (; t < t0 + max_s; t += dt) {
+    const VelocityCommand c = nav.Update(world.Inputs(ring, t));
+    const Mode m = nav.State().mode;
+    if (m == Mode::kRecovering) r.saw_recovery = true;
+    for (const Circle& o : world.obstacles) {
+      const double d = Distance(world.pose().translation(), o.c) - o.r;
+      r.min_obstacle_clearance_m = std::min(r.min_obstacle_clearance_m, d);
+    }
+    if (m == Mode::kReached || m == Mode::kFailed || m == Mode::kIdle) break;
+    world.Step(c, dt);
+  }
+  r.mode = nav.State().mode;
+  r.t = t;
+  return r;
+}
+
+TEST(NavigatorTest, ReachesAGoalThroughUnknownSpace) {
+  Navigator nav = MakeNavigator();
+  FakeWorld world;
+  nav.Update(world.Inputs(Ring(), 0.0));
+  auto plan = nav.SetGoal({4.0, 2.0});
+  ASSERT_TRUE(plan.has_value()) << plan.error().message;
+  EXPECT_EQ(nav.State().mode, Mode::kGoTo);
+  const RunStats r = RunNavigator(nav, world, 60.0);
+  EXPECT_EQ(r.mode, Mode::kReached) << nav.State().status_text;
+  EXPECT_LE(Distance(world.pose().translation(), {4.0, 2.0}),
+            nav.options().follower.goal_tolerance_m + 0.05);
+}
+
+TEST(NavigatorTest, GoalHeadingIsReachedAfterThePosition) {
+  Navigator nav = MakeNavigator();
+  FakeWorld world;
+  nav.Update(world.Inputs(Ring(), 0.0));
+  ASSERT_TRUE(nav.SetGoal({2.0, 0.0}, kPi).has_value());
+  const RunStats r = RunNavigator(nav, world, 60.0);
+  ASSERT_EQ(r.mode, Mode::kReached);
+  EXPECT_LE(std::abs(AngleDifference(world.pose().yaw_rad, kPi)),
+            nav.options().follower.goal_yaw_tolerance_rad + 0.05);
+}
+
+TEST(NavigatorTest, StopsForAnObstacleAheadAndNeverTouchesIt) {
+  Navigator nav = MakeNavigator();
+  FakeWorld world;
+  world.obstacles.push_back({{2.0, 0.0}, 0.25});  // a person standing in the way
+  nav.Update(world.Inputs(Ring(), 0.0));
+  ASSERT_TRUE(nav.SetGoal({4.0, 0.0}).has_value());
+  const RunStats r = RunNavigator(nav, world, 90.0);
+  EXPECT_EQ(world.collisions, 0);
+  EXPECT_GT(r.min_obstacle_clearance_m, 0.2);
+  EXPECT_GE(nav.State().timings.sonar_stops, 1);
+  // The obstacle stayed: it went into the map and the robot drove around it.
+  EXPECT_GE(nav.State().timings.sonar_obstacles, 1);
+  EXPECT_EQ(r.mode, Mode::kReached) << nav.State().status_text;
+}
+
+TEST(NavigatorTest, WaitsForAPersonWhoWalksAwayThenContinues) {
+  NavigatorOptions o = TestOptions();
+  o.safety.blocked_wait_s = 100.0;  // never marks: only waits
+  Navigator nav = MakeNavigator(o);
+  FakeWorld world;
+  world.obstacles.push_back({{1.5, 0.0}, 0.25});
+  nav.Update(world.Inputs(Ring(), 0.0));
+  ASSERT_TRUE(nav.SetGoal({4.0, 0.0}).has_value());
+  RunStats first = RunNavigator(nav, world, 8.0);
+  EXPECT_EQ(first.mode, Mode::kGoTo);
+  EXPECT_TRUE(nav.State().front_blocked);
+  EXPECT_LT(world.pose().x, 1.5 - 0.25 - 0.2);
+  world.obstacles.clear();  // the person walks away
+  const RunStats r = RunNavigator(nav, world, 60.0, 0.1, first.t);
+  EXPECT_EQ(r.mode, Mode::kReached) << nav.State().status_text;
+  EXPECT_EQ(world.collisions, 0);
+}
+
+TEST(NavigatorTest, PauseStopsAndResumeContinues) {
+  Navigator nav = MakeNavigator();
+  FakeWorld world;
+  nav.Update(world.Inputs(Ring(), 0.0));
+  ASSERT_TRUE(nav.SetGoal({3.0, 0.0}).has_value());
+  RunNavigator(nav, world, 3.0);
+  nav.Pause();
+  EXPECT_EQ(nav.State().mode, Mode::kPaused);
+  const VelocityCommand c = nav.Update(world.Inputs(Ring(), 3.1));
+  EXPECT_EQ(c, VelocityCommand{});
+  nav.Resume();
+  const RunStats r = RunNavigator(nav, world, 60.0, 0.1, 3.2);
+  EXPECT_EQ(r.mode, Mode::kReached);
+}
+
+TEST(NavigatorTest, GoalInsideAKnownWallIsRejectedAsGoalBlocked) {
+  Navigator nav = MakeNavigator();
+  mapping::OccupancyGrid reference(mapping::GridGeometry{100, 100, 0.05, {-2.5, -2.5}},
+                                   CellState::kFree);
+  for (int y = 0; y < 100; ++y)
+    for (int x = 70; x < 80; ++x) reference.set(x, y, CellState::kOccupied);  // x in [1, 1.5)
+  nav.SetReferenceMap(reference);
+  FakeWorld world;
+  nav.Update(world.Inputs(Ring(), 0.0));
+  auto plan = nav.SetGoal({1.25, 0.0});
+  ASSERT_FALSE(plan.has_value());
+  EXPECT_EQ(plan.error().code, ErrorCode::kGoalBlocked);
+  EXPECT_EQ(nav.State().mode, Mode::kFailed);
+  EXPECT_EQ(nav.Update(world.Inputs(Ring(), 0.1)), VelocityCommand{});
+}
+
+TEST(NavigatorTest, StuckRobotRecoversThenFailsWithoutDeadlock) {
+  NavigatorOptions o = TestOptions();
+  o.recovery.max_consecutive = 2;
+  o.recovery.step_timeout_s = 3.0;
+  Navigator nav = MakeNavigator(o);
+  FakeWorld world;
+  world.wheels_blocked = true;
+  nav.Update(world.Inputs(Ring(), 0.0));
+  ASSERT_TRUE(nav.SetGoal({3.0, 0.0}).has_value());
+  const RunStats r = RunNavigator(nav, world, 300.0);
+  EXPECT_TRUE(r.saw_recovery);
+  EXPECT_EQ(r.mode, Mode::kFailed);
+  EXPECT_LT(r.t, 300.0);
+  EXPECT_GE(nav.State().timings.recoveries, 2);
+}
+
+TEST(NavigatorTest, SetPoseMovesMapToOdomNotOdometry) {
+  Navigator nav = MakeNavigator();
+  FakeWorld world(Pose2{1.0, 1.0, 0.5});
+  nav.Update(world.Inputs(Ring(), 0.0));
+  nav.SetPose({5.0, -2.0, 1.0});
+  const NavigatorState s = nav.State();
+  EXPECT_NEAR(s.T_map_base.x, 5.0, 1e-9);
+  EXPECT_NEAR(s.T_map_base.yaw_rad, 1.0, 1e-9);
+  EXPECT_NEAR(s.T_odom_base.x, 1.0, 1e-9);  // odometry untouched
+  const Pose2 composed = s.T_map_odom * s.T_odom_base;
+  EXPECT_NEAR(composed.y, -2.0, 1e-9);
+  EXPECT_NEAR(s.home.x, 5.0, 1e-9);
+}
+
+TEST(NavigatorTest, ReturnHomeDrivesBackToTheStart) {
+  Navigator nav = MakeNavigator();
+  FakeWorld world;
+  nav.Update(world.Inputs(Ring(), 0.0));
+  ASSERT_TRUE(nav.SetGoal({3.0, 1.0}).has_value());
+  RunStats r = RunNavigator(nav, world, 60.0);
+  ASSERT_EQ(r.mode, Mode::kReached);
+  nav.ReturnHome();
+  EXPECT_EQ(nav.State().mode, Mode::kReturnHome);
+  r = RunNavigator(nav, world, 60.0, 0.1, r.t + 0.1);
+  EXPECT_EQ(r.mode, Mode::kReached);
+  EXPECT_LE(Norm(world.pose().translation()), 0.25);
+}
+
+TEST(NavigatorTest, NonFiniteInputsStopTheRobot) {
+  Navigator nav = MakeNavigator();
+  SensorInputs in;
+  in.odometry.T_odom_base = {std::nan(""), 0, 0};
+  EXPECT_EQ(nav.Update(in), VelocityCommand{});
+  EXPECT_FALSE(nav.SetGoal({std::nan(""), 0}).has_value());
+}
+
+TEST(NavigatorTest, LocalizeGloballyNeedsAReferenceMap) {
+  Navigator nav = MakeNavigator();
+  EXPECT_FALSE(nav.LocalizeGlobally());
+  EXPECT_FALSE(nav.Relocalize().has_value());
+}
+
+TEST(NavigatorOptionsTest, DefaultsValidateAndBadValuesAreRejected) {
+  NavigatorOptions o;
+  EXPECT_TRUE(Validate(o).has_value());
+  o.explore.strategy = "random";
+  auto bad = Validate(o);
+  ASSERT_FALSE(bad.has_value());
+  EXPECT_NE(bad.error().message.find("explore"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace floornav::nav
