@@ -1,0 +1,731 @@
+#include "floornav/planning/planner.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <mutex>
+#include <queue>
+#include <unordered_map>
+
+#include "floornav/planning/internal/cspace.h"
+#include "floornav/planning/internal/lattice.h"
+
+namespace floornav::planning {
+
+using internal::CellView;
+using internal::ScanBox;
+
+Expected<void> Validate(const PlannerOptions& o) {
+  if (!std::isfinite(o.robot_width_m) || o.robot_width_m < 0.0) {
+    return MakeError(ErrorCode::kInvalidArgument, "robot_width_m must be >= 0, got {}",
+                     o.robot_width_m);
+  }
+  if (!std::isfinite(o.safety_margin_m) || o.safety_margin_m < 0.0) {
+    return MakeError(ErrorCode::kInvalidArgument, "safety_margin_m must be >= 0, got {}",
+                     o.safety_margin_m);
+  }
+  if (!std::isfinite(o.smoothing_m) || o.smoothing_m < 0.0) {
+    return MakeError(ErrorCode::kInvalidArgument, "smoothing_m must be >= 0, got {}",
+                     o.smoothing_m);
+  }
+  if (!std::isfinite(o.max_escape_m) || o.max_escape_m < 0.0) {
+    return MakeError(ErrorCode::kInvalidArgument, "max_escape_m must be >= 0, got {}",
+                     o.max_escape_m);
+  }
+  if (o.unknown != "free" && o.unknown != "obstacle") {
+    return MakeError(ErrorCode::kInvalidArgument,
+                     "unknown must be \"free\" or \"obstacle\", got \"{}\"", o.unknown);
+  }
+  if (o.goal_in_obstacle != "reject" && o.goal_in_obstacle != "nearest") {
+    return MakeError(ErrorCode::kInvalidArgument,
+                     "goal_in_obstacle must be \"reject\" or \"nearest\", got \"{}\"",
+                     o.goal_in_obstacle);
+  }
+  if (o.cspace_subcells < 1 || o.cspace_subcells > 4) {
+    return MakeError(ErrorCode::kInvalidArgument, "cspace_subcells must be 1..4, got {}",
+                     o.cspace_subcells);
+  }
+  return {};
+}
+
+double Length(const std::vector<Point2>& waypoints) {
+  double length = 0.0;
+  for (std::size_t i = 1; i < waypoints.size(); ++i) {
+    length += Distance(waypoints[i - 1], waypoints[i]);
+  }
+  return length;
+}
+
+bool CSpaceGrid::IsBlocked(Point2 p_map) const {
+  if (blocked.empty() || !IsFinite(p_map)) return true;
+  const auto c = geometry.WorldToCell(p_map);
+  if (!c) return true;
+  return blocked.at<std::uint8_t>(c->y, c->x) != 0;
+}
+
+namespace {
+
+struct Links {
+  std::vector<std::int32_t> to;
+  std::vector<double> cost;
+  ScanBox box;
+};
+
+struct Rec {
+  double g = std::numeric_limits<double>::infinity();
+  std::int32_t parent = -1;  // record index
+  std::int32_t lattice = -1;
+  bool closed = false;
+};
+
+// Where a query point attaches to the lattice.
+struct Anchor {
+  Point2 point;               // lattice coordinates of the (possibly moved) query point
+  std::int32_t lattice = -1;  // the corner it connects through
+  Point2 corner;
+  std::vector<std::int32_t> cells;  // free cells (row-major index) containing the point
+  // At a pinch corner (two diagonal cells blocked) the point belongs to one free cell only:
+  // links must leave into that cell's closed quadrant (qx, qy).
+  unsigned mask = internal::kAllDirections;
+  int qx = 0, qy = 0;
+  bool Allows(Point2 d) const { return (qx == 0 || d.x * qx >= 0) && (qy == 0 || d.y * qy >= 0); }
+};
+
+constexpr double kLatticeEps = 1e-9;
+
+}  // namespace
+
+struct VisibilityPlanner::Impl {
+  PlannerOptions options;
+  internal::CSpaceParams params;
+  bool has_map = false;
+  mapping::OccupancyGrid raw;
+  CSpaceGrid cs;
+  double cell_m = 1.0;
+  int W = 0, H = 0;  // C-space cells
+  std::vector<std::uint8_t> codes;
+  std::int64_t node_count = 0;
+
+  mutable std::mutex mu;
+  mutable std::vector<std::int32_t> slot_of;
+  mutable std::vector<Links> slots;
+  mutable std::vector<std::int32_t> free_slots;
+  mutable std::int64_t link_count = 0;
+  mutable std::vector<std::int32_t> labels;
+  mutable bool labels_dirty = true;
+  mutable std::vector<std::uint32_t> stamp;
+  mutable std::vector<std::int32_t> rec_of;
+  mutable std::uint32_t generation = 0;
+  mutable std::int64_t scans_this_query = 0;
+
+  CellView View() const { return CellView(cs.blocked.data, W, H, cs.blocked.step[0]); }
+  std::size_t Stride() const { return static_cast<std::size_t>(W) + 1; }
+  std::int32_t LatticeId(int x, int y) const {
+    return static_cast<std::int32_t>(static_cast<std::size_t>(y) * Stride() +
+                                     static_cast<std::size_t>(x));
+  }
+  Point2 LatticePoint(std::int32_t id) const {
+    return {static_cast<double>(id % static_cast<std::int32_t>(Stride())),
+            static_cast<double>(id / static_cast<std::int32_t>(Stride()))};
+  }
+  // Map frame to lattice coordinates; values within 1e-7 cells of a grid line snap onto it, so
+  // waypoints that went through the map frame land back on their corners.
+  Point2 ToLattice(Point2 p_map) const {
+    Point2 p = (p_map - cs.geometry.origin) / cell_m;
+    if (std::abs(p.x - std::round(p.x)) < 1e-7) p.x = std::round(p.x);
+    if (std::abs(p.y - std::round(p.y)) < 1e-7) p.y = std::round(p.y);
+    return p;
+  }
+  Point2 ToMap(Point2 p_lattice) const { return cs.geometry.origin + p_lattice * cell_m; }
+  bool CellBlocked(int cx, int cy) const { return View().Blocked(cx, cy); }
+
+  void RecomputeCodes(int x0, int y0, int x1, int y1) {
+    const CellView view = View();
+    x0 = std::max(x0, 0);
+    y0 = std::max(y0, 0);
+    x1 = std::min(x1, W);
+    y1 = std::min(y1, H);
+    for (int y = y0; y <= y1; ++y) {
+      for (int x = x0; x <= x1; ++x) {
+        auto& c = codes[static_cast<std::size_t>(y) * Stride() + static_cast<std::size_t>(x)];
+        const std::uint8_t n = internal::CornerCode(view, x, y);
+        node_count += (n != 0) - (c != 0);
+        c = n;
+      }
+    }
+  }
+
+  void DropSlot(std::int32_t lattice) const {
+    const std::int32_t s = slot_of[static_cast<std::size_t>(lattice)];
+    if (s < 0) return;
+    link_count -= static_cast<std::int64_t>(slots[static_cast<std::size_t>(s)].to.size());
+    slots[static_cast<std::size_t>(s)] = Links{};
+    free_slots.push_back(s);
+    slot_of[static_cast<std::size_t>(lattice)] = -1;
+  }
+
+  void ClearLinks() const {
+    std::fill(slot_of.begin(), slot_of.end(), -1);
+    slots.clear();
+    free_slots.clear();
+    link_count = 0;
+  }
+
+  const Links& LinksOf(std::int32_t u) const {
+    std::int32_t s = slot_of[static_cast<std::size_t>(u)];
+    if (s >= 0) return slots[static_cast<std::size_t>(s)];
+    Links links;
+    const std::uint8_t code = codes[static_cast<std::size_t>(u)];
+    const Point2 p = LatticePoint(u);
+    const int ux = static_cast<int>(p.x), uy = static_cast<int>(p.y);
+    const int bx = internal::CornerBx(code), by = internal::CornerBy(code);
+    auto quadrant = [](int qx, int qy) { return (qx < 0 ? 1u : 0u) + (qy < 0 ? 2u : 0u); };
+    const unsigned mask = (1u << quadrant(bx, -by)) | (1u << quadrant(-bx, by)) | 0xF0u;
+    internal::ScanVisible(
+        View(), codes, ux, uy, mask,
+        [&](int x, int y) {
+          const std::int32_t v = LatticeId(x, y);
+          if (v == u) return;
+          const long dx = x - ux, dy = y - uy;
+          if (!internal::Tangent(codes[static_cast<std::size_t>(v)], dx, dy)) return;
+          links.to.push_back(v);
+          links.cost.push_back(std::hypot(static_cast<double>(dx), static_cast<double>(dy)));
+        },
+        &links.box);
+    ++scans_this_query;
+    link_count += static_cast<std::int64_t>(links.to.size());
+    if (!free_slots.empty()) {
+      s = free_slots.back();
+      free_slots.pop_back();
+      slots[static_cast<std::size_t>(s)] = std::move(links);
+    } else {
+      s = static_cast<std::int32_t>(slots.size());
+      slots.push_back(std::move(links));
+    }
+    slot_of[static_cast<std::size_t>(u)] = s;
+    return slots[static_cast<std::size_t>(s)];
+  }
+
+  void ComputeLabels() const {
+    if (!labels_dirty) return;
+    labels.assign(static_cast<std::size_t>(W) * static_cast<std::size_t>(H), -1);
+    std::vector<std::int32_t> queue;
+    std::int32_t next = 0;
+    const CellView view = View();
+    for (int y = 0; y < H; ++y) {
+      for (int x = 0; x < W; ++x) {
+        const std::size_t i = static_cast<std::size_t>(y) * W + x;
+        if (labels[i] >= 0 || view.Blocked(x, y)) continue;
+        labels[i] = next;
+        queue.clear();
+        queue.push_back(static_cast<std::int32_t>(i));
+        for (std::size_t q = 0; q < queue.size(); ++q) {
+          const int cx = queue[q] % W, cy = queue[q] / W;
+          static constexpr int kD[4][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
+          for (const auto& d : kD) {
+            const int nx = cx + d[0], ny = cy + d[1];
+            if (view.Blocked(nx, ny)) continue;
+            const std::size_t j = static_cast<std::size_t>(ny) * W + nx;
+            if (labels[j] >= 0) continue;
+            labels[j] = next;
+            queue.push_back(static_cast<std::int32_t>(j));
+          }
+        }
+        ++next;
+      }
+    }
+    labels_dirty = false;
+  }
+
+  // Free cells whose closed square contains p (lattice coordinates).
+  std::vector<std::int32_t> FreeCellsAt(Point2 p) const {
+    std::vector<std::int32_t> out;
+    const int fx = static_cast<int>(std::floor(p.x)), fy = static_cast<int>(std::floor(p.y));
+    const bool on_x = std::abs(p.x - std::round(p.x)) < kLatticeEps;
+    const bool on_y = std::abs(p.y - std::round(p.y)) < kLatticeEps;
+    const int rx = static_cast<int>(std::round(p.x)), ry = static_cast<int>(std::round(p.y));
+    std::vector<int> xs = on_x ? std::vector<int>{rx - 1, rx} : std::vector<int>{fx};
+    std::vector<int> ys = on_y ? std::vector<int>{ry - 1, ry} : std::vector<int>{fy};
+    for (int cy : ys) {
+      for (int cx : xs) {
+        if (!CellBlocked(cx, cy)) out.push_back(cy * W + cx);
+      }
+    }
+    return out;
+  }
+
+  std::optional<Anchor> MakeAnchor(Point2 p) const {
+    Anchor a;
+    a.point = p;
+    a.cells = FreeCellsAt(p);
+    if (a.cells.empty()) return std::nullopt;
+    const bool on_x = std::abs(p.x - std::round(p.x)) < kLatticeEps;
+    const bool on_y = std::abs(p.y - std::round(p.y)) < kLatticeEps;
+    if (on_x && on_y) {
+      a.point = {std::round(p.x), std::round(p.y)};
+      a.corner = a.point;
+      const int X = static_cast<int>(a.point.x), Y = static_cast<int>(a.point.y);
+      const bool ll = CellBlocked(X - 1, Y - 1), lr = CellBlocked(X, Y - 1);
+      const bool ul = CellBlocked(X - 1, Y), ur = CellBlocked(X, Y);
+      if ((ll && ur && !lr && !ul) || (lr && ul && !ll && !ur)) {
+        // Pinch: the point belongs to the free cell below-right (the Moving AI convention: a
+        // query point is the top-left corner of its cell), else the one below-left.
+        const bool use_lr = !lr;
+        a.qx = use_lr ? 1 : -1;
+        a.qy = -1;
+        a.cells = {(Y - 1) * W + (use_lr ? X : X - 1)};
+        const unsigned quadrant = (a.qx < 0 ? 1u : 0u) + 2u;
+        a.mask = (1u << quadrant) | (1u << (4 + (a.qx > 0 ? 0 : 1))) | (1u << (4 + 3));
+      }
+    } else {
+      const int c = a.cells.front();
+      const int cx = c % W, cy = c / W;
+      a.corner = {p.x - cx < 0.5 ? double(cx) : double(cx + 1),
+                  p.y - cy < 0.5 ? double(cy) : double(cy + 1)};
+    }
+    a.lattice = LatticeId(static_cast<int>(a.corner.x), static_cast<int>(a.corner.y));
+    return a;
+  }
+
+  // Nearest point of a free cell to p (lattice coordinates) within max_cells, if any; when
+  // `allowed_labels` is given, only cells with one of those labels.
+  std::optional<Point2> NearestFreePoint(Point2 p, double max_cells,
+                                         const std::vector<std::int32_t>* allowed) const {
+    int x0 = 0, y0 = 0, x1 = W - 1, y1 = H - 1;
+    if (std::isfinite(max_cells)) {
+      const int r = static_cast<int>(std::ceil(max_cells)) + 1;
+      x0 = std::max(0, static_cast<int>(std::floor(p.x)) - r);
+      y0 = std::max(0, static_cast<int>(std::floor(p.y)) - r);
+      x1 = std::min(W - 1, static_cast<int>(std::floor(p.x)) + r);
+      y1 = std::min(H - 1, static_cast<int>(std::floor(p.y)) + r);
+    }
+    double best = std::numeric_limits<double>::infinity();
+    std::optional<Point2> best_point;
+    const CellView view = View();
+    for (int y = y0; y <= y1; ++y) {
+      for (int x = x0; x <= x1; ++x) {
+        if (view.Blocked(x, y)) continue;
+        if (allowed) {
+          const std::int32_t l = labels[static_cast<std::size_t>(y) * W + x];
+          if (std::find(allowed->begin(), allowed->end(), l) == allowed->end()) continue;
+        }
+        // Stay a hair inside the cell so the point is unambiguously in it.
+        const Point2 q{std::clamp(p.x, x + 1e-7, x + 1 - 1e-7),
+                       std::clamp(p.y, y + 1e-7, y + 1 - 1e-7)};
+        const double d = Distance(p, q);
+        if (d < best) {
+          best = d;
+          best_point = q;
+        }
+      }
+    }
+    if (!best_point || best > max_cells + 1e-7) return std::nullopt;
+    return best_point;
+  }
+
+  std::vector<std::int32_t> LabelsOf(const Anchor& a) const {
+    std::vector<std::int32_t> out;
+    for (std::int32_t c : a.cells) out.push_back(labels[static_cast<std::size_t>(c)]);
+    return out;
+  }
+
+  void Build(const mapping::OccupancyGrid& grid) {
+    raw = grid;
+    const int k = options.exact ? 1 : options.cspace_subcells;
+    cell_m = grid.resolution_m() / k;
+    W = grid.width() * k;
+    H = grid.height() * k;
+    params.subcells = k;
+    params.exact = options.exact;
+    params.unknown_blocked = options.unknown == "obstacle";
+    params.grow_cells =
+        options.exact ? 0.0 : (options.robot_width_m / 2 + options.safety_margin_m) / cell_m;
+    params.smoothing_passes =
+        options.exact ? 0 : static_cast<int>(std::lround(options.smoothing_m / cell_m));
+    cs.geometry = grid.geometry();
+    cs.geometry.width = W;
+    cs.geometry.height = H;
+    cs.geometry.resolution_m = cell_m;
+    cs.blocked = cv::Mat::zeros(H, W, CV_8UC1);
+    internal::ComputeCSpace(raw, params, cv::Rect(0, 0, W, H), cs.blocked);
+    codes.assign(Stride() * (static_cast<std::size_t>(H) + 1), 0);
+    node_count = 0;
+    RecomputeCodes(0, 0, W, H);
+    slot_of.assign(codes.size(), -1);
+    ClearLinks();
+    stamp.assign(codes.size(), 0);
+    rec_of.assign(codes.size(), -1);
+    generation = 0;
+    labels_dirty = true;
+    has_map = true;
+    if (options.precompute_graph) {
+      for (std::size_t i = 0; i < codes.size(); ++i) {
+        if (codes[i]) LinksOf(static_cast<std::int32_t>(i));
+      }
+    }
+  }
+};
+
+VisibilityPlanner::VisibilityPlanner(PlannerOptions options) : impl_(std::make_unique<Impl>()) {
+  impl_->options = std::move(options);
+}
+VisibilityPlanner::~VisibilityPlanner() = default;
+VisibilityPlanner::VisibilityPlanner(VisibilityPlanner&&) noexcept = default;
+VisibilityPlanner& VisibilityPlanner::operator=(VisibilityPlanner&&) noexcept = default;
+
+const PlannerOptions& VisibilityPlanner::options() const { return impl_->options; }
+bool VisibilityPlanner::HasMap() const { return impl_->has_map; }
+const CSpaceGrid& VisibilityPlanner::CSpace() const { return impl_->cs; }
+
+Expected<void> VisibilityPlanner::SetMap(const mapping::OccupancyGrid& grid) {
+  if (auto ok = Validate(impl_->options); !ok) return ok;
+  if (auto ok = mapping::Validate(grid.geometry()); !ok) return ok;
+  if (grid.width() <= 0 || grid.height() <= 0) {
+    return MakeError(ErrorCode::kInvalidArgument, "planning: the map is empty ({} x {} cells)",
+                     grid.width(), grid.height());
+  }
+  const int k = impl_->options.exact ? 1 : impl_->options.cspace_subcells;
+  const double cells = static_cast<double>(grid.width()) * k * grid.height() * k;
+  if (cells > 1.5e8) {
+    return MakeError(ErrorCode::kInvalidArgument,
+                     "planning: the C-space would have {:.0f} cells (at most 1.5e8); use fewer "
+                     "cspace_subcells",
+                     cells);
+  }
+  std::lock_guard lock(impl_->mu);
+  impl_->Build(grid);
+  return {};
+}
+
+Expected<void> VisibilityPlanner::UpdateMap(const mapping::OccupancyGrid& grid) {
+  Impl& m = *impl_;
+  const auto& g0 = m.raw.geometry();
+  const auto& g1 = grid.geometry();
+  if (!m.has_map || g0.width != g1.width || g0.height != g1.height ||
+      g0.resolution_m != g1.resolution_m || !(g0.origin == g1.origin)) {
+    return SetMap(grid);
+  }
+  std::lock_guard lock(m.mu);
+  // Bounding box of the changed raw cells.
+  int x0 = g1.width, y0 = g1.height, x1 = -1, y1 = -1;
+  const auto& a = m.raw.cells();
+  const auto& b = grid.cells();
+  for (int y = 0; y < g1.height; ++y) {
+    const std::size_t row = static_cast<std::size_t>(y) * g1.width;
+    if (std::equal(a.begin() + row, a.begin() + row + g1.width, b.begin() + row)) continue;
+    for (int x = 0; x < g1.width; ++x) {
+      if (a[row + x] != b[row + x]) {
+        x0 = std::min(x0, x);
+        x1 = std::max(x1, x);
+        y0 = std::min(y0, y);
+        y1 = std::max(y1, y);
+      }
+    }
+  }
+  if (x1 < 0) return {};
+  m.raw = grid;
+  const int k = m.params.subcells;
+  const int infl = internal::CSpaceInfluence(m.params);
+  cv::Rect rect(x0 * k - infl, y0 * k - infl, (x1 - x0 + 1) * k + 2 * infl,
+                (y1 - y0 + 1) * k + 2 * infl);
+  rect &= cv::Rect(0, 0, m.W, m.H);
+  internal::ComputeCSpace(m.raw, m.params, rect, m.cs.blocked);
+  m.RecomputeCodes(rect.x, rect.y, rect.x + rect.width, rect.y + rect.height);
+  // Drop the cached links that looked at the changed area, and those of vanished corners.
+  const int rx0 = rect.x - 2, ry0 = rect.y - 2, rx1 = rect.x + rect.width + 1,
+            ry1 = rect.y + rect.height + 1;
+  for (std::size_t i = 0; i < m.slot_of.size(); ++i) {
+    const std::int32_t s = m.slot_of[i];
+    if (s < 0) continue;
+    const ScanBox& box = m.slots[static_cast<std::size_t>(s)].box;
+    const bool touches = !(box.x1 < rx0 || box.x0 > rx1 || box.y1 < ry0 || box.y0 > ry1);
+    if (touches || m.codes[i] == 0) m.DropSlot(static_cast<std::int32_t>(i));
+  }
+  m.labels_dirty = true;
+  return {};
+}
+
+bool VisibilityPlanner::IsSegmentFree(Point2 a_map, Point2 b_map) const {
+  const Impl& m = *impl_;
+  if (!m.has_map || !IsFinite(a_map) || !IsFinite(b_map)) return false;
+  const Point2 a = m.ToLattice(a_map), b = m.ToLattice(b_map);
+  auto inside = [&](Point2 p) { return p.x >= 0 && p.y >= 0 && p.x <= m.W && p.y <= m.H; };
+  if (!inside(a) || !inside(b)) return false;
+  return internal::SegmentVisible(m.View(), a, b);
+}
+
+bool VisibilityPlanner::IsPathFree(const Path& path) const {
+  if (path.waypoints.empty()) return false;
+  if (path.waypoints.size() == 1) return IsSegmentFree(path.waypoints[0], path.waypoints[0]);
+  for (std::size_t i = 1; i < path.waypoints.size(); ++i) {
+    if (!IsSegmentFree(path.waypoints[i - 1], path.waypoints[i])) return false;
+  }
+  return true;
+}
+
+std::vector<Point2> VisibilityPlanner::GraphNodes() const {
+  const Impl& m = *impl_;
+  std::vector<Point2> out;
+  for (std::size_t i = 0; i < m.codes.size(); ++i) {
+    if (m.codes[i]) out.push_back(m.ToMap(m.LatticePoint(static_cast<std::int32_t>(i))));
+  }
+  return out;
+}
+
+std::vector<std::pair<Point2, Point2>> VisibilityPlanner::GraphLinks() const {
+  const Impl& m = *impl_;
+  std::lock_guard lock(m.mu);
+  std::vector<std::pair<Point2, Point2>> out;
+  for (std::size_t i = 0; i < m.slot_of.size(); ++i) {
+    const std::int32_t s = m.slot_of[i];
+    if (s < 0) continue;
+    const Point2 a = m.ToMap(m.LatticePoint(static_cast<std::int32_t>(i)));
+    for (std::int32_t v : m.slots[static_cast<std::size_t>(s)].to) {
+      if (v > static_cast<std::int32_t>(i)) out.emplace_back(a, m.ToMap(m.LatticePoint(v)));
+    }
+  }
+  return out;
+}
+
+PlanStats VisibilityPlanner::Stats() const {
+  const Impl& m = *impl_;
+  std::lock_guard lock(m.mu);
+  PlanStats s;
+  s.graph_nodes = m.node_count;
+  s.graph_links = m.link_count;
+  return s;
+}
+
+Expected<PlanResult> VisibilityPlanner::Plan(Point2 start_map, Point2 goal_map) const {
+  const Impl& m = *impl_;
+  if (!IsFinite(start_map) || !IsFinite(goal_map)) {
+    return MakeError(ErrorCode::kInvalidArgument,
+                     "planning: start ({}, {}) or goal ({}, {}) "
+                     "is not a finite number",
+                     start_map.x, start_map.y, goal_map.x, goal_map.y);
+  }
+  if (!m.has_map) return MakeError(ErrorCode::kInvalidArgument, "planning: no map set");
+  std::lock_guard lock(m.mu);
+  m.scans_this_query = 0;
+  const Point2 s_lat = m.ToLattice(start_map), g_lat = m.ToLattice(goal_map);
+  auto inside = [&](Point2 p) { return p.x >= 0 && p.y >= 0 && p.x <= m.W && p.y <= m.H; };
+  const auto& geo = m.cs.geometry;
+  if (!inside(s_lat)) {
+    return MakeError(ErrorCode::kOutOfMap,
+                     "planning: start ({:.3f}, {:.3f}) is outside the map [{:.3f}, {:.3f}] x "
+                     "[{:.3f}, {:.3f}]",
+                     start_map.x, start_map.y, geo.origin.x, geo.origin.x + geo.width_m(),
+                     geo.origin.y, geo.origin.y + geo.height_m());
+  }
+  if (!inside(g_lat)) {
+    return MakeError(ErrorCode::kOutOfMap,
+                     "planning: goal ({:.3f}, {:.3f}) is outside the map [{:.3f}, {:.3f}] x "
+                     "[{:.3f}, {:.3f}]",
+                     goal_map.x, goal_map.y, geo.origin.x, geo.origin.x + geo.width_m(),
+                     geo.origin.y, geo.origin.y + geo.height_m());
+  }
+  m.ComputeLabels();
+  PlanResult result;
+  result.stats.graph_nodes = m.node_count;
+
+  // Start: escape from the grown zone when needed.
+  std::optional<Anchor> start = m.MakeAnchor(s_lat);
+  if (!start) {
+    const auto escaped = m.NearestFreePoint(s_lat, m.options.max_escape_m / m.cell_m, nullptr);
+    if (escaped) start = m.MakeAnchor(*escaped);
+    if (!start) {
+      return MakeError(ErrorCode::kStartBlocked,
+                       "planning: start ({:.3f}, {:.3f}) is inside a grown obstacle with no free "
+                       "point within {} m (robot_width_m {} may be wider than the free space)",
+                       start_map.x, start_map.y, m.options.max_escape_m, m.options.robot_width_m);
+    }
+    result.start_escaped = true;
+  }
+  const std::vector<std::int32_t> start_labels = m.LabelsOf(*start);
+  std::optional<Anchor> goal = m.MakeAnchor(g_lat);
+  if (!goal) {
+    if (m.options.goal_in_obstacle == "reject") {
+      return MakeError(ErrorCode::kGoalBlocked,
+                       "planning: goal ({:.3f}, {:.3f}) is inside a grown obstacle", goal_map.x,
+                       goal_map.y);
+    }
+    const auto moved =
+        m.NearestFreePoint(g_lat, std::numeric_limits<double>::infinity(), &start_labels);
+    if (moved) goal = m.MakeAnchor(*moved);
+    if (!goal) {
+      return MakeError(ErrorCode::kGoalBlocked,
+                       "planning: goal ({:.3f}, {:.3f}) is inside a grown obstacle and no point "
+                       "reachable from the start exists",
+                       goal_map.x, goal_map.y);
+    }
+    result.goal_moved = true;
+  }
+  result.start_used = result.start_escaped ? m.ToMap(start->point) : start_map;
+  result.goal_used = result.goal_moved ? m.ToMap(goal->point) : goal_map;
+  {
+    const std::vector<std::int32_t> goal_labels = m.LabelsOf(*goal);
+    bool connected = false;
+    for (auto l : goal_labels) {
+      connected |= std::find(start_labels.begin(), start_labels.end(), l) != start_labels.end();
+    }
+    if (!connected) {
+      return MakeError(ErrorCode::kNoPath,
+                       "planning: no path from ({:.3f}, {:.3f}) to ({:.3f}, {:.3f}): they lie in "
+                       "separate free regions of the C-space",
+                       result.start_used.x, result.start_used.y, result.goal_used.x,
+                       result.goal_used.y);
+    }
+  }
+  const Point2 sp = start->point, gp = goal->point;
+  const CellView view = m.View();
+  auto finish = [&](std::vector<Point2> lattice_points) -> Expected<PlanResult> {
+    // Drop repeated points, then the anchor corners when the query point sees past them.
+    std::vector<Point2> pts;
+    for (const Point2& p : lattice_points) {
+      if (pts.empty() || !(pts.back() == p)) pts.push_back(p);
+    }
+    if (pts.size() > 2 && start->Allows(pts[2] - pts[0]) &&
+        internal::SegmentVisible(view, pts[0], pts[2])) {
+      pts.erase(pts.begin() + 1);
+    }
+    if (pts.size() > 2 && goal->Allows(pts[pts.size() - 3] - pts.back()) &&
+        internal::SegmentVisible(view, pts[pts.size() - 3], pts.back())) {
+      pts.erase(pts.end() - 2);
+    }
+    result.path.waypoints.clear();
+    for (const Point2& p : pts) result.path.waypoints.push_back(m.ToMap(p));
+    result.path.waypoints.front() = result.start_used;
+    if (result.path.waypoints.size() > 1) result.path.waypoints.back() = result.goal_used;
+    result.path.length_m = Length(result.path.waypoints);
+    result.stats.graph_links = m.link_count;
+    result.stats.nodes_scanned = m.scans_this_query;
+    return result;
+  };
+  if (Distance(sp, gp) < 1e-12) return finish({sp});
+  if (start->Allows(gp - sp) && goal->Allows(sp - gp) && internal::SegmentVisible(view, sp, gp)) {
+    return finish({sp, gp});
+  }
+
+  // A* over the corners; the start anchor sees every direction, the goal is reached through
+  // the corners that see the goal anchor.
+  ++m.generation;
+  if (m.generation == 0) {
+    std::fill(m.stamp.begin(), m.stamp.end(), 0);
+    m.generation = 1;
+  }
+  std::vector<Rec> recs;
+  auto rec_index = [&](std::int32_t lattice) -> std::int32_t {
+    const std::size_t l = static_cast<std::size_t>(lattice);
+    if (m.stamp[l] != m.generation) {
+      m.stamp[l] = m.generation;
+      m.rec_of[l] = static_cast<std::int32_t>(recs.size());
+      Rec r;
+      r.lattice = lattice;
+      recs.push_back(r);
+    }
+    return m.rec_of[l];
+  };
+  const std::int32_t goal_rec = static_cast<std::int32_t>(recs.size());
+  recs.push_back(Rec{});
+
+  const std::int32_t sa = start->lattice, ga = goal->lattice;
+  const Point2 sc = start->corner, gc = goal->corner;
+  const double goal_tail = Distance(gc, gp);
+  std::unordered_map<std::int32_t, double> goal_links;
+  internal::ScanVisible(
+      view, m.codes, static_cast<int>(gc.x), static_cast<int>(gc.y), goal->mask,
+      [&](int x, int y) {
+        const std::int32_t v = m.LatticeId(x, y);
+        if (v == ga) return;
+        const long dx = static_cast<long>(gc.x) - x, dy = static_cast<long>(gc.y) - y;
+        if (!internal::Tangent(m.codes[static_cast<std::size_t>(v)], dx, dy)) return;
+        goal_links[v] = std::hypot(static_cast<double>(dx), static_cast<double>(dy)) + goal_tail;
+      },
+      nullptr);
+  std::vector<std::pair<std::int32_t, double>> start_links;
+  internal::ScanVisible(
+      view, m.codes, static_cast<int>(sc.x), static_cast<int>(sc.y), start->mask,
+      [&](int x, int y) {
+        const std::int32_t v = m.LatticeId(x, y);
+        if (v == sa) return;
+        const long dx = x - static_cast<long>(sc.x), dy = y - static_cast<long>(sc.y);
+        if (!internal::Tangent(m.codes[static_cast<std::size_t>(v)], dx, dy)) return;
+        start_links.emplace_back(v, std::hypot(static_cast<double>(dx), static_cast<double>(dy)));
+      },
+      nullptr);
+
+  using Entry = std::pair<double, std::int32_t>;
+  std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> open;
+  auto h = [&](std::int32_t lattice) { return Distance(m.LatticePoint(lattice), gp); };
+  auto relax = [&](std::int32_t from, std::int32_t to_rec, double g, double hv) {
+    Rec& r = recs[static_cast<std::size_t>(to_rec)];
+    if (r.closed || g >= r.g) return;
+    r.g = g;
+    r.parent = from;
+    open.emplace(g + hv, to_rec);
+  };
+  const std::int32_t start_rec = rec_index(sa);
+  recs[static_cast<std::size_t>(start_rec)].g = Distance(sp, sc);
+  open.emplace(recs[static_cast<std::size_t>(start_rec)].g + h(sa), start_rec);
+  while (!open.empty()) {
+    const auto [f, r] = open.top();
+    open.pop();
+    if (recs[static_cast<std::size_t>(r)].closed) continue;
+    recs[static_cast<std::size_t>(r)].closed = true;
+    if (r == goal_rec) break;
+    ++result.stats.expanded_nodes;
+    const std::int32_t u = recs[static_cast<std::size_t>(r)].lattice;
+    const double gu = recs[static_cast<std::size_t>(r)].g;
+    if (u == ga) relax(r, goal_rec, gu + goal_tail, 0.0);
+    if (const auto it = goal_links.find(u); it != goal_links.end()) {
+      relax(r, goal_rec, gu + it->second, 0.0);
+    }
+    if (r == start_rec) {
+      if (sa != ga && start->Allows(gc - sc) && goal->Allows(sc - gc) &&
+          internal::SegmentVisible(view, sc, gc)) {
+        relax(r, goal_rec, gu + Distance(sc, gc) + goal_tail, 0.0);
+      }
+      for (const auto& [v, c] : start_links) {
+        const std::int32_t vr = rec_index(v);
+        relax(r, vr, gu + c, h(v));
+      }
+      continue;
+    }
+    // Taut-path pruning: a shortest path only bends at a corner around its blocked cell, so
+    // continue only along links that turn towards it (or go straight on).
+    const Point2 up = m.LatticePoint(u);
+    const Point2 d1 =
+        up - m.LatticePoint(
+                 recs[static_cast<std::size_t>(recs[static_cast<std::size_t>(r)].parent)].lattice);
+    const std::uint8_t code = m.codes[static_cast<std::size_t>(u)];
+    const Point2 to_cell{0.5 * internal::CornerBx(code), 0.5 * internal::CornerBy(code)};
+    const double side = Cross(d1, to_cell);
+    const Links& links = m.LinksOf(u);
+    for (std::size_t i = 0; i < links.to.size(); ++i) {
+      const std::int32_t v = links.to[i];
+      const double turn = Cross(d1, m.LatticePoint(v) - up);
+      if (turn != 0.0 && (turn > 0) != (side > 0)) continue;
+      const std::int32_t vr = rec_index(v);
+      relax(r, vr, gu + links.cost[i], h(v));
+    }
+  }
+  if (!recs[static_cast<std::size_t>(goal_rec)].closed) {
+    return MakeError(ErrorCode::kNoPath,
+                     "planning: no path from ({:.3f}, {:.3f}) to ({:.3f}, {:.3f}) in the "
+                     "visibility graph",
+                     result.start_used.x, result.start_used.y, result.goal_used.x,
+                     result.goal_used.y);
+  }
+  std::vector<Point2> pts{gp};
+  if (!(gc == gp)) pts.push_back(gc);
+  // The goal record's parent chain, skipping the goal corner when it is also a graph node.
+  for (std::int32_t r = recs[static_cast<std::size_t>(goal_rec)].parent; r >= 0;
+       r = recs[static_cast<std::size_t>(r)].parent) {
+    pts.push_back(m.LatticePoint(recs[static_cast<std::size_t>(r)].lattice));
+  }
+  pts.push_back(sp);
+  std::reverse(pts.begin(), pts.end());
+  return finish(std::move(pts));
+}
+
+}  // namespace floornav::planning
