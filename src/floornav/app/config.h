@@ -5,9 +5,12 @@
 
 #include <cstdint>
 
+#include "floornav/camera/options.h"
 #include "floornav/core/config.h"
 #include "floornav/localization/map_matcher.h"
 #include "floornav/mapping/mapping_options.h"
+#include "floornav/nav/navigator.h"
+#include "floornav/planning/planner.h"
 #include "floornav/sim/simulator.h"
 #include "floornav/vision/floor_segmenter.h"
 
@@ -16,18 +19,24 @@ namespace floornav::app {
 struct FloornavConfig {
   std::uint64_t random_seed = 1;  // every random process derives its seed from this
   mapping::MappingOptions mapping;
+  planning::PlannerOptions planning;
   vision::SegmentationOptions vision;
   sim::SimulatorOptions sim;
+  camera::CameraOptions camera;
   localization::LocalizerOptions localization;
+  nav::NavigatorTuning nav;
 };
 
 template <class V>
 void VisitFields(FloornavConfig& c, V& v) {
   v("random_seed", c.random_seed);
   v("mapping", c.mapping);
+  v("planning", c.planning);
   v("vision", c.vision);
   v("sim", c.sim);
+  v("camera", c.camera);
   v("localization", c.localization);
+  v("nav", c.nav);
 }
 
 // Defaults, then the --config file, then the --set overrides.
