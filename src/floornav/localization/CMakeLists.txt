@@ -9,6 +9,7 @@ target_link_libraries(floornav_localization_testing PUBLIC floornav_localization
 
 floornav_add_test(map_matcher_test DEPS floornav_localization_testing)
 floornav_add_test(localization_accuracy_test DEPS floornav_localization_testing)
+floornav_add_test(localization_log_test DEPS floornav_localization_testing)
 floornav_add_benchmark(localization_bench DEPS floornav_localization_testing)
 
 # CLI behaviour of `floornav localize` (the floornav target is defined later in the configure).

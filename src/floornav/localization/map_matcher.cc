@@ -118,6 +118,8 @@ Expected<void> Validate(const LocalizerOptions& o) {
     return MakeError(ErrorCode::kConfig, "ambiguity_margin must be in [0, 1]");
   if (!(o.min_matched_fraction >= 0 && o.min_matched_fraction <= 1))
     return MakeError(ErrorCode::kConfig, "min_matched_fraction must be in [0, 1]");
+  if (!(o.min_agreement >= 0 && o.min_agreement <= 1))
+    return MakeError(ErrorCode::kConfig, "min_agreement must be in [0, 1]");
   if (!(o.max_resolution_ratio >= 1))
     return MakeError(ErrorCode::kConfig, "max_resolution_ratio must be >= 1");
   return {};
@@ -568,6 +570,11 @@ Expected<LocalizationResult> MapMatcher::DoMatch(const mapping::OccupancyGrid& l
     result.status = LocalizationResult::kNotLocalized;
     result.reason = fmt::format("only {:.0f}% of the local walls match the global map",
                                 100 * best.matched_fraction);
+  } else if (best.agreement < o.min_agreement) {
+    result.status = LocalizationResult::kNotLocalized;
+    result.reason = fmt::format(
+        "only {:.0f}% of the local walls land on global walls at the best pose (need {:.0f}%)",
+        100 * best.agreement, 100 * o.min_agreement);
   } else if (result.confidence < o.ambiguity_margin) {
     result.status = LocalizationResult::kAmbiguous;
     result.reason = fmt::format("runner-up scores {:.1f} against {:.1f} (margin {:.2f} < {:.2f})",

@@ -30,7 +30,8 @@
 //      in global free space: -1); the best candidate wins.
 //   5. Confidence = (score - runner-up score) / score, runner-up being the best candidate that
 //      is a genuinely different pose. Small margin -> kAmbiguous (e.g. a long symmetric
-//      corridor); too little of the local walls explained, or no corners -> kNotLocalized.
+//      corridor); too little of the local walls explained (matched_fraction, agreement), or
+//      no corners -> kNotLocalized.
 //
 // Frames: T_global_local maps points of the local map's frame into the global map's frame
 // (p_global = T_global_local * p_local). Maps may have different resolutions (each is
@@ -53,14 +54,14 @@ struct LocalizerOptions {
   double min_segment_length_m = 0.35;  // shorter segments are dropped
   double wall_reach_m = 0.1;           // a non-free cell this close to an occupied one is wall
   // --- Angles ---
-  double join_distance_m = 0.35;  // the paper's user parameter: max end-to-start gap
+  double join_distance_m = 0.6;  // the paper's user parameter: max end-to-start gap
   // --- Voting (eq. 12) ---
   double vote_height = 10.0;                 // the 10 of eq. 12
   double amplitude_scale_deg = 180.0;        // the 180 of eq. 12
   double max_amplitude_difference_deg = 60;  // pairs worse than this cast no vote (360 = all)
   double sigma_xy_m = 0.25;                  // Gaussian width in x and y
   double sigma_theta_deg = 4.0;              // Gaussian width in yaw
-  int top_candidates = 16;                   // maxima of the vote surface that get verified
+  int top_candidates = 40;                   // maxima of the vote surface that get verified
   double distinct_xy_m = 0.6;                // two poses closer than this ...
   double distinct_yaw_deg = 8.0;             // ... and this are the same candidate
   // --- Verification (eq. 13) ---
@@ -71,8 +72,9 @@ struct LocalizerOptions {
   double K2_m = 0.1;                          // eq. 13 distance scale
   int refine_iterations = 6;                  // least-squares refinement passes (0 = none)
   // --- Decision ---
-  double ambiguity_margin = 0.12;     // confidence below this -> kAmbiguous
+  double ambiguity_margin = 0.2;      // confidence below this -> kAmbiguous
   double min_matched_fraction = 0.4;  // fraction of local wall length matched for a pose
+  double min_agreement = 0.7;         // best candidate's agreement needed for a pose
   int min_local_angles = 2;           // fewer local angles -> kNotLocalized
   double max_resolution_ratio = 4.0;  // larger ratio of the two maps' cell sizes is refused
 };
@@ -99,6 +101,7 @@ void VisitFields(LocalizerOptions& o, V& v) {
   v("refine_iterations", o.refine_iterations);
   v("ambiguity_margin", o.ambiguity_margin);
   v("min_matched_fraction", o.min_matched_fraction);
+  v("min_agreement", o.min_agreement);
   v("min_local_angles", o.min_local_angles);
   v("max_resolution_ratio", o.max_resolution_ratio);
 }
