@@ -47,12 +47,19 @@ TEST_P(ExactBenchmarkTest, MatchesAnyAngleOptimumAndNeverExceedsOctile) {
   const auto exceptions = OctileExceptions();
   const bool sanitized = std::getenv("FLOORNAV_SANITIZED") != nullptr;
   std::size_t step = sanitized ? 25 : 1;
-  // The one-cell mazes are the slowest maps for a visibility graph (tens of thousands of
-  // corners, every path winding): a sample of their queries.
-  if (name == "mazes/maze512-1-0" || name == "mazes/maze512-4-0") step *= 10;
+  // The two narrow-corridor mazes (8k and 49k corners, every path winding) take minutes for
+  // all queries: every 4th query there (all of them with FLOORNAV_ALL_QUERIES set).
+  if ((name == "mazes/maze512-1-0" || name == "mazes/maze512-4-0") &&
+      std::getenv("FLOORNAV_ALL_QUERIES") == nullptr) {
+    step *= 4;
+  }
 
   PlannerOptions options;
   options.exact = true;
+  // Maps with thousands of corners and winding paths: the whole graph plus ALT landmarks.
+  if (name.rfind("mazes/", 0) == 0 || name == "rooms/8room_000" || name == "rooms/16room_000") {
+    options.landmarks = 8;
+  }
   VisibilityPlanner planner(options);
   ASSERT_TRUE(planner.SetMap(*grid));
   const int h = grid->height();

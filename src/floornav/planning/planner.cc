@@ -41,6 +41,9 @@ Expected<void> Validate(const PlannerOptions& o) {
                      "goal_in_obstacle must be \"reject\" or \"nearest\", got \"{}\"",
                      o.goal_in_obstacle);
   }
+  if (o.landmarks < 0 || o.landmarks > 32) {
+    return MakeError(ErrorCode::kInvalidArgument, "landmarks must be 0..32, got {}", o.landmarks);
+  }
   if (o.cspace_subcells < 1 || o.cspace_subcells > 4) {
     return MakeError(ErrorCode::kInvalidArgument, "cspace_subcells must be 1..4, got {}",
                      o.cspace_subcells);
@@ -117,6 +120,60 @@ struct VisibilityPlanner::Impl {
   mutable std::vector<std::int32_t> rec_of;
   mutable std::uint32_t generation = 0;
   mutable std::int64_t scans_this_query = 0;
+  // ALT: graph distances from each landmark corner, per lattice point (inf when unreachable).
+  std::vector<std::vector<float>> landmark_dist;
+
+  // Dijkstra over the full graph (every link computed) from one corner.
+  std::vector<float> GraphDistances(std::int32_t source) const {
+    std::vector<float> dist(codes.size(), std::numeric_limits<float>::infinity());
+    std::vector<double> exact(codes.size(), std::numeric_limits<double>::infinity());
+    using Entry = std::pair<double, std::int32_t>;
+    std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> open;
+    exact[static_cast<std::size_t>(source)] = 0.0;
+    open.emplace(0.0, source);
+    while (!open.empty()) {
+      const auto [d, u] = open.top();
+      open.pop();
+      if (d > exact[static_cast<std::size_t>(u)]) continue;
+      dist[static_cast<std::size_t>(u)] = static_cast<float>(d);
+      const Links& links = LinksOf(u);
+      for (std::size_t i = 0; i < links.to.size(); ++i) {
+        const std::size_t v = static_cast<std::size_t>(links.to[i]);
+        const double nd = d + links.cost[i];
+        if (nd < exact[v]) {
+          exact[v] = nd;
+          open.emplace(nd, links.to[i]);
+        }
+      }
+    }
+    return dist;
+  }
+
+  void BuildLandmarks(int count) {
+    landmark_dist.clear();
+    std::int32_t first = -1;
+    for (std::size_t i = 0; i < codes.size() && first < 0; ++i) {
+      if (codes[i]) first = static_cast<std::int32_t>(i);
+    }
+    if (first < 0) return;
+    // Farthest-point selection: each new landmark is the corner farthest (in graph distance)
+    // from the landmarks so far, among the corners they reach.
+    std::vector<float> nearest = GraphDistances(first);
+    for (int k = 0; k < count; ++k) {
+      std::int32_t best = -1;
+      float best_d = -1.0f;
+      for (std::size_t i = 0; i < nearest.size(); ++i) {
+        if (codes[i] && std::isfinite(nearest[i]) && nearest[i] > best_d) {
+          best_d = nearest[i];
+          best = static_cast<std::int32_t>(i);
+        }
+      }
+      if (best < 0 || best_d <= 0.0f) break;
+      landmark_dist.push_back(GraphDistances(best));
+      const auto& d = landmark_dist.back();
+      for (std::size_t i = 0; i < nearest.size(); ++i) nearest[i] = std::min(nearest[i], d[i]);
+    }
+  }
 
   CellView View() const { return CellView(cs.blocked.data, W, H, cs.blocked.step[0]); }
   std::size_t Stride() const { return static_cast<std::size_t>(W) + 1; }
@@ -358,11 +415,13 @@ struct VisibilityPlanner::Impl {
     generation = 0;
     labels_dirty = true;
     has_map = true;
-    if (options.precompute_graph) {
+    landmark_dist.clear();
+    if (options.precompute_graph || options.landmarks > 0) {
       for (std::size_t i = 0; i < codes.size(); ++i) {
         if (codes[i]) LinksOf(static_cast<std::int32_t>(i));
       }
     }
+    if (options.landmarks > 0) BuildLandmarks(options.landmarks);
   }
 };
 
@@ -442,6 +501,7 @@ Expected<void> VisibilityPlanner::UpdateMap(const mapping::OccupancyGrid& grid) 
     if (touches || m.codes[i] == 0) m.DropSlot(static_cast<std::int32_t>(i));
   }
   m.labels_dirty = true;
+  m.landmark_dist.clear();
   return {};
 }
 
@@ -656,7 +716,24 @@ Expected<PlanResult> VisibilityPlanner::Plan(Point2 start_map, Point2 goal_map) 
 
   using Entry = std::pair<double, std::int32_t>;
   std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> open;
-  auto h = [&](std::int32_t lattice) { return Distance(m.LatticePoint(lattice), gp); };
+  // Landmark distances to the goal (through the corners that see it).
+  std::vector<double> landmark_goal;
+  for (const auto& d : m.landmark_dist) {
+    double best = std::numeric_limits<double>::infinity();
+    if (m.codes[static_cast<std::size_t>(ga)]) best = d[static_cast<std::size_t>(ga)] + goal_tail;
+    for (const auto& [v, c] : goal_links) best = std::min(best, d[static_cast<std::size_t>(v)] + c);
+    landmark_goal.push_back(best);
+  }
+  auto h = [&](std::int32_t lattice) {
+    double best = Distance(m.LatticePoint(lattice), gp);
+    for (std::size_t k = 0; k < landmark_goal.size(); ++k) {
+      const double du = m.landmark_dist[k][static_cast<std::size_t>(lattice)];
+      if (!std::isfinite(du) || !std::isfinite(landmark_goal[k])) continue;
+      // Float storage: shave a relative 1e-6 so the bound stays admissible.
+      best = std::max(best, std::abs(landmark_goal[k] - du) * (1.0 - 1e-6) - 1e-6);
+    }
+    return best;
+  };
   auto relax = [&](std::int32_t from, std::int32_t to_rec, double g, double hv) {
     Rec& r = recs[static_cast<std::size_t>(to_rec)];
     if (r.closed || g >= r.g) return;

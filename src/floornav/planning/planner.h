@@ -60,8 +60,14 @@ struct PlannerOptions {
   // A start inside the grown zone escapes to the nearest free point within this distance;
   // farther than that it is kStartBlocked.
   double max_escape_m = 0.5;
-  int cspace_subcells = 1;        // C-space cells per map cell side (1..4); ignored when exact
+  // C-space cells per map cell side (1..4; ignored when exact). 2 keeps a door exactly
+  // robot_width_m + 5 cm wide open on a 5 cm map (its free strip is 5 cm: two half cells).
+  int cspace_subcells = 2;
   bool precompute_graph = false;  // build every link in SetMap instead of lazily
+  // ALT landmarks for static maps (benchmarks): SetMap builds the whole graph and the graph
+  // distances from this many landmark corners, which sharpen the A* heuristic a lot in mazes.
+  // Costs 4 bytes per lattice point per landmark; UpdateMap drops them (back to Euclidean).
+  int landmarks = 0;
 };
 
 template <class V>
@@ -75,6 +81,7 @@ void VisitFields(PlannerOptions& o, V& v) {
   v("max_escape_m", o.max_escape_m);
   v("cspace_subcells", o.cspace_subcells);
   v("precompute_graph", o.precompute_graph);
+  v("landmarks", o.landmarks);
 }
 
 Expected<void> Validate(const PlannerOptions& options);

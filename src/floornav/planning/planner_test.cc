@@ -283,9 +283,7 @@ TEST(PlannerTest, DoorFiveCentimetresWiderThanTheRobotStaysOpen) {
   OccupancyGrid grid = Room(80, 60);
   Box(grid, 0, 30, 79, 31);                     // wall across the room
   Box(grid, 35, 30, 44, 31, CellState::kFree);  // 10 cells = 0.50 m door
-  PlannerOptions o;
-  o.cspace_subcells = 2;
-  VisibilityPlanner planner(o);
+  VisibilityPlanner planner;                    // the defaults
   ASSERT_TRUE(planner.SetMap(grid));
   auto r = planner.Plan(grid.geometry().CellCenter({10, 10}), grid.geometry().CellCenter({70, 50}));
   ASSERT_TRUE(r) << r.error().ToString();
@@ -357,7 +355,7 @@ TEST(PlannerTest, UpdateMapWithNewGeometryRebuilds) {
   ASSERT_TRUE(planner.SetMap(Room(40, 40)));
   OccupancyGrid bigger = Room(80, 40);
   ASSERT_TRUE(planner.UpdateMap(bigger));
-  EXPECT_EQ(planner.CSpace().geometry.width, 80);
+  EXPECT_NEAR(planner.CSpace().geometry.width_m(), bigger.geometry().width_m(), 1e-9);
   EXPECT_TRUE(planner.Plan({-0.9, 2.1}, {2.9, 3.9}));
 }
 

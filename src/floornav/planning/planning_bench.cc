@@ -25,9 +25,11 @@ const mapping::OccupancyGrid* Willow() {
   return grid ? &*grid : nullptr;
 }
 
+int g_subcells = 2;  // set per registered case below
 PlannerOptions WillowOptions() {
   PlannerOptions o;
   o.robot_width_m = 0.45;
+  o.cspace_subcells = g_subcells;
   return o;
 }
 
@@ -45,9 +47,9 @@ void BM_WillowBuildAndQuery(benchmark::State& state) {
     if (!r) return state.SkipWithError(r.error().message.c_str());
     benchmark::DoNotOptimize(r->path.length_m);
   }
-  state.SetLabel("1165x945 cells, 0.45 m robot, C-space + corners + lazy links + one query");
+  state.SetLabel(
+      fmt::format("1165x945 cells, 0.45 m robot, C-space cell 1/{} map cell", g_subcells));
 }
-BENCHMARK(BM_WillowBuildAndQuery)->Name("willow/build+query")->Unit(benchmark::kMillisecond);
 
 void BM_WillowBuildOnly(benchmark::State& state) {
   const auto* grid = Willow();
@@ -58,7 +60,6 @@ void BM_WillowBuildOnly(benchmark::State& state) {
     benchmark::DoNotOptimize(planner.Stats().graph_nodes);
   }
 }
-BENCHMARK(BM_WillowBuildOnly)->Name("willow/build")->Unit(benchmark::kMillisecond);
 
 std::vector<std::pair<Point2, Point2>> WillowQueries(const VisibilityPlanner& planner, int n) {
   std::mt19937 rng(3);
@@ -89,7 +90,6 @@ void BM_WillowQueryOnBuiltGraph(benchmark::State& state) {
   state.SetLabel(
       fmt::format("32 random queries > 10 m apart, {} corners", planner.Stats().graph_nodes));
 }
-BENCHMARK(BM_WillowQueryOnBuiltGraph)->Name("willow/query")->Unit(benchmark::kMicrosecond);
 
 void BM_WillowGridAStar(benchmark::State& state) {
   const auto* grid = Willow();
@@ -107,7 +107,6 @@ void BM_WillowGridAStar(benchmark::State& state) {
   }
   state.SetLabel("8-connected A* on the same C-space");
 }
-BENCHMARK(BM_WillowGridAStar)->Name("willow/query.peer")->Unit(benchmark::kMicrosecond);
 
 // A local change: a 0.4 m box appears and disappears in a corridor, with a warm link cache.
 void BM_WillowIncrementalUpdate(benchmark::State& state) {
@@ -128,7 +127,6 @@ void BM_WillowIncrementalUpdate(benchmark::State& state) {
   }
   state.SetLabel(fmt::format("0.4 m box toggled; {} links cached", planner.Stats().graph_links));
 }
-BENCHMARK(BM_WillowIncrementalUpdate)->Name("willow/update")->Unit(benchmark::kMillisecond);
 
 void BM_WillowRebuild(benchmark::State& state) {
   const auto* grid = Willow();
@@ -146,7 +144,6 @@ void BM_WillowRebuild(benchmark::State& state) {
   }
   state.SetLabel("full SetMap of the changed map");
 }
-BENCHMARK(BM_WillowRebuild)->Name("willow/update.peer")->Unit(benchmark::kMillisecond);
 
 // Moving AI: mean query time over the scenario (exact mode, warm graph) vs grid A*.
 struct MovingAiCase {
@@ -250,6 +247,28 @@ void BM_BuildTime(benchmark::State& state, const std::string& name) {
 const char* const kMaps[] = {"dao/arena",         "dao/den520d",       "dao/brc202d",
                              "da2/ht_chantry",    "rooms/8room_000",   "rooms/32room_000",
                              "mazes/maze512-1-0", "mazes/maze512-16-0"};
+
+void WithSubcells(benchmark::State& state, void (*fn)(benchmark::State&), int k) {
+  g_subcells = k;
+  fn(state);
+}
+
+const bool kWillowRegistered = [] {
+  const std::pair<const char*, void (*)(benchmark::State&)> cases[] = {
+      {"build+query", BM_WillowBuildAndQuery}, {"build", BM_WillowBuildOnly},
+      {"query", BM_WillowQueryOnBuiltGraph},   {"query.peer", BM_WillowGridAStar},
+      {"update", BM_WillowIncrementalUpdate},  {"update.peer", BM_WillowRebuild}};
+  for (int k : {2, 1}) {
+    const std::string prefix = k == 2 ? "willow/" : "willow-coarse/";
+    for (const auto& [name, fn] : cases) {
+      const bool fast = std::string(name).find("query") != std::string::npos &&
+                        std::string(name).find("build") == std::string::npos;
+      benchmark::RegisterBenchmark((prefix + name).c_str(), WithSubcells, fn, k)
+          ->Unit(fast ? benchmark::kMicrosecond : benchmark::kMillisecond);
+    }
+  }
+  return true;
+}();
 
 const bool kRegistered = [] {
   for (const char* m : kMaps) {
