@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <mutex>
+#include <opencv2/imgproc.hpp>
 #include <queue>
 #include <unordered_map>
 
@@ -110,15 +111,13 @@ struct VisibilityPlanner::Impl {
   std::int64_t node_count = 0;
 
   mutable std::mutex mu;
-  mutable std::vector<std::int32_t> slot_of;
+  mutable std::unordered_map<std::int32_t, std::int32_t> slot_of;  // corner -> slots index
   mutable std::vector<Links> slots;
   mutable std::vector<std::int32_t> free_slots;
   mutable std::int64_t link_count = 0;
-  mutable std::vector<std::int32_t> labels;
+  mutable cv::Mat labels_mat;  // CV_32S connected components of free cells (4-connected)
+  mutable const std::int32_t* labels = nullptr;
   mutable bool labels_dirty = true;
-  mutable std::vector<std::uint32_t> stamp;
-  mutable std::vector<std::int32_t> rec_of;
-  mutable std::uint32_t generation = 0;
   mutable std::int64_t scans_this_query = 0;
   // ALT: graph distances from each landmark corner, per lattice point (inf when unreachable).
   std::vector<std::vector<float>> landmark_dist;
@@ -213,24 +212,27 @@ struct VisibilityPlanner::Impl {
   }
 
   void DropSlot(std::int32_t lattice) const {
-    const std::int32_t s = slot_of[static_cast<std::size_t>(lattice)];
-    if (s < 0) return;
+    const auto it = slot_of.find(lattice);
+    if (it == slot_of.end()) return;
+    const std::int32_t s = it->second;
     link_count -= static_cast<std::int64_t>(slots[static_cast<std::size_t>(s)].to.size());
     slots[static_cast<std::size_t>(s)] = Links{};
     free_slots.push_back(s);
-    slot_of[static_cast<std::size_t>(lattice)] = -1;
+    slot_of.erase(it);
   }
 
   void ClearLinks() const {
-    std::fill(slot_of.begin(), slot_of.end(), -1);
+    slot_of.clear();
     slots.clear();
     free_slots.clear();
     link_count = 0;
   }
 
   const Links& LinksOf(std::int32_t u) const {
-    std::int32_t s = slot_of[static_cast<std::size_t>(u)];
-    if (s >= 0) return slots[static_cast<std::size_t>(s)];
+    if (const auto it = slot_of.find(u); it != slot_of.end()) {
+      return slots[static_cast<std::size_t>(it->second)];
+    }
+    std::int32_t s = -1;
     Links links;
     const std::uint8_t code = codes[static_cast<std::size_t>(u)];
     const Point2 p = LatticePoint(u);
@@ -259,38 +261,15 @@ struct VisibilityPlanner::Impl {
       s = static_cast<std::int32_t>(slots.size());
       slots.push_back(std::move(links));
     }
-    slot_of[static_cast<std::size_t>(u)] = s;
+    slot_of[u] = s;
     return slots[static_cast<std::size_t>(s)];
   }
 
   void ComputeLabels() const {
     if (!labels_dirty) return;
-    labels.assign(static_cast<std::size_t>(W) * static_cast<std::size_t>(H), -1);
-    std::vector<std::int32_t> queue;
-    std::int32_t next = 0;
-    const CellView view = View();
-    for (int y = 0; y < H; ++y) {
-      for (int x = 0; x < W; ++x) {
-        const std::size_t i = static_cast<std::size_t>(y) * W + x;
-        if (labels[i] >= 0 || view.Blocked(x, y)) continue;
-        labels[i] = next;
-        queue.clear();
-        queue.push_back(static_cast<std::int32_t>(i));
-        for (std::size_t q = 0; q < queue.size(); ++q) {
-          const int cx = queue[q] % W, cy = queue[q] / W;
-          static constexpr int kD[4][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
-          for (const auto& d : kD) {
-            const int nx = cx + d[0], ny = cy + d[1];
-            if (view.Blocked(nx, ny)) continue;
-            const std::size_t j = static_cast<std::size_t>(ny) * W + nx;
-            if (labels[j] >= 0) continue;
-            labels[j] = next;
-            queue.push_back(static_cast<std::int32_t>(j));
-          }
-        }
-        ++next;
-      }
-    }
+    const cv::Mat free_mask = cs.blocked == 0;
+    cv::connectedComponents(free_mask, labels_mat, 4, CV_32S);
+    labels = labels_mat.ptr<std::int32_t>(0);
     labels_dirty = false;
   }
 
@@ -408,11 +387,7 @@ struct VisibilityPlanner::Impl {
     codes.assign(Stride() * (static_cast<std::size_t>(H) + 1), 0);
     node_count = 0;
     RecomputeCodes(0, 0, W, H);
-    slot_of.assign(codes.size(), -1);
     ClearLinks();
-    stamp.assign(codes.size(), 0);
-    rec_of.assign(codes.size(), -1);
-    generation = 0;
     labels_dirty = true;
     has_map = true;
     landmark_dist.clear();
@@ -493,13 +468,13 @@ Expected<void> VisibilityPlanner::UpdateMap(const mapping::OccupancyGrid& grid) 
   // Drop the cached links that looked at the changed area, and those of vanished corners.
   const int rx0 = rect.x - 2, ry0 = rect.y - 2, rx1 = rect.x + rect.width + 1,
             ry1 = rect.y + rect.height + 1;
-  for (std::size_t i = 0; i < m.slot_of.size(); ++i) {
-    const std::int32_t s = m.slot_of[i];
-    if (s < 0) continue;
+  std::vector<std::int32_t> drop;
+  for (const auto& [corner, s] : m.slot_of) {
     const ScanBox& box = m.slots[static_cast<std::size_t>(s)].box;
     const bool touches = !(box.x1 < rx0 || box.x0 > rx1 || box.y1 < ry0 || box.y0 > ry1);
-    if (touches || m.codes[i] == 0) m.DropSlot(static_cast<std::int32_t>(i));
+    if (touches || m.codes[static_cast<std::size_t>(corner)] == 0) drop.push_back(corner);
   }
+  for (std::int32_t corner : drop) m.DropSlot(corner);
   m.labels_dirty = true;
   m.landmark_dist.clear();
   return {};
@@ -536,12 +511,10 @@ std::vector<std::pair<Point2, Point2>> VisibilityPlanner::GraphLinks() const {
   const Impl& m = *impl_;
   std::lock_guard lock(m.mu);
   std::vector<std::pair<Point2, Point2>> out;
-  for (std::size_t i = 0; i < m.slot_of.size(); ++i) {
-    const std::int32_t s = m.slot_of[i];
-    if (s < 0) continue;
-    const Point2 a = m.ToMap(m.LatticePoint(static_cast<std::int32_t>(i)));
+  for (const auto& [corner, s] : m.slot_of) {
+    const Point2 a = m.ToMap(m.LatticePoint(corner));
     for (std::int32_t v : m.slots[static_cast<std::size_t>(s)].to) {
-      if (v > static_cast<std::int32_t>(i)) out.emplace_back(a, m.ToMap(m.LatticePoint(v)));
+      if (v > corner) out.emplace_back(a, m.ToMap(m.LatticePoint(v)));
     }
   }
   return out;
@@ -668,22 +641,17 @@ Expected<PlanResult> VisibilityPlanner::Plan(Point2 start_map, Point2 goal_map) 
 
   // A* over the corners; the start anchor sees every direction, the goal is reached through
   // the corners that see the goal anchor.
-  ++m.generation;
-  if (m.generation == 0) {
-    std::fill(m.stamp.begin(), m.stamp.end(), 0);
-    m.generation = 1;
-  }
   std::vector<Rec> recs;
+  std::unordered_map<std::int32_t, std::int32_t> rec_of;
+  rec_of.reserve(1024);
   auto rec_index = [&](std::int32_t lattice) -> std::int32_t {
-    const std::size_t l = static_cast<std::size_t>(lattice);
-    if (m.stamp[l] != m.generation) {
-      m.stamp[l] = m.generation;
-      m.rec_of[l] = static_cast<std::int32_t>(recs.size());
+    const auto [it, inserted] = rec_of.try_emplace(lattice, static_cast<std::int32_t>(recs.size()));
+    if (inserted) {
       Rec r;
       r.lattice = lattice;
       recs.push_back(r);
     }
-    return m.rec_of[l];
+    return it->second;
   };
   const std::int32_t goal_rec = static_cast<std::int32_t>(recs.size());
   recs.push_back(Rec{});
