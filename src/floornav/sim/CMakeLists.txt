@@ -11,3 +11,6 @@ floornav_add_test(renderer_test DEPS floornav_sim)
 floornav_add_test(simulator_test DEPS floornav_sim)
 floornav_add_test(recording_test DEPS floornav_sim)
 floornav_add_benchmark(sim_bench DEPS floornav_sim)
+
+floornav_add_test(sim_cli_test SOURCES ../app/sim_cli_test.cc ../app/testing_cli.cc DEPS floornav_sim)
+target_compile_definitions(sim_cli_test PRIVATE FLOORNAV_EXE="$<TARGET_FILE:floornav>")
