@@ -12,3 +12,11 @@ floornav_add_benchmark(mapping_bench DEPS floornav_mapping)
 if(EXISTS "${CMAKE_SOURCE_DIR}/src/floornav/sim/CMakeLists.txt")
   floornav_add_test(mapping_sim_test DEPS floornav_mapping floornav_sim)
 endif()
+
+# `floornav map` end to end (needs the floornav executable and `floornav record`).
+if(EXISTS "${CMAKE_SOURCE_DIR}/src/floornav/sim/CMakeLists.txt")
+  floornav_add_test(map_cli_test SOURCES ../app/map_cli_test.cc ../app/testing_cli.cc
+    DEPS floornav_core floornav_mapping floornav_camera nlohmann_json::nlohmann_json)
+  target_compile_definitions(map_cli_test PRIVATE FLOORNAV_EXE="$<TARGET_FILE:floornav>")
+  add_dependencies(map_cli_test floornav)
+endif()

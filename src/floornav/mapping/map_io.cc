@@ -3,11 +3,14 @@
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <memory>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <string_view>
 
 #include "floornav/core/check.h"
 #include "floornav/core/config.h"
@@ -106,6 +109,32 @@ Expected<RosMapMetadata> ParseMetadata(const std::string& yaml_path) {
   return m;
 }
 
+// One read of the whole file into an uninitialised buffer (ReadFile goes through stream
+// iterators and zero-fills: slow for big maps).
+struct FileBytes {
+  std::unique_ptr<char[]> data;
+  std::size_t size = 0;
+  std::string_view view() const { return {data.get(), size}; }
+};
+
+Expected<FileBytes> ReadWholeFile(const std::string& path) {
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (!f) return MakeError(ErrorCode::kIo, "{}: cannot open", path);
+  FileBytes out;
+  bool failed = std::fseek(f, 0, SEEK_END) != 0;
+  const long size = failed ? -1 : std::ftell(f);
+  failed = failed || size < 0;
+  if (!failed) {
+    std::rewind(f);
+    out.data.reset(new char[static_cast<std::size_t>(size) + 1]);
+    out.size = std::fread(out.data.get(), 1, static_cast<std::size_t>(size), f);
+    failed = out.size != static_cast<std::size_t>(size) || std::ferror(f) != 0;
+  }
+  std::fclose(f);
+  if (failed) return MakeError(ErrorCode::kIo, "{}: read failed", path);
+  return out;
+}
+
 CellState Classify(int value, const RosMapMetadata& m) {
   if (m.mode == "raw") {
     if (value == 255 || value > 100) return CellState::kUnknown;
@@ -122,6 +151,8 @@ CellState Classify(int value, const RosMapMetadata& m) {
 
 }  // namespace
 
+Expected<cv::Mat> DecodePgmView(std::string_view bytes, const std::string& source);
+
 Expected<OccupancyGrid> LoadRosMap(const std::string& yaml_path) {
   return LoadRosMap(yaml_path, nullptr);
 }
@@ -136,15 +167,15 @@ Expected<OccupancyGrid> LoadRosMap(const std::string& yaml_path, RosMapMetadata*
     return MakeError(ErrorCode::kNotFound, "{}: map image {} not found", yaml_path,
                      image_path.string());
   }
-  auto bytes = ReadFile(image_path.string());
+  auto bytes = ReadWholeFile(image_path.string());
   if (!bytes) return tl::unexpected(bytes.error());
   cv::Mat image;
   cv::Mat alpha;  // scale mode: fully transparent pixels are unknown (as map_server does)
   const std::string ext = image_path.extension().string();
-  const bool pnm_magic =
-      bytes->size() >= 2 && (*bytes)[0] == 'P' && ((*bytes)[1] == '2' || (*bytes)[1] == '5');
+  const std::string_view data = bytes->view();
+  const bool pnm_magic = data.size() >= 2 && data[0] == 'P' && (data[1] == '2' || data[1] == '5');
   if (pnm_magic) {
-    auto pgm = DecodePgm(*bytes, image_path.string());
+    auto pgm = DecodePgmView(data, image_path.string());
     if (!pgm) return tl::unexpected(Annotate(pgm.error(), yaml_path));
     image = *pgm;
   } else {
@@ -153,7 +184,7 @@ Expected<OccupancyGrid> LoadRosMap(const std::string& yaml_path, RosMapMetadata*
                        "{}: map image {} is not a PGM (wrong magic number, expected P5 or P2)",
                        yaml_path, image_path.string());
     }
-    const cv::Mat raw(1, static_cast<int>(bytes->size()), CV_8UC1, bytes->data());
+    const cv::Mat raw(1, static_cast<int>(data.size()), CV_8UC1, bytes->data.get());
     image = cv::imdecode(raw, cv::IMREAD_UNCHANGED);
     if (image.empty()) {
       return MakeError(ErrorCode::kParse, "{}: map image {} is not a readable image", yaml_path,
@@ -199,8 +230,11 @@ Expected<OccupancyGrid> LoadRosMap(const std::string& yaml_path, RosMapMetadata*
     const std::uint8_t* src = image.ptr<std::uint8_t>(row);
     const std::uint8_t* a = use_alpha ? alpha.ptr<std::uint8_t>(row) : nullptr;
     CellState* dst = &cells[static_cast<std::size_t>(image.rows - 1 - row) * image.cols];
-    for (int x = 0; x < image.cols; ++x) {
-      dst[x] = (a && a[x] == 0) ? CellState::kUnknown : table[src[x]];
+    for (int x = 0; x < image.cols; ++x) dst[x] = table[src[x]];
+    if (a) {
+      for (int x = 0; x < image.cols; ++x) {
+        if (a[x] == 0) dst[x] = CellState::kUnknown;
+      }
     }
   }
   if (metadata) *metadata = *meta;
@@ -208,6 +242,13 @@ Expected<OccupancyGrid> LoadRosMap(const std::string& yaml_path, RosMapMetadata*
 }
 
 Expected<cv::Mat> DecodePgm(const std::string& bytes, const std::string& source) {
+  auto view = DecodePgmView(bytes, source);
+  if (!view) return view;
+  return view->clone();  // own the pixels (the view may point into `bytes`)
+}
+
+// As DecodePgm, but an 8-bit binary raster is returned as a view into `bytes` (no copy).
+Expected<cv::Mat> DecodePgmView(std::string_view bytes, const std::string& source) {
   std::size_t pos = 0;
   if (bytes.size() < 2 || bytes[0] != 'P' || (bytes[1] != '5' && bytes[1] != '2')) {
     return MakeError(ErrorCode::kParse, "{}: not a PGM (wrong magic number, expected P5 or P2)",
@@ -257,13 +298,19 @@ Expected<cv::Mat> DecodePgm(const std::string& bytes, const std::string& source)
   }
   const int w = static_cast<int>(*width), h = static_cast<int>(*height);
   const std::size_t n = static_cast<std::size_t>(w) * h;
-  cv::Mat image(h, w, CV_8UC1);
-  std::uint8_t* out = image.ptr<std::uint8_t>(0);
+  // Allocated only where the raster is converted (8-bit binary is a view into `bytes`).
+  cv::Mat image;
+  std::uint8_t* out = nullptr;
+  auto allocate = [&] {
+    image.create(h, w, CV_8UC1);
+    out = image.ptr<std::uint8_t>(0);
+  };
   const long mv = *maxval;
   auto scale8 = [mv](long v) {
     return static_cast<std::uint8_t>(mv == 255 ? v : (v * 255 + mv / 2) / mv);
   };
   if (ascii) {
+    allocate();
     for (std::size_t i = 0; i < n; ++i) {
       auto v = read_int("pixel value");
       if (!v) {
@@ -307,8 +354,9 @@ Expected<cv::Mat> DecodePgm(const std::string& bytes, const std::string& source)
   const auto* src = reinterpret_cast<const std::uint8_t*>(bytes.data() + pos);
   if (bpp == 1) {
     if (mv == 255) {
-      std::memcpy(out, src, n);
+      return cv::Mat(h, w, CV_8UC1, const_cast<std::uint8_t*>(src));
     } else {
+      allocate();
       for (std::size_t i = 0; i < n; ++i) {
         if (src[i] > mv) {
           return MakeError(ErrorCode::kParse, "{}: PGM value {} exceeds the maximum {}", source,
@@ -318,6 +366,7 @@ Expected<cv::Mat> DecodePgm(const std::string& bytes, const std::string& source)
       }
     }
   } else {
+    allocate();
     for (std::size_t i = 0; i < n; ++i) {
       const long v = (static_cast<long>(src[2 * i]) << 8) | src[2 * i + 1];
       if (v > mv) {
@@ -355,16 +404,22 @@ Expected<void> SaveRosMap(const OccupancyGrid& grid, const std::string& yaml_pat
   }
   const std::string image_name = yaml.stem().string() + ".pgm";
   const fs::path image_path = yaml.parent_path() / image_name;
-  cv::Mat image(grid.height(), grid.width(), CV_8UC1);
+  // The PGM built in one buffer: header, then rows from the top of the map.
+  std::string pgm = fmt::format("P5\n{} {}\n255\n", grid.width(), grid.height());
+  const std::size_t header = pgm.size();
+  const std::size_t w = static_cast<std::size_t>(grid.width());
+  pgm.resize(header + w * grid.height());
+  std::uint8_t table[3];
+  table[static_cast<int>(CellState::kUnknown)] = 205;
+  table[static_cast<int>(CellState::kFree)] = 254;
+  table[static_cast<int>(CellState::kOccupied)] = 0;
   const auto& cells = grid.cells();
   for (int y = 0; y < grid.height(); ++y) {
-    std::uint8_t* dst = image.ptr<std::uint8_t>(grid.height() - 1 - y);
-    const CellState* src = &cells[static_cast<std::size_t>(y) * grid.width()];
-    for (int x = 0; x < grid.width(); ++x) {
-      dst[x] = src[x] == CellState::kOccupied ? 0 : src[x] == CellState::kFree ? 254 : 205;
-    }
+    auto* dst = reinterpret_cast<std::uint8_t*>(&pgm[header + (grid.height() - 1 - y) * w]);
+    const CellState* src = &cells[static_cast<std::size_t>(y) * w];
+    for (std::size_t x = 0; x < w; ++x) dst[x] = table[static_cast<int>(src[x])];
   }
-  if (auto written = WriteFileAtomic(image_path.string(), EncodePgm(image)); !written) {
+  if (auto written = WriteFileAtomic(image_path.string(), pgm); !written) {
     return written;
   }
   const auto& o = grid.geometry().origin;
