@@ -28,6 +28,7 @@
 #include "floornav/mapping/vote_io.h"
 #include "floornav/sim/recording.h"
 #include "floornav/sim/renderer.h"
+#include "floornav/sim/sim_cli.h"
 #include "floornav/vision/floor_segmenter.h"
 
 namespace floornav::app {
@@ -76,8 +77,9 @@ Expected<void> CheckOutputPath(const std::string& path, const char* flag, const 
 Expected<cv::Mat> LabelsToMask(const std::string& path) {
   auto labels = ReadGrayImage(path);
   if (!labels) return tl::unexpected(labels.error());
+  // Recordings store labels for display (0, 100, 200); raw 0/1/2 is accepted too.
   cv::Mat mask;
-  cv::compare(*labels, cv::Scalar(sim::kLabelFloor), mask, cv::CMP_EQ);
+  cv::compare(sim::LabelsFromDisplay(*labels), cv::Scalar(sim::kLabelFloor), mask, cv::CMP_EQ);
   return mask;
 }
 
