@@ -1,6 +1,9 @@
 floornav_add_library(vision
   SOURCES floor_segmenter.cc fast_segmenter.cc reference_segmenter.cc stages.cc
   DEPS floornav_core opencv_imgproc)
+# The fused per-pixel pass divides after selects (HSL hue); without this GCC keeps it scalar
+# because a hoisted division could raise a floating-point exception nobody listens to.
+set_source_files_properties(fast_segmenter.cc PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
 
 floornav_add_test(floor_segmenter_test DEPS floornav_vision)
 if(EXISTS ${PROJECT_SOURCE_DIR}/src/floornav/sim/CMakeLists.txt)

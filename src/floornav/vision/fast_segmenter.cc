@@ -47,11 +47,13 @@ inline Hsl ToHsl(float b, float g, float r, float min_sat) {
   const float l = (vmax + vmin) * 0.5f;
   const bool chroma = diff > FLT_EPSILON;
   const float denom = l < 0.5f ? vmax + vmin : 2.0f - vmax - vmin;
-  const float k = 60.0f / (chroma ? diff : 1.0f);
-  float h = vmax == r ? (g - b) * k : (vmax == g ? (b - r) * k + 120.0f : (r - g) * k + 240.0f);
+  // max() rather than a select keeps the division unconditional, so the loop vectorises.
+  const float k = 60.0f / std::max(diff, FLT_EPSILON);
+  const float h_gb = vmax == g ? (b - r) * k + 120.0f : (r - g) * k + 240.0f;
+  float h = vmax == r ? (g - b) * k : h_gb;
   h = h < 0.0f ? h + 360.0f : h;
   h = chroma ? h : 0.0f;
-  const bool low_saturation = !chroma || diff < min_sat * denom;
+  const bool low_saturation = !chroma | (diff < min_sat * denom);
   return {h, l, low_saturation};
 }
 
@@ -228,8 +230,78 @@ void FastSegmenter::ExpandNodeRows(int j_begin, int j_end) {
   }
 }
 
+namespace {
+
+// Inputs of one row of the fused pass.
+struct RowInputs {
+  const float* top;  // 6 rows of width w: mu_b, mu_g, mu_r, mn_b, mn_g, mn_r (node row above)
+  const float* bot;  // the same for the node row below
+  float t;           // bilinear weight of `bot`
+  const std::uint8_t *pb, *pg, *pr;
+  int w;
+};
+
+// The paper's classification of one row (steps 3-4, 6-7), straight-line code for the
+// vectoriser.
+void PaperRow(const RowInputs& in, const PixelParams q, float min_f, std::uint8_t* __restrict out) {
+  constexpr float kInv255 = 1.0f / 255.0f;
+  const float* __restrict top = in.top;
+  const float* __restrict bot = in.bot;
+  const std::uint8_t* __restrict pb = in.pb;
+  const std::uint8_t* __restrict pg = in.pg;
+  const std::uint8_t* __restrict pr = in.pr;
+  const float t = in.t;
+  const int w = in.w;
+  for (int x = 0; x < w; ++x) {
+    const float mb = top[x] + t * (bot[x] - top[x]);
+    const float mg = top[w + x] + t * (bot[w + x] - top[w + x]);
+    const float mr = top[2 * w + x] + t * (bot[2 * w + x] - top[2 * w + x]);
+    const float nb = top[3 * w + x] + t * (bot[3 * w + x] - top[3 * w + x]);
+    const float ng = top[4 * w + x] + t * (bot[4 * w + x] - top[4 * w + x]);
+    const float nr = top[5 * w + x] + t * (bot[5 * w + x] - top[5 * w + x]);
+    const float b = (mb + (static_cast<float>(pb[x]) - mb) * nb) * kInv255;
+    const float g = (mg + (static_cast<float>(pg[x]) - mg) * ng) * kInv255;
+    const float r = (mr + (static_cast<float>(pr[x]) - mr) * nr) * kInv255;
+    const float f = (3.0f - (nb + ng + nr)) * (1.0f / 3.0f);
+    out[x] = (f >= min_f) & IsFloor(ToHsl(b, g, r, q.min_sat), f, q) ? 255 : 0;
+  }
+}
+
+// The colour-model variant: the contrast colour's bin (edge_bin on texture edges) and the
+// paper's test at two threshold scales (255 strict, 128 loose only, 0 neither).
+void ModelRow(const RowInputs& in, const PixelParams q, const PixelParams loose, float min_f,
+              int levels, std::uint16_t edge_bin, std::uint16_t* __restrict bin,
+              std::uint8_t* __restrict out) {
+  constexpr float kInv255 = 1.0f / 255.0f;
+  const float* __restrict top = in.top;
+  const float* __restrict bot = in.bot;
+  const std::uint8_t* __restrict pb = in.pb;
+  const std::uint8_t* __restrict pg = in.pg;
+  const std::uint8_t* __restrict pr = in.pr;
+  const float t = in.t;
+  const int w = in.w;
+  for (int x = 0; x < w; ++x) {
+    const float mb = top[x] + t * (bot[x] - top[x]);
+    const float mg = top[w + x] + t * (bot[w + x] - top[w + x]);
+    const float mr = top[2 * w + x] + t * (bot[2 * w + x] - top[2 * w + x]);
+    const float nb = top[3 * w + x] + t * (bot[3 * w + x] - top[3 * w + x]);
+    const float ng = top[4 * w + x] + t * (bot[4 * w + x] - top[4 * w + x]);
+    const float nr = top[5 * w + x] + t * (bot[5 * w + x] - top[5 * w + x]);
+    const float b = mb + (static_cast<float>(pb[x]) - mb) * nb;
+    const float g = mg + (static_cast<float>(pg[x]) - mg) * ng;
+    const float r = mr + (static_cast<float>(pr[x]) - mr) * nr;
+    const float f = (3.0f - (nb + ng + nr)) * (1.0f / 3.0f);
+    const bool edge = f < min_f;
+    bin[x] = edge ? edge_bin : ColourBin(b, g, r, levels);
+    const Hsl p = ToHsl(b * kInv255, g * kInv255, r * kInv255, q.min_sat);
+    const std::uint8_t code = IsFloor(p, f, q) ? 255 : (IsFloor(p, f, loose) ? 128 : 0);
+    out[x] = edge ? 0 : code;
+  }
+}
+
+}  // namespace
+
 void FastSegmenter::PixelRows(int y_begin, int y_end, float l_ref, float h_ref, bool use_hue) {
-  const int w = size_.width;
   const PixelParams q{l_ref,
                       h_ref,
                       static_cast<float>(options_.a_lightness),
@@ -239,43 +311,31 @@ void FastSegmenter::PixelRows(int y_begin, int y_end, float l_ref, float h_ref, 
                       static_cast<float>(options_.min_saturation),
                       static_cast<float>(options_.shadow_tolerance),
                       static_cast<float>(options_.reflection_tolerance)};
-  constexpr float kInv255 = 1.0f / 255.0f;
+  // Texture edges (normalised moment above edge_moment) are never floor.
+  const float min_f = 1.0f - static_cast<float>(options_.edge_moment);
+  const int levels = options_.model_bins;
+  const auto edge_bin = static_cast<std::uint16_t>(levels * levels * levels);
+  // The colour model's floor-strip filter: the same test with scaled thresholds.
+  const float scale = static_cast<float>(options_.model_floor_filter_scale);
+  PixelParams loose = q;
+  loose.a_l *= scale;
+  loose.b_l *= scale;
+  loose.a_h *= scale;
+  loose.b_h *= scale;
   for (int y = y_begin; y < y_end; ++y) {
     const int j = ay_.left[y];
-    const float t = ay_.weight[y];
-    const float* __restrict top = expanded_.ptr<float>(6 * j);
-    const float* __restrict bot = expanded_.ptr<float>(6 * (j + 1));
-    const std::uint8_t* __restrict pb = planes_[0].ptr<std::uint8_t>(y);
-    const std::uint8_t* __restrict pg = planes_[1].ptr<std::uint8_t>(y);
-    const std::uint8_t* __restrict pr = planes_[2].ptr<std::uint8_t>(y);
+    const RowInputs in{expanded_.ptr<float>(6 * j),
+                       expanded_.ptr<float>(6 * (j + 1)),
+                       ay_.weight[y],
+                       planes_[0].ptr<std::uint8_t>(y),
+                       planes_[1].ptr<std::uint8_t>(y),
+                       planes_[2].ptr<std::uint8_t>(y),
+                       size_.width};
+    std::uint8_t* out = mask_.ptr<std::uint8_t>(y);
     if (options_.colour_model) {
-      std::uint16_t* __restrict bin = bins_.ptr<std::uint16_t>(y);
-      const int levels = options_.model_bins;
-      for (int x = 0; x < w; ++x) {
-        float v[6];
-        for (int k = 0; k < 6; ++k) {
-          const float a = top[k * w + x];
-          v[k] = a + t * (bot[k * w + x] - a);
-        }
-        const float b = v[0] + (static_cast<float>(pb[x]) - v[0]) * v[3];
-        const float g = v[1] + (static_cast<float>(pg[x]) - v[1]) * v[4];
-        const float r = v[2] + (static_cast<float>(pr[x]) - v[2]) * v[5];
-        bin[x] = ColourBin(b, g, r, levels);
-      }
-      continue;
-    }
-    std::uint8_t* __restrict out = mask_.ptr<std::uint8_t>(y);
-    for (int x = 0; x < w; ++x) {
-      float v[6];
-      for (int k = 0; k < 6; ++k) {
-        const float a = top[k * w + x];
-        v[k] = a + t * (bot[k * w + x] - a);
-      }
-      const float b = (v[0] + (static_cast<float>(pb[x]) - v[0]) * v[3]) * kInv255;
-      const float g = (v[1] + (static_cast<float>(pg[x]) - v[1]) * v[4]) * kInv255;
-      const float r = (v[2] + (static_cast<float>(pr[x]) - v[2]) * v[5]) * kInv255;
-      const float f = (3.0f - (v[3] + v[4] + v[5])) * (1.0f / 3.0f);
-      out[x] = IsFloor(ToHsl(b, g, r, q.min_sat), f, q) ? 255 : 0;
+      ModelRow(in, q, loose, min_f, levels, edge_bin, bins_.ptr<std::uint16_t>(y), out);
+    } else {
+      PaperRow(in, q, min_f, out);
     }
   }
 }

@@ -21,20 +21,22 @@ struct Profile {
   double reflection_tolerance;
   double temporal_weight;
   bool colour_model;
+  double edge_moment;
 };
 
 // "default" must stay the best-scoring profile on the real photos (docs/vision.md).
 // clang-format off
 constexpr Profile kProfiles[] = {
-    // name        down  connect column smooth shadow reflect temporal model
-    {"paper",      1,    false,  0.0,   0.0,   1.0,   1.0,    0.0,     false},
-    {"connected",  1,    true,   0.0,   0.0,   1.0,   1.0,    0.0,     false},
-    {"column",     1,    true,   0.05,  0.2,   1.0,   1.0,    0.0,     false},
-    {"shadow",     1,    true,   0.0,   0.0,   2.0,   1.5,    0.0,     false},
-    {"temporal",   1,    true,   0.0,   0.0,   1.0,   1.0,    0.7,     false},
-    {"model",      1,    true,   0.0,   0.0,   1.0,   1.0,    0.0,     true},
-    {"model-column", 1,  true,   0.05,  0.2,   1.0,   1.0,    0.0,     true},
-    {"default",    2,    true,   0.05,  0.2,   1.0,   1.0,    0.0,     true},
+    // name          down connect column smooth shadow reflect temporal model edge
+    {"paper",        1,   false,  0.0,   0.0,   1.0,   1.0,    0.0,     false, 1.0},
+    {"connected",    1,   true,   0.0,   0.0,   1.0,   1.0,    0.0,     false, 1.0},
+    {"column",       1,   true,   0.05,  0.2,   1.0,   1.0,    0.0,     false, 1.0},
+    {"shadow",       1,   true,   0.0,   0.0,   2.0,   1.5,    0.0,     false, 1.0},
+    {"temporal",     1,   true,   0.0,   0.0,   1.0,   1.0,    0.7,     false, 1.0},
+    {"edges",        1,   true,   0.0,   0.0,   1.0,   1.0,    0.0,     false, 0.1},
+    {"model",        1,   true,   0.0,   0.0,   1.0,   1.0,    0.0,     true,  1.0},
+    {"model-column", 1,   true,   0.05,  0.2,   1.0,   1.0,    0.0,     true,  1.0},
+    {"default",      2,   true,   0.05,  0.2,   1.0,   1.0,    0.0,     true,  0.1},
 };
 // clang-format on
 
@@ -65,6 +67,7 @@ Expected<SegmentationOptions> ResolveProfile(const SegmentationOptions& options)
     o.reflection_tolerance = p.reflection_tolerance;
     o.temporal_weight = p.temporal_weight;
     o.colour_model = p.colour_model;
+    o.edge_moment = p.edge_moment;
     return o;
   }
   std::string names;
@@ -96,7 +99,8 @@ Expected<void> Validate(const SegmentationOptions& o) {
       {"model_floor_height_frac", o.model_floor_height_frac},
       {"model_floor_width_frac", o.model_floor_width_frac},
       {"model_top_frac", o.model_top_frac},
-      {"model_min_share", o.model_min_share}};
+      {"model_min_share", o.model_min_share},
+      {"edge_moment", o.edge_moment}};
   for (const auto& [name, value] : fractions) {
     if (!(value >= 0.0 && value <= 1.0))
       return Invalid("{} must be in [0, 1], got {}", name, value);
@@ -124,6 +128,9 @@ Expected<void> Validate(const SegmentationOptions& o) {
   }
   if (o.model_bins < 2 || o.model_bins > 64) {
     return Invalid("model_bins must be in [2, 64], got {}", o.model_bins);
+  }
+  if (!(o.model_floor_filter_scale >= 0.0 && o.model_floor_filter_scale < 1e6)) {
+    return Invalid("model_floor_filter_scale must be >= 0, got {}", o.model_floor_filter_scale);
   }
   if (!(o.model_ratio >= 0.0 && o.model_ratio < 1e6)) {
     return Invalid("model_ratio must be >= 0, got {}", o.model_ratio);

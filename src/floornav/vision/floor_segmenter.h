@@ -89,6 +89,16 @@ struct SegmentationOptions {
   double model_ratio = 0.7;
   double model_min_share = 1e-4;
   int model_bins = 32;
+  // The floor strip counts only pixels that pass the paper's L/H test with thresholds scaled
+  // by model_floor_filter_scale (walls and objects reaching the bottom stay out; 0 = count
+  // every pixel); with model_top_filter the top strip counts only pixels that fail the
+  // unscaled test (a camera looking down sees floor at the top of the frame too).
+  double model_floor_filter_scale = 2.0;
+  bool model_top_filter = true;
+
+  // [profile] Texture edges: pixels whose normalised moment (mean over channels, 1 - f) exceeds
+  // this are never floor (1 = off, the paper); they stop the connectivity and the column scan.
+  double edge_moment = 1.0;
 
   // Fill LastDebug() on every Segment call (costs time; for docs and the web page).
   bool keep_debug = false;
@@ -126,6 +136,9 @@ void VisitFields(SegmentationOptions& o, V& v) {
   v("model_ratio", o.model_ratio);
   v("model_min_share", o.model_min_share);
   v("model_bins", o.model_bins);
+  v("model_floor_filter_scale", o.model_floor_filter_scale);
+  v("model_top_filter", o.model_top_filter);
+  v("edge_moment", o.edge_moment);
   v("keep_debug", o.keep_debug);
   v("threads", o.threads);
 }

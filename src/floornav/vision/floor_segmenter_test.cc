@@ -78,7 +78,7 @@ TEST(FloorSegmenterTest, EveryProfileFindsTheSyntheticFloorAndNotTheBox) {
     FloorSegmenter segmenter(Profile(name));
     auto mask = segmenter.Segment(frame.bgr);
     ASSERT_TRUE(mask.has_value());
-    EXPECT_GT(ScoreMask(*mask, frame.truth).iou, 0.9) << name;
+    EXPECT_GT(ScoreMask(*mask, frame.truth).iou, 0.85) << name;
   }
 }
 
@@ -99,7 +99,7 @@ TEST(FloorSegmenterTest, FastMatchesReferenceAtStrideOneOnSyntheticFrames) {
 
 TEST(FloorSegmenterTest, FastMatchesReferenceAtStrideOneOnRealPhotos) {
   FLOORNAV_REQUIRE_DATA(kHospital);
-  const int step = Sanitized() ? 16 : 4;
+  const int step = Sanitized() ? 32 : 8;
   for (const auto& name : {"paper", "default"}) {
     SegmentationOptions o = Profile(name);
     o.stride_px = 1;

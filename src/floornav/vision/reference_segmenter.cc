@@ -92,15 +92,25 @@ Expected<cv::Mat> SegmentReference(const cv::Mat& image, const SegmentationOptio
   cv::Mat hue_diff = cv::abs(hue - static_cast<float>(h_ref));
   hue_diff = cv::min(hue_diff, 360.0f - hue_diff);
   const cv::Mat hue_ok = (sat < o.min_saturation) | (hue_diff < t_h);
-  cv::Mat mask = below & above & hue_ok;
+  const cv::Mat edge = f32 < static_cast<float>(1.0 - o.edge_moment);
+  cv::Mat mask = below & above & hue_ok & ~edge;
   if (o.colour_model) {
+    // 128 marks pixels that pass only the loose test of the floor-strip filter.
+    const double k = o.model_floor_filter_scale;
+    const cv::Mat loose_l = t_l * k;
+    const cv::Mat loose = ((static_cast<float>(l_ref) - light) < loose_l * o.shadow_tolerance) &
+                          ((light - static_cast<float>(l_ref)) < loose_l * o.reflection_tolerance) &
+                          ((sat < o.min_saturation) | (hue_diff < t_h * k));
+    mask.setTo(128, loose & ~mask & ~edge);
     cv::Mat bins(work.size(), CV_16UC1);
     for (int y = 0; y < work.rows; ++y) {
       for (int x = 0; x < work.cols; ++x) {
         const cv::Vec3d c = contrast.at<cv::Vec3d>(y, x);
         bins.at<std::uint16_t>(y, x) =
-            internal::ColourBin(static_cast<float>(c[0]), static_cast<float>(c[1]),
-                                static_cast<float>(c[2]), o.model_bins);
+            edge.at<std::uint8_t>(y, x)
+                ? static_cast<std::uint16_t>(o.model_bins * o.model_bins * o.model_bins)
+                : internal::ColourBin(static_cast<float>(c[0]), static_cast<float>(c[1]),
+                                      static_cast<float>(c[2]), o.model_bins);
       }
     }
     std::vector<float> floor_hist, top_hist;

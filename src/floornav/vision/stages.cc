@@ -108,25 +108,43 @@ void ColumnScan(cv::Mat& mask, double gap_frac, double smooth_frac) {
 
 namespace {
 
-void AddStrip(const cv::Mat& bins, const cv::Rect& strip, std::vector<float>& hist) {
+// Counts the strip's bins; with `paper`, only pixels whose paper classification (255 floor,
+// 128 floor by the loose test only, 0 not) lies in [lo, hi].
+float AddStrip(const cv::Mat& bins, const cv::Rect& strip, std::vector<float>& hist,
+               const cv::Mat* paper, std::uint8_t lo, std::uint8_t hi) {
+  float n = 0.0f;
   for (int y = strip.y; y < strip.y + strip.height; ++y) {
     const std::uint16_t* row = bins.ptr<std::uint16_t>(y);
-    for (int x = strip.x; x < strip.x + strip.width; ++x) hist[row[x]] += 1.0f;
+    const std::uint8_t* s = paper ? paper->ptr<std::uint8_t>(y) : nullptr;
+    for (int x = strip.x; x < strip.x + strip.width; ++x) {
+      if (s && (s[x] < lo || s[x] > hi)) continue;
+      hist[row[x]] += 1.0f;
+      n += 1.0f;
+    }
   }
+  return n;
 }
 
 // A 3-tap box blur along each colour axis, so near colours share their evidence.
 void SmoothHistogram(std::vector<float>& hist, int bins, std::vector<float>& tmp) {
-  const int strides[3] = {bins * bins, bins, 1};
   tmp.resize(hist.size());
-  for (const int stride : strides) {
-    for (int i = 0; i < static_cast<int>(hist.size()); ++i) {
-      const int level = (i / stride) % bins;
-      float v = hist[i];
-      if (level > 0) v += hist[i - stride];
-      if (level + 1 < bins) v += hist[i + stride];
-      tmp[i] = v;
+  const int n_bins = bins * bins * bins;
+  for (int stride = 1; stride < n_bins; stride *= bins) {
+    const int outer = n_bins / (stride * bins);
+    for (int o = 0; o < outer; ++o) {
+      const float* in = hist.data() + static_cast<std::size_t>(o) * stride * bins;
+      float* out = tmp.data() + static_cast<std::size_t>(o) * stride * bins;
+      for (int level = 0; level < bins; ++level) {
+        const float* c = in + level * stride;
+        const float* lo = level > 0 ? c - stride : nullptr;
+        const float* hi = level + 1 < bins ? c + stride : nullptr;
+        float* d = out + level * stride;
+        for (int i = 0; i < stride; ++i) {
+          d[i] = c[i] + (lo ? lo[i] : 0.0f) + (hi ? hi[i] : 0.0f);
+        }
+      }
     }
+    tmp[n_bins] = hist[n_bins];
     std::swap(hist, tmp);
   }
 }
@@ -138,23 +156,27 @@ void ClassifyWithColourModel(const cv::Mat& bins, const SegmentationOptions& o, 
                              std::vector<std::uint8_t>& lut) {
   const int b = o.model_bins;
   const std::size_t n_bins = static_cast<std::size_t>(b) * b * b;
-  floor_hist.assign(n_bins, 0.0f);
-  top_hist.assign(n_bins, 0.0f);
-  lut.assign(n_bins, 0);
+  floor_hist.assign(n_bins + 1, 0.0f);
+  top_hist.assign(n_bins + 1, 0.0f);
+  lut.assign(n_bins + 1, 0);  // the last bin marks texture edges: never floor
   const cv::Rect image(0, 0, bins.cols, bins.rows);
   const int fw = std::max(1, static_cast<int>(std::lround(o.model_floor_width_frac * bins.cols)));
   const int fh = std::max(1, static_cast<int>(std::lround(o.model_floor_height_frac * bins.rows)));
   const cv::Rect floor_strip = cv::Rect((bins.cols - fw) / 2, bins.rows - fh, fw, fh) & image;
   const int th = static_cast<int>(std::lround(o.model_top_frac * bins.rows));
   const cv::Rect top_strip = cv::Rect(0, 0, bins.cols, th) & image;
-  AddStrip(bins, floor_strip, floor_hist);
-  AddStrip(bins, top_strip, top_hist);
+  const bool filter_floor = o.model_floor_filter_scale > 0.0;
+  float floor_count =
+      AddStrip(bins, floor_strip, floor_hist, filter_floor ? &mask : nullptr, 128, 255);
+  if (floor_count == 0.0f) floor_count = AddStrip(bins, floor_strip, floor_hist, nullptr, 0, 255);
+  const float top_count =
+      AddStrip(bins, top_strip, top_hist, o.model_top_filter ? &mask : nullptr, 0, 128);
   std::vector<float> tmp;
   SmoothHistogram(floor_hist, b, tmp);
   SmoothHistogram(top_hist, b, tmp);
   // Shares of each strip (the smoothing spreads every count over 27 bins).
-  const float n_floor = std::max(1.0f, 27.0f * static_cast<float>(floor_strip.area()));
-  const float n_top = std::max(1.0f, 27.0f * static_cast<float>(top_strip.area()));
+  const float n_floor = std::max(1.0f, 27.0f * floor_count);
+  const float n_top = std::max(1.0f, 27.0f * top_count);
   const float ratio = static_cast<float>(o.model_ratio);
   const float min_share = static_cast<float>(o.model_min_share);
   for (std::size_t i = 0; i < n_bins; ++i) {

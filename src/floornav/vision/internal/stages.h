@@ -35,8 +35,10 @@ inline float HueDistanceDeg(float a, float b) {
 }
 
 // The colour model: from a CV_16UC1 image of colour-bin indices (b * B^2 + g * B + r, B =
-// model_bins levels per channel of the contrast image), builds the floor-strip and top-strip
-// histograms and writes 255 where the bin is floor-like, 0 elsewhere, into `mask`.
+// model_bins levels per channel of the contrast image; B^3 marks texture edges), builds the
+// floor-strip and top-strip histograms and writes 255 where the bin is floor-like, 0 elsewhere,
+// into `mask`. On entry `mask` holds the paper's L/H classification (255 floor, 128 floor by the
+// loose floor-strip test only, 0 not).
 // `floor_hist`, `top_hist` and `lut` are reusable buffers.
 void ClassifyWithColourModel(const cv::Mat& bins, const SegmentationOptions& options, cv::Mat& mask,
                              std::vector<float>& floor_hist, std::vector<float>& top_hist,
