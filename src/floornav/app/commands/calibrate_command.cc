@@ -16,12 +16,10 @@
 
 #include "floornav/app/command.h"
 #include "floornav/app/config.h"
+#include "floornav/app/sim_calibration.h"
 #include "floornav/camera/procedure.h"
 #include "floornav/core/file_util.h"
 #include "floornav/core/image_io.h"
-#ifdef FLOORNAV_HAVE_SIM_CALIBRATION
-#include "floornav/app/sim_calibration.h"
-#endif
 
 namespace floornav::app {
 namespace {
@@ -257,23 +255,15 @@ FLOORNAV_COMMAND(calibrate, "calibrate",
   robot->add_option("--save-detections", robot_args->save_detections,
                     "write <image>.detection.png with the detected target to this folder");
 
-#ifdef FLOORNAV_HAVE_SIM_CALIBRATION
   auto sim_args = std::make_shared<SimCalibrationArgs>();
   CLI::App* sim = cmd.add_subcommand(
       "sim", "The whole procedure in the simulator: square, drive, render, detect, calibrate");
   AddSimCalibrationOptions(*sim, *sim_args);
-#else
-  CLI::App* sim = nullptr;
-#endif
 
   return [=](const GlobalOptions& globals) -> Expected<void> {
     if (floor->parsed()) return RunFloor(*floor_args, globals);
     if (robot->parsed()) return RunRobot(*robot_args, globals);
-#ifdef FLOORNAV_HAVE_SIM_CALIBRATION
-    if (sim && sim->parsed()) return RunSimCalibration(*sim_args, globals);
-#else
-    (void)sim;
-#endif
+    if (sim->parsed()) return RunSimCalibration(*sim_args, globals);
     return MakeError(ErrorCode::kUsage, "calibrate needs a subcommand: floor, robot or sim");
   };
 }
