@@ -10,10 +10,13 @@ target_link_libraries(floornav_localization_testing PUBLIC floornav_localization
 floornav_add_test(map_matcher_test DEPS floornav_localization_testing)
 floornav_add_test(localization_accuracy_test DEPS floornav_localization_testing)
 floornav_add_test(localization_log_test DEPS floornav_localization_testing)
+floornav_add_test(localization_sim_test DEPS floornav_localization_testing floornav_sim)
 floornav_add_benchmark(localization_bench DEPS floornav_localization_testing)
 
 # CLI behaviour of `floornav localize` (the floornav target is defined later in the configure).
-floornav_add_test(localize_cli_test SOURCES ../app/localize_cli_test.cc ../app/testing_cli.cc
-  DEPS floornav_core floornav_localization_testing nlohmann_json::nlohmann_json)
-target_compile_definitions(localize_cli_test PRIVATE FLOORNAV_EXE="$<TARGET_FILE:floornav>")
-add_dependencies(localize_cli_test floornav)
+if(NOT FLOORNAV_ONLY OR "app" IN_LIST FLOORNAV_ONLY)
+  floornav_add_test(localize_cli_test SOURCES ../app/localize_cli_test.cc ../app/testing_cli.cc
+    DEPS floornav_core floornav_localization_testing nlohmann_json::nlohmann_json)
+  target_compile_definitions(localize_cli_test PRIVATE FLOORNAV_EXE="$<TARGET_FILE:floornav>")
+  add_dependencies(localize_cli_test floornav)
+endif()

@@ -105,8 +105,7 @@ TEST(LocalizationAccuracyTest, IntelWindows) {
 
 TEST(LocalizationAccuracyTest, AcesWindows) {
   FLOORNAV_REQUIRE_DATA("maps/derived_aces/aces.yaml");
-  // ACES is long corridors with few corners: 93% so far (see docs/localization.md).
-  ExpectRates(RunWindows("maps/derived_aces/aces.yaml", Sanitized() ? 10 : 60, 12), 0.9);
+  ExpectRates(RunWindows("maps/derived_aces/aces.yaml", Sanitized() ? 10 : 60, 12));
 }
 
 TEST(LocalizationAccuracyTest, WillowGarageWindows) {

@@ -108,6 +108,8 @@ Expected<void> Validate(const LocalizerOptions& o) {
   if (!positive(o.sigma_xy_m) || !positive(o.sigma_theta_deg))
     return MakeError(ErrorCode::kConfig, "sigma_xy_m and sigma_theta_deg must be > 0");
   if (o.top_candidates < 1) return MakeError(ErrorCode::kConfig, "top_candidates must be >= 1");
+  if (o.prescreen_hypotheses < 0)
+    return MakeError(ErrorCode::kConfig, "prescreen_hypotheses must be >= 0");
   if (!positive(o.segment_angle_threshold_deg) || !positive(o.segment_max_distance_m))
     return MakeError(ErrorCode::kConfig, "segment thresholds must be > 0");
   if (!positive(o.K) || !positive(o.K1_deg) || !positive(o.K2_m))
@@ -365,6 +367,37 @@ Expected<LocalizationResult> MapMatcher::DoMatch(const mapping::OccupancyGrid& l
   for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
   std::sort(order.begin(), order.end(),
             [&](int a, int b) { return hyps[a].density > hyps[b].density; });
+  // Prescreen (our addition): the densest hypotheses are re-ranked by density times a quick,
+  // forgiving agreement check on a few dozen local wall points, so that a true pose supported
+  // by a single well-matched corner is not crowded out by chance coincidences of angles.
+  if (o.prescreen_hypotheses > 0 && !local_surface.empty()) {
+    const std::size_t m = std::min(order.size(), static_cast<std::size_t>(o.prescreen_hypotheses));
+    const std::size_t stride = std::max<std::size_t>(1, local_surface.size() / 48);
+    std::vector<Point2> probe;
+    for (std::size_t i = 0; i < local_surface.size(); i += stride)
+      probe.push_back(local_surface[i]);
+    std::vector<double> rank(hyps.size(), 0.0);
+    for (std::size_t k = 0; k < m; ++k) {
+      const Hypothesis& h = hyps[order[k]];
+      const double c = std::cos(h.yaw), sn = std::sin(h.yaw);
+      const Pose2 T{h.x - (c * ref.x - sn * ref.y), h.y - (sn * ref.x + c * ref.y), h.yaw};
+      double sum = 0;
+      for (Point2 p : probe) {
+        const auto cell = global_geometry_.WorldToCell(T * p);
+        if (!cell) continue;
+        const std::size_t i = static_cast<std::size_t>(cell->y) * global_geometry_.width + cell->x;
+        const double d = wall_distance_[i] * third_m;
+        if (d <= 0.3) {
+          sum += 1;
+        } else if (d > 0.5 && global_cells_[i] == mapping::CellState::kFree) {
+          sum -= 1;
+        }
+      }
+      rank[order[k]] = h.density * (0.05 + std::max(0.0, sum / probe.size()));
+    }
+    std::sort(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(m),
+              [&](int a, int b) { return rank[a] > rank[b]; });
+  }
   const double distinct_xy = o.distinct_xy_m;
   const double distinct_yaw = DegToRad(o.distinct_yaw_deg);
   auto same_pose = [&](double x1, double y1, double t1, double x2, double y2, double t2) {

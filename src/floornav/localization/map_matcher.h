@@ -19,7 +19,8 @@
 //      with the eq. 12 weight 10 * exp(-|amp1 - amp2| / 180). A Gaussian of that height sits on
 //      each hypothesis in (x, y, yaw); their sum is evaluated at the hypotheses themselves
 //      (binned, so the cost is linear in the number of hypotheses) and its highest, mutually
-//      distinct maxima are the candidates.
+//      distinct maxima are the candidates (the densest prescreen_hypotheses are first
+//      re-ranked by a quick check of a few local wall points against the global walls).
 //   4. Verification: each candidate is refined (least squares on the matched segments) and
 //      scored by segment matching: a local segment matches a global one when their directions
 //      differ by less than segment_angle_threshold_deg, their centroids are closer than half
@@ -62,8 +63,9 @@ struct LocalizerOptions {
   double sigma_xy_m = 0.25;                  // Gaussian width in x and y
   double sigma_theta_deg = 4.0;              // Gaussian width in yaw
   int top_candidates = 40;                   // maxima of the vote surface that get verified
-  double distinct_xy_m = 0.6;                // two poses closer than this ...
-  double distinct_yaw_deg = 8.0;             // ... and this are the same candidate
+  int prescreen_hypotheses = 2000;  // densest hypotheses re-ranked by a quick wall check (0 = off)
+  double distinct_xy_m = 0.6;       // two poses closer than this ...
+  double distinct_yaw_deg = 8.0;    // ... and this are the same candidate
   // --- Verification (eq. 13) ---
   double segment_angle_threshold_deg = 10.0;  // max direction difference of matched segments
   double segment_max_distance_m = 0.25;       // max distance of matched segments
@@ -91,6 +93,7 @@ void VisitFields(LocalizerOptions& o, V& v) {
   v("sigma_xy_m", o.sigma_xy_m);
   v("sigma_theta_deg", o.sigma_theta_deg);
   v("top_candidates", o.top_candidates);
+  v("prescreen_hypotheses", o.prescreen_hypotheses);
   v("distinct_xy_m", o.distinct_xy_m);
   v("distinct_yaw_deg", o.distinct_yaw_deg);
   v("segment_angle_threshold_deg", o.segment_angle_threshold_deg);
