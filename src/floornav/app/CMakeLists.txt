@@ -9,7 +9,7 @@ endforeach()
 add_subdirectory(web)  # floornav_web (the operator's web server); appends it to FLOORNAV_APP_DEPS
 
 floornav_add_library(app
-  SOURCES cli.cc config.cc bench_runner.cc sim_calibration.cc
+  SOURCES cli.cc config.cc bench_runner.cc mission.cc sim_calibration.cc
   DEPS ${FLOORNAV_APP_DEPS} CLI11::CLI11)
 target_compile_definitions(floornav_app PRIVATE FLOORNAV_DEFAULT_BENCH_DIR="${FLOORNAV_BENCH_DIR}")
 

@@ -11,6 +11,7 @@ floornav_add_test(grid_tools_test DEPS floornav_nav)
 # The navigator against fakes (links the simulator only for its exact camera model).
 if(TARGET floornav_sim)
   floornav_add_test(navigator_test DEPS floornav_nav floornav_sim)
+  floornav_add_benchmark(nav_bench DEPS floornav_nav floornav_sim)
 endif()
 
 # `floornav mission` / `floornav acceptance` end to end (the binary is defined later; the

@@ -1,0 +1,828 @@
+#include "floornav/app/mission.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <filesystem>
+#include <memory>
+#include <opencv2/imgproc.hpp>
+#include <random>
+#include <thread>
+
+#include "floornav/camera/camera_file.h"
+#include "floornav/core/file_util.h"
+#include "floornav/core/progress.h"
+#include "floornav/mapping/map_image.h"
+#include "floornav/mapping/map_io.h"
+#include "floornav/nav/navigator.h"
+#include "floornav/planning/planner.h"
+#include "floornav/robot/byte_link.h"
+#include "floornav/robot/camera_sources.h"
+#include "floornav/robot/p2os_robot.h"
+#include "floornav/sim/p2os_sim_robot.h"
+#include "floornav/sim/simulator.h"
+#include "floornav/sim/world.h"
+#if __has_include("floornav/app/sim_calibration.h")
+#include "floornav/app/sim_calibration.h"
+#include "floornav/camera/procedure.h"
+#define FLOORNAV_MISSION_HAS_SIM_CALIBRATION 1
+#endif
+
+namespace floornav::app {
+
+namespace {
+
+using nlohmann::json;
+
+json PointJson(Point2 p) { return json::array({p.x, p.y}); }
+template <class T>
+json OptionalJson(const std::optional<T>& v) {
+  return v ? json(*v) : json(nullptr);
+}
+json FiniteOrNull(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
+}
+
+// Ground truth for one world: the true map and a planner on it with the navigator's robot.
+struct Truth {
+  mapping::OccupancyGrid grid;
+  planning::VisibilityPlanner planner;
+  // ROS map worlds: the map itself; goals must be free there (not in its unknown parts, which
+  // the simulator renders as floor).
+  std::optional<mapping::OccupancyGrid> source_map;
+
+  bool Free(Point2 p) const {
+    if (grid.StateAt(p) != mapping::CellState::kFree) return false;
+    return !source_map || source_map->StateAt(p) == mapping::CellState::kFree;
+  }
+
+  static Expected<Truth> Make(const sim::World& world, const nav::NavigatorOptions& nav,
+                              double resolution_m) {
+    Truth t{sim::RasterizeWorld(world, resolution_m), planning::VisibilityPlanner([&] {
+              planning::PlannerOptions p = nav.planning;
+              p.robot_width_m = nav.robot_width_m;
+              p.safety_margin_m = nav.safety_margin_m;
+              p.unknown = "obstacle";
+              p.goal_in_obstacle = "reject";
+              return p;
+            }()),
+            std::nullopt};
+    if (auto ok = t.planner.SetMap(t.grid); !ok) return tl::unexpected(ok.error());
+    if (world.grid_walls) t.source_map = world.grid_walls->grid;
+    return t;
+  }
+
+  std::optional<double> Shortest(Point2 a, Point2 b) const {
+    auto r = planner.Plan(a, b);
+    if (!r) return std::nullopt;
+    return r->path.length_m + (r->start_escaped ? Distance(a, r->start_used) : 0.0);
+  }
+
+  // A random point the robot can stand on (C-space free) and reach from `from`, between the
+  // distances; nullopt after many tries.
+  std::optional<Point2> RandomReachable(std::mt19937_64& rng, Point2 from, double min_m,
+                                        double max_m, int tries = 4000) const {
+    const auto& g = grid.geometry();
+    std::uniform_int_distribution<int> ux(0, std::max(0, g.width - 1));
+    std::uniform_int_distribution<int> uy(0, std::max(0, g.height - 1));
+    for (int i = 0; i < tries; ++i) {
+      const Point2 p = g.CellCenter({ux(rng), uy(rng)});
+      const double d = Distance(p, from);
+      if (d < min_m || d > max_m) continue;
+      if (!Free(p)) continue;
+      if (planner.CSpace().IsBlocked(p)) continue;
+      // Keep goals away from the C-space border so the goal tolerance circle is free too.
+      bool clear = true;
+      for (double a = 0; a < 2 * kPi && clear; a += kPi / 4)
+        if (planner.CSpace().IsBlocked(p + 0.15 * Point2{std::cos(a), std::sin(a)})) clear = false;
+      if (!clear) continue;
+      if (Shortest(from, p)) return p;
+    }
+    return std::nullopt;
+  }
+};
+
+struct TrajectoryRow {
+  double time_s;
+  std::string phase;
+  Pose2 true_pose;
+  Pose2 estimated;
+  nav::VelocityCommand command;
+  nav::Mode mode;
+};
+
+// The simulator, the robot base (direct or through the P2OS driver) and the navigator.
+class Rig {
+ public:
+  static Expected<std::unique_ptr<Rig>> Create(const sim::World& world,
+                                               const FloornavConfig& config,
+                                               const nav::NavigatorOptions& nav_options,
+                                               const camera::FloorCamera& camera,
+                                               const std::string& robot_kind,
+                                               double control_period_s, int frame_every) {
+    auto rig = std::unique_ptr<Rig>(new Rig());
+    if (auto ok = sim::Validate(config.sim); !ok)
+      return tl::unexpected(Annotate(ok.error(), "sim options"));
+    rig->sim_ = std::make_unique<sim::Simulator>(world, config.sim);
+    rig->period_ = FromSeconds(control_period_s);
+    rig->frame_every_ = std::max(1, frame_every);
+    rig->base_ = rig->sim_.get();
+    if (robot_kind == "p2os-sim") {
+      Rig* r = rig.get();
+      auto robot = sim::P2osSimRobot::Create(*rig->sim_, rig->clock_, [r] {
+        r->sim_->Step(FromSeconds(0.01));
+        r->clock_.Set(r->sim_->Now());
+      });
+      if (!robot) return tl::unexpected(Annotate(robot.error(), "p2os-sim"));
+      rig->p2os_ = std::move(*robot);
+      rig->base_ = rig->p2os_.get();
+    } else if (robot_kind != "sim") {
+      return MakeError(ErrorCode::kUnsupported,
+                       "--robot {}: a simulated mission runs on 'sim' or 'p2os-sim'", robot_kind);
+    }
+    rig->nav_ = std::make_unique<nav::Navigator>(camera, nav_options, rig->base_->SonarLayout());
+    return rig;
+  }
+
+  // One control cycle: read sensors, run the navigator, command the base, step the world.
+  void Cycle(const std::string& phase) {
+    nav::SensorInputs in;
+    in.now = sim_->Now();
+    if (auto odom = base_->ReadOdometry()) {
+      in.odometry = *odom;
+      last_odom_ = *odom;
+    } else {
+      in.odometry = last_odom_;
+    }
+    if (auto sonar = base_->ReadSonar()) in.sonar = *sonar;
+    if (cycle_ % frame_every_ == 0) {
+      if (auto frame = sim_->Capture()) in.frame = std::move(*frame);
+    }
+    const auto t0 = std::chrono::steady_clock::now();
+    const nav::VelocityCommand cmd = nav_->Update(in);
+    cycle_ms_.push_back(
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    (void)base_->SetVelocity(cmd.linear_mps, cmd.angular_radps);
+    sim_->Step(period_);
+    clock_.Set(sim_->Now());
+    if (p2os_) (void)p2os_->Pump();
+    const nav::NavigatorState s = nav_->State();
+    rows_.push_back({sim_->TimeS(), phase, sim_->TruePose(), s.T_map_base, cmd, s.mode});
+    ++cycle_;
+  }
+
+  sim::Simulator& sim() { return *sim_; }
+  nav::Navigator& nav() { return *nav_; }
+  const std::vector<TrajectoryRow>& rows() const { return rows_; }
+  const std::vector<double>& cycle_ms() const { return cycle_ms_; }
+  double period_s() const { return ToSeconds(period_); }
+
+ private:
+  Rig() = default;
+  std::unique_ptr<sim::Simulator> sim_;
+  ManualClock clock_;
+  std::unique_ptr<sim::P2osSimRobot> p2os_;
+  robot::RobotBase* base_ = nullptr;
+  std::unique_ptr<nav::Navigator> nav_;
+  robot::Odometry last_odom_;
+  Duration period_{};
+  int frame_every_ = 2;
+  long cycle_ = 0;
+  std::vector<TrajectoryRow> rows_;
+  std::vector<double> cycle_ms_;
+};
+
+bool Finished(nav::Mode m) {
+  return m == nav::Mode::kReached || m == nav::Mode::kFailed || m == nav::Mode::kIdle;
+}
+
+// Drives until the navigator finishes or the timeout; fills the common phase figures.
+void RunPhase(Rig& rig, const std::string& name, double timeout_s, Progress* progress,
+              long* progress_done, PhaseReport& report, const Truth& truth) {
+  sim::Simulator& sim = rig.sim();
+  const int collisions0 = sim.CollisionCount();
+  const double t0 = sim.TimeS();
+  const double d0 = sim.DistanceTravelledM();
+  const nav::NavigatorTimings timings0 = rig.nav().State().timings;
+  report.name = name;
+  report.start = sim.TruePose().translation();
+  bool was_localized = rig.nav().State().localized;
+  while (sim.TimeS() - t0 < timeout_s) {
+    rig.Cycle(name);
+    const nav::NavigatorState s = rig.nav().State();
+    if (!was_localized && s.localized) {
+      report.localization_time_s = sim.TimeS() - t0;
+      const Pose2 truth_pose = sim.TruePose();
+      report.localization_error_m = Distance(s.T_map_base.translation(), truth_pose.translation());
+      report.localization_yaw_error_rad =
+          std::abs(AngleDifference(s.T_map_base.yaw_rad, truth_pose.yaw_rad));
+    }
+    was_localized = s.localized;
+    if (progress) {
+      ++*progress_done;
+      if (*progress_done % 10 == 0)
+        progress->Update(*progress_done, fmt::format("{}: {}", name, s.status_text));
+    }
+    if (Finished(s.mode)) break;
+  }
+  const nav::NavigatorState s = rig.nav().State();
+  report.mode = std::string(nav::ToString(s.mode));
+  report.status = s.status_text;
+  report.reached = s.mode == nav::Mode::kReached;
+  if (!Finished(s.mode))
+    report.status = fmt::format("timed out after {:.0f} s: {}", timeout_s, s.status_text);
+  report.collisions = sim.CollisionCount() - collisions0;
+  report.time_s = sim.TimeS() - t0;
+  report.distance_m = sim.DistanceTravelledM() - d0;
+  const Pose2 truth_pose = sim.TruePose();
+  report.final_position_error_m = Distance(s.T_map_base.translation(), truth_pose.translation());
+  report.final_yaw_error_rad = std::abs(AngleDifference(s.T_map_base.yaw_rad, truth_pose.yaw_rad));
+  if (report.goal) report.goal_error_m = Distance(truth_pose.translation(), *report.goal);
+  if (report.goal) {
+    report.shortest_path_m = truth.Shortest(report.start, *report.goal);
+    if (report.shortest_path_m && *report.shortest_path_m > 0.05 && report.reached)
+      report.path_ratio = report.distance_m / *report.shortest_path_m;
+  }
+  report.replans = s.timings.replans - timings0.replans;
+  report.sonar_stops = s.timings.sonar_stops - timings0.sonar_stops;
+  report.sonar_obstacles = s.timings.sonar_obstacles - timings0.sonar_obstacles;
+  report.recoveries = s.timings.recoveries - timings0.recoveries;
+  report.relocalizations = s.timings.relocalizations - timings0.relocalizations;
+  report.map = nav::CompareMaps(rig.nav().Map().ToOccupancyGrid(), truth.grid);
+}
+
+// The camera: a file, the simulated calibration procedure, or (said in the report) the exact
+// simulated camera.
+Expected<camera::FloorCamera> ObtainCamera(const MissionOptions& options,
+                                           const FloornavConfig& config, const sim::World& world,
+                                           MissionReport& report) {
+  (void)world;
+  if (options.camera_file) {
+    auto file = camera::LoadCameraFile(*options.camera_file, config.camera.file);
+    if (!file) return tl::unexpected(file.error());
+    report.camera_source = "camera file " + *options.camera_file;
+    if (!file->has_floor_to_base)
+      report.notes.push_back("the camera file has no floor-to-robot calibration (phase 2)");
+    return file->camera;
+  }
+#ifdef FLOORNAV_MISSION_HAS_SIM_CALIBRATION
+  {
+    // The procedure runs in its own copy of the world with the square on the floor.
+    auto calibration =
+        CalibrateInSimulator(world, config.sim, config.camera, SimCalibrationOptions{});
+    if (calibration) {
+      report.camera_source = "calibrated in the simulator with the 0.21 m square (phase 1 + 2)";
+      report.calibration = {{"method", "sim square"},
+                            {"views", calibration->images.size()},
+                            {"phase1", camera::Phase1Json(calibration->phase1)},
+                            {"phase2", camera::Phase2Json(calibration->phase2)},
+                            {"against_true_camera",
+                             {{"median_floor_error_m", calibration->truth.median_error_m},
+                              {"max_floor_error_m", calibration->truth.max_error_m},
+                              {"alpha_error_deg", calibration->truth.alpha_error_deg},
+                              {"dx_error_mm", calibration->truth.dx_error_mm},
+                              {"dy_error_mm", calibration->truth.dy_error_mm}}}};
+      return calibration->file.camera;
+    }
+    report.notes.push_back("calibration in the simulator failed (" + calibration.error().message +
+                           "): the mission used the exact simulated camera instead");
+    report.calibration = {{"method", "failed"}, {"error", calibration.error().message}};
+  }
+#else
+  report.notes.push_back(
+      "calibration in the simulator is not available in this build: the mission used the exact "
+      "simulated camera instead of calibrating with the square");
+  report.calibration = json{{"method", "none"}};
+#endif
+  report.camera_source = "exact simulated camera (sim::TrueFloorCamera)";
+  return sim::TrueFloorCamera(config.sim.camera);
+}
+
+// A pose to be carried to: free and clear in the true map, inside the area the robot mapped,
+// some distance from where it stands.
+std::optional<Pose2> PickKidnapPose(std::mt19937_64& rng, const Truth& truth,
+                                    const mapping::VoteGrid& map, Point2 from,
+                                    sim::Simulator& sim) {
+  const auto& g = truth.grid.geometry();
+  std::uniform_int_distribution<int> ux(0, std::max(0, g.width - 1));
+  std::uniform_int_distribution<int> uy(0, std::max(0, g.height - 1));
+  std::uniform_real_distribution<double> uyaw(-kPi, kPi);
+  for (double min_d : {3.0, 2.0, 1.0}) {
+    for (int i = 0; i < 6000; ++i) {
+      const Point2 p = g.CellCenter({ux(rng), uy(rng)});
+      if (Distance(p, from) < min_d) continue;
+      if (!truth.Free(p)) continue;
+      if (truth.planner.CSpace().IsBlocked(p)) continue;
+      // Mapped around it (the map it localizes against must know the place).
+      int known = 0;
+      for (double dx = -1.0; dx <= 1.0; dx += 0.5)
+        for (double dy = -1.0; dy <= 1.0; dy += 0.5)
+          if (map.StateAt(p + Point2{dx, dy}) == mapping::CellState::kFree) ++known;
+      if (known < 18) continue;
+      const Pose2 pose{p.x, p.y, uyaw(rng)};
+      if (sim.FootprintCollides(pose)) continue;
+      return pose;
+    }
+  }
+  return std::nullopt;
+}
+
+cv::Mat DrawMissionMap(const mapping::OccupancyGrid& grid, const std::vector<TrajectoryRow>& rows,
+                       const std::vector<std::vector<Point2>>& paths,
+                       const std::vector<Point2>& goals, const Pose2& robot) {
+  mapping::MapDrawing d;
+  for (const auto& r : rows) {
+    if (d.true_trajectory.empty() ||
+        Distance(d.true_trajectory.back().translation(), r.true_pose.translation()) > 0.05)
+      d.true_trajectory.push_back(r.true_pose);
+  }
+  // The estimated trajectory, broken where the robot was kidnapped (not localized yet).
+  for (const auto& r : rows) {
+    if (r.mode == nav::Mode::kLocalizing) continue;
+    if (d.estimated_trajectory.empty() ||
+        Distance(d.estimated_trajectory.back().translation(), r.estimated.translation()) > 0.05)
+      d.estimated_trajectory.push_back(r.estimated);
+  }
+  d.goals = goals;
+  d.robot = robot;
+  const int cells = std::max(grid.width(), grid.height());
+  d.scale = std::clamp(1600 / std::max(1, cells), 1, 4);
+  if (!paths.empty()) d.path = paths.back();
+  cv::Mat image = mapping::RenderMapImage(grid, d);
+  // Earlier phases' planned paths in a lighter blue.
+  for (std::size_t i = 0; i + 1 < paths.size(); ++i) {
+    std::vector<cv::Point> pts;
+    for (Point2 p : paths[i]) {
+      const Point2 q = mapping::MapToImagePixel(grid.geometry(), d.scale, p);
+      pts.emplace_back(static_cast<int>(std::lround(q.x)), static_cast<int>(std::lround(q.y)));
+    }
+    if (pts.size() >= 2)
+      cv::polylines(image, pts, false, cv::Scalar(230, 160, 60), std::max(1, d.scale / 2),
+                    cv::LINE_AA);
+  }
+  return image;
+}
+
+std::string TrajectoryCsv(const std::vector<TrajectoryRow>& rows) {
+  std::string out =
+      "time_s,phase,true_x,true_y,true_yaw,est_x,est_y,est_yaw,cmd_linear_mps,cmd_angular_radps,"
+      "mode\n";
+  for (const auto& r : rows) {
+    out += fmt::format("{:.2f},{},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.3f},{:.3f},{}\n",
+                       r.time_s, r.phase, r.true_pose.x, r.true_pose.y, r.true_pose.yaw_rad,
+                       r.estimated.x, r.estimated.y, r.estimated.yaw_rad, r.command.linear_mps,
+                       r.command.angular_radps, nav::ToString(r.mode));
+  }
+  return out;
+}
+
+nav::NavigatorOptions NavOptionsFrom(const FloornavConfig& config) {
+  return nav::MakeNavigatorOptions(config.nav, config.vision, config.mapping, config.planning,
+                                   config.localization);
+}
+
+}  // namespace
+
+json ToJson(const PhaseReport& p) {
+  json j;
+  j["name"] = p.name;
+  j["reached"] = p.reached;
+  j["mode"] = p.mode;
+  j["status"] = p.status;
+  j["collisions"] = p.collisions;
+  j["time_s"] = p.time_s;
+  j["distance_m"] = p.distance_m;
+  j["start"] = PointJson(p.start);
+  j["goal"] = p.goal ? PointJson(*p.goal) : json(nullptr);
+  j["goal_error_m"] = p.goal_error_m;
+  j["shortest_path_m"] = OptionalJson(p.shortest_path_m);
+  j["path_ratio"] = OptionalJson(p.path_ratio);
+  j["final_position_error_m"] = p.final_position_error_m;
+  j["final_yaw_error_rad"] = p.final_yaw_error_rad;
+  j["localization_time_s"] = OptionalJson(p.localization_time_s);
+  j["localization_error_m"] = OptionalJson(p.localization_error_m);
+  j["localization_yaw_error_rad"] = OptionalJson(p.localization_yaw_error_rad);
+  j["replans"] = p.replans;
+  j["sonar_stops"] = p.sonar_stops;
+  j["sonar_obstacles"] = p.sonar_obstacles;
+  j["recoveries"] = p.recoveries;
+  j["relocalizations"] = p.relocalizations;
+  j["map_accuracy"] = {{"agreement", p.map.agreement},
+                       {"free_precision", p.map.free_precision},
+                       {"free_coverage", p.map.free_coverage},
+                       {"known_cells", p.map.known_cells}};
+  return j;
+}
+
+json ToJson(const MissionReport& r) {
+  json j;
+  j["world"] = r.world;
+  j["robot"] = r.robot;
+  j["camera_source"] = r.camera_source;
+  j["calibration"] = r.calibration;
+  j["phases"] = json::array();
+  for (const auto& p : r.phases) j["phases"].push_back(ToJson(p));
+  j["sim_time_s"] = r.sim_time_s;
+  j["wall_time_s"] = r.wall_time_s;
+  j["median_cycle_ms"] = r.median_cycle_ms;
+  j["total_collisions"] = r.total_collisions;
+  j["notes"] = r.notes;
+  return j;
+}
+
+std::string Summary(const MissionReport& r) {
+  std::string s =
+      fmt::format("mission on {} ({} robot), camera: {}\n", r.world, r.robot, r.camera_source);
+  for (const auto& p : r.phases) {
+    s += fmt::format("  {:<10} {:<8} {:5.1f} s  {:5.1f} m", p.name,
+                     p.reached ? "reached" : "NOT reached", p.time_s, p.distance_m);
+    if (p.path_ratio) s += fmt::format("  path x{:.2f} of shortest", *p.path_ratio);
+    s += fmt::format("  collisions {}", p.collisions);
+    if (p.localization_error_m)
+      s += fmt::format("  localized in {:.0f} s, error {:.2f} m", *p.localization_time_s,
+                       *p.localization_error_m);
+    s += fmt::format("  pose error {:.2f} m  map agreement {:.0f}%\n", p.final_position_error_m,
+                     100.0 * p.map.agreement);
+    if (!p.reached) s += "             " + p.status + "\n";
+  }
+  s += fmt::format("  {:.0f} s simulated in {:.1f} s; median navigator cycle {:.2f} ms\n",
+                   r.sim_time_s, r.wall_time_s, r.median_cycle_ms);
+  for (const auto& n : r.notes) s += "  note: " + n + "\n";
+  return s;
+}
+
+Expected<MissionReport> RunMission(const MissionOptions& options, const FloornavConfig& config) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  MissionReport report;
+  report.robot = options.robot;
+  auto world = sim::LoadWorld(options.world);
+  if (!world) return tl::unexpected(world.error());
+  report.world = world->name;
+  const nav::NavigatorOptions nav_options = NavOptionsFrom(config);
+  if (auto ok = nav::Validate(nav_options); !ok) return tl::unexpected(ok.error());
+
+  // 1. Calibration.
+  auto camera = ObtainCamera(options, config, *world, report);
+  if (!camera) return tl::unexpected(camera.error());
+
+  auto truth = Truth::Make(*world, nav_options, config.mapping.grid.resolution_m);
+  if (!truth) return tl::unexpected(Annotate(truth.error(), "true map"));
+  auto rig = Rig::Create(*world, config, nav_options, *camera, options.robot,
+                         options.control_period_s, options.frame_every);
+  if (!rig) return tl::unexpected(rig.error());
+  Rig& r = **rig;
+  std::mt19937_64 rng(options.seed ^ config.random_seed);
+
+  // Goals: given, the world's, or random reachable ones.
+  const Pose2 start = r.sim().TruePose();
+  std::optional<Point2> goal1 = options.goal;
+  std::optional<Point2> goal2 = options.second_goal;
+  if (!goal1 && !options.explore && !world->goals.empty()) goal1 = world->goals[0].position;
+  if (!goal2 && world->goals.size() >= 2) goal2 = world->goals[1].position;
+  if (!goal1 && !options.explore) {
+    goal1 = truth->RandomReachable(rng, start.translation(), 4.0, 15.0);
+    if (!goal1) return MakeError(ErrorCode::kNoPath, "no reachable goal found in {}", world->name);
+  }
+
+  const double budget_cycles =
+      (options.kidnap ? 2.0 : 1.0) * options.phase_timeout_s / options.control_period_s;
+  Progress progress("mission", static_cast<long>(budget_cycles), stderr, options.show_progress);
+  long done = 0;
+  std::vector<std::vector<Point2>> paths;
+  std::vector<Point2> goals;
+
+  // 2. Go to the goal (or explore) from a known start.
+  r.nav().Update({r.sim().Now(), *r.sim().ReadOdometry(), std::nullopt, std::nullopt});
+  r.nav().SetPose(start);
+  PhaseReport phase2;
+  if (options.explore) {
+    r.nav().Explore();
+  } else {
+    goals.push_back(*goal1);
+    phase2.goal = goal1;
+    auto plan = r.nav().SetGoal(*goal1);
+    if (plan) paths.push_back(plan->path.waypoints);
+  }
+  RunPhase(r, options.explore ? "explore" : "goto", options.phase_timeout_s, &progress, &done,
+           phase2, *truth);
+  report.phases.push_back(phase2);
+
+  // 3. Kidnapped: carried to an unknown pose, localize against the map built so far.
+  if (options.kidnap) {
+    const mapping::OccupancyGrid built = r.nav().MapSnapshot();
+    auto pose =
+        PickKidnapPose(rng, *truth, r.nav().Map(), r.sim().TruePose().translation(), r.sim());
+    if (!pose) {
+      report.notes.push_back("kidnapping skipped: no clear place inside the mapped area");
+    } else {
+      if (!goal2) goal2 = truth->RandomReachable(rng, pose->translation(), 3.0, 12.0);
+      if (!goal2) goal2 = start.translation();
+      r.sim().Teleport(*pose);
+      r.nav().SetReferenceMap(built);
+      r.nav().LocalizeGlobally();
+      PhaseReport phase3;
+      phase3.goal = goal2;
+      goals.push_back(*goal2);
+      (void)r.nav().SetGoal(*goal2);
+      std::size_t first_path_row = r.rows().size();
+      RunPhase(r, "kidnapped", options.phase_timeout_s, &progress, &done, phase3, *truth);
+      (void)first_path_row;
+      if (!phase3.localization_time_s)
+        report.notes.push_back("phase 3: the robot did not localize against the built map");
+      report.phases.push_back(phase3);
+    }
+  }
+  const nav::NavigatorState final_state = r.nav().State();
+  if (!final_state.path.waypoints.empty()) paths.push_back(final_state.path.waypoints);
+  progress.Finish(final_state.status_text);
+
+  report.sim_time_s = r.sim().TimeS();
+  report.total_collisions = r.sim().CollisionCount();
+  report.median_cycle_ms = Median(r.cycle_ms());
+  for (const auto& p : report.phases)
+    if (!p.reached)
+      report.notes.push_back(fmt::format("phase {} not reached: {}", p.name, p.status));
+
+  // 4. Outputs.
+  if (options.write_files) {
+    if (auto ok = EnsureDirectory(options.out_dir); !ok) return tl::unexpected(ok.error());
+    const std::string dir = options.out_dir + "/";
+    const mapping::OccupancyGrid map = r.nav().MapSnapshot();
+    if (auto ok = mapping::SaveRosMap(map, dir + "map.yaml"); !ok)
+      return tl::unexpected(ok.error());
+    const cv::Mat picture = DrawMissionMap(map, r.rows(), paths, goals, r.sim().TruePose());
+    if (auto ok = mapping::SaveMapImage(picture, dir + "map.png"); !ok)
+      return tl::unexpected(ok.error());
+    if (auto ok = WriteFileAtomic(dir + "trajectory.csv", TrajectoryCsv(r.rows())); !ok)
+      return tl::unexpected(ok.error());
+    report.wall_time_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+    if (auto ok = WriteFileAtomic(dir + "report.json", ToJson(report).dump(2) + "\n"); !ok)
+      return tl::unexpected(ok.error());
+  }
+  report.wall_time_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  return report;
+}
+
+namespace {
+std::atomic<bool> g_interrupted{false};
+void OnInterrupt(int) { g_interrupted = true; }
+}  // namespace
+
+json ToJson(const RobotMissionReport& r) {
+  return {{"reached", r.reached}, {"status", r.status},
+          {"time_s", r.time_s},   {"distance_m", r.distance_m},
+          {"frames", r.frames},   {"median_cycle_ms", r.median_cycle_ms},
+          {"robot", r.robot_name}};
+}
+
+Expected<RobotMissionReport> RunRobotMission(const RobotMissionOptions& options,
+                                             const FloornavConfig& config) {
+  RobotMissionReport report;
+  const nav::NavigatorOptions nav_options = NavOptionsFrom(config);
+  if (auto ok = nav::Validate(nav_options); !ok) return tl::unexpected(ok.error());
+  auto file = camera::LoadCameraFile(options.camera_file, config.camera.file);
+  if (!file) return tl::unexpected(file.error());
+  if (!file->has_floor_to_base)
+    return MakeError(ErrorCode::kConfig,
+                     "{}: the camera file has no floor-to-robot calibration (run `floornav "
+                     "calibrate robot` first, docs/real-robot.md)",
+                     options.camera_file);
+  SteadyClock clock;
+  auto link = robot::OpenSerialPort(options.device, options.baud);
+  if (!link) return tl::unexpected(link.error());
+  robot::P2osRobot base(std::move(*link), clock, robot::P2osOptions{});
+  auto sleep_a_bit = [] { std::this_thread::sleep_for(std::chrono::milliseconds(20)); };
+  if (auto ok = base.Connect(FromSeconds(10.0), sleep_a_bit); !ok)
+    return tl::unexpected(Annotate(ok.error(), "connecting to the robot on " + options.device));
+  report.robot_name = base.identity().name;
+  auto camera_source = robot::OpenCvCameraSource::Open(options.camera_device, clock);
+  if (!camera_source) {
+    (void)base.Stop();
+    return tl::unexpected(camera_source.error());
+  }
+  nav::Navigator navigator(file->camera, nav_options, base.SonarLayout());
+  std::vector<TrajectoryRow> rows;
+  std::vector<double> cycle_ms;
+  const Timestamp t0 = clock.Now();
+  Progress progress("robot", static_cast<long>(options.timeout_s / options.control_period_s),
+                    stderr, options.show_progress);
+  bool started = false;
+  long cycle = 0;
+  Expected<void> failure{};
+  g_interrupted = false;
+  auto previous_handler = std::signal(SIGINT, OnInterrupt);
+  while (ToSeconds(clock.Now() - t0) < options.timeout_s && !g_interrupted) {
+    const Timestamp cycle_start = clock.Now();
+    if (auto ok = base.Service(); !ok) {
+      failure = ok;
+      break;
+    }
+    nav::SensorInputs in;
+    in.now = cycle_start;
+    auto odom = base.ReadOdometry();
+    if (!odom) {
+      failure = tl::unexpected(odom.error());
+      break;
+    }
+    in.odometry = *odom;
+    if (auto sonar = base.ReadSonar()) in.sonar = *sonar;
+    if (auto frame = camera_source.value()->Capture()) in.frame = std::move(*frame);
+    const auto w0 = std::chrono::steady_clock::now();
+    const nav::VelocityCommand cmd = navigator.Update(in);
+    cycle_ms.push_back(
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - w0).count());
+    if (!started) {
+      navigator.SetPose({});  // the start is the map origin
+      if (options.explore) {
+        navigator.Explore();
+      } else if (options.goal) {
+        (void)navigator.SetGoal(*options.goal);
+      }
+      started = true;
+    }
+    if (auto ok = base.SetVelocity(cmd.linear_mps, cmd.angular_radps); !ok) {
+      failure = ok;
+      break;
+    }
+    const nav::NavigatorState s = navigator.State();
+    rows.push_back({ToSeconds(cycle_start - t0), "robot", s.T_map_base, s.T_map_base, cmd, s.mode});
+    if (++cycle % 10 == 0) progress.Update(cycle, s.status_text);
+    if (started && Finished(s.mode)) break;
+    const Timestamp next = cycle_start + FromSeconds(options.control_period_s);
+    while (clock.Now() < next) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  (void)base.Stop();
+  (void)base.Service();
+  std::signal(SIGINT, previous_handler);
+  const nav::NavigatorState s = navigator.State();
+  progress.Finish(s.status_text);
+  report.reached = s.mode == nav::Mode::kReached;
+  report.status = failure ? s.status_text : failure.error().ToString();
+  report.time_s = ToSeconds(clock.Now() - t0);
+  report.distance_m = s.distance_driven_m;
+  report.frames = static_cast<int>(s.timings.frames);
+  report.median_cycle_ms = Median(cycle_ms);
+  if (auto ok = EnsureDirectory(options.out_dir); !ok) return tl::unexpected(ok.error());
+  const std::string dir = options.out_dir + "/";
+  const mapping::OccupancyGrid map = navigator.MapSnapshot();
+  if (auto ok = mapping::SaveRosMap(map, dir + "map.yaml"); !ok) return tl::unexpected(ok.error());
+  std::vector<Point2> goals;
+  if (options.goal) goals.push_back(*options.goal);
+  mapping::MapDrawing d;
+  d.estimated_trajectory = s.trajectory;
+  d.path = s.path.waypoints;
+  d.goals = goals;
+  d.robot = s.T_map_base;
+  if (auto ok = mapping::SaveMapImage(mapping::RenderMapImage(map, d), dir + "map.png"); !ok)
+    return tl::unexpected(ok.error());
+  if (auto ok = WriteFileAtomic(dir + "trajectory.csv", TrajectoryCsv(rows)); !ok)
+    return tl::unexpected(ok.error());
+  if (auto ok = WriteFileAtomic(dir + "report.json", ToJson(report).dump(2) + "\n"); !ok)
+    return tl::unexpected(ok.error());
+  if (!failure) return tl::unexpected(failure.error());
+  return report;
+}
+
+json ToJson(const AcceptanceReport& r) {
+  json j;
+  j["total_goals"] = r.total_goals;
+  j["total_reached"] = r.total_reached;
+  j["total_collisions"] = r.total_collisions;
+  j["reached_fraction"] = r.reached_fraction;
+  j["mean_time_s"] = r.mean_time_s;
+  j["mean_path_ratio"] = r.mean_path_ratio;
+  j["wall_time_s"] = r.wall_time_s;
+  j["worlds"] = json::array();
+  for (const auto& w : r.worlds)
+    j["worlds"].push_back({{"world", w.world},
+                           {"goals", w.goals},
+                           {"reached", w.reached},
+                           {"collisions", w.collisions},
+                           {"mean_time_s", w.mean_time_s},
+                           {"mean_path_ratio", w.mean_path_ratio}});
+  j["goals"] = json::array();
+  for (const auto& g : r.goals)
+    j["goals"].push_back({{"world", g.world},
+                          {"start", PointJson(g.start)},
+                          {"goal", PointJson(g.goal)},
+                          {"reached", g.reached},
+                          {"collisions", g.collisions},
+                          {"time_s", g.time_s},
+                          {"distance_m", g.distance_m},
+                          {"shortest_path_m", g.shortest_path_m},
+                          {"path_ratio", FiniteOrNull(g.path_ratio)},
+                          {"status", g.status}});
+  return j;
+}
+
+std::string Summary(const AcceptanceReport& r) {
+  std::string s = "acceptance: random reachable goals, robot starts with a known pose\n";
+  for (const auto& w : r.worlds)
+    s += fmt::format(
+        "  {:<28} {:2d}/{:2d} reached  collisions {}  mean time {:5.1f} s  mean "
+        "path ratio {:.2f}\n",
+        w.world, w.reached, w.goals, w.collisions, w.mean_time_s, w.mean_path_ratio);
+  s += fmt::format(
+      "  total {}/{} reached ({:.0f}%), {} collisions, mean time {:.1f} s, mean path "
+      "ratio {:.2f}, {:.0f} s wall\n",
+      r.total_reached, r.total_goals, 100.0 * r.reached_fraction, r.total_collisions, r.mean_time_s,
+      r.mean_path_ratio, r.wall_time_s);
+  return s;
+}
+
+Expected<AcceptanceReport> RunAcceptance(const AcceptanceOptions& options,
+                                         const FloornavConfig& config) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  AcceptanceReport report;
+  const nav::NavigatorOptions nav_options = NavOptionsFrom(config);
+  if (auto ok = nav::Validate(nav_options); !ok) return tl::unexpected(ok.error());
+  const long total = static_cast<long>(options.worlds.size()) * options.goals_per_world;
+  Progress progress("acceptance", total, stderr, options.show_progress);
+  long done = 0;
+  double sum_time = 0.0, sum_ratio = 0.0;
+  int n_ratio = 0, n_time = 0;
+  for (std::size_t wi = 0; wi < options.worlds.size(); ++wi) {
+    auto world = sim::LoadWorld(options.worlds[wi]);
+    if (!world) return tl::unexpected(world.error());
+    // People walking the corridor stay: they are part of the test.
+    auto truth = Truth::Make(*world, nav_options, config.mapping.grid.resolution_m);
+    if (!truth) return tl::unexpected(Annotate(truth.error(), "true map"));
+    const camera::FloorCamera camera = sim::TrueFloorCamera(config.sim.camera);
+    auto rig = Rig::Create(*world, config, nav_options, camera, options.robot,
+                           options.control_period_s, options.frame_every);
+    if (!rig) return tl::unexpected(rig.error());
+    Rig& r = **rig;
+    r.nav().Update({r.sim().Now(), *r.sim().ReadOdometry(), std::nullopt, std::nullopt});
+    r.nav().SetPose(r.sim().TruePose());
+    std::mt19937_64 rng(options.seed * 7919 + wi);
+    AcceptanceReport::WorldSummary ws;
+    ws.world = world->name;
+    double w_time = 0.0, w_ratio = 0.0;
+    int w_ratio_n = 0;
+    for (int gi = 0; gi < options.goals_per_world; ++gi) {
+      GoalOutcome o;
+      o.world = world->name;
+      o.start = r.sim().TruePose().translation();
+      auto goal = truth->RandomReachable(rng, o.start, options.min_goal_distance_m,
+                                         options.max_goal_distance_m);
+      if (!goal) goal = truth->RandomReachable(rng, o.start, 0.5, 1e9);
+      if (!goal) return MakeError(ErrorCode::kNoPath, "{}: no reachable goal", world->name);
+      o.goal = *goal;
+      o.shortest_path_m = truth->Shortest(o.start, o.goal).value_or(0.0);
+      (void)r.nav().SetGoal(o.goal);
+      PhaseReport p;
+      p.goal = o.goal;
+      RunPhase(r, fmt::format("goal{}", gi + 1), options.goal_timeout_s, nullptr, nullptr, p,
+               *truth);
+      o.reached = p.reached && p.goal_error_m < 0.5;
+      o.collisions = p.collisions;
+      o.time_s = p.time_s;
+      o.distance_m = p.distance_m;
+      o.path_ratio = o.shortest_path_m > 0.05 ? o.distance_m / o.shortest_path_m : NAN;
+      o.status = p.status;
+      ++ws.goals;
+      ws.collisions += o.collisions;
+      if (o.reached) {
+        ++ws.reached;
+        w_time += o.time_s;
+        if (std::isfinite(o.path_ratio)) {
+          w_ratio += o.path_ratio;
+          ++w_ratio_n;
+        }
+      }
+      report.goals.push_back(o);
+      progress.Update(++done, fmt::format("{} goal {}: {}", world->name, gi + 1,
+                                          o.reached ? "reached" : "failed"));
+    }
+    ws.mean_time_s = ws.reached > 0 ? w_time / ws.reached : 0.0;
+    ws.mean_path_ratio = w_ratio_n > 0 ? w_ratio / w_ratio_n : 0.0;
+    sum_time += w_time;
+    n_time += ws.reached;
+    sum_ratio += w_ratio;
+    n_ratio += w_ratio_n;
+    report.total_goals += ws.goals;
+    report.total_reached += ws.reached;
+    report.total_collisions += ws.collisions;
+    report.worlds.push_back(ws);
+  }
+  progress.Finish();
+  report.reached_fraction =
+      report.total_goals > 0 ? static_cast<double>(report.total_reached) / report.total_goals : 0;
+  report.mean_time_s = n_time > 0 ? sum_time / n_time : 0.0;
+  report.mean_path_ratio = n_ratio > 0 ? sum_ratio / n_ratio : 0.0;
+  report.wall_time_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  return report;
+}
+
+}  // namespace floornav::app

@@ -1,0 +1,96 @@
+// Per-cycle cost of the navigator without rendering (issue target: <= 5 ms median at 768x512):
+// segmentation, integration, path checks and replanning when needed, following, sonar. The
+// frames are rendered once, before timing, along a drive down the office corridor.
+#include <benchmark/benchmark.h>
+
+#include <vector>
+
+#include "floornav/nav/navigator.h"
+#include "floornav/sim/simulator.h"
+#include "floornav/sim/world.h"
+
+namespace floornav::nav {
+namespace {
+
+struct Drive {
+  std::vector<robot::Frame> frames;
+  std::vector<Pose2> poses;
+  std::vector<robot::SonarScan> scans;
+  std::vector<robot::SonarTransducer> layout;
+  camera::FloorCamera camera;
+  Point2 goal;
+};
+
+const Drive& OfficeDrive() {
+  static const Drive drive = [] {
+    Drive d;
+    sim::World world = sim::MakeOfficeWorld();
+    sim::SimulatorOptions options;
+    sim::Simulator simulator(world, options);
+    d.camera = simulator.TrueCamera();
+    d.layout = simulator.SonarLayout();
+    const Pose2 start = simulator.TruePose();
+    d.goal = start * Point2{6.0, 0.0};
+    // 40 frames, 0.1 m apart, straight ahead from the start.
+    for (int i = 0; i < 40; ++i) {
+      const Pose2 pose = start * Pose2{0.1 * i, 0.0, 0.0};
+      simulator.Teleport(pose);
+      simulator.Step(FromSeconds(0.01));
+      auto frame = simulator.Capture();
+      d.frames.push_back(*frame);
+      d.poses.push_back(Inverse(start) * pose);
+      d.scans.push_back(*simulator.ReadSonar());
+    }
+    return d;
+  }();
+  return drive;
+}
+
+void BM_NavigatorCycle(benchmark::State& state) {
+  const Drive& d = OfficeDrive();
+  NavigatorOptions options;
+  Navigator nav(d.camera, options, d.layout);
+  SensorInputs in;
+  in.odometry.T_odom_base = d.poses[0];
+  nav.Update(in);
+  (void)nav.SetGoal(d.poses[0] * Point2{6.0, 0.0});
+  std::size_t i = 0;
+  double t = 0.0;
+  for (auto _ : state) {
+    SensorInputs inputs;
+    t += 0.1;
+    inputs.now = FromSeconds(t);
+    inputs.odometry.stamp = inputs.now;
+    inputs.odometry.T_odom_base = d.poses[i];
+    inputs.sonar = d.scans[i];
+    inputs.frame = d.frames[i];
+    benchmark::DoNotOptimize(nav.Update(inputs));
+    i = (i + 1) % d.frames.size();
+  }
+  state.counters["plans"] = static_cast<double>(nav.State().timings.plans);
+}
+BENCHMARK(BM_NavigatorCycle)->Name("nav.cycle_768x512")->Unit(benchmark::kMillisecond);
+
+// The cycle without a camera frame (odometry, sonar, follower): the cost between frames.
+void BM_NavigatorCycleNoFrame(benchmark::State& state) {
+  const Drive& d = OfficeDrive();
+  Navigator nav(d.camera, NavigatorOptions{}, d.layout);
+  SensorInputs in;
+  nav.Update(in);
+  (void)nav.SetGoal({6.0, 0.0});
+  std::size_t i = 0;
+  double t = 0.0;
+  for (auto _ : state) {
+    SensorInputs inputs;
+    t += 0.1;
+    inputs.now = FromSeconds(t);
+    inputs.odometry.T_odom_base = d.poses[i];
+    inputs.sonar = d.scans[i];
+    benchmark::DoNotOptimize(nav.Update(inputs));
+    i = (i + 1) % d.frames.size();
+  }
+}
+BENCHMARK(BM_NavigatorCycleNoFrame)->Name("nav.cycle_no_frame")->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace floornav::nav
