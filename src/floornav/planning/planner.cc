@@ -121,6 +121,7 @@ struct VisibilityPlanner::Impl {
   mutable std::int64_t scans_this_query = 0;
   // ALT: graph distances from each landmark corner, per lattice point (inf when unreachable).
   std::vector<std::vector<float>> landmark_dist;
+  std::vector<std::int32_t> landmark_source;
 
   // Dijkstra over the full graph (every link computed) from one corner.
   std::vector<float> GraphDistances(std::int32_t source) const {
@@ -129,7 +130,25 @@ struct VisibilityPlanner::Impl {
     using Entry = std::pair<double, std::int32_t>;
     std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> open;
     exact[static_cast<std::size_t>(source)] = 0.0;
-    open.emplace(0.0, source);
+    dist[static_cast<std::size_t>(source)] = 0.0f;
+    // The landmark is a start point: its first link may leave in any direction (a corner's
+    // own links are tangent at it, which paths starting there need not be), else the
+    // distances overestimate and the ALT bound is not admissible.
+    const Point2 sp = LatticePoint(source);
+    internal::ScanVisible(
+        View(), codes, static_cast<int>(sp.x), static_cast<int>(sp.y), internal::kAllDirections,
+        [&](int x, int y) {
+          const std::int32_t v = LatticeId(x, y);
+          if (v == source) return;
+          const long dx = x - static_cast<long>(sp.x), dy = y - static_cast<long>(sp.y);
+          if (!internal::Tangent(codes[static_cast<std::size_t>(v)], dx, dy)) return;
+          const double d = std::hypot(static_cast<double>(dx), static_cast<double>(dy));
+          if (d < exact[static_cast<std::size_t>(v)]) {
+            exact[static_cast<std::size_t>(v)] = d;
+            open.emplace(d, v);
+          }
+        },
+        nullptr);
     while (!open.empty()) {
       const auto [d, u] = open.top();
       open.pop();
@@ -150,6 +169,7 @@ struct VisibilityPlanner::Impl {
 
   void BuildLandmarks(int count) {
     landmark_dist.clear();
+    landmark_source.clear();
     std::int32_t first = -1;
     for (std::size_t i = 0; i < codes.size() && first < 0; ++i) {
       if (codes[i]) first = static_cast<std::int32_t>(i);
@@ -169,6 +189,7 @@ struct VisibilityPlanner::Impl {
       }
       if (best < 0 || best_d <= 0.0f) break;
       landmark_dist.push_back(GraphDistances(best));
+      landmark_source.push_back(best);
       const auto& d = landmark_dist.back();
       for (std::size_t i = 0; i < nearest.size(); ++i) nearest[i] = std::min(nearest[i], d[i]);
     }
@@ -391,6 +412,7 @@ struct VisibilityPlanner::Impl {
     labels_dirty = true;
     has_map = true;
     landmark_dist.clear();
+    landmark_source.clear();
     if (options.precompute_graph || options.landmarks > 0) {
       for (std::size_t i = 0; i < codes.size(); ++i) {
         if (codes[i]) LinksOf(static_cast<std::int32_t>(i));
@@ -477,6 +499,7 @@ Expected<void> VisibilityPlanner::UpdateMap(const mapping::OccupancyGrid& grid) 
   for (std::int32_t corner : drop) m.DropSlot(corner);
   m.labels_dirty = true;
   m.landmark_dist.clear();
+  m.landmark_source.clear();
   return {};
 }
 
@@ -692,13 +715,23 @@ Expected<PlanResult> VisibilityPlanner::Plan(Point2 start_map, Point2 goal_map) 
     for (const auto& [v, c] : goal_links) best = std::min(best, d[static_cast<std::size_t>(v)] + c);
     landmark_goal.push_back(best);
   }
+  // The landmark may also see the goal directly (a start point needs no tangency).
+  for (std::size_t k = 0; k < m.landmark_source.size(); ++k) {
+    const Point2 lp = m.LatticePoint(m.landmark_source[k]);
+    if (goal->Allows(lp - gc) && internal::SegmentVisible(view, lp, gc)) {
+      landmark_goal[k] = std::min(landmark_goal[k], Distance(lp, gc) + goal_tail);
+    }
+  }
   auto h = [&](std::int32_t lattice) {
     double best = Distance(m.LatticePoint(lattice), gp);
     for (std::size_t k = 0; k < landmark_goal.size(); ++k) {
       const double du = m.landmark_dist[k][static_cast<std::size_t>(lattice)];
       if (!std::isfinite(du) || !std::isfinite(landmark_goal[k])) continue;
-      // Float storage: shave a relative 1e-6 so the bound stays admissible.
-      best = std::max(best, std::abs(landmark_goal[k] - du) * (1.0 - 1e-6) - 1e-6);
+      // One-sided ALT bound: landmark_goal is the true distance from the landmark to the goal,
+      // du is at least the true distance to u (graph links arrive tangentially), so
+      // landmark_goal - du <= dist(u, goal) (admissible and consistent); the reverse difference
+      // would not be. Float storage: shave a relative 1e-6.
+      best = std::max(best, (landmark_goal[k] - du) * (1.0 - 1e-6) - 1e-6);
     }
     return best;
   };

@@ -65,7 +65,7 @@ struct PlannerOptions {
   int cspace_subcells = 2;
   bool precompute_graph = false;  // build every link in SetMap instead of lazily
   // ALT landmarks for static maps (benchmarks): SetMap builds the whole graph and the graph
-  // distances from this many landmark corners, which sharpen the A* heuristic a lot in mazes.
+  // distances from this many landmark corners, which sharpen the A* heuristic in mazes.
   // Costs 4 bytes per lattice point per landmark; UpdateMap drops them (back to Euclidean).
   int landmarks = 0;
 };
