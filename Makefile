@@ -45,3 +45,8 @@ format-check:
 
 clean:
 	rm -rf $(BUILD) $(SAN_BUILD)
+
+# The full acceptance run (docs/mission.md): 20 random goals on the office and three real maps.
+.PHONY: acceptance
+acceptance: build
+	$(BUILD)/bin/floornav acceptance --out out/acceptance
