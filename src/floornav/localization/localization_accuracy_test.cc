@@ -100,17 +100,19 @@ void ExpectRates(const Rates& r, double min_success = 0.95) {
 
 TEST(LocalizationAccuracyTest, IntelWindows) {
   FLOORNAV_REQUIRE_DATA("maps/derived_intel/intel.yaml");
-  ExpectRates(RunWindows("maps/derived_intel/intel.yaml", Sanitized() ? 10 : 60, 11));
+  ExpectRates(RunWindows("maps/derived_intel/intel.yaml", Sanitized() ? 20 : 60, 11));
 }
 
+// ACES keeps all its trials under the sanitizers too: with few corners per window, a small
+// sample would make the 95% threshold a coin toss.
 TEST(LocalizationAccuracyTest, AcesWindows) {
   FLOORNAV_REQUIRE_DATA("maps/derived_aces/aces.yaml");
-  ExpectRates(RunWindows("maps/derived_aces/aces.yaml", Sanitized() ? 10 : 60, 12));
+  ExpectRates(RunWindows("maps/derived_aces/aces.yaml", 60, 12));
 }
 
 TEST(LocalizationAccuracyTest, WillowGarageWindows) {
   FLOORNAV_REQUIRE_DATA("maps/willow_garage/willow-full-0.05.yaml");
-  ExpectRates(RunWindows("maps/willow_garage/willow-full-0.05.yaml", Sanitized() ? 10 : 60, 13));
+  ExpectRates(RunWindows("maps/willow_garage/willow-full-0.05.yaml", Sanitized() ? 20 : 60, 13));
 }
 
 }  // namespace

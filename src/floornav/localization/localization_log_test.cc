@@ -108,7 +108,7 @@ TEST(LocalizationLogTest, IntelStretchesLocalizeInTheIntelMap) {
   FLOORNAV_REQUIRE_DATA("logs/corrected/intel-corrected.log.gz");
   FLOORNAV_REQUIRE_DATA("maps/derived_intel/intel.yaml");
   const LogStats s = RunLog("logs/corrected/intel-corrected.log.gz",
-                            "maps/derived_intel/intel.yaml", 10, Sanitized() ? 60 : 7);
+                            "maps/derived_intel/intel.yaml", 10, Sanitized() ? 21 : 7);
   ASSERT_GT(s.trials, 0);
   EXPECT_GE(s.success, 0.7 * s.trials);
   EXPECT_LE(s.wrong_confident, 0.03 * s.trials);
@@ -118,7 +118,7 @@ TEST(LocalizationLogTest, AcesStretchesLocalizeInTheAcesMap) {
   FLOORNAV_REQUIRE_DATA("logs/corrected/aces-corrected.log.gz");
   FLOORNAV_REQUIRE_DATA("maps/derived_aces/aces.yaml");
   const LogStats s = RunLog("logs/corrected/aces-corrected.log.gz", "maps/derived_aces/aces.yaml",
-                            10, Sanitized() ? 30 : 4);
+                            10, 4);  // all trials under the sanitizers too
   ASSERT_GT(s.trials, 0);
   EXPECT_GE(s.success, 0.55 * s.trials);
   EXPECT_LE(s.wrong_confident, 0.04 * s.trials);
