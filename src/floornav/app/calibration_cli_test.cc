@@ -200,20 +200,25 @@ TEST_F(CalibrationCliTest, UsageErrors) {
 }
 
 TEST(CalibrationCliRealTest, ChessboardFloorCalibrationOnRealPhotos) {
-  FLOORNAV_REQUIRE_DATA("vision/floor-chessboards/birdseye/IMG_0214L.jpg");
+  FLOORNAV_REQUIRE_DATA("vision/floor-chessboards/birdseye/IMG_0214.jpg");
   floornav::testing::TempDir dir;
   const std::string data =
       floornav::testing::DataPath("vision/floor-chessboards/birdseye").string();
+  // The upright photo: the floor fills the bottom of the image.
   auto r = RunFloornav(FLOORNAV_EXE, "--json calibrate floor --chessboard 12x12 --square-size 1 " +
-                                         data + "/IMG_0214L.jpg --intrinsics " + data +
-                                         "/intrinsics.xml -o " + dir.File("floor.yaml"));
+                                         data + "/IMG_0214.jpg -o " + dir.File("floor.yaml"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_LT(j["phase1"]["reprojection_rms_px"].get<double>(), 1.0);
-  EXPECT_TRUE(j["camera"]["has_intrinsics"].get<bool>());
-  auto loaded = camera::LoadCameraFile(dir.File("floor.yaml"));
-  ASSERT_TRUE(loaded.has_value()) << loaded.error().message;
-  EXPECT_TRUE(loaded->camera.lens.has_value());
+  EXPECT_TRUE(camera::LoadCameraFile(dir.File("floor.yaml")).has_value());
+  // The landscape copy is the same photo turned 90 degrees: its bottom edge is not floor, so
+  // the camera file is refused (the robot relies on the bottom of the image) and not written.
+  auto turned = RunFloornav(FLOORNAV_EXE, "calibrate floor --chessboard 12x12 --square-size 1 " +
+                                              data + "/IMG_0214L.jpg --intrinsics " + data +
+                                              "/intrinsics.xml -o " + dir.File("turned.yaml"));
+  EXPECT_EQ(turned.exit_code, 1);
+  EXPECT_THAT(turned.err, HasSubstr("horizon"));
+  EXPECT_FALSE(fs::exists(dir.File("turned.yaml")));
 }
 
 }  // namespace

@@ -355,17 +355,22 @@ Expected<SquareDetection> DetectSquare(const cv::Mat& image, const SquareDetecto
       candidates.push_back(c);
     }
   }
-  // The same square found by several thresholds counts once.
+  // The same square found by several thresholds counts once; keep the version with the best
+  // contrast (a threshold that merged the square with a bright patch of floor has less).
   std::sort(candidates.begin(), candidates.end(),
-            [](const Candidate& a, const Candidate& b) { return a.area > b.area; });
+            [](const Candidate& a, const Candidate& b) { return a.contrast > b.contrast; });
   std::vector<Candidate> unique;
   for (const auto& c : candidates) {
     bool duplicate = false;
     for (const auto& u : unique) {
-      if (Distance(c.centre, u.centre) < 0.25 * std::sqrt(u.area)) duplicate = true;
+      if (Distance(c.centre, u.centre) < 0.25 * std::sqrt(std::max(u.area, c.area))) {
+        duplicate = true;
+      }
     }
     if (!duplicate) unique.push_back(c);
   }
+  std::sort(unique.begin(), unique.end(),
+            [](const Candidate& a, const Candidate& b) { return a.area > b.area; });
   if (unique.empty()) {
     if (border_blob) {
       return MakeError(ErrorCode::kIllPosed,
@@ -400,6 +405,11 @@ Expected<SquareDetection> DetectSquare(const cv::Mat& image, const SquareDetecto
     // shorter profiles suffice and stay clear of the corners.
     const double r = round == 0 ? search : std::min(search, 2.5);
     auto refined = RefineQuad(gray_f, detection.vertices_px, r, options.min_contrast);
+    // Shorter profiles stay clear of the neighbouring edges of small or acute squares.
+    for (double shorter : {2.5, 1.5}) {
+      if (refined || shorter >= r) continue;
+      refined = RefineQuad(gray_f, detection.vertices_px, shorter, options.min_contrast);
+    }
     if (!refined) {
       if (round == 0) {
         return MakeError(ErrorCode::kIllPosed,

@@ -41,6 +41,12 @@ Expected<void> Run(const ProjectArgs& args, const GlobalOptions& globals) {
   if (args.pixel.empty() == args.point.empty()) {
     return MakeError(ErrorCode::kUsage, "give exactly one of --pixel u,v or --point x,y");
   }
+  // Usage errors first, before touching any file.
+  if (!args.pixel.empty()) {
+    if (auto px = ParsePair(args.pixel, "--pixel"); !px) return tl::unexpected(px.error());
+  } else if (auto pt = ParsePair(args.point, "--point"); !pt) {
+    return tl::unexpected(pt.error());
+  }
   auto config = LoadFloornavConfig(globals);
   if (!config) return tl::unexpected(config.error());
   auto file = camera::LoadCameraFile(args.camera, config->camera.file);
