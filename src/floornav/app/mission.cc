@@ -290,11 +290,22 @@ Expected<camera::FloorCamera> ObtainCamera(const MissionOptions& options,
                               {"alpha_error_deg", calibration->truth.alpha_error_deg},
                               {"dx_error_mm", calibration->truth.dx_error_mm},
                               {"dy_error_mm", calibration->truth.dy_error_mm}}}};
-      return calibration->file.camera;
+      const auto& check = calibration->truth;
+      if (check.median_error_m <= options.max_calibration_error_m &&
+          std::abs(check.alpha_error_deg) <= options.max_calibration_alpha_error_deg)
+        return calibration->file.camera;
+      report.notes.push_back(fmt::format(
+          "the simulated calibration was rejected against the true camera (median floor error "
+          "{:.3f} m, alpha error {:.1f} deg; limits {:.3f} m, {:.1f} deg): the mission used the "
+          "exact simulated camera instead",
+          check.median_error_m, check.alpha_error_deg, options.max_calibration_error_m,
+          options.max_calibration_alpha_error_deg));
+      report.calibration["used"] = false;
+    } else {
+      report.notes.push_back("calibration in the simulator failed (" + calibration.error().message +
+                             "): the mission used the exact simulated camera instead");
+      report.calibration = {{"method", "failed"}, {"error", calibration.error().message}};
     }
-    report.notes.push_back("calibration in the simulator failed (" + calibration.error().message +
-                           "): the mission used the exact simulated camera instead");
-    report.calibration = {{"method", "failed"}, {"error", calibration.error().message}};
   }
 #else
   report.notes.push_back(
@@ -327,6 +338,19 @@ std::optional<Pose2> PickKidnapPose(std::mt19937_64& rng, const Truth& truth,
         for (double dy = -1.0; dy <= 1.0; dy += 0.5)
           if (map.StateAt(p + Point2{dx, dy}) == mapping::CellState::kFree) ++known;
       if (known < 18) continue;
+      // Not on a walking person's loop: a turning robot there would be walked into.
+      bool near_person = false;
+      for (const auto& person : sim.world().people) {
+        const auto& w = person.waypoints;
+        for (std::size_t k = 0; k < w.size() && !near_person; ++k) {
+          const Point2 a = w[k], b = w[(k + 1) % w.size()];
+          const Point2 d = b - a;
+          const double len2 = SquaredNorm(d);
+          const double t = len2 > 0 ? std::clamp(Dot(p - a, d) / len2, 0.0, 1.0) : 0.0;
+          if (Distance(p, a + t * d) < person.radius_m + 0.9) near_person = true;
+        }
+      }
+      if (near_person) continue;
       const Pose2 pose{p.x, p.y, uyaw(rng)};
       if (sim.FootprintCollides(pose)) continue;
       return pose;

@@ -42,6 +42,10 @@ struct MissionOptions {
   int frame_every = 2;             // a camera frame every this many cycles
   double phase_timeout_s = 300.0;  // simulated seconds per driving phase
   std::uint64_t seed = 1;          // random goals and the kidnapping pose
+  // A simulated calibration worse than this against the true camera is reported and replaced
+  // by the exact camera (a wrong camera warps the map and the phases would test nothing else).
+  double max_calibration_error_m = 0.05;
+  double max_calibration_alpha_error_deg = 2.0;
 };
 
 struct PhaseReport {
