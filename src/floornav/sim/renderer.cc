@@ -38,12 +38,17 @@ inline std::uint32_t Hash2(std::int32_t x, std::int32_t y, std::uint32_t salt) {
   h ^= h >> 15;
   return h;
 }
+// floor(x) as an integer, for |x| < 2^31 (std::floor without SSE4.1 is a library call).
+inline std::int32_t FloorInt(float x) {
+  const std::int32_t i = static_cast<std::int32_t>(x);
+  return i - (x < static_cast<float>(i) ? 1 : 0);
+}
 inline float Hash01(std::int32_t x, std::int32_t y, std::uint32_t salt) {
   return static_cast<float>(Hash2(x, y, salt) >> 8) * (1.0f / 16777216.0f);
 }
 inline float ValueNoise(float x, float y, std::uint32_t salt) {
-  const float fx = std::floor(x), fy = std::floor(y);
-  const std::int32_t ix = static_cast<std::int32_t>(fx), iy = static_cast<std::int32_t>(fy);
+  const std::int32_t ix = FloorInt(x), iy = FloorInt(y);
+  const float fx = static_cast<float>(ix), fy = static_cast<float>(iy);
   float tx = x - fx, ty = y - fy;
   tx = tx * tx * (3 - 2 * tx);
   ty = ty * ty * (3 - 2 * ty);
@@ -61,20 +66,18 @@ inline float Texture(const Shade& sh, float s, float t, bool* grout) {
       return 1.0f + k * (ValueNoise(s * 2.0f, t * 2.0f, 7) - 0.5f);
     case internal::kSpeckle: {
       const float g = sh.scale_m / 30.0f;
-      const float v = Hash01(static_cast<std::int32_t>(std::floor(s / g)),
-                             static_cast<std::int32_t>(std::floor(t / g)), 11);
+      const float v = Hash01(FloorInt(s / g), FloorInt(t / g), 11);
       return 1.0f + 2.0f * k * (v - 0.5f);
     }
     case internal::kCarpet: {
       const float g = sh.scale_m / 30.0f;
-      const float v = Hash01(static_cast<std::int32_t>(std::floor(s / g)),
-                             static_cast<std::int32_t>(std::floor(t / g)), 13);
+      const float v = Hash01(FloorInt(s / g), FloorInt(t / g), 13);
       const float blot = ValueNoise(s / sh.scale_m, t / sh.scale_m, 17);
       return 1.0f + 1.4f * k * (v - 0.5f) + 1.2f * k * (blot - 0.5f);
     }
     case internal::kTiles: {
       const float a = s / sh.scale_m, b = t / sh.scale_m;
-      const float fa = std::floor(a), fb = std::floor(b);
+      const float fa = static_cast<float>(FloorInt(a)), fb = static_cast<float>(FloorInt(b));
       const float ga = (a - fa) * sh.scale_m, gb = (b - fb) * sh.scale_m;
       const float w = sh.grout_width_m * 0.5f;
       if (ga < w || ga > sh.scale_m - w || gb < w || gb > sh.scale_m - w) {
@@ -83,16 +86,15 @@ inline float Texture(const Shade& sh, float s, float t, bool* grout) {
       }
       const float tone = Hash01(static_cast<std::int32_t>(fa), static_cast<std::int32_t>(fb), 19);
       const float g = sh.scale_m / 40.0f;
-      const float v = Hash01(static_cast<std::int32_t>(std::floor(s / g)),
-                             static_cast<std::int32_t>(std::floor(t / g)), 23);
+      const float v = Hash01(FloorInt(s / g), FloorInt(t / g), 23);
       return 1.0f + k * (tone - 0.5f) + 0.6f * k * (v - 0.5f);
     }
     case internal::kPlanks: {
-      const float row = std::floor(t / sh.scale_m);
+      const float row = static_cast<float>(FloorInt(t / sh.scale_m));
       const std::int32_t irow = static_cast<std::int32_t>(row);
       const float len = 6.0f * sh.scale_m;
       const float shift = Hash01(irow, 0, 29) * len;
-      const float col = std::floor((s + shift) / len);
+      const float col = static_cast<float>(FloorInt((s + shift) / len));
       const std::int32_t icol = static_cast<std::int32_t>(col);
       const float tone = Hash01(icol, irow, 31);
       const float within_t = t - row * sh.scale_m;
@@ -120,6 +122,7 @@ struct TileInfo {
   double range = 0;                 // horizontal distance bound from the camera, m
   float cdx = 0, cdy = 0, cdz = 1;  // unit centre ray, base frame
   float cos_radius = 1;             // cos of the largest angle between a ray and the centre ray
+  float max_hor = 1;                // largest horizontal length of a ray (per unit depth)
 };
 
 struct LightF {
@@ -138,6 +141,146 @@ struct Hit {
   int id = -1;
   float nx = 0, ny = 0, nz = 0;
 };
+
+// Candidates of a tile for the fast path: camera-relative constants, so that a pixel does the
+// same float arithmetic as IntersectPrism / IntersectCircle with fewer operations.
+struct CandPrism {
+  float lb;                    // no ray of the tile reaches the prism at a depth below this
+  float z0, z1;                // zmin - cz, zmax - cz
+  float nx[4], ny[4], num[4];  // num = offset - n . camera
+  int id;
+};
+struct CandCircle {
+  float lb;
+  float ox, oy, o2, r2, cc, z0, z1;  // camera - centre, |o|^2, r^2, |o|^2 - r^2, z - cz
+  int kind, id;                      // kind 3 static circle, 4 person
+};
+struct FloorSquareF {
+  float x, y, half, ca, sa;
+  std::array<float, 3> bgr;
+  double reach;  // radius around (x, y) outside which the square cannot colour a pixel
+};
+
+inline CandCircle MakeCandCircle(float ccx, float ccy, float r, float zmin, float zmax, int kind,
+                                 int id, float cx, float cy, float cz, float lb_scale) {
+  CandCircle c;
+  c.ox = cx - ccx;
+  c.oy = cy - ccy;
+  c.o2 = c.ox * c.ox + c.oy * c.oy;
+  c.r2 = r * r;
+  c.cc = c.o2 - c.r2;
+  c.z0 = zmin - cz;
+  c.z1 = zmax - cz;
+  c.kind = kind;
+  c.id = id;
+  c.lb = std::max(0.0f, std::sqrt(c.o2) - r) * lb_scale;
+  return c;
+}
+
+// IntersectPrism with the camera-relative constants of a candidate.
+inline void IntersectCandPrism(const CandPrism& p, float dx, float dy, float dz, float inv_dz,
+                               Hit* hit) {
+  float t_enter = 1e-4f, t_exit = hit->t;
+  int face = -3;  // -1 top, -2 bottom, >= 0 edge; -3 = started inside
+  if (dz != 0.0f) {
+    float t0 = p.z0 * inv_dz;
+    float t1 = p.z1 * inv_dz;
+    int f0 = -2, f1 = -1;
+    if (t0 > t1) {
+      std::swap(t0, t1);
+      std::swap(f0, f1);
+    }
+    if (t0 > t_enter) {
+      t_enter = t0;
+      face = f0;
+    }
+    t_exit = std::min(t_exit, t1);
+  } else if (p.z0 > 0 || p.z1 < 0) {
+    return;
+  }
+  if (t_enter > t_exit) return;
+  for (int i = 0; i < 4; ++i) {
+    const float denom = p.nx[i] * dx + p.ny[i] * dy;
+    const float num = p.num[i];
+    if (denom == 0.0f) {
+      if (num < 0) return;
+      continue;
+    }
+    const float t = num / denom;
+    if (denom < 0) {
+      if (t > t_enter) {
+        t_enter = t;
+        face = i;
+      }
+    } else {
+      t_exit = std::min(t_exit, t);
+    }
+    if (t_enter > t_exit) return;
+  }
+  if (face == -3) return;  // the camera is inside the prism
+  hit->t = t_enter;
+  hit->kind = 2;
+  hit->id = p.id;
+  if (face >= 0) {
+    hit->nx = p.nx[face];
+    hit->ny = p.ny[face];
+    hit->nz = 0;
+  } else {
+    hit->nx = hit->ny = 0;
+    hit->nz = face == -1 ? 1.0f : -1.0f;
+  }
+}
+
+// IntersectCircle with the camera-relative constants of a candidate; a = dx^2 + dy^2.
+inline void IntersectCandCircle(const CandCircle& c, float dx, float dy, float dz, float a,
+                                Hit* hit) {
+  float t_enter = 1e-4f, t_exit = hit->t;
+  int face = -3;
+  if (a < 1e-18f) {
+    if (c.o2 > c.r2) return;
+  } else {
+    const float b = c.ox * dx + c.oy * dy;
+    const float disc = b * b - a * c.cc;
+    if (disc < 0) return;
+    const float sq = std::sqrt(disc);
+    const float t0 = (-b - sq) / a, t1 = (-b + sq) / a;
+    if (t0 > t_enter) {
+      t_enter = t0;
+      face = 0;
+    }
+    t_exit = std::min(t_exit, t1);
+    if (t_enter > t_exit) return;
+  }
+  if (std::abs(dz) > 1e-12f) {
+    float t0 = c.z0 / dz, t1 = c.z1 / dz;
+    int f0 = -2, f1 = -1;
+    if (t0 > t1) {
+      std::swap(t0, t1);
+      std::swap(f0, f1);
+    }
+    if (t0 > t_enter) {
+      t_enter = t0;
+      face = f0;
+    }
+    t_exit = std::min(t_exit, t1);
+  } else if (c.z0 > 0 || c.z1 < 0) {
+    return;
+  }
+  if (t_enter > t_exit || face == -3) return;
+  hit->t = t_enter;
+  hit->kind = c.kind;
+  hit->id = c.id;
+  if (face == 0) {
+    const float px = c.ox + t_enter * dx, py = c.oy + t_enter * dy;
+    const float inv = 1.0f / std::max(1e-6f, std::sqrt(px * px + py * py));
+    hit->nx = px * inv;
+    hit->ny = py * inv;
+    hit->nz = 0;
+  } else {
+    hit->nx = hit->ny = 0;
+    hit->nz = face == -1 ? 1.0f : -1.0f;
+  }
+}
 
 }  // namespace
 
@@ -183,6 +326,15 @@ struct Renderer::Impl {
   double dist_res = 0.05;
   std::array<std::uint8_t, 4096> gamma_lut{};
   float fx = 1;
+  std::vector<FloorSquareF> fsquares;
+  // FastFloorLightAt's constants.
+  float lm_inv_res = 1, lm_off_x = 0, lm_off_y = 0, lm_max_x = 0, lm_max_y = 0;
+  int lm_last_ix = 0, lm_last_iy = 0;
+  const float* lm_data = nullptr;
+  std::ptrdiff_t lm_stride = 0;
+  static constexpr int kClampOffset = 512;
+  std::vector<std::int16_t> noise_table;  // rounded noise values, 65536
+  std::vector<std::uint8_t> clamp_lut;    // clamp_lut[kClampOffset + x] = clamp(x, 0, 255)
 
   Impl(const World& w, const SimCameraOptions& o) : world(w), options(o) {
     FLOORNAV_CHECK_MSG(Validate(options).has_value(), "invalid SimCameraOptions");
@@ -215,6 +367,19 @@ struct Renderer::Impl {
       f.zmax = static_cast<float>(p.zmax);
       fprisms.push_back(f);
     }
+    for (const auto& sq : world.floor_squares) {
+      FloorSquareF f;
+      f.x = static_cast<float>(sq.pose.x);
+      f.y = static_cast<float>(sq.pose.y);
+      f.half = static_cast<float>(sq.side_m / 2);
+      f.ca = static_cast<float>(std::cos(sq.pose.yaw_rad));
+      f.sa = static_cast<float>(std::sin(sq.pose.yaw_rad));
+      f.bgr = {std::pow(sq.color_rgb[2] / 255.0f, 2.2f), std::pow(sq.color_rgb[1] / 255.0f, 2.2f),
+               std::pow(sq.color_rgb[0] / 255.0f, 2.2f)};
+      f.reach = (f.half * 1.5 + 0.05) * std::sqrt(2.0) + 0.01;
+      fsquares.push_back(f);
+    }
+    BuildNoiseTable();
     for (int i = 0; i < 4096; ++i) {
       const double lin = (i + 0.5) / 4096.0 * 1.25;  // covers 0..1.25 linear
       gamma_lut[i] =
@@ -304,6 +469,16 @@ struct Renderer::Impl {
           }
           info.cos_radius = worst;
         }
+        {
+          float hor = 1e-6f;
+          for (int v = v0; v < v1; ++v) {
+            for (int u = u0; u < u1; ++u) {
+              const PixelRay& r = rays[static_cast<std::size_t>(v) * width + u];
+              hor = std::max(hor, std::sqrt(r.dx * r.dx + r.dy * r.dy));
+            }
+          }
+          info.max_hor = hor * 1.0001f;
+        }
         info.bearing = bc;
         info.half_width = dev + 1e-6;
         info.range = up ? options.max_range_m : std::min(options.max_range_m, range * 1.001 + 1e-3);
@@ -341,6 +516,15 @@ struct Renderer::Impl {
         light_map.at<float>(y, x) = static_cast<float>(light) * occ;
       }
     }
+    lm_inv_res = static_cast<float>(1.0 / dist_res);
+    lm_off_x = static_cast<float>(-dist_origin.x / dist_res - 0.5);
+    lm_off_y = static_cast<float>(-dist_origin.y / dist_res - 0.5);
+    lm_max_x = static_cast<float>(light_map.cols - 1) - 1e-3f;
+    lm_max_y = static_cast<float>(light_map.rows - 1) - 1e-3f;
+    lm_last_ix = std::max(0, light_map.cols - 2);
+    lm_last_iy = std::max(0, light_map.rows - 2);
+    lm_data = light_map.ptr<float>(0);
+    lm_stride = static_cast<std::ptrdiff_t>(light_map.step1());
   }
 
   // Bilinear lookup of the light map (clamped at its border).
@@ -354,6 +538,23 @@ struct Renderer::Impl {
     const float tx = cx - ix, ty = cy - iy;
     const float* r0 = light_map.ptr<float>(iy);
     const float* r1 = light_map.ptr<float>(std::min(iy + 1, light_map.rows - 1));
+    const int ix1 = std::min(ix + 1, light_map.cols - 1);
+    const float a = r0[ix] + (r0[ix1] - r0[ix]) * tx;
+    const float b = r1[ix] + (r1[ix1] - r1[ix]) * tx;
+    return a + (b - a) * ty;
+  }
+
+  // FloorLightAt with the constants precomputed and no division (equal to a few ulps).
+  float FastFloorLightAt(float x, float y) const {
+    const float fxv = x * lm_inv_res + lm_off_x;
+    const float fyv = y * lm_inv_res + lm_off_y;
+    const float cxv = std::min(std::max(fxv, 0.0f), lm_max_x);
+    const float cyv = std::min(std::max(fyv, 0.0f), lm_max_y);
+    const int ix = std::min(static_cast<int>(cxv), lm_last_ix);
+    const int iy = std::min(static_cast<int>(cyv), lm_last_iy);
+    const float tx = cxv - static_cast<float>(ix), ty = cyv - static_cast<float>(iy);
+    const float* r0 = lm_data + static_cast<std::ptrdiff_t>(iy) * lm_stride;
+    const float* r1 = iy + 1 < light_map.rows ? r0 + lm_stride : r0;
     const int ix1 = std::min(ix + 1, light_map.cols - 1);
     const float a = r0[ix] + (r0[ix1] - r0[ix]) * tx;
     const float b = r1[ix] + (r1[ix1] - r1[ix]) * tx;
@@ -490,8 +691,10 @@ struct Renderer::Impl {
     }
   }
 
-  RenderOutput Render(const Pose2& T_world_base, double time_s, const std::vector<Point2>& persons,
-                      bool brute) const {
+  // The straightforward renderer: per pixel, every candidate primitive (all of them when
+  // `brute`), every light. The reference the fast path is checked against.
+  RenderOutput RenderReference(const Pose2& T_world_base, double time_s,
+                               const std::vector<Point2>& persons, bool brute) const {
     RenderOutput out;
     out.labels.create(height, width, CV_8UC1);
     out.depth_m.create(height, width, CV_32F);
@@ -737,35 +940,366 @@ struct Renderer::Impl {
       }
     }
 
+    Finish(radiance, T_world_base, time_s, &out);
+    return out;
+  }
+
+  // Blur, then sensor noise. Noise: per sample, 16 random bits (a 64-bit LCG per image row,
+  // seeded by a hash of the seed, the pose, the time and the row) pick one of 65536 values
+  // drawn once from the sum of four uniforms (mean 0, standard deviation noise_sigma), already
+  // rounded to whole levels: p + round(n) equals round(p + n) for integer p.
+  void Finish(const cv::Mat& radiance, const Pose2& T_world_base, double time_s,
+              RenderOutput* out) const {
     if (options.blur_sigma_px > 0) {
-      cv::GaussianBlur(radiance, out.bgr, cv::Size(0, 0), options.blur_sigma_px);
+      cv::GaussianBlur(radiance, out->bgr, cv::Size(0, 0), options.blur_sigma_px);
     } else {
-      out.bgr = radiance;
+      out->bgr = radiance;
     }
-    if (options.noise_sigma > 0) {
-      std::uint64_t seed = SplitMix(options.seed);
-      std::uint64_t bits;
-      std::memcpy(&bits, &time_s, sizeof bits);
+    if (options.noise_sigma <= 0) return;
+    std::uint64_t seed = SplitMix(options.seed);
+    std::uint64_t bits;
+    std::memcpy(&bits, &time_s, sizeof bits);
+    seed = SplitMix(seed ^ bits);
+    for (double v : {T_world_base.x, T_world_base.y, T_world_base.yaw_rad}) {
+      std::memcpy(&bits, &v, sizeof bits);
       seed = SplitMix(seed ^ bits);
-      for (double v : {T_world_base.x, T_world_base.y, T_world_base.yaw_rad}) {
-        std::memcpy(&bits, &v, sizeof bits);
-        seed = SplitMix(seed ^ bits);
+    }
+    const std::int16_t* table = noise_table.data();
+    const std::uint8_t* clamp = clamp_lut.data() + kClampOffset;
+    const int n = 3 * width;
+    for (int v = 0; v < height; ++v) {
+      std::uint8_t* p = out->bgr.ptr<std::uint8_t>(v);
+      std::uint64_t state = SplitMix(seed + static_cast<std::uint64_t>(v));
+      int i = 0;
+      for (; i + 4 <= n; i += 4) {
+        state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+        const std::uint64_t z = state ^ (state >> 29);
+        p[i] = clamp[p[i] + table[z & 0xffff]];
+        p[i + 1] = clamp[p[i + 1] + table[(z >> 16) & 0xffff]];
+        p[i + 2] = clamp[p[i + 2] + table[(z >> 32) & 0xffff]];
+        p[i + 3] = clamp[p[i + 3] + table[z >> 48]];
       }
-      // Sum of four 16-bit uniforms: mean 2, variance 4/12 -> scale to sigma.
-      const float scale = static_cast<float>(options.noise_sigma) * std::sqrt(3.0f);
-      for (int v = 0; v < height; ++v) {
-        std::uint8_t* p = out.bgr.ptr<std::uint8_t>(v);
-        std::uint64_t state = SplitMix(seed + static_cast<std::uint64_t>(v));
-        for (int i = 0; i < 3 * width; ++i) {
-          state = state * 6364136223846793005ULL + 1442695040888963407ULL;
-          const std::uint64_t z = state ^ (state >> 29);
-          const float s4 = static_cast<float>(z & 0xffff) + static_cast<float>((z >> 16) & 0xffff) +
-                           static_cast<float>((z >> 32) & 0xffff) + static_cast<float>(z >> 48);
-          const float n = (s4 * (1.0f / 65536.0f) - 2.0f) * scale;
-          p[i] = static_cast<std::uint8_t>(std::clamp(static_cast<int>(p[i] + n + 0.5f), 0, 255));
+      state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+      std::uint64_t z = state ^ (state >> 29);
+      for (; i < n; ++i, z >>= 16) p[i] = clamp[p[i] + table[z & 0xffff]];
+    }
+  }
+
+  void BuildNoiseTable() {
+    noise_table.assign(65536, 0);
+    // Sum of four 16-bit uniforms: mean 2, variance 4/12 -> scale to sigma.
+    const double scale = options.noise_sigma * std::sqrt(3.0);
+    std::uint64_t state = 0x5eed5eed5eedULL;
+    for (auto& value : noise_table) {
+      const std::uint64_t z = SplitMix(state++);
+      const double s4 = static_cast<double>(z & 0xffff) + static_cast<double>((z >> 16) & 0xffff) +
+                        static_cast<double>((z >> 32) & 0xffff) + static_cast<double>(z >> 48);
+      const double noise = (s4 / 65536.0 - 2.0) * scale;
+      value = static_cast<std::int16_t>(
+          std::clamp(std::floor(noise + 0.5), -kClampOffset + 0.0, kClampOffset + 0.0));
+    }
+    clamp_lut.resize(2 * kClampOffset + 256);
+    for (int i = 0; i < static_cast<int>(clamp_lut.size()); ++i)
+      clamp_lut[i] = static_cast<std::uint8_t>(std::clamp(i - kClampOffset, 0, 255));
+  }
+
+  // The fast path. The same arithmetic as RenderReference for every hit and shade (so the
+  // output is the same but for exact ties between primitives), with the work culled per tile:
+  //  - candidates carry camera-relative constants and a lower bound of the depth t at which any
+  //    ray of the tile can reach them; sorted by it, a pixel stops at the first candidate
+  //    beyond its nearest hit so far (usually the floor): near floor pixels test nothing;
+  //  - highlights: each light's highlight lies in a floor disc around its mirror point (see
+  //    HighlightDisc), tested per tile and per pixel before the exact test;
+  //  - people's foot darkening and floor squares are tested only in tiles that can see them.
+  RenderOutput RenderFast(const Pose2& T_world_base, double time_s,
+                          const std::vector<Point2>& persons) const {
+    RenderOutput out;
+    out.labels.create(height, width, CV_8UC1);
+    out.depth_m.create(height, width, CV_32F);
+    out.floor_xy_m.create(height, width, CV_32FC2);
+    cv::Mat radiance(height, width, CV_8UC3);
+    const double cyaw = std::cos(T_world_base.yaw_rad), syaw = std::sin(T_world_base.yaw_rad);
+    const Point2 cam_xy = T_world_base * Point2{cam_base.x(), cam_base.y()};
+    const float cx = static_cast<float>(cam_xy.x), cy = static_cast<float>(cam_xy.y);
+    const float cz = static_cast<float>(cam_base.z());
+    const float rc = static_cast<float>(cyaw), rs = static_cast<float>(syaw);
+    const float max_range2 = static_cast<float>(options.max_range_m * options.max_range_m);
+    const float bx0 = static_cast<float>(world.bounds_min.x),
+                by0 = static_cast<float>(world.bounds_min.y);
+    const float bx1 = static_cast<float>(world.bounds_max.x),
+                by1 = static_cast<float>(world.bounds_max.y);
+    const std::size_t np = scene.prisms.size(), nc = scene.circles.size();
+
+    // Per frame: camera-relative constants of every primitive the tiles may gather.
+    std::vector<std::uint32_t> stamp(np + nc, 0);
+    std::uint32_t tile_stamp = 0;
+    std::vector<CandPrism> cand_prisms;
+    std::vector<CandCircle> cand_circles;
+    std::vector<int> cells, spec_lights, dark_people, squares;
+    const auto& lights = world.lighting.lights;
+    const float ambient = static_cast<float>(world.lighting.ambient);
+    const float darkening = static_cast<float>(world.lighting.base_darkening);
+    const float dark_inv = 1.0f / static_cast<float>(world.lighting.base_darkening_m);
+    const float exposure = static_cast<float>(options.exposure);
+    const Shade& floor_shade = scene.shades[0];
+
+    // Highlight of light L on the floor, seen from the camera C: with C' the camera mirrored by
+    // the floor, the reflected ray of a floor point P runs along P - C', and a highlight needs
+    // angle(P - C', L - P) <= acos(0.9), i.e. the segment C'L seen from P under >= 154.16
+    // degrees. Such points lie within w = 0.1147 |C'L| of the segment; on the floor, inside the
+    // ellipse around the point S where C'L crosses the floor with semi-axes w / sin(elevation)
+    // along C'L and w across. Tiles whose region misses the ellipse's rectangle skip the light.
+    std::vector<std::vector<Point2>> highlight_boxes;
+    for (const LightF& L : flights) {
+      const double mx = L.x - cx, my = L.y - cy, mz = L.z + cz;
+      const double len = std::sqrt(mx * mx + my * my + mz * mz);
+      const double s = cz / mz;
+      const double w = 0.1147 * len * 1.02 + 1e-3;
+      const double major = w * len / mz;
+      const double hl = std::hypot(mx, my);
+      const Point2 e1 = hl > 1e-9 ? Point2{mx / hl, my / hl} : Point2{1, 0};
+      const Point2 e2{-e1.y, e1.x};
+      const Point2 S{cx + s * mx, cy + s * my};
+      highlight_boxes.push_back({S - major * e1 - w * e2, S + major * e1 - w * e2,
+                                 S + major * e1 + w * e2, S - major * e1 + w * e2});
+    }
+
+    for (int ty = 0; ty < tiles_y; ++ty) {
+      for (int tx = 0; tx < tiles_x; ++tx) {
+        const TileInfo& tile = tiles[static_cast<std::size_t>(ty) * tiles_x + tx];
+        ++tile_stamp;
+        cand_prisms.clear();
+        cand_circles.clear();
+        const std::vector<Point2> region = TileRegion(tile, cam_xy, T_world_base.yaw_rad);
+        index.CellsInPolygon(region, &cells);
+        const float lb_scale = (1.0f - 1e-3f) / tile.max_hor;
+        for (int cell : cells) {
+          for (const std::int32_t* it = index.cell_begin(cell); it != index.cell_end(cell); ++it) {
+            const std::int32_t id = *it;
+            const std::size_t slot = id >= 0 ? static_cast<std::size_t>(id) : np + ~id;
+            if (stamp[slot] == tile_stamp) continue;
+            stamp[slot] = tile_stamp;
+            if (id >= 0) {
+              const PrismF& p = fprisms[id];
+              CandPrism c;
+              c.z0 = p.zmin - cz;
+              c.z1 = p.zmax - cz;
+              float outside = 0;  // max signed distance outside an edge <= the distance
+              for (int i = 0; i < 4; ++i) {
+                c.nx[i] = p.nx[i];
+                c.ny[i] = p.ny[i];
+                c.num[i] = p.off[i] - (p.nx[i] * cx + p.ny[i] * cy);
+                outside = std::max(outside, -c.num[i]);
+              }
+              c.lb = outside * lb_scale;
+              c.id = id;
+              cand_prisms.push_back(c);
+            } else {
+              const Circle& ci = scene.circles[~id];
+              cand_circles.push_back(
+                  MakeCandCircle(static_cast<float>(ci.c.x), static_cast<float>(ci.c.y),
+                                 static_cast<float>(ci.r), static_cast<float>(ci.zmin),
+                                 static_cast<float>(ci.zmax), 3, ~id, cx, cy, cz, lb_scale));
+            }
+          }
+        }
+        for (std::size_t i = 0; i < persons.size(); ++i) {
+          if (Distance(persons[i], cam_xy) - world.people[i].radius_m <= tile.range) {
+            const Person& p = world.people[i];
+            cand_circles.push_back(
+                MakeCandCircle(static_cast<float>(persons[i].x), static_cast<float>(persons[i].y),
+                               static_cast<float>(p.radius_m), 0.0f, static_cast<float>(p.height_m),
+                               4, static_cast<int>(i), cx, cy, cz, lb_scale));
+          }
+        }
+        std::sort(cand_prisms.begin(), cand_prisms.end(),
+                  [](const CandPrism& a, const CandPrism& b) { return a.lb < b.lb; });
+        std::sort(cand_circles.begin(), cand_circles.end(),
+                  [](const CandCircle& a, const CandCircle& b) { return a.lb < b.lb; });
+        // Floor-only effects that can reach this tile's floor.
+        dark_people.clear();
+        for (std::size_t i = 0; i < persons.size(); ++i) {
+          const double reach = world.people[i].radius_m + 6.0 / dark_inv + 0.01;
+          if (internal::ConvexCircleOverlap(region, persons[i], reach))
+            dark_people.push_back(static_cast<int>(i));
+        }
+        squares.clear();
+        for (std::size_t i = 0; i < world.floor_squares.size(); ++i) {
+          const FloorSquareF& q = fsquares[i];
+          if (internal::ConvexCircleOverlap(region, {q.x, q.y}, q.reach))
+            squares.push_back(static_cast<int>(i));
+        }
+        spec_lights.clear();
+        if (floor_shade.gloss > 0) {
+          const float wx = rc * tile.cdx - rs * tile.cdy, wy = rs * tile.cdx + rc * tile.cdy;
+          const float cos_lim = std::cos(std::min(
+              3.1f, DegToRadF(25.9f) + std::acos(std::clamp(tile.cos_radius, -1.0f, 1.0f))));
+          for (std::size_t li = 0; li < lights.size(); ++li) {
+            const float mx = static_cast<float>(lights[li].position.x) - cx;
+            const float my = static_cast<float>(lights[li].position.y) - cy;
+            const float mz = -static_cast<float>(lights[li].height_m) - cz;
+            const float mn = std::sqrt(mx * mx + my * my + mz * mz);
+            if ((mx * wx + my * wy + mz * tile.cdz) / mn < cos_lim) continue;
+            if (!internal::ConvexOverlap(region, highlight_boxes[li])) continue;
+            spec_lights.push_back(static_cast<int>(li));
+          }
+        }
+        const CandPrism* const pbeg = cand_prisms.data();
+        const CandPrism* const pend = pbeg + cand_prisms.size();
+        const CandCircle* const cbeg = cand_circles.data();
+        const CandCircle* const cend = cbeg + cand_circles.size();
+
+        const int u0 = tx * kTile, v0 = ty * kTile;
+        const int u1 = std::min(width, u0 + kTile), v1 = std::min(height, v0 + kTile);
+        for (int v = v0; v < v1; ++v) {
+          std::uint8_t* lab = out.labels.ptr<std::uint8_t>(v);
+          float* dep = out.depth_m.ptr<float>(v);
+          float* fxy = out.floor_xy_m.ptr<float>(v);
+          std::uint8_t* rad = radiance.ptr<std::uint8_t>(v);
+          const PixelRay* ray_row = rays.data() + static_cast<std::size_t>(v) * width;
+          for (int u = u0; u < u1; ++u) {
+            const PixelRay& r = ray_row[u];
+            const float dx = rc * r.dx - rs * r.dy, dy = rs * r.dx + rc * r.dy, dz = r.dz;
+            Hit hit;
+            if (dz < 0) {
+              const float t = -cz / dz;
+              const float px = cx + t * dx, py = cy + t * dy;
+              const float hx = px - cx, hy = py - cy;
+              hit.t = t;  // nothing under the floor is visible either
+              if (px >= bx0 && px <= bx1 && py >= by0 && py <= by1 &&
+                  hx * hx + hy * hy <= max_range2) {
+                hit.kind = 1;
+                hit.nz = 1;
+              }
+            }
+            if (pbeg != pend && pbeg->lb <= hit.t) {
+              const float inv_dz = dz != 0.0f ? 1.0f / dz : 0.0f;
+              for (const CandPrism* c = pbeg; c != pend && c->lb <= hit.t; ++c)
+                IntersectCandPrism(*c, dx, dy, dz, inv_dz, &hit);
+            }
+            if (cbeg != cend && cbeg->lb <= hit.t) {
+              const float a = dx * dx + dy * dy;
+              for (const CandCircle* c = cbeg; c != cend && c->lb <= hit.t; ++c)
+                IntersectCandCircle(*c, dx, dy, dz, a, &hit);
+            }
+            if (hit.kind >= 2) {
+              const float hx = hit.t * dx, hy = hit.t * dy;
+              if (hx * hx + hy * hy > max_range2) hit.kind = 0;
+            }
+            const int i3 = 3 * u;
+            if (hit.kind == 0) {
+              lab[u] = kLabelBeyond;
+              dep[u] = 0;
+              fxy[2 * u] = fxy[2 * u + 1] = 0;
+              rad[i3] = 70;
+              rad[i3 + 1] = 62;
+              rad[i3 + 2] = 58;
+              continue;
+            }
+            const float px = cx + hit.t * dx, py = cy + hit.t * dy, pz = cz + hit.t * dz;
+            dep[u] = hit.t;
+            std::array<float, 3> color;
+            float gain, specular = 0;
+            if (hit.kind == 1) {
+              lab[u] = kLabelFloor;
+              fxy[2 * u] = px;
+              fxy[2 * u + 1] = py;
+              float occlusion = 1.0f;
+              for (int i : dark_people) {
+                const float ex = px - static_cast<float>(persons[i].x);
+                const float ey = py - static_cast<float>(persons[i].y);
+                const float rr = static_cast<float>(world.people[i].radius_m);
+                const float reach = rr + 6.0f / dark_inv;
+                if (ex * ex + ey * ey > reach * reach) continue;
+                const float d = std::max(0.0f, std::sqrt(ex * ex + ey * ey) - rr);
+                occlusion = std::min(occlusion, 1.0f - darkening * std::exp(-d * dark_inv));
+              }
+              bool grout = false;
+              const float tex = Texture(floor_shade, px, py, &grout);
+              const std::array<float, 3>& base = grout ? floor_shade.grout_bgr : floor_shade.bgr;
+              color = {base[0] * tex, base[1] * tex, base[2] * tex};
+              for (int i : squares) {
+                const FloorSquareF& sq = fsquares[i];
+                const float qx = px - sq.x;
+                const float qy = py - sq.y;
+                const float half = sq.half;
+                if (std::abs(qx) > half * 1.5f + 0.05f || std::abs(qy) > half * 1.5f + 0.05f)
+                  continue;
+                const float lx = sq.ca * qx + sq.sa * qy, ly = -sq.sa * qx + sq.ca * qy;
+                const float inside = half - std::max(std::abs(lx), std::abs(ly));
+                const float norm = std::sqrt(dx * dx + dy * dy + dz * dz);
+                const float foot = hit.t * norm * norm / (fx * std::max(1e-3f, -dz));
+                const float cover = std::clamp(0.5f + inside / std::max(1e-5f, foot), 0.0f, 1.0f);
+                if (cover <= 0) continue;
+                color = {color[0] + cover * (sq.bgr[0] - color[0]),
+                         color[1] + cover * (sq.bgr[1] - color[1]),
+                         color[2] + cover * (sq.bgr[2] - color[2])};
+              }
+              const float light = FastFloorLightAt(px, py);
+              float spec = 0;
+              if (!spec_lights.empty()) {
+                // Phong as in RenderReference, without roots: P - C' (C' the camera mirrored by
+                // the floor) runs along the reflected ray, so with l = L - P,
+                // cos^2 = ((P - C') . l)^2 / (|P - C'|^2 |l|^2); a highlight needs cos >= 0.9.
+                const float hx = px - cx, hy = py - cy;
+                const float q = hx * hx + hy * hy + cz * cz;
+                for (int li : spec_lights) {
+                  const LightF& L = flights[li];
+                  const float lx = L.x - px, ly = L.y - py, lz = L.z;
+                  const float dot = hx * lx + hy * ly + cz * lz;
+                  if (dot <= 0) continue;
+                  const float d2 = lx * lx + ly * ly + lz * lz;
+                  const float qd2 = q * d2;
+                  if (dot * dot < 0.81f * qd2) continue;
+                  float pw = dot * dot / qd2;  // cos^2 -> cos^32
+                  pw *= pw;
+                  pw *= pw;
+                  pw *= pw;
+                  pw *= pw;
+                  spec += floor_shade.gloss * L.intensity / (1.0f + d2 * L.inv_falloff2) * pw;
+                }
+              }
+              gain = light * occlusion * exposure;
+              specular = spec * occlusion * exposure;
+            } else {
+              lab[u] = kLabelObstacle;
+              fxy[2 * u] = fxy[2 * u + 1] = 0;
+              const Shade* sh = hit.kind == 4   ? &person_shades[hit.id]
+                                : hit.kind == 2 ? &scene.shades[scene.prisms[hit.id].shade]
+                                                : &scene.shades[scene.circles[hit.id].shade];
+              float s_coord, t_coord, occlusion = 1.0f;
+              if (hit.nz != 0) {
+                s_coord = px;
+                t_coord = py;
+              } else {
+                s_coord = -hit.ny * px + hit.nx * py;
+                t_coord = pz;
+                if (pz * dark_inv < 6.0f) occlusion = 1.0f - darkening * std::exp(-pz * dark_inv);
+              }
+              bool grout = false;
+              const float tex = Texture(*sh, s_coord, t_coord, &grout);
+              const std::array<float, 3>& base = grout ? sh->grout_bgr : sh->bgr;
+              color = {base[0] * tex, base[1] * tex, base[2] * tex};
+              float light = ambient;
+              for (const LightF& L : flights) {
+                const float lx = L.x - px, ly = L.y - py, lz = L.z - pz;
+                const float cosi_d = lx * hit.nx + ly * hit.ny + lz * hit.nz;
+                if (cosi_d <= 0) continue;
+                const float d2 = lx * lx + ly * ly + lz * lz;
+                light += L.intensity / (1.0f + d2 * L.inv_falloff2) * cosi_d / std::sqrt(d2);
+              }
+              gain = light * occlusion * exposure;
+            }
+            for (int ch = 0; ch < 3; ++ch) {
+              const float lin = color[ch] * gain + specular;
+              const int idx = std::clamp(static_cast<int>(lin * (4096.0f / 1.25f)), 0, 4095);
+              rad[i3 + ch] = gamma_lut[idx];
+            }
+          }
         }
       }
     }
+    Finish(radiance, T_world_base, time_s, &out);
     return out;
   }
 
@@ -783,19 +1317,19 @@ Renderer::Renderer(Renderer&&) noexcept = default;
 Renderer& Renderer::operator=(Renderer&&) noexcept = default;
 
 RenderOutput Renderer::Render(const Pose2& T_world_base, double time_s) const {
-  return impl_->Render(T_world_base, time_s, impl_->PeopleAt(time_s), false);
+  return impl_->RenderFast(T_world_base, time_s, impl_->PeopleAt(time_s));
 }
 
 RenderOutput Renderer::Render(const Pose2& T_world_base, double time_s,
                               const std::vector<Point2>& person_positions) const {
   FLOORNAV_CHECK(person_positions.size() == impl_->world.people.size());
-  return impl_->Render(T_world_base, time_s, person_positions, false);
+  return impl_->RenderFast(T_world_base, time_s, person_positions);
 }
 
 const SimCameraOptions& Renderer::options() const { return impl_->options; }
 
 RenderOutput Renderer::RenderBruteForce(const Pose2& T_world_base, double time_s) const {
-  return impl_->Render(T_world_base, time_s, impl_->PeopleAt(time_s), true);
+  return impl_->RenderReference(T_world_base, time_s, impl_->PeopleAt(time_s), true);
 }
 
 const World& Renderer::world() const { return impl_->world; }

@@ -169,15 +169,60 @@ TEST(RendererTest, TableTopIsObstacleAndFloorIsVisibleBetweenItsLegs) {
   EXPECT_EQ(LabelAt(out, *edge), kLabelObstacle);
 }
 
-TEST(RendererTest, IndexedRenderEqualsBruteForceInTheOffice) {
+// The fast path (spatial index, per-tile culling, root-free highlights) against the
+// straightforward reference (every primitive and light for every pixel): the same labels but
+// for a tiny fraction of pixels, the same depth there, colours within a level or two.
+void ExpectFastMatchesReference(const Renderer& r, const Pose2& p, double time_s) {
+  const RenderOutput a = r.Render(p, time_s);
+  const RenderOutput b = r.RenderBruteForce(p, time_s);
+  const int n = a.labels.rows * a.labels.cols;
+  int label_diff = 0, depth_diff = 0, floor_xy_diff = 0, big_colour_diff = 0;
+  double colour_diff_sum = 0;
+  for (int v = 0; v < a.labels.rows; ++v) {
+    for (int u = 0; u < a.labels.cols; ++u) {
+      if (a.labels.at<std::uint8_t>(v, u) != b.labels.at<std::uint8_t>(v, u)) {
+        ++label_diff;
+        continue;
+      }
+      const float da = a.depth_m.at<float>(v, u), db = b.depth_m.at<float>(v, u);
+      if (std::abs(da - db) > 1e-5f * (1 + db)) ++depth_diff;
+      const cv::Vec2f fa = a.floor_xy_m.at<cv::Vec2f>(v, u), fb = b.floor_xy_m.at<cv::Vec2f>(v, u);
+      if (cv::norm(fa - fb) > 1e-5) ++floor_xy_diff;
+      const cv::Vec3b ca = a.bgr.at<cv::Vec3b>(v, u), cb = b.bgr.at<cv::Vec3b>(v, u);
+      for (int c = 0; c < 3; ++c) {
+        const int d = std::abs(int(ca[c]) - int(cb[c]));
+        colour_diff_sum += d;
+        if (d > 2) ++big_colour_diff;
+      }
+    }
+  }
+  EXPECT_LE(label_diff, n / 10000) << p;
+  EXPECT_EQ(depth_diff, 0) << p;
+  EXPECT_EQ(floor_xy_diff, 0) << p;
+  EXPECT_LE(big_colour_diff, n / 10000) << p;
+  EXPECT_LT(colour_diff_sum / (3.0 * n), 0.05) << p;
+}
+
+TEST(RendererTest, FastPathMatchesTheStraightforwardReferenceInTheOffice) {
   const Renderer r(MakeOfficeWorld(), CleanCamera());
   for (const Pose2& p : {Pose2{1.5, 7.5, 0.0}, Pose2{8.0, 7.2, 2.0}, Pose2{4.45, 5.5, 1.57},
-                         Pose2{3.0, 11.0, 0.3}, Pose2{16.0, 2.0, -2.5}}) {
-    const RenderOutput a = r.Render(p, 3.0);
-    const RenderOutput b = r.RenderBruteForce(p, 3.0);
-    EXPECT_TRUE(Identical(a.labels, b.labels)) << p;
-    EXPECT_TRUE(Identical(a.depth_m, b.depth_m)) << p;
-    EXPECT_TRUE(Identical(a.bgr, b.bgr)) << p;
+                         Pose2{3.0, 11.0, 0.3}, Pose2{16.0, 2.0, -2.5}, Pose2{12.0, 7.5, kPi}}) {
+    ExpectFastMatchesReference(r, p, 3.0);
+  }
+}
+
+TEST(RendererTest, FastPathMatchesTheReferenceWithTablesSquaresGlossAndDistortion) {
+  World w = MakeOfficeWorld();
+  w.floor = Material{};
+  w.floor.texture = "tiles";
+  w.floor.gloss = 0.6;
+  w.floor_squares.push_back({.pose = {3.5, 7.3, 0.4}, .side_m = 0.21});
+  w.floor_squares.push_back({.pose = {2.6, 7.9, -0.2}, .side_m = 0.3});
+  SimCameraOptions cam = CleanCamera();
+  cam.distortion = {-0.12, 0.03, 0.001, -0.0005, 0};
+  const Renderer r(w, cam);
+  for (const Pose2& p : {Pose2{1.5, 7.5, 0.0}, Pose2{2.5, 12.0, 0.0}, Pose2{15.0, 9.0, -1.57}}) {
+    ExpectFastMatchesReference(r, p, 7.0);
   }
 }
 
