@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <mutex>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -312,6 +313,10 @@ struct Renderer::Impl {
   std::vector<Shade> person_shades;
   int width = 0, height = 0;
   std::vector<PixelRay> rays;
+  // Without distortion: row_rays[v] is the ray of (0, v) and ray_du the change per pixel in u.
+  bool affine_rays = false;
+  std::vector<PixelRay> row_rays;
+  PixelRay ray_du{0, 0, 0};
   int tiles_x = 0, tiles_y = 0;
   std::vector<TileInfo> tiles;
   Eigen::Vector3d cam_base;
@@ -327,6 +332,10 @@ struct Renderer::Impl {
   std::array<std::uint8_t, 4096> gamma_lut{};
   float fx = 1;
   std::vector<FloorSquareF> fsquares;
+  // Image buffers of earlier frames, reused once the caller has dropped them: a fresh 7 MB of
+  // output per frame costs more in page faults than the rendering of the floor.
+  mutable std::mutex pool_mutex;
+  mutable std::vector<cv::Mat> pool;
   // FastFloorLightAt's constants.
   float lm_inv_res = 1, lm_off_x = 0, lm_off_y = 0, lm_max_x = 0, lm_max_y = 0;
   int lm_last_ix = 0, lm_last_iy = 0;
@@ -407,6 +416,18 @@ struct Renderer::Impl {
       cv::undistortPoints(
           distorted, undistorted, K, D, cv::noArray(), cv::noArray(),
           cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 20, 1e-10));
+    }
+    affine_rays = !lens;
+    row_rays.resize(height);
+    {
+      const Eigen::Vector3d du = R * Eigen::Vector3d(1.0 / k.fx_px, 0.0, 0.0);
+      ray_du = {static_cast<float>(du.x()), static_cast<float>(du.y()), static_cast<float>(du.z())};
+      for (int v = 0; v < height; ++v) {
+        const double yn = (v - k.cy_px) / k.fy_px;
+        const Eigen::Vector3d d = R * Eigen::Vector3d((-k.cx_px - k.skew * yn) / k.fx_px, yn, 1.0);
+        row_rays[v] = {static_cast<float>(d.x()), static_cast<float>(d.y()),
+                       static_cast<float>(d.z())};
+      }
     }
     for (int v = 0; v < height; ++v) {
       for (int u = 0; u < width; ++u) {
@@ -542,6 +563,19 @@ struct Renderer::Impl {
     const float a = r0[ix] + (r0[ix1] - r0[ix]) * tx;
     const float b = r1[ix] + (r1[ix1] - r1[ix]) * tx;
     return a + (b - a) * ty;
+  }
+
+  // A rows x cols image of `type`, reusing a pooled buffer nobody else holds.
+  cv::Mat Acquire(int rows, int cols, int type) const {
+    std::lock_guard<std::mutex> lock(pool_mutex);
+    for (const cv::Mat& m : pool) {
+      if (m.rows == rows && m.cols == cols && m.type() == type && m.u != nullptr &&
+          m.u->refcount == 1)
+        return m;
+    }
+    cv::Mat m(rows, cols, type);
+    if (pool.size() < 12) pool.push_back(m);
+    return m;
   }
 
   // FloorLightAt with the constants precomputed and no division (equal to a few ulps).
@@ -951,6 +985,7 @@ struct Renderer::Impl {
   void Finish(const cv::Mat& radiance, const Pose2& T_world_base, double time_s,
               RenderOutput* out) const {
     if (options.blur_sigma_px > 0) {
+      out->bgr = Acquire(height, width, CV_8UC3);
       cv::GaussianBlur(radiance, out->bgr, cv::Size(0, 0), options.blur_sigma_px);
     } else {
       out->bgr = radiance;
@@ -1014,10 +1049,10 @@ struct Renderer::Impl {
   RenderOutput RenderFast(const Pose2& T_world_base, double time_s,
                           const std::vector<Point2>& persons) const {
     RenderOutput out;
-    out.labels.create(height, width, CV_8UC1);
-    out.depth_m.create(height, width, CV_32F);
-    out.floor_xy_m.create(height, width, CV_32FC2);
-    cv::Mat radiance(height, width, CV_8UC3);
+    out.labels = Acquire(height, width, CV_8UC1);
+    out.depth_m = Acquire(height, width, CV_32F);
+    out.floor_xy_m = Acquire(height, width, CV_32FC2);
+    cv::Mat radiance = Acquire(height, width, CV_8UC3);
     const double cyaw = std::cos(T_world_base.yaw_rad), syaw = std::sin(T_world_base.yaw_rad);
     const Point2 cam_xy = T_world_base * Point2{cam_base.x(), cam_base.y()};
     const float cx = static_cast<float>(cam_xy.x), cy = static_cast<float>(cam_xy.y);
@@ -1040,8 +1075,12 @@ struct Renderer::Impl {
     const float ambient = static_cast<float>(world.lighting.ambient);
     const float darkening = static_cast<float>(world.lighting.base_darkening);
     const float dark_inv = 1.0f / static_cast<float>(world.lighting.base_darkening_m);
-    const float exposure = static_cast<float>(options.exposure);
+    // Exposure and the gamma table's scale in one factor.
+    const float exposure_q = static_cast<float>(options.exposure) * (4096.0f / 1.25f);
     const Shade& floor_shade = scene.shades[0];
+    const bool floor_speckle = floor_shade.texture == internal::kSpeckle;
+    const float inv_grain = 30.0f / floor_shade.scale_m;
+    const float speckle_k2 = 2.0f * floor_shade.contrast;
 
     // Highlight of light L on the floor, seen from the camera C: with C' the camera mirrored by
     // the floor, the reflected ray of a floor point P runs along P - C', and a highlight needs
@@ -1149,6 +1188,77 @@ struct Renderer::Impl {
         const CandCircle* const cbeg = cand_circles.data();
         const CandCircle* const cend = cbeg + cand_circles.size();
 
+        // Shades a floor pixel (floor point p, world ray d, depth t) into out[0..2].
+        auto shade_floor = [&](float px, float py, float dx, float dy, float dz, float t,
+                               std::uint8_t* out3) {
+          std::array<float, 3> color;
+          float occlusion = 1.0f;
+          for (int i : dark_people) {
+            const float ex = px - static_cast<float>(persons[i].x);
+            const float ey = py - static_cast<float>(persons[i].y);
+            const float rr = static_cast<float>(world.people[i].radius_m);
+            const float reach = rr + 6.0f / dark_inv;
+            if (ex * ex + ey * ey > reach * reach) continue;
+            const float d = std::max(0.0f, std::sqrt(ex * ex + ey * ey) - rr);
+            occlusion = std::min(occlusion, 1.0f - darkening * std::exp(-d * dark_inv));
+          }
+          if (floor_speckle) {
+            const float tv = Hash01(FloorInt(px * inv_grain), FloorInt(py * inv_grain), 11);
+            const float tex = 1.0f + speckle_k2 * (tv - 0.5f);
+            color = {floor_shade.bgr[0] * tex, floor_shade.bgr[1] * tex, floor_shade.bgr[2] * tex};
+          } else {
+            bool grout = false;
+            const float tex = Texture(floor_shade, px, py, &grout);
+            const std::array<float, 3>& base = grout ? floor_shade.grout_bgr : floor_shade.bgr;
+            color = {base[0] * tex, base[1] * tex, base[2] * tex};
+          }
+          for (int i : squares) {
+            const FloorSquareF& sq = fsquares[i];
+            const float qx = px - sq.x;
+            const float qy = py - sq.y;
+            const float half = sq.half;
+            if (std::abs(qx) > half * 1.5f + 0.05f || std::abs(qy) > half * 1.5f + 0.05f) continue;
+            const float lx = sq.ca * qx + sq.sa * qy, ly = -sq.sa * qx + sq.ca * qy;
+            const float inside = half - std::max(std::abs(lx), std::abs(ly));
+            const float norm = std::sqrt(dx * dx + dy * dy + dz * dz);
+            const float foot = t * norm * norm / (fx * std::max(1e-3f, -dz));
+            const float cover = std::clamp(0.5f + inside / std::max(1e-5f, foot), 0.0f, 1.0f);
+            if (cover <= 0) continue;
+            color = {color[0] + cover * (sq.bgr[0] - color[0]),
+                     color[1] + cover * (sq.bgr[1] - color[1]),
+                     color[2] + cover * (sq.bgr[2] - color[2])};
+          }
+          const float light = FastFloorLightAt(px, py);
+          float spec = 0;
+          if (!spec_lights.empty()) {
+            // Phong as in RenderReference, without roots: P - C' (C' the camera mirrored by
+            // the floor) runs along the reflected ray, so with l = L - P,
+            // cos^2 = ((P - C') . l)^2 / (|P - C'|^2 |l|^2); a highlight needs cos >= 0.9.
+            const float hx = px - cx, hy = py - cy;
+            const float q = hx * hx + hy * hy + cz * cz;
+            for (int li : spec_lights) {
+              const LightF& L = flights[li];
+              const float lx = L.x - px, ly = L.y - py, lz = L.z;
+              const float dot = hx * lx + hy * ly + cz * lz;
+              if (dot <= 0) continue;
+              const float d2 = lx * lx + ly * ly + lz * lz;
+              const float qd2 = q * d2;
+              if (dot * dot < 0.81f * qd2) continue;
+              float pw = dot * dot / qd2;  // cos^2 -> cos^32
+              pw *= pw;
+              pw *= pw;
+              pw *= pw;
+              pw *= pw;
+              spec += floor_shade.gloss * L.intensity / (1.0f + d2 * L.inv_falloff2) * pw;
+            }
+          }
+          const float gain = light * occlusion * exposure_q;
+          const float specular = spec * occlusion * exposure_q;
+          for (int ch = 0; ch < 3; ++ch) {
+            const int idx = static_cast<int>(color[ch] * gain + specular);
+            out3[ch] = gamma_lut[std::clamp(idx, 0, 4095)];
+          }
+        };
         const int u0 = tx * kTile, v0 = ty * kTile;
         const int u1 = std::min(width, u0 + kTile), v1 = std::min(height, v0 + kTile);
         for (int v = v0; v < v1; ++v) {
@@ -1157,9 +1267,50 @@ struct Renderer::Impl {
           float* fxy = out.floor_xy_m.ptr<float>(v);
           std::uint8_t* rad = radiance.ptr<std::uint8_t>(v);
           const PixelRay* ray_row = rays.data() + static_cast<std::size_t>(v) * width;
+          // Without distortion a row's rays are affine in u (and share dz): d = a + u * b.
+          const PixelRay& ra = row_rays[v];
+          const float ax = rc * ra.dx - rs * ra.dy, ay = rs * ra.dx + rc * ra.dy;
+          const float bx = rc * ray_du.dx - rs * ray_du.dy, by = rs * ray_du.dx + rc * ray_du.dy;
+          // A row of floor: the whole row segment meets the floor at one depth t; when no
+          // candidate can be reached before t and both ends (so, by convexity, all) of the
+          // floor segment are inside the world and the range, every pixel is floor.
+          if (affine_rays && ra.dz < 0) {
+            const float t = -cz / ra.dz;
+            auto floor_inside = [&](int u) {
+              const float fu = static_cast<float>(u);
+              const float px = cx + t * (ax + fu * bx), py = cy + t * (ay + fu * by);
+              const float hx = px - cx, hy = py - cy;
+              return px >= bx0 && px <= bx1 && py >= by0 && py <= by1 &&
+                     hx * hx + hy * hy <= max_range2;
+            };
+            if ((pbeg == pend || pbeg->lb > t) && (cbeg == cend || cbeg->lb > t) &&
+                floor_inside(u0) && floor_inside(u1 - 1)) {
+              for (int u = u0; u < u1; ++u) {
+                const float fu = static_cast<float>(u);
+                const float dx = ax + fu * bx, dy = ay + fu * by;
+                const float px = cx + t * dx, py = cy + t * dy;
+                lab[u] = kLabelFloor;
+                dep[u] = t;
+                fxy[2 * u] = px;
+                fxy[2 * u + 1] = py;
+                shade_floor(px, py, dx, dy, ra.dz, t, rad + 3 * u);
+              }
+              continue;
+            }
+          }
           for (int u = u0; u < u1; ++u) {
-            const PixelRay& r = ray_row[u];
-            const float dx = rc * r.dx - rs * r.dy, dy = rs * r.dx + rc * r.dy, dz = r.dz;
+            float dx, dy, dz;
+            if (affine_rays) {
+              const float fu = static_cast<float>(u);
+              dx = ax + fu * bx;
+              dy = ay + fu * by;
+              dz = ra.dz;
+            } else {
+              const PixelRay& r = ray_row[u];
+              dx = rc * r.dx - rs * r.dy;
+              dy = rs * r.dx + rc * r.dy;
+              dz = r.dz;
+            }
             Hit hit;
             if (dz < 0) {
               const float t = -cz / dz;
@@ -1198,70 +1349,14 @@ struct Renderer::Impl {
             }
             const float px = cx + hit.t * dx, py = cy + hit.t * dy, pz = cz + hit.t * dz;
             dep[u] = hit.t;
-            std::array<float, 3> color;
-            float gain, specular = 0;
             if (hit.kind == 1) {
               lab[u] = kLabelFloor;
               fxy[2 * u] = px;
               fxy[2 * u + 1] = py;
-              float occlusion = 1.0f;
-              for (int i : dark_people) {
-                const float ex = px - static_cast<float>(persons[i].x);
-                const float ey = py - static_cast<float>(persons[i].y);
-                const float rr = static_cast<float>(world.people[i].radius_m);
-                const float reach = rr + 6.0f / dark_inv;
-                if (ex * ex + ey * ey > reach * reach) continue;
-                const float d = std::max(0.0f, std::sqrt(ex * ex + ey * ey) - rr);
-                occlusion = std::min(occlusion, 1.0f - darkening * std::exp(-d * dark_inv));
-              }
-              bool grout = false;
-              const float tex = Texture(floor_shade, px, py, &grout);
-              const std::array<float, 3>& base = grout ? floor_shade.grout_bgr : floor_shade.bgr;
-              color = {base[0] * tex, base[1] * tex, base[2] * tex};
-              for (int i : squares) {
-                const FloorSquareF& sq = fsquares[i];
-                const float qx = px - sq.x;
-                const float qy = py - sq.y;
-                const float half = sq.half;
-                if (std::abs(qx) > half * 1.5f + 0.05f || std::abs(qy) > half * 1.5f + 0.05f)
-                  continue;
-                const float lx = sq.ca * qx + sq.sa * qy, ly = -sq.sa * qx + sq.ca * qy;
-                const float inside = half - std::max(std::abs(lx), std::abs(ly));
-                const float norm = std::sqrt(dx * dx + dy * dy + dz * dz);
-                const float foot = hit.t * norm * norm / (fx * std::max(1e-3f, -dz));
-                const float cover = std::clamp(0.5f + inside / std::max(1e-5f, foot), 0.0f, 1.0f);
-                if (cover <= 0) continue;
-                color = {color[0] + cover * (sq.bgr[0] - color[0]),
-                         color[1] + cover * (sq.bgr[1] - color[1]),
-                         color[2] + cover * (sq.bgr[2] - color[2])};
-              }
-              const float light = FastFloorLightAt(px, py);
-              float spec = 0;
-              if (!spec_lights.empty()) {
-                // Phong as in RenderReference, without roots: P - C' (C' the camera mirrored by
-                // the floor) runs along the reflected ray, so with l = L - P,
-                // cos^2 = ((P - C') . l)^2 / (|P - C'|^2 |l|^2); a highlight needs cos >= 0.9.
-                const float hx = px - cx, hy = py - cy;
-                const float q = hx * hx + hy * hy + cz * cz;
-                for (int li : spec_lights) {
-                  const LightF& L = flights[li];
-                  const float lx = L.x - px, ly = L.y - py, lz = L.z;
-                  const float dot = hx * lx + hy * ly + cz * lz;
-                  if (dot <= 0) continue;
-                  const float d2 = lx * lx + ly * ly + lz * lz;
-                  const float qd2 = q * d2;
-                  if (dot * dot < 0.81f * qd2) continue;
-                  float pw = dot * dot / qd2;  // cos^2 -> cos^32
-                  pw *= pw;
-                  pw *= pw;
-                  pw *= pw;
-                  pw *= pw;
-                  spec += floor_shade.gloss * L.intensity / (1.0f + d2 * L.inv_falloff2) * pw;
-                }
-              }
-              gain = light * occlusion * exposure;
-              specular = spec * occlusion * exposure;
-            } else {
+              shade_floor(px, py, dx, dy, dz, hit.t, rad + i3);
+              continue;
+            }
+            {
               lab[u] = kLabelObstacle;
               fxy[2 * u] = fxy[2 * u + 1] = 0;
               const Shade* sh = hit.kind == 4   ? &person_shades[hit.id]
@@ -1279,7 +1374,7 @@ struct Renderer::Impl {
               bool grout = false;
               const float tex = Texture(*sh, s_coord, t_coord, &grout);
               const std::array<float, 3>& base = grout ? sh->grout_bgr : sh->bgr;
-              color = {base[0] * tex, base[1] * tex, base[2] * tex};
+              const std::array<float, 3> color = {base[0] * tex, base[1] * tex, base[2] * tex};
               float light = ambient;
               for (const LightF& L : flights) {
                 const float lx = L.x - px, ly = L.y - py, lz = L.z - pz;
@@ -1288,12 +1383,11 @@ struct Renderer::Impl {
                 const float d2 = lx * lx + ly * ly + lz * lz;
                 light += L.intensity / (1.0f + d2 * L.inv_falloff2) * cosi_d / std::sqrt(d2);
               }
-              gain = light * occlusion * exposure;
-            }
-            for (int ch = 0; ch < 3; ++ch) {
-              const float lin = color[ch] * gain + specular;
-              const int idx = std::clamp(static_cast<int>(lin * (4096.0f / 1.25f)), 0, 4095);
-              rad[i3 + ch] = gamma_lut[idx];
+              const float gain = light * occlusion * exposure_q;
+              for (int ch = 0; ch < 3; ++ch) {
+                const int idx = static_cast<int>(color[ch] * gain);
+                rad[i3 + ch] = gamma_lut[std::clamp(idx, 0, 4095)];
+              }
             }
           }
         }

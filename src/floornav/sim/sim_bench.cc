@@ -1,6 +1,7 @@
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <opencv2/core.hpp>
 
 #include "floornav/sim/renderer.h"
 #include "floornav/sim/simulator.h"
@@ -34,7 +35,9 @@ World FlatWalls(int n) {
   return w;
 }
 
+// Rendering is timed on one core: OpenCV's own threads (the optics blur) are switched off.
 void BM_RenderOffice(benchmark::State& state) {
+  cv::setNumThreads(1);
   const Renderer r(MakeOfficeWorld(), SimCameraOptions{});
   double t = 0;
   for (auto _ : state) {
@@ -45,6 +48,7 @@ void BM_RenderOffice(benchmark::State& state) {
 BENCHMARK(BM_RenderOffice)->Name("render_office_768x512")->Unit(benchmark::kMillisecond);
 
 void BM_RenderOfficeBrute(benchmark::State& state) {
+  cv::setNumThreads(1);
   const Renderer r(MakeOfficeWorld(), SimCameraOptions{});
   double t = 0;
   for (auto _ : state) {
@@ -55,10 +59,12 @@ void BM_RenderOfficeBrute(benchmark::State& state) {
 BENCHMARK(BM_RenderOfficeBrute)->Name("render_office_768x512.peer")->Unit(benchmark::kMillisecond);
 
 void BM_RenderWalls(benchmark::State& state) {
+  cv::setNumThreads(1);
   const Renderer r(FlatWalls(static_cast<int>(state.range(0))), SimCameraOptions{});
   for (auto _ : state) benchmark::DoNotOptimize(r.Render({0, 0, 0.3}, 0.0));
 }
 void BM_RenderWallsBrute(benchmark::State& state) {
+  cv::setNumThreads(1);
   const Renderer r(FlatWalls(static_cast<int>(state.range(0))), SimCameraOptions{});
   for (auto _ : state) benchmark::DoNotOptimize(r.RenderBruteForce({0, 0, 0.3}, 0.0));
 }
