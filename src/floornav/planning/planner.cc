@@ -69,16 +69,30 @@ bool CSpaceGrid::IsBlocked(Point2 p_map) const {
 
 namespace {
 
+// The cached links of one corner. A corner's links lie in its two tangent quadrants
+// Q0 = (bx, -by) and Q1 = (-bx, by) ((bx, by) points to its blocked cell). A taut path that
+// arrives in direction d1 leaves between d1 and the quadrant's axis towards the blocked cell
+// (A0 = (bx, 0), A1 = (0, by)), so links are swept per quadrant only as far from that axis as a
+// search needed: covered[q] is the angle measure m (|dy|/|dx| in Q0, |dx|/|dy| in Q1, 0 on the
+// axis) up to which quadrant q has been swept (den 0 = infinity = the whole quadrant).
 struct Links {
+  std::int32_t corner = -1;  // lattice id of the corner (-1: a free slot)
   std::vector<std::int32_t> to;
+  std::vector<std::int32_t> dx, dy;  // to - corner, in lattice cells
   std::vector<double> cost;
   ScanBox box;
+  bool started[2] = {false, false};
+  std::int64_t cov_num[2] = {0, 0};
+  std::int64_t cov_den[2] = {1, 1};
 };
 
 struct Rec {
   double g = std::numeric_limits<double>::infinity();
   std::int32_t parent = -1;  // record index
   std::int32_t lattice = -1;
+  std::int32_t x = 0, y = 0;  // lattice coordinates
+  // Cost from this corner to the goal when it sees the goal anchor (infinity otherwise).
+  double goal_cost = std::numeric_limits<double>::infinity();
   bool closed = false;
 };
 
@@ -111,17 +125,23 @@ struct VisibilityPlanner::Impl {
   std::int64_t node_count = 0;
 
   mutable std::mutex mu;
-  mutable std::unordered_map<std::int32_t, std::int32_t> slot_of;  // corner -> slots index
+  mutable std::vector<std::int32_t> slot_of;  // per lattice point: its slots index, or -1
   mutable std::vector<Links> slots;
   mutable std::vector<std::int32_t> free_slots;
   mutable std::int64_t link_count = 0;
-  mutable cv::Mat labels_mat;  // CV_32S connected components of free cells (4-connected)
-  mutable const std::int32_t* labels = nullptr;
+  internal::LatticeIndex index;  // blocked runs per row, corner candidates per lattice row
+  // 4-connected components of free cells, per free run ("gap" between blocked runs): row cy
+  // has Runs(cy).size() + 1 gaps (some empty), the first at gap_off[cy].
+  mutable std::vector<std::int32_t> gap_off;
+  mutable std::vector<std::int32_t> gap_label;
   mutable bool labels_dirty = true;
   mutable std::int64_t scans_this_query = 0;
   // ALT: graph distances from each landmark corner, per lattice point (inf when unreachable).
-  std::vector<std::vector<float>> landmark_dist;
+  // landmark_flat[lattice * landmark_source.size() + k]: graph distance from landmark k.
+  std::vector<float> landmark_flat;
   std::vector<std::int32_t> landmark_source;
+  // Per-query A* record of each lattice point (-1 none); reset after each query.
+  mutable std::vector<std::int32_t> rec_slot;
 
   // Dijkstra over the full graph (every link computed) from one corner.
   std::vector<float> GraphDistances(std::int32_t source) const {
@@ -136,7 +156,8 @@ struct VisibilityPlanner::Impl {
     // distances overestimate and the ALT bound is not admissible.
     const Point2 sp = LatticePoint(source);
     internal::ScanVisible(
-        View(), codes, static_cast<int>(sp.x), static_cast<int>(sp.y), internal::kAllDirections,
+        View(), index, codes, static_cast<int>(sp.x), static_cast<int>(sp.y),
+        internal::kAllDirections,
         [&](int x, int y) {
           const std::int32_t v = LatticeId(x, y);
           if (v == source) return;
@@ -168,7 +189,8 @@ struct VisibilityPlanner::Impl {
   }
 
   void BuildLandmarks(int count) {
-    landmark_dist.clear();
+    std::vector<std::vector<float>> landmark_dist;
+    landmark_flat.clear();
     landmark_source.clear();
     std::int32_t first = -1;
     for (std::size_t i = 0; i < codes.size() && first < 0; ++i) {
@@ -193,6 +215,12 @@ struct VisibilityPlanner::Impl {
       const auto& d = landmark_dist.back();
       for (std::size_t i = 0; i < nearest.size(); ++i) nearest[i] = std::min(nearest[i], d[i]);
     }
+    // Lattice-major, so that a heuristic evaluation reads one cache line.
+    const std::size_t n = landmark_source.size();
+    landmark_flat.assign(codes.size() * n, 0.0f);
+    for (std::size_t k = 0; k < n; ++k) {
+      for (std::size_t i = 0; i < codes.size(); ++i) landmark_flat[i * n + k] = landmark_dist[k][i];
+    }
   }
 
   CellView View() const { return CellView(cs.blocked.data, W, H, cs.blocked.step[0]); }
@@ -216,82 +244,178 @@ struct VisibilityPlanner::Impl {
   Point2 ToMap(Point2 p_lattice) const { return cs.geometry.origin + p_lattice * cell_m; }
   bool CellBlocked(int cx, int cy) const { return View().Blocked(cx, cy); }
 
-  void RecomputeCodes(int x0, int y0, int x1, int y1) {
-    const CellView view = View();
-    x0 = std::max(x0, 0);
-    y0 = std::max(y0, 0);
-    x1 = std::min(x1, W);
-    y1 = std::min(y1, H);
-    for (int y = y0; y <= y1; ++y) {
-      for (int x = x0; x <= x1; ++x) {
-        auto& c = codes[static_cast<std::size_t>(y) * Stride() + static_cast<std::size_t>(x)];
-        const std::uint8_t n = internal::CornerCode(view, x, y);
-        node_count += (n != 0) - (c != 0);
-        c = n;
+  // After the C-space cells of rows [cy0, cy1] changed: the index and the corner codes there.
+  void RefreshRows(int cy0, int cy1) {
+    cy0 = std::max(cy0, 0);
+    cy1 = std::min(cy1, H - 1);
+    for (int ly = cy0; ly <= cy1 + 1; ++ly) {
+      for (const auto& p : index.Points(ly)) {
+        auto& c = codes[static_cast<std::size_t>(ly) * Stride() + static_cast<std::size_t>(p.x)];
+        node_count -= c != 0;
+        c = 0;
+      }
+    }
+    index.UpdateRows(View(), cy0, cy1);
+    SetCodes(cy0, cy1 + 1);
+  }
+  void SetCodes(int ly0, int ly1) {
+    for (int ly = ly0; ly <= ly1; ++ly) {
+      for (const auto& p : index.Points(ly)) {
+        codes[static_cast<std::size_t>(ly) * Stride() + static_cast<std::size_t>(p.x)] = p.code;
+        node_count += p.code != 0;
       }
     }
   }
 
   void DropSlot(std::int32_t lattice) const {
-    const auto it = slot_of.find(lattice);
-    if (it == slot_of.end()) return;
-    const std::int32_t s = it->second;
+    const std::int32_t s = slot_of[static_cast<std::size_t>(lattice)];
+    if (s < 0) return;
     link_count -= static_cast<std::int64_t>(slots[static_cast<std::size_t>(s)].to.size());
     slots[static_cast<std::size_t>(s)] = Links{};
     free_slots.push_back(s);
-    slot_of.erase(it);
+    slot_of[static_cast<std::size_t>(lattice)] = -1;
   }
 
   void ClearLinks() const {
-    slot_of.clear();
+    slot_of.assign(codes.size(), -1);
     slots.clear();
     free_slots.clear();
     link_count = 0;
   }
 
-  const Links& LinksOf(std::int32_t u) const {
-    if (const auto it = slot_of.find(u); it != slot_of.end()) {
-      return slots[static_cast<std::size_t>(it->second)];
+  Links& SlotFor(std::int32_t u) const {
+    if (const std::int32_t existing = slot_of[static_cast<std::size_t>(u)]; existing >= 0) {
+      return slots[static_cast<std::size_t>(existing)];
     }
     std::int32_t s = -1;
-    Links links;
+    if (!free_slots.empty()) {
+      s = free_slots.back();
+      free_slots.pop_back();
+      slots[static_cast<std::size_t>(s)] = Links{};
+    } else {
+      s = static_cast<std::int32_t>(slots.size());
+      slots.emplace_back();
+    }
+    slot_of[static_cast<std::size_t>(u)] = s;
+    slots[static_cast<std::size_t>(s)].corner = u;
+    return slots[static_cast<std::size_t>(s)];
+  }
+
+  // Links of corner u in tangent quadrant q with angle measure from the axis up to num/den
+  // (see Links), computing the part not swept yet.
+  const Links& EnsureSector(std::int32_t u, int q, std::int64_t num, std::int64_t den) const {
+    if (den == 0) num = 1;
+    Links& links = SlotFor(u);
+    const std::size_t qi = static_cast<std::size_t>(q);
+    auto less = [](std::int64_t an, std::int64_t ad, std::int64_t bn, std::int64_t bd) {
+      return an * bd < bn * ad;
+    };
+    if (links.started[qi] && !less(links.cov_num[qi], links.cov_den[qi], num, den)) return links;
     const std::uint8_t code = codes[static_cast<std::size_t>(u)];
     const Point2 p = LatticePoint(u);
     const int ux = static_cast<int>(p.x), uy = static_cast<int>(p.y);
     const int bx = internal::CornerBx(code), by = internal::CornerBy(code);
-    auto quadrant = [](int qx, int qy) { return (qx < 0 ? 1u : 0u) + (qy < 0 ? 2u : 0u); };
-    const unsigned mask = (1u << quadrant(bx, -by)) | (1u << quadrant(-bx, by)) | 0xF0u;
-    internal::ScanVisible(
-        View(), codes, ux, uy, mask,
+    // Sweep m in (covered, num/den] (or [0, num/den] the first time). In Q0 the local slope
+    // |dx|/|dy| is 1/m, in Q1 it is m.
+    const bool started = links.started[qi];
+    const std::int64_t lo_n = started ? links.cov_num[qi] : 0;
+    const std::int64_t lo_d = started ? links.cov_den[qi] : 1;
+    internal::SlopeBound lo, hi;
+    int qx, qy;
+    if (q == 0) {
+      qx = bx;
+      qy = -by;
+      lo = {den, num, false};
+      hi = {lo_d, lo_n, started};
+    } else {
+      qx = -bx;
+      qy = by;
+      lo = {lo_n, lo_d, started};
+      hi = {num, den, false};
+    }
+    std::size_t before = links.to.size();
+    internal::ScanSector(
+        View(), index, codes, ux, uy, qx, qy, lo, hi,
         [&](int x, int y) {
           const std::int32_t v = LatticeId(x, y);
           if (v == u) return;
           const long dx = x - ux, dy = y - uy;
           if (!internal::Tangent(codes[static_cast<std::size_t>(v)], dx, dy)) return;
           links.to.push_back(v);
+          links.dx.push_back(static_cast<std::int32_t>(dx));
+          links.dy.push_back(static_cast<std::int32_t>(dy));
           links.cost.push_back(std::hypot(static_cast<double>(dx), static_cast<double>(dy)));
         },
         &links.box);
     ++scans_this_query;
-    link_count += static_cast<std::int64_t>(links.to.size());
-    if (!free_slots.empty()) {
-      s = free_slots.back();
-      free_slots.pop_back();
-      slots[static_cast<std::size_t>(s)] = std::move(links);
-    } else {
-      s = static_cast<std::int32_t>(slots.size());
-      slots.push_back(std::move(links));
-    }
-    slot_of[u] = s;
-    return slots[static_cast<std::size_t>(s)];
+    link_count += static_cast<std::int64_t>(links.to.size() - before);
+    links.started[qi] = true;
+    links.cov_num[qi] = num;
+    links.cov_den[qi] = den;
+    return links;
+  }
+
+  // Every link of corner u (both tangent quadrants whole).
+  const Links& LinksOf(std::int32_t u) const {
+    EnsureSector(u, 0, 1, 0);
+    return EnsureSector(u, 1, 1, 0);
   }
 
   void ComputeLabels() const {
     if (!labels_dirty) return;
-    const cv::Mat free_mask = cs.blocked == 0;
-    cv::connectedComponents(free_mask, labels_mat, 4, CV_32S);
-    labels = labels_mat.ptr<std::int32_t>(0);
+    gap_off.assign(static_cast<std::size_t>(H) + 1, 0);
+    for (int cy = 0; cy < H; ++cy) {
+      gap_off[static_cast<std::size_t>(cy) + 1] = gap_off[static_cast<std::size_t>(cy)] +
+                                                  static_cast<std::int32_t>(index.Runs(cy).size()) +
+                                                  1;
+    }
+    std::vector<std::int32_t> parent(static_cast<std::size_t>(gap_off.back()));
+    for (std::size_t i = 0; i < parent.size(); ++i) parent[i] = static_cast<std::int32_t>(i);
+    auto find = [&](std::int32_t a) {
+      while (parent[static_cast<std::size_t>(a)] != a) {
+        a = parent[static_cast<std::size_t>(a)] =
+            parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(a)])];
+      }
+      return a;
+    };
+    // Gap g of a row with runs r: [g == 0 ? 0 : r[g-1].e, g == n ? W : r[g].s).
+    auto gap = [&](const std::vector<internal::Run>& r, std::size_t g) {
+      return std::pair<int, int>{g == 0 ? 0 : r[g - 1].e, g == r.size() ? W : r[g].s};
+    };
+    for (int cy = 1; cy < H; ++cy) {
+      const auto& a = index.Runs(cy - 1);
+      const auto& b = index.Runs(cy);
+      std::size_t i = 0, j = 0;
+      while (i <= a.size() && j <= b.size()) {
+        const auto [a0, a1] = gap(a, i);
+        const auto [b0, b1] = gap(b, j);
+        if (a0 < a1 && b0 < b1 && a0 < b1 && b0 < a1) {
+          const std::int32_t ra =
+              find(gap_off[static_cast<std::size_t>(cy) - 1] + static_cast<std::int32_t>(i));
+          const std::int32_t rb =
+              find(gap_off[static_cast<std::size_t>(cy)] + static_cast<std::int32_t>(j));
+          if (ra != rb) parent[static_cast<std::size_t>(std::max(ra, rb))] = std::min(ra, rb);
+        }
+        if (a1 < b1) {
+          ++i;
+        } else {
+          ++j;
+        }
+      }
+    }
+    gap_label.resize(parent.size());
+    for (std::size_t g = 0; g < parent.size(); ++g) {
+      gap_label[g] = find(static_cast<std::int32_t>(g));
+    }
     labels_dirty = false;
+  }
+  // The component label of free cell (cx, cy).
+  std::int32_t LabelAt(int cx, int cy) const {
+    const auto& r = index.Runs(cy);
+    const auto g = std::partition_point(r.begin(), r.end(),
+                                        [&](const internal::Run& run) { return run.e <= cx; }) -
+                   r.begin();
+    return gap_label[static_cast<std::size_t>(gap_off[static_cast<std::size_t>(cy)] + g)];
   }
 
   // Free cells whose closed square contains p (lattice coordinates).
@@ -363,7 +487,7 @@ struct VisibilityPlanner::Impl {
       for (int x = x0; x <= x1; ++x) {
         if (view.Blocked(x, y)) continue;
         if (allowed) {
-          const std::int32_t l = labels[static_cast<std::size_t>(y) * W + x];
+          const std::int32_t l = LabelAt(x, y);
           if (std::find(allowed->begin(), allowed->end(), l) == allowed->end()) continue;
         }
         // Stay a hair inside the cell so the point is unambiguously in it.
@@ -382,7 +506,7 @@ struct VisibilityPlanner::Impl {
 
   std::vector<std::int32_t> LabelsOf(const Anchor& a) const {
     std::vector<std::int32_t> out;
-    for (std::int32_t c : a.cells) out.push_back(labels[static_cast<std::size_t>(c)]);
+    for (std::int32_t c : a.cells) out.push_back(LabelAt(c % W, c / W));
     return out;
   }
 
@@ -407,11 +531,12 @@ struct VisibilityPlanner::Impl {
     internal::ComputeCSpace(raw, params, cv::Rect(0, 0, W, H), cs.blocked);
     codes.assign(Stride() * (static_cast<std::size_t>(H) + 1), 0);
     node_count = 0;
-    RecomputeCodes(0, 0, W, H);
+    index.Build(View());
+    SetCodes(0, H);
     ClearLinks();
     labels_dirty = true;
     has_map = true;
-    landmark_dist.clear();
+    landmark_flat.clear();
     landmark_source.clear();
     if (options.precompute_graph || options.landmarks > 0) {
       for (std::size_t i = 0; i < codes.size(); ++i) {
@@ -486,19 +611,21 @@ Expected<void> VisibilityPlanner::UpdateMap(const mapping::OccupancyGrid& grid) 
                 (y1 - y0 + 1) * k + 2 * infl);
   rect &= cv::Rect(0, 0, m.W, m.H);
   internal::ComputeCSpace(m.raw, m.params, rect, m.cs.blocked);
-  m.RecomputeCodes(rect.x, rect.y, rect.x + rect.width, rect.y + rect.height);
+  m.RefreshRows(rect.y, rect.y + rect.height - 1);
   // Drop the cached links that looked at the changed area, and those of vanished corners.
   const int rx0 = rect.x - 2, ry0 = rect.y - 2, rx1 = rect.x + rect.width + 1,
             ry1 = rect.y + rect.height + 1;
   std::vector<std::int32_t> drop;
-  for (const auto& [corner, s] : m.slot_of) {
-    const ScanBox& box = m.slots[static_cast<std::size_t>(s)].box;
+  for (const Links& links : m.slots) {
+    const std::int32_t corner = links.corner;
+    if (corner < 0) continue;
+    const ScanBox& box = links.box;
     const bool touches = !(box.x1 < rx0 || box.x0 > rx1 || box.y1 < ry0 || box.y0 > ry1);
     if (touches || m.codes[static_cast<std::size_t>(corner)] == 0) drop.push_back(corner);
   }
   for (std::int32_t corner : drop) m.DropSlot(corner);
   m.labels_dirty = true;
-  m.landmark_dist.clear();
+  m.landmark_flat.clear();
   m.landmark_source.clear();
   return {};
 }
@@ -534,9 +661,11 @@ std::vector<std::pair<Point2, Point2>> VisibilityPlanner::GraphLinks() const {
   const Impl& m = *impl_;
   std::lock_guard lock(m.mu);
   std::vector<std::pair<Point2, Point2>> out;
-  for (const auto& [corner, s] : m.slot_of) {
+  for (const Links& links : m.slots) {
+    const std::int32_t corner = links.corner;
+    if (corner < 0) continue;
     const Point2 a = m.ToMap(m.LatticePoint(corner));
-    for (std::int32_t v : m.slots[static_cast<std::size_t>(s)].to) {
+    for (std::int32_t v : links.to) {
       if (v > corner) out.emplace_back(a, m.ToMap(m.LatticePoint(v)));
     }
   }
@@ -665,16 +794,29 @@ Expected<PlanResult> VisibilityPlanner::Plan(Point2 start_map, Point2 goal_map) 
   // A* over the corners; the start anchor sees every direction, the goal is reached through
   // the corners that see the goal anchor.
   std::vector<Rec> recs;
-  std::unordered_map<std::int32_t, std::int32_t> rec_of;
-  rec_of.reserve(1024);
+  recs.reserve(1024);
+  if (m.rec_slot.size() != m.codes.size()) m.rec_slot.assign(m.codes.size(), -1);
+  struct ResetSlots {  // leaves rec_slot all -1 whichever way the search ends
+    std::vector<std::int32_t>& slot;
+    const std::vector<Rec>& recs;
+    ~ResetSlots() {
+      for (const Rec& r : recs) {
+        if (r.lattice >= 0) slot[static_cast<std::size_t>(r.lattice)] = -1;
+      }
+    }
+  } reset_slots{m.rec_slot, recs};
   auto rec_index = [&](std::int32_t lattice) -> std::int32_t {
-    const auto [it, inserted] = rec_of.try_emplace(lattice, static_cast<std::int32_t>(recs.size()));
-    if (inserted) {
+    std::int32_t& slot = m.rec_slot[static_cast<std::size_t>(lattice)];
+    if (slot < 0) {
+      slot = static_cast<std::int32_t>(recs.size());
       Rec r;
       r.lattice = lattice;
+      const Point2 p = m.LatticePoint(lattice);
+      r.x = static_cast<std::int32_t>(p.x);
+      r.y = static_cast<std::int32_t>(p.y);
       recs.push_back(r);
     }
-    return it->second;
+    return slot;
   };
   const std::int32_t goal_rec = static_cast<std::int32_t>(recs.size());
   recs.push_back(Rec{});
@@ -684,7 +826,7 @@ Expected<PlanResult> VisibilityPlanner::Plan(Point2 start_map, Point2 goal_map) 
   const double goal_tail = Distance(gc, gp);
   std::unordered_map<std::int32_t, double> goal_links;
   internal::ScanVisible(
-      view, m.codes, static_cast<int>(gc.x), static_cast<int>(gc.y), goal->mask,
+      view, m.index, m.codes, static_cast<int>(gc.x), static_cast<int>(gc.y), goal->mask,
       [&](int x, int y) {
         const std::int32_t v = m.LatticeId(x, y);
         if (v == ga) return;
@@ -695,7 +837,7 @@ Expected<PlanResult> VisibilityPlanner::Plan(Point2 start_map, Point2 goal_map) 
       nullptr);
   std::vector<std::pair<std::int32_t, double>> start_links;
   internal::ScanVisible(
-      view, m.codes, static_cast<int>(sc.x), static_cast<int>(sc.y), start->mask,
+      view, m.index, m.codes, static_cast<int>(sc.x), static_cast<int>(sc.y), start->mask,
       [&](int x, int y) {
         const std::int32_t v = m.LatticeId(x, y);
         if (v == sa) return;
@@ -709,10 +851,14 @@ Expected<PlanResult> VisibilityPlanner::Plan(Point2 start_map, Point2 goal_map) 
   std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> open;
   // Landmark distances to the goal (through the corners that see it).
   std::vector<double> landmark_goal;
-  for (const auto& d : m.landmark_dist) {
+  const std::size_t n_landmarks = m.landmark_source.size();
+  auto landmark_d = [&](std::int32_t lattice, std::size_t k) {
+    return m.landmark_flat[static_cast<std::size_t>(lattice) * n_landmarks + k];
+  };
+  for (std::size_t k = 0; k < n_landmarks; ++k) {
     double best = std::numeric_limits<double>::infinity();
-    if (m.codes[static_cast<std::size_t>(ga)]) best = d[static_cast<std::size_t>(ga)] + goal_tail;
-    for (const auto& [v, c] : goal_links) best = std::min(best, d[static_cast<std::size_t>(v)] + c);
+    if (m.codes[static_cast<std::size_t>(ga)]) best = landmark_d(ga, k) + goal_tail;
+    for (const auto& [v, c] : goal_links) best = std::min(best, landmark_d(v, k) + c);
     landmark_goal.push_back(best);
   }
   // The landmark may also see the goal directly (a start point needs no tangency).
@@ -722,10 +868,10 @@ Expected<PlanResult> VisibilityPlanner::Plan(Point2 start_map, Point2 goal_map) 
       landmark_goal[k] = std::min(landmark_goal[k], Distance(lp, gc) + goal_tail);
     }
   }
-  auto h = [&](std::int32_t lattice) {
-    double best = Distance(m.LatticePoint(lattice), gp);
+  auto h = [&](std::int32_t lattice, double x, double y) {
+    double best = std::hypot(x - gp.x, y - gp.y);
     for (std::size_t k = 0; k < landmark_goal.size(); ++k) {
-      const double du = m.landmark_dist[k][static_cast<std::size_t>(lattice)];
+      const double du = landmark_d(lattice, k);
       if (!std::isfinite(du) || !std::isfinite(landmark_goal[k])) continue;
       // One-sided ALT bound: landmark_goal is the true distance from the landmark to the goal,
       // du is at least the true distance to u (graph links arrive tangentially), so
@@ -742,9 +888,22 @@ Expected<PlanResult> VisibilityPlanner::Plan(Point2 start_map, Point2 goal_map) 
     r.parent = from;
     open.emplace(g + hv, to_rec);
   };
+  // Push v (record vr) reached from record `from` with cost g, when that improves it.
+  auto reach = [&](std::int32_t from, std::int32_t vr, double g) {
+    Rec& rv = recs[static_cast<std::size_t>(vr)];
+    if (rv.closed || g >= rv.g) return;
+    rv.g = g;
+    rv.parent = from;
+    open.emplace(g + h(rv.lattice, rv.x, rv.y), vr);
+  };
+  for (const auto& [v, c] : goal_links) {
+    const std::int32_t vr = rec_index(v);
+    recs[static_cast<std::size_t>(vr)].goal_cost =
+        std::min(recs[static_cast<std::size_t>(vr)].goal_cost, c);
+  }
   const std::int32_t start_rec = rec_index(sa);
   recs[static_cast<std::size_t>(start_rec)].g = Distance(sp, sc);
-  open.emplace(recs[static_cast<std::size_t>(start_rec)].g + h(sa), start_rec);
+  open.emplace(recs[static_cast<std::size_t>(start_rec)].g + h(sa, sc.x, sc.y), start_rec);
   while (!open.empty()) {
     const auto [f, r] = open.top();
     open.pop();
@@ -752,39 +911,55 @@ Expected<PlanResult> VisibilityPlanner::Plan(Point2 start_map, Point2 goal_map) 
     recs[static_cast<std::size_t>(r)].closed = true;
     if (r == goal_rec) break;
     ++result.stats.expanded_nodes;
-    const std::int32_t u = recs[static_cast<std::size_t>(r)].lattice;
-    const double gu = recs[static_cast<std::size_t>(r)].g;
+    const Rec cur = recs[static_cast<std::size_t>(r)];
+    const std::int32_t u = cur.lattice;
+    const double gu = cur.g;
     if (u == ga) relax(r, goal_rec, gu + goal_tail, 0.0);
-    if (const auto it = goal_links.find(u); it != goal_links.end()) {
-      relax(r, goal_rec, gu + it->second, 0.0);
-    }
+    if (std::isfinite(cur.goal_cost)) relax(r, goal_rec, gu + cur.goal_cost, 0.0);
     if (r == start_rec) {
       if (sa != ga && start->Allows(gc - sc) && goal->Allows(sc - gc) &&
           internal::SegmentVisible(view, sc, gc)) {
         relax(r, goal_rec, gu + Distance(sc, gc) + goal_tail, 0.0);
       }
-      for (const auto& [v, c] : start_links) {
-        const std::int32_t vr = rec_index(v);
-        relax(r, vr, gu + c, h(v));
+      for (const auto& [v, c] : start_links) reach(r, rec_index(v), gu + c);
+      continue;
+    }
+    // Taut-path pruning: a shortest path only bends at a corner around its blocked cell: it
+    // leaves between its arrival direction d1 and the axis of d1's tangent quadrant towards
+    // the cell (see Links), so only that sector of links is swept and followed.
+    const Rec& parent = recs[static_cast<std::size_t>(cur.parent)];
+    const std::int64_t d1x = cur.x - parent.x, d1y = cur.y - parent.y;
+    const std::uint8_t code = m.codes[static_cast<std::size_t>(u)];
+    const int bx = internal::CornerBx(code), by = internal::CornerBy(code);
+    int q = -1;
+    if (d1x * bx >= 0 && d1y * by <= 0) {
+      q = 0;
+    } else if (d1x * bx <= 0 && d1y * by >= 0) {
+      q = 1;
+    }
+    const std::int64_t ax = std::llabs(d1x), ay = std::llabs(d1y);
+    if (q < 0) {
+      // Not a tangent arrival (cannot happen for graph links): every turn towards the cell.
+      const Point2 d1{static_cast<double>(d1x), static_cast<double>(d1y)};
+      const double side = Cross(d1, Point2{0.5 * bx, 0.5 * by});
+      const Links& links = m.LinksOf(u);
+      for (std::size_t i = 0; i < links.to.size(); ++i) {
+        const double turn =
+            Cross(d1, Point2{static_cast<double>(links.dx[i]), static_cast<double>(links.dy[i])});
+        if (turn != 0.0 && (turn > 0) != (side > 0)) continue;
+        reach(r, rec_index(links.to[i]), gu + links.cost[i]);
       }
       continue;
     }
-    // Taut-path pruning: a shortest path only bends at a corner around its blocked cell, so
-    // continue only along links that turn towards it (or go straight on).
-    const Point2 up = m.LatticePoint(u);
-    const Point2 d1 =
-        up - m.LatticePoint(
-                 recs[static_cast<std::size_t>(recs[static_cast<std::size_t>(r)].parent)].lattice);
-    const std::uint8_t code = m.codes[static_cast<std::size_t>(u)];
-    const Point2 to_cell{0.5 * internal::CornerBx(code), 0.5 * internal::CornerBy(code)};
-    const double side = Cross(d1, to_cell);
-    const Links& links = m.LinksOf(u);
+    const Links& links = q == 0 ? m.EnsureSector(u, 0, ay, ax) : m.EnsureSector(u, 1, ax, ay);
     for (std::size_t i = 0; i < links.to.size(); ++i) {
-      const std::int32_t v = links.to[i];
-      const double turn = Cross(d1, m.LatticePoint(v) - up);
-      if (turn != 0.0 && (turn > 0) != (side > 0)) continue;
-      const std::int32_t vr = rec_index(v);
-      relax(r, vr, gu + links.cost[i], h(v));
+      const std::int64_t ex = links.dx[i], ey = links.dy[i];
+      if (q == 0) {
+        if (ex * bx < 0 || ey * by > 0 || std::llabs(ey) * ax > ay * std::llabs(ex)) continue;
+      } else {
+        if (ex * bx > 0 || ey * by < 0 || std::llabs(ex) * ay > ax * std::llabs(ey)) continue;
+      }
+      reach(r, rec_index(links.to[i]), gu + links.cost[i]);
     }
   }
   if (!recs[static_cast<std::size_t>(goal_rec)].closed) {

@@ -1,7 +1,9 @@
 #include "floornav/planning/internal/cspace.h"
 
+#include <algorithm>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
+#include <vector>
 
 namespace floornav::planning::internal {
 
@@ -10,8 +12,8 @@ int CSpaceInfluence(const CSpaceParams& params) {
   return static_cast<int>(std::ceil(params.grow_cells)) + 2 + params.smoothing_passes + 1;
 }
 
-void ComputeCSpace(const mapping::OccupancyGrid& raw, const CSpaceParams& params, cv::Rect rect,
-                   cv::Mat& blocked) {
+void ComputeCSpaceReference(const mapping::OccupancyGrid& raw, const CSpaceParams& params,
+                            cv::Rect rect, cv::Mat& blocked) {
   const int k = params.exact ? 1 : params.subcells;
   const cv::Rect full(0, 0, raw.width() * k, raw.height() * k);
   rect &= full;
@@ -83,6 +85,193 @@ void ComputeCSpace(const mapping::OccupancyGrid& raw, const CSpaceParams& params
   }
   const cv::Rect inner(rect.x - window.x, rect.y - window.y, rect.width, rect.height);
   pre(inner).copyTo(blocked(rect));
+}
+
+namespace {
+
+bool IsObstacle(mapping::CellState s, bool unknown_blocked) {
+  return s == mapping::CellState::kOccupied ||
+         (unknown_blocked && s == mapping::CellState::kUnknown);
+}
+
+// Jacobi notch-filling passes on `pre` (window.height x window.width, 0/1, row-major): a free
+// cell with three or four blocked 4-neighbours becomes blocked; outside the window does not
+// count as blocked. Stops early when a pass changes nothing.
+void Smooth(std::vector<std::uint8_t>& pre, int w, int h, int passes) {
+  if (passes <= 0 || w <= 0 || h <= 0) return;
+  // Zero-bordered copies, so the inner loop has no bounds tests (and vectorises).
+  const int pw = w + 2;
+  std::vector<std::uint8_t> a(static_cast<std::size_t>(pw) * (h + 2), 0), b;
+  for (int y = 0; y < h; ++y) {
+    std::copy_n(pre.data() + static_cast<std::size_t>(y) * w, w,
+                a.data() + static_cast<std::size_t>(y + 1) * pw + 1);
+  }
+  b = a;
+  for (int pass = 0; pass < passes; ++pass) {
+    std::uint8_t changed = 0;
+    for (int y = 1; y <= h; ++y) {
+      const std::uint8_t* row = a.data() + static_cast<std::size_t>(y) * pw;
+      const std::uint8_t* up = row + pw;
+      const std::uint8_t* dn = row - pw;
+      std::uint8_t* out = b.data() + static_cast<std::size_t>(y) * pw;
+      for (int x = 1; x <= w; ++x) {
+        const std::uint8_t n = row[x - 1] + row[x + 1] + up[x] + dn[x];
+        const std::uint8_t v = row[x] | (n >= 3 ? 1 : 0);
+        changed |= v ^ row[x];
+        out[x] = v;
+      }
+    }
+    a.swap(b);
+    if (!changed) break;
+  }
+  for (int y = 0; y < h; ++y) {
+    std::copy_n(a.data() + static_cast<std::size_t>(y + 1) * pw + 1, w,
+                pre.data() + static_cast<std::size_t>(y) * w);
+  }
+}
+
+// C-space distances of columns [x0, x0 + n) (relative to raw cell 0 of dl/dr) from the raw
+// distances to the nearest obstacle cell on the left (dl) and right (dr): column x = c * K + o
+// is max(0, min(dl * K - (K - 1 - o), dr * K - o)) cells from the nearest obstacle column,
+// capped at 255.
+template <int K>
+void ExpandDistances(const int* dl, const int* dr, int x0, int n, std::uint8_t* out) {
+  int x = 0;
+  auto one = [&](int c, int o) {
+    const int d = std::max(0, std::min(dl[c] * K - (K - 1 - o), dr[c] * K - o));
+    out[x++] = static_cast<std::uint8_t>(std::min(d, 255));
+  };
+  int c = x0 / K, o = x0 % K;
+  for (; o != 0 && x < n; o = (o + 1) % K) {
+    one(c, o);
+    if (o == K - 1) ++c;
+  }
+  for (; x + K <= n; ++c) {
+    for (int oo = 0; oo < K; ++oo) one(c, oo);
+  }
+  for (int oo = 0; x < n; ++oo) one(c, oo);
+}
+
+}  // namespace
+
+void ComputeCSpace(const mapping::OccupancyGrid& raw, const CSpaceParams& params, cv::Rect rect,
+                   cv::Mat& blocked) {
+  const int k = params.exact ? 1 : params.subcells;
+  const int W = raw.width() * k, H = raw.height() * k;
+  const cv::Rect full(0, 0, W, H);
+  rect &= full;
+  if (rect.empty()) return;
+  const int passes = params.exact ? 0 : params.smoothing_passes;
+  // The smoothing passes reach `passes` cells: compute the grown flags on a window that much
+  // (plus one) larger. The growth itself is computed exactly for every window cell.
+  cv::Rect window(rect.x - passes - 1, rect.y - passes - 1, rect.width + 2 * passes + 2,
+                  rect.height + 2 * passes + 2);
+  window &= full;
+  const int ww = window.width, wh = window.height;
+  std::vector<std::uint8_t> pre(static_cast<std::size_t>(ww) * wh, 0);
+  const auto& cells = raw.cells();
+  const int raw_w = raw.width();
+  const bool unknown_blocked = params.unknown_blocked;
+  const bool grow = !params.exact && params.grow_cells > 0.0;
+  if (!grow) {
+    for (int y = 0; y < wh; ++y) {
+      const auto* raw_row = cells.data() + static_cast<std::size_t>((window.y + y) / k) * raw_w;
+      std::uint8_t* out = pre.data() + static_cast<std::size_t>(y) * ww;
+      for (int x = 0; x < ww; ++x) {
+        out[x] = IsObstacle(raw_row[(window.x + x) / k], unknown_blocked) ? 1 : 0;
+      }
+    }
+  } else {
+    // A cell is blocked when some obstacle cell is at square-to-square distance < r, i.e. with
+    // per-axis gaps gx = max(0, |dx| - 1), gy = max(0, |dy| - 1): gx^2 + gy^2 < r^2 (r shaved
+    // by 1e-4 as in the reference). For each gap gy, reach[gy] is the largest |dx| allowed.
+    const double r = params.grow_cells - 1e-4;
+    const double r2 = r * r;
+    const int max_gap = static_cast<int>(std::ceil(r));  // gy < r
+    std::vector<int> reach(static_cast<std::size_t>(max_gap) + 1, 0);
+    for (int g = 0; g <= max_gap; ++g) {
+      int h = 0;
+      while (static_cast<double>(h) * h + static_cast<double>(g) * g < r2) ++h;
+      reach[static_cast<std::size_t>(g)] = h;  // gx < h  <=>  |dx| <= h
+    }
+    const int max_reach = reach[0];
+    if (max_reach >= 255) return ComputeCSpaceReference(raw, params, rect, blocked);
+    // Horizontal distance (C-space cells, capped at 255) from each window column to the
+    // nearest obstacle cell of each raw row within reach.
+    const int x_lo = std::max(0, window.x - max_reach),
+              x_hi = std::min(W, window.x + ww + max_reach);
+    const int ry_lo = std::max(0, (window.y - max_gap - 1) / k);
+    const int ry_hi = std::min(raw.height() - 1, (window.y + wh + max_gap) / k);
+    const int rows = ry_hi - ry_lo + 1;
+    std::vector<std::uint8_t> dist(static_cast<std::size_t>(rows) * ww, 255);
+    std::vector<std::uint8_t> any(static_cast<std::size_t>(rows), 0);
+    // Per raw row: distances in raw cells to the nearest obstacle cell on the left (dl) and
+    // on the right (dr), then per C-space column x (raw cell c = x / k, offset o = x % k): 0 in an
+    // obstacle cell, else min(dl * k - (k - 1 - o), dr * k - o).
+    const int c_lo = x_lo / k, c_hi = (x_hi - 1) / k;
+    const int raw_span = c_hi - c_lo + 1;
+    std::vector<std::uint8_t> obstacle(static_cast<std::size_t>(raw_span));
+    std::vector<int> dl(static_cast<std::size_t>(raw_span)), dr(static_cast<std::size_t>(raw_span));
+    constexpr int kFar = 1 << 20;
+    for (int ry = ry_lo; ry <= ry_hi; ++ry) {
+      const auto* raw_row = cells.data() + static_cast<std::size_t>(ry) * raw_w + c_lo;
+      std::uint8_t has = 0;
+      for (int c = 0; c < raw_span; ++c) {
+        const std::uint8_t o = IsObstacle(raw_row[c], unknown_blocked) ? 1 : 0;
+        obstacle[static_cast<std::size_t>(c)] = o;
+        has |= o;
+      }
+      if (!has) continue;
+      any[static_cast<std::size_t>(ry - ry_lo)] = 1;
+      int last = -kFar;
+      for (int c = 0; c < raw_span; ++c) {
+        if (obstacle[static_cast<std::size_t>(c)]) last = c;
+        dl[static_cast<std::size_t>(c)] = c - last;
+      }
+      last = kFar;
+      for (int c = raw_span - 1; c >= 0; --c) {
+        if (obstacle[static_cast<std::size_t>(c)]) last = c;
+        dr[static_cast<std::size_t>(c)] = last - c;
+      }
+      std::uint8_t* out = dist.data() + static_cast<std::size_t>(ry - ry_lo) * ww;
+      switch (k) {
+        case 1:
+          ExpandDistances<1>(dl.data(), dr.data(), window.x - c_lo, ww, out);
+          break;
+        case 2:
+          ExpandDistances<2>(dl.data(), dr.data(), window.x - 2 * c_lo, ww, out);
+          break;
+        case 3:
+          ExpandDistances<3>(dl.data(), dr.data(), window.x - 3 * c_lo, ww, out);
+          break;
+        default:
+          ExpandDistances<4>(dl.data(), dr.data(), window.x - 4 * c_lo, ww, out);
+          break;
+      }
+    }
+    for (int y = 0; y < wh; ++y) {
+      const int cy = window.y + y;
+      std::uint8_t* out = pre.data() + static_cast<std::size_t>(y) * ww;
+      const int a = std::max(ry_lo, (cy - max_gap - 1) / k);
+      const int b = std::min(ry_hi, (cy + max_gap + 1) / k);
+      for (int ry = a; ry <= b; ++ry) {
+        if (!any[static_cast<std::size_t>(ry - ry_lo)]) continue;
+        // Gap between row cy and the C-space rows [ry * k, ry * k + k - 1] of raw row ry.
+        const int dy = std::max({0, ry * k - cy, cy - (ry * k + k - 1)});
+        const int gy = std::max(0, dy - 1);
+        if (gy > max_gap || reach[static_cast<std::size_t>(gy)] == 0) continue;
+        const std::uint8_t thr = static_cast<std::uint8_t>(reach[static_cast<std::size_t>(gy)]);
+        const std::uint8_t* d = dist.data() + static_cast<std::size_t>(ry - ry_lo) * ww;
+        for (int x = 0; x < ww; ++x) out[x] |= d[x] <= thr ? 1 : 0;
+      }
+    }
+  }
+  Smooth(pre, ww, wh, passes);
+  for (int y = 0; y < rect.height; ++y) {
+    const std::uint8_t* src =
+        pre.data() + static_cast<std::size_t>(rect.y - window.y + y) * ww + (rect.x - window.x);
+    std::copy_n(src, rect.width, blocked.ptr<std::uint8_t>(rect.y + y) + rect.x);
+  }
 }
 
 }  // namespace floornav::planning::internal

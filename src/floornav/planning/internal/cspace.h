@@ -21,6 +21,11 @@ struct CSpaceParams {
 void ComputeCSpace(const mapping::OccupancyGrid& raw, const CSpaceParams& params, cv::Rect rect,
                    cv::Mat& blocked);
 
+// The same result through OpenCV (dilation, cv::distanceTransform, per-cell smoothing): the
+// straightforward version, kept as the reference in tests and the benchmark peer.
+void ComputeCSpaceReference(const mapping::OccupancyGrid& raw, const CSpaceParams& params,
+                            cv::Rect rect, cv::Mat& blocked);
+
 // How far (C-space cells) a raw change can move blocked flags.
 int CSpaceInfluence(const CSpaceParams& params);
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 namespace floornav::planning::internal {
 
@@ -134,32 +135,45 @@ struct Quadrant {
   }
 };
 
-void ScanQuadrant(const CellView& view, const std::vector<std::uint8_t>& codes, int ox, int oy,
-                  int qx, int qy, const std::function<void(int, int)>& on_node, ScanBox* bbox) {
+void ScanQuadrant(const CellView& view, const LatticeIndex& index,
+                  const std::vector<std::uint8_t>& codes, int ox, int oy, int qx, int qy,
+                  const Interval& initial, const std::function<void(int, int)>& on_node,
+                  ScanBox* bbox) {
   const Quadrant q{view, ox, oy, qx, qy};
   const std::int64_t local_w = qx > 0 ? view.width() - ox : ox;   // cells before the edge
   const std::int64_t local_h = qy > 0 ? view.height() - oy : oy;  // bands before the edge
   if (local_w <= 0 || local_h <= 0) return;
   const std::size_t stride = static_cast<std::size_t>(view.width()) + 1;
-  std::vector<Interval> set{{Slope{0, 1}, Slope{1, 0}, true, true}};
-  std::vector<Interval> cuts, scratch;
-  std::vector<Slope> points;
+  // Scratch buffers kept per thread (a sweep runs per expanded corner: no allocations).
+  thread_local std::vector<Interval> set, cuts, scratch;
+  thread_local std::vector<Slope> points;
+  thread_local std::vector<std::pair<std::int64_t, std::int64_t>> local_runs;
+  set.clear();
+  set.push_back(initial);
   for (std::int64_t j = 0;; ++j) {
     if (set.empty()) break;
     points.clear();
     if (j >= 1) {
-      // Corners on lattice row j, and the pinch points there.
+      // Corners on lattice row j, and the pinch points there: only the indexed points (every
+      // other lattice point has no corner and no pinch).
+      const int gy = q.GlobalY(j);
+      const auto& pts = index.Points(gy);
       for (const Interval& in : set) {
         std::int64_t a0 = CeilMul(in.lo, j);
         std::int64_t a1 = IsInf(in.hi) ? local_w : FloorMul(in.hi, j);
         a0 = std::max<std::int64_t>(a0, 1);
         a1 = std::min<std::int64_t>(a1, local_w);
-        for (std::int64_t a = a0; a <= a1; ++a) {
+        if (a0 > a1) continue;
+        const std::int64_t gx0 = qx > 0 ? ox + a0 : ox - a1;
+        const std::int64_t gx1 = qx > 0 ? ox + a1 : ox - a0;
+        auto it = std::partition_point(pts.begin(), pts.end(),
+                                       [&](const LatticePt& p) { return p.x < gx0; });
+        for (; it != pts.end() && it->x <= gx1; ++it) {
+          const std::int64_t a = qx > 0 ? it->x - ox : ox - it->x;
           const Slope s{a, j};
           if (!Contains(in, s)) continue;
-          const int gx = q.GlobalX(a), gy = q.GlobalY(j);
-          if (codes[static_cast<std::size_t>(gy) * stride + static_cast<std::size_t>(gx)] != 0) {
-            on_node(gx, gy);
+          if (codes[static_cast<std::size_t>(gy) * stride + static_cast<std::size_t>(it->x)] != 0) {
+            on_node(it->x, gy);
           }
           if (q.Blocked(a, j - 1) && q.Blocked(a - 1, j)) points.push_back(s);
         }
@@ -168,6 +182,7 @@ void ScanQuadrant(const CellView& view, const std::vector<std::uint8_t>& codes, 
     if (j >= local_h) break;
     // Band j: blocked runs of cells cut open slope intervals.
     cuts.clear();
+    const auto& runs = index.Runs(q.CellY(j));
     for (const Interval& in : set) {
       std::int64_t i0 = j == 0 ? 0 : FloorMul(in.lo, j) - 1;
       std::int64_t i1 = IsInf(in.hi) ? local_w : CeilMul(in.hi, j + 1);
@@ -177,21 +192,47 @@ void ScanQuadrant(const CellView& view, const std::vector<std::uint8_t>& codes, 
         bbox->Add(q.CellX(i0), q.CellY(j));
         bbox->Add(q.CellX(i1), q.CellY(j));
       }
-      std::int64_t run = -1;
-      for (std::int64_t i = i0; i <= i1 + 1; ++i) {
-        const bool blocked = i <= i1 && (i >= local_w || q.Blocked(i, j));
-        if (blocked) {
-          if (run < 0) run = i;
-        } else if (run >= 0) {
-          const Slope lo{run, j + 1};
-          const Slope hi = j == 0 ? Slope{1, 0} : Slope{i, j};
-          cuts.push_back({lo, hi, true, true});
-          run = -1;
+      // The blocked cells of [i0, i1] in local order: the row's runs, then the outside cell.
+      local_runs.clear();
+      auto add = [&](std::int64_t l0, std::int64_t l1) {
+        if (!local_runs.empty() && local_runs.back().second + 1 >= l0) {
+          local_runs.back().second = std::max(local_runs.back().second, l1);
+        } else {
+          local_runs.emplace_back(l0, l1);
+        }
+      };
+      const std::int64_t in_end = std::min<std::int64_t>(i1, local_w - 1);
+      if (i0 <= in_end) {
+        if (qx > 0) {
+          const std::int64_t g0 = ox + i0, g1 = ox + in_end;
+          auto it = std::partition_point(runs.begin(), runs.end(),
+                                         [&](const Run& r) { return r.e <= g0; });
+          for (; it != runs.end() && it->s <= g1; ++it) {
+            add(std::max<std::int64_t>(it->s - ox, i0),
+                std::min<std::int64_t>(it->e - 1 - ox, in_end));
+          }
+        } else {
+          const std::int64_t g0 = ox - 1 - in_end, g1 = ox - 1 - i0;
+          auto it = std::partition_point(runs.begin(), runs.end(),
+                                         [&](const Run& r) { return r.s <= g1; });
+          while (it != runs.begin()) {
+            --it;
+            if (it->e - 1 < g0) break;
+            add(std::max<std::int64_t>(ox - it->e, i0),
+                std::min<std::int64_t>(ox - 1 - it->s, in_end));
+          }
         }
       }
+      if (i1 >= local_w) add(local_w, local_w);
+      for (const auto& [l0, l1] : local_runs) {
+        const Slope lo{l0, j + 1};
+        const Slope hi = j == 0 ? Slope{1, 0} : Slope{l1 + 1, j};
+        cuts.push_back({lo, hi, true, true});
+      }
     }
-    std::sort(cuts.begin(), cuts.end(),
-              [](const Interval& a, const Interval& b) { return Less(a.lo, b.lo); });
+    const auto by_lo = [](const Interval& a, const Interval& b) { return Less(a.lo, b.lo); };
+    if (!std::is_sorted(cuts.begin(), cuts.end(), by_lo))
+      std::sort(cuts.begin(), cuts.end(), by_lo);
     // Merge overlapping cuts (open intervals that overlap or whose union is contiguous).
     if (cuts.size() > 1) {
       std::size_t w = 0;
@@ -204,7 +245,10 @@ void ScanQuadrant(const CellView& view, const std::vector<std::uint8_t>& codes, 
       }
       cuts.resize(w + 1);
     }
-    std::sort(points.begin(), points.end(), [](Slope a, Slope b) { return Less(a, b); });
+    const auto by_slope = [](Slope a, Slope b) { return Less(a, b); };
+    if (!std::is_sorted(points.begin(), points.end(), by_slope)) {
+      std::sort(points.begin(), points.end(), by_slope);
+    }
     Subtract(set, cuts, points, scratch);
   }
 }
@@ -245,12 +289,92 @@ void ScanAxis(const CellView& view, const std::vector<std::uint8_t>& codes, int 
 
 }  // namespace
 
-void ScanVisible(const CellView& view, const std::vector<std::uint8_t>& codes, int ox, int oy,
-                 unsigned quadrant_mask, const std::function<void(int, int)>& on_node,
-                 ScanBox* bbox) {
+void LatticeIndex::RowRuns(const CellView& view, int cy) {
+  auto& out = runs_[static_cast<std::size_t>(cy)];
+  out.clear();
+  const std::uint8_t* row = view.Row(cy);
+  const int w = view.width();
+  int x = 0;
+  while (x < w) {
+    // Skip free cells eight at a time.
+    while (x + 8 <= w) {
+      std::uint64_t word;
+      std::memcpy(&word, row + x, 8);
+      if (word != 0) break;
+      x += 8;
+    }
+    while (x < w && row[x] == 0) ++x;
+    if (x >= w) break;
+    const int s = x;
+    while (x < w && row[x] != 0) ++x;
+    out.push_back({s, x});
+  }
+}
+
+void LatticeIndex::RowPoints(const CellView& view, int ly) {
+  auto& out = points_[static_cast<std::size_t>(ly)];
+  out.clear();
+  // Candidates: where row ly - 1 or row ly changes between blocked and free (the run ends), and
+  // the two edges; merged in increasing x. Rows outside the grid are blocked throughout.
+  static const std::vector<Run> kNone;
+  const auto& a = ly >= 1 ? runs_[static_cast<std::size_t>(ly) - 1] : kNone;
+  const auto& b = ly < height_ ? runs_[static_cast<std::size_t>(ly)] : kNone;
+  const std::uint8_t* lower = ly >= 1 ? view.Row(ly - 1) : nullptr;
+  const std::uint8_t* upper = ly < height_ ? view.Row(ly) : nullptr;
+  auto cell = [&](const std::uint8_t* row, int x) {
+    return row == nullptr || x < 0 || x >= width_ || row[x] != 0;
+  };
+  std::size_t i = 0, j = 0;  // boundary 2 * run + (0 start, 1 end)
+  int last = -1;
+  auto boundary = [](const std::vector<Run>& r, std::size_t k) {
+    return k / 2 < r.size() ? (k % 2 ? r[k / 2].e : r[k / 2].s) : (1 << 30);
+  };
+  auto visit = [&](int x) {
+    if (x <= last) return;
+    last = x;
+    const bool ll = cell(lower, x - 1), lr = cell(lower, x);
+    const bool ul = cell(upper, x - 1), ur = cell(upper, x);
+    const int n = ll + lr + ul + ur;
+    std::uint8_t code = 0;
+    if (n == 1) code = ll ? 1 : lr ? 2 : ul ? 3 : 4;
+    const bool pinch = n == 2 && ((ll && ur) || (lr && ul));
+    if (code != 0 || pinch) out.push_back({x, code});
+  };
+  visit(0);
+  for (;;) {
+    const int xa = boundary(a, i), xb = boundary(b, j);
+    const int x = std::min(xa, xb);
+    if (x > width_) break;
+    visit(x);
+    if (xa == x) ++i;
+    if (xb == x) ++j;
+  }
+  visit(width_);
+}
+
+void LatticeIndex::Build(const CellView& view) {
+  width_ = view.width();
+  height_ = view.height();
+  runs_.assign(static_cast<std::size_t>(height_), {});
+  points_.assign(static_cast<std::size_t>(height_) + 1, {});
+  for (int cy = 0; cy < height_; ++cy) RowRuns(view, cy);
+  for (int ly = 0; ly <= height_; ++ly) RowPoints(view, ly);
+}
+
+void LatticeIndex::UpdateRows(const CellView& view, int y0, int y1) {
+  y0 = std::max(y0, 0);
+  y1 = std::min(y1, height_ - 1);
+  for (int cy = y0; cy <= y1; ++cy) RowRuns(view, cy);
+  for (int ly = y0; ly <= y1 + 1; ++ly) RowPoints(view, ly);
+}
+
+void ScanVisible(const CellView& view, const LatticeIndex& index,
+                 const std::vector<std::uint8_t>& codes, int ox, int oy, unsigned quadrant_mask,
+                 const std::function<void(int, int)>& on_node, ScanBox* bbox) {
   for (unsigned qi = 0; qi < 4; ++qi) {
     if (quadrant_mask & (1u << qi)) {
-      ScanQuadrant(view, codes, ox, oy, (qi & 1) ? -1 : 1, (qi & 2) ? -1 : 1, on_node, bbox);
+      ScanQuadrant(view, index, codes, ox, oy, (qi & 1) ? -1 : 1, (qi & 2) ? -1 : 1,
+                   Interval{Slope{0, 1}, Slope{1, 0}, true, true}, on_node, bbox);
     }
   }
   static constexpr int kAxis[4][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
@@ -259,6 +383,33 @@ void ScanVisible(const CellView& view, const std::vector<std::uint8_t>& codes, i
       ScanAxis(view, codes, ox, oy, kAxis[a][0], kAxis[a][1], on_node, bbox);
     }
   }
+}
+
+void ScanSector(const CellView& view, const LatticeIndex& index,
+                const std::vector<std::uint8_t>& codes, int ox, int oy, int qx, int qy,
+                SlopeBound lo, SlopeBound hi, const std::function<void(int, int)>& on_node,
+                ScanBox* bbox) {
+  // Normalise infinities to 1/0 so that the rational comparisons work.
+  if (lo.den == 0) lo.num = 1;
+  if (hi.den == 0) hi.num = 1;
+  const Slope l{lo.num, lo.den}, h{hi.num, hi.den};
+  if (Less(h, l) || (Equal(l, h) && (lo.open || hi.open))) return;
+  const bool y_axis = l.num == 0 && !lo.open;
+  const bool x_axis = IsInf(h) && !hi.open;
+  // The open quadrant part: (0, inf) intersected with the sector.
+  Interval in{l, h, lo.open || l.num == 0, hi.open || IsInf(h)};
+  const bool empty = Equal(l, h) ? (l.num == 0 || IsInf(l)) : false;
+  if (!empty) ScanQuadrant(view, index, codes, ox, oy, qx, qy, in, on_node, bbox);
+  if (y_axis) ScanAxis(view, codes, ox, oy, 0, qy, on_node, bbox);
+  if (x_axis) ScanAxis(view, codes, ox, oy, qx, 0, on_node, bbox);
+}
+
+void ScanVisible(const CellView& view, const std::vector<std::uint8_t>& codes, int ox, int oy,
+                 unsigned quadrant_mask, const std::function<void(int, int)>& on_node,
+                 ScanBox* bbox) {
+  LatticeIndex index;
+  index.Build(view);
+  ScanVisible(view, index, codes, ox, oy, quadrant_mask, on_node, bbox);
 }
 
 bool SegmentVisible(const CellView& view, Point2 a, Point2 b) {

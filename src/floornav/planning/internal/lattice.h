@@ -25,6 +25,8 @@ class CellView {
   }
   int width() const { return width_; }
   int height() const { return height_; }
+  // Row cy (0 <= cy < height), width() bytes, non-zero = blocked.
+  const std::uint8_t* Row(int cy) const { return data_ + static_cast<std::size_t>(cy) * step_; }
 
  private:
   const std::uint8_t* data_ = nullptr;
@@ -58,6 +60,57 @@ struct ScanBox {
     if (y > y1) y1 = y;
   }
 };
+// Run-length index of a CellView, so that sweeps skip free space instead of visiting it cell by
+// cell: the blocked runs of every cell row, and per lattice row the points where a corner or a
+// diagonal pinch can be (the only lattice points a sweep has to look at; they all lie where a
+// row changes between blocked and free).
+struct Run {
+  std::int32_t s = 0, e = 0;  // blocked cells [s, e) of one row
+};
+struct LatticePt {
+  std::int32_t x = 0;
+  std::uint8_t code = 0;  // CornerCode
+};
+class LatticeIndex {
+ public:
+  void Build(const CellView& view);
+  // After cells of rows [y0, y1] changed: recomputes their runs and lattice rows [y0, y1 + 1].
+  void UpdateRows(const CellView& view, int y0, int y1);
+  const std::vector<Run>& Runs(int cy) const { return runs_[static_cast<std::size_t>(cy)]; }
+  const std::vector<LatticePt>& Points(int ly) const {
+    return points_[static_cast<std::size_t>(ly)];
+  }
+  int width() const { return width_; }
+  int height() const { return height_; }
+
+ private:
+  void RowRuns(const CellView& view, int cy);
+  void RowPoints(const CellView& view, int ly);
+  int width_ = 0, height_ = 0;
+  std::vector<std::vector<Run>> runs_;          // height rows
+  std::vector<std::vector<LatticePt>> points_;  // height + 1 lattice rows
+};
+
+// `index` must describe `view`. Cost: the rows of the visible region times the blocked runs and
+// corners they meet (free space is skipped).
+void ScanVisible(const CellView& view, const LatticeIndex& index,
+                 const std::vector<std::uint8_t>& codes, int ox, int oy, unsigned quadrant_mask,
+                 const std::function<void(int, int)>& on_node, ScanBox* bbox);
+// A bound on the local slope |dx| / |dy| of the directions in quadrant (qx, qy); den == 0 is
+// +infinity (the local x axis, direction (qx, 0)); num == 0 is the local y axis (0, qy).
+struct SlopeBound {
+  std::int64_t num = 0;
+  std::int64_t den = 1;
+  bool open = false;
+};
+// Like ScanVisible for the directions of quadrant (qx, qy) whose local slope lies between lo and
+// hi (lo <= hi; a closed bound at 0 or infinity includes that axis ray). Reports the visible
+// lattice points with a non-zero code in that sector.
+void ScanSector(const CellView& view, const LatticeIndex& index,
+                const std::vector<std::uint8_t>& codes, int ox, int oy, int qx, int qy,
+                SlopeBound lo, SlopeBound hi, const std::function<void(int, int)>& on_node,
+                ScanBox* bbox);
+// The same, building the index on the fly (tests, one-off scans).
 void ScanVisible(const CellView& view, const std::vector<std::uint8_t>& codes, int ox, int oy,
                  unsigned quadrant_mask, const std::function<void(int, int)>& on_node,
                  ScanBox* bbox);
