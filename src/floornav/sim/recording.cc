@@ -1,6 +1,11 @@
 #include "floornav/sim/recording.h"
 
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -212,14 +217,61 @@ Expected<RecordingWriter> RecordingWriter::Create(const std::string& dir,
   }
   if (auto ok = WriteFileAtomic(dir + "/recording.json", HeaderToJson(header)); !ok)
     return tl::unexpected(ok.error());
-  RecordingWriter w(dir);
-  if (auto ok = WriteFileAtomic(dir + "/frames.jsonl", ""); !ok) return tl::unexpected(ok.error());
-  return w;
+  const std::string frames = dir + "/frames.jsonl";
+  if (auto ok = WriteFileAtomic(frames, ""); !ok) return tl::unexpected(ok.error());
+  const int fd = ::open(frames.c_str(), O_WRONLY | O_APPEND | O_CLOEXEC);
+  if (fd < 0) {
+    return MakeError(ErrorCode::kIo, "{}: cannot open for appending: {}", frames,
+                     std::strerror(errno));
+  }
+  return RecordingWriter(dir, fd);
 }
 
 Expected<void> RecordingWriter::Append(const RecordedFrame& frame) {
-  lines_ += FrameToJson(frame) + "\n";
-  return WriteFileAtomic(dir_ + "/frames.jsonl", lines_);
+  const std::string path = dir_ + "/frames.jsonl";
+  if (fd_ < 0) return MakeError(ErrorCode::kIo, "{}: the writer is closed", path);
+  const std::string line = FrameToJson(frame) + "\n";
+  // One write() for the whole line; a short write (disk full, signal) continues, and the newline
+  // goes last, so an interrupted line is never terminated.
+  std::size_t done = 0;
+  while (done < line.size()) {
+    const ssize_t n = ::write(fd_, line.data() + done, line.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      return MakeError(ErrorCode::kIo, "{}: write failed: {}", path,
+                       n < 0 ? std::strerror(errno) : "no progress");
+    }
+    done += static_cast<std::size_t>(n);
+  }
+  return {};
+}
+
+Expected<void> RecordingWriter::Close() {
+  if (fd_ < 0) return {};
+  const int fd = fd_;
+  fd_ = -1;
+  const bool synced = ::fsync(fd) == 0;
+  const bool closed = ::close(fd) == 0;
+  if (!synced || !closed)
+    return MakeError(ErrorCode::kIo, "{}/frames.jsonl: flush to disk failed", dir_);
+  return {};
+}
+
+RecordingWriter::~RecordingWriter() { (void)Close(); }
+
+RecordingWriter::RecordingWriter(RecordingWriter&& other) noexcept
+    : dir_(std::move(other.dir_)), fd_(other.fd_) {
+  other.fd_ = -1;
+}
+
+RecordingWriter& RecordingWriter::operator=(RecordingWriter&& other) noexcept {
+  if (this != &other) {
+    (void)Close();
+    dir_ = std::move(other.dir_);
+    fd_ = other.fd_;
+    other.fd_ = -1;
+  }
+  return *this;
 }
 
 std::string RecordingWriter::FramePath(int index) {
@@ -241,6 +293,9 @@ Expected<Recording> ReadRecording(const std::string& dir) {
   const std::string frames_path = dir + "/frames.jsonl";
   auto frames = ReadFile(frames_path);
   if (!frames) return tl::unexpected(frames.error());
+  // An unterminated last line is a write still in progress or cut short: not a frame yet.
+  const std::size_t end = frames->rfind('\n');
+  frames->resize(end == std::string::npos ? 0 : end + 1);
   std::istringstream in(*frames);
   std::string line;
   int n = 0;

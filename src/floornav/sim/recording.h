@@ -40,22 +40,32 @@ struct RecordedFrame {
   int collisions = 0;  // sim: collision count so far
 };
 
-// Writes the header and frames.jsonl incrementally (each line appended, the header atomic).
+// Writes the header atomically, then appends to frames.jsonl: each frame line goes to the file
+// in one write() of the whole line with its newline, so the cost per frame does not grow with
+// the recording, and a reader (ReadRecording ignores an unterminated last line) never sees a
+// half-written line, even after a crash. Close() (or the destructor) fsyncs the file.
 class RecordingWriter {
  public:
-  // Creates DIR, DIR/frames and DIR/labels. kIo on failure.
+  // Creates DIR, DIR/frames and DIR/labels, the header and an empty frames.jsonl. kIo on failure.
   static Expected<RecordingWriter> Create(const std::string& dir, const RecordingHeader& header);
   // Appends one frame line (the images are written by the caller; see FramePath()).
   Expected<void> Append(const RecordedFrame& frame);
+  // Flushes frames.jsonl to disk and closes it; Append afterwards fails. Idempotent.
+  Expected<void> Close();
+  ~RecordingWriter();
+  RecordingWriter(RecordingWriter&& other) noexcept;
+  RecordingWriter& operator=(RecordingWriter&& other) noexcept;
+  RecordingWriter(const RecordingWriter&) = delete;
+  RecordingWriter& operator=(const RecordingWriter&) = delete;
   // "frames/000042.png" and "labels/000042.png".
   static std::string FramePath(int index);
   static std::string LabelPath(int index);
   const std::string& dir() const { return dir_; }
-  // Rewrites frames.jsonl atomically with every line appended so far (called by Append).
+
  private:
-  RecordingWriter(std::string dir) : dir_(std::move(dir)) {}
+  RecordingWriter(std::string dir, int fd) : dir_(std::move(dir)), fd_(fd) {}
   std::string dir_;
-  std::string lines_;
+  int fd_ = -1;  // frames.jsonl, opened for appending
 };
 
 struct Recording {
@@ -66,6 +76,7 @@ struct Recording {
 
 // Reads DIR/recording.json and DIR/frames.jsonl. Errors name the file and line: kNotFound,
 // kParse (bad JSON, missing keys, non-finite numbers), kUnsupported (newer format version).
+// A last line without its newline (a write cut short by a crash) is ignored.
 Expected<Recording> ReadRecording(const std::string& dir);
 
 // JSON text of one frame line / the header (for tools and tests).

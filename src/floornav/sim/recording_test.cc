@@ -60,6 +60,51 @@ TEST(RecordingTest, BadFrameLinesNameFileLineAndKey) {
   EXPECT_THAT(r.error().message, HasSubstr("odom_pose"));
 }
 
+TEST(RecordingTest, AppendedFramesAreReadableWhileTheWriterIsOpen) {
+  floornav::testing::TempDir dir;
+  RecordingHeader h;
+  h.camera = TrueFloorCamera(SimCameraOptions{});
+  auto w = RecordingWriter::Create(dir.File("rec"), h);
+  ASSERT_TRUE(w) << w.error().ToString();
+  for (int i = 0; i < 200; ++i) {
+    RecordedFrame f;
+    f.index = i;
+    f.time_s = 0.1 * i;
+    f.image = RecordingWriter::FramePath(i);
+    ASSERT_TRUE(w->Append(f));
+    if (i == 9 || i == 199) {
+      auto r = ReadRecording(dir.File("rec"));
+      ASSERT_TRUE(r) << r.error().ToString();
+      ASSERT_EQ(r->frames.size(), static_cast<std::size_t>(i + 1));
+      EXPECT_EQ(r->frames.back().index, i);
+    }
+  }
+  EXPECT_TRUE(w->Close());
+  EXPECT_TRUE(w->Close());  // idempotent
+  EXPECT_FALSE(w->Append(RecordedFrame{}));
+  auto r = ReadRecording(dir.File("rec"));
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->frames.size(), 200u);
+}
+
+TEST(RecordingTest, AnUnterminatedLastLineIsNotAFrame) {
+  floornav::testing::TempDir dir;
+  RecordingHeader h;
+  h.camera = TrueFloorCamera(SimCameraOptions{});
+  {
+    auto w = RecordingWriter::Create(dir.File("rec"), h);
+    ASSERT_TRUE(w);
+    RecordedFrame f;
+    f.image = RecordingWriter::FramePath(0);
+    ASSERT_TRUE(w->Append(f));
+  }
+  // A crash in the middle of the next line's write.
+  std::ofstream(dir.File("rec/frames.jsonl"), std::ios::app) << R"({"index":1,"time_s":0.1,"odo)";
+  auto r = ReadRecording(dir.File("rec"));
+  ASSERT_TRUE(r) << r.error().ToString();
+  EXPECT_EQ(r->frames.size(), 1u);
+}
+
 TEST(RecordingTest, MissingFolderIsNotFound) {
   auto r = ReadRecording("no/such/recording");
   ASSERT_FALSE(r);

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstring>
 
 #include "floornav/sim/camera_model.h"
@@ -102,6 +103,75 @@ TEST(RendererTest, FloorSquareAppearsWhereTheCameraModelPutsIt) {
   EXPECT_EQ(out.labels.at<std::uint8_t>(static_cast<int>(std::lround(predicted->y)),
                                         static_cast<int>(std::lround(predicted->x))),
             kLabelFloor);
+}
+
+// Pixel-centre convention: the renderer's ray of pixel (u, v) and TrueFloorCamera both put
+// pixel centres at integer coordinates. Sub-pixel check: a large white square on a dark plain
+// floor, no blur or noise; along each column (row) the anti-aliased coverage, summed in linear
+// light across the edge, gives the edge position; the two fitted edges meet at the corner the
+// true camera predicts for the square's corner.
+TEST(RendererTest, FloorPatchCornerIsWhereTheTrueCameraProjectsItWithinAQuarterPixel) {
+  World w = OpenFloor();
+  w.floor.color_rgb = {60, 60, 60};
+  // Centre (2.0, 0.5), side 0.6: near edge x = 1.7, right edge (smaller y) y = 0.2.
+  w.floor_squares.push_back({.pose = {2.0, 0.5, 0.0}, .side_m = 0.6});
+  const SimCameraOptions cam = CleanCamera();
+  const RenderOutput out = Renderer(w, cam).Render(Pose2{}, 0.0);
+  const camera::FloorCamera fc = TrueFloorCamera(cam);
+  auto lin = [&](int v, int u) { return std::pow(out.bgr.at<cv::Vec3b>(v, u)[1] / 255.0, 2.2); };
+  const auto corner = camera::BaseToPixel(fc, {1.7, 0.2});
+  const auto far_corner = camera::BaseToPixel(fc, {1.7, 0.8});
+  const auto side_far = camera::BaseToPixel(fc, {2.3, 0.2});
+  ASSERT_TRUE(corner && far_corner && side_far);
+  // Edge position along a line of pixels: p0 - 0.5 + sum of coverage from p0 (inside the
+  // square) outwards, coverage normalised by the plateaus on either side.
+  auto edge_along = [&](auto value, int p0, int p1) {
+    const double inside = value(p0 - 2), outside = value(p1 + 2);
+    double sum = 0;
+    for (int p = p0; p <= p1; ++p) sum += (value(p) - outside) / (inside - outside);
+    return p0 - 0.5 + sum;
+  };
+  // Near edge: per column u, v increases away from the square (towards the robot).
+  std::vector<cv::Point2d> near_pts, side_pts;
+  const int v_edge = static_cast<int>(std::lround(corner->y));
+  for (int u = static_cast<int>(corner->x) - 60; u < static_cast<int>(corner->x) - 8; u += 4) {
+    near_pts.emplace_back(u, edge_along([&](int v) { return lin(v, u); }, v_edge - 4, v_edge + 4));
+  }
+  // Right edge: per row v, u increases away from the square (to the right).
+  for (int v = v_edge - 40; v < v_edge - 8; v += 3) {
+    const double t = (v - corner->y) / (side_far->y - corner->y);
+    const int u_edge = static_cast<int>(std::lround(corner->x + t * (side_far->x - corner->x)));
+    side_pts.emplace_back(edge_along([&](int u) { return lin(v, u); }, u_edge - 4, u_edge + 4), v);
+  }
+  // Fit v = a + b u (near edge) and u = c + d v (side edge), intersect.
+  auto fit = [](const std::vector<cv::Point2d>& pts, bool v_of_u) {
+    double sx = 0, sy = 0, sxx = 0, sxy = 0;
+    for (const auto& p : pts) {
+      const double x = v_of_u ? p.x : p.y, y = v_of_u ? p.y : p.x;
+      sx += x;
+      sy += y;
+      sxx += x * x;
+      sxy += x * y;
+    }
+    const double n = static_cast<double>(pts.size());
+    const double b = (n * sxy - sx * sy) / (n * sxx - sx * sx);
+    return std::pair{(sy - b * sx) / n, b};
+  };
+  const auto [a, b] = fit(near_pts, true);
+  const auto [c, d] = fit(side_pts, false);
+  // u = c + d (a + b u)  ->  u = (c + d a) / (1 - d b)
+  const double u_meas = (c + d * a) / (1 - d * b), v_meas = a + b * u_meas;
+  EXPECT_NEAR(u_meas, corner->x, 0.25);
+  EXPECT_NEAR(v_meas, corner->y, 0.25);
+  // Every edge sample lies on the predicted edge, too.
+  for (const auto& p : near_pts) {
+    const double t = (p.x - corner->x) / (far_corner->x - corner->x);
+    EXPECT_NEAR(p.y, corner->y + t * (far_corner->y - corner->y), 0.25) << p;
+  }
+  for (const auto& p : side_pts) {
+    const double t = (p.y - corner->y) / (side_far->y - corner->y);
+    EXPECT_NEAR(p.x, corner->x + t * (side_far->x - corner->x), 0.25) << p;
+  }
 }
 
 TEST(RendererTest, BoxBaseEdgeIsWhereTheModelSays) {
