@@ -79,8 +79,7 @@ TEST(PlanCliTest, PngDrawsThePlan) {
   EXPECT_EQ(std::string(magic + 1, 3), "PNG");
 }
 
-// Disabled: the usage-error case quotes its arguments wrongly for the shell (fix pending).
-TEST(PlanCliTest, DISABLED_BadInputGivesClearErrors) {
+TEST(PlanCliTest, BadInputGivesClearErrors) {
   floornav::testing::TempDir dir;
   std::ofstream(dir.File("bad.map")) << "type octile\nheight 3\nwidth x\nmap\n...\n";
   auto bad =
@@ -91,7 +90,7 @@ TEST(PlanCliTest, DISABLED_BadInputGivesClearErrors) {
       RunFloornav(FLOORNAV_EXE, "plan --map " + dir.File("none.yaml") + " --from 0,0 --to 1,1");
   EXPECT_EQ(missing.exit_code, 1);
   auto usage =
-      RunFloornav(FLOORNAV_EXE, "plan --map " + dir.File("bad.map") + " --from 0;0 --to 1,1");
+      RunFloornav(FLOORNAV_EXE, "plan --map " + dir.File("bad.map") + " --from '0;0' --to 1,1");
   EXPECT_EQ(usage.exit_code, 2);
   EXPECT_THAT(usage.err, HasSubstr("--from"));
   auto no_goal = RunFloornav(FLOORNAV_EXE, "plan --map " + dir.File("bad.map") + " --from 0,0");

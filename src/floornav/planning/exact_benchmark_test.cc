@@ -1,5 +1,6 @@
-// Exact mode on the Moving AI benchmarks: every query of every provided .scen file (a subset
-// under sanitizers) against the optimal any-angle lengths and the octile lengths.
+// Exact mode on the Moving AI benchmarks: every query of every provided .scen file (every 4th on
+// the one-cell maze unless FLOORNAV_ALL_QUERIES is set; every 25th under sanitizers) against the
+// optimal any-angle lengths and the octile lengths.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -47,18 +48,15 @@ TEST_P(ExactBenchmarkTest, MatchesAnyAngleOptimumAndNeverExceedsOctile) {
   const auto exceptions = OctileExceptions();
   const bool sanitized = std::getenv("FLOORNAV_SANITIZED") != nullptr;
   std::size_t step = sanitized ? 25 : 1;
-  // The two narrow-corridor mazes (8k and 49k corners, every path winding) take minutes for
-  // all queries: every 4th query there (all of them with FLOORNAV_ALL_QUERIES set).
-  if ((name == "mazes/maze512-1-0" || name == "mazes/maze512-4-0") &&
-      std::getenv("FLOORNAV_ALL_QUERIES") == nullptr) {
-    step *= 4;
-  }
+  // The one-cell maze (49k corners, every path winding through thousands of them) takes about
+  // 45 s for all its 11,960 queries: every 4th query there (all with FLOORNAV_ALL_QUERIES set).
+  if (name == "mazes/maze512-1-0" && std::getenv("FLOORNAV_ALL_QUERIES") == nullptr) step *= 4;
 
   PlannerOptions options;
   options.exact = true;
   // Maps with thousands of corners and winding paths: the whole graph plus ALT landmarks.
   if (name.rfind("mazes/", 0) == 0 || name == "rooms/8room_000" || name == "rooms/16room_000") {
-    options.landmarks = 8;
+    options.landmarks = 16;
   }
   VisibilityPlanner planner(options);
   ASSERT_TRUE(planner.SetMap(*grid));

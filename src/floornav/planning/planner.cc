@@ -111,6 +111,72 @@ struct Anchor {
 
 constexpr double kLatticeEps = 1e-9;
 
+// Open-addressing map from lattice ids (>= 0) to int32 values, linear probing, sized to the
+// entries actually used (a dense array per lattice point would be tens of MB on a fine C-space).
+// Clear() is O(1) (generation stamps).
+class FlatIndex {
+ public:
+  // The value stored for key, or nullptr.
+  std::int32_t* Find(std::int32_t key) {
+    if (entries_.empty()) return nullptr;
+    for (std::size_t i = Hash(key);; i = (i + 1) & mask_) {
+      Entry& e = entries_[i];
+      if (e.gen != gen_) return nullptr;
+      if (e.key == key) return &e.value;
+    }
+  }
+  // Inserts or overwrites.
+  std::int32_t& Set(std::int32_t key, std::int32_t value) {
+    if ((size_ + 1) * 2 > entries_.size()) Grow();
+    for (std::size_t i = Hash(key);; i = (i + 1) & mask_) {
+      Entry& e = entries_[i];
+      if (e.gen != gen_) {
+        e = {key, value, gen_};
+        ++size_;
+        return e.value;
+      }
+      if (e.key == key) {
+        e.value = value;
+        return e.value;
+      }
+    }
+  }
+  void Clear() {
+    size_ = 0;
+    if (++gen_ == 0) {  // wrapped: really clear
+      std::fill(entries_.begin(), entries_.end(), Entry{});
+      gen_ = 1;
+    }
+  }
+
+ private:
+  struct Entry {
+    std::int32_t key = 0;
+    std::int32_t value = 0;
+    std::uint32_t gen = 0;
+  };
+  std::size_t Hash(std::int32_t key) const {
+    return (static_cast<std::uint32_t>(key) * 2654435769u >> (32 - bits_)) & mask_;
+  }
+  void Grow() {
+    std::vector<Entry> old;
+    old.swap(entries_);
+    bits_ = std::max(bits_ + 1, 10);
+    entries_.assign(std::size_t{1} << bits_, Entry{});
+    mask_ = entries_.size() - 1;
+    const std::uint32_t old_gen = gen_;
+    gen_ = 1;
+    size_ = 0;
+    for (const Entry& e : old) {
+      if (e.gen == old_gen) Set(e.key, e.value);
+    }
+  }
+  std::vector<Entry> entries_;
+  std::size_t size_ = 0, mask_ = 0;
+  int bits_ = 9;
+  std::uint32_t gen_ = 1;
+};
+
 }  // namespace
 
 struct VisibilityPlanner::Impl {
@@ -125,7 +191,7 @@ struct VisibilityPlanner::Impl {
   std::int64_t node_count = 0;
 
   mutable std::mutex mu;
-  mutable std::vector<std::int32_t> slot_of;  // per lattice point: its slots index, or -1
+  mutable FlatIndex slot_of;  // corner lattice id -> slots index (-1: dropped)
   mutable std::vector<Links> slots;
   mutable std::vector<std::int32_t> free_slots;
   mutable std::int64_t link_count = 0;
@@ -140,8 +206,8 @@ struct VisibilityPlanner::Impl {
   // landmark_flat[lattice * landmark_source.size() + k]: graph distance from landmark k.
   std::vector<float> landmark_flat;
   std::vector<std::int32_t> landmark_source;
-  // Per-query A* record of each lattice point (-1 none); reset after each query.
-  mutable std::vector<std::int32_t> rec_slot;
+  // Per-query A* record of each lattice point reached.
+  mutable FlatIndex rec_slot;
 
   // Dijkstra over the full graph (every link computed) from one corner.
   std::vector<float> GraphDistances(std::int32_t source) const {
@@ -268,24 +334,25 @@ struct VisibilityPlanner::Impl {
   }
 
   void DropSlot(std::int32_t lattice) const {
-    const std::int32_t s = slot_of[static_cast<std::size_t>(lattice)];
-    if (s < 0) return;
+    std::int32_t* found = slot_of.Find(lattice);
+    if (found == nullptr || *found < 0) return;
+    const std::int32_t s = *found;
     link_count -= static_cast<std::int64_t>(slots[static_cast<std::size_t>(s)].to.size());
     slots[static_cast<std::size_t>(s)] = Links{};
     free_slots.push_back(s);
-    slot_of[static_cast<std::size_t>(lattice)] = -1;
+    *found = -1;
   }
 
   void ClearLinks() const {
-    slot_of.assign(codes.size(), -1);
+    slot_of.Clear();
     slots.clear();
     free_slots.clear();
     link_count = 0;
   }
 
   Links& SlotFor(std::int32_t u) const {
-    if (const std::int32_t existing = slot_of[static_cast<std::size_t>(u)]; existing >= 0) {
-      return slots[static_cast<std::size_t>(existing)];
+    if (const std::int32_t* existing = slot_of.Find(u); existing != nullptr && *existing >= 0) {
+      return slots[static_cast<std::size_t>(*existing)];
     }
     std::int32_t s = -1;
     if (!free_slots.empty()) {
@@ -296,7 +363,7 @@ struct VisibilityPlanner::Impl {
       s = static_cast<std::int32_t>(slots.size());
       slots.emplace_back();
     }
-    slot_of[static_cast<std::size_t>(u)] = s;
+    slot_of.Set(u, s);
     slots[static_cast<std::size_t>(s)].corner = u;
     return slots[static_cast<std::size_t>(s)];
   }
@@ -795,20 +862,11 @@ Expected<PlanResult> VisibilityPlanner::Plan(Point2 start_map, Point2 goal_map) 
   // the corners that see the goal anchor.
   std::vector<Rec> recs;
   recs.reserve(1024);
-  if (m.rec_slot.size() != m.codes.size()) m.rec_slot.assign(m.codes.size(), -1);
-  struct ResetSlots {  // leaves rec_slot all -1 whichever way the search ends
-    std::vector<std::int32_t>& slot;
-    const std::vector<Rec>& recs;
-    ~ResetSlots() {
-      for (const Rec& r : recs) {
-        if (r.lattice >= 0) slot[static_cast<std::size_t>(r.lattice)] = -1;
-      }
-    }
-  } reset_slots{m.rec_slot, recs};
+  m.rec_slot.Clear();
   auto rec_index = [&](std::int32_t lattice) -> std::int32_t {
-    std::int32_t& slot = m.rec_slot[static_cast<std::size_t>(lattice)];
-    if (slot < 0) {
-      slot = static_cast<std::int32_t>(recs.size());
+    if (const std::int32_t* found = m.rec_slot.Find(lattice)) return *found;
+    const std::int32_t slot = m.rec_slot.Set(lattice, static_cast<std::int32_t>(recs.size()));
+    {
       Rec r;
       r.lattice = lattice;
       const Point2 p = m.LatticePoint(lattice);

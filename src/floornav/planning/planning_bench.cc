@@ -10,6 +10,7 @@
 #include "floornav/core/testing/test_support.h"
 #include "floornav/mapping/map_io.h"
 #include "floornav/planning/grid_astar.h"
+#include "floornav/planning/internal/cspace.h"
 #include "floornav/planning/moving_ai.h"
 #include "floornav/planning/planner.h"
 
@@ -40,15 +41,67 @@ constexpr Point2 kWillowGoal{40.0, 30.0};
 void BM_WillowBuildAndQuery(benchmark::State& state) {
   const auto* grid = Willow();
   if (!grid) return state.SkipWithError("willow map missing");
+  PlanStats stats;
   for (auto _ : state) {
     VisibilityPlanner planner(WillowOptions());
     if (!planner.SetMap(*grid)) return state.SkipWithError("SetMap failed");
     auto r = planner.Plan(kWillowStart, kWillowGoal);
     if (!r) return state.SkipWithError(r.error().message.c_str());
     benchmark::DoNotOptimize(r->path.length_m);
+    stats = r->stats;
   }
-  state.SetLabel(
-      fmt::format("1165x945 cells, 0.45 m robot, C-space cell 1/{} map cell", g_subcells));
+  state.SetLabel(fmt::format(
+      "1165x945 cells, 0.45 m robot, C-space cell 1/{} map cell; {} corners, {} expanded, "
+      "{} sector sweeps",
+      g_subcells, stats.graph_nodes, stats.expanded_nodes, stats.nodes_scanned));
+}
+
+// The C-space alone: separable disk growth (ours) against dilation + cv::distanceTransform.
+void CSpaceCase(benchmark::State& state, bool reference) {
+  const auto* grid = Willow();
+  if (!grid) return state.SkipWithError("willow map missing");
+  internal::CSpaceParams p;
+  p.subcells = g_subcells;
+  p.grow_cells = 0.225 / (grid->resolution_m() / g_subcells);
+  p.smoothing_passes = static_cast<int>(std::lround(0.05 / (grid->resolution_m() / g_subcells)));
+  const cv::Rect full(0, 0, grid->width() * g_subcells, grid->height() * g_subcells);
+  cv::Mat blocked = cv::Mat::zeros(full.height, full.width, CV_8UC1);
+  for (auto _ : state) {
+    if (reference) {
+      internal::ComputeCSpaceReference(*grid, p, full, blocked);
+    } else {
+      internal::ComputeCSpace(*grid, p, full, blocked);
+    }
+    benchmark::DoNotOptimize(blocked.data);
+  }
+  state.SetLabel(reference ? "dilate + cv::distanceTransform (precise) + smoothing"
+                           : "separable disk growth + vectorised smoothing");
+}
+void BM_WillowCSpace(benchmark::State& state) { CSpaceCase(state, false); }
+void BM_WillowCSpaceOpenCv(benchmark::State& state) { CSpaceCase(state, true); }
+
+// Build (SetMap with the default lazy links) on the lower-left part of Willow covering the
+// given fraction of its area, to show how the build grows with the map size.
+void BM_WillowBuildBySize(benchmark::State& state) {
+  const auto* grid = Willow();
+  if (!grid) return state.SkipWithError("willow map missing");
+  const double fraction = static_cast<double>(state.range(0)) / 100.0;
+  auto geo = grid->geometry();
+  geo.width = static_cast<int>(std::lround(grid->width() * std::sqrt(fraction)));
+  geo.height = static_cast<int>(std::lround(grid->height() * std::sqrt(fraction)));
+  mapping::OccupancyGrid part(geo);
+  for (int y = 0; y < geo.height; ++y) {
+    for (int x = 0; x < geo.width; ++x) part.set(x, y, grid->at(x, y));
+  }
+  std::int64_t nodes = 0;
+  for (auto _ : state) {
+    VisibilityPlanner planner(WillowOptions());
+    if (!planner.SetMap(part)) return state.SkipWithError("SetMap failed");
+    nodes = planner.Stats().graph_nodes;
+  }
+  state.SetLabel(fmt::format("{}x{} map cells ({:.1f} M C-space cells), {} corners", geo.width,
+                             geo.height, 1e-6 * geo.width * geo.height * g_subcells * g_subcells,
+                             nodes));
 }
 
 void BM_WillowBuildOnly(benchmark::State& state) {
@@ -258,6 +311,16 @@ const bool kWillowRegistered = [] {
       {"build+query", BM_WillowBuildAndQuery}, {"build", BM_WillowBuildOnly},
       {"query", BM_WillowQueryOnBuiltGraph},   {"query.peer", BM_WillowGridAStar},
       {"update", BM_WillowIncrementalUpdate},  {"update.peer", BM_WillowRebuild}};
+  benchmark::RegisterBenchmark("willow/cspace", WithSubcells, BM_WillowCSpace, 2)
+      ->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark("willow/cspace.peer", WithSubcells, BM_WillowCSpaceOpenCv, 2)
+      ->Unit(benchmark::kMillisecond);
+  for (int percent : {6, 25, 50, 100}) {
+    benchmark::RegisterBenchmark(("willow-size/build/" + std::to_string(percent) + "%").c_str(),
+                                 WithSubcells, BM_WillowBuildBySize, 2)
+        ->Arg(percent)
+        ->Unit(benchmark::kMillisecond);
+  }
   for (int k : {2, 1}) {
     const std::string prefix = k == 2 ? "willow/" : "willow-coarse/";
     for (const auto& [name, fn] : cases) {

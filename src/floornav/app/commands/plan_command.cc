@@ -128,6 +128,16 @@ Expected<void> Run(const PlanArgs& args, const GlobalOptions& globals) {
   if (args.scen.empty() && (args.from.empty() || args.to.empty())) {
     return MakeError(ErrorCode::kUsage, "give --from x,y and --to x,y, or --scen FILE.scen");
   }
+  // Usage errors before any file is read.
+  Point2 from, to;
+  if (args.scen.empty()) {
+    auto f = ParsePoint(args.from, "--from");
+    if (!f) return tl::unexpected(f.error());
+    auto t = ParsePoint(args.to, "--to");
+    if (!t) return tl::unexpected(t.error());
+    from = *f;
+    to = *t;
+  }
   auto map = planning::LoadPlanningMap(args.map);
   if (!map) return tl::unexpected(map.error());
   planning::VisibilityPlanner planner(options);
@@ -138,14 +148,10 @@ Expected<void> Run(const PlanArgs& args, const GlobalOptions& globals) {
   const double build_ms = Ms(t_build);
   if (!args.scen.empty()) return RunScenarios(args, *map, planner, build_ms, globals.json);
 
-  auto from = ParsePoint(args.from, "--from");
-  if (!from) return tl::unexpected(from.error());
-  auto to = ParsePoint(args.to, "--to");
-  if (!to) return tl::unexpected(to.error());
   const bool moving_ai = map->format == planning::MapFormat::kMovingAi;
   const int h = map->grid.height();
-  const Point2 s = moving_ai ? planning::MovingAiCornerToMap(from->x, from->y, h) : *from;
-  const Point2 g = moving_ai ? planning::MovingAiCornerToMap(to->x, to->y, h) : *to;
+  const Point2 s = moving_ai ? planning::MovingAiCornerToMap(from.x, from.y, h) : from;
+  const Point2 g = moving_ai ? planning::MovingAiCornerToMap(to.x, to.y, h) : to;
   auto user = [&](Point2 p) { return moving_ai ? planning::MapToMovingAiCorner(p, h) : p; };
   const auto t_plan = std::chrono::steady_clock::now();
   auto result = planner.Plan(s, g);

@@ -94,39 +94,39 @@ bool IsObstacle(mapping::CellState s, bool unknown_blocked) {
          (unknown_blocked && s == mapping::CellState::kUnknown);
 }
 
-// Jacobi notch-filling passes on `pre` (window.height x window.width, 0/1, row-major): a free
+// Jacobi notch-filling passes on `pre` (h rows of w cells, row stride `step`, 0/1): a free
 // cell with three or four blocked 4-neighbours becomes blocked; outside the window does not
-// count as blocked. Stops early when a pass changes nothing.
-void Smooth(std::vector<std::uint8_t>& pre, int w, int h, int passes) {
+// count as blocked. In place, keeping the previous pass's rows y - 1 and y. Stops early when a
+// pass changes nothing.
+void Smooth(std::uint8_t* pre, std::size_t step, int w, int h, int passes) {
   if (passes <= 0 || w <= 0 || h <= 0) return;
-  // Zero-bordered copies, so the inner loop has no bounds tests (and vectorises).
-  const int pw = w + 2;
-  std::vector<std::uint8_t> a(static_cast<std::size_t>(pw) * (h + 2), 0), b;
-  for (int y = 0; y < h; ++y) {
-    std::copy_n(pre.data() + static_cast<std::size_t>(y) * w, w,
-                a.data() + static_cast<std::size_t>(y + 1) * pw + 1);
-  }
-  b = a;
+  // Zero-bordered row copies, so the inner loop has no bounds tests (and vectorises).
+  std::vector<std::uint8_t> below(static_cast<std::size_t>(w) + 2, 0),
+      here(static_cast<std::size_t>(w) + 2, 0), above(static_cast<std::size_t>(w) + 2, 0);
   for (int pass = 0; pass < passes; ++pass) {
     std::uint8_t changed = 0;
-    for (int y = 1; y <= h; ++y) {
-      const std::uint8_t* row = a.data() + static_cast<std::size_t>(y) * pw;
-      const std::uint8_t* up = row + pw;
-      const std::uint8_t* dn = row - pw;
-      std::uint8_t* out = b.data() + static_cast<std::size_t>(y) * pw;
-      for (int x = 1; x <= w; ++x) {
+    std::fill(below.begin(), below.end(), 0);
+    std::copy_n(pre, w, here.data() + 1);
+    for (int y = 0; y < h; ++y) {
+      if (y + 1 < h) {
+        std::copy_n(pre + static_cast<std::size_t>(y + 1) * step, w, above.data() + 1);
+      } else {
+        std::fill(above.begin(), above.end(), 0);
+      }
+      const std::uint8_t* row = here.data() + 1;
+      const std::uint8_t* up = above.data() + 1;
+      const std::uint8_t* dn = below.data() + 1;
+      std::uint8_t* out = pre + static_cast<std::size_t>(y) * step;
+      for (int x = 0; x < w; ++x) {
         const std::uint8_t n = row[x - 1] + row[x + 1] + up[x] + dn[x];
         const std::uint8_t v = row[x] | (n >= 3 ? 1 : 0);
         changed |= v ^ row[x];
         out[x] = v;
       }
+      below.swap(here);
+      here.swap(above);
     }
-    a.swap(b);
     if (!changed) break;
-  }
-  for (int y = 0; y < h; ++y) {
-    std::copy_n(a.data() + static_cast<std::size_t>(y + 1) * pw + 1, w,
-                pre.data() + static_cast<std::size_t>(y) * w);
   }
 }
 
@@ -168,7 +168,21 @@ void ComputeCSpace(const mapping::OccupancyGrid& raw, const CSpaceParams& params
                   rect.height + 2 * passes + 2);
   window &= full;
   const int ww = window.width, wh = window.height;
-  std::vector<std::uint8_t> pre(static_cast<std::size_t>(ww) * wh, 0);
+  // The grown flags of the window: straight into `blocked` when the window is the rect (a full
+  // build), else in a temporary.
+  const bool direct = window == rect;
+  std::vector<std::uint8_t> temp;
+  std::uint8_t* pre_data;
+  std::size_t pre_step;
+  if (direct) {
+    pre_data = blocked.ptr<std::uint8_t>(window.y) + window.x;
+    pre_step = blocked.step[0];
+    for (int y = 0; y < wh; ++y) std::fill_n(pre_data + y * pre_step, ww, 0);
+  } else {
+    temp.assign(static_cast<std::size_t>(ww) * wh, 0);
+    pre_data = temp.data();
+    pre_step = static_cast<std::size_t>(ww);
+  }
   const auto& cells = raw.cells();
   const int raw_w = raw.width();
   const bool unknown_blocked = params.unknown_blocked;
@@ -176,7 +190,7 @@ void ComputeCSpace(const mapping::OccupancyGrid& raw, const CSpaceParams& params
   if (!grow) {
     for (int y = 0; y < wh; ++y) {
       const auto* raw_row = cells.data() + static_cast<std::size_t>((window.y + y) / k) * raw_w;
-      std::uint8_t* out = pre.data() + static_cast<std::size_t>(y) * ww;
+      std::uint8_t* out = pre_data + static_cast<std::size_t>(y) * pre_step;
       for (int x = 0; x < ww; ++x) {
         out[x] = IsObstacle(raw_row[(window.x + x) / k], unknown_blocked) ? 1 : 0;
       }
@@ -251,7 +265,7 @@ void ComputeCSpace(const mapping::OccupancyGrid& raw, const CSpaceParams& params
     }
     for (int y = 0; y < wh; ++y) {
       const int cy = window.y + y;
-      std::uint8_t* out = pre.data() + static_cast<std::size_t>(y) * ww;
+      std::uint8_t* out = pre_data + static_cast<std::size_t>(y) * pre_step;
       const int a = std::max(ry_lo, (cy - max_gap - 1) / k);
       const int b = std::min(ry_hi, (cy + max_gap + 1) / k);
       for (int ry = a; ry <= b; ++ry) {
@@ -266,10 +280,11 @@ void ComputeCSpace(const mapping::OccupancyGrid& raw, const CSpaceParams& params
       }
     }
   }
-  Smooth(pre, ww, wh, passes);
+  Smooth(pre_data, pre_step, ww, wh, passes);
+  if (direct) return;
   for (int y = 0; y < rect.height; ++y) {
     const std::uint8_t* src =
-        pre.data() + static_cast<std::size_t>(rect.y - window.y + y) * ww + (rect.x - window.x);
+        pre_data + static_cast<std::size_t>(rect.y - window.y + y) * pre_step + (rect.x - window.x);
     std::copy_n(src, rect.width, blocked.ptr<std::uint8_t>(rect.y + y) + rect.x);
   }
 }
