@@ -156,6 +156,10 @@ struct CandCircle {
   float ox, oy, o2, r2, cc, z0, z1;  // camera - centre, |o|^2, r^2, |o|^2 - r^2, z - cz
   int kind, id;                      // kind 3 static circle, 4 person
 };
+// A light's highlight constants (floor pixels, camera height cz).
+struct SpecLight {
+  float x, y, cz_z, z2, gain, inv_falloff2;  // gain = gloss * intensity
+};
 struct FloorSquareF {
   float x, y, half, ca, sa;
   std::array<float, 3> bgr;
@@ -1071,6 +1075,7 @@ struct Renderer::Impl {
     std::vector<CandPrism> cand_prisms;
     std::vector<CandCircle> cand_circles;
     std::vector<int> cells, spec_lights, dark_people, squares;
+    std::vector<SpecLight> tile_spec;
     const auto& lights = world.lighting.lights;
     const float ambient = static_cast<float>(world.lighting.ambient);
     const float darkening = static_cast<float>(world.lighting.base_darkening);
@@ -1183,6 +1188,12 @@ struct Renderer::Impl {
             spec_lights.push_back(static_cast<int>(li));
           }
         }
+        tile_spec.clear();
+        for (int li : spec_lights) {
+          const LightF& L = flights[li];
+          tile_spec.push_back(
+              {L.x, L.y, cz * L.z, L.z * L.z, floor_shade.gloss * L.intensity, L.inv_falloff2});
+        }
         const CandPrism* const pbeg = cand_prisms.data();
         const CandPrism* const pend = pbeg + cand_prisms.size();
         const CandCircle* const cbeg = cand_circles.data();
@@ -1230,26 +1241,26 @@ struct Renderer::Impl {
           }
           const float light = FastFloorLightAt(px, py);
           float spec = 0;
-          if (!spec_lights.empty()) {
+          if (!tile_spec.empty()) {
             // Phong as in RenderReference, without roots: P - C' (C' the camera mirrored by
             // the floor) runs along the reflected ray, so with l = L - P,
             // cos^2 = ((P - C') . l)^2 / (|P - C'|^2 |l|^2); a highlight needs cos >= 0.9.
             const float hx = px - cx, hy = py - cy;
             const float q = hx * hx + hy * hy + cz * cz;
-            for (int li : spec_lights) {
-              const LightF& L = flights[li];
-              const float lx = L.x - px, ly = L.y - py, lz = L.z;
-              const float dot = hx * lx + hy * ly + cz * lz;
+            for (const SpecLight& L : tile_spec) {
+              const float lx = L.x - px, ly = L.y - py;
+              const float dot = hx * lx + hy * ly + L.cz_z;
               if (dot <= 0) continue;
-              const float d2 = lx * lx + ly * ly + lz * lz;
+              const float d2 = lx * lx + ly * ly + L.z2;
               const float qd2 = q * d2;
-              if (dot * dot < 0.81f * qd2) continue;
-              float pw = dot * dot / qd2;  // cos^2 -> cos^32
+              const float dot2 = dot * dot;
+              if (dot2 < 0.81f * qd2) continue;
+              float pw = dot2 / qd2;  // cos^2 -> cos^32
               pw *= pw;
               pw *= pw;
               pw *= pw;
               pw *= pw;
-              spec += floor_shade.gloss * L.intensity / (1.0f + d2 * L.inv_falloff2) * pw;
+              spec += L.gain / (1.0f + d2 * L.inv_falloff2) * pw;
             }
           }
           const float gain = light * occlusion * exposure_q;
@@ -1381,7 +1392,8 @@ struct Renderer::Impl {
                 const float cosi_d = lx * hit.nx + ly * hit.ny + lz * hit.nz;
                 if (cosi_d <= 0) continue;
                 const float d2 = lx * lx + ly * ly + lz * lz;
-                light += L.intensity / (1.0f + d2 * L.inv_falloff2) * cosi_d / std::sqrt(d2);
+                // One division instead of two (equal to a few ulps).
+                light += L.intensity * cosi_d / ((1.0f + d2 * L.inv_falloff2) * std::sqrt(d2));
               }
               const float gain = light * occlusion * exposure_q;
               for (int ch = 0; ch < 3; ++ch) {
