@@ -118,6 +118,7 @@ void FastSegmenter::Resize(cv::Size working) {
     for (auto& s : w.sums123) s.assign(working.width, 0);
     for (auto& s : w.sums4_u32) s.assign(working.width, 0);
     for (auto& s : w.sums4_f64) s.assign(working.width, 0.0);
+    for (auto& s : w.node_sums) s.assign(ax_.nodes.size(), 0.0);
   }
   expanded_.create(static_cast<int>(ay_.nodes.size()) * 6, working.width, CV_32F);
 }
@@ -125,10 +126,14 @@ void FastSegmenter::Resize(cv::Size working) {
 namespace {
 
 // Adds the centred powers of one image row to the column sums (the hot loop of the
-// statistics; int16 products widen to int32 so the vectoriser can use 16-bit multiplies).
+// statistics for windows other than 7; int16 products widen to int32 so the vectoriser can use
+// 16-bit multiplies).
 template <class Acc4>
-void AccumulateRow(const std::uint8_t* __restrict p, int n, std::int32_t* __restrict s1,
-                   std::int32_t* __restrict s2, std::int32_t* __restrict s3, Acc4* __restrict s4) {
+inline __attribute__((always_inline)) void AccumulateRowBody(const std::uint8_t* __restrict p,
+                                                             int n, std::int32_t* __restrict s1,
+                                                             std::int32_t* __restrict s2,
+                                                             std::int32_t* __restrict s3,
+                                                             Acc4* __restrict s4) {
   for (int x = 0; x < n; ++x) {
     const std::int16_t v = static_cast<std::int16_t>(p[x] - 128);
     const std::int16_t v2 = static_cast<std::int16_t>(v * v);
@@ -136,6 +141,87 @@ void AccumulateRow(const std::uint8_t* __restrict p, int n, std::int32_t* __rest
     s2[x] += v2;
     s3[x] += static_cast<std::int32_t>(v2) * v;
     s4[x] += static_cast<Acc4>(static_cast<std::int32_t>(v2) * v2);
+  }
+}
+
+FLOORNAV_VISION_SIMD void AccumulateRow(const std::uint8_t* __restrict p, int n,
+                                        std::int32_t* __restrict s1, std::int32_t* __restrict s2,
+                                        std::int32_t* __restrict s3, std::uint32_t* __restrict s4) {
+  AccumulateRowBody(p, n, s1, s2, s3, s4);
+}
+
+FLOORNAV_VISION_SIMD void AccumulateRow(const std::uint8_t* __restrict p, int n,
+                                        std::int32_t* __restrict s1, std::int32_t* __restrict s2,
+                                        std::int32_t* __restrict s3, double* __restrict s4) {
+  AccumulateRowBody(p, n, s1, s2, s3, s4);
+}
+
+// The 7-row window (the default) in one pass: the seven rows' powers are summed in registers
+// and stored once, instead of seven read-modify-write passes over the four sum arrays.
+FLOORNAV_VISION_SIMD void AccumulateWindow7(const std::uint8_t* const* rows, int n,
+                                            std::int32_t* __restrict s1,
+                                            std::int32_t* __restrict s2,
+                                            std::int32_t* __restrict s3,
+                                            std::uint32_t* __restrict s4) {
+  const std::uint8_t* __restrict r0 = rows[0];
+  const std::uint8_t* __restrict r1 = rows[1];
+  const std::uint8_t* __restrict r2 = rows[2];
+  const std::uint8_t* __restrict r3 = rows[3];
+  const std::uint8_t* __restrict r4 = rows[4];
+  const std::uint8_t* __restrict r5 = rows[5];
+  const std::uint8_t* __restrict r6 = rows[6];
+  for (int x = 0; x < n; ++x) {
+    std::int32_t a1 = 0, a2 = 0, a3 = 0;
+    std::uint32_t a4 = 0;
+    const auto add = [&](std::uint8_t p) {
+      const std::int16_t v = static_cast<std::int16_t>(p - 128);
+      const std::int16_t v2 = static_cast<std::int16_t>(v * v);
+      a1 += v;
+      a2 += v2;
+      a3 += static_cast<std::int32_t>(v2) * v;
+      a4 += static_cast<std::uint32_t>(static_cast<std::int32_t>(v2) * v2);
+    };
+    add(r0[x]);
+    add(r1[x]);
+    add(r2[x]);
+    add(r3[x]);
+    add(r4[x]);
+    add(r5[x]);
+    add(r6[x]);
+    s1[x] = a1;
+    s2[x] = a2;
+    s3[x] = a3;
+    s4[x] = a4;
+  }
+}
+
+// Mean and 4th-order central moment of the node windows from their sums of v..v^4 (v =
+// I - 128; `n` pixels per window), vectorised over the nodes of a row.
+FLOORNAV_VISION_SIMD void NodeMoments(const double* __restrict t1, const double* __restrict t2,
+                                      const double* __restrict t3, const double* __restrict t4,
+                                      int nx, double n, float* __restrict mu,
+                                      double* __restrict moment) {
+  for (int i = 0; i < nx; ++i) {
+    const double e1 = t1[i] / n, e2 = t2[i] / n;
+    const double e3 = t3[i] / n, e4 = t4[i] / n;
+    const double e1s = e1 * e1;
+    const double m = e4 - 4.0 * e1 * e3 + 6.0 * e1s * e2 - 3.0 * e1s * e1s;
+    moment[i] = m < kMinMoment ? 0.0 : m;
+    mu[i] = static_cast<float>(e1 + 128.0);
+  }
+}
+
+// Bilinear expansion of a node row along x for stride 4: segment i covers pixels 4i..4i+3
+// with the weights w[0..3] (the same floats GridAxis computes), one vector per segment.
+FLOORNAV_VISION_SIMD void ExpandRow4(const float* __restrict node, int segments,
+                                     const float* __restrict w, float* __restrict out) {
+  const float w0 = w[0], w1 = w[1], w2 = w[2], w3 = w[3];
+  for (int i = 0; i < segments; ++i) {
+    const float a = node[i], d = node[i + 1] - a;
+    out[4 * i] = a + w0 * d;
+    out[4 * i + 1] = a + w1 * d;
+    out[4 * i + 2] = a + w2 * d;
+    out[4 * i + 3] = a + w3 * d;
   }
 }
 
@@ -153,53 +239,85 @@ void FastSegmenter::NodeRows(int j_begin, int j_end, Worker& worker) {
       std::int32_t* s1 = worker.sums123[3 * c].data();
       std::int32_t* s2 = worker.sums123[3 * c + 1].data();
       std::int32_t* s3 = worker.sums123[3 * c + 2].data();
-      std::fill(s1, s1 + w, 0);
-      std::fill(s2, s2 + w, 0);
-      std::fill(s3, s3 + w, 0);
-      if (small_window) {
-        std::fill(worker.sums4_u32[c].begin(), worker.sums4_u32[c].end(), 0u);
+      if (options_.window_px == 7) {
+        const std::uint8_t* rows[7];
+        for (int t = -half; t <= half; ++t) {
+          rows[t + half] = planes_[c].ptr<std::uint8_t>(Reflect101(yc + t, h));
+        }
+        AccumulateWindow7(rows, w, s1, s2, s3, worker.sums4_u32[c].data());
       } else {
-        std::fill(worker.sums4_f64[c].begin(), worker.sums4_f64[c].end(), 0.0);
-      }
-      for (int t = -half; t <= half; ++t) {
-        const std::uint8_t* p = planes_[c].ptr<std::uint8_t>(Reflect101(yc + t, h));
+        std::fill(s1, s1 + w, 0);
+        std::fill(s2, s2 + w, 0);
+        std::fill(s3, s3 + w, 0);
         if (small_window) {
-          AccumulateRow(p, w, s1, s2, s3, worker.sums4_u32[c].data());
+          std::fill(worker.sums4_u32[c].begin(), worker.sums4_u32[c].end(), 0u);
         } else {
-          AccumulateRow(p, w, s1, s2, s3, worker.sums4_f64[c].data());
+          std::fill(worker.sums4_f64[c].begin(), worker.sums4_f64[c].end(), 0.0);
+        }
+        for (int t = -half; t <= half; ++t) {
+          const std::uint8_t* p = planes_[c].ptr<std::uint8_t>(Reflect101(yc + t, h));
+          if (small_window) {
+            AccumulateRow(p, w, s1, s2, s3, worker.sums4_u32[c].data());
+          } else {
+            AccumulateRow(p, w, s1, s2, s3, worker.sums4_f64[c].data());
+          }
         }
       }
       const std::uint32_t* s4u = worker.sums4_u32[c].data();
       const double* s4d = worker.sums4_f64[c].data();
+      double* t1 = worker.node_sums[0].data();
+      double* t2 = worker.node_sums[1].data();
+      double* t3 = worker.node_sums[2].data();
+      double* t4 = worker.node_sums[3].data();
       for (int i = 0; i < nx; ++i) {
         const int xc = ax_.nodes[i];
-        std::int64_t t1 = 0, t2 = 0, t3 = 0;
-        double t4 = 0.0;
-        if (xc - half >= 0 && xc + half < w) {
-          for (int x = xc - half; x <= xc + half; ++x) {
-            t1 += s1[x];
-            t2 += s2[x];
-            t3 += s3[x];
-            t4 += small_window ? static_cast<double>(s4u[x]) : s4d[x];
+        std::int64_t a1 = 0, a2 = 0, a3 = 0;
+        double a4 = 0.0;
+        if (half == 3 && xc - 3 >= 0 && xc + 3 < w) {
+          // The default window, unrolled (the loop control cost more than the adds).
+          const int x0 = xc - 3;
+          a1 = std::int64_t{s1[x0]} + s1[x0 + 1] + s1[x0 + 2] + s1[x0 + 3] + s1[x0 + 4] +
+               s1[x0 + 5] + s1[x0 + 6];
+          a2 = std::int64_t{s2[x0]} + s2[x0 + 1] + s2[x0 + 2] + s2[x0 + 3] + s2[x0 + 4] +
+               s2[x0 + 5] + s2[x0 + 6];
+          a3 = std::int64_t{s3[x0]} + s3[x0 + 1] + s3[x0 + 2] + s3[x0 + 3] + s3[x0 + 4] +
+               s3[x0 + 5] + s3[x0 + 6];
+          a4 = static_cast<double>(std::uint64_t{s4u[x0]} + s4u[x0 + 1] + s4u[x0 + 2] +
+                                   s4u[x0 + 3] + s4u[x0 + 4] + s4u[x0 + 5] + s4u[x0 + 6]);
+        } else if (xc - half >= 0 && xc + half < w) {
+          if (small_window) {
+            std::uint64_t u4 = 0;  // exact: at most 15 * 15 * 128^4 < 2^64
+            for (int x = xc - half; x <= xc + half; ++x) {
+              a1 += s1[x];
+              a2 += s2[x];
+              a3 += s3[x];
+              u4 += s4u[x];
+            }
+            a4 = static_cast<double>(u4);
+          } else {
+            for (int x = xc - half; x <= xc + half; ++x) {
+              a1 += s1[x];
+              a2 += s2[x];
+              a3 += s3[x];
+              a4 += s4d[x];
+            }
           }
         } else {
           for (int t = -half; t <= half; ++t) {
             const int x = Reflect101(xc + t, w);
-            t1 += s1[x];
-            t2 += s2[x];
-            t3 += s3[x];
-            t4 += small_window ? static_cast<double>(s4u[x]) : s4d[x];
+            a1 += s1[x];
+            a2 += s2[x];
+            a3 += s3[x];
+            a4 += small_window ? static_cast<double>(s4u[x]) : s4d[x];
           }
         }
-        const double e1 = static_cast<double>(t1) / n, e2 = static_cast<double>(t2) / n;
-        const double e3 = static_cast<double>(t3) / n, e4 = t4 / n;
-        const double e1s = e1 * e1;
-        double m = e4 - 4.0 * e1 * e3 + 6.0 * e1s * e2 - 3.0 * e1s * e1s;
-        m = m < kMinMoment ? 0.0 : m;
-        const std::size_t idx = static_cast<std::size_t>(j) * nx + i;
-        node_mu_[c][idx] = static_cast<float>(e1 + 128.0);
-        node_m_[c][idx] = m;
+        t1[i] = static_cast<double>(a1);
+        t2[i] = static_cast<double>(a2);
+        t3[i] = static_cast<double>(a3);
+        t4[i] = a4;
       }
+      const std::size_t row = static_cast<std::size_t>(j) * nx;
+      NodeMoments(t1, t2, t3, t4, nx, n, node_mu_[c].data() + row, node_m_[c].data() + row);
     }
   }
 }
@@ -209,6 +327,7 @@ void FastSegmenter::ExpandNodeRows(int j_begin, int j_end) {
   const int nx = static_cast<int>(ax_.nodes.size());
   const int* left = ax_.left.data();
   const float* weight = ax_.weight.data();
+  const bool stride4 = options_.stride_px == 4 && nx > 2;
   std::vector<float> scaled(static_cast<std::size_t>(nx));
   for (int j = j_begin; j < j_end; ++j) {
     for (int q = 0; q < 6; ++q) {
@@ -222,7 +341,13 @@ void FastSegmenter::ExpandNodeRows(int j_begin, int j_end) {
         node = scaled.data();
       }
       float* out = expanded_.ptr<float>(6 * j + q);
-      for (int x = 0; x < w; ++x) {
+      int x = 0;
+      if (stride4) {
+        // All segments but the last span exactly 4 pixels: weights 0, 1/4, 1/2, 3/4.
+        ExpandRow4(node, nx - 2, weight, out);
+        x = 4 * (nx - 2);
+      }
+      for (; x < w; ++x) {
         const float a = node[left[x]], b = node[left[x] + 1];
         out[x] = a + weight[x] * (b - a);
       }
@@ -241,10 +366,34 @@ struct RowInputs {
   int w;
 };
 
+// Steps 3 and 6 at pixel x of a row: the bilinear statistics, the contrast colour (0..255)
+// and the filter f. Shared by every row kernel.
+struct ContrastPixel {
+  float b, g, r, f;
+};
+
+// (No __restrict here: restrict parameters of an inlined callee hide the caller's from the
+// vectoriser's dependence analysis.)
+inline __attribute__((always_inline)) ContrastPixel Contrast(const float* top, const float* bot,
+                                                             float t, const std::uint8_t* pb,
+                                                             const std::uint8_t* pg,
+                                                             const std::uint8_t* pr, int w, int x) {
+  const float mb = top[x] + t * (bot[x] - top[x]);
+  const float mg = top[w + x] + t * (bot[w + x] - top[w + x]);
+  const float mr = top[2 * w + x] + t * (bot[2 * w + x] - top[2 * w + x]);
+  const float nb = top[3 * w + x] + t * (bot[3 * w + x] - top[3 * w + x]);
+  const float ng = top[4 * w + x] + t * (bot[4 * w + x] - top[4 * w + x]);
+  const float nr = top[5 * w + x] + t * (bot[5 * w + x] - top[5 * w + x]);
+  return {mb + (static_cast<float>(pb[x]) - mb) * nb, mg + (static_cast<float>(pg[x]) - mg) * ng,
+          mr + (static_cast<float>(pr[x]) - mr) * nr, (3.0f - (nb + ng + nr)) * (1.0f / 3.0f)};
+}
+
+constexpr float kInv255 = 1.0f / 255.0f;
+
 // The paper's classification of one row (steps 3-4, 6-7), straight-line code for the
 // vectoriser.
-void PaperRow(const RowInputs& in, const PixelParams q, float min_f, std::uint8_t* __restrict out) {
-  constexpr float kInv255 = 1.0f / 255.0f;
+FLOORNAV_VISION_SIMD void PaperRow(const RowInputs& in, const PixelParams q, float min_f,
+                                   std::uint8_t* __restrict out) {
   const float* __restrict top = in.top;
   const float* __restrict bot = in.bot;
   const std::uint8_t* __restrict pb = in.pb;
@@ -253,26 +402,24 @@ void PaperRow(const RowInputs& in, const PixelParams q, float min_f, std::uint8_
   const float t = in.t;
   const int w = in.w;
   for (int x = 0; x < w; ++x) {
-    const float mb = top[x] + t * (bot[x] - top[x]);
-    const float mg = top[w + x] + t * (bot[w + x] - top[w + x]);
-    const float mr = top[2 * w + x] + t * (bot[2 * w + x] - top[2 * w + x]);
-    const float nb = top[3 * w + x] + t * (bot[3 * w + x] - top[3 * w + x]);
-    const float ng = top[4 * w + x] + t * (bot[4 * w + x] - top[4 * w + x]);
-    const float nr = top[5 * w + x] + t * (bot[5 * w + x] - top[5 * w + x]);
-    const float b = (mb + (static_cast<float>(pb[x]) - mb) * nb) * kInv255;
-    const float g = (mg + (static_cast<float>(pg[x]) - mg) * ng) * kInv255;
-    const float r = (mr + (static_cast<float>(pr[x]) - mr) * nr) * kInv255;
-    const float f = (3.0f - (nb + ng + nr)) * (1.0f / 3.0f);
-    out[x] = (f >= min_f) & IsFloor(ToHsl(b, g, r, q.min_sat), f, q) ? 255 : 0;
+    const ContrastPixel c = Contrast(top, bot, t, pb, pg, pr, w, x);
+    const Hsl p = ToHsl(c.b * kInv255, c.g * kInv255, c.r * kInv255, q.min_sat);
+    out[x] = (c.f >= min_f) & IsFloor(p, c.f, q) ? 255 : 0;
   }
 }
 
-// The colour-model variant: the contrast colour's bin (edge_bin on texture edges) and the
-// paper's test at two threshold scales (255 strict, 128 loose only, 0 neither).
-void ModelRow(const RowInputs& in, const PixelParams q, const PixelParams loose, float min_f,
-              int levels, std::uint16_t edge_bin, std::uint16_t* __restrict bin,
-              std::uint8_t* __restrict out) {
-  constexpr float kInv255 = 1.0f / 255.0f;
+// The colour-model variant: the contrast colour's bin (edge_bin on texture edges) and, in
+// the rows whose classification the model's strips read, the paper's test: `strict` the
+// unscaled test (255 floor, else 0), `loose` also the scaled one (128 loose only). Rows
+// outside both strips need the bin only (the model overwrites the mask).
+enum class ModelTests { kBinOnly, kStrict, kStrictAndLoose };
+
+template <ModelTests kTests>
+inline __attribute__((always_inline)) void ModelRowBody(const RowInputs& in, const PixelParams q,
+                                                        const PixelParams loose, float min_f,
+                                                        int levels, std::uint16_t edge_bin,
+                                                        std::uint16_t* __restrict bin,
+                                                        std::uint8_t* __restrict out) {
   const float* __restrict top = in.top;
   const float* __restrict bot = in.bot;
   const std::uint8_t* __restrict pb = in.pb;
@@ -281,21 +428,54 @@ void ModelRow(const RowInputs& in, const PixelParams q, const PixelParams loose,
   const float t = in.t;
   const int w = in.w;
   for (int x = 0; x < w; ++x) {
-    const float mb = top[x] + t * (bot[x] - top[x]);
-    const float mg = top[w + x] + t * (bot[w + x] - top[w + x]);
-    const float mr = top[2 * w + x] + t * (bot[2 * w + x] - top[2 * w + x]);
-    const float nb = top[3 * w + x] + t * (bot[3 * w + x] - top[3 * w + x]);
-    const float ng = top[4 * w + x] + t * (bot[4 * w + x] - top[4 * w + x]);
-    const float nr = top[5 * w + x] + t * (bot[5 * w + x] - top[5 * w + x]);
-    const float b = mb + (static_cast<float>(pb[x]) - mb) * nb;
-    const float g = mg + (static_cast<float>(pg[x]) - mg) * ng;
-    const float r = mr + (static_cast<float>(pr[x]) - mr) * nr;
-    const float f = (3.0f - (nb + ng + nr)) * (1.0f / 3.0f);
-    const bool edge = f < min_f;
-    bin[x] = edge ? edge_bin : ColourBin(b, g, r, levels);
-    const Hsl p = ToHsl(b * kInv255, g * kInv255, r * kInv255, q.min_sat);
-    const std::uint8_t code = IsFloor(p, f, q) ? 255 : (IsFloor(p, f, loose) ? 128 : 0);
-    out[x] = edge ? 0 : code;
+    const ContrastPixel c = Contrast(top, bot, t, pb, pg, pr, w, x);
+    const bool edge = c.f < min_f;
+    // A mask select rather than `edge ? edge_bin : bin`, which GCC keeps as a branch.
+    const std::uint16_t cb = ColourBin(c.b, c.g, c.r, levels);
+    const auto edge_mask = static_cast<std::uint16_t>(-static_cast<int>(edge));
+    bin[x] = static_cast<std::uint16_t>((cb & ~edge_mask) | (edge_bin & edge_mask));
+    if constexpr (kTests != ModelTests::kBinOnly) {
+      const Hsl p = ToHsl(c.b * kInv255, c.g * kInv255, c.r * kInv255, q.min_sat);
+      if constexpr (kTests == ModelTests::kStrict) {
+        out[x] = (!edge & IsFloor(p, c.f, q)) ? 255 : 0;
+      } else {
+        const std::uint8_t code = IsFloor(p, c.f, q) ? 255 : (IsFloor(p, c.f, loose) ? 128 : 0);
+        out[x] = edge ? 0 : code;
+      }
+    }
+  }
+}
+
+FLOORNAV_VISION_SIMD void ModelRow(ModelTests tests, const RowInputs& in, const PixelParams q,
+                                   const PixelParams loose, float min_f, int levels,
+                                   std::uint16_t edge_bin, std::uint16_t* __restrict bin,
+                                   std::uint8_t* __restrict out) {
+  switch (tests) {
+    case ModelTests::kBinOnly:
+      ModelRowBody<ModelTests::kBinOnly>(in, q, loose, min_f, levels, edge_bin, bin, out);
+      break;
+    case ModelTests::kStrict:
+      ModelRowBody<ModelTests::kStrict>(in, q, loose, min_f, levels, edge_bin, bin, out);
+      break;
+    case ModelTests::kStrictAndLoose:
+      ModelRowBody<ModelTests::kStrictAndLoose>(in, q, loose, min_f, levels, edge_bin, bin, out);
+      break;
+  }
+}
+
+// Nearest-neighbour upsampling by exactly two (what cv::resize INTER_NEAREST computes for
+// that factor: source x = x / 2): each byte becomes a 16-bit pair, each row two rows.
+FLOORNAV_VISION_SIMD void DoubleRow(const std::uint8_t* __restrict in, int n,
+                                    std::uint16_t* __restrict out) {
+  for (int x = 0; x < n; ++x) out[x] = static_cast<std::uint16_t>(in[x] * 0x0101u);
+}
+
+void UpsampleTwice(const cv::Mat& mask, cv::Mat& out) {
+  out.create(mask.rows * 2, mask.cols * 2, CV_8UC1);
+  for (int y = 0; y < mask.rows; ++y) {
+    std::uint8_t* even = out.ptr<std::uint8_t>(2 * y);
+    DoubleRow(mask.ptr<std::uint8_t>(y), mask.cols, reinterpret_cast<std::uint16_t*>(even));
+    std::copy(even, even + out.cols, out.ptr<std::uint8_t>(2 * y + 1));
   }
 }
 
@@ -314,7 +494,7 @@ void FastSegmenter::PixelRows(int y_begin, int y_end, float l_ref, float h_ref, 
   // Texture edges (normalised moment above edge_moment) are never floor.
   const float min_f = 1.0f - static_cast<float>(options_.edge_moment);
   const int levels = options_.model_bins;
-  const auto edge_bin = static_cast<std::uint16_t>(levels * levels * levels);
+  const std::uint16_t edge_bin = EdgeBin(levels);
   // The colour model's floor-strip filter: the same test with scaled thresholds.
   const float scale = static_cast<float>(options_.model_floor_filter_scale);
   PixelParams loose = q;
@@ -333,7 +513,10 @@ void FastSegmenter::PixelRows(int y_begin, int y_end, float l_ref, float h_ref, 
                        size_.width};
     std::uint8_t* out = mask_.ptr<std::uint8_t>(y);
     if (options_.colour_model) {
-      ModelRow(in, q, loose, min_f, levels, edge_bin, bins_.ptr<std::uint16_t>(y), out);
+      const ModelTests tests = y >= model_floor_y_    ? ModelTests::kStrictAndLoose
+                               : y < model_top_end_y_ ? ModelTests::kStrict
+                                                      : ModelTests::kBinOnly;
+      ModelRow(tests, in, q, loose, min_f, levels, edge_bin, bins_.ptr<std::uint16_t>(y), out);
     } else {
       PaperRow(in, q, min_f, out);
     }
@@ -418,13 +601,18 @@ Expected<cv::Mat> FastSegmenter::Segment(const cv::Mat& image, DebugImages* debu
 
   // Steps 3-4, 6-7: the fused per-pixel pass.
   mask_.create(working, CV_8UC1);
-  if (options_.colour_model) bins_.create(working, CV_16UC1);
+  if (options_.colour_model) {
+    bins_.create(working, CV_16UC1);
+    const ModelStrips strips = ModelStripsFor(working, options_);
+    model_floor_y_ = strips.floor.y;
+    model_top_end_y_ = strips.top.y + strips.top.height;
+  }
   const float lf = static_cast<float>(l_ref), hf = static_cast<float>(h_ref);
   Parallel(working.height,
            [this, lf, hf, use_hue](int b, int e, Worker&) { PixelRows(b, e, lf, hf, use_hue); });
 
   if (options_.colour_model) {
-    ClassifyWithColourModel(bins_, options_, mask_, floor_hist_, top_hist_, lut_);
+    ClassifyWithColourModel(bins_, options_, mask_, model_buffers_);
   }
 
   // Step 8 and the profile's stages.
@@ -432,7 +620,9 @@ Expected<cv::Mat> FastSegmenter::Segment(const cv::Mat& image, DebugImages* debu
   if (debug) raw = mask_.clone();
   PostProcess(mask_, *patch, options_, scratch_);
   cv::Mat out;
-  if (mask_.size() != input->size()) {
+  if (mask_.cols * 2 == input->cols && mask_.rows * 2 == input->rows) {
+    UpsampleTwice(mask_, out);
+  } else if (mask_.size() != input->size()) {
     cv::resize(mask_, out, input->size(), 0, 0, cv::INTER_NEAREST);
   } else {
     out = mask_.clone();

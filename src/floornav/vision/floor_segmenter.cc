@@ -126,8 +126,8 @@ Expected<void> Validate(const SegmentationOptions& o) {
   if (o.open_px < 0 || o.open_px > 63 || o.close_px < 0 || o.close_px > 63) {
     return Invalid("open_px and close_px must be in [0, 63], got {} and {}", o.open_px, o.close_px);
   }
-  if (o.model_bins < 2 || o.model_bins > 64) {
-    return Invalid("model_bins must be in [2, 64], got {}", o.model_bins);
+  if (o.model_bins < 2 || o.model_bins > 38) {  // (bins + 2)^3 + 1 indices fit 16 bits
+    return Invalid("model_bins must be in [2, 38], got {}", o.model_bins);
   }
   if (!(o.model_floor_filter_scale >= 0.0 && o.model_floor_filter_scale < 1e6)) {
     return Invalid("model_floor_filter_scale must be >= 0, got {}", o.model_floor_filter_scale);

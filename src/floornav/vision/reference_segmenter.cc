@@ -108,14 +108,13 @@ Expected<cv::Mat> SegmentReference(const cv::Mat& image, const SegmentationOptio
         const cv::Vec3d c = contrast.at<cv::Vec3d>(y, x);
         bins.at<std::uint16_t>(y, x) =
             edge.at<std::uint8_t>(y, x)
-                ? static_cast<std::uint16_t>(o.model_bins * o.model_bins * o.model_bins)
+                ? internal::EdgeBin(o.model_bins)
                 : internal::ColourBin(static_cast<float>(c[0]), static_cast<float>(c[1]),
                                       static_cast<float>(c[2]), o.model_bins);
       }
     }
-    std::vector<float> floor_hist, top_hist;
-    std::vector<std::uint8_t> lut;
-    internal::ClassifyWithColourModel(bins, o, mask, floor_hist, top_hist, lut);
+    internal::ColourModelBuffers buffers;
+    internal::ClassifyWithColourModel(bins, o, mask, buffers);
   }
 
   // Step 8 and the profile's stages.

@@ -55,6 +55,12 @@ void Morphology(cv::Mat& mask, int op, int side, cv::Mat& scratch) {
   std::swap(mask, scratch);
 }
 
+// 255 where `row` holds `value`, else 0 (n bytes; vectorised, unlike a loop bounded by a
+// Mat member that every uchar store might alias).
+FLOORNAV_VISION_SIMD void KeepValue(std::uint8_t* __restrict row, int n, std::uint8_t value) {
+  for (int x = 0; x < n; ++x) row[x] = row[x] == value ? 255 : 0;
+}
+
 void KeepConnectedToPatch(cv::Mat& mask, const cv::Rect& patch) {
   constexpr uchar kMark = 128;
   for (int y = patch.y; y < patch.y + patch.height; ++y) {
@@ -65,43 +71,47 @@ void KeepConnectedToPatch(cv::Mat& mask, const cv::Rect& patch) {
       }
     }
   }
-  for (int y = 0; y < mask.rows; ++y) {
-    uchar* row = mask.ptr<uchar>(y);
-    for (int x = 0; x < mask.cols; ++x) row[x] = row[x] == kMark ? 255 : 0;
+  const int cols = mask.cols;
+  for (int y = 0; y < mask.rows; ++y) KeepValue(mask.ptr<uchar>(y), cols, kMark);
+}
+
+// One row of the bottom-up column scan: a column still open (gap <= gap_px) moves its floor
+// top to y on a floor pixel, else grows its gap.
+FLOORNAV_VISION_SIMD void ScanRow(const std::uint8_t* __restrict row, int n, int y, int gap_px,
+                                  std::int32_t* __restrict top, std::int32_t* __restrict gap) {
+  for (int x = 0; x < n; ++x) {
+    const bool open = gap[x] <= gap_px;
+    const bool floor = row[x] != 0;
+    top[x] = open & floor ? y : top[x];
+    gap[x] = open ? (floor ? 0 : gap[x] + 1) : gap[x];
   }
 }
 
+FLOORNAV_VISION_SIMD void FillBelowTop(std::uint8_t* __restrict row, int n, int y,
+                                       const std::int32_t* __restrict top) {
+  for (int x = 0; x < n; ++x) row[x] = y >= top[x] ? 255 : 0;
+}
+
 void ColumnScan(cv::Mat& mask, double gap_frac, double smooth_frac) {
+  const int cols = mask.cols;
   const int gap_px = std::max(1, static_cast<int>(std::lround(gap_frac * mask.rows)));
-  std::vector<int> top(mask.cols, mask.rows);
-  std::vector<int> gap(mask.cols, 0);
+  std::vector<std::int32_t> top(cols, mask.rows);
+  std::vector<std::int32_t> gap(cols, 0);
   for (int y = mask.rows - 1; y >= 0; --y) {
-    const uchar* row = mask.ptr<uchar>(y);
-    for (int x = 0; x < mask.cols; ++x) {
-      if (gap[x] > gap_px) continue;
-      if (row[x]) {
-        gap[x] = 0;
-        top[x] = y;
-      } else {
-        ++gap[x];
-      }
-    }
+    ScanRow(mask.ptr<uchar>(y), cols, y, gap_px, top.data(), gap.data());
   }
-  const int half = static_cast<int>(std::lround(smooth_frac * mask.cols / 2.0));
+  const int half = static_cast<int>(std::lround(smooth_frac * cols / 2.0));
   if (half > 0) {
-    std::vector<int> smoothed(top.size()), window;
-    for (int x = 0; x < mask.cols; ++x) {
+    std::vector<std::int32_t> smoothed(top.size()), window;
+    for (int x = 0; x < cols; ++x) {
       window.assign(top.begin() + std::max(0, x - half),
-                    top.begin() + std::min(mask.cols, x + half + 1));
+                    top.begin() + std::min(cols, x + half + 1));
       std::nth_element(window.begin(), window.begin() + window.size() / 2, window.end());
       smoothed[x] = window[window.size() / 2];
     }
     top.swap(smoothed);
   }
-  for (int y = 0; y < mask.rows; ++y) {
-    uchar* row = mask.ptr<uchar>(y);
-    for (int x = 0; x < mask.cols; ++x) row[x] = y >= top[x] ? 255 : 0;
-  }
+  for (int y = 0; y < mask.rows; ++y) FillBelowTop(mask.ptr<uchar>(y), cols, y, top.data());
 }
 
 }  // namespace
@@ -113,81 +123,107 @@ namespace {
 float AddStrip(const cv::Mat& bins, const cv::Rect& strip, std::vector<float>& hist,
                const cv::Mat* paper, std::uint8_t lo, std::uint8_t hi) {
   float n = 0.0f;
+  float* h = hist.data();
+  const int x0 = strip.x, x1 = strip.x + strip.width;
   for (int y = strip.y; y < strip.y + strip.height; ++y) {
     const std::uint16_t* row = bins.ptr<std::uint16_t>(y);
-    const std::uint8_t* s = paper ? paper->ptr<std::uint8_t>(y) : nullptr;
-    for (int x = strip.x; x < strip.x + strip.width; ++x) {
-      if (s && (s[x] < lo || s[x] > hi)) continue;
-      hist[row[x]] += 1.0f;
-      n += 1.0f;
+    if (!paper) {
+      for (int x = x0; x < x1; ++x) h[row[x]] += 1.0f;
+      n += static_cast<float>(x1 - x0);
+      continue;
+    }
+    const std::uint8_t* s = paper->ptr<std::uint8_t>(y);
+    for (int x = x0; x < x1; ++x) {
+      // Branch-free: the classification is noisy, a branch on it mispredicts.
+      const float in = (s[x] >= lo) & (s[x] <= hi) ? 1.0f : 0.0f;
+      h[row[x]] += in;
+      n += in;
     }
   }
   return n;
 }
 
-// A 3-tap box blur along each colour axis, so near colours share their evidence.
+// A 3-tap box blur along each colour axis, so near colours share their evidence. The padded
+// layout makes each axis one flat pass: a cell's neighbours along the axis of stride `s` are
+// i - s and i + s, and the zero border keeps the interior exact (a border cell only collects
+// values along the axis just blurred, which later passes along other axes never read into
+// the interior).
+FLOORNAV_VISION_SIMD void BlurAxis(const float* __restrict in, int n, int s,
+                                   float* __restrict out) {
+  for (int i = s; i < n - s; ++i) out[i] = in[i - s] + in[i] + in[i + s];
+}
+
 void SmoothHistogram(std::vector<float>& hist, int bins, std::vector<float>& tmp) {
+  const int p = bins + 2;
+  const int n = p * p * p;
+  // Only tmp[0] and tmp[n - 1] are read before being written (both padding: zero).
   tmp.resize(hist.size());
-  const int n_bins = bins * bins * bins;
-  for (int stride = 1; stride < n_bins; stride *= bins) {
-    const int outer = n_bins / (stride * bins);
-    for (int o = 0; o < outer; ++o) {
-      const float* in = hist.data() + static_cast<std::size_t>(o) * stride * bins;
-      float* out = tmp.data() + static_cast<std::size_t>(o) * stride * bins;
-      for (int level = 0; level < bins; ++level) {
-        const float* c = in + level * stride;
-        const float* lo = level > 0 ? c - stride : nullptr;
-        const float* hi = level + 1 < bins ? c + stride : nullptr;
-        float* d = out + level * stride;
-        for (int i = 0; i < stride; ++i) {
-          d[i] = c[i] + (lo ? lo[i] : 0.0f) + (hi ? hi[i] : 0.0f);
-        }
-      }
-    }
-    tmp[n_bins] = hist[n_bins];
-    std::swap(hist, tmp);
+  tmp[0] = 0.0f;
+  tmp[n - 1] = 0.0f;
+  BlurAxis(hist.data(), n, 1, tmp.data());
+  BlurAxis(tmp.data(), n, p, hist.data());
+  BlurAxis(hist.data(), n, p * p, tmp.data());
+  tmp[n] = hist[n];
+  std::swap(hist, tmp);
+}
+
+FLOORNAV_VISION_SIMD void BuildLut(const float* __restrict floor_hist,
+                                   const float* __restrict top_hist, int n, float n_floor,
+                                   float n_top, float ratio, float min_share,
+                                   std::uint8_t* __restrict lut) {
+  for (int i = 0; i < n; ++i) {
+    const float pf = floor_hist[i] / n_floor, pt = top_hist[i] / n_top;
+    lut[i] = (pf >= min_share) & (pf > ratio * pt) ? 255 : 0;
   }
 }
 
 }  // namespace
 
+ModelStrips ModelStripsFor(cv::Size size, const SegmentationOptions& o) {
+  const cv::Rect image(0, 0, size.width, size.height);
+  const int fw = std::max(1, static_cast<int>(std::lround(o.model_floor_width_frac * size.width)));
+  const int fh =
+      std::max(1, static_cast<int>(std::lround(o.model_floor_height_frac * size.height)));
+  const int th = static_cast<int>(std::lround(o.model_top_frac * size.height));
+  return {cv::Rect((size.width - fw) / 2, size.height - fh, fw, fh) & image,
+          cv::Rect(0, 0, size.width, th) & image};
+}
+
 void ClassifyWithColourModel(const cv::Mat& bins, const SegmentationOptions& o, cv::Mat& mask,
-                             std::vector<float>& floor_hist, std::vector<float>& top_hist,
-                             std::vector<std::uint8_t>& lut) {
+                             ColourModelBuffers& buffers) {
+  std::vector<float>& floor_hist = buffers.floor_hist;
+  std::vector<float>& top_hist = buffers.top_hist;
+  std::vector<float>& tmp = buffers.tmp;
+  std::vector<std::uint8_t>& lut = buffers.lut;
   const int b = o.model_bins;
-  const std::size_t n_bins = static_cast<std::size_t>(b) * b * b;
+  const int n_bins = EdgeBin(b);  // the padded histogram; the edge bin follows it
   floor_hist.assign(n_bins + 1, 0.0f);
   top_hist.assign(n_bins + 1, 0.0f);
-  lut.assign(n_bins + 1, 0);  // the last bin marks texture edges: never floor
-  const cv::Rect image(0, 0, bins.cols, bins.rows);
-  const int fw = std::max(1, static_cast<int>(std::lround(o.model_floor_width_frac * bins.cols)));
-  const int fh = std::max(1, static_cast<int>(std::lround(o.model_floor_height_frac * bins.rows)));
-  const cv::Rect floor_strip = cv::Rect((bins.cols - fw) / 2, bins.rows - fh, fw, fh) & image;
-  const int th = static_cast<int>(std::lround(o.model_top_frac * bins.rows));
-  const cv::Rect top_strip = cv::Rect(0, 0, bins.cols, th) & image;
+  lut.resize(n_bins + 1);
+  const ModelStrips strips = ModelStripsFor(bins.size(), o);
+  const cv::Rect& floor_strip = strips.floor;
+  const cv::Rect& top_strip = strips.top;
   const bool filter_floor = o.model_floor_filter_scale > 0.0;
   float floor_count =
       AddStrip(bins, floor_strip, floor_hist, filter_floor ? &mask : nullptr, 128, 255);
   if (floor_count == 0.0f) floor_count = AddStrip(bins, floor_strip, floor_hist, nullptr, 0, 255);
   const float top_count =
       AddStrip(bins, top_strip, top_hist, o.model_top_filter ? &mask : nullptr, 0, 128);
-  std::vector<float> tmp;
   SmoothHistogram(floor_hist, b, tmp);
   SmoothHistogram(top_hist, b, tmp);
   // Shares of each strip (the smoothing spreads every count over 27 bins).
   const float n_floor = std::max(1.0f, 27.0f * floor_count);
   const float n_top = std::max(1.0f, 27.0f * top_count);
-  const float ratio = static_cast<float>(o.model_ratio);
-  const float min_share = static_cast<float>(o.model_min_share);
-  for (std::size_t i = 0; i < n_bins; ++i) {
-    const float pf = floor_hist[i] / n_floor, pt = top_hist[i] / n_top;
-    lut[i] = (pf >= min_share && pf > ratio * pt) ? 255 : 0;
-  }
+  BuildLut(floor_hist.data(), top_hist.data(), n_bins, n_floor, n_top,
+           static_cast<float>(o.model_ratio), static_cast<float>(o.model_min_share), lut.data());
+  lut[n_bins] = 0;  // texture edges: never floor
   mask.create(bins.size(), CV_8UC1);
+  const int cols = bins.cols;
+  const std::uint8_t* table = lut.data();
   for (int y = 0; y < bins.rows; ++y) {
     const std::uint16_t* in = bins.ptr<std::uint16_t>(y);
     std::uint8_t* out = mask.ptr<std::uint8_t>(y);
-    for (int x = 0; x < bins.cols; ++x) out[x] = lut[in[x]];
+    for (int x = 0; x < cols; ++x) out[x] = table[in[x]];
   }
 }
 

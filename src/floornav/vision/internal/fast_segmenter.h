@@ -8,6 +8,7 @@
 
 #include "floornav/core/error.h"
 #include "floornav/vision/floor_segmenter.h"
+#include "floornav/vision/internal/stages.h"
 
 namespace floornav::vision::internal {
 
@@ -34,6 +35,8 @@ class FastSegmenter {
     // v^4 sums: exact in 32 bits for windows up to 15 rows, doubles (also exact) beyond.
     std::array<std::vector<std::uint32_t>, 3> sums4_u32;
     std::array<std::vector<double>, 3> sums4_f64;
+    // Window sums of v..v^4 at the nodes of one row.
+    std::array<std::vector<double>, 4> node_sums;
   };
 
   void Resize(cv::Size working);
@@ -57,8 +60,9 @@ class FastSegmenter {
   // Node rows interpolated along x: per node row, 6 rows of width W (mu_bgr, mn_bgr).
   cv::Mat expanded_;
   cv::Mat mask_, scratch_, bins_;
-  std::vector<float> floor_hist_, top_hist_;
-  std::vector<std::uint8_t> lut_;
+  ColourModelBuffers model_buffers_;
+  // Rows of the colour model's strips: the paper's test is needed only there.
+  int model_floor_y_ = 0, model_top_end_y_ = 0;
   bool have_previous_ = false, previous_use_hue_ = false;
   double previous_l_ = 0.0, previous_cos_ = 1.0, previous_sin_ = 0.0;
 };

@@ -9,6 +9,16 @@
 #include "floornav/core/error.h"
 #include "floornav/vision/floor_segmenter.h"
 
+// Hot loops get an AVX2 clone next to the baseline x86-64 code, picked at load time (GCC
+// function multiversioning). Only AVX2 integer/float ops, no FMA: the clones compute the same
+// bits as the baseline. Off under the sanitizers (ifunc resolvers run before their runtime).
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && \
+    !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)
+#define FLOORNAV_VISION_SIMD __attribute__((target_clones("avx2", "default")))
+#else
+#define FLOORNAV_VISION_SIMD
+#endif
+
 namespace floornav::vision::internal {
 
 // Converts any accepted input to CV_8UC3 BGR (shares data when already BGR) or fails.
@@ -34,22 +44,39 @@ inline float HueDistanceDeg(float a, float b) {
   return d > 180.f ? 360.f - d : d;
 }
 
-// The colour model: from a CV_16UC1 image of colour-bin indices (b * B^2 + g * B + r, B =
-// model_bins levels per channel of the contrast image; B^3 marks texture edges), builds the
-// floor-strip and top-strip histograms and writes 255 where the bin is floor-like, 0 elsewhere,
-// into `mask`. On entry `mask` holds the paper's L/H classification (255 floor, 128 floor by the
-// loose floor-strip test only, 0 not).
-// `floor_hist`, `top_hist` and `lut` are reusable buffers.
+// The colour model's two strips in an image of `size`: the floor strip (bottom centre) and
+// the top strip (full width).
+struct ModelStrips {
+  cv::Rect floor, top;
+};
+ModelStrips ModelStripsFor(cv::Size size, const SegmentationOptions& options);
+
+// The colour model: from a CV_16UC1 image of colour-bin indices (ColourBin; EdgeBin marks
+// texture edges), builds the floor-strip and top-strip histograms and writes 255 where the
+// bin is floor-like, 0 elsewhere, into `mask`. On entry `mask` holds the paper's L/H
+// classification (255 floor, 128 floor by the loose floor-strip test only, 0 not) in the
+// rows of the two strips (ModelStripsFor; other rows are not read).
+// `buffers` are reused between calls (no allocation for same-sized histograms).
+struct ColourModelBuffers {
+  std::vector<float> floor_hist, top_hist, tmp;
+  std::vector<std::uint8_t> lut;
+};
 void ClassifyWithColourModel(const cv::Mat& bins, const SegmentationOptions& options, cv::Mat& mask,
-                             std::vector<float>& floor_hist, std::vector<float>& top_hist,
-                             std::vector<std::uint8_t>& lut);
-// Bin index of a contrast-image colour (values in [0, 255]).
+                             ColourModelBuffers& buffers);
+// Bin index of a contrast-image colour (values in [0, 255]) with `bins` levels per channel.
+// The histogram has a zero border of one level on each side (so smoothing needs no bounds
+// tests): the index is ((qb + 1) * P + qg + 1) * P + qr + 1 with P = bins + 2.
 inline std::uint16_t ColourBin(float b, float g, float r, int bins) {
   const float s = static_cast<float>(bins) / 256.0f;
+  const int p = bins + 2;
   const int qb = std::min(bins - 1, std::max(0, static_cast<int>(b * s)));
   const int qg = std::min(bins - 1, std::max(0, static_cast<int>(g * s)));
   const int qr = std::min(bins - 1, std::max(0, static_cast<int>(r * s)));
-  return static_cast<std::uint16_t>((qb * bins + qg) * bins + qr);
+  return static_cast<std::uint16_t>(((qb + 1) * p + qg + 1) * p + qr + 1);
+}
+// The bin of texture edges (never floor): one past the padded histogram.
+inline std::uint16_t EdgeBin(int bins) {
+  return static_cast<std::uint16_t>((bins + 2) * (bins + 2) * (bins + 2));
 }
 
 // Step 8 and the profile's stages after the per-pixel classification: morphology,
