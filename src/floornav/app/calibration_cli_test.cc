@@ -21,8 +21,11 @@ using ::testing::HasSubstr;
 using testing::RunFloornav;
 
 const Pose2 kSquareOdom{1.0, -0.1, 0.25};
-const std::vector<Pose2> kPoses = {{0, 0, 0},        {-0.4, 0.05, 0.12}, {-0.8, -0.1, -0.15},
-                                   {-1.1, 0.1, 0.1}, {-0.3, -0.1, -0.3}, {-0.6, 0.2, 0.25}};
+// The procedure docs/calibration.md asks of a user: at each stop of a straight line backwards,
+// a view ahead, views turned in place each way, and a view turned back before the next move.
+const std::vector<Pose2> kPoses = {{0, 0, 0},    {0, 0, 0.14},    {0, 0, -0.14},    {0, 0, 0},
+                                   {-0.2, 0, 0}, {-0.2, 0, 0.14}, {-0.2, 0, -0.14}, {-0.2, 0, 0},
+                                   {-0.4, 0, 0}, {-0.4, 0, 0.14}, {-0.4, 0, -0.14}};
 
 // Renders the views once per test binary run into a folder.
 class CalibrationCliTest : public ::testing::Test {
@@ -33,14 +36,22 @@ class CalibrationCliTest : public ::testing::Test {
     const Eigen::Matrix3d H = camera::testing::TrueHImageBase(mount);
     std::ofstream csv(dir_->File("views.csv"));
     csv << "image,x_m,y_m,yaw_rad\n";
+    // Odometry as a robot reports it: each motion's turn read 5% long plus 0.3 deg, each
+    // straight move 1% long; the errors accumulate from view to view.
+    Pose2 odom = kPoses[0];
     for (std::size_t i = 0; i < kPoses.size(); ++i) {
+      if (i > 0) {
+        const Pose2 step = Inverse(kPoses[i - 1]) * kPoses[i];
+        odom = odom * Pose2{1.01 * step.x, 1.01 * step.y,
+                            1.05 * step.yaw_rad + (step.yaw_rad != 0 ? 0.005 : 0.0)};
+      }
       camera::testing::FloorScene scene;
       scene.squares = {Inverse(kPoses[i]) * kSquareOdom};
       scene.seed = 50 + i;
       const std::string name = "view" + std::to_string(i) + ".png";
       cv::imwrite(dir_->File(name),
                   camera::testing::RenderFloor(H, mount.width_px, mount.height_px, scene));
-      csv << name << "," << kPoses[i].x << "," << kPoses[i].y << "," << kPoses[i].yaw_rad << "\n";
+      csv << name << "," << odom.x << "," << odom.y << "," << odom.yaw_rad << "\n";
     }
     // Bad inputs.
     camera::testing::FloorScene empty;

@@ -178,24 +178,40 @@ Expected<SimCalibrationResult> CalibrateInSimulator(sim::World world,
   auto origin = Odom(sim);
   if (!origin) return tl::unexpected(origin.error());
   const Pose2 T_odom_start = *origin;
-  for (double x : options.backups_m) {
-    auto rotated = RotateTo(sim, T_odom_start.yaw_rad);
-    if (!rotated) return tl::unexpected(rotated.error());
-    auto moved = DriveTo(sim, (T_odom_start * Pose2{x, 0, 0}).translation());
-    if (!moved) return tl::unexpected(moved.error());
-    for (double yaw : options.yaws_rad) {
-      auto turned = RotateTo(sim, T_odom_start.yaw_rad + yaw);
+  // The pose sequence: at each stop along a straight line backwards, a view straight ahead,
+  // views turned in place each way, and (before the next straight move) a view turned back.
+  // Consecutive views are then separated by either a turn in place or a straight move: the
+  // motions whose odometry stays accurate (phase 2 takes the headings from the camera).
+  auto capture = [&]() -> Expected<void> {
+    auto frame = sim.Capture();
+    if (!frame) return tl::unexpected(frame.error());
+    auto odom = Odom(sim);
+    if (!odom) return tl::unexpected(odom.error());
+    auto pts = camera::DetectTarget(frame->bgr, target, camera_options.square);
+    if (!pts) return {};  // this view does not show the whole square: a user would skip it
+    if (result.images.empty()) true_pose0 = sim.TruePose();
+    result.images.push_back(frame->bgr.clone());
+    result.odometry.push_back(*odom);
+    result.detections.push_back(*pts);
+    return {};
+  };
+  for (std::size_t k = 0; k < options.backups_m.size(); ++k) {
+    if (k > 0) {
+      auto moved = DriveTo(sim, (T_odom_start * Pose2{options.backups_m[k], 0, 0}).translation());
+      if (!moved) return tl::unexpected(moved.error());
+    }
+    for (std::size_t j = 0; j < options.yaws_rad.size(); ++j) {
+      // Straight after a move, the first view needs no turn (a turn would join the move).
+      if (!(k > 0 && j == 0 && options.yaws_rad[j] == 0.0)) {
+        auto turned = RotateTo(sim, T_odom_start.yaw_rad + options.yaws_rad[j]);
+        if (!turned) return tl::unexpected(turned.error());
+      }
+      if (auto ok = capture(); !ok) return tl::unexpected(ok.error());
+    }
+    if (k + 1 < options.backups_m.size()) {
+      auto turned = RotateTo(sim, T_odom_start.yaw_rad);
       if (!turned) return tl::unexpected(turned.error());
-      auto frame = sim.Capture();
-      if (!frame) return tl::unexpected(frame.error());
-      auto odom = Odom(sim);
-      if (!odom) return tl::unexpected(odom.error());
-      auto pts = camera::DetectTarget(frame->bgr, target, camera_options.square);
-      if (!pts) continue;  // this view does not show the whole square: a user would skip it
-      if (result.images.empty()) true_pose0 = sim.TruePose();
-      result.images.push_back(frame->bgr.clone());
-      result.odometry.push_back(*odom);
-      result.detections.push_back(*pts);
+      if (auto ok = capture(); !ok) return tl::unexpected(ok.error());
     }
   }
   if (result.images.size() < 3) {

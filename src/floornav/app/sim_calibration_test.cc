@@ -1,11 +1,13 @@
 // The calibration procedure in the simulator against the simulator's exact camera, on several
-// camera mounts. The camera has its default noise and blur. Odometry is exact for the accuracy
-// claims: with the typical odometry error (about 1 degree per turn) phase 2 cannot reach 0.2
-// degrees, and the last test checks that the procedure then says how uncertain it is.
+// camera mounts. The camera has its default noise and blur. Odometry is exact for the issue's
+// tightest claims (alpha 0.2 deg, 5 mm); with the simulator's default odometry error the
+// procedure is checked against what a user needs (1 deg, 1 cm) over several seeds.
 #include "floornav/app/sim_calibration.h"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstdint>
 #include <cstdlib>
 
 #include "floornav/sim/camera_model.h"
@@ -54,22 +56,41 @@ TEST(SimCalibrationTest, HighSteepMountIsAccurate) {
   ExpectAccurate({1.0, 40});
 }
 
-TEST(SimCalibrationTest, TypicalOdometryErrorShowsInTheReportedUncertainty) {
+// The simulator's default odometry error (wheel scale and wheel base errors, distance and
+// heading noise): phase 2 takes the headings from the camera, so the calibration keeps to the
+// accuracy a user needs (alpha within 1 degree, dx and dy within 1 cm, floor points within
+// about 1 cm) on every seed.
+void ExpectTolerant(std::uint64_t seed) {
   sim::SimulatorOptions options;  // TypicalOdometryError()
+  options.seed = seed;
   auto result = CalibrateInSimulator(sim::MakeOfficeWorld(), options, camera::CameraOptions{},
                                      SimCalibrationOptions{});
   ASSERT_TRUE(result.has_value()) << result.error().message;
+  const TruthCheck& t = result->truth;
+  double worst_correction = 0;
+  for (double c : result->phase2.heading_correction_deg) {
+    worst_correction = std::max(worst_correction, std::abs(c));
+  }
   std::printf(
-      "typical odometry error: alpha %+.3f deg (sigma %.3f), dx %+.1f mm (sigma %.1f), "
-      "dy %+.1f mm (sigma %.1f), spread %.2f mm\n",
-      result->truth.alpha_error_deg, result->phase2.alpha_sigma_deg, result->truth.dx_error_mm,
-      result->phase2.dx_sigma_mm, result->truth.dy_error_mm, result->phase2.dy_sigma_mm,
-      result->phase2.spread_rms_mm);
-  // Phase 1 does not use odometry: still sub-pixel.
-  EXPECT_LT(result->phase1.reprojection_rms_px, 0.2);
-  // The spread reveals the odometry error, and the uncertainties are not understated.
-  EXPECT_GT(result->phase2.spread_rms_mm, 1.0);
-  EXPECT_GT(result->phase2.alpha_sigma_deg, 0.05);
+      "odometry error, seed %llu: %zu views, floor points to 3 m: median %.2f mm, max %.2f mm; "
+      "alpha %+.3f deg, dx %+.2f mm, dy %+.2f mm; spread %.2f mm; odometry heading off by up "
+      "to %.2f deg; %zu views dropped\n",
+      static_cast<unsigned long long>(seed), result->images.size(), 1000 * t.median_error_m,
+      1000 * t.max_error_m, t.alpha_error_deg, t.dx_error_mm, t.dy_error_mm,
+      result->phase2.spread_rms_mm, worst_correction, result->phase2.dropped_views.size());
+  EXPECT_LT(result->phase1.reprojection_rms_px, 0.2);  // phase 1 does not use odometry
+  EXPECT_LT(std::abs(t.alpha_error_deg), 1.0);
+  EXPECT_LT(std::abs(t.dx_error_mm), 10.0);
+  EXPECT_LT(std::abs(t.dy_error_mm), 10.0);
+  EXPECT_LT(t.median_error_m, 0.01);
+  EXPECT_LT(t.max_error_m, 0.05);
+}
+
+TEST(SimCalibrationTest, TypicalOdometryErrorSeed1IsTolerated) { ExpectTolerant(1); }
+
+TEST(SimCalibrationTest, TypicalOdometryErrorOtherSeedsAreTolerated) {
+  if (std::getenv("FLOORNAV_SANITIZED")) GTEST_SKIP() << "one seed is enough under sanitizers";
+  for (std::uint64_t seed : {2, 3, 4, 5}) ExpectTolerant(seed);
 }
 
 }  // namespace

@@ -41,6 +41,25 @@ Expected<void> Validate(const Phase2Options& o) {
     return MakeError(ErrorCode::kConfig, "search_branches must be in [1, 100], got {}",
                      o.search_branches);
   }
+  if (o.heading != "camera" && o.heading != "odometry") {
+    return MakeError(ErrorCode::kConfig, "heading must be 'camera' or 'odometry', got '{}'",
+                     o.heading);
+  }
+  if (!(o.odometry_distance_sigma_m_per_sqrt_m >= 0) || !(o.point_sigma_mm > 0)) {
+    return MakeError(ErrorCode::kConfig,
+                     "need odometry_distance_sigma_m_per_sqrt_m >= 0 and point_sigma_mm > 0");
+  }
+  if (!(o.max_heading_disagreement_deg > 0 && o.max_heading_disagreement_deg <= 45)) {
+    return MakeError(ErrorCode::kConfig, "max_heading_disagreement_deg must be in (0, 45], got {}",
+                     o.max_heading_disagreement_deg);
+  }
+  if (!(o.outlier_factor > 1) || !(o.outlier_min_mm >= 0) || o.max_dropped_views < 0) {
+    return MakeError(ErrorCode::kConfig,
+                     "need outlier_factor > 1, outlier_min_mm >= 0, max_dropped_views >= 0");
+  }
+  if (!(o.max_spread_mm > 0)) {
+    return MakeError(ErrorCode::kConfig, "max_spread_mm must be > 0, got {}", o.max_spread_mm);
+  }
   if (!(o.min_rotation_deg >= 0 && o.min_rotation_deg < 180)) {
     return MakeError(ErrorCode::kConfig, "min_rotation_deg must be in [0, 180), got {}",
                      o.min_rotation_deg);
@@ -452,57 +471,88 @@ struct Cell {
   Eigen::Vector3d centre;
 };
 
-}  // namespace
+Pose2 Rotation(double yaw) { return Pose2{0, 0, yaw}; }
 
-Expected<Phase2Result> CalibrateRobot(const std::vector<RobotView>& views,
-                                      const std::vector<std::vector<int>>& symmetries,
-                                      const Phase2Options& options) {
-  if (auto ok = Validate(options); !ok) return tl::unexpected(ok.error());
-  if (views.size() < 2) {
-    return MakeError(ErrorCode::kInvalidArgument,
-                     "phase 2 needs at least 2 views of the same target, got {}", views.size());
+// The views' poses as phase 2 models them: odometry, with each view's heading corrected by
+// correction[i] (rad, relative to view 0; 0 for view 0) and each step between consecutive
+// views scaled by 1 + scale[i]. Odometry integrated a step along its own heading, which was
+// off by the correction: the step is turned by the correction at mid-motion. With all
+// corrections and scales zero the poses are the odometry's.
+std::vector<RobotView> ModelPoses(const std::vector<RobotView>& odom,
+                                  const std::vector<double>& correction,
+                                  const std::vector<double>& scale) {
+  std::vector<RobotView> out = odom;
+  const double yaw0 = odom[0].T_odom_base.yaw_rad;
+  for (std::size_t i = 1; i < odom.size(); ++i) {
+    const Pose2& a = odom[i - 1].T_odom_base;
+    const Pose2& c = odom[i].T_odom_base;
+    const double mid = correction[i - 1] + 0.5 * AngleDifference(correction[i], correction[i - 1]);
+    const Point2 step = Rotation(mid) * ((1 + scale[i]) * (c.translation() - a.translation()));
+    const Point2 start = out[i - 1].T_odom_base.translation();
+    out[i].T_odom_base =
+        Pose2{start.x + step.x, start.y + step.y,
+              NormalizeAngle(yaw0 + AngleDifference(c.yaw_rad, yaw0) + correction[i])};
   }
+  return out;
+}
+
+// Each view's heading relative to view 0 as the camera sees it (the target lies still, so its
+// rotation in F is minus the robot's), as a correction to odometry's.
+Expected<std::vector<double>> CameraHeadingCorrections(const std::vector<RobotView>& views,
+                                                       const std::vector<std::vector<int>>& syms,
+                                                       const Phase2Options& options) {
   const std::size_t n = views[0].points_floor.size();
-  if (n == 0) return MakeError(ErrorCode::kInvalidArgument, "view 0 has no target points");
-  for (std::size_t i = 0; i < views.size(); ++i) {
-    if (!IsFinite(views[i].T_odom_base)) {
-      return MakeError(ErrorCode::kInvalidArgument, "view {}: odometry pose is not finite", i);
-    }
-    if (views[i].points_floor.size() != n) {
-      return MakeError(ErrorCode::kInvalidArgument, "view {}: {} target points, view 0 has {}", i,
-                       views[i].points_floor.size(), n);
-    }
-    for (const auto& p : views[i].points_floor) {
-      if (!IsFinite(p)) {
-        return MakeError(ErrorCode::kInvalidArgument, "view {}: a floor point is not finite", i);
+  std::vector<double> correction(views.size(), 0.0);
+  const double yaw0 = views[0].T_odom_base.yaw_rad;
+  std::vector<Point2> b(n);
+  for (std::size_t i = 1; i < views.size(); ++i) {
+    const double odom_turn = AngleDifference(views[i].T_odom_base.yaw_rad, yaw0);
+    // The target's symmetries allow several turns; odometry picks the one it agrees with.
+    double best = std::numeric_limits<double>::infinity(), camera_turn = odom_turn;
+    for (const auto& sym : syms) {
+      for (std::size_t j = 0; j < n; ++j) b[j] = views[i].points_floor[sym[j]];
+      const double turn = -FitRigid(views[0].points_floor, b).yaw_rad;
+      const double d = std::abs(AngleDifference(turn, odom_turn));
+      if (d < best) {
+        best = d;
+        camera_turn = turn;
       }
     }
+    if (RadToDeg(best) > options.max_heading_disagreement_deg) {
+      return MakeError(ErrorCode::kIllPosed,
+                       "view {}: the camera sees the robot turned {:.1f} deg since view 0, "
+                       "odometry says {:.1f} deg: did the target move between views?",
+                       i, RadToDeg(camera_turn), RadToDeg(odom_turn));
+    }
+    correction[i] = AngleDifference(camera_turn, odom_turn);
   }
-  std::vector<std::vector<int>> syms = symmetries;
-  if (syms.empty()) {
-    syms.emplace_back(n);
-    for (std::size_t j = 0; j < n; ++j) syms[0][j] = static_cast<int>(j);
-  }
-  for (const auto& s : syms) FLOORNAV_CHECK(s.size() == n);
+  return correction;
+}
 
-  // Rotation between views: without it (dx, dy) is invisible (it adds the same offset to every
-  // view when the yaw never changes).
-  double lo = 0, hi = 0;
-  for (const auto& v : views) {
-    const double d = AngleDifference(v.T_odom_base.yaw_rad, views[0].T_odom_base.yaw_rad);
-    lo = std::min(lo, d);
-    hi = std::max(hi, d);
-  }
+// One fit on the views listed in `kept`: the paper's cell search, then the least-squares
+// polish (with the step lengths as parameters when asked), sigmas and spreads.
+struct Phase2Fit {
   Phase2Result result;
-  result.rotation_span_deg = RadToDeg(hi - lo);
-  if (result.rotation_span_deg < options.min_rotation_deg) {
-    return MakeError(ErrorCode::kIllPosed,
-                     "the views span only {:.1f} deg of robot rotation; alpha, dx and dy are "
-                     "ill-posed below {:.1f} deg: turn the robot between views",
-                     result.rotation_span_deg, options.min_rotation_deg);
-  }
+  std::vector<double> correction;
+  std::vector<double> scale;
+};
 
-  const Phase2Problem problem{views, syms};
+Expected<Phase2Fit> SolvePhase2(const std::vector<RobotView>& odom,
+                                const std::vector<std::vector<int>>& syms,
+                                const Phase2Options& options, const std::vector<int>& kept,
+                                const std::vector<double>& correction0) {
+  const std::size_t n = odom[0].points_floor.size();
+  const std::size_t nv_all = odom.size();
+  auto subset = [&](const std::vector<RobotView>& all) {
+    std::vector<RobotView> out;
+    for (int i : kept) out.push_back(all[i]);
+    return out;
+  };
+  const std::vector<double> zero(nv_all, 0.0);
+  const std::vector<RobotView> initial = subset(ModelPoses(odom, correction0, zero));
+  Phase2Fit out;
+  Phase2Result& result = out.result;
+  const Phase2Problem problem{initial, syms};
   auto to_pose = [](const Eigen::Vector3d& c) { return Pose2{c[1], c[2], c[0]}; };
   // The paper's cell search: evaluate every cell centre, refine around the best cells.
   const int m = options.cells_per_axis;
@@ -546,51 +596,239 @@ Expected<Phase2Result> CalibrateRobot(const std::vector<RobotView>& views,
   std::vector<int> chosen;
   problem.Cost(T, &chosen);
 
-  // Least-squares polish with the point matching fixed.
-  auto residuals = [&](const Eigen::VectorXd& x) {
-    return problem.Residuals(Pose2{x[1], x[2], x[0]}, chosen);
+  // The polish's parameters: alpha, dx, dy, and (refine_step_lengths) the length of every
+  // step that moved, odometry's distance error as its prior.
+  const double point_sigma = options.point_sigma_mm / 1000.0;
+  std::vector<double> length_weight(nv_all, 0.0);
+  std::vector<int> moves;
+  if (options.refine_step_lengths) {
+    for (std::size_t i = 1; i < nv_all; ++i) {
+      const double dist =
+          Distance(odom[i - 1].T_odom_base.translation(), odom[i].T_odom_base.translation());
+      if (dist > 0.01) {
+        const double sd =
+            std::max(1e-4, options.odometry_distance_sigma_m_per_sqrt_m * std::sqrt(dist));
+        length_weight[i] = point_sigma * dist / sd;  // per unit of scale
+        moves.push_back(static_cast<int>(i));
+      }
+    }
+  }
+  const int n_s = static_cast<int>(moves.size());
+  auto unpack = [&](const Eigen::VectorXd& x) {
+    std::vector<double> sc(nv_all, 0.0);
+    for (int k = 0; k < n_s; ++k) sc[moves[k]] = x[3 + k];
+    return sc;
   };
-  Eigen::VectorXd x(3);
-  x << T.yaw_rad, T.x, T.y;
+  auto residuals = [&](const Eigen::VectorXd& x) {
+    const Pose2 Tx{x[1], x[2], x[0]};
+    if (n_s == 0) return problem.Residuals(Tx, chosen);
+    const std::vector<double> sc = unpack(x);
+    const std::vector<RobotView> posed = subset(ModelPoses(odom, correction0, sc));
+    const Phase2Problem p{posed, syms};
+    const Eigen::VectorXd r = p.Residuals(Tx, chosen);
+    Eigen::VectorXd all(r.size() + n_s);
+    all.head(r.size()) = r;
+    for (int k = 0; k < n_s; ++k) all[r.size() + k] = length_weight[moves[k]] * sc[moves[k]];
+    return all;
+  };
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(3 + n_s);
+  x[0] = T.yaw_rad;
+  x[1] = T.x;
+  x[2] = T.y;
   internal::LmOptions lm;
   lm.step = 1e-7;
   auto fit = internal::LevenbergMarquardt(residuals, x, lm);
-  if (options.polish && fit.final_cost <= problem.Cost(T) + 1e-18) {
-    T = Pose2{fit.x[1], fit.x[2], NormalizeAngle(fit.x[0])};
-  }
-  const Eigen::Matrix3d JtJ = fit.jacobian.transpose() * fit.jacobian;
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(JtJ);
-  if (!(eig.eigenvalues()(0) > 1e-10 * std::max(eig.eigenvalues()(2), 1e-300))) {
+  Eigen::VectorXd xf = x;
+  if (options.polish && fit.final_cost <= fit.initial_cost + 1e-18 && fit.x.allFinite()) xf = fit.x;
+  T = Pose2{xf[1], xf[2], NormalizeAngle(xf[0])};
+  out.correction = correction0;
+  out.scale = unpack(xf);
+  const Eigen::MatrixXd J = internal::NumericJacobian(residuals, xf, lm.step);
+  const Eigen::MatrixXd JtJ = J.transpose() * J;
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(JtJ);
+  if (!(eig.eigenvalues()(0) > 1e-10 * std::max(eig.eigenvalues()(JtJ.rows() - 1), 1e-300))) {
     return MakeError(ErrorCode::kIllPosed,
                      "the views do not determine alpha, dx and dy (degenerate geometry): take "
                      "views from more varied positions and headings");
   }
-  const Eigen::VectorXd r = residuals(Eigen::Vector3d(T.yaw_rad, T.x, T.y));
-  const double dof = std::max<double>(1, r.size() - 3 - 2.0 * n);
-  const Eigen::Matrix3d cov = (r.squaredNorm() / dof) * JtJ.inverse();
+  const Eigen::VectorXd r_all = residuals(xf);
+  const double dof = std::max<double>(1, r_all.size() - JtJ.rows() - 2.0 * n);
+  const Eigen::MatrixXd cov = (r_all.squaredNorm() / dof) * JtJ.inverse();
   result.alpha_sigma_deg = RadToDeg(std::sqrt(std::max(0.0, cov(0, 0))));
   result.dx_sigma_mm = 1000 * std::sqrt(std::max(0.0, cov(1, 1)));
   result.dy_sigma_mm = 1000 * std::sqrt(std::max(0.0, cov(2, 2)));
   result.T_base_floor = T;
 
-  // Spread per target point.
+  // Spread per target point and per view, on the final poses.
+  const std::vector<RobotView> posed = subset(ModelPoses(odom, out.correction, out.scale));
+  const Phase2Problem final_problem{posed, syms};
+  const Eigen::VectorXd r = final_problem.Residuals(T, chosen);
+  const std::size_t nv = posed.size();
   result.point_spread_mm.assign(n, 0);
+  std::vector<double> view_ss(nv, 0.0);
   double ss = 0;
   for (std::size_t j = 0; j < n; ++j) {
     double pss = 0;
-    for (std::size_t i = 0; i < views.size(); ++i) {
-      const double dx = r[2 * (j * views.size() + i)], dy = r[2 * (j * views.size() + i) + 1];
+    for (std::size_t i = 0; i < nv; ++i) {
+      const double dx = r[2 * (j * nv + i)], dy = r[2 * (j * nv + i) + 1];
       const double d2 = dx * dx + dy * dy;
       pss += d2;
+      view_ss[i] += d2;
       result.spread_max_mm = std::max(result.spread_max_mm, 1000 * std::sqrt(d2));
     }
     ss += pss;
-    result.point_spread_mm[j] = 1000 * std::sqrt(pss / views.size());
+    result.point_spread_mm[j] = 1000 * std::sqrt(pss / nv);
   }
-  result.spread_rms_mm = 1000 * std::sqrt(ss / (n * views.size()));
+  for (std::size_t i = 0; i < nv; ++i) {
+    result.view_spread_mm.push_back(1000 * std::sqrt(view_ss[i] / n));
+  }
+  result.spread_rms_mm = 1000 * std::sqrt(ss / (n * nv));
   std::vector<Point2> ref;
-  problem.Points(T, 0, ref);
+  final_problem.Points(T, 0, ref);
   result.target_odom = ref[0];
+  return out;
+}
+
+}  // namespace
+
+Expected<Phase2Result> CalibrateRobot(const std::vector<RobotView>& views,
+                                      const std::vector<std::vector<int>>& symmetries,
+                                      const Phase2Options& options) {
+  if (auto ok = Validate(options); !ok) return tl::unexpected(ok.error());
+  if (views.size() < 2) {
+    return MakeError(ErrorCode::kInvalidArgument,
+                     "phase 2 needs at least 2 views of the same target, got {}", views.size());
+  }
+  const std::size_t n = views[0].points_floor.size();
+  if (n == 0) return MakeError(ErrorCode::kInvalidArgument, "view 0 has no target points");
+  for (std::size_t i = 0; i < views.size(); ++i) {
+    if (!IsFinite(views[i].T_odom_base)) {
+      return MakeError(ErrorCode::kInvalidArgument, "view {}: odometry pose is not finite", i);
+    }
+    if (views[i].points_floor.size() != n) {
+      return MakeError(ErrorCode::kInvalidArgument, "view {}: {} target points, view 0 has {}", i,
+                       views[i].points_floor.size(), n);
+    }
+    for (const auto& p : views[i].points_floor) {
+      if (!IsFinite(p)) {
+        return MakeError(ErrorCode::kInvalidArgument, "view {}: a floor point is not finite", i);
+      }
+    }
+  }
+  std::vector<std::vector<int>> syms = symmetries;
+  if (syms.empty()) {
+    syms.emplace_back(n);
+    for (std::size_t j = 0; j < n; ++j) syms[0][j] = static_cast<int>(j);
+  }
+  for (const auto& s : syms) FLOORNAV_CHECK(s.size() == n);
+
+  // Rotation between views: without it (dx, dy) is invisible (it adds the same offset to every
+  // view when the yaw never changes). Odometry's and the camera's must both show it.
+  auto rotation_span_deg = [](const std::vector<RobotView>& vs) {
+    double lo = 0, hi = 0;
+    for (const auto& v : vs) {
+      const double d = AngleDifference(v.T_odom_base.yaw_rad, vs[0].T_odom_base.yaw_rad);
+      lo = std::min(lo, d);
+      hi = std::max(hi, d);
+    }
+    return RadToDeg(hi - lo);
+  };
+  auto check_span = [&](double span_deg) -> Expected<void> {
+    if (span_deg < options.min_rotation_deg) {
+      return MakeError(ErrorCode::kIllPosed,
+                       "the views span only {:.1f} deg of robot rotation; alpha, dx and dy are "
+                       "ill-posed below {:.1f} deg: turn the robot between views",
+                       span_deg, options.min_rotation_deg);
+    }
+    return {};
+  };
+  const double span_deg = rotation_span_deg(views);
+  if (auto ok = check_span(span_deg); !ok) return tl::unexpected(ok.error());
+
+  std::vector<double> correction(views.size(), 0.0);
+  if (options.heading != "odometry") {
+    auto c = CameraHeadingCorrections(views, syms, options);
+    if (!c) return tl::unexpected(c.error());
+    correction = std::move(*c);
+    const std::vector<double> zero(views.size(), 0.0);
+    if (auto ok = check_span(rotation_span_deg(ModelPoses(views, correction, zero))); !ok) {
+      return tl::unexpected(ok.error());
+    }
+  }
+
+  // Robust refit: drop the view furthest from the consensus while it stands out.
+  std::vector<int> kept(views.size());
+  for (std::size_t i = 0; i < views.size(); ++i) kept[i] = static_cast<int>(i);
+  std::vector<int> dropped;
+  Phase2Fit fit;
+  for (;;) {
+    auto solved = SolvePhase2(views, syms, options, kept, correction);
+    if (!solved) return tl::unexpected(solved.error());
+    fit = std::move(*solved);
+    const auto& spread = fit.result.view_spread_mm;
+    if (static_cast<int>(dropped.size()) >= options.max_dropped_views || kept.size() <= 3) break;
+    std::vector<double> sorted = spread;
+    std::sort(sorted.begin(), sorted.end());
+    const double median = sorted[sorted.size() / 2];
+    const auto worst = std::max_element(spread.begin(), spread.end());
+    if (!(*worst > options.outlier_factor * median && *worst > options.outlier_min_mm)) break;
+    const std::size_t w = static_cast<std::size_t>(worst - spread.begin());
+    dropped.push_back(kept[w]);
+    kept.erase(kept.begin() + static_cast<std::ptrdiff_t>(w));
+  }
+  Phase2Result result = std::move(fit.result);
+  // Per-view spreads for every view (dropped ones against the kept views' consensus).
+  {
+    const std::vector<RobotView> posed = ModelPoses(views, fit.correction, fit.scale);
+    const Phase2Problem all{posed, syms};
+    std::vector<std::vector<Point2>> pts(posed.size());
+    for (std::size_t i = 0; i < posed.size(); ++i) all.Points(result.T_base_floor, i, pts[i]);
+    const auto& first = pts[kept[0]];
+    auto matched = [&](std::size_t i) {
+      double best = std::numeric_limits<double>::infinity();
+      std::vector<Point2> m(n);
+      for (const auto& sym : syms) {
+        double d = 0;
+        for (std::size_t j = 0; j < n; ++j) d += SquaredNorm(pts[i][sym[j]] - first[j]);
+        if (d < best) {
+          best = d;
+          for (std::size_t j = 0; j < n; ++j) m[j] = pts[i][sym[j]];
+        }
+      }
+      return m;
+    };
+    std::vector<Point2> mean(n);
+    for (int i : kept) {
+      const auto m = matched(i);
+      for (std::size_t j = 0; j < n; ++j) mean[j] += m[j] / static_cast<double>(kept.size());
+    }
+    result.view_spread_mm.assign(posed.size(), 0.0);
+    for (std::size_t i = 0; i < posed.size(); ++i) {
+      const auto m = matched(i);
+      double s2 = 0;
+      for (std::size_t j = 0; j < n; ++j) s2 += SquaredNorm(m[j] - mean[j]);
+      result.view_spread_mm[i] = 1000 * std::sqrt(s2 / n);
+    }
+  }
+  std::sort(dropped.begin(), dropped.end());
+  result.dropped_views = dropped;
+  result.rotation_span_deg = span_deg;
+  for (double c : fit.correction) result.heading_correction_deg.push_back(RadToDeg(c));
+  for (std::size_t i = 0; i < views.size(); ++i) {
+    const double dist = i == 0 ? 0.0
+                               : Distance(views[i - 1].T_odom_base.translation(),
+                                          views[i].T_odom_base.translation());
+    result.step_length_correction_mm.push_back(1000 * fit.scale[i] * dist);
+  }
+  if (result.spread_rms_mm > options.max_spread_mm) {
+    const auto worst = std::max_element(result.view_spread_mm.begin(), result.view_spread_mm.end());
+    return MakeError(ErrorCode::kIllPosed,
+                     "the views disagree on where the target lies: point spread rms {:.1f} mm "
+                     "(limit {:.1f} mm), worst view {} at {:.1f} mm; check that the target did not "
+                     "move and retake the views with short turns in place and short straight moves",
+                     result.spread_rms_mm, options.max_spread_mm,
+                     worst - result.view_spread_mm.begin(), *worst);
+  }
   return result;
 }
 

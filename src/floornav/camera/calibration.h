@@ -15,6 +15,18 @@
 // pose, must land on the same odom-frame points; the paper's search over parameter cells
 // (refining around the best cells) minimises their spread, and a least-squares polish follows.
 //
+// Odometry heading is the weak input: (dx, dy) come from the centre of the robot's rotations,
+// so a rotation read 5% wrong moves them by 5% of the target's distance, and alpha comes from
+// the direction of the straight moves, so a heading error accumulated before a move turns
+// alpha by several times that error. With heading = "target" (the default) each view's heading
+// relative to the first is instead measured by the camera: the target lies still, so its
+// rotation in F is exactly minus the robot's. Odometry then supplies the translations between
+// consecutive views (each turned by the heading correction at mid-motion), which are accurate
+// over the short moves of a calibration: rotations in place and straight moves, each between
+// two views; the polish refines the step lengths too, odometry's distance error as their
+// prior. A robust refit drops views that disagree with the others, and a set
+// whose spread stays large is rejected with the worst view named.
+//
 // Pixels given to these functions are already undistorted when a lens model is used.
 #pragma once
 
@@ -88,6 +100,26 @@ struct Phase2Options {
   // Views whose yaws span less than this cannot determine (dx, dy): kIllPosed.
   double min_rotation_deg = 10.0;
   bool polish = true;
+  // Where the views' headings come from. "camera" (default): each view's turn since view 0
+  // as the camera measures it (the target's rotation in F), odometry for the translations.
+  // "odometry": the paper, odometry poses as given.
+  std::string heading = "camera";
+  // "camera": a view whose measured turn differs from odometry's by more than this (deg)
+  // means the target moved or was mistaken: kIllPosed naming the view.
+  double max_heading_disagreement_deg = 10.0;
+  // The polish also fits the length of every step between consecutive views that moved,
+  // with odometry's distance error (one sigma, relative to the floor points' noise) as prior.
+  bool refine_step_lengths = true;
+  double odometry_distance_sigma_m_per_sqrt_m = 0.01;
+  double point_sigma_mm = 1.0;
+  // Robust refit: a view whose points lie further than outlier_factor times the median view's
+  // (and more than outlier_min_mm) from the consensus is dropped, at most max_dropped_views.
+  double outlier_factor = 4.0;
+  double outlier_min_mm = 3.0;
+  int max_dropped_views = 2;
+  // A result whose RMS point spread across the (kept) views exceeds this (mm) is rejected
+  // (kIllPosed) instead of returned: the views do not agree on one target position.
+  double max_spread_mm = 15.0;
 };
 
 template <class V>
@@ -98,6 +130,15 @@ void VisitFields(Phase2Options& o, V& v) {
   v("search_branches", o.search_branches);
   v("min_rotation_deg", o.min_rotation_deg);
   v("polish", o.polish);
+  v("heading", o.heading);
+  v("max_heading_disagreement_deg", o.max_heading_disagreement_deg);
+  v("refine_step_lengths", o.refine_step_lengths);
+  v("odometry_distance_sigma_m_per_sqrt_m", o.odometry_distance_sigma_m_per_sqrt_m);
+  v("point_sigma_mm", o.point_sigma_mm);
+  v("outlier_factor", o.outlier_factor);
+  v("outlier_min_mm", o.outlier_min_mm);
+  v("max_dropped_views", o.max_dropped_views);
+  v("max_spread_mm", o.max_spread_mm);
 }
 Expected<void> Validate(const Phase2Options& o);
 
@@ -120,11 +161,21 @@ struct Phase2Result {
   double dx_sigma_mm = 0;
   double dy_sigma_mm = 0;
   Point2 target_odom;  // the target's point 0 in the odom frame
+  // Per view: RMS distance (mm) of its points to the consensus (dropped views included).
+  std::vector<double> view_spread_mm;
+  // Per view: the camera's heading minus odometry's, relative to view 0 (deg; zeros with
+  // heading = "odometry"), and the fitted length of the step from the previous view minus
+  // odometry's (mm; zeros without refine_step_lengths).
+  std::vector<double> heading_correction_deg;
+  std::vector<double> step_length_correction_mm;
+  std::vector<int> dropped_views;  // views left out by the robust refit
 };
 
 // symmetries: Symmetries(target), the re-orderings allowed between views.
-// Errors: kInvalidArgument (fewer than 2 views, point counts differ, non-finite),
-// kIllPosed (too little rotation between views, degenerate geometry).
+// Views are in the order taken (heading = "target" chains the translations between
+// consecutive views). Errors: kInvalidArgument (fewer than 2 views, point counts differ,
+// non-finite), kIllPosed (too little rotation between views, degenerate geometry, a target
+// that turned differently from the robot, views that disagree by more than max_spread_mm).
 Expected<Phase2Result> CalibrateRobot(const std::vector<RobotView>& views,
                                       const std::vector<std::vector<int>>& symmetries,
                                       const Phase2Options& options = {});

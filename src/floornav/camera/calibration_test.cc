@@ -178,7 +178,10 @@ TEST(CalibrateRobotTest, NoisyViewsGiveMillimetreAccuracyAndReportTheSpread) {
   for (auto& v : views) {
     for (auto& p : v.points_floor) p += Point2{n(rng), n(rng)};
   }
-  auto fit = CalibrateRobot(views, Symmetries(kSquare));
+  // Exact odometry over long moves: its headings beat the camera's (heading = "odometry").
+  Phase2Options exact_odometry;
+  exact_odometry.heading = "odometry";
+  auto fit = CalibrateRobot(views, Symmetries(kSquare), exact_odometry);
   ASSERT_TRUE(fit.has_value());
   EXPECT_NEAR(fit->T_base_floor.x, truth.x, 0.005);
   EXPECT_NEAR(fit->T_base_floor.y, truth.y, 0.005);
@@ -240,7 +243,11 @@ EndToEnd RunEndToEnd(const SyntheticMount& mount, const std::vector<Pose2>& pose
     for (const auto& p : pixels[i]) v.points_floor.push_back(*PixelToFloor(*cam0, p));
     views.push_back(v);
   }
-  auto robot = CalibrateRobot(views, Symmetries(kSquare));
+  // Exact odometry, views spread over a metre: odometry's headings are better than the
+  // camera's, which phase 1's small floor distortions bias far apart (heading = "odometry").
+  Phase2Options exact_odometry;
+  exact_odometry.heading = "odometry";
+  auto robot = CalibrateRobot(views, Symmetries(kSquare), exact_odometry);
   EXPECT_TRUE(robot.has_value()) << robot.error().message;
   if (!robot) return out;
   auto camera =
