@@ -53,6 +53,7 @@ Expected<void> Validate(const ReplanOptions& o) {
   FLOORNAV_NAV_TRY(NonNegative(o.failure_retry_s, "failure_retry_s"));
   if (o.max_plan_failures < 1)
     return MakeError(ErrorCode::kConfig, "max_plan_failures must be >= 1");
+  FLOORNAV_NAV_TRY(NonNegative(o.goal_shift_m, "goal_shift_m"));
   return {};
 }
 
@@ -108,6 +109,7 @@ Expected<void> Validate(const NavigatorTuning& o) {
   FLOORNAV_NAV_TRY_SECTION(Validate(o.recovery), "recovery");
   FLOORNAV_NAV_TRY_SECTION(Validate(o.relocalization), "relocalization");
   FLOORNAV_NAV_TRY_SECTION(Validate(o.explore), "explore");
+  FLOORNAV_NAV_TRY(Validate(o.tracking));
   FLOORNAV_NAV_TRY(NonNegative(o.frame_min_period_s, "frame_min_period_s"));
   FLOORNAV_NAV_TRY(Positive(o.trajectory_spacing_m, "trajectory_spacing_m"));
   FLOORNAV_NAV_TRY(NonNegative(o.goal_timeout_s, "goal_timeout_s"));
@@ -167,7 +169,8 @@ struct Navigator::Impl {
         live(options.mapping.grid),
         local(options.mapping.grid),
         planner(NavPlannerOptions(options)),
-        follower(options.follower) {}
+        follower(options.follower),
+        tracker(camera, options.tracking) {}
 
   // --- configuration and modules ---
   camera::FloorCamera camera;
@@ -181,6 +184,10 @@ struct Navigator::Impl {
   std::optional<mapping::OccupancyGrid> reference;
   std::unique_ptr<localization::MapMatcher> matcher;
   PathFollower follower;
+  ScanTracker tracker;
+  // The local map's frame against odometry: identity until the tracker corrects it (while
+  // localizing), then kept rigid to the map frame.
+  Pose2 T_local_odom;
 
   // --- state ---
   NavigatorState st;
@@ -305,9 +312,36 @@ struct Navigator::Impl {
     if (auto ok = RefreshPlannerMap(); !ok) return tl::unexpected(ok.error());
     const auto t0 = std::chrono::steady_clock::now();
     auto result = planner.Plan(st.T_map_base.translation(), *st.goal);
+    if (!result && result.error().code == ErrorCode::kGoalBlocked) {
+      // A goal in the grown zone of a wall (not in the wall itself): the nearest point the
+      // robot can stand on, within goal_shift_m, stands in for it.
+      if (const auto shifted = ShiftedGoal()) {
+        auto again = planner.Plan(st.T_map_base.translation(), *shifted);
+        if (again) result = std::move(again);
+      }
+    }
     st.timings.plan_ms += MsSince(t0);
     ++st.timings.plans;
     return result;
+  }
+
+  std::optional<Point2> ShiftedGoal() const {
+    const double max_shift = options.replanning.goal_shift_m;
+    if (!st.goal || max_shift <= 0 || !planner.HasMap()) return std::nullopt;
+    const Point2 g = *st.goal;
+    if (live.StateAt(g) == mapping::CellState::kOccupied) return std::nullopt;
+    if (reference && reference->StateAt(g) == mapping::CellState::kOccupied) return std::nullopt;
+    const planning::CSpaceGrid& cspace = planner.CSpace();
+    const double step = options.mapping.grid.resolution_m;
+    for (double r = step; r <= max_shift + 1e-9; r += step) {
+      const int n = std::max(8, static_cast<int>(std::ceil(2 * kPi * r / step)));
+      for (int k = 0; k < n; ++k) {
+        const double a = 2 * kPi * k / n;
+        const Point2 p = g + r * Point2{std::cos(a), std::sin(a)};
+        if (!cspace.IsBlocked(p)) return p;
+      }
+    }
+    return std::nullopt;
   }
 
   void AdoptPath(const planning::PlanResult& result) {
@@ -341,6 +375,7 @@ struct Navigator::Impl {
     last_mask = *mask;
     last_frame = frame.bgr;
     ++st.timings.frames;
+    TrackFrame();
     const auto t1 = std::chrono::steady_clock::now();
     bool changed = false;
     if (st.localized) {
@@ -352,10 +387,43 @@ struct Navigator::Impl {
       }
     }
     if (reference) {
-      (void)integrator.Integrate(last_mask, st.T_odom_base, local);
+      (void)integrator.Integrate(last_mask, T_local_odom * st.T_odom_base, local);
     }
     st.timings.integrate_ms = MsSince(t1);
     if (changed) ++st.map_version;
+  }
+
+  // Pose tracking of the frame in last_mask (see TrackingOptions): corrects T_map_odom (or,
+  // while localizing, T_local_odom) before the frame is integrated.
+  void TrackFrame() {
+    if (!options.tracking.enabled) return;
+    const bool track_local = !st.localized && reference;
+    if (!st.localized && !track_local) return;
+    const auto t0 = std::chrono::steady_clock::now();
+    const std::vector<Point2> points = tracker.FootPoints(last_mask, integrator);
+    if (st.localized) {
+      const TrackResult r =
+          tracker.Match(points, st.T_map_base, live, reference ? &*reference : nullptr);
+      st.last_track = r;
+      ++st.timings.track_matches;
+      if (r.accepted) {
+        ++st.timings.track_accepted;
+        const Pose2 T_map_odom = r.T_map_base * Inverse(st.T_odom_base);
+        // The local map stays rigid to the map frame.
+        T_local_odom = T_local_odom * Inverse(st.T_map_odom) * T_map_odom;
+        st.T_map_odom = T_map_odom;
+        st.T_map_base = r.T_map_base;
+      }
+    } else {
+      const TrackResult r = tracker.Match(points, T_local_odom * st.T_odom_base, local, nullptr);
+      st.last_track = r;
+      ++st.timings.track_matches;
+      if (r.accepted) {
+        ++st.timings.track_accepted;
+        T_local_odom = r.T_map_base * Inverse(st.T_odom_base);
+      }
+    }
+    st.timings.track_ms = MsSince(t0);
   }
 
   void ProcessSonar(const robot::SonarScan& scan) {
@@ -659,7 +727,7 @@ struct Navigator::Impl {
                               last_candidate.x, last_candidate.y, RadToDeg(last_candidate.yaw_rad),
                               result->confidence));
         if (confirmations >= o.global_confirmations) {
-          ApplyCorrection(result->T_global_local);
+          ApplyCorrection(result->T_global_local * T_local_odom);
           st.localization_confidence = result->confidence;
           st.localized = true;
           last_track = now;
@@ -705,7 +773,7 @@ struct Navigator::Impl {
     if (local_grid.width() == 0) return MakeError(ErrorCode::kNotLocalized, "local map is empty");
     const auto t0 = std::chrono::steady_clock::now();
     auto result = global ? matcher->Match(local_grid)
-                         : matcher->MatchNear(local_grid, st.T_map_odom,
+                         : matcher->MatchNear(local_grid, st.T_map_odom * Inverse(T_local_odom),
                                               options.relocalization.search_radius_m,
                                               options.relocalization.search_yaw_rad);
     st.timings.localize_ms = MsSince(t0);
@@ -721,11 +789,12 @@ struct Navigator::Impl {
     auto result = MatchLocal(/*global=*/false);
     if (result && result->status == localization::LocalizationResult::kLocalized &&
         result->confidence >= o.min_confidence) {
-      const Pose2 delta = Inverse(st.T_map_odom) * result->T_global_local;
+      const Pose2 T_map_odom = result->T_global_local * T_local_odom;
+      const Pose2 delta = Inverse(st.T_map_odom) * T_map_odom;
       const Point2 moved_base =
-          (result->T_global_local * st.T_odom_base).translation() - st.T_map_base.translation();
+          (T_map_odom * st.T_odom_base).translation() - st.T_map_base.translation();
       if (Norm(moved_base) <= o.max_correction_m && std::abs(delta.yaw_rad) < o.search_yaw_rad) {
-        ApplyCorrection(result->T_global_local);
+        ApplyCorrection(T_map_odom);
         st.localization_confidence = result->confidence;
         replan_requested = follower.HasPath();
       }
@@ -957,6 +1026,7 @@ void Navigator::SetReferenceMap(mapping::OccupancyGrid reference) {
   m.reference = std::move(reference);
   m.local = mapping::VoteGrid(m.options.mapping.grid);
   m.local_travel = 0.0;
+  m.T_local_odom = {};
   m.last_track = m.now;
   ++m.st.map_version;
 }
@@ -967,7 +1037,7 @@ Expected<localization::LocalizationResult> Navigator::Relocalize() {
   Impl& m = *impl_;
   auto result = m.MatchLocal(/*global=*/true);
   if (result && result->status == localization::LocalizationResult::kLocalized) {
-    m.ApplyCorrection(result->T_global_local);
+    m.ApplyCorrection(result->T_global_local * m.T_local_odom);
     m.st.localization_confidence = result->confidence;
     m.st.localized = true;
     m.replan_requested = m.follower.HasPath();
@@ -990,6 +1060,7 @@ bool Navigator::LocalizeGlobally() {
   m.live = mapping::VoteGrid(m.options.mapping.grid);
   m.local = mapping::VoteGrid(m.options.mapping.grid);
   m.local_travel = 0.0;
+  m.T_local_odom = {};
   m.follower.Clear();
   m.st.path = {};
   m.sonar_obstacles.clear();

@@ -34,6 +34,12 @@
 // longer than safety.blocked_wait_s is put into the planning map (for
 // replanning.sonar_obstacle_lifetime_s) and the robot switches to another path.
 //
+// Pose tracking (TrackingOptions, scan_tracker.h): before a frame is integrated, its obstacle
+// feet are matched against the obstacles mapped so far (live map plus reference); an accepted
+// match corrects T_map_odom, and the frame is integrated with the corrected pose, so the map
+// stays consistent while the odometry's heading drifts. While localizing, the local map is
+// tracked the same way in its own frame (T_local_odom).
+//
 // Relocalization: with a reference map, every relocalization.period_s of driving the recent
 // local map (built in the odom frame) is matched near the current map->odom estimate; a
 // confident match corrects T_map_odom (never the odometry). SetPose() does the same by hand.
@@ -59,6 +65,7 @@
 #include "floornav/mapping/occupancy_grid.h"
 #include "floornav/mapping/vote_grid.h"
 #include "floornav/nav/path_follower.h"
+#include "floornav/nav/scan_tracker.h"
 #include "floornav/nav/sonar_safety.h"
 #include "floornav/nav/types.h"
 #include "floornav/planning/planner.h"
@@ -78,6 +85,9 @@ struct ReplanOptions {
   double sonar_obstacle_lifetime_s = 20.0;  // a sonar-marked obstacle is forgotten after this
   double failure_retry_s = 2.0;             // a failed plan is retried after this long
   int max_plan_failures = 4;                // consecutive failed plans (with recoveries) -> kFailed
+  // A goal that falls into the grown zone of a newly mapped wall (its own cell not an
+  // obstacle) is replaced by the nearest free point within this distance (0 = kGoalBlocked).
+  double goal_shift_m = 0.4;
 };
 Expected<void> Validate(const ReplanOptions& o);
 
@@ -91,6 +101,7 @@ void VisitFields(ReplanOptions& o, V& v) {
   v("sonar_obstacle_lifetime_s", o.sonar_obstacle_lifetime_s);
   v("failure_retry_s", o.failure_retry_s);
   v("max_plan_failures", o.max_plan_failures);
+  v("goal_shift_m", o.goal_shift_m);
 }
 
 struct RecoveryOptions {
@@ -188,6 +199,7 @@ struct NavigatorTuning {
   RecoveryOptions recovery;
   RelocalizationOptions relocalization;
   ExploreOptions explore;
+  TrackingOptions tracking;            // per-frame pose tracking against the map being built
   double frame_min_period_s = 0.0;     // frames closer than this to the last one are skipped
   double trajectory_spacing_m = 0.05;  // a trajectory point every this much travel (or 0.2 rad)
   double goal_timeout_s = 0.0;         // 0 = none; else a goal fails after this long
@@ -204,6 +216,7 @@ void VisitFields(NavigatorTuning& o, V& v) {
   v("recovery", o.recovery);
   v("relocalization", o.relocalization);
   v("explore", o.explore);
+  v("tracking", o.tracking);
   v("frame_min_period_s", o.frame_min_period_s);
   v("trajectory_spacing_m", o.trajectory_spacing_m);
   v("goal_timeout_s", o.goal_timeout_s);
@@ -248,6 +261,7 @@ struct NavigatorTimings {
   double integrate_ms = 0.0;  // last frame's integration
   double plan_ms = 0.0;       // last planning (grid composition + C-space update + A*)
   double localize_ms = 0.0;   // last map match
+  double track_ms = 0.0;      // last frame's pose tracking (foot points + match)
   double cycle_ms = 0.0;      // the whole last Update()
   std::int64_t cycles = 0;
   std::int64_t frames = 0;
@@ -257,6 +271,8 @@ struct NavigatorTimings {
   std::int64_t sonar_obstacles = 0;  // obstacles the sonar put into the map
   std::int64_t recoveries = 0;
   std::int64_t relocalizations = 0;  // corrections applied to T_map_odom
+  std::int64_t track_matches = 0;    // frames matched by the pose tracker
+  std::int64_t track_accepted = 0;   // ... whose correction was applied
 };
 
 struct NavigatorState {
@@ -278,6 +294,7 @@ struct NavigatorState {
   int frontiers = 0;                     // frontier clusters left (explore mode)
   double distance_driven_m = 0.0;        // from odometry
   std::uint64_t map_version = 0;         // grows whenever the map changes
+  TrackResult last_track;                // the pose tracker's last frame
   std::string status_text;               // one readable line for the operator
   NavigatorTimings timings;
 };

@@ -1,0 +1,273 @@
+#include "floornav/nav/scan_tracker.h"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+
+#include "floornav/core/check.h"
+
+namespace floornav::nav {
+
+Expected<void> Validate(const TrackingOptions& o) {
+  auto positive = [](double v, const char* name) -> Expected<void> {
+    if (!(v > 0) || !std::isfinite(v))
+      return MakeError(ErrorCode::kConfig, "tracking.{} must be > 0", name);
+    return {};
+  };
+  if (o.column_step < 1) return MakeError(ErrorCode::kConfig, "tracking.column_step must be >= 1");
+  for (auto [v, name] : {std::pair{o.max_point_range_m, "max_point_range_m"},
+                         {o.field_max_m, "field_max_m"},
+                         {o.point_sigma_m, "point_sigma_m"},
+                         {o.robust_scale_m, "robust_scale_m"},
+                         {o.inlier_m, "inlier_m"},
+                         {o.prior_xy_m, "prior_xy_m"},
+                         {o.prior_yaw_rad, "prior_yaw_rad"},
+                         {o.max_step_m, "max_step_m"},
+                         {o.max_step_yaw_rad, "max_step_yaw_rad"}}) {
+    if (auto ok = positive(v, name); !ok) return ok;
+  }
+  if (o.min_points < 3 || o.min_inliers < 3)
+    return MakeError(ErrorCode::kConfig, "tracking.min_points and min_inliers must be >= 3");
+  if (!(o.min_inlier_fraction >= 0 && o.min_inlier_fraction <= 1))
+    return MakeError(ErrorCode::kConfig, "tracking.min_inlier_fraction must lie in [0, 1]");
+  if (o.iterations < 1 || o.iterations > 100)
+    return MakeError(ErrorCode::kConfig, "tracking.iterations must lie in [1, 100]");
+  return {};
+}
+
+ScanTracker::ScanTracker(const camera::FloorCamera& camera, const TrackingOptions& options)
+    : camera_(camera), options_(options), width_(camera.width_px), height_(camera.height_px) {
+  FLOORNAV_CHECK_MSG(Validate(options).has_value(), "invalid TrackingOptions");
+}
+
+std::vector<Point2> ScanTracker::FootPoints(const cv::Mat& floor_mask,
+                                            const mapping::FrameIntegrator& integrator) const {
+  std::vector<Point2> points;
+  if (floor_mask.empty() || floor_mask.type() != CV_8UC1 || floor_mask.cols != width_ ||
+      floor_mask.rows != height_ || integrator.width_px() != width_ ||
+      integrator.height_px() != height_)
+    return points;
+  const std::vector<int> feet = integrator.FindFeet(floor_mask);
+  const double max_r2 = options_.max_point_range_m * options_.max_point_range_m;
+  for (int u = options_.column_step / 2; u < width_; u += options_.column_step) {
+    const int v = feet[static_cast<std::size_t>(u)];
+    if (v < 0 || v >= height_) continue;  // no foot in range, or a blind column
+    const auto p = camera::PixelToBase(camera_, {static_cast<double>(u), static_cast<double>(v)});
+    if (!p || !IsFinite(*p) || SquaredNorm(*p) > max_r2) continue;
+    points.push_back(*p);
+  }
+  return points;
+}
+
+namespace {
+
+// The obstacle cells of the window with, for every cell, its nearest obstacle cell (distance
+// transform with labels) and each obstacle cell's local line (PCA of its 5x5 neighbourhood).
+struct NearestObstacle {
+  cv::Mat occupied;  // CV_8U, 0 at obstacle cells (distanceTransform's convention)
+  cv::Mat dist;      // CV_32F, cells
+  cv::Mat labels;    // CV_32S
+  std::vector<cv::Point> label_cell;
+  struct Line {
+    bool computed = false;
+    bool is_line = false;
+    Point2 normal;
+  };
+  mutable std::vector<Line> lines;
+
+  void Build() {
+    cv::distanceTransform(occupied, dist, labels, cv::DIST_L2, cv::DIST_MASK_5,
+                          cv::DIST_LABEL_PIXEL);
+    int max_label = 0;
+    for (int y = 0; y < labels.rows; ++y) {
+      const int* l = labels.ptr<int>(y);
+      for (int x = 0; x < labels.cols; ++x) max_label = std::max(max_label, l[x]);
+    }
+    label_cell.assign(static_cast<std::size_t>(max_label) + 1, cv::Point(-1, -1));
+    for (int y = 0; y < occupied.rows; ++y) {
+      const std::uint8_t* o = occupied.ptr<std::uint8_t>(y);
+      const int* l = labels.ptr<int>(y);
+      for (int x = 0; x < occupied.cols; ++x)
+        if (o[x] == 0) label_cell[static_cast<std::size_t>(l[x])] = {x, y};
+    }
+    lines.assign(label_cell.size(), Line{});
+  }
+
+  const Line& LineAt(int label) const {
+    Line& line = lines[static_cast<std::size_t>(label)];
+    if (line.computed) return line;
+    line.computed = true;
+    const cv::Point c = label_cell[static_cast<std::size_t>(label)];
+    double sx = 0, sy = 0, sxx = 0, syy = 0, sxy = 0;
+    int n = 0;
+    for (int dy = -2; dy <= 2; ++dy) {
+      const int y = c.y + dy;
+      if (y < 0 || y >= occupied.rows) continue;
+      const std::uint8_t* o = occupied.ptr<std::uint8_t>(y);
+      for (int dx = -2; dx <= 2; ++dx) {
+        const int x = c.x + dx;
+        if (x < 0 || x >= occupied.cols || o[x] != 0) continue;
+        sx += dx, sy += dy, sxx += dx * dx, syy += dy * dy, sxy += dx * dy;
+        ++n;
+      }
+    }
+    if (n < 3) return line;
+    const double mx = sx / n, my = sy / n;
+    const double cxx = sxx / n - mx * mx, cyy = syy / n - my * my, cxy = sxy / n - mx * my;
+    // Eigenvalues of the 2x2 covariance.
+    const double tr = cxx + cyy, det = cxx * cyy - cxy * cxy;
+    const double disc = std::sqrt(std::max(0.0, tr * tr / 4 - det));
+    const double l_max = tr / 2 + disc, l_min = tr / 2 - disc;
+    if (!(l_max > 0.5) || l_min > 0.15 * l_max) return line;  // a blob or a corner
+    // The normal: the eigenvector of the smallest eigenvalue.
+    Point2 nrm = std::abs(cxy) > 1e-12 ? Point2{cxy, l_min - cxx}
+                                       : (cxx < cyy ? Point2{1, 0} : Point2{0, 1});
+    const double len = Norm(nrm);
+    if (!(len > 0)) return line;
+    line.normal = (1.0 / len) * nrm;
+    line.is_line = true;
+    return line;
+  }
+};
+
+}  // namespace
+
+TrackResult ScanTracker::Match(const std::vector<Point2>& points_base, const Pose2& predicted,
+                               const mapping::VoteGrid& map,
+                               const mapping::OccupancyGrid* reference) const {
+  const TrackingOptions& o = options_;
+  TrackResult result;
+  result.T_map_base = predicted;
+  result.points = static_cast<int>(points_base.size());
+  if (result.points < o.min_points || !IsFinite(predicted)) {
+    result.reason = "too few foot points";
+    return result;
+  }
+  // The window: the predicted points' bounds plus the search reach.
+  double lx = 1e18, ly = 1e18, hx = -1e18, hy = -1e18;
+  for (Point2 pb : points_base) {
+    const Point2 p = predicted * pb;
+    lx = std::min(lx, p.x), ly = std::min(ly, p.y), hx = std::max(hx, p.x), hy = std::max(hy, p.y);
+  }
+  const double reach = o.field_max_m + o.max_step_m + o.max_step_yaw_rad * o.max_point_range_m +
+                       2 * map.resolution_m();
+  const mapping::CellIndex c0 = map.CellAt({lx - reach, ly - reach});
+  const mapping::CellIndex c1 = map.CellAt({hx + reach, hy + reach});
+  const mapping::CellBounds bounds{c0.x, c0.y, c1.x + 1, c1.y + 1};
+  const int w = bounds.width(), h = bounds.height();
+  if (w <= 2 || h <= 2 || static_cast<long>(w) * h > 4'000'000) {
+    result.reason = "bad window";
+    return result;
+  }
+  const std::vector<std::int8_t> votes = map.VotesIn(bounds);
+  cv::Mat free_img(h, w, CV_8UC1, cv::Scalar(255));
+  const int occ = map.options().occupied_threshold;
+  int obstacles = 0;
+  std::optional<mapping::CellIndex> ref0;
+  if (reference && reference->width() > 0 &&
+      std::abs(reference->resolution_m() - map.resolution_m()) < 1e-9)
+    ref0 = reference->geometry().CellAt(map.CellCenter({bounds.min_x, bounds.min_y}));
+  for (int y = 0; y < h; ++y) {
+    std::uint8_t* row = free_img.ptr<std::uint8_t>(y);
+    const std::int8_t* vrow = votes.data() + static_cast<std::size_t>(y) * w;
+    for (int x = 0; x < w; ++x) {
+      bool occupied = vrow[x] <= occ;
+      if (!occupied && ref0) {
+        const mapping::CellIndex rc{ref0->x + x, ref0->y + y};
+        occupied = reference->geometry().Contains(rc) &&
+                   reference->at(rc) == mapping::CellState::kOccupied;
+      }
+      if (occupied) {
+        row[x] = 0;
+        ++obstacles;
+      }
+    }
+  }
+  if (obstacles < o.min_inliers / 2) {
+    result.reason = "no map obstacles near";
+    return result;
+  }
+  NearestObstacle near;
+  near.occupied = free_img;
+  near.Build();
+  const double res = map.resolution_m();
+  const double inv_res = 1.0 / res;
+  const Point2 cc = map.CellCenter({bounds.min_x, bounds.min_y});
+
+  // One residual (point to the local line) or two (point to the cell, at corners and blobs)
+  // per point against its nearest obstacle cell; calls f(residual, jacobian) per residual.
+  auto residuals = [&](const Eigen::Vector3d& pose, auto&& f) {
+    const double c = std::cos(pose[2]), s = std::sin(pose[2]);
+    for (Point2 pb : points_base) {
+      const Point2 p{pose[0] + c * pb.x - s * pb.y, pose[1] + s * pb.x + c * pb.y};
+      const int ix = static_cast<int>(std::lround((p.x - cc.x) * inv_res));
+      const int iy = static_cast<int>(std::lround((p.y - cc.y) * inv_res));
+      if (ix < 0 || iy < 0 || ix >= w || iy >= h) continue;
+      if (near.dist.at<float>(iy, ix) * res > o.field_max_m) continue;
+      const int label = near.labels.at<int>(iy, ix);
+      const cv::Point qc = near.label_cell[static_cast<std::size_t>(label)];
+      if (qc.x < 0) continue;
+      const Point2 q{cc.x + qc.x * res, cc.y + qc.y * res};
+      const Point2 dp_dyaw{-s * pb.x - c * pb.y, c * pb.x - s * pb.y};
+      const auto& line = near.LineAt(label);
+      if (line.is_line) {
+        const Point2 n = line.normal;
+        f(Dot(n, p - q), Eigen::Vector3d(n.x, n.y, Dot(n, dp_dyaw)));
+      } else {
+        f(p.x - q.x, Eigen::Vector3d(1.0, 0.0, dp_dyaw.x));
+        f(p.y - q.y, Eigen::Vector3d(0.0, 1.0, dp_dyaw.y));
+      }
+    }
+  };
+
+  // Gauss-Newton with a prior on the prediction.
+  Eigen::Vector3d x(predicted.x, predicted.y, predicted.yaw_rad);
+  const Eigen::Vector3d x_pred = x;
+  const Eigen::Vector3d prior(1.0 / (o.prior_xy_m * o.prior_xy_m),
+                              1.0 / (o.prior_xy_m * o.prior_xy_m),
+                              1.0 / (o.prior_yaw_rad * o.prior_yaw_rad));
+  const double inv_c2 = 1.0 / (o.robust_scale_m * o.robust_scale_m);
+  const double point_info = 1.0 / (o.point_sigma_m * o.point_sigma_m);
+  for (int it = 0; it < o.iterations; ++it) {
+    Eigen::Matrix3d H = prior.asDiagonal();
+    Eigen::Vector3d g = prior.cwiseProduct(x - x_pred);
+    residuals(x, [&](double r, const Eigen::Vector3d& J) {
+      const double wgt = point_info / (1.0 + r * r * inv_c2);
+      H.noalias() += wgt * J * J.transpose();
+      g.noalias() += wgt * r * J;
+    });
+    const Eigen::Vector3d step = H.ldlt().solve(-g);
+    if (!step.allFinite()) break;
+    x += step;
+    if (step.head<2>().norm() < 1e-4 && std::abs(step[2]) < 1e-4) break;
+  }
+  const Pose2 corrected{x[0], x[1], NormalizeAngle(x[2])};
+  result.correction_m = Distance(corrected.translation(), predicted.translation());
+  result.correction_yaw_rad = std::abs(AngleDifference(corrected.yaw_rad, predicted.yaw_rad));
+  double sum2 = 0.0;
+  int residual_count = 0;
+  residuals(x, [&](double r, const Eigen::Vector3d&) {
+    ++residual_count;
+    if (std::abs(r) < o.inlier_m) {
+      ++result.inliers;
+      sum2 += r * r;
+    }
+  });
+  (void)residual_count;
+  result.rms_m = result.inliers > 0 ? std::sqrt(sum2 / result.inliers) : 0.0;
+  if (!IsFinite(corrected)) {
+    result.reason = "diverged";
+  } else if (result.inliers < o.min_inliers ||
+             result.inliers < o.min_inlier_fraction * result.points) {
+    result.reason = "too few inliers";
+  } else if (result.correction_m > o.max_step_m || result.correction_yaw_rad > o.max_step_yaw_rad) {
+    result.reason = "correction too large";
+  } else {
+    result.accepted = true;
+    result.T_map_base = corrected;
+  }
+  return result;
+}
+
+}  // namespace floornav::nav

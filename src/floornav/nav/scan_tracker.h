@@ -1,0 +1,107 @@
+// Pose tracking while mapping: each frame's obstacle feet matched against the map built so far.
+//
+// Without it the odometry's heading drift (an uncalibrated base: ~0.015 rad per metre, ~1% of
+// every turn in place) rotates each new room against the old ones and the vote grid warps. With
+// it, every frame:
+//
+//   mask -> the foot of each image column (FrameIntegrator::FindFeet) -> floor points in
+//   base_link (obstacle bases, precise to a few cm near the robot)
+//   obstacle cells of the map near the robot (live votes, plus a reference map when given)
+//   -> distance transform (a likelihood field; distances clamped at field_max_m)
+//   -> Gauss-Newton on the predicted pose (odometry * the current map->odom), robust weights,
+//      and a prior that keeps the prediction where the match is flat (a corridor's length)
+//   -> accepted only when enough points agree and the correction is small; the caller then
+//      corrects map->odom and integrates the frame with the corrected pose.
+//
+// The prior is what makes the tracker safe: a direction the map does not constrain keeps the
+// odometry estimate, a well-constrained one (two walls at an angle, a wall seen edge-on) follows
+// the map. Cost: one small distance transform (the window around the visible points) and a few
+// hundred bilinear lookups per iteration; well under a millisecond.
+#pragma once
+
+#include <opencv2/core.hpp>
+#include <optional>
+#include <vector>
+
+#include "floornav/camera/floor_camera.h"
+#include "floornav/core/error.h"
+#include "floornav/core/geometry.h"
+#include "floornav/mapping/frame_integrator.h"
+#include "floornav/mapping/occupancy_grid.h"
+#include "floornav/mapping/vote_grid.h"
+
+namespace floornav::nav {
+
+struct TrackingOptions {
+  bool enabled = true;             // false: the map is built with the odometry pose alone
+  int column_step = 3;             // every this many image columns gives one foot point
+  double max_point_range_m = 3.5;  // foot points farther from base_link are not matched
+  double field_max_m = 0.25;       // points farther than this from a map obstacle are outliers
+  double point_sigma_m = 0.03;     // a foot point's standard deviation against the map
+  double robust_scale_m = 0.04;    // Cauchy weight scale of the point residuals
+  double inlier_m = 0.08;          // after the match, points this close count as inliers
+  int min_points = 25;             // fewer foot points: no match
+  int min_inliers = 20;            // fewer inliers: the correction is refused
+  double min_inlier_fraction = 0.4;
+  double prior_xy_m = 0.003;    // the prediction's standard deviation per frame: odometry
+  double prior_yaw_rad = 0.01;  // travel is good to 0.3%, feet carry cm-size range biases
+  double max_step_m = 0.15;     // a larger correction in one frame is refused
+  double max_step_yaw_rad = 0.08;
+  int iterations = 8;
+};
+Expected<void> Validate(const TrackingOptions& o);
+
+template <class V>
+void VisitFields(TrackingOptions& o, V& v) {
+  v("enabled", o.enabled);
+  v("column_step", o.column_step);
+  v("max_point_range_m", o.max_point_range_m);
+  v("field_max_m", o.field_max_m);
+  v("point_sigma_m", o.point_sigma_m);
+  v("robust_scale_m", o.robust_scale_m);
+  v("inlier_m", o.inlier_m);
+  v("min_points", o.min_points);
+  v("min_inliers", o.min_inliers);
+  v("min_inlier_fraction", o.min_inlier_fraction);
+  v("prior_xy_m", o.prior_xy_m);
+  v("prior_yaw_rad", o.prior_yaw_rad);
+  v("max_step_m", o.max_step_m);
+  v("max_step_yaw_rad", o.max_step_yaw_rad);
+  v("iterations", o.iterations);
+}
+
+struct TrackResult {
+  bool accepted = false;
+  Pose2 T_map_base;           // the corrected pose (the prediction when not accepted)
+  int points = 0;             // foot points matched
+  int inliers = 0;            // within inlier_m after the match
+  double rms_m = 0.0;         // inliers' residual
+  double correction_m = 0.0;  // |corrected - predicted|
+  double correction_yaw_rad = 0.0;
+  const char* reason = "";  // why not accepted
+};
+
+class ScanTracker {
+ public:
+  // Checks Validate(options) (FLOORNAV_CHECK). The camera must match the integrator.
+  ScanTracker(const camera::FloorCamera& camera, const TrackingOptions& options);
+
+  // The obstacle feet of a mask in base_link (blind columns and feet out of range skipped).
+  std::vector<Point2> FootPoints(const cv::Mat& floor_mask,
+                                 const mapping::FrameIntegrator& integrator) const;
+
+  // Matches base_link points against the obstacles of `map` (and `reference`, which must have
+  // the map's resolution; may be null) near `predicted`. Never fails: a refused match says why.
+  TrackResult Match(const std::vector<Point2>& points_base, const Pose2& predicted,
+                    const mapping::VoteGrid& map, const mapping::OccupancyGrid* reference) const;
+
+  const TrackingOptions& options() const { return options_; }
+
+ private:
+  camera::FloorCamera camera_;
+  TrackingOptions options_;
+  int width_ = 0;
+  int height_ = 0;
+};
+
+}  // namespace floornav::nav

@@ -1,0 +1,127 @@
+#include "floornav/nav/scan_tracker.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+namespace floornav::nav {
+namespace {
+
+// Marks the cells along a segment as obstacles (segments through cell centres, so that the
+// obstacle cells lie on the wall itself: cell (i, j) is centred on ((i + 0.5) * 0.05, ...)).
+void Wall(mapping::VoteGrid& grid, Point2 a, Point2 b) {
+  const double len = Distance(a, b);
+  for (double t = 0; t <= len; t += 0.01) {
+    const mapping::CellIndex c = grid.CellAt(a + (t / len) * (b - a));
+    grid.SetVote(c, grid.options().min_vote);
+  }
+}
+
+// Points on the walls seen from pose `truth`, in base_link, with a little noise.
+std::vector<Point2> See(const std::vector<std::pair<Point2, Point2>>& walls, const Pose2& truth,
+                        double max_range, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> noise(0.0, 0.01);
+  std::vector<Point2> out;
+  const Pose2 inv = Inverse(truth);
+  for (const auto& [a, b] : walls) {
+    const double len = Distance(a, b);
+    for (double t = 0; t <= len; t += 0.04) {
+      Point2 p = inv * (a + (t / len) * (b - a));
+      if (p.x < 0.2 || Norm(p) > max_range) continue;
+      out.push_back(p + Point2{noise(rng), noise(rng)});
+    }
+  }
+  return out;
+}
+
+camera::FloorCamera NoCamera() { return camera::FloorCamera{}; }
+
+// A weak prior, so that one match shows where the map alone puts the robot (the navigator's
+// default prior trusts odometry more and converges over several frames).
+TrackingOptions WeakPrior() {
+  TrackingOptions o;
+  o.prior_xy_m = 0.03;
+  o.prior_yaw_rad = 0.02;
+  return o;
+}
+
+TEST(ScanTrackerTest, CornerCorrectsPositionAndHeading) {
+  mapping::VoteGrid grid;
+  const std::vector<std::pair<Point2, Point2>> walls = {{{3.025, -2.0}, {3.025, 2.0}},
+                                                        {{0.0, 1.525}, {3.025, 1.525}}};
+  for (const auto& [a, b] : walls) Wall(grid, a, b);
+  const Pose2 truth{0.5, 0.1, 0.2};
+  const auto points = See(walls, truth, 3.5, 1);
+  ASSERT_GT(points.size(), 40u);
+  ScanTracker tracker(NoCamera(), WeakPrior());
+  const Pose2 predicted{0.56, 0.06, 0.2 + DegToRad(2.5)};
+  const TrackResult r = tracker.Match(points, predicted, grid, nullptr);
+  ASSERT_TRUE(r.accepted) << r.reason;
+  EXPECT_LT(Distance(r.T_map_base.translation(), truth.translation()), 0.02);
+  EXPECT_LT(std::abs(AngleDifference(r.T_map_base.yaw_rad, truth.yaw_rad)), DegToRad(0.5));
+}
+
+TEST(ScanTrackerTest, CorridorKeepsThePredictionAlongItsLength) {
+  mapping::VoteGrid grid;
+  const std::vector<std::pair<Point2, Point2>> walls = {{{-5.0, -0.975}, {10.0, -0.975}},
+                                                        {{-5.0, 1.025}, {10.0, 1.025}}};
+  for (const auto& [a, b] : walls) Wall(grid, a, b);
+  const Pose2 truth{0.0, 0.2, 0.0};
+  const auto points = See(walls, truth, 3.5, 2);
+  ScanTracker tracker(NoCamera(), WeakPrior());
+  const Pose2 predicted{0.08, 0.26, DegToRad(1.5)};
+  const TrackResult r = tracker.Match(points, predicted, grid, nullptr);
+  ASSERT_TRUE(r.accepted) << r.reason;
+  EXPECT_NEAR(r.T_map_base.y, truth.y, 0.015);     // across: the walls
+  EXPECT_NEAR(r.T_map_base.x, predicted.x, 0.02);  // along: the prior
+  EXPECT_LT(std::abs(AngleDifference(r.T_map_base.yaw_rad, 0.0)), DegToRad(0.4));
+}
+
+TEST(ScanTrackerTest, UsesTheReferenceMapObstacles) {
+  mapping::VoteGrid live;
+  mapping::VoteGrid seed;
+  const std::vector<std::pair<Point2, Point2>> walls = {{{3.025, -2.0}, {3.025, 2.0}},
+                                                        {{0.0, 1.525}, {3.025, 1.525}}};
+  for (const auto& [a, b] : walls) Wall(seed, a, b);
+  const mapping::OccupancyGrid reference = seed.ToOccupancyGrid();
+  const Pose2 truth{0.5, 0.1, -0.1};
+  ScanTracker tracker(NoCamera(), WeakPrior());
+  const Pose2 predicted{0.45, 0.14, -0.1 - DegToRad(2.0)};
+  const auto points = See(walls, truth, 3.5, 3);
+  EXPECT_FALSE(tracker.Match(points, predicted, live, nullptr).accepted);
+  const TrackResult r = tracker.Match(points, predicted, live, &reference);
+  ASSERT_TRUE(r.accepted) << r.reason;
+  EXPECT_LT(Distance(r.T_map_base.translation(), truth.translation()), 0.02);
+}
+
+TEST(ScanTrackerTest, RefusesPointsThatMatchNothing) {
+  mapping::VoteGrid grid;
+  Wall(grid, {3.0, -2.0}, {3.0, 2.0});
+  // The robot sees a wall the map does not have (a new room): mostly outliers.
+  const auto points = See({{{-2.0, -3.0}, {-2.0, 3.0}}}, Pose2{0, 0, kPi}, 3.5, 4);
+  ScanTracker tracker(NoCamera(), WeakPrior());
+  const TrackResult r = tracker.Match(points, Pose2{0, 0, kPi}, grid, nullptr);
+  EXPECT_FALSE(r.accepted);
+  EXPECT_EQ(r.T_map_base, (Pose2{0, 0, kPi}));
+}
+
+TEST(ScanTrackerTest, TooFewPointsKeepThePrediction) {
+  mapping::VoteGrid grid;
+  Wall(grid, {3.0, -2.0}, {3.0, 2.0});
+  ScanTracker tracker(NoCamera(), WeakPrior());
+  const TrackResult r = tracker.Match({{3.0, 0.0}, {3.0, 0.1}}, Pose2{0.1, 0, 0}, grid, nullptr);
+  EXPECT_FALSE(r.accepted);
+  EXPECT_EQ(r.T_map_base, (Pose2{0.1, 0, 0}));
+}
+
+TEST(ScanTrackerTest, ValidateNamesTheField) {
+  TrackingOptions o;
+  o.prior_xy_m = 0.0;
+  auto ok = Validate(o);
+  ASSERT_FALSE(ok);
+  EXPECT_NE(ok.error().message.find("prior_xy_m"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace floornav::nav
