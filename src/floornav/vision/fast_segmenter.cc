@@ -463,6 +463,17 @@ FLOORNAV_VISION_SIMD void ModelRow(ModelTests tests, const RowInputs& in, const 
   }
 }
 
+// One row of a 2x2 area average: the rounded mean (a + b + c + d + 2) >> 2, as
+// cv::resize(INTER_AREA) computes it for a factor of two.
+FLOORNAV_VISION_SIMD void HalvePlaneRow(const std::uint8_t* __restrict p0,
+                                        const std::uint8_t* __restrict p1, int w,
+                                        std::uint8_t* __restrict out) {
+  for (int x = 0; x < w; ++x) {
+    out[x] =
+        static_cast<std::uint8_t>((p0[2 * x] + p0[2 * x + 1] + p1[2 * x] + p1[2 * x + 1] + 2) >> 2);
+  }
+}
+
 // Nearest-neighbour upsampling by exactly two (what cv::resize INTER_NEAREST computes for
 // that factor: source x = x / 2): each byte becomes a 16-bit pair, each row two rows.
 FLOORNAV_VISION_SIMD void DoubleRow(const std::uint8_t* __restrict in, int n,
@@ -530,12 +541,27 @@ Expected<cv::Mat> FastSegmenter::Segment(const cv::Mat& image, DebugImages* debu
   auto patch = ReferencePatch(working, options_);
   if (!patch) return tl::unexpected(patch.error());
   Resize(working);
-  if (options_.downsample > 1) {
-    cv::resize(*input, work_, working, 0, 0, cv::INTER_AREA);
+  if (options_.downsample == 2 && input->cols == 2 * working.width &&
+      input->rows == 2 * working.height) {
+    // Split at full resolution, then average 2x2 blocks per plane (vectorised; OpenCV's
+    // INTER_AREA for a factor of two computes the same rounded means).
+    cv::split(*input, full_planes_);
+    for (int c = 0; c < 3; ++c) {
+      planes_[c].create(working, CV_8UC1);
+      for (int y = 0; y < working.height; ++y) {
+        HalvePlaneRow(full_planes_[c].ptr<std::uint8_t>(2 * y),
+                      full_planes_[c].ptr<std::uint8_t>(2 * y + 1), working.width,
+                      planes_[c].ptr<std::uint8_t>(y));
+      }
+    }
   } else {
-    work_ = *input;
+    if (options_.downsample > 1) {
+      cv::resize(*input, work_, working, 0, 0, cv::INTER_AREA);
+    } else {
+      work_ = *input;
+    }
+    cv::split(work_, planes_);
   }
-  cv::split(work_, planes_);
 
   // Steps 1-2: statistics on the grid, normalised by the per-channel maxima.
   const int ny = static_cast<int>(ay_.nodes.size());

@@ -36,7 +36,7 @@ constexpr Profile kProfiles[] = {
     {"edges",        1,   true,   0.0,   0.0,   1.0,   1.0,    0.0,     false, 0.1},
     {"model",        1,   true,   0.0,   0.0,   1.0,   1.0,    0.0,     true,  1.0},
     {"model-column", 1,   true,   0.05,  0.2,   1.0,   1.0,    0.0,     true,  1.0},
-    {"default",      2,   true,   0.05,  0.2,   1.0,   1.0,    0.0,     true,  0.1},
+    {"default",      2,   true,   0.05,  0.2,   1.0,   1.0,    0.0,     true,  0.05},
 };
 // clang-format on
 

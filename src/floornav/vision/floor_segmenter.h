@@ -83,10 +83,10 @@ struct SegmentationOptions {
   // image, central model_floor_width_frac) as in the top model_top_frac of the image, and
   // its share of the floor strip is at least model_min_share.
   bool colour_model = false;
-  double model_floor_height_frac = 0.15;
+  double model_floor_height_frac = 0.25;
   double model_floor_width_frac = 0.6;
-  double model_top_frac = 0.3;
-  double model_ratio = 0.7;
+  double model_top_frac = 0.45;
+  double model_ratio = 0.5;
   double model_min_share = 1e-4;
   int model_bins = 32;
   // The floor strip counts only pixels that pass the paper's L/H test with thresholds scaled

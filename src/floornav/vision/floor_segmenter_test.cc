@@ -97,6 +97,25 @@ TEST(FloorSegmenterTest, FastMatchesReferenceAtStrideOneOnSyntheticFrames) {
   }
 }
 
+// The fast path for a factor of two (split, then 2x2 means per plane) must be exactly
+// OpenCV's INTER_AREA: segmenting at downsample 2 equals segmenting the area-resized frame.
+TEST(FloorSegmenterTest, DownsampleByTwoEqualsSegmentingTheAreaResizedFrame) {
+  for (const auto& size : {cv::Size(320, 240), cv::Size(323, 239)}) {
+    const auto frame = MakeSyntheticFrame(size, 5);
+    SegmentationOptions halved = Profile("default");
+    SegmentationOptions custom = *ResolveProfile(halved);
+    custom.profile = "custom";
+    custom.downsample = 1;
+    cv::Mat small, expected;
+    cv::resize(frame.bgr, small, {size.width / 2, size.height / 2}, 0, 0, cv::INTER_AREA);
+    auto at_half = FloorSegmenter(custom).Segment(small);
+    auto mask = FloorSegmenter(halved).Segment(frame.bgr);
+    ASSERT_TRUE(at_half && mask);
+    cv::resize(*at_half, expected, size, 0, 0, cv::INTER_NEAREST);
+    EXPECT_EQ(MaskAgreement(*mask, expected), 1.0) << size;
+  }
+}
+
 TEST(FloorSegmenterTest, FastMatchesReferenceAtStrideOneOnRealPhotos) {
   FLOORNAV_REQUIRE_DATA(kHospital);
   const int step = Sanitized() ? 32 : 8;
@@ -149,12 +168,13 @@ double MeanIou(const std::string& profile, int step) {
   return sum / n;
 }
 
-// Measured on all 65 photos (docs/vision.md): default 0.56, paper 0.31. The baselines are
-// "everything is floor" 0.26 and "bottom half is floor" 0.48.
+// Measured on all 65 photos (docs/vision.md): default 0.623 (0.583 on the held-out
+// even-numbered half), paper 0.313. The baselines are "everything is floor" 0.26 and
+// "bottom half is floor" 0.48.
 TEST(FloorSegmenterTest, DefaultProfileBeatsTheBaselinesOnRealPhotos) {
   FLOORNAV_REQUIRE_DATA(kHospital);
   const double iou = MeanIou("default", Sanitized() ? 5 : 1);
-  EXPECT_GE(iou, Sanitized() ? 0.48 : 0.52);
+  EXPECT_GE(iou, Sanitized() ? 0.48 : 0.58);
 }
 
 TEST(FloorSegmenterTest, PaperProfileKeepsItsMeasuredLevelOnRealPhotos) {

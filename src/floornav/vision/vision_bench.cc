@@ -77,6 +77,13 @@ BENCHMARK_CAPTURE(BM_Fast, p768, "paper", 768, 512)
 BENCHMARK_CAPTURE(BM_Reference, p768, "paper", 768, 512)
     ->Name("segment_paper_768x512.peer")
     ->Unit(benchmark::kMillisecond);
+// The paper profile at the other sizes (no peer: the reference takes seconds there).
+BENCHMARK_CAPTURE(BM_Fast, p640, "paper", 640, 480)
+    ->Name("segment_paper_640x480")
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Fast, p1280, "paper", 1280, 720)
+    ->Name("segment_paper_1280x720")
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace floornav::vision

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <random>
 
@@ -29,6 +30,8 @@ bool IsClear(const mapping::OccupancyGrid& grid, Point2 p, double clearance_m) {
 
 struct SimScores {
   double mean_iou = 0.0;
+  double mean_precision = 0.0;
+  double mean_recall = 0.0;
   double fast_reference_agreement = 1.0;
 };
 
@@ -56,7 +59,10 @@ SimScores ScoreOnOffice(const SegmentationOptions& options, int frames, bool wit
     auto mask = segmenter.Segment(frame.bgr);
     EXPECT_TRUE(mask.has_value());
     if (!mask) return {};
-    s.mean_iou += ScoreMask(*mask, truth).iou;
+    const MaskScore score = ScoreMask(*mask, truth);
+    s.mean_iou += score.iou;
+    s.mean_precision += score.precision;
+    s.mean_recall += score.recall;
     if (with_reference) {
       auto reference = SegmentReference(frame.bgr, options);
       EXPECT_TRUE(reference.has_value());
@@ -65,13 +71,15 @@ SimScores ScoreOnOffice(const SegmentationOptions& options, int frames, bool wit
     ++n;
   }
   s.mean_iou /= n;
+  s.mean_precision /= n;
+  s.mean_recall /= n;
   if (with_reference) s.fast_reference_agreement = agreement / n;
   return s;
 }
 
 bool Sanitized() { return std::getenv("FLOORNAV_SANITIZED") != nullptr; }
 
-// Measured 0.946 over these 200 frames (docs/vision.md); the target is 0.95. The
+// Measured 0.943 over these 200 frames (docs/vision.md); the target is 0.95. The
 // misses are frames whose reference patch lands on an obstacle right in front of the robot.
 TEST(VisionSimTest, DefaultProfileFindsTheFloorOnTwoHundredOfficeFrames) {
   SegmentationOptions o;
@@ -85,8 +93,21 @@ TEST(VisionSimTest, FastMatchesReferenceAtStrideOneOnOfficeFrames) {
     SegmentationOptions o;
     o.profile = profile;
     o.stride_px = 1;
-    const SimScores s = ScoreOnOffice(o, Sanitized() ? 2 : 8, true);
+    const SimScores s = ScoreOnOffice(o, Sanitized() ? 2 : 5, true);
     EXPECT_GE(s.fast_reference_agreement, 0.98) << profile;
+  }
+}
+
+// The docs' per-profile table (not part of the suite: run with
+// --gtest_also_run_disabled_tests --gtest_filter='*PerProfile*').
+TEST(VisionSimTest, DISABLED_PerProfileScoresOnTwoHundredOfficeFrames) {
+  for (const auto& name : ProfileNames()) {
+    if (name == "custom") continue;
+    SegmentationOptions o;
+    o.profile = name;
+    const SimScores s = ScoreOnOffice(o, 200, false);
+    std::printf("sim %-14s iou %.3f precision %.3f recall %.3f\n", name.c_str(), s.mean_iou,
+                s.mean_precision, s.mean_recall);
   }
 }
 

@@ -53,6 +53,7 @@ class FastSegmenter {
   GridAxis ax_, ay_;
   cv::Mat work_;
   cv::Mat planes_[3];
+  std::vector<cv::Mat> full_planes_;  // full-resolution planes before a 2x downsample
   std::vector<Worker> workers_;
   // Node statistics, row-major (ny x nx), per channel: mean, moment, normalised moment.
   std::array<std::vector<float>, 3> node_mu_;
