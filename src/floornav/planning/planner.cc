@@ -86,6 +86,15 @@ struct Links {
   std::int64_t cov_den[2] = {1, 1};
 };
 
+// The last goal anchor sweep: corners that see lattice point `lattice` tangentially (mask as
+// the anchor's), with their distances.
+struct GoalSweep {
+  std::int32_t lattice = -1;
+  unsigned mask = 0;
+  std::vector<std::pair<std::int32_t, double>> links;
+  ScanBox box;
+};
+
 struct Rec {
   double g = std::numeric_limits<double>::infinity();
   std::int32_t parent = -1;  // record index
@@ -206,6 +215,7 @@ struct VisibilityPlanner::Impl {
   // landmark_flat[lattice * landmark_source.size() + k]: graph distance from landmark k.
   std::vector<float> landmark_flat;
   std::vector<std::int32_t> landmark_source;
+  mutable GoalSweep goal_sweep;
   // Per-query A* record of each lattice point reached.
   mutable FlatIndex rec_slot;
 
@@ -345,6 +355,7 @@ struct VisibilityPlanner::Impl {
 
   void ClearLinks() const {
     slot_of.Clear();
+    goal_sweep = GoalSweep{};
     slots.clear();
     free_slots.clear();
     link_count = 0;
@@ -691,6 +702,7 @@ Expected<void> VisibilityPlanner::UpdateMap(const mapping::OccupancyGrid& grid) 
     if (touches || m.codes[static_cast<std::size_t>(corner)] == 0) drop.push_back(corner);
   }
   for (std::int32_t corner : drop) m.DropSlot(corner);
+  m.goal_sweep = GoalSweep{};
   m.labels_dirty = true;
   m.landmark_flat.clear();
   m.landmark_source.clear();
@@ -882,17 +894,26 @@ Expected<PlanResult> VisibilityPlanner::Plan(Point2 start_map, Point2 goal_map) 
   const std::int32_t sa = start->lattice, ga = goal->lattice;
   const Point2 sc = start->corner, gc = goal->corner;
   const double goal_tail = Distance(gc, gp);
+  // The goal anchor's links (a replanning robot keeps its goal: the last sweep is reused until
+  // the map changes where it looked).
+  if (m.goal_sweep.lattice != ga || m.goal_sweep.mask != goal->mask) {
+    m.goal_sweep = GoalSweep{};
+    m.goal_sweep.lattice = ga;
+    m.goal_sweep.mask = goal->mask;
+    internal::ScanVisible(
+        view, m.index, m.codes, static_cast<int>(gc.x), static_cast<int>(gc.y), goal->mask,
+        [&](int x, int y) {
+          const std::int32_t v = m.LatticeId(x, y);
+          if (v == ga) return;
+          const long dx = static_cast<long>(gc.x) - x, dy = static_cast<long>(gc.y) - y;
+          if (!internal::Tangent(m.codes[static_cast<std::size_t>(v)], dx, dy)) return;
+          m.goal_sweep.links.emplace_back(
+              v, std::hypot(static_cast<double>(dx), static_cast<double>(dy)));
+        },
+        &m.goal_sweep.box);
+  }
   std::unordered_map<std::int32_t, double> goal_links;
-  internal::ScanVisible(
-      view, m.index, m.codes, static_cast<int>(gc.x), static_cast<int>(gc.y), goal->mask,
-      [&](int x, int y) {
-        const std::int32_t v = m.LatticeId(x, y);
-        if (v == ga) return;
-        const long dx = static_cast<long>(gc.x) - x, dy = static_cast<long>(gc.y) - y;
-        if (!internal::Tangent(m.codes[static_cast<std::size_t>(v)], dx, dy)) return;
-        goal_links[v] = std::hypot(static_cast<double>(dx), static_cast<double>(dy)) + goal_tail;
-      },
-      nullptr);
+  for (const auto& [v, d] : m.goal_sweep.links) goal_links[v] = d + goal_tail;
   std::vector<std::pair<std::int32_t, double>> start_links;
   internal::ScanVisible(
       view, m.index, m.codes, static_cast<int>(sc.x), static_cast<int>(sc.y), start->mask,

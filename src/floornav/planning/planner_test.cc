@@ -350,6 +350,40 @@ TEST(PlannerTest, UpdateMapGivesTheSameAnswersAsARebuild) {
   }
 }
 
+// The goal's sweep is reused between queries to the same goal: after map changes (some next to
+// the goal) the answers stay those of a fresh planner.
+TEST(PlannerTest, ReplanningToTheSameGoalAfterUpdatesMatchesARebuild) {
+  std::mt19937 rng(6);
+  OccupancyGrid grid = Room(80, 60);
+  VisibilityPlanner incremental;
+  ASSERT_TRUE(incremental.SetMap(grid));
+  const Point2 goal{2.5, 3.5};
+  std::uniform_real_distribution<double> px(-1.0, 3.0), py(2.0, 5.0);
+  std::uniform_int_distribution<int> ux(0, 75), uy(0, 55), near_x(50, 60), near_y(10, 20);
+  int planned = 0;
+  for (int step = 0; step < 16; ++step) {
+    for (int q = 0; q < 3; ++q) (void)incremental.Plan({px(rng), py(rng)}, goal);
+    const bool near = step % 2 == 0;
+    const int x = near ? near_x(rng) : ux(rng), y = near ? near_y(rng) : uy(rng);
+    Box(grid, x, y, x + 2, y + 2, step % 4 == 3 ? CellState::kFree : CellState::kOccupied);
+    ASSERT_TRUE(incremental.UpdateMap(grid));
+    VisibilityPlanner fresh;
+    ASSERT_TRUE(fresh.SetMap(grid));
+    for (int q = 0; q < 4; ++q) {
+      const Point2 a{px(rng), py(rng)};
+      auto r1 = incremental.Plan(a, goal);
+      auto r2 = fresh.Plan(a, goal);
+      ASSERT_EQ(r1.has_value(), r2.has_value()) << "step " << step;
+      if (r1) {
+        ++planned;
+        EXPECT_NEAR(r1->path.length_m, r2->path.length_m, 1e-9) << "step " << step;
+        EXPECT_TRUE(fresh.IsPathFree(r1->path)) << "step " << step;
+      }
+    }
+  }
+  EXPECT_GT(planned, 40);
+}
+
 TEST(PlannerTest, UpdateMapWithNewGeometryRebuilds) {
   VisibilityPlanner planner;
   ASSERT_TRUE(planner.SetMap(Room(40, 40)));
