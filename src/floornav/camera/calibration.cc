@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 #include "floornav/camera/internal/least_squares.h"
 #include "floornav/core/check.h"
@@ -540,7 +541,8 @@ struct Phase2Fit {
 Expected<Phase2Fit> SolvePhase2(const std::vector<RobotView>& odom,
                                 const std::vector<std::vector<int>>& syms,
                                 const Phase2Options& options, const std::vector<int>& kept,
-                                const std::vector<double>& correction0) {
+                                const std::vector<double>& correction0,
+                                const std::optional<Pose2>& start = std::nullopt) {
   const std::size_t n = odom[0].points_floor.size();
   const std::size_t nv_all = odom.size();
   auto subset = [&](const std::vector<RobotView>& all) {
@@ -573,11 +575,14 @@ Expected<Phase2Fit> SolvePhase2(const std::vector<RobotView>& odom,
     }
     return cells;
   };
-  std::vector<Cell> coarse = grid(Eigen::Vector3d::Zero(), full_half);
-  const int branches = std::min<int>(options.search_branches, static_cast<int>(coarse.size()));
+  Cell best{std::numeric_limits<double>::infinity(), Eigen::Vector3d::Zero()};
+  if (start) best.centre = Eigen::Vector3d(start->yaw_rad, start->x, start->y);
+  std::vector<Cell> coarse;
+  if (!start) coarse = grid(Eigen::Vector3d::Zero(), full_half);
+  const int branches =
+      start ? 0 : std::min<int>(options.search_branches, static_cast<int>(coarse.size()));
   std::partial_sort(coarse.begin(), coarse.begin() + branches, coarse.end(),
                     [](const Cell& a, const Cell& b) { return a.cost < b.cost; });
-  Cell best{std::numeric_limits<double>::infinity(), Eigen::Vector3d::Zero()};
   for (int br = 0; br < branches; ++br) {
     Cell cell = coarse[br];
     Eigen::Vector3d half = full_half / m;  // half size of one cell
@@ -689,6 +694,45 @@ Expected<Phase2Fit> SolvePhase2(const std::vector<RobotView>& odom,
   return out;
 }
 
+// Every view's RMS distance (mm) to the consensus of the `kept` views under a fit (the
+// views not kept included, against the same consensus).
+std::vector<double> ViewSpreads(const std::vector<RobotView>& views,
+                                const std::vector<std::vector<int>>& syms, const Phase2Fit& fit,
+                                const std::vector<int>& kept) {
+  const std::size_t n = views[0].points_floor.size();
+  const std::vector<RobotView> posed = ModelPoses(views, fit.correction, fit.scale);
+  const Phase2Problem all{posed, syms};
+  std::vector<std::vector<Point2>> pts(posed.size());
+  for (std::size_t i = 0; i < posed.size(); ++i) all.Points(fit.result.T_base_floor, i, pts[i]);
+  const auto& first = pts[kept[0]];
+  auto matched = [&](std::size_t i) {
+    double best = std::numeric_limits<double>::infinity();
+    std::vector<Point2> m(n);
+    for (const auto& sym : syms) {
+      double d = 0;
+      for (std::size_t j = 0; j < n; ++j) d += SquaredNorm(pts[i][sym[j]] - first[j]);
+      if (d < best) {
+        best = d;
+        for (std::size_t j = 0; j < n; ++j) m[j] = pts[i][sym[j]];
+      }
+    }
+    return m;
+  };
+  std::vector<Point2> mean(n);
+  for (int i : kept) {
+    const auto m = matched(i);
+    for (std::size_t j = 0; j < n; ++j) mean[j] += m[j] / static_cast<double>(kept.size());
+  }
+  std::vector<double> out(posed.size(), 0.0);
+  for (std::size_t i = 0; i < posed.size(); ++i) {
+    const auto m = matched(i);
+    double s2 = 0;
+    for (std::size_t j = 0; j < n; ++j) s2 += SquaredNorm(m[j] - mean[j]);
+    out[i] = 1000 * std::sqrt(s2 / n);
+  }
+  return out;
+}
+
 }  // namespace
 
 Expected<Phase2Result> CalibrateRobot(const std::vector<RobotView>& views,
@@ -756,60 +800,41 @@ Expected<Phase2Result> CalibrateRobot(const std::vector<RobotView>& views,
     }
   }
 
-  // Robust refit: drop the view furthest from the consensus while it stands out.
+  // Robust refit: each kept view left out in turn (a polish from the current fit). When
+  // leaving one out divides the others' spread by more than outlier_factor compared with
+  // leaving out a typical view, and it lies more than outlier_min_mm from their consensus,
+  // it is dropped.
   std::vector<int> kept(views.size());
   for (std::size_t i = 0; i < views.size(); ++i) kept[i] = static_cast<int>(i);
   std::vector<int> dropped;
-  Phase2Fit fit;
-  for (;;) {
-    auto solved = SolvePhase2(views, syms, options, kept, correction);
-    if (!solved) return tl::unexpected(solved.error());
-    fit = std::move(*solved);
-    const auto& spread = fit.result.view_spread_mm;
-    if (static_cast<int>(dropped.size()) >= options.max_dropped_views || kept.size() <= 3) break;
-    std::vector<double> sorted = spread;
+  auto solved = SolvePhase2(views, syms, options, kept, correction);
+  if (!solved) return tl::unexpected(solved.error());
+  Phase2Fit fit = std::move(*solved);
+  while (static_cast<int>(dropped.size()) < options.max_dropped_views && kept.size() > 4) {
+    std::vector<double> rest(kept.size(), std::numeric_limits<double>::infinity());
+    std::vector<double> away(kept.size(), 0.0);
+    for (std::size_t k = 0; k < kept.size(); ++k) {
+      std::vector<int> others = kept;
+      others.erase(others.begin() + static_cast<std::ptrdiff_t>(k));
+      auto without = SolvePhase2(views, syms, options, others, correction, fit.result.T_base_floor);
+      if (!without) continue;
+      rest[k] = without->result.spread_rms_mm;
+      away[k] = ViewSpreads(views, syms, *without, others)[kept[k]];
+    }
+    std::vector<double> sorted = rest;
     std::sort(sorted.begin(), sorted.end());
     const double median = sorted[sorted.size() / 2];
-    const auto worst = std::max_element(spread.begin(), spread.end());
-    if (!(*worst > options.outlier_factor * median && *worst > options.outlier_min_mm)) break;
-    const std::size_t w = static_cast<std::size_t>(worst - spread.begin());
+    const std::size_t w =
+        static_cast<std::size_t>(std::min_element(rest.begin(), rest.end()) - rest.begin());
+    if (!(rest[w] * options.outlier_factor < median && away[w] > options.outlier_min_mm)) break;
     dropped.push_back(kept[w]);
     kept.erase(kept.begin() + static_cast<std::ptrdiff_t>(w));
+    auto refit = SolvePhase2(views, syms, options, kept, correction);
+    if (!refit) return tl::unexpected(refit.error());
+    fit = std::move(*refit);
   }
   Phase2Result result = std::move(fit.result);
-  // Per-view spreads for every view (dropped ones against the kept views' consensus).
-  {
-    const std::vector<RobotView> posed = ModelPoses(views, fit.correction, fit.scale);
-    const Phase2Problem all{posed, syms};
-    std::vector<std::vector<Point2>> pts(posed.size());
-    for (std::size_t i = 0; i < posed.size(); ++i) all.Points(result.T_base_floor, i, pts[i]);
-    const auto& first = pts[kept[0]];
-    auto matched = [&](std::size_t i) {
-      double best = std::numeric_limits<double>::infinity();
-      std::vector<Point2> m(n);
-      for (const auto& sym : syms) {
-        double d = 0;
-        for (std::size_t j = 0; j < n; ++j) d += SquaredNorm(pts[i][sym[j]] - first[j]);
-        if (d < best) {
-          best = d;
-          for (std::size_t j = 0; j < n; ++j) m[j] = pts[i][sym[j]];
-        }
-      }
-      return m;
-    };
-    std::vector<Point2> mean(n);
-    for (int i : kept) {
-      const auto m = matched(i);
-      for (std::size_t j = 0; j < n; ++j) mean[j] += m[j] / static_cast<double>(kept.size());
-    }
-    result.view_spread_mm.assign(posed.size(), 0.0);
-    for (std::size_t i = 0; i < posed.size(); ++i) {
-      const auto m = matched(i);
-      double s2 = 0;
-      for (std::size_t j = 0; j < n; ++j) s2 += SquaredNorm(m[j] - mean[j]);
-      result.view_spread_mm[i] = 1000 * std::sqrt(s2 / n);
-    }
-  }
+  result.view_spread_mm = ViewSpreads(views, syms, fit, kept);
   std::sort(dropped.begin(), dropped.end());
   result.dropped_views = dropped;
   result.rotation_span_deg = span_deg;

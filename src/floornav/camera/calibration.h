@@ -112,9 +112,11 @@ struct Phase2Options {
   bool refine_step_lengths = true;
   double odometry_distance_sigma_m_per_sqrt_m = 0.01;
   double point_sigma_mm = 1.0;
-  // Robust refit: a view whose points lie further than outlier_factor times the median view's
-  // (and more than outlier_min_mm) from the consensus is dropped, at most max_dropped_views.
-  double outlier_factor = 4.0;
+  // Robust refit: each view is left out in turn; a view whose absence divides the others'
+  // spread by more than outlier_factor (against leaving out a typical view) and which lies
+  // more than outlier_min_mm from their consensus is dropped, at most max_dropped_views and
+  // keeping 4 views.
+  double outlier_factor = 2.0;
   double outlier_min_mm = 3.0;
   int max_dropped_views = 2;
   // A result whose RMS point spread across the (kept) views exceeds this (mm) is rejected

@@ -191,6 +191,95 @@ TEST(CalibrateRobotTest, NoisyViewsGiveMillimetreAccuracyAndReportTheSpread) {
   EXPECT_EQ(fit->point_spread_mm.size(), 4u);
 }
 
+// The calibration procedure of docs/calibration.md: at each stop of a straight line backwards,
+// a view ahead, turned each way in place, and turned back before the next move.
+const std::vector<Pose2> kProcedure = {{0, 0, 0},        {0, 0, 0.14},    {0, 0, -0.14},
+                                       {0, 0, 0},        {-0.2, 0, 0},    {-0.2, 0, 0.14},
+                                       {-0.2, 0, -0.14}, {-0.2, 0, 0},    {-0.4, 0, 0},
+                                       {-0.4, 0, 0.14},  {-0.4, 0, -0.14}};
+
+// Odometry that reads every turn 6% long plus 0.4 deg and every move 2% long: its heading
+// is 3 degrees off by the last view.
+std::vector<Pose2> DriftingOdometry(const std::vector<Pose2>& truth) {
+  std::vector<Pose2> odom = {truth[0]};
+  for (std::size_t i = 1; i < truth.size(); ++i) {
+    const Pose2 step = Inverse(truth[i - 1]) * truth[i];
+    const double turn = step.yaw_rad == 0 ? 0.0 : 1.06 * step.yaw_rad + DegToRad(0.4);
+    odom.push_back(odom.back() * Pose2{1.02 * step.x, 1.02 * step.y, turn});
+  }
+  return odom;
+}
+
+std::vector<RobotView> WithOdometry(std::vector<RobotView> views, const std::vector<Pose2>& odom) {
+  for (std::size_t i = 0; i < views.size(); ++i) views[i].T_odom_base = odom[i];
+  return views;
+}
+
+TEST(CalibrateRobotTest, CameraHeadingsTolerateAccumulatedOdometryError) {
+  const Pose2 truth{0.62, 0.04, 0.03};
+  const auto views = WithOdometry(ExactRobotViews(truth, Pose2{1.1, 0.05, 0.3}, kProcedure, 4),
+                                  DriftingOdometry(kProcedure));
+  auto fit = CalibrateRobot(views, Symmetries(kSquare));
+  ASSERT_TRUE(fit.has_value()) << fit.error().message;
+  EXPECT_NEAR(fit->T_base_floor.yaw_rad, truth.yaw_rad, DegToRad(0.05));
+  EXPECT_NEAR(fit->T_base_floor.x, truth.x, 0.001);
+  EXPECT_NEAR(fit->T_base_floor.y, truth.y, 0.001);
+  EXPECT_LT(fit->spread_rms_mm, 0.5);
+  // The camera saw how far the odometry heading drifted.
+  // (8 turns adding up to -0.14 rad.)
+  EXPECT_NEAR(fit->heading_correction_deg.back(), -(0.06 * RadToDeg(-0.14) + 8 * 0.4), 0.01);
+  // The paper's use of odometry poses as given is far off on the same views.
+  Phase2Options paper;
+  paper.heading = "odometry";
+  paper.refine_step_lengths = false;
+  paper.max_spread_mm = 1000;
+  auto odometry = CalibrateRobot(views, Symmetries(kSquare), paper);
+  ASSERT_TRUE(odometry.has_value()) << odometry.error().message;
+  EXPECT_GT(std::abs(AngleDifference(odometry->T_base_floor.yaw_rad, truth.yaw_rad)) +
+                Distance(odometry->T_base_floor.translation(), truth.translation()),
+            0.02);
+}
+
+TEST(CalibrateRobotTest, ATargetThatTurnedBetweenViewsIsNamed) {
+  auto views = ExactRobotViews({0.6, 0, 0}, Pose2{1.1, 0.05, 0.3}, kProcedure, 4);
+  // Someone kicked the square before the last view: it turned 20 degrees.
+  const auto moved = ExactRobotViews({0.6, 0, 0}, Pose2{1.1, 0.05, 0.65}, kProcedure, 4);
+  views.back() = moved.back();
+  auto fit = CalibrateRobot(views, Symmetries(kSquare));
+  ASSERT_FALSE(fit.has_value());
+  EXPECT_EQ(fit.error().code, ErrorCode::kIllPosed);
+  EXPECT_THAT(fit.error().message, HasSubstr("view 10"));
+  EXPECT_THAT(fit.error().message, HasSubstr("did the target move"));
+}
+
+TEST(CalibrateRobotTest, AViewFarFromTheOthersIsDropped) {
+  const Pose2 truth{0.6, -0.03, 0.02};
+  auto views = ExactRobotViews(truth, Pose2{1.1, 0.05, 0.3}, kProcedure, 4);
+  for (auto& p : views[6].points_floor) p += Point2{0.03, 0.01};  // a bad odometry reading
+  auto fit = CalibrateRobot(views, Symmetries(kSquare));
+  ASSERT_TRUE(fit.has_value()) << fit.error().message;
+  EXPECT_EQ(fit->dropped_views, std::vector<int>{6});
+  EXPECT_GT(fit->view_spread_mm[6], 20);
+  EXPECT_NEAR(fit->T_base_floor.yaw_rad, truth.yaw_rad, DegToRad(0.05));
+  EXPECT_NEAR(fit->T_base_floor.x, truth.x, 0.001);
+  EXPECT_NEAR(fit->T_base_floor.y, truth.y, 0.001);
+}
+
+TEST(CalibrateRobotTest, ViewsThatDisagreeAreRejectedNamingTheWorst) {
+  auto views = ExactRobotViews({0.6, 0, 0}, Pose2{1.1, 0.05, 0.3}, kProcedure, 4);
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> n(0, 0.03);
+  for (auto& v : views) {
+    const Point2 shift{n(rng), n(rng)};
+    for (auto& p : v.points_floor) p += shift;
+  }
+  auto fit = CalibrateRobot(views, Symmetries(kSquare));
+  ASSERT_FALSE(fit.has_value());
+  EXPECT_EQ(fit.error().code, ErrorCode::kIllPosed);
+  EXPECT_THAT(fit.error().message, HasSubstr("disagree"));
+  EXPECT_THAT(fit.error().message, HasSubstr("worst view"));
+}
+
 TEST(CalibrateRobotTest, ViewsWithoutRotationAreIllPosed) {
   std::vector<Pose2> poses = {{0, 0, 0.1}, {-0.5, 0, 0.1}, {-1.0, 0.2, 0.1}};
   auto fit = CalibrateRobot(ExactRobotViews({0.3, 0, 0}, {1, 0, 0}, poses, 1), Symmetries(kSquare));

@@ -140,6 +140,10 @@ nlohmann::json Phase2Json(const Phase2Result& r) {
           {"spread_max_mm", r.spread_max_mm},
           {"point_spread_mm", r.point_spread_mm},
           {"rotation_span_deg", r.rotation_span_deg},
+          {"view_spread_mm", r.view_spread_mm},
+          {"heading_correction_deg", r.heading_correction_deg},
+          {"step_length_correction_mm", r.step_length_correction_mm},
+          {"dropped_views", r.dropped_views},
           {"target_odom", {r.target_odom.x, r.target_odom.y}}};
 }
 
@@ -188,6 +192,18 @@ std::string Phase2Text(const Phase2Result& r) {
       r.T_base_floor.y, r.dy_sigma_mm, r.rotation_span_deg, r.spread_rms_mm, r.spread_max_mm);
   for (std::size_t j = 0; j < r.point_spread_mm.size() && j < 8; ++j) {
     out += fmt::format("    point {}: spread rms {:.2f} mm\n", j, r.point_spread_mm[j]);
+  }
+  for (std::size_t i = 0; i < r.view_spread_mm.size(); ++i) {
+    const bool dropped = std::find(r.dropped_views.begin(), r.dropped_views.end(),
+                                   static_cast<int>(i)) != r.dropped_views.end();
+    out += fmt::format("    view {}: {:.2f} mm from the consensus", i, r.view_spread_mm[i]);
+    if (i < r.heading_correction_deg.size() && r.heading_correction_deg[i] != 0) {
+      out += fmt::format(", odometry heading off by {:+.2f} deg", -r.heading_correction_deg[i]);
+    }
+    if (i < r.step_length_correction_mm.size() && r.step_length_correction_mm[i] != 0) {
+      out += fmt::format(", step length {:+.1f} mm", r.step_length_correction_mm[i]);
+    }
+    out += dropped ? " (dropped)\n" : "\n";
   }
   return out;
 }

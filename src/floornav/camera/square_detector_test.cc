@@ -48,6 +48,37 @@ TEST(SquareDetectorTest, FindsTheSquareWithSubPixelVertices) {
   EXPECT_GT(found->contrast, 60);
 }
 
+// The pixel convention (docs/calibration.md): pixel (u, v) covers [u - 0.5, u + 0.5] x
+// [v - 0.5, v + 0.5], its centre at the integer coordinates, as in OpenCV. The synthetic
+// renderer integrates each pixel over that area; the detected vertices then show no offset
+// on average over placements (a half-pixel convention slip would show as 0.5 px in x and y).
+TEST(SquareDetectorTest, VerticesHaveNoHalfPixelOffset) {
+  const SyntheticMount mount;
+  const Eigen::Matrix3d H = testing::TrueHImageBase(mount);
+  Point2 sum;
+  int count = 0;
+  for (const Pose2& pose : {Pose2{0.9, -0.15, 0.3}, Pose2{1.2, 0.1, -0.4}, Pose2{1.0, -0.3, 0.9},
+                            Pose2{1.5, 0.2, 0.1}, Pose2{0.8, 0.0, -1.2}}) {
+    FloorScene scene;
+    scene.squares = {pose};
+    auto found = DetectSquare(testing::RenderFloor(H, mount.width_px, mount.height_px, scene));
+    ASSERT_TRUE(found.has_value()) << found.error().message;
+    const auto truth = TrueVertices(H, pose, 0.21);
+    for (const Point2& v : found->vertices_px) {
+      // Nearest true vertex (the labelling is the detector's).
+      Point2 nearest = truth[0];
+      for (const Point2& t : truth) {
+        if (Distance(t, v) < Distance(nearest, v)) nearest = t;
+      }
+      sum += v - nearest;
+      ++count;
+    }
+  }
+  const Point2 mean = sum / static_cast<double>(count);
+  EXPECT_LT(std::abs(mean.x), 0.05) << "mean vertex offset x " << mean.x << " px";
+  EXPECT_LT(std::abs(mean.y), 0.05) << "mean vertex offset y " << mean.y << " px";
+}
+
 TEST(SquareDetectorTest, ToleratesUnevenLightTexturedFloorAndADirtySquare) {
   const SyntheticMount mount{.height_m = 0.45, .pitch_deg = 25};
   const Eigen::Matrix3d H = testing::TrueHImageBase(mount);
