@@ -397,7 +397,7 @@ struct Navigator::Impl {
   // while localizing, T_local_odom) before the frame is integrated.
   void TrackFrame() {
     if (!options.tracking.enabled) return;
-    const bool track_local = !st.localized && reference;
+    const bool track_local = !st.localized && reference && options.tracking.local_map;
     if (!st.localized && !track_local) return;
     const auto t0 = std::chrono::steady_clock::now();
     const std::vector<Point2> points = tracker.FootPoints(last_mask, integrator);

@@ -34,6 +34,7 @@ namespace floornav::nav {
 
 struct TrackingOptions {
   bool enabled = true;             // false: the map is built with the odometry pose alone
+  bool local_map = true;           // also track the local map while localizing (kidnapped)
   int column_step = 3;             // every this many image columns gives one foot point
   double max_point_range_m = 3.5;  // foot points farther from base_link are not matched
   double field_max_m = 0.25;       // points farther than this from a map obstacle are outliers
@@ -54,6 +55,7 @@ Expected<void> Validate(const TrackingOptions& o);
 template <class V>
 void VisitFields(TrackingOptions& o, V& v) {
   v("enabled", o.enabled);
+  v("local_map", o.local_map);
   v("column_step", o.column_step);
   v("max_point_range_m", o.max_point_range_m);
   v("field_max_m", o.field_max_m);
