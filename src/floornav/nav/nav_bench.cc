@@ -46,6 +46,15 @@ const Drive& OfficeDrive() {
   return drive;
 }
 
+// Odometry and sonar of the recorded drive's step i, stamped at t seconds (no camera frame).
+SensorInputs RecordedInputs(const Drive& d, std::size_t i, double t) {
+  SensorInputs inputs;
+  inputs.now = FromSeconds(t);
+  inputs.odometry.T_odom_base = d.poses[i];
+  inputs.sonar = d.scans[i];
+  return inputs;
+}
+
 void BM_NavigatorCycle(benchmark::State& state) {
   const Drive& d = OfficeDrive();
   NavigatorOptions options;
@@ -57,12 +66,9 @@ void BM_NavigatorCycle(benchmark::State& state) {
   std::size_t i = 0;
   double t = 0.0;
   for (auto _ : state) {
-    SensorInputs inputs;
     t += 0.1;
-    inputs.now = FromSeconds(t);
+    SensorInputs inputs = RecordedInputs(d, i, t);
     inputs.odometry.stamp = inputs.now;
-    inputs.odometry.T_odom_base = d.poses[i];
-    inputs.sonar = d.scans[i];
     inputs.frame = d.frames[i];
     benchmark::DoNotOptimize(nav.Update(inputs));
     i = (i + 1) % d.frames.size();
@@ -81,12 +87,8 @@ void BM_NavigatorCycleNoFrame(benchmark::State& state) {
   std::size_t i = 0;
   double t = 0.0;
   for (auto _ : state) {
-    SensorInputs inputs;
     t += 0.1;
-    inputs.now = FromSeconds(t);
-    inputs.odometry.T_odom_base = d.poses[i];
-    inputs.sonar = d.scans[i];
-    benchmark::DoNotOptimize(nav.Update(inputs));
+    benchmark::DoNotOptimize(nav.Update(RecordedInputs(d, i, t)));
     i = (i + 1) % d.frames.size();
   }
 }
