@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -156,10 +157,6 @@ struct CandCircle {
   float ox, oy, o2, r2, cc, z0, z1;  // camera - centre, |o|^2, r^2, |o|^2 - r^2, z - cz
   int kind, id;                      // kind 3 static circle, 4 person
 };
-// A light's highlight constants (floor pixels, camera height cz).
-struct SpecLight {
-  float x, y, cz_z, z2, gain, inv_falloff2;  // gain = gloss * intensity
-};
 struct FloorSquareF {
   float x, y, half, ca, sa;
   std::array<float, 3> bgr;
@@ -285,6 +282,187 @@ inline void IntersectCandCircle(const CandCircle& c, float dx, float dy, float d
     hit->nx = hit->ny = 0;
     hit->nz = face == -1 ? 1.0f : -1.0f;
   }
+}
+
+// ---- Floor shading in passes over a run of floor pixels ----
+// The floor is most of a frame. Its pixels are shaded per run of consecutive floor pixels of a
+// row, one pass per term over arrays (texture, light map, each light's highlight, packing), so
+// that the compiler vectorises each pass; every pass does the per-pixel arithmetic of the
+// reference in the same order, so the result does not depend on the run length or the
+// instruction set.
+
+// Hot loops get an AVX2 clone next to the baseline x86-64 code, picked at load time (GCC
+// function multiversioning). AVX2 without FMA: the clones compute the same bits as the
+// baseline. Off under the sanitizers (ifunc resolvers run before their runtime).
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && \
+    !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)
+#define FLOORNAV_SIM_SIMD __attribute__((target_clones("avx2", "default")))
+#else
+#define FLOORNAV_SIM_SIMD
+#endif
+
+constexpr int kRun = 256;  // longest chunk of a run shaded at once
+
+// One chunk of a floor run as a structure of arrays.
+struct FloorRun {
+  alignas(32) float px[kRun], py[kRun];            // floor point
+  alignas(32) float c0[kRun], c1[kRun], c2[kRun];  // texture colour, linear B, G, R
+  alignas(32) float light[kRun], occ[kRun], spec[kRun];
+  alignas(32) std::int32_t i0[kRun], i1[kRun], i2[kRun];  // gamma table indices
+};
+
+// The light map's bilinear lookup constants (see FastFloorLightAt).
+struct LightMapView {
+  const float* data;
+  int stride, row1, col1;  // row1 / col1: offsets of the next row / column (0 if only one)
+  float inv_res, off_x, off_y, max_x, max_y;
+  int last_ix, last_iy;
+};
+
+FLOORNAV_SIM_SIMD void SplitXY(const float* __restrict fxy, int n, float* __restrict px,
+                               float* __restrict py) {
+  for (int i = 0; i < n; ++i) {
+    px[i] = fxy[2 * i];
+    py[i] = fxy[2 * i + 1];
+  }
+}
+
+// Speckle texture (Texture's kSpeckle with the constants hoisted) times the base colour.
+FLOORNAV_SIM_SIMD void SpeckleColour(const float* __restrict px, const float* __restrict py, int n,
+                                     float inv_grain, float k2, float b0, float b1, float b2,
+                                     float* __restrict c0, float* __restrict c1,
+                                     float* __restrict c2) {
+  for (int i = 0; i < n; ++i) {
+    const std::uint32_t h = Hash2(FloorInt(px[i] * inv_grain), FloorInt(py[i] * inv_grain), 11);
+    // h >> 8 < 2^24: the signed conversion is exact and vectorises.
+    const float tv = static_cast<float>(static_cast<std::int32_t>(h >> 8)) * (1.0f / 16777216.0f);
+    const float tex = 1.0f + k2 * (tv - 0.5f);
+    c0[i] = b0 * tex;
+    c1[i] = b1 * tex;
+    c2[i] = b2 * tex;
+  }
+}
+
+// A tile row that is all floor at depth t: labels, depths and floor points (rays a + u b).
+FLOORNAV_SIM_SIMD void FloorSpan(int u0, int u1, float t, float cx, float cy, float ax, float ay,
+                                 float bx, float by, std::uint8_t* __restrict lab,
+                                 float* __restrict dep, float* __restrict fxy) {
+  for (int u = u0; u < u1; ++u) {
+    const float fu = static_cast<float>(u);
+    const float dx = ax + fu * bx, dy = ay + fu * by;
+    lab[u] = kLabelFloor;
+    dep[u] = t;
+    fxy[2 * u] = cx + t * dx;
+    fxy[2 * u + 1] = cy + t * dy;
+  }
+}
+
+// Bilinear light map lookup, clamped at the border (FastFloorLightAt per pixel).
+FLOORNAV_SIM_SIMD void LightMapLookup(const LightMapView& m, const float* __restrict px,
+                                      const float* __restrict py, int n, float* __restrict light) {
+  const float* __restrict data = m.data;
+  const float inv_res = m.inv_res, off_x = m.off_x, off_y = m.off_y;
+  const float max_x = m.max_x, max_y = m.max_y;
+  const int stride = m.stride, row1 = m.row1, col1 = m.col1;
+  const int last_ix = m.last_ix, last_iy = m.last_iy;
+  for (int i = 0; i < n; ++i) {
+    const float fxv = px[i] * inv_res + off_x;
+    const float fyv = py[i] * inv_res + off_y;
+    const float cxv = std::min(std::max(fxv, 0.0f), max_x);
+    const float cyv = std::min(std::max(fyv, 0.0f), max_y);
+    const int ix = std::min(static_cast<int>(cxv), last_ix);
+    const int iy = std::min(static_cast<int>(cyv), last_iy);
+    const float tx = cxv - static_cast<float>(ix), ty = cyv - static_cast<float>(iy);
+    const int k = iy * stride + ix;
+    const float v00 = data[k], v01 = data[k + col1];
+    const float v10 = data[k + row1], v11 = data[k + row1 + col1];
+    const float a = v00 + (v01 - v00) * tx;
+    const float b = v10 + (v11 - v10) * tx;
+    light[i] = a + (b - a) * ty;
+  }
+}
+
+// A light's highlight constants (floor pixels, camera height cz).
+struct SpecLight {
+  float x, y, cz_z, z2, gain, inv_falloff2;  // gain = gloss * intensity
+};
+
+inline std::int32_t Bits(float x) { return std::bit_cast<std::int32_t>(x); }
+
+// Adds one light's Phong highlight. Without roots: P - C' (C' the camera mirrored by the floor)
+// runs along the reflected ray, so with l = L - P, cos^2 = ((P - C') . l)^2 / (|P - C'|^2 |l|^2);
+// a highlight needs cos >= 0.9. Computed for every pixel and kept by a mask; the tests compare
+// bit patterns (ordered like the values for non-negative floats) because float comparisons
+// keep GCC from vectorising under -ftrapping-math.
+FLOORNAV_SIM_SIMD void AddHighlight(const SpecLight& L, const float* __restrict px,
+                                    const float* __restrict py, int n, float cx, float cy,
+                                    float cz2, float* __restrict spec) {
+  const float lx0 = L.x, ly0 = L.y, cz_z = L.cz_z, z2 = L.z2;
+  const float gain = L.gain, inv_falloff2 = L.inv_falloff2;
+  for (int i = 0; i < n; ++i) {
+    const float hx = px[i] - cx, hy = py[i] - cy;
+    const float q = hx * hx + hy * hy + cz2;
+    const float lx = lx0 - px[i], ly = ly0 - py[i];
+    const float dot = hx * lx + hy * ly + cz_z;
+    const float d2 = lx * lx + ly * ly + z2;
+    const float qd2 = q * d2;  // > 0
+    const float dot2 = dot * dot;
+    float pw = dot2 / qd2;  // cos^2 -> cos^32
+    pw *= pw;
+    pw *= pw;
+    pw *= pw;
+    pw *= pw;
+    const float add = gain / (1.0f + d2 * inv_falloff2) * pw;
+    // dot > 0 and dot2 >= 0.81 qd2.
+    const std::int32_t keep = (Bits(dot) > 0) & (Bits(dot2) >= Bits(0.81f * qd2)) ? -1 : 0;
+    spec[i] += std::bit_cast<float>(Bits(add) & keep);
+  }
+}
+
+// Exposure, gamma table indices: idx = colour * light * occlusion + highlight * occlusion.
+FLOORNAV_SIM_SIMD void FloorIndices(FloorRun& r, int n, float exposure_q) {
+  for (int i = 0; i < n; ++i) {
+    const float gain = r.light[i] * r.occ[i] * exposure_q;
+    const float specular = r.spec[i] * r.occ[i] * exposure_q;
+    r.i0[i] = std::clamp(static_cast<int>(r.c0[i] * gain + specular), 0, 4095);
+    r.i1[i] = std::clamp(static_cast<int>(r.c1[i] * gain + specular), 0, 4095);
+    r.i2[i] = std::clamp(static_cast<int>(r.c2[i] * gain + specular), 0, 4095);
+  }
+}
+
+// Where a light's highlight can fall on the floor (see RenderFast): the rectangle
+// |e1 . (P - S)| <= major, |e2 . (P - S)| <= w, and its bounding box.
+struct HighlightBox {
+  Point2 s, e1, e2;
+  double major = 0, w = 0;
+  Point2 lo, hi;
+};
+
+// The index range [*ia, *ib) of the n floor points P_i = P_0 + i (P_{n-1} - P_0) / (n - 1)
+// (a pinhole row: affine in the column) that can be inside the box, one point of margin each
+// side (the box is padded by far more than the float rounding of the points).
+void BoxRange(const HighlightBox& b, Point2 p0, Point2 p1, int n, int* ia, int* ib) {
+  *ia = *ib = 0;
+  const Point2 d = n > 1 ? (p1 - p0) / (n - 1) : Point2{0, 0};
+  double lo = 0, hi = n - 1;
+  const std::array<std::pair<Point2, double>, 4> planes = {
+      {{b.e1, b.major}, {-b.e1, b.major}, {b.e2, b.w}, {-b.e2, b.w}}};
+  for (const auto& [nrm, off] : planes) {
+    const double g0 = Dot(nrm, p0 - b.s) - off;  // inside while g0 + i * gd <= 0
+    const double gd = Dot(nrm, d);
+    if (std::abs(gd) < 1e-12) {
+      if (g0 > 0) return;
+      continue;
+    }
+    if (gd > 0) {
+      hi = std::min(hi, -g0 / gd);
+    } else {
+      lo = std::max(lo, -g0 / gd);
+    }
+    if (lo > hi + 2) return;
+  }
+  *ia = std::max(0, static_cast<int>(std::floor(lo)) - 1);
+  *ib = std::min(n, static_cast<int>(std::ceil(hi)) + 2);
 }
 
 }  // namespace
@@ -1042,14 +1220,213 @@ struct Renderer::Impl {
       clamp_lut[i] = static_cast<std::uint8_t>(std::clamp(i - kClampOffset, 0, 255));
   }
 
+  // Per-frame constants of the floor shading.
+  struct FloorFrame {
+    float cx = 0, cy = 0, cz = 0, cz2 = 0, rc = 1, rs = 0, exposure_q = 1;
+    float darkening = 0, dark_inv = 1;
+    const std::vector<Point2>* persons = nullptr;
+    std::vector<SpecLight> spec;      // lights that make highlights (a glossy floor)
+    std::vector<HighlightBox> boxes;  // where each one's highlight can fall
+  };
+
+  // Highlight of light L on the floor, seen from the camera C: with C' the camera mirrored by
+  // the floor, the reflected ray of a floor point P runs along P - C', and a highlight needs
+  // angle(P - C', L - P) <= acos(0.9), i.e. the segment C'L seen from P under >= 154.16
+  // degrees. Such points lie within w = 0.1147 |C'L| of the segment; on the floor, inside the
+  // ellipse around the point S where C'L crosses the floor with semi-axes w / sin(elevation)
+  // along C'L and w across. Pixels outside the ellipse's rectangle skip the light: its
+  // highlight is exactly 0 there.
+  FloorFrame MakeFloorFrame(float cx, float cy, float cz, float rc, float rs,
+                            const std::vector<Point2>& persons) const {
+    FloorFrame f;
+    f.cx = cx;
+    f.cy = cy;
+    f.cz = cz;
+    f.cz2 = cz * cz;
+    f.rc = rc;
+    f.rs = rs;
+    // Exposure and the gamma table's scale in one factor.
+    f.exposure_q = static_cast<float>(options.exposure) * (4096.0f / 1.25f);
+    f.darkening = static_cast<float>(world.lighting.base_darkening);
+    f.dark_inv = 1.0f / static_cast<float>(world.lighting.base_darkening_m);
+    f.persons = &persons;
+    const Shade& floor_shade = scene.shades[0];
+    if (floor_shade.gloss <= 0) return f;
+    for (const LightF& L : flights) {
+      f.spec.push_back(
+          {L.x, L.y, cz * L.z, L.z * L.z, floor_shade.gloss * L.intensity, L.inv_falloff2});
+      const double mx = L.x - cx, my = L.y - cy, mz = L.z + cz;
+      const double len = std::sqrt(mx * mx + my * my + mz * mz);
+      HighlightBox b;
+      b.w = 0.1147 * len * 1.02 + 1e-3;
+      b.major = b.w * len / mz;
+      const double hl = std::hypot(mx, my);
+      b.e1 = hl > 1e-9 ? Point2{mx / hl, my / hl} : Point2{1, 0};
+      b.e2 = {-b.e1.y, b.e1.x};
+      b.s = {cx + cz / mz * mx, cy + cz / mz * my};
+      const double ex = std::abs(b.e1.x) * b.major + std::abs(b.e2.x) * b.w;
+      const double ey = std::abs(b.e1.y) * b.major + std::abs(b.e2.y) * b.w;
+      b.lo = b.s - Point2{ex, ey};
+      b.hi = b.s + Point2{ex, ey};
+      f.boxes.push_back(b);
+    }
+    return f;
+  }
+
+  // The world-frame ray of pixel (u, v), as the geometry pass computes it.
+  PixelRay WorldRay(int u, int v, float rc, float rs) const {
+    if (affine_rays) {
+      const PixelRay& ra = row_rays[v];
+      const float ax = rc * ra.dx - rs * ra.dy, ay = rs * ra.dx + rc * ra.dy;
+      const float bx = rc * ray_du.dx - rs * ray_du.dy, by = rs * ray_du.dx + rc * ray_du.dy;
+      const float fu = static_cast<float>(u);
+      return {ax + fu * bx, ay + fu * by, ra.dz};
+    }
+    const PixelRay& r = rays[static_cast<std::size_t>(v) * width + u];
+    return {rc * r.dx - rs * r.dy, rs * r.dx + rc * r.dy, r.dz};
+  }
+
+  LightMapView LightMap() const {
+    const int stride = static_cast<int>(lm_stride);
+    return {lm_data,
+            stride,
+            light_map.rows >= 2 ? stride : 0,
+            light_map.cols >= 2 ? 1 : 0,
+            lm_inv_res,
+            lm_off_x,
+            lm_off_y,
+            lm_max_x,
+            lm_max_y,
+            lm_last_ix,
+            lm_last_iy};
+  }
+
+  // Shades the floor pixels of row v (labels, depths and floor points already written).
+  void ShadeFloorRow(const FloorFrame& f, int v, const RenderOutput& out, cv::Mat& radiance,
+                     FloorRun& run) const {
+    const std::uint8_t* lab = out.labels.ptr<std::uint8_t>(v);
+    const float* dep = out.depth_m.ptr<float>(v);
+    const float* fxy = out.floor_xy_m.ptr<float>(v);
+    std::uint8_t* rad = radiance.ptr<std::uint8_t>(v);
+    for (int u = 0; u < width;) {
+      if (lab[u] != kLabelFloor) {
+        ++u;
+        continue;
+      }
+      int e = u + 1;
+      while (e < width && e - u < kRun && lab[e] == kLabelFloor) ++e;
+      ShadeFloorChunk(f, v, u, e - u, dep + u, fxy + 2 * u, rad + 3 * u, run);
+      u = e;
+    }
+  }
+
+  // Floor pixels u0 .. u0 + n - 1 of row v, all floor.
+  void ShadeFloorChunk(const FloorFrame& f, int v, int u0, int n, const float* dep,
+                       const float* fxy, std::uint8_t* rad, FloorRun& run) const {
+    SplitXY(fxy, n, run.px, run.py);
+    float x0 = run.px[0], x1 = x0, y0 = run.py[0], y1 = y0;  // the chunk's bounding box
+    for (int i = 1; i < n; ++i) {
+      x0 = std::min(x0, run.px[i]);
+      x1 = std::max(x1, run.px[i]);
+      y0 = std::min(y0, run.py[i]);
+      y1 = std::max(y1, run.py[i]);
+    }
+    auto near_box = [&](float x, float y, float reach) {
+      return x >= x0 - reach && x <= x1 + reach && y >= y0 - reach && y <= y1 + reach;
+    };
+    const Shade& floor_shade = scene.shades[0];
+    if (floor_shade.texture == internal::kSpeckle) {
+      SpeckleColour(run.px, run.py, n, 30.0f / floor_shade.scale_m, 2.0f * floor_shade.contrast,
+                    floor_shade.bgr[0], floor_shade.bgr[1], floor_shade.bgr[2], run.c0, run.c1,
+                    run.c2);
+    } else {
+      for (int i = 0; i < n; ++i) {
+        bool grout = false;
+        const float tex = Texture(floor_shade, run.px[i], run.py[i], &grout);
+        const std::array<float, 3>& base = grout ? floor_shade.grout_bgr : floor_shade.bgr;
+        run.c0[i] = base[0] * tex;
+        run.c1[i] = base[1] * tex;
+        run.c2[i] = base[2] * tex;
+      }
+    }
+    for (const FloorSquareF& sq : fsquares) {
+      if (near_box(sq.x, sq.y, sq.half * 1.5f + 0.06f)) AddSquare(f, sq, v, u0, n, dep, run);
+    }
+    LightMapLookup(LightMap(), run.px, run.py, n, run.light);
+    std::fill(run.occ, run.occ + n, 1.0f);
+    for (std::size_t p = 0; p < f.persons->size(); ++p) {
+      const Point2 c = (*f.persons)[p];
+      const float reach = static_cast<float>(world.people[p].radius_m) + 6.0f / f.dark_inv;
+      if (near_box(static_cast<float>(c.x), static_cast<float>(c.y), reach + 0.01f))
+        DarkenAroundPerson(f, p, n, run);
+    }
+    std::fill(run.spec, run.spec + n, 0.0f);
+    for (std::size_t li = 0; li < f.spec.size(); ++li) {
+      const HighlightBox& b = f.boxes[li];
+      int ia = 0, ib = 0;
+      if (affine_rays) {
+        BoxRange(b, {run.px[0], run.py[0]}, {run.px[n - 1], run.py[n - 1]}, n, &ia, &ib);
+      } else if (x1 >= b.lo.x && x0 <= b.hi.x && y1 >= b.lo.y && y0 <= b.hi.y) {
+        ib = n;  // lens distortion: rows are curves, the whole chunk
+      }
+      if (ia < ib)
+        AddHighlight(f.spec[li], run.px + ia, run.py + ia, ib - ia, f.cx, f.cy, f.cz2,
+                     run.spec + ia);
+    }
+    FloorIndices(run, n, f.exposure_q);
+    for (int i = 0; i < n; ++i) {
+      rad[3 * i] = gamma_lut[run.i0[i]];
+      rad[3 * i + 1] = gamma_lut[run.i1[i]];
+      rad[3 * i + 2] = gamma_lut[run.i2[i]];
+    }
+  }
+
+  // Blends a floor square into the chunk's colours, anti-aliased over the pixel's footprint.
+  void AddSquare(const FloorFrame& f, const FloorSquareF& sq, int v, int u0, int n,
+                 const float* dep, FloorRun& run) const {
+    for (int i = 0; i < n; ++i) {
+      const float qx = run.px[i] - sq.x;
+      const float qy = run.py[i] - sq.y;
+      const float half = sq.half;
+      if (std::abs(qx) > half * 1.5f + 0.05f || std::abs(qy) > half * 1.5f + 0.05f) continue;
+      const float lx = sq.ca * qx + sq.sa * qy, ly = -sq.sa * qx + sq.ca * qy;
+      const float inside = half - std::max(std::abs(lx), std::abs(ly));
+      const PixelRay d = WorldRay(u0 + i, v, f.rc, f.rs);
+      const float norm = std::sqrt(d.dx * d.dx + d.dy * d.dy + d.dz * d.dz);
+      const float foot = dep[i] * norm * norm / (fx * std::max(1e-3f, -d.dz));
+      const float cover = std::clamp(0.5f + inside / std::max(1e-5f, foot), 0.0f, 1.0f);
+      if (cover <= 0) continue;
+      run.c0[i] = run.c0[i] + cover * (sq.bgr[0] - run.c0[i]);
+      run.c1[i] = run.c1[i] + cover * (sq.bgr[1] - run.c1[i]);
+      run.c2[i] = run.c2[i] + cover * (sq.bgr[2] - run.c2[i]);
+    }
+  }
+
+  // The soft darkening of the floor around a person's feet (people are not in the light map).
+  void DarkenAroundPerson(const FloorFrame& f, std::size_t p, int n, FloorRun& run) const {
+    const float ox = static_cast<float>((*f.persons)[p].x);
+    const float oy = static_cast<float>((*f.persons)[p].y);
+    const float rr = static_cast<float>(world.people[p].radius_m);
+    const float reach = rr + 6.0f / f.dark_inv;
+    for (int i = 0; i < n; ++i) {
+      const float ex = run.px[i] - ox;
+      const float ey = run.py[i] - oy;
+      if (ex * ex + ey * ey > reach * reach) continue;
+      const float d = std::max(0.0f, std::sqrt(ex * ex + ey * ey) - rr);
+      run.occ[i] = std::min(run.occ[i], 1.0f - f.darkening * std::exp(-d * f.dark_inv));
+    }
+  }
+
   // The fast path. The same arithmetic as RenderReference for every hit and shade (so the
-  // output is the same but for exact ties between primitives), with the work culled per tile:
-  //  - candidates carry camera-relative constants and a lower bound of the depth t at which any
-  //    ray of the tile can reach them; sorted by it, a pixel stops at the first candidate
-  //    beyond its nearest hit so far (usually the floor): near floor pixels test nothing;
-  //  - highlights: each light's highlight lies in a floor disc around its mirror point (see
-  //    HighlightDisc), tested per tile and per pixel before the exact test;
-  //  - people's foot darkening and floor squares are tested only in tiles that can see them.
+  // output is the same but for exact ties between primitives), with the work culled:
+  //  - per tile, candidates carry camera-relative constants and a lower bound of the depth t at
+  //    which any ray of the tile can reach them; sorted by it, a pixel stops at the first
+  //    candidate beyond its nearest hit so far (usually the floor): near floor pixels test
+  //    nothing;
+  //  - the floor is shaded after the geometry of each row of tiles, in runs of floor pixels
+  //    (ShadeFloorChunk): each light's highlight only over the columns of a row that can
+  //    reach its rectangle (MakeFloorFrame), people's foot darkening and floor squares only
+  //    in runs near them.
   RenderOutput RenderFast(const Pose2& T_world_base, double time_s,
                           const std::vector<Point2>& persons) const {
     RenderOutput out;
@@ -1074,39 +1451,13 @@ struct Renderer::Impl {
     std::uint32_t tile_stamp = 0;
     std::vector<CandPrism> cand_prisms;
     std::vector<CandCircle> cand_circles;
-    std::vector<int> cells, spec_lights, dark_people, squares;
-    std::vector<SpecLight> tile_spec;
-    const auto& lights = world.lighting.lights;
+    std::vector<int> cells;
     const float ambient = static_cast<float>(world.lighting.ambient);
     const float darkening = static_cast<float>(world.lighting.base_darkening);
     const float dark_inv = 1.0f / static_cast<float>(world.lighting.base_darkening_m);
-    // Exposure and the gamma table's scale in one factor.
-    const float exposure_q = static_cast<float>(options.exposure) * (4096.0f / 1.25f);
-    const Shade& floor_shade = scene.shades[0];
-    const bool floor_speckle = floor_shade.texture == internal::kSpeckle;
-    const float inv_grain = 30.0f / floor_shade.scale_m;
-    const float speckle_k2 = 2.0f * floor_shade.contrast;
-
-    // Highlight of light L on the floor, seen from the camera C: with C' the camera mirrored by
-    // the floor, the reflected ray of a floor point P runs along P - C', and a highlight needs
-    // angle(P - C', L - P) <= acos(0.9), i.e. the segment C'L seen from P under >= 154.16
-    // degrees. Such points lie within w = 0.1147 |C'L| of the segment; on the floor, inside the
-    // ellipse around the point S where C'L crosses the floor with semi-axes w / sin(elevation)
-    // along C'L and w across. Tiles whose region misses the ellipse's rectangle skip the light.
-    std::vector<std::vector<Point2>> highlight_boxes;
-    for (const LightF& L : flights) {
-      const double mx = L.x - cx, my = L.y - cy, mz = L.z + cz;
-      const double len = std::sqrt(mx * mx + my * my + mz * mz);
-      const double s = cz / mz;
-      const double w = 0.1147 * len * 1.02 + 1e-3;
-      const double major = w * len / mz;
-      const double hl = std::hypot(mx, my);
-      const Point2 e1 = hl > 1e-9 ? Point2{mx / hl, my / hl} : Point2{1, 0};
-      const Point2 e2{-e1.y, e1.x};
-      const Point2 S{cx + s * mx, cy + s * my};
-      highlight_boxes.push_back({S - major * e1 - w * e2, S + major * e1 - w * e2,
-                                 S + major * e1 + w * e2, S - major * e1 + w * e2});
-    }
+    const FloorFrame floor = MakeFloorFrame(cx, cy, cz, rc, rs, persons);
+    const float exposure_q = floor.exposure_q;
+    auto run = std::make_unique<FloorRun>();
 
     for (int ty = 0; ty < tiles_y; ++ty) {
       for (int tx = 0; tx < tiles_x; ++tx) {
@@ -1160,116 +1511,11 @@ struct Renderer::Impl {
                   [](const CandPrism& a, const CandPrism& b) { return a.lb < b.lb; });
         std::sort(cand_circles.begin(), cand_circles.end(),
                   [](const CandCircle& a, const CandCircle& b) { return a.lb < b.lb; });
-        // Floor-only effects that can reach this tile's floor.
-        dark_people.clear();
-        for (std::size_t i = 0; i < persons.size(); ++i) {
-          const double reach = world.people[i].radius_m + 6.0 / dark_inv + 0.01;
-          if (internal::ConvexCircleOverlap(region, persons[i], reach))
-            dark_people.push_back(static_cast<int>(i));
-        }
-        squares.clear();
-        for (std::size_t i = 0; i < world.floor_squares.size(); ++i) {
-          const FloorSquareF& q = fsquares[i];
-          if (internal::ConvexCircleOverlap(region, {q.x, q.y}, q.reach))
-            squares.push_back(static_cast<int>(i));
-        }
-        spec_lights.clear();
-        if (floor_shade.gloss > 0) {
-          const float wx = rc * tile.cdx - rs * tile.cdy, wy = rs * tile.cdx + rc * tile.cdy;
-          const float cos_lim = std::cos(std::min(
-              3.1f, DegToRadF(25.9f) + std::acos(std::clamp(tile.cos_radius, -1.0f, 1.0f))));
-          for (std::size_t li = 0; li < lights.size(); ++li) {
-            const float mx = static_cast<float>(lights[li].position.x) - cx;
-            const float my = static_cast<float>(lights[li].position.y) - cy;
-            const float mz = -static_cast<float>(lights[li].height_m) - cz;
-            const float mn = std::sqrt(mx * mx + my * my + mz * mz);
-            if ((mx * wx + my * wy + mz * tile.cdz) / mn < cos_lim) continue;
-            if (!internal::ConvexOverlap(region, highlight_boxes[li])) continue;
-            spec_lights.push_back(static_cast<int>(li));
-          }
-        }
-        tile_spec.clear();
-        for (int li : spec_lights) {
-          const LightF& L = flights[li];
-          tile_spec.push_back(
-              {L.x, L.y, cz * L.z, L.z * L.z, floor_shade.gloss * L.intensity, L.inv_falloff2});
-        }
         const CandPrism* const pbeg = cand_prisms.data();
         const CandPrism* const pend = pbeg + cand_prisms.size();
         const CandCircle* const cbeg = cand_circles.data();
         const CandCircle* const cend = cbeg + cand_circles.size();
 
-        // Shades a floor pixel (floor point p, world ray d, depth t) into out[0..2].
-        auto shade_floor = [&](float px, float py, float dx, float dy, float dz, float t,
-                               std::uint8_t* out3) {
-          std::array<float, 3> color;
-          float occlusion = 1.0f;
-          for (int i : dark_people) {
-            const float ex = px - static_cast<float>(persons[i].x);
-            const float ey = py - static_cast<float>(persons[i].y);
-            const float rr = static_cast<float>(world.people[i].radius_m);
-            const float reach = rr + 6.0f / dark_inv;
-            if (ex * ex + ey * ey > reach * reach) continue;
-            const float d = std::max(0.0f, std::sqrt(ex * ex + ey * ey) - rr);
-            occlusion = std::min(occlusion, 1.0f - darkening * std::exp(-d * dark_inv));
-          }
-          if (floor_speckle) {
-            const float tv = Hash01(FloorInt(px * inv_grain), FloorInt(py * inv_grain), 11);
-            const float tex = 1.0f + speckle_k2 * (tv - 0.5f);
-            color = {floor_shade.bgr[0] * tex, floor_shade.bgr[1] * tex, floor_shade.bgr[2] * tex};
-          } else {
-            bool grout = false;
-            const float tex = Texture(floor_shade, px, py, &grout);
-            const std::array<float, 3>& base = grout ? floor_shade.grout_bgr : floor_shade.bgr;
-            color = {base[0] * tex, base[1] * tex, base[2] * tex};
-          }
-          for (int i : squares) {
-            const FloorSquareF& sq = fsquares[i];
-            const float qx = px - sq.x;
-            const float qy = py - sq.y;
-            const float half = sq.half;
-            if (std::abs(qx) > half * 1.5f + 0.05f || std::abs(qy) > half * 1.5f + 0.05f) continue;
-            const float lx = sq.ca * qx + sq.sa * qy, ly = -sq.sa * qx + sq.ca * qy;
-            const float inside = half - std::max(std::abs(lx), std::abs(ly));
-            const float norm = std::sqrt(dx * dx + dy * dy + dz * dz);
-            const float foot = t * norm * norm / (fx * std::max(1e-3f, -dz));
-            const float cover = std::clamp(0.5f + inside / std::max(1e-5f, foot), 0.0f, 1.0f);
-            if (cover <= 0) continue;
-            color = {color[0] + cover * (sq.bgr[0] - color[0]),
-                     color[1] + cover * (sq.bgr[1] - color[1]),
-                     color[2] + cover * (sq.bgr[2] - color[2])};
-          }
-          const float light = FastFloorLightAt(px, py);
-          float spec = 0;
-          if (!tile_spec.empty()) {
-            // Phong as in RenderReference, without roots: P - C' (C' the camera mirrored by
-            // the floor) runs along the reflected ray, so with l = L - P,
-            // cos^2 = ((P - C') . l)^2 / (|P - C'|^2 |l|^2); a highlight needs cos >= 0.9.
-            const float hx = px - cx, hy = py - cy;
-            const float q = hx * hx + hy * hy + cz * cz;
-            for (const SpecLight& L : tile_spec) {
-              const float lx = L.x - px, ly = L.y - py;
-              const float dot = hx * lx + hy * ly + L.cz_z;
-              if (dot <= 0) continue;
-              const float d2 = lx * lx + ly * ly + L.z2;
-              const float qd2 = q * d2;
-              const float dot2 = dot * dot;
-              if (dot2 < 0.81f * qd2) continue;
-              float pw = dot2 / qd2;  // cos^2 -> cos^32
-              pw *= pw;
-              pw *= pw;
-              pw *= pw;
-              pw *= pw;
-              spec += L.gain / (1.0f + d2 * L.inv_falloff2) * pw;
-            }
-          }
-          const float gain = light * occlusion * exposure_q;
-          const float specular = spec * occlusion * exposure_q;
-          for (int ch = 0; ch < 3; ++ch) {
-            const int idx = static_cast<int>(color[ch] * gain + specular);
-            out3[ch] = gamma_lut[std::clamp(idx, 0, 4095)];
-          }
-        };
         const int u0 = tx * kTile, v0 = ty * kTile;
         const int u1 = std::min(width, u0 + kTile), v1 = std::min(height, v0 + kTile);
         for (int v = v0; v < v1; ++v) {
@@ -1296,16 +1542,7 @@ struct Renderer::Impl {
             };
             if ((pbeg == pend || pbeg->lb > t) && (cbeg == cend || cbeg->lb > t) &&
                 floor_inside(u0) && floor_inside(u1 - 1)) {
-              for (int u = u0; u < u1; ++u) {
-                const float fu = static_cast<float>(u);
-                const float dx = ax + fu * bx, dy = ay + fu * by;
-                const float px = cx + t * dx, py = cy + t * dy;
-                lab[u] = kLabelFloor;
-                dep[u] = t;
-                fxy[2 * u] = px;
-                fxy[2 * u + 1] = py;
-                shade_floor(px, py, dx, dy, ra.dz, t, rad + 3 * u);
-              }
+              FloorSpan(u0, u1, t, cx, cy, ax, ay, bx, by, lab, dep, fxy);
               continue;
             }
           }
@@ -1360,11 +1597,10 @@ struct Renderer::Impl {
             }
             const float px = cx + hit.t * dx, py = cy + hit.t * dy, pz = cz + hit.t * dz;
             dep[u] = hit.t;
-            if (hit.kind == 1) {
+            if (hit.kind == 1) {  // shaded with its row (ShadeFloorRow)
               lab[u] = kLabelFloor;
               fxy[2 * u] = px;
               fxy[2 * u + 1] = py;
-              shade_floor(px, py, dx, dy, dz, hit.t, rad + i3);
               continue;
             }
             {
@@ -1404,6 +1640,9 @@ struct Renderer::Impl {
           }
         }
       }
+      // The floor of this row of tiles, now that its labels and floor points are known.
+      for (int v = ty * kTile; v < std::min(height, (ty + 1) * kTile); ++v)
+        ShadeFloorRow(floor, v, out, radiance, *run);
     }
     Finish(radiance, T_world_base, time_s, &out);
     return out;
