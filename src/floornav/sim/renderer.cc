@@ -6,6 +6,9 @@
 #include <bit>
 #include <cmath>
 #include <cstring>
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
 #include <limits>
 #include <mutex>
 #include <opencv2/calib3d.hpp>
@@ -297,18 +300,28 @@ inline void IntersectCandCircle(const CandCircle& c, float dx, float dy, float d
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && \
     !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)
 #define FLOORNAV_SIM_SIMD __attribute__((target_clones("avx2", "default")))
+#define FLOORNAV_SIM_X86_AVX2 1
 #else
 #define FLOORNAV_SIM_SIMD
+#define FLOORNAV_SIM_X86_AVX2 0
 #endif
 
 constexpr int kRun = 256;  // longest chunk of a run shaded at once
 
-// One chunk of a floor run as a structure of arrays.
-struct FloorRun {
-  alignas(32) float px[kRun], py[kRun];            // floor point
+// Pixels shaded together, as a structure of arrays: a chunk of a floor run, or the obstacle
+// pixels of a tile.
+struct ShadeBatch {
+  alignas(32) float px[kRun], py[kRun], pz[kRun];  // the hit point
+  alignas(32) float nx[kRun], ny[kRun], nz[kRun];  // its normal (obstacles)
   alignas(32) float c0[kRun], c1[kRun], c2[kRun];  // texture colour, linear B, G, R
   alignas(32) float light[kRun], occ[kRun], spec[kRun];
   alignas(32) std::int32_t i0[kRun], i1[kRun], i2[kRun];  // gamma table indices
+  // Obstacle pixels with the plain texture (most walls), textured in one pass: their index in
+  // the batch, surface coordinates and contrast.
+  alignas(32) float plain_s[kRun], plain_t[kRun], plain_k[kRun], plain_tex[kRun];
+  std::int32_t plain_idx[kRun];
+  int n_plain = 0;
+  std::uint8_t* out[kRun];  // where each obstacle pixel's BGR goes
 };
 
 // The light map's bilinear lookup constants (see FastFloorLightAt).
@@ -420,7 +433,7 @@ FLOORNAV_SIM_SIMD void AddHighlight(const SpecLight& L, const float* __restrict 
 }
 
 // Exposure, gamma table indices: idx = colour * light * occlusion + highlight * occlusion.
-FLOORNAV_SIM_SIMD void FloorIndices(FloorRun& r, int n, float exposure_q) {
+FLOORNAV_SIM_SIMD void FloorIndices(ShadeBatch& r, int n, float exposure_q) {
   for (int i = 0; i < n; ++i) {
     const float gain = r.light[i] * r.occ[i] * exposure_q;
     const float specular = r.spec[i] * r.occ[i] * exposure_q;
@@ -428,6 +441,83 @@ FLOORNAV_SIM_SIMD void FloorIndices(FloorRun& r, int n, float exposure_q) {
     r.i1[i] = std::clamp(static_cast<int>(r.c1[i] * gain + specular), 0, 4095);
     r.i2[i] = std::clamp(static_cast<int>(r.c2[i] * gain + specular), 0, 4095);
   }
+}
+
+// ValueNoise(2 s, 2 t, 7) per pixel (the plain texture's noise), the same arithmetic.
+FLOORNAV_SIM_SIMD void PlainNoise(const float* __restrict s, const float* __restrict t, int n,
+                                  float* __restrict out) {
+  for (int i = 0; i < n; ++i) {
+    const float x = s[i] * 2.0f, y = t[i] * 2.0f;
+    const std::int32_t ix = FloorInt(x), iy = FloorInt(y);
+    float tx = x - static_cast<float>(ix), ty = y - static_cast<float>(iy);
+    tx = tx * tx * (3 - 2 * tx);
+    ty = ty * ty * (3 - 2 * ty);
+    auto h01 = [](std::int32_t hx, std::int32_t hy) {
+      const std::uint32_t h = Hash2(hx, hy, 7);
+      return static_cast<float>(static_cast<std::int32_t>(h >> 8)) * (1.0f / 16777216.0f);
+    };
+    const float a = h01(ix, iy), b = h01(ix + 1, iy);
+    const float c = h01(ix, iy + 1), d = h01(ix + 1, iy + 1);
+    out[i] = (a + (b - a) * tx) + ((c + (d - c) * tx) - (a + (b - a) * tx)) * ty;
+  }
+}
+
+// Gamma table indices of lit obstacle pixels: colour * light * occlusion.
+FLOORNAV_SIM_SIMD void ObstacleIndices(ShadeBatch& r, int n, float exposure_q) {
+  for (int i = 0; i < n; ++i) {
+    const float gain = r.light[i] * r.occ[i] * exposure_q;
+    r.i0[i] = std::clamp(static_cast<int>(r.c0[i] * gain), 0, 4095);
+    r.i1[i] = std::clamp(static_cast<int>(r.c1[i] * gain), 0, 4095);
+    r.i2[i] = std::clamp(static_cast<int>(r.c2[i] * gain), 0, 4095);
+  }
+}
+
+// Adds a point light's diffuse term to obstacle pixels [i0, n): intensity * cos(incidence) /
+// (1 + d^2 / falloff^2) / d, one division instead of two (equal to a few ulps).
+void AddDiffuseScalar(const LightF& L, const ShadeBatch& b, int i0, int n, float* light) {
+  for (int i = i0; i < n; ++i) {
+    const float lx = L.x - b.px[i], ly = L.y - b.py[i], lz = L.z - b.pz[i];
+    const float cosi_d = lx * b.nx[i] + ly * b.ny[i] + lz * b.nz[i];
+    if (cosi_d <= 0) continue;
+    const float d2 = lx * lx + ly * ly + lz * lz;
+    light[i] += L.intensity * cosi_d / ((1.0f + d2 * L.inv_falloff2) * std::sqrt(d2));
+  }
+}
+
+#if FLOORNAV_SIM_X86_AVX2
+// AddDiffuseScalar eight pixels at a time, written with intrinsics because std::sqrt (errno)
+// keeps the vectoriser away; the same operations in the same order, so the same bits.
+__attribute__((target("avx2"))) void AddDiffuseAvx2(const LightF& L, const ShadeBatch& b, int n,
+                                                    float* light) {
+  const __m256 x = _mm256_set1_ps(L.x), y = _mm256_set1_ps(L.y), z = _mm256_set1_ps(L.z);
+  const __m256 in = _mm256_set1_ps(L.intensity), inv = _mm256_set1_ps(L.inv_falloff2);
+  const __m256 one = _mm256_set1_ps(1.0f), zero = _mm256_setzero_ps();
+  int i = 0;
+  for (; i + 8 <= n; i += 8) {
+    const __m256 lx = _mm256_sub_ps(x, _mm256_load_ps(b.px + i));
+    const __m256 ly = _mm256_sub_ps(y, _mm256_load_ps(b.py + i));
+    const __m256 lz = _mm256_sub_ps(z, _mm256_load_ps(b.pz + i));
+    const __m256 cosi_d = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(lx, _mm256_load_ps(b.nx + i)),
+                                                      _mm256_mul_ps(ly, _mm256_load_ps(b.ny + i))),
+                                        _mm256_mul_ps(lz, _mm256_load_ps(b.nz + i)));
+    const __m256 d2 = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(lx, lx), _mm256_mul_ps(ly, ly)),
+                                    _mm256_mul_ps(lz, lz));
+    const __m256 den =
+        _mm256_mul_ps(_mm256_add_ps(one, _mm256_mul_ps(d2, inv)), _mm256_sqrt_ps(d2));
+    const __m256 add = _mm256_div_ps(_mm256_mul_ps(in, cosi_d), den);
+    const __m256 lit = _mm256_cmp_ps(cosi_d, zero, _CMP_GT_OQ);
+    _mm256_storeu_ps(light + i, _mm256_add_ps(_mm256_loadu_ps(light + i), _mm256_and_ps(add, lit)));
+  }
+  AddDiffuseScalar(L, b, i, n, light);
+}
+#endif
+
+void AddDiffuse(const LightF& L, const ShadeBatch& b, int n, float* light) {
+#if FLOORNAV_SIM_X86_AVX2
+  static const bool avx2 = __builtin_cpu_supports("avx2");
+  if (avx2) return AddDiffuseAvx2(L, b, n, light);
+#endif
+  AddDiffuseScalar(L, b, 0, n, light);
 }
 
 // Where a light's highlight can fall on the floor (see RenderFast): the rectangle
@@ -1227,7 +1317,37 @@ struct Renderer::Impl {
     const std::vector<Point2>* persons = nullptr;
     std::vector<SpecLight> spec;      // lights that make highlights (a glossy floor)
     std::vector<HighlightBox> boxes;  // where each one's highlight can fall
+    // Pinhole rows: columns [first, second) of row v whose rays can see light li's highlight,
+    // at cone[v * spec.size() + li] (see ConeColumns).
+    std::vector<std::pair<int, int>> cone;
   };
+
+  // The columns of row v whose ray d can see a highlight of the light mirrored by the floor at
+  // M: with C the camera, the angle between the reflected ray and the light direction equals
+  // angle(d, PM) >= angle(d, CM) (the exterior angle of the triangle C P M at P), so a
+  // highlight (cos >= 0.9, 25.84 deg) needs angle(d, CM) < 25.84 deg; tested here with 26.5
+  // deg and two columns of margin. d = a + u b along a pinhole row, so the condition
+  // (d . m)^2 >= cos^2 |d|^2 |m|^2, d . m > 0 holds on an interval of u (a quadratic).
+  std::pair<int, int> ConeColumns(int v, float rc, float rs, const Eigen::Vector3d& m) const {
+    const PixelRay& ra = row_rays[v];
+    const Eigen::Vector3d a(rc * ra.dx - rs * ra.dy, rs * ra.dx + rc * ra.dy, ra.dz);
+    const Eigen::Vector3d b(rc * ray_du.dx - rs * ray_du.dy, rs * ray_du.dx + rc * ray_du.dy, 0);
+    const double c = std::cos(DegToRad(26.5));
+    const double k = c * c * m.squaredNorm();
+    const double A = a.dot(m), B = b.dot(m);
+    const double qa = B * B - k * b.squaredNorm();
+    const double qb = 2 * (A * B - k * a.dot(b));
+    const double qc = A * A - k * a.squaredNorm();
+    if (qa >= 0) return {0, width};  // the row's direction is inside the cone: no bound
+    const double disc = qb * qb - 4 * qa * qc;
+    if (disc < 0) return {0, 0};
+    const double r = std::sqrt(disc);
+    const double u0 = (-qb + r) / (2 * qa), u1 = (-qb - r) / (2 * qa);  // u0 <= u1 (qa < 0)
+    if (A + B * 0.5 * (u0 + u1) <= 0) return {0, 0};  // the cone behind the camera
+    const double lo = std::clamp(std::floor(u0) - 2, 0.0, static_cast<double>(width));
+    const double hi = std::clamp(std::ceil(u1) + 3, 0.0, static_cast<double>(width));
+    return {static_cast<int>(lo), static_cast<int>(hi)};
+  }
 
   // Highlight of light L on the floor, seen from the camera C: with C' the camera mirrored by
   // the floor, the reflected ray of a floor point P runs along P - C', and a highlight needs
@@ -1270,6 +1390,15 @@ struct Renderer::Impl {
       b.hi = b.s + Point2{ex, ey};
       f.boxes.push_back(b);
     }
+    if (affine_rays) {
+      f.cone.resize(static_cast<std::size_t>(height) * flights.size());
+      for (int v = 0; v < height; ++v) {
+        for (std::size_t li = 0; li < flights.size(); ++li) {
+          const Eigen::Vector3d m(flights[li].x - cx, flights[li].y - cy, -flights[li].z - cz);
+          f.cone[v * flights.size() + li] = ConeColumns(v, rc, rs, m);
+        }
+      }
+    }
     return f;
   }
 
@@ -1303,7 +1432,7 @@ struct Renderer::Impl {
 
   // Shades the floor pixels of row v (labels, depths and floor points already written).
   void ShadeFloorRow(const FloorFrame& f, int v, const RenderOutput& out, cv::Mat& radiance,
-                     FloorRun& run) const {
+                     ShadeBatch& run) const {
     const std::uint8_t* lab = out.labels.ptr<std::uint8_t>(v);
     const float* dep = out.depth_m.ptr<float>(v);
     const float* fxy = out.floor_xy_m.ptr<float>(v);
@@ -1322,7 +1451,7 @@ struct Renderer::Impl {
 
   // Floor pixels u0 .. u0 + n - 1 of row v, all floor.
   void ShadeFloorChunk(const FloorFrame& f, int v, int u0, int n, const float* dep,
-                       const float* fxy, std::uint8_t* rad, FloorRun& run) const {
+                       const float* fxy, std::uint8_t* rad, ShadeBatch& run) const {
     SplitXY(fxy, n, run.px, run.py);
     float x0 = run.px[0], x1 = x0, y0 = run.py[0], y1 = y0;  // the chunk's bounding box
     for (int i = 1; i < n; ++i) {
@@ -1366,6 +1495,9 @@ struct Renderer::Impl {
       int ia = 0, ib = 0;
       if (affine_rays) {
         BoxRange(b, {run.px[0], run.py[0]}, {run.px[n - 1], run.py[n - 1]}, n, &ia, &ib);
+        const auto [c0, c1] = f.cone[v * f.spec.size() + li];
+        ia = std::max(ia, c0 - u0);
+        ib = std::min(ib, c1 - u0);
       } else if (x1 >= b.lo.x && x0 <= b.hi.x && y1 >= b.lo.y && y0 <= b.hi.y) {
         ib = n;  // lens distortion: rows are curves, the whole chunk
       }
@@ -1383,7 +1515,7 @@ struct Renderer::Impl {
 
   // Blends a floor square into the chunk's colours, anti-aliased over the pixel's footprint.
   void AddSquare(const FloorFrame& f, const FloorSquareF& sq, int v, int u0, int n,
-                 const float* dep, FloorRun& run) const {
+                 const float* dep, ShadeBatch& run) const {
     for (int i = 0; i < n; ++i) {
       const float qx = run.px[i] - sq.x;
       const float qy = run.py[i] - sq.y;
@@ -1403,7 +1535,7 @@ struct Renderer::Impl {
   }
 
   // The soft darkening of the floor around a person's feet (people are not in the light map).
-  void DarkenAroundPerson(const FloorFrame& f, std::size_t p, int n, FloorRun& run) const {
+  void DarkenAroundPerson(const FloorFrame& f, std::size_t p, int n, ShadeBatch& run) const {
     const float ox = static_cast<float>((*f.persons)[p].x);
     const float oy = static_cast<float>((*f.persons)[p].y);
     const float rr = static_cast<float>(world.people[p].radius_m);
@@ -1414,6 +1546,75 @@ struct Renderer::Impl {
       if (ex * ex + ey * ey > reach * reach) continue;
       const float d = std::max(0.0f, std::sqrt(ex * ex + ey * ey) - rr);
       run.occ[i] = std::min(run.occ[i], 1.0f - f.darkening * std::exp(-d * f.dark_inv));
+    }
+  }
+
+  // Records an obstacle pixel for ShadeObstacles: its point, normal, texture colour (plain
+  // textures later, in one pass) and the darkening near the floor.
+  void AddObstaclePixel(const Hit& hit, float px, float py, float pz, std::uint8_t* out,
+                        ShadeBatch* b, int* n) const {
+    const int i = (*n)++;
+    const Shade* sh = hit.kind == 4   ? &person_shades[hit.id]
+                      : hit.kind == 2 ? &scene.shades[scene.prisms[hit.id].shade]
+                                      : &scene.shades[scene.circles[hit.id].shade];
+    b->px[i] = px;
+    b->py[i] = py;
+    b->pz[i] = pz;
+    b->nx[i] = hit.nx;
+    b->ny[i] = hit.ny;
+    b->nz[i] = hit.nz;
+    b->out[i] = out;
+    float s_coord, t_coord, occlusion = 1.0f;
+    if (hit.nz != 0) {
+      s_coord = px;
+      t_coord = py;
+    } else {
+      s_coord = -hit.ny * px + hit.nx * py;
+      t_coord = pz;
+      const float darkening = static_cast<float>(world.lighting.base_darkening);
+      const float dark_inv = 1.0f / static_cast<float>(world.lighting.base_darkening_m);
+      if (pz * dark_inv < 6.0f) occlusion = 1.0f - darkening * std::exp(-pz * dark_inv);
+    }
+    b->occ[i] = occlusion;
+    if (sh->texture == internal::kPlain) {
+      b->c0[i] = sh->bgr[0];
+      b->c1[i] = sh->bgr[1];
+      b->c2[i] = sh->bgr[2];
+      const int j = b->n_plain++;
+      b->plain_idx[j] = i;
+      b->plain_s[j] = s_coord;
+      b->plain_t[j] = t_coord;
+      b->plain_k[j] = sh->contrast;
+      return;
+    }
+    bool grout = false;
+    const float tex = Texture(*sh, s_coord, t_coord, &grout);
+    const std::array<float, 3>& base = grout ? sh->grout_bgr : sh->bgr;
+    b->c0[i] = base[0] * tex;
+    b->c1[i] = base[1] * tex;
+    b->c2[i] = base[2] * tex;
+  }
+
+  // Shades the n obstacle pixels recorded in b: plain texture, ambient + point lights (as in
+  // RenderReference), exposure, gamma.
+  void ShadeObstacles(ShadeBatch* b, int n, float exposure_q) const {
+    if (n == 0) return;
+    PlainNoise(b->plain_s, b->plain_t, b->n_plain, b->plain_tex);
+    for (int j = 0; j < b->n_plain; ++j) {
+      const int i = b->plain_idx[j];
+      const float tex = 1.0f + b->plain_k[j] * (b->plain_tex[j] - 0.5f);
+      b->c0[i] *= tex;
+      b->c1[i] *= tex;
+      b->c2[i] *= tex;
+    }
+    b->n_plain = 0;
+    std::fill(b->light, b->light + n, static_cast<float>(world.lighting.ambient));
+    for (const LightF& L : flights) AddDiffuse(L, *b, n, b->light);
+    ObstacleIndices(*b, n, exposure_q);
+    for (int i = 0; i < n; ++i) {
+      b->out[i][0] = gamma_lut[b->i0[i]];
+      b->out[i][1] = gamma_lut[b->i1[i]];
+      b->out[i][2] = gamma_lut[b->i2[i]];
     }
   }
 
@@ -1452,12 +1653,10 @@ struct Renderer::Impl {
     std::vector<CandPrism> cand_prisms;
     std::vector<CandCircle> cand_circles;
     std::vector<int> cells;
-    const float ambient = static_cast<float>(world.lighting.ambient);
-    const float darkening = static_cast<float>(world.lighting.base_darkening);
-    const float dark_inv = 1.0f / static_cast<float>(world.lighting.base_darkening_m);
     const FloorFrame floor = MakeFloorFrame(cx, cy, cz, rc, rs, persons);
     const float exposure_q = floor.exposure_q;
-    auto run = std::make_unique<FloorRun>();
+    auto run = std::make_unique<ShadeBatch>();
+    auto obstacles = std::make_unique<ShadeBatch>();  // of the current tile
 
     for (int ty = 0; ty < tiles_y; ++ty) {
       for (int tx = 0; tx < tiles_x; ++tx) {
@@ -1515,6 +1714,7 @@ struct Renderer::Impl {
         const CandPrism* const pend = pbeg + cand_prisms.size();
         const CandCircle* const cbeg = cand_circles.data();
         const CandCircle* const cend = cbeg + cand_circles.size();
+        int n_obstacles = 0;
 
         const int u0 = tx * kTile, v0 = ty * kTile;
         const int u1 = std::min(width, u0 + kTile), v1 = std::min(height, v0 + kTile);
@@ -1603,42 +1803,12 @@ struct Renderer::Impl {
               fxy[2 * u + 1] = py;
               continue;
             }
-            {
-              lab[u] = kLabelObstacle;
-              fxy[2 * u] = fxy[2 * u + 1] = 0;
-              const Shade* sh = hit.kind == 4   ? &person_shades[hit.id]
-                                : hit.kind == 2 ? &scene.shades[scene.prisms[hit.id].shade]
-                                                : &scene.shades[scene.circles[hit.id].shade];
-              float s_coord, t_coord, occlusion = 1.0f;
-              if (hit.nz != 0) {
-                s_coord = px;
-                t_coord = py;
-              } else {
-                s_coord = -hit.ny * px + hit.nx * py;
-                t_coord = pz;
-                if (pz * dark_inv < 6.0f) occlusion = 1.0f - darkening * std::exp(-pz * dark_inv);
-              }
-              bool grout = false;
-              const float tex = Texture(*sh, s_coord, t_coord, &grout);
-              const std::array<float, 3>& base = grout ? sh->grout_bgr : sh->bgr;
-              const std::array<float, 3> color = {base[0] * tex, base[1] * tex, base[2] * tex};
-              float light = ambient;
-              for (const LightF& L : flights) {
-                const float lx = L.x - px, ly = L.y - py, lz = L.z - pz;
-                const float cosi_d = lx * hit.nx + ly * hit.ny + lz * hit.nz;
-                if (cosi_d <= 0) continue;
-                const float d2 = lx * lx + ly * ly + lz * lz;
-                // One division instead of two (equal to a few ulps).
-                light += L.intensity * cosi_d / ((1.0f + d2 * L.inv_falloff2) * std::sqrt(d2));
-              }
-              const float gain = light * occlusion * exposure_q;
-              for (int ch = 0; ch < 3; ++ch) {
-                const int idx = static_cast<int>(color[ch] * gain);
-                rad[i3 + ch] = gamma_lut[std::clamp(idx, 0, 4095)];
-              }
-            }
+            lab[u] = kLabelObstacle;
+            fxy[2 * u] = fxy[2 * u + 1] = 0;
+            AddObstaclePixel(hit, px, py, pz, rad + i3, obstacles.get(), &n_obstacles);
           }
         }
+        ShadeObstacles(obstacles.get(), n_obstacles, exposure_q);
       }
       // The floor of this row of tiles, now that its labels and floor points are known.
       for (int v = ty * kTile; v < std::min(height, (ty + 1) * kTile); ++v)
