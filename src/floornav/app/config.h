@@ -18,14 +18,7 @@ namespace floornav::app {
 
 struct FloornavConfig {
   std::uint64_t random_seed = 1;  // every random process derives its seed from this
-  // Floor beyond 3 m is left out of the map by the CLI and the mission: far pixels are coarse,
-  // and at 4 m their false obstacles closed the office corridor's end (goto reached in 3 of 8
-  // simulator seeds at 4 m, 8 of 8 at 3 m; docs/mission.md).
-  mapping::MappingOptions mapping = [] {
-    mapping::MappingOptions m;
-    m.frame.max_range_m = 3.0;
-    return m;
-  }();
+  mapping::MappingOptions mapping;
   planning::PlannerOptions planning;
   vision::SegmentationOptions vision;
   sim::SimulatorOptions sim;

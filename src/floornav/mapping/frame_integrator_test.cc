@@ -32,7 +32,7 @@ TEST_F(FrameIntegratorTest, OpenFloorVotesFreeWithinRangeAndNothingElse) {
         const CellIndex c{t.x * grid.tile_size() + x, t.y * grid.tile_size() + y};
         if (grid.VoteAt(c) == 0) continue;
         const Point2 p = grid.CellCenter(c);
-        EXPECT_LE(Norm(p), 4.0 + 0.05) << p;
+        EXPECT_LE(Norm(p), FrameIntegratorOptions{}.max_range_m + 0.05) << p;
         EXPECT_GT(p.x, 0.0) << p;
         EXPECT_EQ(grid.VoteAt(c), 1);  // once per frame per cell
       }
@@ -110,9 +110,9 @@ TEST_F(FrameIntegratorTest, EveryMapCellInViewIsVotedWhateverTheYaw) {
     VoteGrid grid;
     const Pose2 T{0.37, -0.11, yaw};
     ASSERT_TRUE(integrator_.Integrate(mask, T, grid));
-    // Sample cells well inside the view (1..3 m ahead, +-15 degrees): all voted.
+    // Sample cells well inside the view (1..2.8 m ahead, +-15 degrees): all voted.
     int holes = 0, total = 0;
-    for (double r = 1.0; r < 3.0; r += 0.02) {
+    for (double r = 1.0; r < 2.8; r += 0.02) {
       for (double a = -0.25; a <= 0.25; a += 0.01) {
         const Point2 p = T * Point2{r * std::cos(a), r * std::sin(a)};
         ++total;

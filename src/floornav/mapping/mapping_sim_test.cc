@@ -351,8 +351,9 @@ TEST(MappingSimTest, APersonCrossingLeavesNoPermanentObstacle) {
   // Then the corridor is empty again for a second.
   for (int k = 0; k < 10; ++k) frame(away);
   int left_over = 0;
-  for (double x = 1.5; x < 3.8; x += kRes) {
+  for (double x = 1.5; x < 2.8; x += kRes) {
     for (double y = -0.85; y <= 0.85; y += kRes) {
+      if (Norm(Point2{x, y}) > 2.8) continue;  // in view: the map ends at 3 m
       left_over += grid.StateAt(Point2{x, y}) == CellState::kOccupied;
     }
     // Where the person walked is free again.
@@ -384,7 +385,7 @@ TEST(MappingSimTest, ARemovedBoxFades) {
   }
   const Point2 box_front{2.5 - 0.2 + 0.01, 0.0};
   ASSERT_EQ(grid.StateAt(box_front), CellState::kOccupied);
-  EXPECT_EQ(grid.StateAt(Point2{3.5, 0.0}), CellState::kUnknown);  // hidden behind the box
+  EXPECT_EQ(grid.StateAt(Point2{2.9, 0.0}), CellState::kUnknown);  // hidden behind the box
   const sim::Renderer renderer(without_box, cam_options);
   const cv::Mat mask = FloorMask(renderer.Render(robot, 0));
   int frames = 0;
@@ -394,7 +395,7 @@ TEST(MappingSimTest, ARemovedBoxFades) {
   }
   EXPECT_EQ(grid.StateAt(box_front), CellState::kFree);
   EXPECT_LE(frames, 12);  // bounded by the clamp, however long the box stood there
-  EXPECT_EQ(grid.StateAt(Point2{3.5, 0.0}), CellState::kFree);  // now seen
+  EXPECT_EQ(grid.StateAt(Point2{2.9, 0.0}), CellState::kFree);  // now seen
   std::printf("removed box: its front is free again after %d frames\n", frames);
 }
 
