@@ -1,5 +1,5 @@
 floornav_add_library(localization
-  SOURCES vectorize.cc map_matcher.cc match_picture.cc
+  SOURCES vectorize.cc map_matcher.cc match_picture.cc correlative.cc
   DEPS floornav_core floornav_mapping)
 
 # Test-only helpers: CARMEN logs (gzip through zlib), local maps from scans, map windows.
@@ -20,3 +20,16 @@ if(NOT FLOORNAV_ONLY OR "app" IN_LIST FLOORNAV_ONLY)
   target_compile_definitions(localize_cli_test PRIVATE FLOORNAV_EXE="$<TARGET_FILE:floornav>")
   add_dependencies(localize_cli_test floornav)
 endif()
+
+# The mission's kidnapped robot in the simulator (rendered frames, vision, frame integrator).
+add_library(floornav_localization_simtesting STATIC testing/sim_relocalization.cc)
+target_link_libraries(floornav_localization_simtesting PUBLIC floornav_localization
+  floornav_sim floornav_vision floornav_mapping floornav_camera)
+floornav_add_test(localization_mission_sim_test DEPS floornav_localization_simtesting)
+# One-off measurement (not run by ctest): localization_sim_study generate|eval, see the source.
+add_executable(localization_sim_study localization_sim_study.cc)
+target_link_libraries(localization_sim_study PRIVATE floornav_localization_simtesting)
+# Its eval half alone (no simulator): matches saved local maps.
+add_executable(localization_eval_study localization_sim_study.cc)
+target_compile_definitions(localization_eval_study PRIVATE FLOORNAV_STUDY_EVAL_ONLY)
+target_link_libraries(localization_eval_study PRIVATE floornav_localization)

@@ -40,11 +40,14 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
 #include "floornav/core/error.h"
 #include "floornav/core/geometry.h"
+#include "floornav/localization/internal/correlative.h"
 #include "floornav/mapping/occupancy_grid.h"
 
 namespace floornav::localization {
@@ -78,7 +81,27 @@ struct LocalizerOptions {
   double min_matched_fraction = 0.4;  // fraction of local wall length matched for a pose
   double min_agreement = 0.7;         // best candidate's agreement needed for a pose
   int min_local_angles = 2;           // fewer local angles -> kNotLocalized
-  double max_resolution_ratio = 4.0;  // larger ratio of the two maps' cell sizes is refused
+  // --- Correlative search (step 3b; for small local maps with few corners) ---
+  int correlative_below_angles = 0;  // local maps with fewer angles use it (0 = never) ...
+  double correlative_max_wall_length_m = 15.0;  // ... and at most this much wall
+  double correlative_yaw_step_deg = 1.0;        // rotations tried
+  // Rotations whose wall-direction agreement is below this fraction of the best are skipped
+  // (0 = try every rotation); the global directions are smoothed by the sigma.
+  double correlative_yaw_filter = 0.2;
+  double correlative_yaw_filter_sigma_deg = 4.0;
+  double correlative_sigma_m = 0.07;             // a wall point scores exp(-d^2 / 2 sigma^2) ...
+  double correlative_free_penalty = 1.0;         // ... or -this in global free space (d > 0.3 m)
+  double correlative_unknown_score = 0.0;        // ... or this in global unknown space
+  double correlative_see_through_penalty = 1.0;  // a local free point on a global obstacle
+  double correlative_see_through_reach_m = 0.1;  // "on a global obstacle": this close to a wall
+  double correlative_free_clearance_m = 0.3;     // local free points this far from walls
+  double correlative_point_spacing_m = 0.1;      // wall points thinned to one per square
+  bool correlative_wall_points_from_segments = false;  // along the segments; false: wall cells
+  double correlative_free_spacing_m = 0.2;             // free points thinned to one per square
+  double correlative_min_score = 0.45;  // best pose's score per wall point needed for a pose
+  int correlative_keep = 4;             // distinct poses kept (the runner-up among them)
+  int correlative_levels = 5;           // branch-and-bound levels (top block 2^(levels-1) cells)
+  double max_resolution_ratio = 4.0;    // larger ratio of the two maps' cell sizes is refused
 };
 
 template <class V>
@@ -106,6 +129,23 @@ void VisitFields(LocalizerOptions& o, V& v) {
   v("min_matched_fraction", o.min_matched_fraction);
   v("min_agreement", o.min_agreement);
   v("min_local_angles", o.min_local_angles);
+  v("correlative_below_angles", o.correlative_below_angles);
+  v("correlative_max_wall_length_m", o.correlative_max_wall_length_m);
+  v("correlative_yaw_step_deg", o.correlative_yaw_step_deg);
+  v("correlative_yaw_filter", o.correlative_yaw_filter);
+  v("correlative_yaw_filter_sigma_deg", o.correlative_yaw_filter_sigma_deg);
+  v("correlative_sigma_m", o.correlative_sigma_m);
+  v("correlative_free_penalty", o.correlative_free_penalty);
+  v("correlative_unknown_score", o.correlative_unknown_score);
+  v("correlative_see_through_penalty", o.correlative_see_through_penalty);
+  v("correlative_see_through_reach_m", o.correlative_see_through_reach_m);
+  v("correlative_free_clearance_m", o.correlative_free_clearance_m);
+  v("correlative_point_spacing_m", o.correlative_point_spacing_m);
+  v("correlative_wall_points_from_segments", o.correlative_wall_points_from_segments);
+  v("correlative_free_spacing_m", o.correlative_free_spacing_m);
+  v("correlative_min_score", o.correlative_min_score);
+  v("correlative_keep", o.correlative_keep);
+  v("correlative_levels", o.correlative_levels);
   v("max_resolution_ratio", o.max_resolution_ratio);
 }
 
@@ -159,6 +199,7 @@ struct LocalizationResult {
   // Sizes, for reports and benchmarks.
   int local_segments = 0;
   int local_angles = 0;
+  double local_wall_length_m = 0;  // total length of the local segments
   int global_angles = 0;
   std::int64_t hypotheses = 0;
 };
@@ -196,6 +237,26 @@ class MapMatcher {
   };
   Expected<LocalizationResult> DoMatch(const mapping::OccupancyGrid& local,
                                        const Prior* prior) const;
+  struct CorrelativePoints {
+    std::vector<Point2> walls;  // relative to centre
+    std::vector<Point2> free;   // relative to centre
+    Point2 centre;              // local frame
+  };
+  CorrelativePoints CorrelativeLocalPoints(const mapping::OccupancyGrid& local,
+                                           const std::vector<Segment>& segments) const;
+  struct CorrelativeGrids {
+    internal::ScorePyramid walls;
+    internal::ScorePyramid free;
+    int x0 = 0, x1 = -1, y0 = 0, y1 = -1;  // cells the global map knows
+  };
+  struct CorrelativeState {
+    std::once_flag once;
+    CorrelativeGrids grids;
+    std::once_flag histogram_once;
+    std::vector<double> histogram;
+  };
+  const CorrelativeGrids& Pyramids() const;
+  const std::vector<double>& GlobalDirectionHistogram() const;
 
   LocalizerOptions options_;
   double resolution_m_ = 0.0;
@@ -211,6 +272,7 @@ class MapMatcher {
   mapping::GridGeometry global_geometry_;
   std::vector<std::uint8_t> wall_distance_;
   std::vector<mapping::CellState> global_cells_;
+  std::shared_ptr<CorrelativeState> corr_;  // lazily built grids (shared by copies)
 };
 
 }  // namespace floornav::localization
