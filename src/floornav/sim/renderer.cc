@@ -520,6 +520,78 @@ void AddDiffuse(const LightF& L, const ShadeBatch& b, int n, float* light) {
   AddDiffuseScalar(L, b, 0, n, light);
 }
 
+// Sensor noise of one image row of n samples (see Finish): per 4 samples one step of a 64-bit
+// LCG, whose 16-bit quarters pick table values; p + noise is clamped to 0..255 by `clamp`.
+void AddRowNoiseScalar(std::uint8_t* p, int n, std::uint64_t state, const std::int16_t* table,
+                       const std::uint8_t* clamp) {
+  int i = 0;
+  for (; i + 4 <= n; i += 4) {
+    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+    const std::uint64_t z = state ^ (state >> 29);
+    p[i] = clamp[p[i] + table[z & 0xffff]];
+    p[i + 1] = clamp[p[i + 1] + table[(z >> 16) & 0xffff]];
+    p[i + 2] = clamp[p[i + 2] + table[(z >> 32) & 0xffff]];
+    p[i + 3] = clamp[p[i + 3] + table[z >> 48]];
+  }
+  state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+  std::uint64_t z = state ^ (state >> 29);
+  for (; i < n; ++i, z >>= 16) p[i] = clamp[p[i] + table[z & 0xffff]];
+}
+
+#if FLOORNAV_SIM_X86_AVX2
+// AddRowNoiseScalar with the draws of the row made first (the serial recurrence, into
+// `draws`, n + 8 entries) and then applied 8 samples at a time: a gather of the table values
+// (32-bit reads, the table is padded by one entry), saturating packs for the clamp.
+__attribute__((target("avx2"))) void AddRowNoiseAvx2(std::uint8_t* p, int n, std::uint64_t state,
+                                                     const std::int16_t* table,
+                                                     const std::uint8_t* clamp,
+                                                     std::uint16_t* draws) {
+  const int body = n / 4 * 4;
+  for (int i = 0; i < body; i += 4) {
+    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+    const std::uint64_t z = state ^ (state >> 29);
+    std::memcpy(draws + i, &z, 8);  // little-endian: draws[i + k] = z >> 16 k
+  }
+  int i = 0;
+  for (; i + 8 <= body; i += 8) {
+    const __m256i idx =
+        _mm256_cvtepu16_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(draws + i)));
+    __m256i noise = _mm256_i32gather_epi32(reinterpret_cast<const int*>(table), idx, 2);
+    noise = _mm256_srai_epi32(_mm256_slli_epi32(noise, 16), 16);  // the low 16 bits, signed
+    const __m256i pix =
+        _mm256_cvtepu8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(p + i)));
+    const __m256i sum = _mm256_add_epi32(pix, noise);
+    const __m128i w =
+        _mm_packs_epi32(_mm256_castsi256_si128(sum), _mm256_extracti128_si256(sum, 1));
+    _mm_storel_epi64(reinterpret_cast<__m128i*>(p + i), _mm_packus_epi16(w, w));
+  }
+  for (; i < body; ++i) p[i] = clamp[p[i] + table[draws[i]]];
+  state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+  std::uint64_t z = state ^ (state >> 29);
+  for (; i < n; ++i, z >>= 16) p[i] = clamp[p[i] + table[z & 0xffff]];
+}
+#endif
+
+void AddRowNoise(std::uint8_t* p, int n, std::uint64_t state, const std::int16_t* table,
+                 const std::uint8_t* clamp, [[maybe_unused]] std::uint16_t* draws) {
+#if FLOORNAV_SIM_X86_AVX2
+  static const bool avx2 = __builtin_cpu_supports("avx2");
+  if (avx2) return AddRowNoiseAvx2(p, n, state, table, clamp, draws);
+#endif
+  AddRowNoiseScalar(p, n, state, table, clamp);
+}
+
+// The end of the run of floor labels that starts at u, at most `end`: 8 labels at a time.
+int FloorRunEnd(const std::uint8_t* lab, int u, int end) {
+  int e = u + 1;
+  for (std::uint64_t w; e + 8 <= end; e += 8) {
+    std::memcpy(&w, lab + e, 8);
+    if (w != 0x0101010101010101ULL * kLabelFloor) break;
+  }
+  while (e < end && lab[e] == kLabelFloor) ++e;
+  return e;
+}
+
 // Where a light's highlight can fall on the floor (see RenderFast): the rectangle
 // |e1 . (P - S)| <= major, |e2 . (P - S)| <= w, and its bounding box.
 struct HighlightBox {
@@ -1274,21 +1346,10 @@ struct Renderer::Impl {
     const std::int16_t* table = noise_table.data();
     const std::uint8_t* clamp = clamp_lut.data() + kClampOffset;
     const int n = 3 * width;
+    std::vector<std::uint16_t> draws(n + 8);
     for (int v = 0; v < height; ++v) {
-      std::uint8_t* p = out->bgr.ptr<std::uint8_t>(v);
-      std::uint64_t state = SplitMix(seed + static_cast<std::uint64_t>(v));
-      int i = 0;
-      for (; i + 4 <= n; i += 4) {
-        state = state * 6364136223846793005ULL + 1442695040888963407ULL;
-        const std::uint64_t z = state ^ (state >> 29);
-        p[i] = clamp[p[i] + table[z & 0xffff]];
-        p[i + 1] = clamp[p[i + 1] + table[(z >> 16) & 0xffff]];
-        p[i + 2] = clamp[p[i + 2] + table[(z >> 32) & 0xffff]];
-        p[i + 3] = clamp[p[i + 3] + table[z >> 48]];
-      }
-      state = state * 6364136223846793005ULL + 1442695040888963407ULL;
-      std::uint64_t z = state ^ (state >> 29);
-      for (; i < n; ++i, z >>= 16) p[i] = clamp[p[i] + table[z & 0xffff]];
+      AddRowNoise(out->bgr.ptr<std::uint8_t>(v), n, SplitMix(seed + static_cast<std::uint64_t>(v)),
+                  table, clamp, draws.data());
     }
   }
 
@@ -1305,6 +1366,7 @@ struct Renderer::Impl {
       value = static_cast<std::int16_t>(
           std::clamp(std::floor(noise + 0.5), -kClampOffset + 0.0, kClampOffset + 0.0));
     }
+    noise_table.push_back(0);  // padding: the AVX2 noise pass reads 32 bits at each entry
     clamp_lut.resize(2 * kClampOffset + 256);
     for (int i = 0; i < static_cast<int>(clamp_lut.size()); ++i)
       clamp_lut[i] = static_cast<std::uint8_t>(std::clamp(i - kClampOffset, 0, 255));
@@ -1442,8 +1504,7 @@ struct Renderer::Impl {
         ++u;
         continue;
       }
-      int e = u + 1;
-      while (e < width && e - u < kRun && lab[e] == kLabelFloor) ++e;
+      const int e = FloorRunEnd(lab, u, std::min(width, u + kRun));
       ShadeFloorChunk(f, v, u, e - u, dep + u, fxy + 2 * u, rad + 3 * u, run);
       u = e;
     }
@@ -1453,8 +1514,11 @@ struct Renderer::Impl {
   void ShadeFloorChunk(const FloorFrame& f, int v, int u0, int n, const float* dep,
                        const float* fxy, std::uint8_t* rad, ShadeBatch& run) const {
     SplitXY(fxy, n, run.px, run.py);
-    float x0 = run.px[0], x1 = x0, y0 = run.py[0], y1 = y0;  // the chunk's bounding box
-    for (int i = 1; i < n; ++i) {
+    // The chunk's bounding box: a pinhole row's floor points lie on a segment (to float
+    // rounding, far below the margins the box is used with).
+    float x0 = std::min(run.px[0], run.px[n - 1]), x1 = std::max(run.px[0], run.px[n - 1]);
+    float y0 = std::min(run.py[0], run.py[n - 1]), y1 = std::max(run.py[0], run.py[n - 1]);
+    for (int i = 1; !affine_rays && i + 1 < n; ++i) {
       x0 = std::min(x0, run.px[i]);
       x1 = std::max(x1, run.px[i]);
       y0 = std::min(y0, run.py[i]);
@@ -1746,33 +1810,36 @@ struct Renderer::Impl {
               continue;
             }
           }
+          // Pinhole rows share dz: the floor depth and 1 / dz once per row.
+          const float row_t = -cz / ra.dz, row_inv_dz = ra.dz != 0.0f ? 1.0f / ra.dz : 0.0f;
           for (int u = u0; u < u1; ++u) {
-            float dx, dy, dz;
+            float dx, dy, dz, inv_dz;
             if (affine_rays) {
               const float fu = static_cast<float>(u);
               dx = ax + fu * bx;
               dy = ay + fu * by;
               dz = ra.dz;
+              inv_dz = row_inv_dz;
             } else {
               const PixelRay& r = ray_row[u];
               dx = rc * r.dx - rs * r.dy;
               dy = rs * r.dx + rc * r.dy;
               dz = r.dz;
+              inv_dz = dz != 0.0f ? 1.0f / dz : 0.0f;
             }
             Hit hit;
             if (dz < 0) {
-              const float t = -cz / dz;
+              const float t = affine_rays ? row_t : -cz / dz;
               const float px = cx + t * dx, py = cy + t * dy;
               const float hx = px - cx, hy = py - cy;
               hit.t = t;  // nothing under the floor is visible either
-              if (px >= bx0 && px <= bx1 && py >= by0 && py <= by1 &&
-                  hx * hx + hy * hy <= max_range2) {
-                hit.kind = 1;
-                hit.nz = 1;
-              }
+              // Non-short-circuit: the branches would be mispredicted along world borders.
+              const bool inside = (px >= bx0) & (px <= bx1) & (py >= by0) & (py <= by1) &
+                                  (hx * hx + hy * hy <= max_range2);
+              hit.kind = inside ? 1 : 0;
+              hit.nz = inside ? 1.0f : 0.0f;
             }
             if (pbeg != pend && pbeg->lb <= hit.t) {
-              const float inv_dz = dz != 0.0f ? 1.0f / dz : 0.0f;
               for (const CandPrism* c = pbeg; c != pend && c->lb <= hit.t; ++c)
                 IntersectCandPrism(*c, dx, dy, dz, inv_dz, &hit);
             }
