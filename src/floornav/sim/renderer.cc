@@ -592,6 +592,35 @@ int FloorRunEnd(const std::uint8_t* lab, int u, int end) {
   return e;
 }
 
+// Whether no ray of a pinhole row segment can meet a candidate before the floor (depth t).
+// The rays' horizontal paths up to the floor fill the triangle camera, P0, P1 (the floor
+// points of the segment's ends, camera-relative, fan = {P0, P1}); a candidate reachable
+// before t (lb <= t) is cleared when one of its edges has the whole triangle outside, 0.1 mm
+// to spare (a circle: its bounding square).
+bool RowMissesCandidates(const std::array<float, 4>& fan, float t, const CandPrism* pbeg,
+                         const CandPrism* pend, const CandCircle* cbeg, const CandCircle* cend) {
+  constexpr float kMargin = 1e-4f;
+  for (const CandPrism* c = pbeg; c != pend && c->lb <= t; ++c) {
+    bool separated = false;
+    for (int i = 0; i < 4 && !separated; ++i) {
+      // Outside edge i: n . X > num (X camera-relative); the camera is one vertex.
+      separated = c->num[i] < -kMargin &&
+                  c->nx[i] * fan[0] + c->ny[i] * fan[1] > c->num[i] + kMargin &&
+                  c->nx[i] * fan[2] + c->ny[i] * fan[3] > c->num[i] + kMargin;
+    }
+    if (!separated) return false;
+  }
+  for (const CandCircle* c = cbeg; c != cend && c->lb <= t; ++c) {
+    // The centre is at -o from the camera; the square's sides at -o +- r.
+    const float r = std::sqrt(c->r2) + kMargin;
+    const float lo_x = -c->ox - r, hi_x = -c->ox + r, lo_y = -c->oy - r, hi_y = -c->oy + r;
+    const float x_min = std::min({0.0f, fan[0], fan[2]}), x_max = std::max({0.0f, fan[0], fan[2]});
+    const float y_min = std::min({0.0f, fan[1], fan[3]}), y_max = std::max({0.0f, fan[1], fan[3]});
+    if (x_max >= lo_x && x_min <= hi_x && y_max >= lo_y && y_min <= hi_y) return false;
+  }
+  return true;
+}
+
 // Where a light's highlight can fall on the floor (see RenderFast): the rectangle
 // |e1 . (P - S)| <= major, |e2 . (P - S)| <= w, and its bounding box.
 struct HighlightBox {
@@ -1804,8 +1833,10 @@ struct Renderer::Impl {
               return px >= bx0 && px <= bx1 && py >= by0 && py <= by1 &&
                      hx * hx + hy * hy <= max_range2;
             };
-            if ((pbeg == pend || pbeg->lb > t) && (cbeg == cend || cbeg->lb > t) &&
-                floor_inside(u0) && floor_inside(u1 - 1)) {
+            const std::array<float, 4> fan = {t * (ax + u0 * bx), t * (ay + u0 * by),
+                                              t * (ax + (u1 - 1) * bx), t * (ay + (u1 - 1) * by)};
+            if (RowMissesCandidates(fan, t, pbeg, pend, cbeg, cend) && floor_inside(u0) &&
+                floor_inside(u1 - 1)) {
               FloorSpan(u0, u1, t, cx, cy, ax, ay, bx, by, lab, dep, fxy);
               continue;
             }
