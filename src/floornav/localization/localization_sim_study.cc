@@ -216,6 +216,7 @@ int Eval(const std::string& dir, const std::vector<std::string>& args) {
     if (true_rank >= 0) ++truth_found;
     if (verbose) {
       auto near = matcher.MatchNear(*local, truth, 0.3, 0.06);
+      if (near && near->candidates.empty()) std::printf("  [near: %s]", near->reason.c_str());
       if (r->candidates.size() > 1) {
         const Pose2& T2 = r->candidates[1].T_global_local;
         std::printf("  second at %.2f m %.0f deg from truth;",

@@ -831,9 +831,18 @@ Expected<LocalizationResult> MapMatcher::DoMatch(const mapping::OccupancyGrid& l
   for (const Peak& p : peaks) {
     const double c = std::cos(p.yaw), s = std::sin(p.yaw);
     Pose2 T{p.x - (c * ref.x - s * ref.y), p.y - (s * ref.x + c * ref.y), p.yaw};
+    const Pose2 unrefined = T;
     for (int it = 0; it < o.refine_iterations; ++it) {
       match_all(T, terms);
       refine_step(T, terms);
+    }
+    // A correlative pose is already on the 1-cell, 1-step lattice: refinement (unconstrained
+    // along a corridor) is kept only when it stays near and scores no worse.
+    if (use_corr && (Distance(T * ref, unrefined * ref) > 2 * resolution_m_ ||
+                     std::abs(AngleDifference(T.yaw_rad, unrefined.yaw_rad)) >
+                         DegToRad(2 * o.correlative_yaw_step_deg) ||
+                     corr_score(T) < corr_score(unrefined))) {
+      T = unrefined;
     }
     match_all(T, terms);
     Candidate cand;
