@@ -71,6 +71,37 @@ void BM_LocalizeWillow10m(benchmark::State& state) {
 }
 BENCHMARK(BM_LocalizeWillow10m)->Name("localize_willow_10m")->Unit(benchmark::kMillisecond);
 
+// The correlative search (LocalizerOptions::correlative_*) on a 6 m window (a mission-sized
+// local map: a turn in place sees about 3 m around) against the whole Willow Garage map, the
+// worst case of its cost (it grows with the global map's known area). The grids are built on
+// the first match, outside the timing.
+void BM_LocalizeWillow6mCorrelative(benchmark::State& state) {
+  Fixture* f = GetFixture();
+  if (!f->matcher) {
+    state.SkipWithError("Willow Garage map not found");
+    return;
+  }
+  LocalizerOptions o;
+  o.correlative_below_angles = 1000;
+  o.correlative_max_wall_length_m = 1000;
+  const MapMatcher matcher(f->global, o);
+  const auto local = LocalMap(*f, 6.0);
+  (void)matcher.Match(local);
+  double err = 0;
+  int status = 0;
+  for (auto _ : state) {
+    auto r = matcher.Match(local);
+    benchmark::DoNotOptimize(r);
+    err = Distance(r->T_global_local.translation(), kTruth.translation());
+    status = r->status;
+  }
+  state.counters["error_cm"] = 100 * err;
+  state.counters["status"] = status;
+}
+BENCHMARK(BM_LocalizeWillow6mCorrelative)
+    ->Name("localize_willow_6m_correlative")
+    ->Unit(benchmark::kMillisecond);
+
 // Peer: score every pose of a 0.25 m x 0.25 m x 6 degree grid over the whole map by how many
 // local wall points land on global walls, and keep the best.
 void BM_LocalizeWillow10mPeer(benchmark::State& state) {
