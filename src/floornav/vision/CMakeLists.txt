@@ -7,7 +7,7 @@ set_source_files_properties(fast_segmenter.cc PROPERTIES COMPILE_OPTIONS -fno-tr
 
 floornav_add_test(floor_segmenter_test DEPS floornav_vision)
 if(EXISTS ${PROJECT_SOURCE_DIR}/src/floornav/sim/CMakeLists.txt)
-  floornav_add_test(vision_sim_test DEPS floornav_vision floornav_sim)
+  floornav_add_test(vision_sim_test DEPS floornav_vision floornav_sim opencv_imgcodecs)
 endif()
 floornav_add_benchmark(vision_bench DEPS floornav_vision opencv_imgcodecs)
 

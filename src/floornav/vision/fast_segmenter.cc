@@ -408,17 +408,17 @@ FLOORNAV_VISION_SIMD void PaperRow(const RowInputs& in, const PixelParams q, flo
   }
 }
 
-// The colour-model variant: the contrast colour's bin (edge_bin on texture edges) and, in
-// the rows whose classification the model's strips read, the paper's test: `strict` the
-// unscaled test (255 floor, else 0), `loose` also the scaled one (128 loose only). Rows
-// outside both strips need the bin only (the model overwrites the mask).
+// The colour-model variant: the contrast colour's bin, and the classification code
+// (kCode*): kCodeEdge on texture edges and, in the rows whose classification the model's
+// strips read, the paper's test: `strict` the unscaled test (kCodeFloor, else kCodeNot),
+// `loose` also the scaled one (kCodeLoose where only that passes). Rows outside both strips
+// need the edge flag only (the model overwrites the mask).
 enum class ModelTests { kBinOnly, kStrict, kStrictAndLoose };
 
 template <ModelTests kTests>
 inline __attribute__((always_inline)) void ModelRowBody(const RowInputs& in, const PixelParams q,
                                                         const PixelParams loose, float min_f,
-                                                        int levels, std::uint16_t edge_bin,
-                                                        std::uint16_t* __restrict bin,
+                                                        int levels, std::uint16_t* __restrict bin,
                                                         std::uint8_t* __restrict out) {
   const float* __restrict top = in.top;
   const float* __restrict bot = in.bot;
@@ -430,17 +430,18 @@ inline __attribute__((always_inline)) void ModelRowBody(const RowInputs& in, con
   for (int x = 0; x < w; ++x) {
     const ContrastPixel c = Contrast(top, bot, t, pb, pg, pr, w, x);
     const bool edge = c.f < min_f;
-    // A mask select rather than `edge ? edge_bin : bin`, which GCC keeps as a branch.
-    const std::uint16_t cb = ColourBin(c.b, c.g, c.r, levels);
-    const auto edge_mask = static_cast<std::uint16_t>(-static_cast<int>(edge));
-    bin[x] = static_cast<std::uint16_t>((cb & ~edge_mask) | (edge_bin & edge_mask));
-    if constexpr (kTests != ModelTests::kBinOnly) {
+    bin[x] = ColourBin(c.b, c.g, c.r, levels);
+    if constexpr (kTests == ModelTests::kBinOnly) {
+      out[x] = edge ? kCodeEdge : kCodeNot;
+    } else {
       const Hsl p = ToHsl(c.b * kInv255, c.g * kInv255, c.r * kInv255, q.min_sat);
       if constexpr (kTests == ModelTests::kStrict) {
-        out[x] = (!edge & IsFloor(p, c.f, q)) ? 255 : 0;
+        const std::uint8_t code = IsFloor(p, c.f, q) ? kCodeFloor : kCodeNot;
+        out[x] = edge ? kCodeEdge : code;
       } else {
-        const std::uint8_t code = IsFloor(p, c.f, q) ? 255 : (IsFloor(p, c.f, loose) ? 128 : 0);
-        out[x] = edge ? 0 : code;
+        const std::uint8_t code =
+            IsFloor(p, c.f, q) ? kCodeFloor : (IsFloor(p, c.f, loose) ? kCodeLoose : kCodeNot);
+        out[x] = edge ? kCodeEdge : code;
       }
     }
   }
@@ -448,17 +449,16 @@ inline __attribute__((always_inline)) void ModelRowBody(const RowInputs& in, con
 
 FLOORNAV_VISION_SIMD void ModelRow(ModelTests tests, const RowInputs& in, const PixelParams q,
                                    const PixelParams loose, float min_f, int levels,
-                                   std::uint16_t edge_bin, std::uint16_t* __restrict bin,
-                                   std::uint8_t* __restrict out) {
+                                   std::uint16_t* __restrict bin, std::uint8_t* __restrict out) {
   switch (tests) {
     case ModelTests::kBinOnly:
-      ModelRowBody<ModelTests::kBinOnly>(in, q, loose, min_f, levels, edge_bin, bin, out);
+      ModelRowBody<ModelTests::kBinOnly>(in, q, loose, min_f, levels, bin, out);
       break;
     case ModelTests::kStrict:
-      ModelRowBody<ModelTests::kStrict>(in, q, loose, min_f, levels, edge_bin, bin, out);
+      ModelRowBody<ModelTests::kStrict>(in, q, loose, min_f, levels, bin, out);
       break;
     case ModelTests::kStrictAndLoose:
-      ModelRowBody<ModelTests::kStrictAndLoose>(in, q, loose, min_f, levels, edge_bin, bin, out);
+      ModelRowBody<ModelTests::kStrictAndLoose>(in, q, loose, min_f, levels, bin, out);
       break;
   }
 }
@@ -505,7 +505,6 @@ void FastSegmenter::PixelRows(int y_begin, int y_end, float l_ref, float h_ref, 
   // Texture edges (normalised moment above edge_moment) are never floor.
   const float min_f = 1.0f - static_cast<float>(options_.edge_moment);
   const int levels = options_.model_bins;
-  const std::uint16_t edge_bin = EdgeBin(levels);
   // The colour model's floor-strip filter: the same test with scaled thresholds.
   const float scale = static_cast<float>(options_.model_floor_filter_scale);
   PixelParams loose = q;
@@ -527,7 +526,7 @@ void FastSegmenter::PixelRows(int y_begin, int y_end, float l_ref, float h_ref, 
       const ModelTests tests = y >= model_floor_y_    ? ModelTests::kStrictAndLoose
                                : y < model_top_end_y_ ? ModelTests::kStrict
                                                       : ModelTests::kBinOnly;
-      ModelRow(tests, in, q, loose, min_f, levels, edge_bin, bins_.ptr<std::uint16_t>(y), out);
+      ModelRow(tests, in, q, loose, min_f, levels, bins_.ptr<std::uint16_t>(y), out);
     } else {
       PaperRow(in, q, min_f, out);
     }
@@ -638,13 +637,15 @@ Expected<cv::Mat> FastSegmenter::Segment(const cv::Mat& image, DebugImages* debu
            [this, lf, hf, use_hue](int b, int e, Worker&) { PixelRows(b, e, lf, hf, use_hue); });
 
   if (options_.colour_model) {
-    ClassifyWithColourModel(bins_, options_, mask_, model_buffers_);
+    ClassifyWithColourModel(bins_, options_, mask_, model_buffers_,
+                            options_.column_extend_px > 0 ? &floor_colour_ : nullptr);
   }
 
   // Step 8 and the profile's stages.
   cv::Mat raw;
   if (debug) raw = mask_.clone();
-  PostProcess(mask_, *patch, options_, scratch_);
+  PostProcess(mask_, *patch, options_, scratch_,
+              options_.colour_model && options_.column_extend_px > 0 ? &floor_colour_ : nullptr);
   cv::Mat out;
   if (mask_.cols * 2 == input->cols && mask_.rows * 2 == input->rows) {
     UpsampleTwice(mask_, out);

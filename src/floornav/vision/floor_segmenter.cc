@@ -17,6 +17,7 @@ struct Profile {
   bool connect_to_reference;
   double column_gap_frac;
   double column_smooth_frac;
+  int column_extend_px;
   double shadow_tolerance;
   double reflection_tolerance;
   double temporal_weight;
@@ -27,16 +28,16 @@ struct Profile {
 // "default" must stay the best-scoring profile on the real photos (docs/vision.md).
 // clang-format off
 constexpr Profile kProfiles[] = {
-    // name          down connect column smooth shadow reflect temporal model edge
-    {"paper",        1,   false,  0.0,   0.0,   1.0,   1.0,    0.0,     false, 1.0},
-    {"connected",    1,   true,   0.0,   0.0,   1.0,   1.0,    0.0,     false, 1.0},
-    {"column",       1,   true,   0.05,  0.2,   1.0,   1.0,    0.0,     false, 1.0},
-    {"shadow",       1,   true,   0.0,   0.0,   2.0,   1.5,    0.0,     false, 1.0},
-    {"temporal",     1,   true,   0.0,   0.0,   1.0,   1.0,    0.7,     false, 1.0},
-    {"edges",        1,   true,   0.0,   0.0,   1.0,   1.0,    0.0,     false, 0.1},
-    {"model",        1,   true,   0.0,   0.0,   1.0,   1.0,    0.0,     true,  1.0},
-    {"model-column", 1,   true,   0.05,  0.2,   1.0,   1.0,    0.0,     true,  1.0},
-    {"default",      2,   true,   0.05,  0.2,   1.0,   1.0,    0.0,     true,  0.05},
+    // name          down connect column smooth extend shadow reflect temporal model edge
+    {"paper",        1,   false,  0.0,   0.0,   0,     1.0,   1.0,    0.0,     false, 1.0},
+    {"connected",    1,   true,   0.0,   0.0,   0,     1.0,   1.0,    0.0,     false, 1.0},
+    {"column",       1,   true,   0.05,  0.2,   0,     1.0,   1.0,    0.0,     false, 1.0},
+    {"shadow",       1,   true,   0.0,   0.0,   0,     2.0,   1.5,    0.0,     false, 1.0},
+    {"temporal",     1,   true,   0.0,   0.0,   0,     1.0,   1.0,    0.7,     false, 1.0},
+    {"edges",        1,   true,   0.0,   0.0,   0,     1.0,   1.0,    0.0,     false, 0.1},
+    {"model",        1,   true,   0.0,   0.0,   0,     1.0,   1.0,    0.0,     true,  1.0},
+    {"model-column", 1,   true,   0.05,  0.2,   0,     1.0,   1.0,    0.0,     true,  1.0},
+    {"default",      2,   true,   0.05,  0.2,   5,     1.0,   1.0,    0.0,     true,  0.05},
 };
 // clang-format on
 
@@ -63,6 +64,7 @@ Expected<SegmentationOptions> ResolveProfile(const SegmentationOptions& options)
     o.connect_to_reference = p.connect_to_reference;
     o.column_gap_frac = p.column_gap_frac;
     o.column_smooth_frac = p.column_smooth_frac;
+    o.column_extend_px = p.column_extend_px;
     o.shadow_tolerance = p.shadow_tolerance;
     o.reflection_tolerance = p.reflection_tolerance;
     o.temporal_weight = p.temporal_weight;
@@ -137,6 +139,9 @@ Expected<void> Validate(const SegmentationOptions& o) {
   }
   if (!(o.model_floor_height_frac > 0.0 && o.model_floor_width_frac > 0.0)) {
     return Invalid("the colour model's floor strip must have a positive size");
+  }
+  if (o.column_extend_px < 0 || o.column_extend_px > 1000) {
+    return Invalid("column_extend_px must be in [0, 1000], got {}", o.column_extend_px);
   }
   if (o.threads < 1 || o.threads > 64)
     return Invalid("threads must be in [1, 64], got {}", o.threads);

@@ -70,6 +70,10 @@ struct SegmentationOptions {
   // with the column scan, the floor's top edge is median-filtered across columns over this
   // fraction of the image width (removes spikes that climb walls of the floor's colour);
   double column_smooth_frac = 0.0;
+  // with the column scan and the colour model, each column's floor top then climbs up to
+  // this many working pixels through floor-coloured pixels the texture-edge test vetoed (its
+  // window blurs the floor's border by about half a window; 0 = off);
+  int column_extend_px = 0;
   // lightness threshold below L_ref multiplied by this factor (shadows), above it by
   // reflection_tolerance (reflections); 1 and 1 = the paper's symmetric test;
   double shadow_tolerance = 1.0;
@@ -126,6 +130,7 @@ void VisitFields(SegmentationOptions& o, V& v) {
   v("connect_to_reference", o.connect_to_reference);
   v("column_gap_frac", o.column_gap_frac);
   v("column_smooth_frac", o.column_smooth_frac);
+  v("column_extend_px", o.column_extend_px);
   v("shadow_tolerance", o.shadow_tolerance);
   v("reflection_tolerance", o.reflection_tolerance);
   v("temporal_weight", o.temporal_weight);

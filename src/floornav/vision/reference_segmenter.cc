@@ -94,32 +94,32 @@ Expected<cv::Mat> SegmentReference(const cv::Mat& image, const SegmentationOptio
   const cv::Mat hue_ok = (sat < o.min_saturation) | (hue_diff < t_h);
   const cv::Mat edge = f32 < static_cast<float>(1.0 - o.edge_moment);
   cv::Mat mask = below & above & hue_ok & ~edge;
+  cv::Mat floor_colour;
   if (o.colour_model) {
-    // 128 marks pixels that pass only the loose test of the floor-strip filter.
+    // The classification codes the colour model reads (kCode*).
     const double k = o.model_floor_filter_scale;
     const cv::Mat loose_l = t_l * k;
     const cv::Mat loose = ((static_cast<float>(l_ref) - light) < loose_l * o.shadow_tolerance) &
                           ((light - static_cast<float>(l_ref)) < loose_l * o.reflection_tolerance) &
                           ((sat < o.min_saturation) | (hue_diff < t_h * k));
-    mask.setTo(128, loose & ~mask & ~edge);
+    mask.setTo(internal::kCodeNot, ~mask & ~edge);
+    mask.setTo(internal::kCodeLoose, loose & (mask == internal::kCodeNot));
     cv::Mat bins(work.size(), CV_16UC1);
     for (int y = 0; y < work.rows; ++y) {
       for (int x = 0; x < work.cols; ++x) {
         const cv::Vec3d c = contrast.at<cv::Vec3d>(y, x);
         bins.at<std::uint16_t>(y, x) =
-            edge.at<std::uint8_t>(y, x)
-                ? internal::EdgeBin(o.model_bins)
-                : internal::ColourBin(static_cast<float>(c[0]), static_cast<float>(c[1]),
-                                      static_cast<float>(c[2]), o.model_bins);
+            internal::ColourBin(static_cast<float>(c[0]), static_cast<float>(c[1]),
+                                static_cast<float>(c[2]), o.model_bins);
       }
     }
     internal::ColourModelBuffers buffers;
-    internal::ClassifyWithColourModel(bins, o, mask, buffers);
+    internal::ClassifyWithColourModel(bins, o, mask, buffers, &floor_colour);
   }
 
   // Step 8 and the profile's stages.
   cv::Mat scratch;
-  internal::PostProcess(mask, *patch, o, scratch);
+  internal::PostProcess(mask, *patch, o, scratch, o.colour_model ? &floor_colour : nullptr);
   if (mask.size() != input->size()) {
     cv::Mat full;
     cv::resize(mask, full, input->size(), 0, 0, cv::INTER_NEAREST);

@@ -92,7 +92,8 @@ FLOORNAV_VISION_SIMD void FillBelowTop(std::uint8_t* __restrict row, int n, int 
   for (int x = 0; x < n; ++x) row[x] = y >= top[x] ? 255 : 0;
 }
 
-void ColumnScan(cv::Mat& mask, double gap_frac, double smooth_frac) {
+void ColumnScan(cv::Mat& mask, double gap_frac, double smooth_frac, int extend_px,
+                const cv::Mat* floor_colour) {
   const int cols = mask.cols;
   const int gap_px = std::max(1, static_cast<int>(std::lround(gap_frac * mask.rows)));
   std::vector<std::int32_t> top(cols, mask.rows);
@@ -111,6 +112,16 @@ void ColumnScan(cv::Mat& mask, double gap_frac, double smooth_frac) {
     }
     top.swap(smoothed);
   }
+  if (extend_px > 0 && floor_colour) {
+    // The texture-edge test's window blurs the floor's border: climb through the
+    // floor-coloured pixels it vetoed, at most extend_px.
+    for (int x = 0; x < cols; ++x) {
+      const int stop = std::max(0, top[x] - extend_px);
+      int y = top[x] - 1;
+      while (y >= stop && floor_colour->ptr<std::uint8_t>(y)[x] != 0) --y;
+      top[x] = y + 1;
+    }
+  }
   for (int y = 0; y < mask.rows; ++y) FillBelowTop(mask.ptr<uchar>(y), cols, y, top.data());
 }
 
@@ -118,26 +129,21 @@ void ColumnScan(cv::Mat& mask, double gap_frac, double smooth_frac) {
 
 namespace {
 
-// Counts the strip's bins; with `paper`, only pixels whose paper classification (255 floor,
-// 128 floor by the loose test only, 0 not) lies in [lo, hi].
+// Counts the strip's bins of the pixels whose classification code (kCode*) lies in [lo, hi];
+// texture edges in that range count in the returned total only (their colour is no evidence).
 float AddStrip(const cv::Mat& bins, const cv::Rect& strip, std::vector<float>& hist,
-               const cv::Mat* paper, std::uint8_t lo, std::uint8_t hi) {
+               const cv::Mat& codes, std::uint8_t lo, std::uint8_t hi) {
   float n = 0.0f;
   float* h = hist.data();
   const int x0 = strip.x, x1 = strip.x + strip.width;
   for (int y = strip.y; y < strip.y + strip.height; ++y) {
     const std::uint16_t* row = bins.ptr<std::uint16_t>(y);
-    if (!paper) {
-      for (int x = x0; x < x1; ++x) h[row[x]] += 1.0f;
-      n += static_cast<float>(x1 - x0);
-      continue;
-    }
-    const std::uint8_t* s = paper->ptr<std::uint8_t>(y);
+    const std::uint8_t* s = codes.ptr<std::uint8_t>(y);
     for (int x = x0; x < x1; ++x) {
       // Branch-free: the classification is noisy, a branch on it mispredicts.
-      const float in = (s[x] >= lo) & (s[x] <= hi) ? 1.0f : 0.0f;
-      h[row[x]] += in;
-      n += in;
+      const bool in = (s[x] >= lo) & (s[x] <= hi);
+      h[row[x]] += in & (s[x] != kCodeEdge) ? 1.0f : 0.0f;
+      n += in ? 1.0f : 0.0f;
     }
   }
   return n;
@@ -190,13 +196,13 @@ ModelStrips ModelStripsFor(cv::Size size, const SegmentationOptions& o) {
 }
 
 void ClassifyWithColourModel(const cv::Mat& bins, const SegmentationOptions& o, cv::Mat& mask,
-                             ColourModelBuffers& buffers) {
+                             ColourModelBuffers& buffers, cv::Mat* floor_colour) {
   std::vector<float>& floor_hist = buffers.floor_hist;
   std::vector<float>& top_hist = buffers.top_hist;
   std::vector<float>& tmp = buffers.tmp;
   std::vector<std::uint8_t>& lut = buffers.lut;
   const int b = o.model_bins;
-  const int n_bins = EdgeBin(b);  // the padded histogram; the edge bin follows it
+  const int n_bins = (b + 2) * (b + 2) * (b + 2);  // the padded histogram
   floor_hist.assign(n_bins + 1, 0.0f);
   top_hist.assign(n_bins + 1, 0.0f);
   lut.resize(n_bins + 1);
@@ -204,11 +210,13 @@ void ClassifyWithColourModel(const cv::Mat& bins, const SegmentationOptions& o, 
   const cv::Rect& floor_strip = strips.floor;
   const cv::Rect& top_strip = strips.top;
   const bool filter_floor = o.model_floor_filter_scale > 0.0;
-  float floor_count =
-      AddStrip(bins, floor_strip, floor_hist, filter_floor ? &mask : nullptr, 128, 255);
-  if (floor_count == 0.0f) floor_count = AddStrip(bins, floor_strip, floor_hist, nullptr, 0, 255);
-  const float top_count =
-      AddStrip(bins, top_strip, top_hist, o.model_top_filter ? &mask : nullptr, 0, 128);
+  float floor_count = AddStrip(bins, floor_strip, floor_hist, mask,
+                               filter_floor ? kCodeLoose : kCodeEdge, kCodeFloor);
+  if (floor_count == 0.0f) {
+    floor_count = AddStrip(bins, floor_strip, floor_hist, mask, kCodeEdge, kCodeFloor);
+  }
+  const float top_count = AddStrip(bins, top_strip, top_hist, mask, kCodeEdge,
+                                   o.model_top_filter ? kCodeLoose : kCodeFloor);
   SmoothHistogram(floor_hist, b, tmp);
   SmoothHistogram(top_hist, b, tmp);
   // Shares of each strip (the smoothing spreads every count over 27 bins).
@@ -216,24 +224,33 @@ void ClassifyWithColourModel(const cv::Mat& bins, const SegmentationOptions& o, 
   const float n_top = std::max(1.0f, 27.0f * top_count);
   BuildLut(floor_hist.data(), top_hist.data(), n_bins, n_floor, n_top,
            static_cast<float>(o.model_ratio), static_cast<float>(o.model_min_share), lut.data());
-  lut[n_bins] = 0;  // texture edges: never floor
-  mask.create(bins.size(), CV_8UC1);
+  lut[n_bins] = 0;
   const int cols = bins.cols;
   const std::uint8_t* table = lut.data();
+  if (floor_colour) floor_colour->create(bins.size(), CV_8UC1);
   for (int y = 0; y < bins.rows; ++y) {
     const std::uint16_t* in = bins.ptr<std::uint16_t>(y);
     std::uint8_t* out = mask.ptr<std::uint8_t>(y);
-    for (int x = 0; x < cols; ++x) out[x] = table[in[x]];
+    if (floor_colour) {
+      std::uint8_t* colour = floor_colour->ptr<std::uint8_t>(y);
+      for (int x = 0; x < cols; ++x) {
+        colour[x] = table[in[x]];
+        out[x] = out[x] == kCodeEdge ? 0 : colour[x];
+      }
+    } else {
+      for (int x = 0; x < cols; ++x) out[x] = out[x] == kCodeEdge ? 0 : table[in[x]];
+    }
   }
 }
 
 void PostProcess(cv::Mat& mask, const cv::Rect& patch, const SegmentationOptions& options,
-                 cv::Mat& scratch) {
+                 cv::Mat& scratch, const cv::Mat* floor_colour) {
   Morphology(mask, cv::MORPH_OPEN, options.open_px, scratch);
   Morphology(mask, cv::MORPH_CLOSE, options.close_px, scratch);
   if (options.connect_to_reference) KeepConnectedToPatch(mask, patch);
   if (options.column_gap_frac > 0.0)
-    ColumnScan(mask, options.column_gap_frac, options.column_smooth_frac);
+    ColumnScan(mask, options.column_gap_frac, options.column_smooth_frac, options.column_extend_px,
+               floor_colour);
 }
 
 }  // namespace floornav::vision::internal

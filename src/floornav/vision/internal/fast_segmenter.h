@@ -60,7 +60,7 @@ class FastSegmenter {
   std::array<std::vector<double>, 3> node_m_;
   // Node rows interpolated along x: per node row, 6 rows of width W (mu_bgr, mn_bgr).
   cv::Mat expanded_;
-  cv::Mat mask_, scratch_, bins_;
+  cv::Mat mask_, scratch_, bins_, floor_colour_;
   ColourModelBuffers model_buffers_;
   // Rows of the colour model's strips: the paper's test is needed only there.
   int model_floor_y_ = 0, model_top_end_y_ = 0;

@@ -51,18 +51,26 @@ struct ModelStrips {
 };
 ModelStrips ModelStripsFor(cv::Size size, const SegmentationOptions& options);
 
-// The colour model: from a CV_16UC1 image of colour-bin indices (ColourBin; EdgeBin marks
-// texture edges), builds the floor-strip and top-strip histograms and writes 255 where the
-// bin is floor-like, 0 elsewhere, into `mask`. On entry `mask` holds the paper's L/H
-// classification (255 floor, 128 floor by the loose floor-strip test only, 0 not) in the
-// rows of the two strips (ModelStripsFor; other rows are not read).
+// Codes of the per-pixel classification the colour model reads (in the rows of its strips)
+// and, for texture edges, in every row.
+inline constexpr std::uint8_t kCodeEdge = 0;     // texture edge (never floor)
+inline constexpr std::uint8_t kCodeNot = 64;     // fails the paper's test
+inline constexpr std::uint8_t kCodeLoose = 128;  // passes only the floor strip's loose test
+inline constexpr std::uint8_t kCodeFloor = 255;  // passes the paper's test
+
+// The colour model: from a CV_16UC1 image of colour-bin indices (ColourBin), builds the
+// floor-strip and top-strip histograms and writes 255 where the bin is floor-like, 0
+// elsewhere, into `mask`, and, when `floor_colour` is given, 255 where the bin is floor-like
+// whether or not the pixel is a texture edge. On entry `mask` holds kCode* values: kCodeEdge
+// or not in every row, the paper's classification in the rows of the two strips
+// (ModelStripsFor; there, kCodeNot / kCodeLoose / kCodeFloor).
 // `buffers` are reused between calls (no allocation for same-sized histograms).
 struct ColourModelBuffers {
   std::vector<float> floor_hist, top_hist, tmp;
   std::vector<std::uint8_t> lut;
 };
 void ClassifyWithColourModel(const cv::Mat& bins, const SegmentationOptions& options, cv::Mat& mask,
-                             ColourModelBuffers& buffers);
+                             ColourModelBuffers& buffers, cv::Mat* floor_colour = nullptr);
 // Bin index of a contrast-image colour (values in [0, 255]) with `bins` levels per channel.
 // The histogram has a zero border of one level on each side (so smoothing needs no bounds
 // tests): the index is ((qb + 1) * P + qg + 1) * P + qr + 1 with P = bins + 2.
@@ -74,15 +82,12 @@ inline std::uint16_t ColourBin(float b, float g, float r, int bins) {
   const int qr = std::min(bins - 1, std::max(0, static_cast<int>(r * s)));
   return static_cast<std::uint16_t>(((qb + 1) * p + qg + 1) * p + qr + 1);
 }
-// The bin of texture edges (never floor): one past the padded histogram.
-inline std::uint16_t EdgeBin(int bins) {
-  return static_cast<std::uint16_t>((bins + 2) * (bins + 2) * (bins + 2));
-}
-
 // Step 8 and the profile's stages after the per-pixel classification: morphology,
 // connectivity to the patch, column scan. `mask` is CV_8UC1 0/255 at working resolution,
-// modified in place; `scratch` is a reusable buffer.
+// modified in place; `scratch` is a reusable buffer. `floor_colour` (the colour model's
+// second output, or null) lets the column scan climb through floor-coloured texture edges
+// (options.column_extend_px).
 void PostProcess(cv::Mat& mask, const cv::Rect& patch, const SegmentationOptions& options,
-                 cv::Mat& scratch);
+                 cv::Mat& scratch, const cv::Mat* floor_colour = nullptr);
 
 }  // namespace floornav::vision::internal
