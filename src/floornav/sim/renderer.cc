@@ -1716,11 +1716,13 @@ struct Renderer::Impl {
   //  - per tile, candidates carry camera-relative constants and a lower bound of the depth t at
   //    which any ray of the tile can reach them; sorted by it, a pixel stops at the first
   //    candidate beyond its nearest hit so far (usually the floor): near floor pixels test
-  //    nothing;
+  //    nothing; a pinhole tile row whose ray fan clears every such candidate is all floor
+  //    (RowMissesCandidates);
   //  - the floor is shaded after the geometry of each row of tiles, in runs of floor pixels
   //    (ShadeFloorChunk): each light's highlight only over the columns of a row that can
-  //    reach its rectangle (MakeFloorFrame), people's foot darkening and floor squares only
-  //    in runs near them.
+  //    reach its rectangle and lie in its view cone (MakeFloorFrame), people's foot darkening
+  //    and floor squares only in runs near them;
+  //  - obstacle pixels are lit per tile in one pass per light (ShadeObstacles).
   RenderOutput RenderFast(const Pose2& T_world_base, double time_s,
                           const std::vector<Point2>& persons) const {
     RenderOutput out;
