@@ -57,9 +57,10 @@ TEST(LocalizationMissionSimTest, KidnappedRobotAfterOneTurnIsRarelyWrong) {
   testing::SimRelocalizationOptions o;
   o.tour = "full";
   o.half_resolution = true;  // same optics, 4x cheaper frames: keeps the test in seconds
-  if (Sanitized()) {
-    o.tour_step_m = 0.2;
-    o.tour_turn_rad = 0.2;
+  if (Sanitized()) {         // fewer frames (the vote grid still gets two free votes per cell)
+    o.tour_step_m = 0.25;
+    o.tour_turn_rad = 0.25;
+    o.spin_step_rad = 0.2;
   }
   auto harness = testing::SimRelocalization::Make(o);
   ASSERT_TRUE(harness) << harness.error().ToString();
