@@ -705,6 +705,7 @@ struct Renderer::Impl {
   std::array<std::uint8_t, 4096> gamma_lut{};
   float fx = 1;
   std::vector<FloorSquareF> fsquares;
+  float darkening_f = 0, dark_inv_m = 1;  // base darkening: depth and 1 / its length scale
   // Image buffers of earlier frames, reused once the caller has dropped them: a fresh 7 MB of
   // output per frame costs more in page faults than the rendering of the floor.
   mutable std::mutex pool_mutex;
@@ -762,6 +763,8 @@ struct Renderer::Impl {
       fsquares.push_back(f);
     }
     BuildNoiseTable();
+    darkening_f = static_cast<float>(world.lighting.base_darkening);
+    dark_inv_m = 1.0f / static_cast<float>(world.lighting.base_darkening_m);
     for (int i = 0; i < 4096; ++i) {
       const double lin = (i + 0.5) / 4096.0 * 1.25;  // covers 0..1.25 linear
       gamma_lut[i] =
@@ -1664,9 +1667,7 @@ struct Renderer::Impl {
     } else {
       s_coord = -hit.ny * px + hit.nx * py;
       t_coord = pz;
-      const float darkening = static_cast<float>(world.lighting.base_darkening);
-      const float dark_inv = 1.0f / static_cast<float>(world.lighting.base_darkening_m);
-      if (pz * dark_inv < 6.0f) occlusion = 1.0f - darkening * std::exp(-pz * dark_inv);
+      if (pz * dark_inv_m < 6.0f) occlusion = 1.0f - darkening_f * std::exp(-pz * dark_inv_m);
     }
     b->occ[i] = occlusion;
     if (sh->texture == internal::kPlain) {
