@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <csignal>
@@ -12,6 +13,7 @@
 #include <opencv2/imgproc.hpp>
 #include <random>
 #include <thread>
+#include <tuple>
 
 #include "floornav/camera/camera_file.h"
 #include "floornav/core/file_util.h"
@@ -153,7 +155,9 @@ class Rig {
   }
 
   // One control cycle: read sensors, run the navigator, command the base, step the world.
-  void Cycle(const std::string& phase) {
+  // `turn_radps`: the robot turns in place at this rate instead of the navigator's command (a
+  // look around at a goal; the navigator keeps mapping and tracking what it sees).
+  void Cycle(const std::string& phase, std::optional<double> turn_radps = std::nullopt) {
     nav::SensorInputs in;
     in.now = sim_->Now();
     if (auto odom = base_->ReadOdometry()) {
@@ -167,9 +171,10 @@ class Rig {
       if (auto frame = sim_->Capture()) in.frame = std::move(*frame);
     }
     const auto t0 = std::chrono::steady_clock::now();
-    const nav::VelocityCommand cmd = nav_->Update(in);
+    nav::VelocityCommand cmd = nav_->Update(in);
     cycle_ms_.push_back(
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    if (turn_radps) cmd = {0.0, *turn_radps};
     (void)base_->SetVelocity(cmd.linear_mps, cmd.angular_radps);
     sim_->Step(period_);
     clock_.Set(sim_->Now());
@@ -177,6 +182,13 @@ class Rig {
     const nav::NavigatorState s = nav_->State();
     rows_.push_back({sim_->TimeS(), phase, sim_->TruePose(), s.T_map_base, cmd, s.mode});
     ++cycle_;
+  }
+
+  // A fresh navigator (empty map) that knows the robot's true pose.
+  void ResetNavigator(const camera::FloorCamera& camera, const nav::NavigatorOptions& options) {
+    nav_ = std::make_unique<nav::Navigator>(camera, options, base_->SonarLayout());
+    nav_->Update({sim_->Now(), last_odom_, std::nullopt, std::nullopt});
+    nav_->SetPose(sim_->TruePose());
   }
 
   sim::Simulator& sim() { return *sim_; }
@@ -317,44 +329,108 @@ Expected<camera::FloorCamera> ObtainCamera(const MissionOptions& options,
   return sim::TrueFloorCamera(config.sim.camera);
 }
 
-// A pose to be carried to: free and clear in the true map, inside the area the robot mapped,
-// some distance from where it stands.
-std::optional<Pose2> PickKidnapPose(std::mt19937_64& rng, const Truth& truth,
-                                    const mapping::VoteGrid& map, Point2 from,
-                                    sim::Simulator& sim) {
+// What the robot would see from p by turning in place (rays in the TRUE map out to range_m),
+// and how much of it the built map knows: the walls the rays hit that the built map has as
+// obstacles (within tolerance_m, the built map is not exact) and the free cells they cross
+// that it has as free. A place whose surroundings are mostly unknown to the built map cannot be
+// recognised there, whatever the matcher.
+struct MappedCoverage {
+  int rays = 0;
+  int wall_rays = 0;   // rays that hit a wall within range
+  double walls = 0.0;  // fraction of those walls known as obstacles
+  double free = 0.0;   // fraction of the crossed free cells known as free
+};
+
+MappedCoverage CoverageFrom(const Truth& truth, const mapping::OccupancyGrid& built, Point2 p,
+                            double range_m, double tolerance_m = 0.2) {
+  MappedCoverage c;
+  const double step = truth.grid.resolution_m();
+  int walls_known = 0, free_total = 0, free_known = 0;
+  constexpr int kRays = 72;
+  for (int k = 0; k < kRays; ++k) {
+    const double a = 2 * kPi * k / kRays;
+    const Point2 dir{std::cos(a), std::sin(a)};
+    const Point2 side{-dir.y, dir.x};
+    ++c.rays;
+    for (double t = 0.3; t <= range_m; t += step) {
+      const Point2 q = p + t * dir;
+      const mapping::CellState s = truth.grid.StateAt(q);
+      if (s == mapping::CellState::kOccupied) {
+        ++c.wall_rays;
+        bool known = false;
+        for (double u = -tolerance_m; u <= tolerance_m + 1e-9 && !known; u += 0.05)
+          for (double v = -tolerance_m; v <= tolerance_m + 1e-9 && !known; v += 0.05)
+            known = built.StateAt(q + u * dir + v * side) == mapping::CellState::kOccupied;
+        if (known) ++walls_known;
+        break;
+      }
+      if (s != mapping::CellState::kFree) break;
+      ++free_total;
+      if (built.StateAt(q) == mapping::CellState::kFree) ++free_known;
+    }
+  }
+  c.walls = c.wall_rays > 0 ? static_cast<double>(walls_known) / c.wall_rays : 0.0;
+  c.free = free_total > 0 ? static_cast<double>(free_known) / free_total : 0.0;
+  return c;
+}
+
+bool NearPersonLoop(const sim::World& world, Point2 p, double clearance_m) {
+  for (const auto& person : world.people) {
+    const auto& w = person.waypoints;
+    for (std::size_t k = 0; k < w.size(); ++k) {
+      const Point2 a = w[k], b = w[(k + 1) % w.size()];
+      const Point2 d = b - a;
+      const double len2 = SquaredNorm(d);
+      const double t = len2 > 0 ? std::clamp(Dot(p - a, d) / len2, 0.0, 1.0) : 0.0;
+      if (Distance(p, a + t * d) < person.radius_m + clearance_m) return true;
+    }
+  }
+  return false;
+}
+
+// Where the robot is carried: free and clear in the true map, away from the walking people's
+// loops (a robot turning in place there would be walked into), at least 1-3 m from where it
+// stands, and a place the built map knows: most of what the robot will see there by turning
+// in place (walls and floor within the mapping range) is in the built map, with enough walls
+// in range to be recognised. Of the places that qualify, the best known one is chosen (the
+// farthest distance tier first). nullopt when no place qualifies.
+struct KidnapChoice {
+  Pose2 pose;
+  MappedCoverage coverage;
+};
+std::optional<KidnapChoice> PickKidnapPose(std::mt19937_64& rng, const Truth& truth,
+                                           const mapping::OccupancyGrid& built, Point2 from,
+                                           sim::Simulator& sim, double range_m) {
   const auto& g = truth.grid.geometry();
   std::uniform_int_distribution<int> ux(0, std::max(0, g.width - 1));
   std::uniform_int_distribution<int> uy(0, std::max(0, g.height - 1));
   std::uniform_real_distribution<double> uyaw(-kPi, kPi);
+  constexpr double kMinWallCoverage = 0.7, kMinFreeCoverage = 0.7;
+  constexpr double kMinWallRays = 0.4;  // of the rays hit a wall within range
   for (double min_d : {3.0, 2.0, 1.0}) {
-    for (int i = 0; i < 6000; ++i) {
+    std::optional<KidnapChoice> best;
+    double best_score = -1.0;
+    int examined = 0;
+    for (int i = 0; i < 20000 && examined < 300; ++i) {
       const Point2 p = g.CellCenter({ux(rng), uy(rng)});
       if (Distance(p, from) < min_d) continue;
       if (!truth.Free(p)) continue;
       if (truth.planner.CSpace().IsBlocked(p)) continue;
-      // Mapped around it (the map it localizes against must know the place).
-      int known = 0;
-      for (double dx = -1.0; dx <= 1.0; dx += 0.5)
-        for (double dy = -1.0; dy <= 1.0; dy += 0.5)
-          if (map.StateAt(p + Point2{dx, dy}) == mapping::CellState::kFree) ++known;
-      if (known < 18) continue;
-      // Not on a walking person's loop: a turning robot there would be walked into.
-      bool near_person = false;
-      for (const auto& person : sim.world().people) {
-        const auto& w = person.waypoints;
-        for (std::size_t k = 0; k < w.size() && !near_person; ++k) {
-          const Point2 a = w[k], b = w[(k + 1) % w.size()];
-          const Point2 d = b - a;
-          const double len2 = SquaredNorm(d);
-          const double t = len2 > 0 ? std::clamp(Dot(p - a, d) / len2, 0.0, 1.0) : 0.0;
-          if (Distance(p, a + t * d) < person.radius_m + 0.9) near_person = true;
-        }
-      }
-      if (near_person) continue;
+      if (built.StateAt(p) != mapping::CellState::kFree) continue;
+      if (NearPersonLoop(sim.world(), p, 0.9)) continue;
       const Pose2 pose{p.x, p.y, uyaw(rng)};
       if (sim.FootprintCollides(pose)) continue;
-      return pose;
+      ++examined;
+      const MappedCoverage c = CoverageFrom(truth, built, p, range_m);
+      if (c.wall_rays < kMinWallRays * c.rays) continue;
+      if (c.walls < kMinWallCoverage || c.free < kMinFreeCoverage) continue;
+      const double score = std::min(c.walls, c.free);
+      if (score > best_score) {
+        best_score = score;
+        best = KidnapChoice{pose, c};
+      }
     }
+    if (best) return best;
   }
   return std::nullopt;
 }
@@ -458,6 +534,9 @@ json ToJson(const MissionReport& r) {
   j["wall_time_s"] = r.wall_time_s;
   j["median_cycle_ms"] = r.median_cycle_ms;
   j["total_collisions"] = r.total_collisions;
+  j["kidnap_pose"] = r.kidnap_pose
+                         ? json::array({r.kidnap_pose->x, r.kidnap_pose->y, r.kidnap_pose->yaw_rad})
+                         : json(nullptr);
   j["notes"] = r.notes;
   return j;
 }
@@ -492,6 +571,22 @@ Expected<MissionReport> RunMission(const MissionOptions& options, const Floornav
   report.world = world->name;
   const nav::NavigatorOptions nav_options = NavOptionsFrom(config);
   if (auto ok = nav::Validate(nav_options); !ok) return tl::unexpected(ok.error());
+  MissionOptions named = options;
+  for (auto [name, point, flag] :
+       {std::tuple{&options.goal_name, &named.goal, "--goal"},
+        std::tuple{&options.second_goal_name, &named.second_goal, "--second-goal"}}) {
+    if (!*name) continue;
+    auto it = std::find_if(world->goals.begin(), world->goals.end(),
+                           [&](const auto& g) { return g.name == **name; });
+    if (it == world->goals.end()) {
+      std::string known;
+      for (const auto& g : world->goals) known += (known.empty() ? "" : ", ") + g.name;
+      return MakeError(ErrorCode::kUsage,
+                       "{} {}: expected x,y in metres or one of the goals of {} ({})", flag, **name,
+                       world->name, known.empty() ? "none" : known);
+    }
+    *point = it->position;
+  }
 
   // 1. Calibration.
   auto camera = ObtainCamera(options, config, *world, report);
@@ -507,8 +602,8 @@ Expected<MissionReport> RunMission(const MissionOptions& options, const Floornav
 
   // Goals: given, the world's, or random reachable ones.
   const Pose2 start = r.sim().TruePose();
-  std::optional<Point2> goal1 = options.goal;
-  std::optional<Point2> goal2 = options.second_goal;
+  std::optional<Point2> goal1 = named.goal;
+  std::optional<Point2> goal2 = named.second_goal;
   if (!goal1 && !options.explore && !world->goals.empty()) goal1 = world->goals[0].position;
   if (!goal2 && world->goals.size() >= 2) goal2 = world->goals[1].position;
   if (!goal1 && !options.explore) {
@@ -541,24 +636,42 @@ Expected<MissionReport> RunMission(const MissionOptions& options, const Floornav
 
   // 3. Kidnapped: carried to an unknown pose, localize against the map built so far.
   if (options.kidnap) {
+    if (phase2.reached && options.look_around_rad > 0) {
+      // Look around at the goal: one turn in place maps the room the robot stands in, the
+      // place it will be carried to.
+      const double rate = config.nav.recovery.look_around_radps;
+      const double t_turn = options.look_around_rad / rate;
+      for (double t = 0; t < t_turn; t += options.control_period_s) r.Cycle("look-around", rate);
+      for (int i = 0; i < 10; ++i) r.Cycle("look-around");  // settle
+      report.notes.push_back(fmt::format(
+          "after the first goal the robot turned {:.0f} deg in place to map its surroundings",
+          RadToDeg(options.look_around_rad)));
+    }
     const mapping::OccupancyGrid built = r.nav().MapSnapshot();
-    auto pose =
-        PickKidnapPose(rng, *truth, r.nav().Map(), r.sim().TruePose().translation(), r.sim());
-    if (!pose) {
-      report.notes.push_back("kidnapping skipped: no clear place inside the mapped area");
+    auto choice = PickKidnapPose(rng, *truth, built, r.sim().TruePose().translation(), r.sim(),
+                                 config.mapping.frame.max_range_m);
+    if (!choice) {
+      report.notes.push_back(
+          "kidnapping skipped: no clear place that the built map knows well enough (70% of the "
+          "walls and floor in view) away from the walking people");
     } else {
-      if (!goal2) goal2 = truth->RandomReachable(rng, pose->translation(), 3.0, 12.0);
+      const Pose2 pose = choice->pose;
+      report.kidnap_pose = pose;
+      report.notes.push_back(fmt::format(
+          "carried to ({:.2f}, {:.2f}, {:.0f} deg): the built map knows {:.0f}% of the walls and "
+          "{:.0f}% of the floor in view there",
+          pose.x, pose.y, RadToDeg(pose.yaw_rad), 100.0 * choice->coverage.walls,
+          100.0 * choice->coverage.free));
+      if (!goal2) goal2 = truth->RandomReachable(rng, pose.translation(), 3.0, 12.0);
       if (!goal2) goal2 = start.translation();
-      r.sim().Teleport(*pose);
+      r.sim().Teleport(pose);
       r.nav().SetReferenceMap(built);
       r.nav().LocalizeGlobally();
       PhaseReport phase3;
       phase3.goal = goal2;
       goals.push_back(*goal2);
       (void)r.nav().SetGoal(*goal2);
-      std::size_t first_path_row = r.rows().size();
       RunPhase(r, "kidnapped", options.phase_timeout_s, &progress, &done, phase3, *truth);
-      (void)first_path_row;
       if (!phase3.localization_time_s)
         report.notes.push_back("phase 3: the robot did not localize against the built map");
       report.phases.push_back(phase3);
@@ -719,6 +832,7 @@ Expected<RobotMissionReport> RunRobotMission(const RobotMissionOptions& options,
 
 json ToJson(const AcceptanceReport& r) {
   json j;
+  j["keep_map"] = r.keep_map;
   j["total_goals"] = r.total_goals;
   j["total_reached"] = r.total_reached;
   j["total_collisions"] = r.total_collisions;
@@ -750,7 +864,10 @@ json ToJson(const AcceptanceReport& r) {
 }
 
 std::string Summary(const AcceptanceReport& r) {
-  std::string s = "acceptance: random reachable goals, robot starts with a known pose\n";
+  std::string s = fmt::format(
+      "acceptance: random reachable goals, {}\n",
+      r.keep_map ? "one run per world (map and pose estimate kept from goal to goal)"
+                 : "each from where the last ended with the true pose and an empty map");
   for (const auto& w : r.worlds)
     s += fmt::format(
         "  {:<28} {:2d}/{:2d} reached  collisions {}  mean time {:5.1f} s  mean "
@@ -768,6 +885,7 @@ Expected<AcceptanceReport> RunAcceptance(const AcceptanceOptions& options,
                                          const FloornavConfig& config) {
   const auto wall0 = std::chrono::steady_clock::now();
   AcceptanceReport report;
+  report.keep_map = options.keep_map;
   const nav::NavigatorOptions nav_options = NavOptionsFrom(config);
   if (auto ok = nav::Validate(nav_options); !ok) return tl::unexpected(ok.error());
   const long total = static_cast<long>(options.worlds.size()) * options.goals_per_world;
@@ -797,6 +915,7 @@ Expected<AcceptanceReport> RunAcceptance(const AcceptanceOptions& options,
       GoalOutcome o;
       o.world = world->name;
       o.start = r.sim().TruePose().translation();
+      if (!options.keep_map && gi > 0) r.ResetNavigator(camera, nav_options);
       auto goal = truth->RandomReachable(rng, o.start, options.min_goal_distance_m,
                                          options.max_goal_distance_m);
       if (!goal) goal = truth->RandomReachable(rng, o.start, 0.5, 1e9);
@@ -827,6 +946,21 @@ Expected<AcceptanceReport> RunAcceptance(const AcceptanceOptions& options,
       report.goals.push_back(o);
       progress.Update(++done, fmt::format("{} goal {}: {}", world->name, gi + 1,
                                           o.reached ? "reached" : "failed"));
+    }
+    if (!options.out_dir.empty()) {
+      std::vector<Point2> goal_points;
+      for (const auto& g : report.goals)
+        if (g.world == world->name) goal_points.push_back(g.goal);
+      const nav::NavigatorState s = r.nav().State();
+      std::vector<std::vector<Point2>> paths;
+      if (!s.path.waypoints.empty()) paths.push_back(s.path.waypoints);
+      std::string file = world->name;
+      for (char& c : file)
+        if (!std::isalnum(static_cast<unsigned char>(c)) && c != '-') c = '_';
+      const cv::Mat picture =
+          DrawMissionMap(r.nav().MapSnapshot(), r.rows(), paths, goal_points, r.sim().TruePose());
+      if (auto ok = mapping::SaveMapImage(picture, options.out_dir + "/map-" + file + ".png"); !ok)
+        return tl::unexpected(ok.error());
     }
     ws.mean_time_s = ws.reached > 0 ? w_time / ws.reached : 0.0;
     ws.mean_path_ratio = w_ratio_n > 0 ? w_ratio / w_ratio_n : 0.0;

@@ -28,14 +28,19 @@
 namespace floornav::app {
 
 struct MissionOptions {
-  std::string world = "office";            // "office", a world YAML or a ROS map YAML
-  std::optional<Point2> goal;              // phase 2 goal (default: the world's first goal)
-  std::optional<Point2> second_goal;       // phase 3 goal (default: the world's second goal)
+  std::string world = "office";          // "office", a world YAML or a ROS map YAML
+  std::optional<Point2> goal;            // phase 2 goal (default: the world's first goal)
+  std::optional<Point2> second_goal;     // phase 3 goal (default: the world's second goal)
+  std::optional<std::string> goal_name;  // instead of goal: one of the world's named goals
+  std::optional<std::string> second_goal_name;
   bool explore = false;                    // phase 2 explores instead of going to a goal
   std::string robot = "sim";               // "sim" or "p2os-sim"
   std::optional<std::string> camera_file;  // skip calibration, use this camera file
   std::string out_dir = "out/mission";
   bool kidnap = true;  // run phase 3
+  // Before the kidnapping, the robot turns this much in place at the first goal (maps the room
+  // it will be carried within); 0 = none.
+  double look_around_rad = 6.2832;
   bool write_files = true;
   bool show_progress = true;
   double control_period_s = 0.1;   // one navigator cycle and simulator step
@@ -84,7 +89,8 @@ struct MissionReport {
   double wall_time_s = 0.0;
   double median_cycle_ms = 0.0;
   int total_collisions = 0;
-  std::vector<std::string> notes;  // honest remarks (fallbacks, weak phases)
+  std::optional<Pose2> kidnap_pose;  // where the robot was carried (true pose)
+  std::vector<std::string> notes;    // honest remarks (fallbacks, weak phases)
 };
 
 nlohmann::json ToJson(const PhaseReport& phase);
@@ -140,6 +146,11 @@ struct AcceptanceOptions {
   std::uint64_t seed = 1;
   bool show_progress = true;
   std::string robot = "sim";
+  std::string out_dir;  // when set: map-WORLD.png (final map, trajectories, goals) per world
+  // false: every goal is its own trial from where the previous one ended (true pose known,
+  // empty map); true: one run per world, the map and the pose estimate carry over from goal
+  // to goal (odometry drift and map errors accumulate, one bad map fails the goals after it).
+  bool keep_map = false;
 };
 
 struct GoalOutcome {
@@ -166,6 +177,7 @@ struct AcceptanceReport {
     double mean_path_ratio = 0.0;
   };
   std::vector<WorldSummary> worlds;
+  bool keep_map = false;
   int total_goals = 0;
   int total_reached = 0;
   int total_collisions = 0;
@@ -180,7 +192,9 @@ std::string Summary(const AcceptanceReport& report);
 
 // Each world: the robot starts at the world's start (pose known), then drives to one random
 // goal after the other (reachable in the true map, between min and max distance from where it
-// stands), keeping its map. A goal that is not reached in time counts as failed.
+// stands), with a fresh map for each goal unless keep_map. A goal counts as reached when the
+// navigator says so and the robot truly stands within 0.5 m of it; not reached in time or
+// failed counts as failed.
 Expected<AcceptanceReport> RunAcceptance(const AcceptanceOptions& options,
                                          const FloornavConfig& config);
 

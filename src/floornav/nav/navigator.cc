@@ -14,6 +14,10 @@ namespace floornav::nav {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+// No path to the goal: obstacles forgotten beyond these distances from the robot (weakly seen
+// ones at the second failed plan, all at the third; see OnPlanFailure).
+constexpr double kForgetWeakBeyondM = 1.0;
+constexpr double kForgetAllBeyondM = 1.5;
 
 double MsSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -81,6 +85,8 @@ Expected<void> Validate(const RelocalizationOptions& o) {
   FLOORNAV_NAV_TRY(NonNegative(o.global_min_confidence, "global_min_confidence"));
   if (o.global_confirmations < 1)
     return MakeError(ErrorCode::kConfig, "global_confirmations must be >= 1");
+  if (o.global_spot_attempts < 1)
+    return MakeError(ErrorCode::kConfig, "global_spot_attempts must be >= 1");
   FLOORNAV_NAV_TRY(NonNegative(o.global_move_m, "global_move_m"));
   FLOORNAV_NAV_TRY(Positive(o.global_timeout_s, "global_timeout_s"));
   return {};
@@ -157,7 +163,7 @@ struct Navigator::Impl {
     Timestamp expires{0};
   };
   enum class RecoveryStep { kBackOff, kLookAround };
-  enum class LocalizePhase { kTurn, kMove };
+  enum class LocalizePhase { kTurn, kFace, kMove };
 
   Impl(camera::FloorCamera cam, NavigatorOptions opts,
        const std::vector<robot::SonarTransducer>& sonar_layout)
@@ -237,6 +243,10 @@ struct Navigator::Impl {
   Timestamp last_localize_attempt{0};
   double localize_turned = 0.0;
   double localize_moved = 0.0;
+  int localize_attempts_here = 0;      // matches since the last full turn began
+  std::vector<Point2> localize_spots;  // where it turned (local map frame)
+  double localize_move_yaw = 0.0;      // odom frame
+  double localize_move_m = 0.0;
   int confirmations = 0;
   Pose2 last_candidate;
   Timestamp last_track{0};
@@ -492,9 +502,43 @@ struct Navigator::Impl {
       Fail(std::string(ToString(error.code)) + ": " + error.message);
       return;
     }
+    // No route at all: the map may hold false obstacles (a person seen in a door, a jamb mapped
+    // too wide from afar, a warped wall). After a first look around, forget the weakly seen
+    // obstacles away from the robot, then every obstacle beyond a short radius: they are
+    // planned as unknown (free) and come back as soon as the camera sees them again.
+    if (error.code == ErrorCode::kNoPath && st.mode != Mode::kExplore && plan_failures >= 2) {
+      const bool all = plan_failures >= 3;
+      const int forgotten = ForgetObstacles(
+          all ? kForgetAllBeyondM : kForgetWeakBeyondM,
+          all ? options.mapping.grid.min_vote - 1 : options.mapping.grid.min_vote / 2);
+      sonar_obstacles.clear();
+      SetStatus(fmt::format("no path ({}): forgot {} {}obstacle cells, replanning", error.message,
+                            forgotten, all ? "" : "weakly seen "));
+      return;
+    }
     SetStatus(fmt::format("planning failed ({}), recovering", error.message));
     StartRecovery(error.code == ErrorCode::kStartBlocked ? RecoveryStep::kBackOff
                                                          : RecoveryStep::kLookAround);
+  }
+
+  // Live-map obstacle cells farther than beyond_m from the robot with a vote above
+  // above_vote (weaker evidence) become unknown. Returns how many.
+  int ForgetObstacles(double beyond_m, int above_vote) {
+    const mapping::CellBounds b = live.KnownBounds();
+    const Point2 robot = st.T_map_base.translation();
+    const int occupied = options.mapping.grid.occupied_threshold;
+    int n = 0;
+    for (int y = b.min_y; y < b.max_y; ++y)
+      for (int x = b.min_x; x < b.max_x; ++x) {
+        const mapping::CellIndex c{x, y};
+        const int v = live.VoteAt(c);
+        if (v > occupied || v <= above_vote) continue;
+        if (Distance(live.CellCenter(c), robot) < beyond_m) continue;
+        live.SetVote(c, 0);
+        ++n;
+      }
+    if (n > 0) ++st.map_version;
+    return n;
   }
 
   bool SelectFrontier() {
@@ -706,65 +750,231 @@ struct Navigator::Impl {
     ++st.timings.relocalizations;
   }
 
+  // One global match of the local map; a confident result must be confirmed by the next one
+  // (the local map keeps growing in between, and the robot may have moved) before it is
+  // applied. Returns true when the robot is localized.
+  // The local map placed at a candidate pose, checked cell by cell against the reference map,
+  // independently of the matcher's wall segments: local floor must not land inside reference
+  // obstacles, local obstacles must land near reference obstacles, and a good part of the local
+  // map must land where the reference knows anything at all.
+  struct Consistency {
+    double overlap = 0.0;  // fraction of local known cells on known reference cells
+    double free = 0.0;     // local free cells not inside a reference obstacle
+    double walls = 0.0;    // local obstacle cells within 0.15 m of a reference obstacle
+    bool Passes() const { return overlap >= 0.45 && free >= 0.9 && walls >= 0.55; }
+  };
+  Consistency CheckConsistency(const mapping::OccupancyGrid& local_grid,
+                               const Pose2& T_map_local) const {
+    Consistency c;
+    if (!reference) return c;
+    const mapping::OccupancyGrid& ref = *reference;
+    const auto near = [&](Point2 p, double r, mapping::CellState want) {
+      const double step = ref.resolution_m();
+      for (double dy = -r; dy <= r + 1e-9; dy += step)
+        for (double dx = -r; dx <= r + 1e-9; dx += step)
+          if (ref.StateAt(p + Point2{dx, dy}) == want) return true;
+      return false;
+    };
+    long known = 0, overlap = 0, free_n = 0, free_ok = 0, wall_n = 0, wall_ok = 0;
+    const auto& g = local_grid.geometry();
+    for (int y = 0; y < g.height; ++y)
+      for (int x = 0; x < g.width; ++x) {
+        const mapping::CellState s = local_grid.at(x, y);
+        if (s == mapping::CellState::kUnknown) continue;
+        ++known;
+        const Point2 p = T_map_local * g.CellCenter({x, y});
+        const mapping::CellState r = ref.StateAt(p);
+        if (r == mapping::CellState::kUnknown) continue;
+        ++overlap;
+        if (s == mapping::CellState::kFree) {
+          ++free_n;
+          if (r == mapping::CellState::kFree || near(p, 0.1, mapping::CellState::kFree)) ++free_ok;
+        } else {
+          ++wall_n;
+          if (r == mapping::CellState::kOccupied || near(p, 0.15, mapping::CellState::kOccupied))
+            ++wall_ok;
+        }
+      }
+    c.overlap = known > 0 ? static_cast<double>(overlap) / known : 0.0;
+    c.free = free_n > 0 ? static_cast<double>(free_ok) / free_n : 0.0;
+    c.walls = wall_n > 0 ? static_cast<double>(wall_ok) / wall_n : 0.0;
+    return c;
+  }
+
+  // One global match of the local map. The matcher's best candidate (or, when it calls the
+  // match ambiguous, the one candidate that alone passes the cell check) must pass
+  // CheckConsistency, and be confirmed by the next attempt (the local map keeps growing in
+  // between, and the robot may have moved) before it is applied. True when localized.
+  bool LocalizeAttempt() {
+    const auto& o = options.relocalization;
+    last_localize_attempt = now;
+    ++localize_attempts_here;
+    auto result = MatchLocal(/*global=*/true);
+    std::optional<Pose2> pose;
+    std::string why;
+    double confidence = 0.0;
+    if (!result) {
+      why = result.error().message;
+    } else {
+      const mapping::OccupancyGrid local_grid = local.ToOccupancyGrid();
+      std::vector<std::pair<Pose2, Consistency>> passing;
+      Consistency best_checked;
+      const std::size_t n = std::min<std::size_t>(result->candidates.size(), 6);
+      for (std::size_t i = 0; i < n; ++i) {
+        const Pose2& T = result->candidates[i].T_global_local;
+        const Consistency c = CheckConsistency(local_grid, T);
+        if (i == 0) best_checked = c;
+        if (c.Passes()) passing.emplace_back(T, c);
+      }
+      const bool matcher_sure = result->status == localization::LocalizationResult::kLocalized &&
+                                result->confidence >= o.global_min_confidence;
+      if (matcher_sure && !passing.empty() &&
+          passing.front().first == result->candidates.front().T_global_local) {
+        pose = passing.front().first;
+        confidence = result->confidence;
+      } else if (passing.size() == 1) {
+        // The matcher is unsure (or explains too little of the local walls), but exactly one
+        // of its candidates fits the reference cell by cell: a candidate, to be confirmed.
+        pose = passing.front().first;
+        confidence = 0.5 * o.global_min_confidence;
+      }
+      why = fmt::format(
+          "{} ({}); cell check of the best: overlap {:.0f}%, floor {:.0f}%, walls "
+          "{:.0f}%; {} of {} candidates pass",
+          localization::ToString(result->status), result->reason, 100 * best_checked.overlap,
+          100 * best_checked.free, 100 * best_checked.walls, passing.size(), n);
+    }
+    if (!pose) {
+      confirmations = 0;
+      SetStatus("localizing: " + why);
+      return false;
+    }
+    const Pose2 delta = Inverse(last_candidate) * *pose;
+    const bool agrees =
+        confirmations > 0 && Norm(delta.translation()) < 0.3 && std::abs(delta.yaw_rad) < 0.1;
+    confirmations = agrees ? confirmations + 1 : 1;
+    last_candidate = *pose;
+    SetStatus(fmt::format("localizing: candidate ({:.2f}, {:.2f}, {:.0f} deg); {}", pose->x,
+                          pose->y, RadToDeg(pose->yaw_rad), why));
+    if (confirmations < o.global_confirmations) return false;
+    ApplyCorrection(*pose * T_local_odom);
+    st.localization_confidence = confidence;
+    st.localized = true;
+    last_track = now;
+    st.mode = st.resume_mode;
+    if (Moving(st.mode)) {
+      StartGoal(st.mode);
+    } else {
+      SetStatus("localized");
+    }
+    return true;
+  }
+
+  // Where to look next when the matches at this spot failed: the direction (odom frame) with
+  // the longest run of free space in the local map for the robot's whole width, preferring
+  // ends away from the spots already turned at; the distance to drive (<= global_move_m).
+  std::optional<std::pair<double, double>> ChooseLocalizeMove() const {
+    const auto& o = options.relocalization;
+    const Pose2 T_local_base = T_local_odom * st.T_odom_base;
+    const Point2 p = T_local_base.translation();
+    const double step = options.mapping.grid.resolution_m;
+    const double clearance = options.robot_width_m / 2 + options.safety_margin_m + 0.15;
+    const double max_run = o.global_move_m + clearance;
+    std::optional<std::pair<double, double>> best;
+    double best_score = -kInf;
+    for (int k = 0; k < 36; ++k) {
+      const double a = 2 * kPi * k / 36;
+      const Point2 dir{std::cos(a), std::sin(a)};
+      const Point2 side{-dir.y, dir.x};
+      double run = max_run;
+      for (double off : {-options.robot_width_m / 2, 0.0, options.robot_width_m / 2}) {
+        // The camera does not see the floor right around the robot: unknown cells there are
+        // taken as free (the body stands on them).
+        double r = 0.0;
+        while (r < run) {
+          const mapping::CellState s = local.StateAt(p + off * side + (r + step) * dir);
+          if (s != mapping::CellState::kFree && !(s == mapping::CellState::kUnknown && r < 0.7))
+            break;
+          r += step;
+        }
+        run = std::min(run, r);
+      }
+      const double drive = run - clearance;
+      if (drive < 0.3) continue;
+      const Point2 end = p + drive * dir;
+      double novelty = 2.0;
+      for (Point2 v : localize_spots) novelty = std::min(novelty, Distance(v, end));
+      const double score = novelty + 0.5 * drive;
+      if (score > best_score) {
+        best_score = score;
+        best = std::make_pair(a - T_local_odom.yaw_rad, drive);
+      }
+    }
+    return best;
+  }
+
+  // The kidnapped robot's local-map procedure: turn a full circle in place (the local map then
+  // holds everything in view), then match every global_attempt_period_s while it keeps turning;
+  // after global_spot_attempts failed matches it turns toward free space of its local map,
+  // drives there (at most global_move_m, sonar permitting) and turns a full circle again. The
+  // local map keeps everything seen since the kidnapping. kFailed after global_timeout_s.
   VelocityCommand LocalizeStep(double dt) {
+    (void)dt;
     const auto& o = options.relocalization;
     if (Seconds(now, localize_start) > o.global_timeout_s) {
       st.mode = st.resume_mode;
-      Fail(fmt::format("not localized within {:.0f} s", o.global_timeout_s));
+      Fail(fmt::format("not localized within {:.0f} s ({})", o.global_timeout_s, st.status_text));
       return {};
     }
-    if (Seconds(now, last_localize_attempt) >= o.global_attempt_period_s && localize_turned > 1.0) {
-      last_localize_attempt = now;
-      auto result = MatchLocal(/*global=*/true);
-      if (result && result->status == localization::LocalizationResult::kLocalized &&
-          result->confidence >= o.global_min_confidence) {
-        const Pose2 delta = Inverse(last_candidate) * result->T_global_local;
-        const bool agrees =
-            confirmations > 0 && Norm(delta.translation()) < 0.3 && std::abs(delta.yaw_rad) < 0.1;
-        confirmations = agrees ? confirmations + 1 : 1;
-        last_candidate = result->T_global_local;
-        SetStatus(fmt::format("localizing: candidate ({:.2f}, {:.2f}, {:.0f} deg), conf {:.2f}",
-                              last_candidate.x, last_candidate.y, RadToDeg(last_candidate.yaw_rad),
-                              result->confidence));
-        if (confirmations >= o.global_confirmations) {
-          ApplyCorrection(result->T_global_local * T_local_odom);
-          st.localization_confidence = result->confidence;
-          st.localized = true;
-          last_track = now;
-          st.mode = st.resume_mode;
-          if (Moving(st.mode)) {
-            StartGoal(st.mode);
+    const double rate = o.global_turn_radps;
+    switch (localize_phase) {
+      case LocalizePhase::kTurn: {
+        if (localize_turned < 2.0 * kPi + 0.2) {
+          if (localize_attempts_here == 0)
+            SetStatus(fmt::format("localizing: turning in place to build a local map ({:.0f} deg)",
+                                  RadToDeg(localize_turned)));
+          return {0.0, rate};
+        }
+        if (localize_attempts_here == 0 ||
+            Seconds(now, last_localize_attempt) >= o.global_attempt_period_s) {
+          if (LocalizeAttempt()) return {};
+        }
+        if (localize_attempts_here >= o.global_spot_attempts && o.global_move_m > 0) {
+          localize_spots.push_back((T_local_odom * st.T_odom_base).translation());
+          if (const auto move = ChooseLocalizeMove()) {
+            localize_move_yaw = move->first;
+            localize_move_m = move->second;
+            localize_phase = LocalizePhase::kFace;
           } else {
-            SetStatus("localized");
+            localize_turned = 0.0;  // nowhere to go: another turn here, then match again
+            localize_attempts_here = 0;
           }
+        }
+        return {0.0, rate};
+      }
+      case LocalizePhase::kFace: {
+        const double err = AngleDifference(localize_move_yaw, st.T_odom_base.yaw_rad);
+        if (std::abs(err) < 0.1) {
+          localize_phase = LocalizePhase::kMove;
+          localize_moved = 0.0;
+          SetStatus(fmt::format("localizing: moving {:.1f} m into free space", localize_move_m));
           return {};
         }
-      } else {
-        confirmations = 0;
-        SetStatus(result ? fmt::format("localizing: {} ({})",
-                                       localization::ToString(result->status), result->reason)
-                         : "localizing: " + result.error().message);
+        return {0.0, std::clamp(1.5 * err, -rate, rate)};
+      }
+      case LocalizePhase::kMove: {
+        const double limit = ForwardSpeedLimit(safety.front_clearance_m, st.command.linear_mps,
+                                               0.25, options.safety);
+        if (limit <= 0.05 || localize_moved >= localize_move_m) {
+          localize_phase = LocalizePhase::kTurn;
+          localize_turned = 0.0;
+          localize_attempts_here = 0;
+          return {};
+        }
+        return {limit, 0.0};
       }
     }
-    if (localize_phase == LocalizePhase::kTurn) {
-      if (localize_turned >= 2.0 * kPi + 0.3 && o.global_move_m > 0) {
-        localize_phase = LocalizePhase::kMove;
-        localize_moved = 0.0;
-      }
-      return {0.0, o.global_turn_radps};
-    }
-    // Move: drive forward where the sonar says it is free, else keep turning.
-    const double limit =
-        ForwardSpeedLimit(safety.front_clearance_m, st.command.linear_mps, 0.25, options.safety);
-    if (limit <= 0.05 || localize_moved >= o.global_move_m) {
-      if (localize_moved >= o.global_move_m) {
-        localize_phase = LocalizePhase::kTurn;
-        localize_turned = 0.0;
-      }
-      return {0.0, o.global_turn_radps};
-    }
-    (void)dt;
-    return {limit, 0.0};
+    return {};
   }
 
   Expected<localization::LocalizationResult> MatchLocal(bool global) {
@@ -1068,6 +1278,8 @@ bool Navigator::LocalizeGlobally() {
   m.localize_start = m.now;
   m.last_localize_attempt = m.now;
   m.localize_turned = 0.0;
+  m.localize_attempts_here = 0;
+  m.localize_spots.clear();
   m.confirmations = 0;
   // Odometry keeps its frame: the local map is built in odom, T_map_odom is unknown.
   m.st.T_map_odom = {};

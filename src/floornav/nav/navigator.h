@@ -141,6 +141,7 @@ struct RelocalizationOptions {
   double global_attempt_period_s = 2.5;  // time between two global matches
   double global_min_confidence = 0.2;
   int global_confirmations = 2;     // consecutive agreeing matches needed
+  int global_spot_attempts = 3;     // failed matches after a full turn before moving on
   double global_move_m = 1.0;       // between full turns, drive this far into free space
   double global_timeout_s = 150.0;  // then kFailed
 };
@@ -159,6 +160,7 @@ void VisitFields(RelocalizationOptions& o, V& v) {
   v("global_attempt_period_s", o.global_attempt_period_s);
   v("global_min_confidence", o.global_min_confidence);
   v("global_confirmations", o.global_confirmations);
+  v("global_spot_attempts", o.global_spot_attempts);
   v("global_move_m", o.global_move_m);
   v("global_timeout_s", o.global_timeout_s);
 }

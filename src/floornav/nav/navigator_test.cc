@@ -276,6 +276,36 @@ TEST(NavigatorTest, LocalizeGloballyNeedsAReferenceMap) {
   EXPECT_FALSE(nav.Relocalize().has_value());
 }
 
+TEST(NavigatorTest, KidnappedRobotTurnsAFullCircleInPlaceThenFailsAfterTheTimeout) {
+  // No camera: the local map stays empty, no match can succeed. The robot must turn in place
+  // (never drive blind), keep the goal pending, and give up after the timeout with a reason.
+  NavigatorOptions o = TestOptions();
+  o.relocalization.global_timeout_s = 30.0;
+  Navigator nav = MakeNavigator(o);
+  nav.SetReferenceMap(
+      mapping::OccupancyGrid(mapping::GridGeometry{40, 40, 0.05, {-1, -1}}, CellState::kFree));
+  FakeWorld world;
+  nav.Update(world.Inputs(Ring(), 0.0));
+  ASSERT_TRUE(nav.LocalizeGlobally());
+  ASSERT_TRUE(nav.SetGoal({3.0, 0.0}).has_value());
+  EXPECT_EQ(nav.State().mode, Mode::kLocalizing);
+  const auto ring = Ring();
+  double turned = 0.0, max_linear = 0.0, t = 0.1;
+  for (; t < 60.0 && nav.State().mode == Mode::kLocalizing; t += 0.1) {
+    const VelocityCommand c = nav.Update(world.Inputs(ring, t));
+    turned += std::abs(c.angular_radps) * 0.1;
+    max_linear = std::max(max_linear, std::abs(c.linear_mps));
+    world.Step(c, 0.1);
+  }
+  EXPECT_EQ(nav.State().mode, Mode::kFailed);
+  EXPECT_NE(nav.State().status_text.find("not localized"), std::string::npos)
+      << nav.State().status_text;
+  EXPECT_NEAR(t, 30.0, 1.0);
+  EXPECT_GE(turned, 2 * kPi);
+  EXPECT_EQ(max_linear, 0.0);  // nothing known to be free: it never drove
+  EXPECT_FALSE(nav.State().localized);
+}
+
 TEST(NavigatorOptionsTest, DefaultsValidateAndBadValuesAreRejected) {
   NavigatorOptions o;
   EXPECT_TRUE(Validate(o).has_value());

@@ -45,10 +45,16 @@ FLOORNAV_COMMAND(acceptance, "acceptance",
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   cmd.add_option("--robot", args->options.robot, "sim or p2os-sim")->capture_default_str();
-  cmd.add_option("--out", args->out_dir, "writes acceptance.json here")->capture_default_str();
+  cmd.add_option("--out", args->out_dir,
+                 "writes acceptance.json and each world's final map with its trajectory "
+                 "(map-WORLD.png) here")
+      ->capture_default_str();
   cmd.add_option("--min-reached", args->min_reached, "fraction of goals that must be reached")
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
+  cmd.add_flag("--keep-map", args->options.keep_map,
+               "one run per world: map and pose estimate carry over from goal to goal (default: "
+               "each goal starts with the true pose and an empty map)");
   cmd.add_flag("--no-progress", args->no_progress, "no progress display on stderr");
   return [args](const GlobalOptions& globals) -> Expected<void> {
     AcceptanceOptions o = args->options;
@@ -65,6 +71,8 @@ FLOORNAV_COMMAND(acceptance, "acceptance",
     if (o.robot != "sim" && o.robot != "p2os-sim")
       return MakeError(ErrorCode::kUsage, "--robot {}: expected sim or p2os-sim", o.robot);
     o.show_progress = !args->no_progress && !globals.json;
+    o.out_dir = args->out_dir;
+    if (auto ok = EnsureDirectory(o.out_dir); !ok) return tl::unexpected(ok.error());
     auto config = LoadFloornavConfig(globals);
     if (!config) return tl::unexpected(config.error());
     auto report = RunAcceptance(o, *config);

@@ -1,3 +1,5 @@
+#include <algorithm>
+#include <cctype>
 #include <cstdio>
 #include <memory>
 #include <string>
@@ -27,6 +29,14 @@ Expected<Point2> ParsePoint(const std::string& text, const std::string& flag) {
   }
 }
 
+// A world goal's name: a letter, then letters, digits and underscores.
+bool IsGoalName(const std::string& text) {
+  if (text.empty() || !std::isalpha(static_cast<unsigned char>(text[0]))) return false;
+  return std::all_of(text.begin(), text.end(), [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-';
+  });
+}
+
 struct MissionArgs {
   MissionOptions options;
   std::string goal;
@@ -45,11 +55,14 @@ FLOORNAV_COMMAND(mission, "mission",
   cmd.add_option("--world", args->options.world,
                  "office, a world YAML or a ROS map YAML used as the world")
       ->capture_default_str();
-  auto* goal = cmd.add_option("--goal", args->goal, "first goal x,y in metres (world frame)");
+  auto* goal = cmd.add_option("--goal", args->goal,
+                              "first goal: x,y in metres (world frame) or the name of one of the "
+                              "world's goals (office: corridor_end, room_sw, room_se, ...)");
   auto* explore = cmd.add_flag("--explore", args->options.explore,
                                "explore (nav.explore.strategy) instead of going to a goal");
   goal->excludes(explore);
-  cmd.add_option("--second-goal", args->second_goal, "goal after the kidnapping, x,y");
+  cmd.add_option("--second-goal", args->second_goal,
+                 "goal after the kidnapping: x,y or a world goal's name");
   cmd.add_option("--robot", args->options.robot,
                  "sim (the simulator directly) or p2os-sim (the simulator behind the P2OS "
                  "emulator and floornav's P2OS driver)")
@@ -70,12 +83,17 @@ FLOORNAV_COMMAND(mission, "mission",
   cmd.add_flag("--no-progress", args->no_progress, "no progress display on stderr");
   return [args](const GlobalOptions& globals) -> Expected<void> {
     MissionOptions o = args->options;
-    if (!args->goal.empty()) {
+    // x,y, or a name looked up in the world (RunMission says when there is no such goal).
+    if (IsGoalName(args->goal)) {
+      o.goal_name = args->goal;
+    } else if (!args->goal.empty()) {
       auto p = ParsePoint(args->goal, "--goal");
       if (!p) return tl::unexpected(p.error());
       o.goal = *p;
     }
-    if (!args->second_goal.empty()) {
+    if (IsGoalName(args->second_goal)) {
+      o.second_goal_name = args->second_goal;
+    } else if (!args->second_goal.empty()) {
       auto p = ParsePoint(args->second_goal, "--second-goal");
       if (!p) return tl::unexpected(p.error());
       o.second_goal = *p;
