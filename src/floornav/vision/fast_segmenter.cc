@@ -119,6 +119,8 @@ void FastSegmenter::Resize(cv::Size working) {
     for (auto& s : w.sums4_u32) s.assign(working.width, 0);
     for (auto& s : w.sums4_f64) s.assign(working.width, 0.0);
     for (auto& s : w.node_sums) s.assign(ax_.nodes.size(), 0.0);
+    for (auto& s : w.block_i32) s.assign(ax_.nodes.size(), 0);
+    w.block_f64.assign(ax_.nodes.size(), 0.0);
   }
   expanded_.create(static_cast<int>(ay_.nodes.size()) * 6, working.width, CV_32F);
 }
@@ -211,6 +213,32 @@ FLOORNAV_VISION_SIMD void NodeMoments(const double* __restrict t1, const double*
   }
 }
 
+// Window sums of 7 columns at the stride-4 nodes x = 4i, i in [1, nodes), from the column
+// sums s1..s4 (s4 < 2^31: 7 rows of v^4 <= 2^28), vectorised: with the disjoint 4-column
+// blocks q[k] = s[4k] + ... + s[4k + 3], the window of node i is q[i - 1] + q[i] - s[4i - 4].
+FLOORNAV_VISION_SIMD void NodeSums7Stride4(const std::int32_t* __restrict s1,
+                                           const std::int32_t* __restrict s2,
+                                           const std::int32_t* __restrict s3,
+                                           const std::int32_t* __restrict s4, int nodes,
+                                           std::int32_t* __restrict q1, std::int32_t* __restrict q2,
+                                           std::int32_t* __restrict q3, double* __restrict q4,
+                                           double* __restrict t1, double* __restrict t2,
+                                           double* __restrict t3, double* __restrict t4) {
+  for (int k = 0; k < nodes; ++k) {
+    q1[k] = s1[4 * k] + s1[4 * k + 1] + s1[4 * k + 2] + s1[4 * k + 3];
+    q2[k] = s2[4 * k] + s2[4 * k + 1] + s2[4 * k + 2] + s2[4 * k + 3];
+    q3[k] = s3[4 * k] + s3[4 * k + 1] + s3[4 * k + 2] + s3[4 * k + 3];
+    q4[k] = static_cast<double>(s4[4 * k]) + static_cast<double>(s4[4 * k + 1]) +
+            static_cast<double>(s4[4 * k + 2]) + static_cast<double>(s4[4 * k + 3]);
+  }
+  for (int i = 1; i < nodes; ++i) {
+    t1[i] = static_cast<double>(q1[i - 1] + q1[i] - s1[4 * i - 4]);
+    t2[i] = static_cast<double>(q2[i - 1] + q2[i] - s2[4 * i - 4]);
+    t3[i] = static_cast<double>(q3[i - 1] + q3[i] - s3[4 * i - 4]);
+    t4[i] = q4[i - 1] + q4[i] - static_cast<double>(s4[4 * i - 4]);
+  }
+}
+
 // Bilinear expansion of a node row along x for stride 4: segment i covers pixels 4i..4i+3
 // with the weights w[0..3] (the same floats GridAxis computes), one vector per segment.
 FLOORNAV_VISION_SIMD void ExpandRow4(const float* __restrict node, int segments,
@@ -269,7 +297,21 @@ void FastSegmenter::NodeRows(int j_begin, int j_end, Worker& worker) {
       double* t2 = worker.node_sums[1].data();
       double* t3 = worker.node_sums[2].data();
       double* t4 = worker.node_sums[3].data();
+      // The default window and stride: nodes 1 .. fast_end - 1 in one vectorised pass.
+      int fast_end = 0;
+      if (half == 3 && options_.stride_px == 4) {
+        fast_end = std::min(nx - 1, (w - 4) / 4 + 1);
+        if (fast_end > 1) {
+          NodeSums7Stride4(s1, s2, s3, reinterpret_cast<const std::int32_t*>(s4u), fast_end,
+                           worker.block_i32[0].data(), worker.block_i32[1].data(),
+                           worker.block_i32[2].data(), worker.block_f64.data(), t1, t2, t3, t4);
+        } else {
+          fast_end = 0;
+        }
+      }
       for (int i = 0; i < nx; ++i) {
+        if (i == 1 && fast_end > 1) i = fast_end;
+        if (i >= nx) break;
         const int xc = ax_.nodes[i];
         std::int64_t a1 = 0, a2 = 0, a3 = 0;
         double a4 = 0.0;
@@ -637,15 +679,14 @@ Expected<cv::Mat> FastSegmenter::Segment(const cv::Mat& image, DebugImages* debu
            [this, lf, hf, use_hue](int b, int e, Worker&) { PixelRows(b, e, lf, hf, use_hue); });
 
   if (options_.colour_model) {
-    ClassifyWithColourModel(bins_, options_, mask_, model_buffers_,
-                            options_.column_extend_px > 0 ? &floor_colour_ : nullptr);
+    ClassifyWithColourModel(bins_, options_, mask_, model_buffers_);
   }
 
   // Step 8 and the profile's stages.
   cv::Mat raw;
   if (debug) raw = mask_.clone();
-  PostProcess(mask_, *patch, options_, scratch_,
-              options_.colour_model && options_.column_extend_px > 0 ? &floor_colour_ : nullptr);
+  const FloorColour floor_colour{&bins_, model_buffers_.lut.data()};
+  PostProcess(mask_, *patch, options_, scratch_, options_.colour_model ? &floor_colour : nullptr);
   cv::Mat out;
   if (mask_.cols * 2 == input->cols && mask_.rows * 2 == input->rows) {
     UpsampleTwice(mask_, out);

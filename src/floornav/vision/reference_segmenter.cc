@@ -94,7 +94,8 @@ Expected<cv::Mat> SegmentReference(const cv::Mat& image, const SegmentationOptio
   const cv::Mat hue_ok = (sat < o.min_saturation) | (hue_diff < t_h);
   const cv::Mat edge = f32 < static_cast<float>(1.0 - o.edge_moment);
   cv::Mat mask = below & above & hue_ok & ~edge;
-  cv::Mat floor_colour;
+  cv::Mat bins;
+  internal::ColourModelBuffers buffers;
   if (o.colour_model) {
     // The classification codes the colour model reads (kCode*).
     const double k = o.model_floor_filter_scale;
@@ -104,7 +105,7 @@ Expected<cv::Mat> SegmentReference(const cv::Mat& image, const SegmentationOptio
                           ((sat < o.min_saturation) | (hue_diff < t_h * k));
     mask.setTo(internal::kCodeNot, ~mask & ~edge);
     mask.setTo(internal::kCodeLoose, loose & (mask == internal::kCodeNot));
-    cv::Mat bins(work.size(), CV_16UC1);
+    bins.create(work.size(), CV_16UC1);
     for (int y = 0; y < work.rows; ++y) {
       for (int x = 0; x < work.cols; ++x) {
         const cv::Vec3d c = contrast.at<cv::Vec3d>(y, x);
@@ -113,12 +114,12 @@ Expected<cv::Mat> SegmentReference(const cv::Mat& image, const SegmentationOptio
                                 static_cast<float>(c[2]), o.model_bins);
       }
     }
-    internal::ColourModelBuffers buffers;
-    internal::ClassifyWithColourModel(bins, o, mask, buffers, &floor_colour);
+    internal::ClassifyWithColourModel(bins, o, mask, buffers);
   }
 
   // Step 8 and the profile's stages.
   cv::Mat scratch;
+  const internal::FloorColour floor_colour{&bins, buffers.lut.data()};
   internal::PostProcess(mask, *patch, o, scratch, o.colour_model ? &floor_colour : nullptr);
   if (mask.size() != input->size()) {
     cv::Mat full;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <opencv2/imgproc.hpp>
 #include <vector>
 
@@ -93,7 +94,7 @@ FLOORNAV_VISION_SIMD void FillBelowTop(std::uint8_t* __restrict row, int n, int 
 }
 
 void ColumnScan(cv::Mat& mask, double gap_frac, double smooth_frac, int extend_px,
-                const cv::Mat* floor_colour) {
+                const FloorColour* floor_colour) {
   const int cols = mask.cols;
   const int gap_px = std::max(1, static_cast<int>(std::lround(gap_frac * mask.rows)));
   std::vector<std::int32_t> top(cols, mask.rows);
@@ -118,7 +119,7 @@ void ColumnScan(cv::Mat& mask, double gap_frac, double smooth_frac, int extend_p
     for (int x = 0; x < cols; ++x) {
       const int stop = std::max(0, top[x] - extend_px);
       int y = top[x] - 1;
-      while (y >= stop && floor_colour->ptr<std::uint8_t>(y)[x] != 0) --y;
+      while (y >= stop && floor_colour->At(y, x)) --y;
       top[x] = y + 1;
     }
   }
@@ -131,21 +132,26 @@ namespace {
 
 // Counts the strip's bins of the pixels whose classification code (kCode*) lies in [lo, hi];
 // texture edges in that range count in the returned total only (their colour is no evidence).
-float AddStrip(const cv::Mat& bins, const cv::Rect& strip, std::vector<float>& hist,
+// Branch-free, one increment per pixel: pixels outside the range go to the slot n_bins + 1,
+// edges inside it to n_bins + 2 (both emptied again before returning).
+float AddStrip(const cv::Mat& bins, const cv::Rect& strip, std::vector<float>& hist, int n_bins,
                const cv::Mat& codes, std::uint8_t lo, std::uint8_t hi) {
-  float n = 0.0f;
   float* h = hist.data();
+  const int out_slot = n_bins + 1, edge_slot = n_bins + 2;
+  const unsigned range = static_cast<unsigned>(hi - lo);
   const int x0 = strip.x, x1 = strip.x + strip.width;
   for (int y = strip.y; y < strip.y + strip.height; ++y) {
     const std::uint16_t* row = bins.ptr<std::uint16_t>(y);
     const std::uint8_t* s = codes.ptr<std::uint8_t>(y);
     for (int x = x0; x < x1; ++x) {
-      // Branch-free: the classification is noisy, a branch on it mispredicts.
-      const bool in = (s[x] >= lo) & (s[x] <= hi);
-      h[row[x]] += in & (s[x] != kCodeEdge) ? 1.0f : 0.0f;
-      n += in ? 1.0f : 0.0f;
+      const bool in = static_cast<unsigned>(s[x] - lo) <= range;
+      const int slot = s[x] == kCodeEdge ? edge_slot : row[x];
+      h[in ? slot : out_slot] += 1.0f;
     }
   }
+  const float n = static_cast<float>(strip.area()) - h[out_slot];
+  h[out_slot] = 0.0f;
+  h[edge_slot] = 0.0f;
   return n;
 }
 
@@ -196,26 +202,29 @@ ModelStrips ModelStripsFor(cv::Size size, const SegmentationOptions& o) {
 }
 
 void ClassifyWithColourModel(const cv::Mat& bins, const SegmentationOptions& o, cv::Mat& mask,
-                             ColourModelBuffers& buffers, cv::Mat* floor_colour) {
+                             ColourModelBuffers& buffers) {
   std::vector<float>& floor_hist = buffers.floor_hist;
   std::vector<float>& top_hist = buffers.top_hist;
   std::vector<float>& tmp = buffers.tmp;
   std::vector<std::uint8_t>& lut = buffers.lut;
   const int b = o.model_bins;
   const int n_bins = (b + 2) * (b + 2) * (b + 2);  // the padded histogram
-  floor_hist.assign(n_bins + 1, 0.0f);
-  top_hist.assign(n_bins + 1, 0.0f);
+  // (memset: assign() of floats is a scalar loop.)
+  floor_hist.resize(n_bins + 3);
+  top_hist.resize(n_bins + 3);
+  std::memset(floor_hist.data(), 0, floor_hist.size() * sizeof(float));
+  std::memset(top_hist.data(), 0, top_hist.size() * sizeof(float));
   lut.resize(n_bins + 1);
   const ModelStrips strips = ModelStripsFor(bins.size(), o);
   const cv::Rect& floor_strip = strips.floor;
   const cv::Rect& top_strip = strips.top;
   const bool filter_floor = o.model_floor_filter_scale > 0.0;
-  float floor_count = AddStrip(bins, floor_strip, floor_hist, mask,
+  float floor_count = AddStrip(bins, floor_strip, floor_hist, n_bins, mask,
                                filter_floor ? kCodeLoose : kCodeEdge, kCodeFloor);
   if (floor_count == 0.0f) {
-    floor_count = AddStrip(bins, floor_strip, floor_hist, mask, kCodeEdge, kCodeFloor);
+    floor_count = AddStrip(bins, floor_strip, floor_hist, n_bins, mask, kCodeEdge, kCodeFloor);
   }
-  const float top_count = AddStrip(bins, top_strip, top_hist, mask, kCodeEdge,
+  const float top_count = AddStrip(bins, top_strip, top_hist, n_bins, mask, kCodeEdge,
                                    o.model_top_filter ? kCodeLoose : kCodeFloor);
   SmoothHistogram(floor_hist, b, tmp);
   SmoothHistogram(top_hist, b, tmp);
@@ -227,24 +236,15 @@ void ClassifyWithColourModel(const cv::Mat& bins, const SegmentationOptions& o, 
   lut[n_bins] = 0;
   const int cols = bins.cols;
   const std::uint8_t* table = lut.data();
-  if (floor_colour) floor_colour->create(bins.size(), CV_8UC1);
   for (int y = 0; y < bins.rows; ++y) {
     const std::uint16_t* in = bins.ptr<std::uint16_t>(y);
     std::uint8_t* out = mask.ptr<std::uint8_t>(y);
-    if (floor_colour) {
-      std::uint8_t* colour = floor_colour->ptr<std::uint8_t>(y);
-      for (int x = 0; x < cols; ++x) {
-        colour[x] = table[in[x]];
-        out[x] = out[x] == kCodeEdge ? 0 : colour[x];
-      }
-    } else {
-      for (int x = 0; x < cols; ++x) out[x] = out[x] == kCodeEdge ? 0 : table[in[x]];
-    }
+    for (int x = 0; x < cols; ++x) out[x] = out[x] == kCodeEdge ? 0 : table[in[x]];
   }
 }
 
 void PostProcess(cv::Mat& mask, const cv::Rect& patch, const SegmentationOptions& options,
-                 cv::Mat& scratch, const cv::Mat* floor_colour) {
+                 cv::Mat& scratch, const FloorColour* floor_colour) {
   Morphology(mask, cv::MORPH_OPEN, options.open_px, scratch);
   Morphology(mask, cv::MORPH_CLOSE, options.close_px, scratch);
   if (options.connect_to_reference) KeepConnectedToPatch(mask, patch);

@@ -37,6 +37,9 @@ class FastSegmenter {
     std::array<std::vector<double>, 3> sums4_f64;
     // Window sums of v..v^4 at the nodes of one row.
     std::array<std::vector<double>, 4> node_sums;
+    // 4-column block sums of the stride-4 node pass.
+    std::array<std::vector<std::int32_t>, 3> block_i32;
+    std::vector<double> block_f64;
   };
 
   void Resize(cv::Size working);
@@ -60,7 +63,7 @@ class FastSegmenter {
   std::array<std::vector<double>, 3> node_m_;
   // Node rows interpolated along x: per node row, 6 rows of width W (mu_bgr, mn_bgr).
   cv::Mat expanded_;
-  cv::Mat mask_, scratch_, bins_, floor_colour_;
+  cv::Mat mask_, scratch_, bins_;
   ColourModelBuffers model_buffers_;
   // Rows of the colour model's strips: the paper's test is needed only there.
   int model_floor_y_ = 0, model_top_end_y_ = 0;

@@ -60,17 +60,22 @@ inline constexpr std::uint8_t kCodeFloor = 255;  // passes the paper's test
 
 // The colour model: from a CV_16UC1 image of colour-bin indices (ColourBin), builds the
 // floor-strip and top-strip histograms and writes 255 where the bin is floor-like, 0
-// elsewhere, into `mask`, and, when `floor_colour` is given, 255 where the bin is floor-like
-// whether or not the pixel is a texture edge. On entry `mask` holds kCode* values: kCodeEdge
-// or not in every row, the paper's classification in the rows of the two strips
-// (ModelStripsFor; there, kCodeNot / kCodeLoose / kCodeFloor).
-// `buffers` are reused between calls (no allocation for same-sized histograms).
+// elsewhere, into `mask` (buffers.lut then holds the bin -> floor table). On entry `mask` holds
+// kCode* values: kCodeEdge or not in every row, the paper's classification in the rows of the two
+// strips (ModelStripsFor; there, kCodeNot / kCodeLoose / kCodeFloor). `buffers` are reused between
+// calls (no allocation for same-sized histograms).
 struct ColourModelBuffers {
   std::vector<float> floor_hist, top_hist, tmp;
   std::vector<std::uint8_t> lut;
 };
 void ClassifyWithColourModel(const cv::Mat& bins, const SegmentationOptions& options, cv::Mat& mask,
-                             ColourModelBuffers& buffers, cv::Mat* floor_colour = nullptr);
+                             ColourModelBuffers& buffers);
+// Whether the colour model calls a pixel's colour floor, texture edge or not.
+struct FloorColour {
+  const cv::Mat* bins;        // CV_16UC1 ColourBin indices
+  const std::uint8_t* table;  // ColourModelBuffers::lut after ClassifyWithColourModel
+  bool At(int y, int x) const { return table[bins->ptr<std::uint16_t>(y)[x]] != 0; }
+};
 // Bin index of a contrast-image colour (values in [0, 255]) with `bins` levels per channel.
 // The histogram has a zero border of one level on each side (so smoothing needs no bounds
 // tests): the index is ((qb + 1) * P + qg + 1) * P + qr + 1 with P = bins + 2.
@@ -84,10 +89,10 @@ inline std::uint16_t ColourBin(float b, float g, float r, int bins) {
 }
 // Step 8 and the profile's stages after the per-pixel classification: morphology,
 // connectivity to the patch, column scan. `mask` is CV_8UC1 0/255 at working resolution,
-// modified in place; `scratch` is a reusable buffer. `floor_colour` (the colour model's
-// second output, or null) lets the column scan climb through floor-coloured texture edges
+// modified in place; `scratch` is a reusable buffer. `floor_colour` (with the colour model,
+// or null) lets the column scan climb through floor-coloured texture edges
 // (options.column_extend_px).
 void PostProcess(cv::Mat& mask, const cv::Rect& patch, const SegmentationOptions& options,
-                 cv::Mat& scratch, const cv::Mat* floor_colour = nullptr);
+                 cv::Mat& scratch, const FloorColour* floor_colour = nullptr);
 
 }  // namespace floornav::vision::internal
