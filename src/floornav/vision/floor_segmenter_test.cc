@@ -82,6 +82,33 @@ TEST(FloorSegmenterTest, EveryProfileFindsTheSyntheticFloorAndNotTheBox) {
   }
 }
 
+// The texture-edge test blurs the wall's edge onto the floor below it; default's column scan
+// climbs back through the floor-coloured part of that band (column_extend_px) without
+// climbing the wall.
+TEST(FloorSegmenterTest, EdgeBandRegrowthRecoversTheFloorAtTheWallBase) {
+  const auto frame = MakeSyntheticFrame({320, 240}, 4);
+  const int horizon = 240 * 2 / 5;
+  auto with = ResolveProfile(Profile("default"));
+  ASSERT_TRUE(with.has_value());
+  with->profile = "custom";
+  ASSERT_GT(with->column_extend_px, 0);
+  SegmentationOptions without = *with;
+  without.column_extend_px = 0;
+  const auto band_floor = [&](const SegmentationOptions& o, int y0, int y1) {
+    FloorSegmenter segmenter(o);
+    auto mask = segmenter.Segment(frame.bgr);
+    EXPECT_TRUE(mask.has_value());
+    if (!mask) return 0.0;
+    const cv::Mat band = (*mask)(cv::Rect(0, y0, mask->cols, y1 - y0));
+    return static_cast<double>(cv::countNonZero(band)) / static_cast<double>(band.total());
+  };
+  // Rows 4-7 below the wall (full resolution; a box stands on the floor in 17 % of the
+  // columns): lost to the edge test without the regrowth.
+  EXPECT_GT(band_floor(*with, horizon + 4, horizon + 8), 0.7);
+  EXPECT_LT(band_floor(without, horizon + 4, horizon + 8), 0.1);
+  EXPECT_LT(band_floor(*with, 0, horizon - 2), 0.01);
+}
+
 TEST(FloorSegmenterTest, FastMatchesReferenceAtStrideOneOnSyntheticFrames) {
   for (const auto& name : {"paper", "connected", "model", "default"}) {
     SegmentationOptions o = Profile(name);
