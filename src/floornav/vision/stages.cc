@@ -104,12 +104,20 @@ void ColumnScan(cv::Mat& mask, double gap_frac, double smooth_frac, int extend_p
   }
   const int half = static_cast<int>(std::lround(smooth_frac * cols / 2.0));
   if (half > 0) {
-    std::vector<std::int32_t> smoothed(top.size()), window;
+    // Sliding median over the window [x - half, x + half] (clipped to the image): a count
+    // per top value (0..rows), updated by one value in and one out per column; the median is
+    // the element of rank size / 2, as nth_element would pick.
+    std::vector<std::int32_t> smoothed(top.size());
+    std::vector<int> count(static_cast<std::size_t>(mask.rows) + 1, 0);
+    for (int x = 0; x < std::min(cols, half); ++x) ++count[top[x]];
     for (int x = 0; x < cols; ++x) {
-      window.assign(top.begin() + std::max(0, x - half),
-                    top.begin() + std::min(cols, x + half + 1));
-      std::nth_element(window.begin(), window.begin() + window.size() / 2, window.end());
-      smoothed[x] = window[window.size() / 2];
+      if (x + half < cols) ++count[top[x + half]];
+      if (x - half - 1 >= 0) --count[top[x - half - 1]];
+      const int size = std::min(cols, x + half + 1) - std::max(0, x - half);
+      int v = 0;
+      for (int seen = count[0]; seen <= size / 2; seen += count[++v]) {
+      }
+      smoothed[x] = v;
     }
     top.swap(smoothed);
   }
