@@ -672,8 +672,13 @@ Expected<MissionReport> RunMission(const MissionOptions& options, const Floornav
       goals.push_back(*goal2);
       (void)r.nav().SetGoal(*goal2);
       RunPhase(r, "kidnapped", options.phase_timeout_s, &progress, &done, phase3, *truth);
-      if (!phase3.localization_time_s)
+      if (!phase3.localization_time_s) {
         report.notes.push_back("phase 3: the robot did not localize against the built map");
+      } else if (phase3.localization_error_m && *phase3.localization_error_m > 1.0) {
+        report.notes.push_back(
+            fmt::format("phase 3: the robot localized at a WRONG pose ({:.2f} m from the truth)",
+                        *phase3.localization_error_m));
+      }
       report.phases.push_back(phase3);
     }
   }

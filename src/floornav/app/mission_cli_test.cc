@@ -137,7 +137,7 @@ TEST(MissionCliTest, AcceptanceSubsetOnOfficeAndARealMapWritesAConsistentReport)
                         Case{intel, map_goals, dir.File("intel")}}) {
     SCOPED_TRACE(c.world);
     auto r =
-        RunFloornav(FLOORNAV_EXE, "acceptance --no-progress --goal-timeout 120 --world " + c.world +
+        RunFloornav(FLOORNAV_EXE, "acceptance --no-progress --goal-timeout 80 --world " + c.world +
                                       " --goals " + std::to_string(c.goals) + " --out " + c.out);
     // 0: the criteria are met; 1: the run finished and says why they are not.
     ASSERT_TRUE(r.exit_code == 0 || r.exit_code == 1) << r.err;

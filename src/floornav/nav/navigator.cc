@@ -750,9 +750,6 @@ struct Navigator::Impl {
     ++st.timings.relocalizations;
   }
 
-  // One global match of the local map; a confident result must be confirmed by the next one
-  // (the local map keeps growing in between, and the robot may have moved) before it is
-  // applied. Returns true when the robot is localized.
   // The local map placed at a candidate pose, checked cell by cell against the reference map,
   // independently of the matcher's wall segments: local floor must not land inside reference
   // obstacles, local obstacles must land near reference obstacles, and a good part of the local
@@ -761,7 +758,7 @@ struct Navigator::Impl {
     double overlap = 0.0;  // fraction of local known cells on known reference cells
     double free = 0.0;     // local free cells not inside a reference obstacle
     double walls = 0.0;    // local obstacle cells within 0.15 m of a reference obstacle
-    bool Passes() const { return overlap >= 0.45 && free >= 0.9 && walls >= 0.55; }
+    bool Passes() const { return overlap >= 0.45 && free >= 0.95 && walls >= 0.65; }
   };
   Consistency CheckConsistency(const mapping::OccupancyGrid& local_grid,
                                const Pose2& T_map_local) const {
@@ -801,8 +798,7 @@ struct Navigator::Impl {
     return c;
   }
 
-  // One global match of the local map. The matcher's best candidate (or, when it calls the
-  // match ambiguous, the one candidate that alone passes the cell check) must pass
+  // One global match of the local map. The matcher's confident best candidate must also pass
   // CheckConsistency, and be confirmed by the next attempt (the local map keeps growing in
   // between, and the robot may have moved) before it is applied. True when localized.
   bool LocalizeAttempt() {
@@ -832,12 +828,9 @@ struct Navigator::Impl {
           passing.front().first == result->candidates.front().T_global_local) {
         pose = passing.front().first;
         confidence = result->confidence;
-      } else if (passing.size() == 1) {
-        // The matcher is unsure (or explains too little of the local walls), but exactly one
-        // of its candidates fits the reference cell by cell: a candidate, to be confirmed.
-        pose = passing.front().first;
-        confidence = 0.5 * o.global_min_confidence;
       }
+      // (Also taking the one candidate that alone passes the cell check when the matcher is
+      // unsure gave poses 3.6 and 6.4 m off in the office demo: the check only vetoes.)
       why = fmt::format(
           "{} ({}); cell check of the best: overlap {:.0f}%, floor {:.0f}%, walls "
           "{:.0f}%; {} of {} candidates pass",
