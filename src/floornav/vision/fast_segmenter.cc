@@ -120,6 +120,11 @@ void FastSegmenter::Resize(cv::Size working) {
     for (auto& s : w.sums4_f64) s.assign(working.width, 0.0);
     for (auto& s : w.node_sums) s.assign(ax_.nodes.size(), 0.0);
     for (auto& s : w.block_i32) s.assign(ax_.nodes.size(), 0);
+    for (auto& set : w.lower) {
+      for (auto& channel : set) {
+        for (auto& s : channel) s.assign(working.width, 0);
+      }
+    }
     w.block_f64.assign(ax_.nodes.size(), 0.0);
   }
   expanded_.create(static_cast<int>(ay_.nodes.size()) * 6, working.width, CV_32F);
@@ -158,42 +163,63 @@ FLOORNAV_VISION_SIMD void AccumulateRow(const std::uint8_t* __restrict p, int n,
   AccumulateRowBody(p, n, s1, s2, s3, s4);
 }
 
-// The 7-row window (the default) in one pass: the seven rows' powers are summed in registers
-// and stored once, instead of seven read-modify-write passes over the four sum arrays.
-FLOORNAV_VISION_SIMD void AccumulateWindow7(const std::uint8_t* const* rows, int n,
-                                            std::int32_t* __restrict s1,
-                                            std::int32_t* __restrict s2,
-                                            std::int32_t* __restrict s3,
-                                            std::uint32_t* __restrict s4) {
-  const std::uint8_t* __restrict r0 = rows[0];
-  const std::uint8_t* __restrict r1 = rows[1];
-  const std::uint8_t* __restrict r2 = rows[2];
-  const std::uint8_t* __restrict r3 = rows[3];
-  const std::uint8_t* __restrict r4 = rows[4];
-  const std::uint8_t* __restrict r5 = rows[5];
-  const std::uint8_t* __restrict r6 = rows[6];
+// Sums of the centred powers v..v^4 of three rows (one half of a 7-row window).
+struct Powers {
+  std::int32_t a1 = 0, a2 = 0, a3 = 0;
+  std::uint32_t a4 = 0;
+  inline __attribute__((always_inline)) void Add(std::uint8_t p) {
+    const std::int16_t v = static_cast<std::int16_t>(p - 128);
+    const std::int16_t v2 = static_cast<std::int16_t>(v * v);
+    a1 += v;
+    a2 += v2;
+    a3 += static_cast<std::int32_t>(v2) * v;
+    a4 += static_cast<std::uint32_t>(static_cast<std::int32_t>(v2) * v2);
+  }
+};
+
+FLOORNAV_VISION_SIMD void AccumulateRows3(const std::uint8_t* __restrict r0,
+                                          const std::uint8_t* __restrict r1,
+                                          const std::uint8_t* __restrict r2, int n,
+                                          std::int32_t* __restrict o1, std::int32_t* __restrict o2,
+                                          std::int32_t* __restrict o3,
+                                          std::uint32_t* __restrict o4) {
   for (int x = 0; x < n; ++x) {
-    std::int32_t a1 = 0, a2 = 0, a3 = 0;
-    std::uint32_t a4 = 0;
-    const auto add = [&](std::uint8_t p) {
-      const std::int16_t v = static_cast<std::int16_t>(p - 128);
-      const std::int16_t v2 = static_cast<std::int16_t>(v * v);
-      a1 += v;
-      a2 += v2;
-      a3 += static_cast<std::int32_t>(v2) * v;
-      a4 += static_cast<std::uint32_t>(static_cast<std::int32_t>(v2) * v2);
-    };
-    add(r0[x]);
-    add(r1[x]);
-    add(r2[x]);
-    add(r3[x]);
-    add(r4[x]);
-    add(r5[x]);
-    add(r6[x]);
-    s1[x] = a1;
-    s2[x] = a2;
-    s3[x] = a3;
-    s4[x] = a4;
+    Powers p;
+    p.Add(r0[x]);
+    p.Add(r1[x]);
+    p.Add(r2[x]);
+    o1[x] = p.a1;
+    o2[x] = p.a2;
+    o3[x] = p.a3;
+    o4[x] = p.a4;
+  }
+}
+
+// The 7-row window of a node row 4 rows below the previous one: its upper three rows are the
+// previous window's lower three (u*), so only the centre row `rc` and the lower rows r0..r2
+// are summed here; the lower rows' sums go to l* for the next node row.
+FLOORNAV_VISION_SIMD void Window7Shared(
+    const std::uint8_t* __restrict rc, const std::uint8_t* __restrict r0,
+    const std::uint8_t* __restrict r1, const std::uint8_t* __restrict r2, int n,
+    const std::int32_t* __restrict u1, const std::int32_t* __restrict u2,
+    const std::int32_t* __restrict u3, const std::uint32_t* __restrict u4,
+    std::int32_t* __restrict l1, std::int32_t* __restrict l2, std::int32_t* __restrict l3,
+    std::uint32_t* __restrict l4, std::int32_t* __restrict s1, std::int32_t* __restrict s2,
+    std::int32_t* __restrict s3, std::uint32_t* __restrict s4) {
+  for (int x = 0; x < n; ++x) {
+    Powers p;
+    p.Add(r0[x]);
+    p.Add(r1[x]);
+    p.Add(r2[x]);
+    l1[x] = p.a1;
+    l2[x] = p.a2;
+    l3[x] = p.a3;
+    l4[x] = p.a4;
+    p.Add(rc[x]);
+    s1[x] = p.a1 + u1[x];
+    s2[x] = p.a2 + u2[x];
+    s3[x] = p.a3 + u3[x];
+    s4[x] = p.a4 + u4[x];
   }
 }
 
@@ -261,6 +287,7 @@ void FastSegmenter::NodeRows(int j_begin, int j_end, Worker& worker) {
   const bool small_window = options_.window_px <= 15;
   const int nx = static_cast<int>(ax_.nodes.size());
   const double n = static_cast<double>(options_.window_px) * options_.window_px;
+  int previous_yc = -1000, cur = 0;
   for (int j = j_begin; j < j_end; ++j) {
     const int yc = ay_.nodes[j];
     for (int c = 0; c < 3; ++c) {
@@ -272,7 +299,19 @@ void FastSegmenter::NodeRows(int j_begin, int j_end, Worker& worker) {
         for (int t = -half; t <= half; ++t) {
           rows[t + half] = planes_[c].ptr<std::uint8_t>(Reflect101(yc + t, h));
         }
-        AccumulateWindow7(rows, w, s1, s2, s3, worker.sums4_u32[c].data());
+        // Lower-half sums of this node row go to buffer set `cur`; the upper half is the
+        // previous node row's lower half when that row lies 4 rows up (the same rows).
+        auto& lower = worker.lower[cur][c];
+        auto& upper = worker.lower[1 - cur][c];
+        if (previous_yc != yc - 4) {
+          AccumulateRows3(rows[0], rows[1], rows[2], w, upper[0].data(), upper[1].data(),
+                          upper[2].data(), reinterpret_cast<std::uint32_t*>(upper[3].data()));
+        }
+        Window7Shared(rows[3], rows[4], rows[5], rows[6], w, upper[0].data(), upper[1].data(),
+                      upper[2].data(), reinterpret_cast<const std::uint32_t*>(upper[3].data()),
+                      lower[0].data(), lower[1].data(), lower[2].data(),
+                      reinterpret_cast<std::uint32_t*>(lower[3].data()), s1, s2, s3,
+                      worker.sums4_u32[c].data());
       } else {
         std::fill(s1, s1 + w, 0);
         std::fill(s2, s2 + w, 0);
@@ -361,6 +400,8 @@ void FastSegmenter::NodeRows(int j_begin, int j_end, Worker& worker) {
       const std::size_t row = static_cast<std::size_t>(j) * nx;
       NodeMoments(t1, t2, t3, t4, nx, n, node_mu_[c].data() + row, node_m_[c].data() + row);
     }
+    previous_yc = yc;
+    cur = 1 - cur;
   }
 }
 

@@ -37,6 +37,9 @@ class FastSegmenter {
     std::array<std::vector<double>, 3> sums4_f64;
     // Window sums of v..v^4 at the nodes of one row.
     std::array<std::vector<double>, 4> node_sums;
+    // 7-row windows: sums of v..v^4 (v^4 as uint32 bits) over the lower three rows of the
+    // node row before (set 1 - cur) and of this one (set cur), per channel.
+    std::array<std::array<std::array<std::vector<std::int32_t>, 4>, 3>, 2> lower;
     // 4-column block sums of the stride-4 node pass.
     std::array<std::vector<std::int32_t>, 3> block_i32;
     std::vector<double> block_f64;
