@@ -248,6 +248,7 @@ struct Navigator::Impl {
   double localize_move_yaw = 0.0;      // odom frame
   double localize_move_m = 0.0;
   int confirmations = 0;
+  std::string last_localize_reason;  // the last match's outcome, for the failure message
   Pose2 last_candidate;
   Timestamp last_track{0};
   double local_travel = 0.0;
@@ -837,6 +838,7 @@ struct Navigator::Impl {
           localization::ToString(result->status), result->reason, 100 * best_checked.overlap,
           100 * best_checked.free, 100 * best_checked.walls, passing.size(), n);
     }
+    last_localize_reason = why;
     if (!pose) {
       confirmations = 0;
       SetStatus("localizing: " + why);
@@ -916,7 +918,8 @@ struct Navigator::Impl {
     const auto& o = options.relocalization;
     if (Seconds(now, localize_start) > o.global_timeout_s) {
       st.mode = st.resume_mode;
-      Fail(fmt::format("not localized within {:.0f} s ({})", o.global_timeout_s, st.status_text));
+      Fail(fmt::format("not localized within {:.0f} s (last match: {})", o.global_timeout_s,
+                       last_localize_reason.empty() ? "none" : last_localize_reason));
       return {};
     }
     const double rate = o.global_turn_radps;
@@ -1273,6 +1276,7 @@ bool Navigator::LocalizeGlobally() {
   m.localize_turned = 0.0;
   m.localize_attempts_here = 0;
   m.localize_spots.clear();
+  m.last_localize_reason.clear();
   m.confirmations = 0;
   // Odometry keeps its frame: the local map is built in odom, T_map_odom is unknown.
   m.st.T_map_odom = {};
