@@ -15,6 +15,7 @@
 #include "floornav/mapping/vote_grid.h"
 #include "floornav/sim/camera_model.h"
 #include "floornav/sim/renderer.h"
+#include "floornav/sim/tour.h"
 #include "floornav/sim/world.h"
 
 namespace floornav::mapping {
@@ -58,36 +59,8 @@ void MarkSeenFeet(const sim::RenderOutput& r, const Pose2& T_world_base, const O
   }
 }
 
-// A tour of poses along waypoints (heading along each leg), turning on the spot at each
-// waypoint, with a full look around where `spin` is set.
-struct Waypoint {
-  Point2 p;
-  bool spin = false;
-};
-
-std::vector<Pose2> MakeTour(const std::vector<Waypoint>& wps, double step_m, double turn_rad) {
-  std::vector<Pose2> poses;
-  double yaw = 0;
-  for (std::size_t i = 0; i + 1 < wps.size(); ++i) {
-    const Point2 a = wps[i].p, b = wps[i + 1].p;
-    const double leg_yaw = std::atan2(b.y - a.y, b.x - a.x);
-    if (wps[i].spin) {
-      for (double t = 0; t < 2 * kPi; t += turn_rad) poses.push_back({a.x, a.y, yaw + t});
-    }
-    // Turn towards the next leg.
-    const double dyaw = AngleDifference(leg_yaw, yaw);
-    const int turns = static_cast<int>(std::ceil(std::abs(dyaw) / turn_rad));
-    for (int k = 1; k <= turns; ++k) poses.push_back({a.x, a.y, yaw + dyaw * k / turns});
-    yaw = leg_yaw;
-    const double len = Distance(a, b);
-    const int n = std::max(1, static_cast<int>(std::ceil(len / step_m)));
-    for (int k = 1; k <= n; ++k) {
-      const Point2 p = a + (b - a) * (double(k) / n);
-      poses.push_back({p.x, p.y, yaw});
-    }
-  }
-  return poses;
-}
+using Waypoint = sim::TourWaypoint;
+using sim::MakeTour;
 
 // Odometry with systematic errors: each step's travel is scaled and the heading drifts in
 // proportion to the distance and the rotation (deterministic, like a miscalibrated base).
