@@ -59,7 +59,6 @@ void MarkSeenFeet(const sim::RenderOutput& r, const Pose2& T_world_base, const O
   }
 }
 
-using Waypoint = sim::TourWaypoint;
 using sim::MakeTour;
 
 // Odometry with systematic errors: each step's travel is scaled and the heading drifts in
@@ -161,16 +160,7 @@ TourResult MapTour(const TourFrames& frames, const std::vector<Pose2>& true_pose
 }
 
 std::vector<Pose2> OfficeTour() {
-  // Corridor, then the four rooms through their doors, looking around in each.
-  const std::vector<Waypoint> wps = {
-      {{1.5, 7.5}, true},   {{4.45, 7.5}},        {{4.45, 5.6}},        {{3.0, 3.5}, true},
-      {{6.8, 2.0}, true},   {{7.3, 5.2}},         {{4.45, 5.6}},        {{4.45, 7.5}},
-      {{14.45, 7.5}, true}, {{14.45, 5.6}},       {{13.5, 3.8}, true},  {{17.0, 2.5}, true},
-      {{14.45, 5.6}},       {{14.45, 7.5}},       {{18.5, 7.5}, true},  {{15.45, 7.5}},
-      {{15.45, 9.6}},       {{13.0, 12.5}, true}, {{17.5, 11.5}, true}, {{15.45, 9.6}},
-      {{15.45, 7.5}},       {{6.45, 7.5}},        {{6.45, 9.6}},        {{2.2, 10.0}, true},
-      {{2.0, 13.8}, true},  {{7.5, 13.5}, true},  {{6.45, 9.6}}};
-  return MakeTour(wps, Sanitized() ? 0.8 : 0.4, Sanitized() ? 0.9 : 0.5);
+  return MakeTour(sim::OfficeTourWaypoints(), Sanitized() ? 0.8 : 0.4, Sanitized() ? 0.9 : 0.5);
 }
 
 class OfficeTourTest : public ::testing::Test {

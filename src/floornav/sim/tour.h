@@ -40,4 +40,16 @@ inline std::vector<Pose2> MakeTour(const std::vector<TourWaypoint>& wps, double 
   return poses;
 }
 
+// A tour of the built-in office world: the corridor, then the four rooms through their doors,
+// looking around in each.
+inline std::vector<TourWaypoint> OfficeTourWaypoints() {
+  return {{{1.5, 7.5}, true},   {{4.45, 7.5}},        {{4.45, 5.6}},        {{3.0, 3.5}, true},
+          {{6.8, 2.0}, true},   {{7.3, 5.2}},         {{4.45, 5.6}},        {{4.45, 7.5}},
+          {{14.45, 7.5}, true}, {{14.45, 5.6}},       {{13.5, 3.8}, true},  {{17.0, 2.5}, true},
+          {{14.45, 5.6}},       {{14.45, 7.5}},       {{18.5, 7.5}, true},  {{15.45, 7.5}},
+          {{15.45, 9.6}},       {{13.0, 12.5}, true}, {{17.5, 11.5}, true}, {{15.45, 9.6}},
+          {{15.45, 7.5}},       {{6.45, 7.5}},        {{6.45, 9.6}},        {{2.2, 10.0}, true},
+          {{2.0, 13.8}, true},  {{7.5, 13.5}, true},  {{6.45, 9.6}}};
+}
+
 }  // namespace floornav::sim

@@ -31,14 +31,7 @@ std::vector<Waypoint> OfficeTour(const std::string& name) {
             {{6.45, 7.5}},       {{6.45, 9.6}}, {{2.2, 10.0}, true}, {{2.0, 13.8}, true},
             {{7.5, 13.5}, true}, {{6.45, 9.6}}};
   }
-  // Corridor, then the four rooms through their doors, looking around in each.
-  return {{{1.5, 7.5}, true},   {{4.45, 7.5}},        {{4.45, 5.6}},        {{3.0, 3.5}, true},
-          {{6.8, 2.0}, true},   {{7.3, 5.2}},         {{4.45, 5.6}},        {{4.45, 7.5}},
-          {{14.45, 7.5}, true}, {{14.45, 5.6}},       {{13.5, 3.8}, true},  {{17.0, 2.5}, true},
-          {{14.45, 5.6}},       {{14.45, 7.5}},       {{18.5, 7.5}, true},  {{15.45, 7.5}},
-          {{15.45, 9.6}},       {{13.0, 12.5}, true}, {{17.5, 11.5}, true}, {{15.45, 9.6}},
-          {{15.45, 7.5}},       {{6.45, 7.5}},        {{6.45, 9.6}},        {{2.2, 10.0}, true},
-          {{2.0, 13.8}, true},  {{7.5, 13.5}, true},  {{6.45, 9.6}}};
+  return sim::OfficeTourWaypoints();
 }
 
 bool Clear(const mapping::OccupancyGrid& truth, Point2 p, double r) {
