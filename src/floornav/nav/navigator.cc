@@ -814,20 +814,18 @@ struct Navigator::Impl {
       why = result.error().message;
     } else {
       const mapping::OccupancyGrid local_grid = local.ToOccupancyGrid();
-      std::vector<std::pair<Pose2, Consistency>> passing;
       Consistency best_checked;
+      int passing = 0;
       const std::size_t n = std::min<std::size_t>(result->candidates.size(), 6);
       for (std::size_t i = 0; i < n; ++i) {
-        const Pose2& T = result->candidates[i].T_global_local;
-        const Consistency c = CheckConsistency(local_grid, T);
+        const Consistency c = CheckConsistency(local_grid, result->candidates[i].T_global_local);
         if (i == 0) best_checked = c;
-        if (c.Passes()) passing.emplace_back(T, c);
+        passing += c.Passes();
       }
       const bool matcher_sure = result->status == localization::LocalizationResult::kLocalized &&
                                 result->confidence >= o.global_min_confidence;
-      if (matcher_sure && !passing.empty() &&
-          passing.front().first == result->candidates.front().T_global_local) {
-        pose = passing.front().first;
+      if (matcher_sure && n > 0 && best_checked.Passes()) {
+        pose = result->candidates.front().T_global_local;
         confidence = result->confidence;
       }
       // (Also taking the one candidate that alone passes the cell check when the matcher is
@@ -836,7 +834,7 @@ struct Navigator::Impl {
           "{} ({}); cell check of the best: overlap {:.0f}%, floor {:.0f}%, walls "
           "{:.0f}%; {} of {} candidates pass",
           localization::ToString(result->status), result->reason, 100 * best_checked.overlap,
-          100 * best_checked.free, 100 * best_checked.walls, passing.size(), n);
+          100 * best_checked.free, 100 * best_checked.walls, passing, n);
     }
     last_localize_reason = why;
     if (!pose) {
@@ -913,8 +911,7 @@ struct Navigator::Impl {
   // after global_spot_attempts failed matches it turns toward free space of its local map,
   // drives there (at most global_move_m, sonar permitting) and turns a full circle again. The
   // local map keeps everything seen since the kidnapping. kFailed after global_timeout_s.
-  VelocityCommand LocalizeStep(double dt) {
-    (void)dt;
+  VelocityCommand LocalizeStep() {
     const auto& o = options.relocalization;
     if (Seconds(now, localize_start) > o.global_timeout_s) {
       st.mode = st.resume_mode;
@@ -1068,7 +1065,7 @@ struct Navigator::Impl {
         cmd = RecoveryStepCommand();
         break;
       case Mode::kLocalizing:
-        cmd = LocalizeStep(dt);
+        cmd = LocalizeStep();
         break;
       case Mode::kIdle:
       case Mode::kPaused:
