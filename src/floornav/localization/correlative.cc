@@ -42,6 +42,16 @@ struct Offsets {
   std::vector<int> fx, fy;  // free points'
 };
 
+// Each point rotated by yaw, in whole cells of size res: (xs[i], ys[i]).
+void RotatedCells(const std::vector<Point2>& points, double yaw, double res, std::vector<int>& xs,
+                  std::vector<int>& ys) {
+  const double c = std::cos(yaw), s = std::sin(yaw);
+  for (const Point2& p : points) {
+    xs.push_back(static_cast<int>(std::lround((c * p.x - s * p.y) / res)));
+    ys.push_back(static_cast<int>(std::lround((s * p.x + c * p.y) / res)));
+  }
+}
+
 struct Node {
   int yaw;
   int level;
@@ -62,15 +72,8 @@ std::vector<CorrelativePose> SearchCorrelative(const ScorePyramid& walls, const 
   for (std::size_t j = 0; j < q.yaws.size(); ++j) {
     Offsets& o = offsets[j];
     o.yaw = q.yaws[j];
-    const double c = std::cos(o.yaw), s = std::sin(o.yaw);
-    for (const Point2& p : q.wall_points) {
-      o.wx.push_back(static_cast<int>(std::lround((c * p.x - s * p.y) / res)));
-      o.wy.push_back(static_cast<int>(std::lround((s * p.x + c * p.y) / res)));
-    }
-    for (const Point2& p : q.free_points) {
-      o.fx.push_back(static_cast<int>(std::lround((c * p.x - s * p.y) / res)));
-      o.fy.push_back(static_cast<int>(std::lround((s * p.x + c * p.y) / res)));
-    }
+    RotatedCells(q.wall_points, o.yaw, res, o.wx, o.wy);
+    RotatedCells(q.free_points, o.yaw, res, o.fx, o.fy);
   }
   const int top = static_cast<int>(walls.levels.size()) - 1;
   // Inner nodes are bounded by the wall points alone (the free points only subtract); leaves
@@ -89,19 +92,19 @@ std::vector<CorrelativePose> SearchCorrelative(const ScorePyramid& walls, const 
     return Distance(a.centre, b.centre) < q.distinct_xy_m &&
            std::abs(AngleDifference(a.yaw, b.yaw)) < q.distinct_yaw_rad;
   };
+  const auto by_score = [](const CorrelativePose& a, const CorrelativePose& b) {
+    return a.score > b.score;
+  };
+  // Keeps the q.keep best mutually distinct poses, best first.
   auto insert = [&](const CorrelativePose& p) {
-    for (CorrelativePose& e : kept) {
-      if (same(e, p)) {
-        if (p.score > e.score) e = p;
-        std::sort(kept.begin(), kept.end(), [](const CorrelativePose& a, const CorrelativePose& b) {
-          return a.score > b.score;
-        });
-        return;
-      }
+    const auto e = std::find_if(kept.begin(), kept.end(),
+                                [&](const CorrelativePose& k) { return same(k, p); });
+    if (e != kept.end()) {
+      if (p.score > e->score) *e = p;
+    } else {
+      kept.push_back(p);
     }
-    kept.push_back(p);
-    std::sort(kept.begin(), kept.end(),
-              [](const CorrelativePose& a, const CorrelativePose& b) { return a.score > b.score; });
+    std::sort(kept.begin(), kept.end(), by_score);
     if (static_cast<int>(kept.size()) > q.keep) kept.pop_back();
   };
   auto pruned = [&](int b) {
