@@ -365,7 +365,6 @@ Expected<LocalizationResult> MapMatcher::DoMatch(const mapping::OccupancyGrid& l
   const std::vector<Angle> local_angles = ExtractAngles(local_segments, o);
   result.local_segments = static_cast<int>(local_segments.size());
   result.local_angles = static_cast<int>(local_angles.size());
-  // Small local maps (few corners) are searched correlatively instead of by angle votes.
   // Small local maps (few corners, little wall) are searched correlatively instead of by
   // angle votes.
   double wall_length = 0;
@@ -472,15 +471,12 @@ Expected<LocalizationResult> MapMatcher::DoMatch(const mapping::OccupancyGrid& l
         q.yaws.push_back(NormalizeAngle(yaw0 + d));
       const Point2 centre = prior->pose * corr_points.centre;
       const double r = prior->radius_m;
-      const auto& g = global_geometry_;
-      q.x0 = std::max(pyr.x0,
-                      static_cast<int>(std::floor((centre.x - r - g.origin.x) / g.resolution_m)));
-      q.x1 = std::min(pyr.x1,
-                      static_cast<int>(std::floor((centre.x + r - g.origin.x) / g.resolution_m)));
-      q.y0 = std::max(pyr.y0,
-                      static_cast<int>(std::floor((centre.y - r - g.origin.y) / g.resolution_m)));
-      q.y1 = std::min(pyr.y1,
-                      static_cast<int>(std::floor((centre.y + r - g.origin.y) / g.resolution_m)));
+      const mapping::CellIndex lo = global_geometry_.CellAt(centre - Point2{r, r});
+      const mapping::CellIndex hi = global_geometry_.CellAt(centre + Point2{r, r});
+      q.x0 = std::max(pyr.x0, lo.x);
+      q.x1 = std::min(pyr.x1, hi.x);
+      q.y0 = std::max(pyr.y0, lo.y);
+      q.y1 = std::min(pyr.y1, hi.y);
     } else {
       const int n = std::max(1, static_cast<int>(std::lround(2 * kPi / step)));
       // Yaw prefilter: rotations that line the local wall directions up with the global ones
@@ -540,21 +536,14 @@ Expected<LocalizationResult> MapMatcher::DoMatch(const mapping::OccupancyGrid& l
   auto corr_score = [&](const Pose2& T) {
     const auto& pyr = Pyramids();
     const Pose2 Tc = T * Pose2{corr_points.centre.x, corr_points.centre.y, 0.0};
-    const auto& g = global_geometry_;
     int sum = 0;
-    auto cell = [&](Point2 p, int& x, int& y) {
-      const Point2 w = Tc * p;
-      x = static_cast<int>(std::floor((w.x - g.origin.x) / g.resolution_m));
-      y = static_cast<int>(std::floor((w.y - g.origin.y) / g.resolution_m));
-    };
-    int x, y;
     for (Point2 p : corr_points.walls) {
-      cell(p, x, y);
-      sum += pyr.walls.at(0, x, y);
+      const mapping::CellIndex c = global_geometry_.CellAt(Tc * p);
+      sum += pyr.walls.at(0, c.x, c.y);
     }
     for (Point2 p : corr_points.free) {
-      cell(p, x, y);
-      sum += pyr.free.at(0, x, y);
+      const mapping::CellIndex c = global_geometry_.CellAt(Tc * p);
+      sum += pyr.free.at(0, c.x, c.y);
     }
     return sum / (100.0 * static_cast<double>(std::max<std::size_t>(1, corr_points.walls.size())));
   };
