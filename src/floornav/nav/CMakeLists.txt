@@ -2,6 +2,7 @@
 # sonar safety, recoveries, relocalization. Links every algorithm module but never the simulator.
 floornav_add_library(nav
   SOURCES path_follower.cc sonar_safety.cc grid_tools.cc scan_tracker.cc navigator.cc
+          navigator_localization.cc
   DEPS floornav_core floornav_camera floornav_vision floornav_mapping floornav_planning
        floornav_localization floornav_robot)
 

@@ -1,0 +1,785 @@
+// The navigator's state and cycle (navigator.cc), shared with its relocalization procedure
+// (navigator_localization.cc). Private to the nav module.
+#pragma once
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "floornav/core/check.h"
+#include "floornav/mapping/sonar_votes.h"
+#include "floornav/nav/grid_tools.h"
+#include "floornav/nav/navigator.h"
+
+namespace floornav::nav {
+
+namespace detail {
+
+inline constexpr double kInf = std::numeric_limits<double>::infinity();
+// No path to the goal: obstacles forgotten beyond these distances from the robot (weakly seen
+// ones at the second failed plan, all at the third; see OnPlanFailure).
+inline constexpr double kForgetWeakBeyondM = 1.0;
+inline constexpr double kForgetAllBeyondM = 1.5;
+
+inline double MsSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+inline planning::PlannerOptions NavPlannerOptions(const NavigatorOptions& o) {
+  planning::PlannerOptions p = o.planning;
+  p.robot_width_m = o.robot_width_m;
+  p.safety_margin_m = o.safety_margin_m;
+  p.unknown = "free";
+  return p;
+}
+
+}  // namespace detail
+
+struct Navigator::Impl {
+  struct SonarObstacle {
+    Point2 p_map;
+    Timestamp expires{0};
+  };
+  enum class RecoveryStep { kBackOff, kLookAround };
+  enum class LocalizePhase { kTurn, kFace, kMove };
+
+  Impl(camera::FloorCamera cam, NavigatorOptions opts,
+       const std::vector<robot::SonarTransducer>& sonar_layout)
+      : camera(std::move(cam)),
+        options(std::move(opts)),
+        layout(sonar_layout),
+        segmenter(options.vision),
+        integrator(camera, options.mapping.frame, options.mapping.grid.resolution_m),
+        live(options.mapping.grid),
+        local(options.mapping.grid),
+        planner(detail::NavPlannerOptions(options)),
+        follower(options.follower),
+        tracker(camera, options.tracking) {}
+
+  // --- configuration and modules ---
+  camera::FloorCamera camera;
+  NavigatorOptions options;
+  std::vector<robot::SonarTransducer> layout;
+  vision::FloorSegmenter segmenter;
+  mapping::FrameIntegrator integrator;
+  mapping::VoteGrid live;   // map frame
+  mapping::VoteGrid local;  // odom frame, recent travel (relocalization)
+  planning::VisibilityPlanner planner;
+  std::optional<mapping::OccupancyGrid> reference;
+  std::unique_ptr<localization::MapMatcher> matcher;
+  PathFollower follower;
+  ScanTracker tracker;
+  // The local map's frame against odometry: identity until the tracker corrects it (while
+  // localizing), then kept rigid to the map frame.
+  Pose2 T_local_odom;
+
+  // --- state ---
+  NavigatorState st;
+  Mode paused_from = Mode::kIdle;
+  bool have_time = false;
+  Timestamp now{0};
+  Timestamp last_time{0};
+  bool have_odom = false;
+  std::optional<Pose2> pending_pose;  // SetPose before the first odometry
+  bool have_frame_time = false;
+  Timestamp last_frame_time{0};
+  cv::Mat last_mask;
+  cv::Mat last_frame;
+  std::uint64_t checked_map_version = 0;
+  std::uint64_t planner_map_version = std::numeric_limits<std::uint64_t>::max();
+  Timestamp last_path_check{0};
+  Timestamp last_improvement_check{0};
+  Timestamp last_frontier_check{0};
+  Timestamp last_failure{0};
+  Timestamp goal_start{0};
+  bool replan_requested = false;
+  bool first_plan_of_goal = true;
+  int plan_failures = 0;
+  std::vector<SonarObstacle> sonar_obstacles;
+  SafetyAssessment safety;
+  Timestamp safety_time{0};
+  bool have_safety = false;
+  bool blocked = false;
+  Timestamp blocked_since{0};
+  // Progress and recovery.
+  double best_remaining = detail::kInf;
+  Timestamp progress_time{0};
+  int consecutive_recoveries = 0;
+  RecoveryStep recovery_step = RecoveryStep::kBackOff;
+  Timestamp recovery_step_start{0};
+  Pose2 recovery_start_odom;
+  double recovery_turned = 0.0;
+  Pose2 last_odom_pose;
+  // Exploration.
+  bool explore_paper = false;
+  Point2 paper_goal;
+  std::vector<Point2> visited_frontiers;
+  Timestamp explore_start{0};
+  // Localization.
+  LocalizePhase localize_phase = LocalizePhase::kTurn;
+  Timestamp localize_start{0};
+  Timestamp last_localize_attempt{0};
+  double localize_turned = 0.0;
+  double localize_moved = 0.0;
+  int localize_attempts_here = 0;      // matches since the last full turn began
+  std::vector<Point2> localize_spots;  // where it turned (local map frame)
+  double localize_move_yaw = 0.0;      // odom frame
+  double localize_move_m = 0.0;
+  int confirmations = 0;
+  std::string last_localize_reason;  // the last match's outcome, for the failure message
+  Pose2 last_candidate;
+  Timestamp last_track{0};
+  double local_travel = 0.0;
+  double trajectory_last_yaw = 0.0;
+  bool home_set = false;
+
+  double Seconds(Timestamp a, Timestamp b) const { return ToSeconds(a - b); }
+
+  bool Moving(Mode m) const {
+    return m == Mode::kGoTo || m == Mode::kExplore || m == Mode::kReturnHome;
+  }
+
+  void SetStatus(std::string text) { st.status_text = std::move(text); }
+
+  void ResetProgress() {
+    best_remaining = detail::kInf;
+    progress_time = now;
+  }
+
+  void StartGoal(Mode mode) {
+    st.mode = mode;
+    follower.Clear();
+    st.path = {};
+    goal_start = now;
+    first_plan_of_goal = true;
+    plan_failures = 0;
+    consecutive_recoveries = 0;
+    replan_requested = true;
+    last_improvement_check = now;
+    ResetProgress();
+  }
+
+  void Fail(const std::string& why) {
+    st.mode = Mode::kFailed;
+    follower.Clear();
+    SetStatus("failed: " + why);
+  }
+
+  // --- maps ---
+
+  std::vector<Point2> ActiveSonarPoints() {
+    std::vector<Point2> points;
+    sonar_obstacles.erase(std::remove_if(sonar_obstacles.begin(), sonar_obstacles.end(),
+                                         [&](const SonarObstacle& o) { return o.expires <= now; }),
+                          sonar_obstacles.end());
+    points.reserve(sonar_obstacles.size());
+    for (const auto& o : sonar_obstacles) points.push_back(o.p_map);
+    return points;
+  }
+
+  mapping::OccupancyGrid ComposeGrid(const std::vector<Point2>& include) {
+    const mapping::OccupancyGrid live_grid = live.ToOccupancyGrid();
+    return ComposePlanningGrid(reference ? &*reference : nullptr, live_grid, ActiveSonarPoints(),
+                               include, options.replanning.planning_pad_m,
+                               options.mapping.grid.resolution_m, 4.0);
+  }
+
+  // Brings the planner's map up to date with the live map (and the goal's surroundings).
+  Expected<void> RefreshPlannerMap() {
+    std::vector<Point2> include = {st.T_map_base.translation()};
+    if (st.goal) include.push_back(*st.goal);
+    const auto t0 = std::chrono::steady_clock::now();
+    const mapping::OccupancyGrid grid = ComposeGrid(include);
+    auto ok = planner.HasMap() ? planner.UpdateMap(grid) : planner.SetMap(grid);
+    st.timings.plan_ms = detail::MsSince(t0);
+    planner_map_version = st.map_version;
+    return ok;
+  }
+
+  Expected<planning::PlanResult> PlanToGoal() {
+    FLOORNAV_CHECK(st.goal.has_value());
+    if (auto ok = RefreshPlannerMap(); !ok) return tl::unexpected(ok.error());
+    const auto t0 = std::chrono::steady_clock::now();
+    auto result = planner.Plan(st.T_map_base.translation(), *st.goal);
+    if (!result && result.error().code == ErrorCode::kGoalBlocked) {
+      // A goal in the grown zone of a wall (not in the wall itself): the nearest point the
+      // robot can stand on, within goal_shift_m, stands in for it.
+      if (const auto shifted = ShiftedGoal()) {
+        auto again = planner.Plan(st.T_map_base.translation(), *shifted);
+        if (again) result = std::move(again);
+      }
+    }
+    st.timings.plan_ms += detail::MsSince(t0);
+    ++st.timings.plans;
+    return result;
+  }
+
+  std::optional<Point2> ShiftedGoal() const {
+    const double max_shift = options.replanning.goal_shift_m;
+    if (!st.goal || max_shift <= 0 || !planner.HasMap()) return std::nullopt;
+    const Point2 g = *st.goal;
+    if (live.StateAt(g) == mapping::CellState::kOccupied) return std::nullopt;
+    if (reference && reference->StateAt(g) == mapping::CellState::kOccupied) return std::nullopt;
+    const planning::CSpaceGrid& cspace = planner.CSpace();
+    const double step = options.mapping.grid.resolution_m;
+    for (double r = step; r <= max_shift + 1e-9; r += step) {
+      const int n = std::max(8, static_cast<int>(std::ceil(2 * kPi * r / step)));
+      for (int k = 0; k < n; ++k) {
+        const double a = 2 * kPi * k / n;
+        const Point2 p = g + r * Point2{std::cos(a), std::sin(a)};
+        if (!cspace.IsBlocked(p)) return p;
+      }
+    }
+    return std::nullopt;
+  }
+
+  void AdoptPath(const planning::PlanResult& result) {
+    std::vector<Point2> waypoints = result.path.waypoints;
+    if (result.start_escaped) waypoints.insert(waypoints.begin(), st.T_map_base.translation());
+    planning::Path path{waypoints, PolylineLength(waypoints)};
+    if (!first_plan_of_goal) ++st.timings.replans;
+    first_plan_of_goal = false;
+    const bool final_goal = st.mode != Mode::kExplore || explore_paper;
+    follower.SetPath(waypoints, final_goal ? st.goal_yaw_rad : std::nullopt);
+    st.path = path;
+    ResetProgress();
+  }
+
+  // --- frames, sonar ---
+
+  void ProcessFrame(const robot::Frame& frame) {
+    if (frame.bgr.empty()) return;
+    if (have_frame_time && options.frame_min_period_s > 0 &&
+        Seconds(now, last_frame_time) < options.frame_min_period_s)
+      return;
+    const auto t0 = std::chrono::steady_clock::now();
+    auto mask = segmenter.Segment(frame.bgr);
+    st.timings.segment_ms = detail::MsSince(t0);
+    if (!mask) {
+      SetStatus("frame skipped: " + mask.error().message);
+      return;
+    }
+    have_frame_time = true;
+    last_frame_time = now;
+    last_mask = *mask;
+    last_frame = frame.bgr;
+    ++st.timings.frames;
+    TrackFrame();
+    const auto t1 = std::chrono::steady_clock::now();
+    bool changed = false;
+    if (st.localized) {
+      auto stats = integrator.Integrate(last_mask, st.T_map_base, live);
+      if (!stats) {
+        SetStatus("frame skipped: " + stats.error().message);
+      } else if (stats->free_cells + stats->occupied_cells > 0) {
+        changed = true;
+      }
+    }
+    if (reference) {
+      (void)integrator.Integrate(last_mask, T_local_odom * st.T_odom_base, local);
+    }
+    st.timings.integrate_ms = detail::MsSince(t1);
+    if (changed) ++st.map_version;
+  }
+
+  // Pose tracking of the frame in last_mask (see TrackingOptions): corrects T_map_odom (or,
+  // while localizing, T_local_odom) before the frame is integrated.
+  void TrackFrame() {
+    if (!options.tracking.enabled) return;
+    const bool track_local = !st.localized && reference && options.tracking.local_map;
+    if (!st.localized && !track_local) return;
+    const auto t0 = std::chrono::steady_clock::now();
+    const std::vector<Point2> points = tracker.FootPoints(last_mask, integrator);
+    if (st.localized) {
+      const TrackResult r =
+          tracker.Match(points, st.T_map_base, live, reference ? &*reference : nullptr);
+      st.last_track = r;
+      ++st.timings.track_matches;
+      if (r.accepted) {
+        ++st.timings.track_accepted;
+        const Pose2 T_map_odom = r.T_map_base * Inverse(st.T_odom_base);
+        // The local map stays rigid to the map frame.
+        T_local_odom = T_local_odom * Inverse(st.T_map_odom) * T_map_odom;
+        st.T_map_odom = T_map_odom;
+        st.T_map_base = r.T_map_base;
+      }
+    } else {
+      const TrackResult r = tracker.Match(points, T_local_odom * st.T_odom_base, local, nullptr);
+      st.last_track = r;
+      ++st.timings.track_matches;
+      if (r.accepted) {
+        ++st.timings.track_accepted;
+        T_local_odom = r.T_map_base * Inverse(st.T_odom_base);
+      }
+    }
+    st.timings.track_ms = detail::MsSince(t0);
+  }
+
+  void ProcessSonar(const robot::SonarScan& scan) {
+    safety = AssessScan(scan, layout, options.safety);
+    safety_time = now;
+    have_safety = true;
+    if (options.mapping.use_sonar && st.localized) {
+      std::vector<mapping::SonarReading> readings;
+      const std::size_t n = std::min(scan.ranges_m.size(), layout.size());
+      for (std::size_t i = 0; i < n; ++i)
+        readings.push_back({layout[i].T_base_sonar, scan.ranges_m[i]});
+      if (auto ok = mapping::IntegrateSonar(readings, st.T_map_base, options.mapping.sonar, live);
+          ok && ok->free_cells + ok->occupied_cells > 0)
+        ++st.map_version;
+    }
+  }
+
+  // --- modes ---
+
+  VelocityCommand FollowPath(double dt) {
+    const double limit = ForwardSpeedLimit(safety.front_clearance_m, st.command.linear_mps,
+                                           options.follower.max_linear_mps, options.safety);
+    const FollowerOutput out =
+        follower.Step(st.T_map_base, dt, st.command, options.safety.enabled ? limit : 1e9);
+    // Progress bookkeeping.
+    if (out.remaining_m < best_remaining - options.recovery.stuck_progress_m ||
+        best_remaining == detail::kInf) {
+      if (best_remaining != detail::kInf) consecutive_recoveries = 0;
+      best_remaining = out.remaining_m;
+      progress_time = now;
+    }
+    if (out.cross_track_m > options.replanning.off_path_m) replan_requested = true;
+    if (out.done) OnPathDone();
+    return out.command;
+  }
+
+  void OnPathDone() {
+    follower.Clear();
+    st.path = {};
+    if (st.mode == Mode::kExplore && !explore_paper) {
+      if (st.goal) visited_frontiers.push_back(*st.goal);
+      st.goal.reset();
+      replan_requested = true;
+      return;
+    }
+    st.mode = Mode::kReached;
+    SetStatus(st.mode == Mode::kReached && explore_paper ? "reached the exploration goal"
+                                                         : "goal reached");
+  }
+
+  // A plan failed: decide between retry, recovery and giving up.
+  void OnPlanFailure(const Error& error) {
+    if (st.mode == Mode::kExplore && explore_paper &&
+        (error.code == ErrorCode::kNoPath || error.code == ErrorCode::kGoalBlocked)) {
+      st.mode = Mode::kReached;
+      follower.Clear();
+      st.path = {};
+      SetStatus("exploration complete: every route to the unreachable goal is ruled out");
+      return;
+    }
+    ++plan_failures;
+    last_failure = now;
+    follower.Clear();
+    st.path = {};
+    if (plan_failures >= options.replanning.max_plan_failures) {
+      Fail(std::string(ToString(error.code)) + ": " + error.message);
+      return;
+    }
+    // No route at all: the map may hold false obstacles (a person seen in a door, a jamb mapped
+    // too wide from afar, a warped wall). After a first look around, forget the weakly seen
+    // obstacles away from the robot, then every obstacle beyond a short radius: they are
+    // planned as unknown (free) and come back as soon as the camera sees them again.
+    if (error.code == ErrorCode::kNoPath && st.mode != Mode::kExplore && plan_failures >= 2) {
+      const bool all = plan_failures >= 3;
+      const int forgotten = ForgetObstacles(
+          all ? detail::kForgetAllBeyondM : detail::kForgetWeakBeyondM,
+          all ? options.mapping.grid.min_vote - 1 : options.mapping.grid.min_vote / 2);
+      sonar_obstacles.clear();
+      SetStatus(fmt::format("no path ({}): forgot {} {}obstacle cells, replanning", error.message,
+                            forgotten, all ? "" : "weakly seen "));
+      return;
+    }
+    SetStatus(fmt::format("planning failed ({}), recovering", error.message));
+    StartRecovery(error.code == ErrorCode::kStartBlocked ? RecoveryStep::kBackOff
+                                                         : RecoveryStep::kLookAround);
+  }
+
+  // Live-map obstacle cells farther than beyond_m from the robot with a vote above
+  // above_vote (weaker evidence) become unknown. Returns how many.
+  int ForgetObstacles(double beyond_m, int above_vote) {
+    const mapping::CellBounds b = live.KnownBounds();
+    const Point2 robot = st.T_map_base.translation();
+    const int occupied = options.mapping.grid.occupied_threshold;
+    int n = 0;
+    for (int y = b.min_y; y < b.max_y; ++y)
+      for (int x = b.min_x; x < b.max_x; ++x) {
+        const mapping::CellIndex c{x, y};
+        const int v = live.VoteAt(c);
+        if (v > occupied || v <= above_vote) continue;
+        if (Distance(live.CellCenter(c), robot) < beyond_m) continue;
+        live.SetVote(c, 0);
+        ++n;
+      }
+    if (n > 0) ++st.map_version;
+    return n;
+  }
+
+  bool SelectFrontier() {
+    if (auto ok = RefreshPlannerMap(); !ok) return false;
+    const mapping::OccupancyGrid grid = live.ToOccupancyGrid();
+    std::vector<Frontier> frontiers = FindFrontiers(grid, options.explore.min_frontier_cells);
+    const Point2 robot = st.T_map_base.translation();
+    struct Scored {
+      double cost;
+      Point2 target;
+    };
+    std::vector<Scored> scored;
+    const planning::CSpaceGrid& cspace = planner.CSpace();
+    for (const Frontier& f : frontiers) {
+      // The cell nearest the centroid that the robot can stand on.
+      double best = detail::kInf;
+      std::optional<Point2> target;
+      for (Point2 c : f.cells) {
+        if (cspace.IsBlocked(c)) continue;
+        const double d = SquaredNorm(c - f.centroid);
+        if (d < best) {
+          best = d;
+          target = c;
+        }
+      }
+      if (!target) continue;
+      bool visited = false;
+      for (Point2 v : visited_frontiers)
+        if (Distance(v, *target) < 2.0 * options.explore.frontier_reached_m) visited = true;
+      if (visited) continue;
+      scored.push_back(
+          {Distance(robot, *target) - options.explore.size_weight_m * f.size_cells, *target});
+    }
+    st.frontiers = static_cast<int>(scored.size());
+    std::sort(scored.begin(), scored.end(),
+              [](const Scored& a, const Scored& b) { return a.cost < b.cost; });
+    int tries = 0;
+    for (const Scored& s : scored) {
+      if (++tries > 6) break;
+      const auto t0 = std::chrono::steady_clock::now();
+      auto result = planner.Plan(robot, s.target);
+      st.timings.plan_ms += detail::MsSince(t0);
+      ++st.timings.plans;
+      if (!result) {
+        visited_frontiers.push_back(s.target);
+        continue;
+      }
+      st.goal = s.target;
+      AdoptPath(*result);
+      SetStatus(fmt::format("exploring: frontier at ({:.1f}, {:.1f}), {} left", s.target.x,
+                            s.target.y, scored.size()));
+      return true;
+    }
+    return false;
+  }
+
+  VelocityCommand NavigateStep(double dt) {
+    const auto& ro = options.replanning;
+    if (options.goal_timeout_s > 0 && Seconds(now, goal_start) > options.goal_timeout_s) {
+      Fail(fmt::format("goal not reached within {:.0f} s", options.goal_timeout_s));
+      return {};
+    }
+    // Exploration by frontiers: pick or re-check the target.
+    if (st.mode == Mode::kExplore && !explore_paper) {
+      if (options.explore.max_time_s > 0 &&
+          Seconds(now, explore_start) > options.explore.max_time_s) {
+        st.mode = Mode::kReached;
+        follower.Clear();
+        st.path = {};
+        SetStatus("exploration time limit reached");
+        return {};
+      }
+      const bool recheck =
+          Seconds(now, last_frontier_check) >= options.explore.target_check_period_s;
+      bool target_stale = false;
+      if (st.goal && recheck) {
+        // A target that is no longer next to unknown space is done.
+        const mapping::CellState s = live.StateAt(*st.goal);
+        bool unknown_near = false;
+        const double r = options.mapping.grid.resolution_m;
+        for (int dy = -1; dy <= 1 && !unknown_near; ++dy)
+          for (int dx = -1; dx <= 1 && !unknown_near; ++dx)
+            if (live.StateAt(*st.goal + Point2{dx * r, dy * r}) == mapping::CellState::kUnknown)
+              unknown_near = true;
+        target_stale = s != mapping::CellState::kFree || !unknown_near;
+        last_frontier_check = now;
+      }
+      if (!st.goal || target_stale || (replan_requested && !follower.HasPath())) {
+        if (st.goal && target_stale) visited_frontiers.push_back(*st.goal);
+        st.goal.reset();
+        replan_requested = false;
+        if (plan_failures > 0 && Seconds(now, last_failure) < ro.failure_retry_s) return {};
+        if (!SelectFrontier()) {
+          st.mode = Mode::kReached;
+          follower.Clear();
+          st.path = {};
+          SetStatus("exploration complete: no reachable frontier left");
+          return {};
+        }
+        last_frontier_check = now;
+      }
+    }
+
+    // Path validity against new votes.
+    if (follower.HasPath() && st.map_version != checked_map_version &&
+        Seconds(now, last_path_check) >= ro.path_check_period_s) {
+      last_path_check = now;
+      checked_map_version = st.map_version;
+      if (RefreshPlannerMap()) {
+        const PathProjection proj =
+            ProjectOntoPath(follower.path(), st.T_map_base.translation(), 0);
+        std::vector<Point2> rest = {proj.point};
+        rest.insert(rest.end(), follower.path().begin() + proj.segment + 1, follower.path().end());
+        if (!planner.IsPathFree(planning::Path{rest, PolylineLength(rest)}))
+          replan_requested = true;
+      }
+    }
+    // A clearly better path?
+    if (follower.HasPath() && !replan_requested &&
+        Seconds(now, last_improvement_check) >= ro.improvement_check_period_s) {
+      last_improvement_check = now;
+      auto result = PlanToGoal();
+      if (result) {
+        const PathProjection proj = ProjectOntoPath(follower.path(), st.T_map_base.translation());
+        const double remaining = RemainingLength(follower.path(), proj) + proj.distance_m;
+        if (result->path.length_m < (1.0 - ro.improvement_ratio) * remaining) AdoptPath(*result);
+      }
+    }
+    if (replan_requested || !follower.HasPath()) {
+      if (plan_failures > 0 && Seconds(now, last_failure) < ro.failure_retry_s) return {};
+      replan_requested = false;
+      auto result = PlanToGoal();
+      if (!result) {
+        OnPlanFailure(result.error());
+        return {};
+      }
+      plan_failures = 0;
+      AdoptPath(*result);
+      if (st.mode == Mode::kGoTo || st.mode == Mode::kReturnHome)
+        SetStatus(fmt::format("driving to ({:.2f}, {:.2f}), {:.1f} m", st.goal->x, st.goal->y,
+                              st.path.length_m));
+    }
+    VelocityCommand cmd = FollowPath(dt);
+    if (!Moving(st.mode)) return {};
+    // Stuck?
+    if (Seconds(now, progress_time) > options.recovery.stuck_window_s) {
+      SetStatus("no progress: recovering");
+      StartRecovery(RecoveryStep::kBackOff);
+      return {};
+    }
+    return cmd;
+  }
+
+  void StartRecovery(RecoveryStep step) {
+    if (st.mode != Mode::kRecovering) st.resume_mode = st.mode;
+    ++consecutive_recoveries;
+    ++st.timings.recoveries;
+    if (consecutive_recoveries > options.recovery.max_consecutive) {
+      st.mode = st.resume_mode;
+      Fail(fmt::format("stuck after {} recoveries", options.recovery.max_consecutive));
+      return;
+    }
+    st.mode = Mode::kRecovering;
+    recovery_step = step;
+    recovery_step_start = now;
+    recovery_start_odom = st.T_odom_base;
+    recovery_turned = 0.0;
+  }
+
+  void EndRecovery() {
+    st.mode = st.resume_mode;
+    replan_requested = true;
+    ResetProgress();
+    follower.Clear();
+    st.path = {};
+  }
+
+  VelocityCommand RecoveryStepCommand() {
+    const auto& o = options.recovery;
+    const double elapsed = Seconds(now, recovery_step_start);
+    if (recovery_step == RecoveryStep::kBackOff) {
+      const double moved =
+          Distance(st.T_odom_base.translation(), recovery_start_odom.translation());
+      const bool rear_blocked =
+          have_safety && safety.rear_clearance_m <= options.safety.stop_distance_m * 0.5;
+      if (moved >= o.back_off_m || elapsed > o.step_timeout_s || rear_blocked ||
+          o.back_off_m <= 0) {
+        recovery_step = RecoveryStep::kLookAround;
+        recovery_step_start = now;
+        recovery_turned = 0.0;
+        return {};
+      }
+      SetStatus("recovering: backing off");
+      return {-o.back_off_mps, 0.0};
+    }
+    if (recovery_turned >= o.look_around_rad || elapsed > o.step_timeout_s) {
+      EndRecovery();
+      return {};
+    }
+    SetStatus("recovering: looking around");
+    return {0.0, o.look_around_radps};
+  }
+
+  // --- localization (navigator_localization.cc) ---
+
+  void ApplyCorrection(const Pose2& T_map_odom);
+
+  // The local map placed at a candidate pose, checked cell by cell against the reference map,
+  // independently of the matcher's wall segments: local floor must not land inside reference
+  // obstacles, local obstacles must land near reference obstacles, and a good part of the local
+  // map must land where the reference knows anything at all.
+  struct Consistency {
+    double overlap = 0.0;  // fraction of local known cells on known reference cells
+    double free = 0.0;     // local free cells not inside a reference obstacle
+    double walls = 0.0;    // local obstacle cells within 0.15 m of a reference obstacle
+    bool Passes() const { return overlap >= 0.45 && free >= 0.95 && walls >= 0.65; }
+  };
+
+  Consistency CheckConsistency(const mapping::OccupancyGrid& local_grid,
+                               const Pose2& T_map_local) const;
+
+  // One global match of the local map. The matcher's confident best candidate must also pass
+  // CheckConsistency, and be confirmed by the next attempt (the local map keeps growing in
+  // between, and the robot may have moved) before it is applied. True when localized.
+  bool LocalizeAttempt();
+
+  // Where to look next when the matches at this spot failed: the direction (odom frame) with
+  // the longest run of free space in the local map for the robot's whole width, preferring
+  // ends away from the spots already turned at; the distance to drive (<= global_move_m).
+  std::optional<std::pair<double, double>> ChooseLocalizeMove() const;
+
+  // The kidnapped robot's local-map procedure: turn a full circle in place (the local map then
+  // holds everything in view), then match every global_attempt_period_s while it keeps turning;
+  // after global_spot_attempts failed matches it turns toward free space of its local map,
+  // drives there (at most global_move_m, sonar permitting) and turns a full circle again. The
+  // local map keeps everything seen since the kidnapping. kFailed after global_timeout_s.
+  VelocityCommand LocalizeStep();
+
+  Expected<localization::LocalizationResult> MatchLocal(bool global);
+
+  void TrackStep();
+
+  // --- the cycle ---
+
+  VelocityCommand Update(const SensorInputs& in) {
+    const auto t_start = std::chrono::steady_clock::now();
+    now = in.now;
+    double dt = have_time ? std::clamp(Seconds(now, last_time), 0.0, 1.0) : 0.0;
+    have_time = true;
+    last_time = now;
+    ++st.timings.cycles;
+
+    if (!IsFinite(in.odometry.T_odom_base)) {
+      SetStatus("odometry is not finite: stopped");
+      st.command = {};
+      return {};
+    }
+    // Odometry.
+    const Pose2 odom = in.odometry.T_odom_base;
+    if (have_odom) {
+      const double d = Distance(odom.translation(), last_odom_pose.translation());
+      st.distance_driven_m += d;
+      local_travel += d;
+      const double turn = std::abs(AngleDifference(odom.yaw_rad, last_odom_pose.yaw_rad));
+      recovery_turned += turn;
+      localize_turned += turn;
+      localize_moved += d;
+    }
+    const bool first_odometry = !have_odom;
+    have_odom = true;
+    last_odom_pose = odom;
+    st.T_odom_base = odom;
+    if (pending_pose) {
+      st.T_map_odom = *pending_pose * Inverse(odom);
+      pending_pose.reset();
+    }
+    st.T_map_base = st.T_map_odom * st.T_odom_base;
+    if (first_odometry && !home_set) st.home = st.T_map_base.translation();
+    RecordTrajectory();
+
+    if (in.sonar) ProcessSonar(*in.sonar);
+    if (have_safety && Seconds(now, safety_time) > options.safety.max_scan_age_s) {
+      safety = {};
+      have_safety = false;
+    }
+    if (in.frame) ProcessFrame(*in.frame);
+    TrackStep();
+
+    VelocityCommand cmd;
+    switch (st.mode) {
+      case Mode::kGoTo:
+      case Mode::kExplore:
+      case Mode::kReturnHome:
+        cmd = NavigateStep(dt);
+        break;
+      case Mode::kRecovering:
+        cmd = RecoveryStepCommand();
+        break;
+      case Mode::kLocalizing:
+        cmd = LocalizeStep();
+        break;
+      case Mode::kIdle:
+      case Mode::kPaused:
+      case Mode::kReached:
+      case Mode::kFailed:
+        break;
+    }
+
+    // Sonar safety, last word before the wheels.
+    const SafetyFilterResult filtered =
+        FilterCommand(cmd, safety, in.odometry.linear_mps, options.safety);
+    st.front_blocked = filtered.front_blocked;
+    st.front_clearance_m = safety.front_clearance_m;
+    const bool wants_forward = cmd.linear_mps > 0.0 || follower.HasPath();
+    if (Moving(st.mode) && filtered.front_blocked && wants_forward) {
+      if (!blocked) {
+        blocked = true;
+        blocked_since = now;
+        ++st.timings.sonar_stops;
+      } else if (Seconds(now, blocked_since) > options.safety.blocked_wait_s) {
+        MarkSonarObstacles();
+        blocked_since = now;  // another mark after another wait
+      }
+      if (!st.status_text.starts_with("stopped"))
+        SetStatus(fmt::format("stopped: obstacle {:.2f} m ahead", safety.front_clearance_m));
+    } else if (!filtered.front_blocked) {
+      blocked = false;
+    }
+    cmd = filtered.command;
+    if (!std::isfinite(cmd.linear_mps) || !std::isfinite(cmd.angular_radps)) cmd = {};
+    st.command = cmd;
+    st.timings.cycle_ms = detail::MsSince(t_start);
+    return cmd;
+  }
+
+  void MarkSonarObstacles() {
+    if (safety.front_obstacles_base.empty()) return;
+    const Timestamp expires = now + FromSeconds(options.replanning.sonar_obstacle_lifetime_s);
+    for (Point2 p_base : safety.front_obstacles_base) {
+      sonar_obstacles.push_back({st.T_map_base * p_base, expires});
+    }
+    ++st.timings.sonar_obstacles;
+    ++st.map_version;
+    replan_requested = true;
+    SetStatus("obstacle stays: marked into the map, replanning");
+  }
+
+  void RecordTrajectory() {
+    if (st.trajectory.empty() ||
+        Distance(st.trajectory.back().translation(), st.T_map_base.translation()) >=
+            options.trajectory_spacing_m ||
+        std::abs(AngleDifference(st.T_map_base.yaw_rad, trajectory_last_yaw)) > 0.2) {
+      st.trajectory.push_back(st.T_map_base);
+      trajectory_last_yaw = st.T_map_base.yaw_rad;
+    }
+  }
+};
+
+}  // namespace floornav::nav
