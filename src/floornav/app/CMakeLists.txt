@@ -9,7 +9,7 @@ endforeach()
 add_subdirectory(web)  # floornav_web (the operator's web server); appends it to FLOORNAV_APP_DEPS
 
 floornav_add_library(app
-  SOURCES cli.cc config.cc bench_runner.cc mission.cc sim_calibration.cc
+  SOURCES cli.cc config.cc bench_runner.cc mission.cc run_recorder.cc sim_calibration.cc
   DEPS ${FLOORNAV_APP_DEPS} CLI11::CLI11)
 target_compile_definitions(floornav_app PRIVATE FLOORNAV_DEFAULT_BENCH_DIR="${FLOORNAV_BENCH_DIR}")
 
@@ -21,3 +21,9 @@ set_target_properties(floornav PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINAR
 floornav_add_test(cli_test SOURCES cli_test.cc testing_cli.cc DEPS floornav_core)
 target_compile_definitions(cli_test PRIVATE FLOORNAV_EXE="$<TARGET_FILE:floornav>")
 add_dependencies(cli_test floornav)
+
+# A mission through the P2OS driver and emulator, recorded, then replayed and mapped.
+floornav_add_test(recorded_mission_cli_test SOURCES recorded_mission_cli_test.cc testing_cli.cc
+  DEPS floornav_core nlohmann_json::nlohmann_json)
+target_compile_definitions(recorded_mission_cli_test PRIVATE FLOORNAV_EXE="$<TARGET_FILE:floornav>")
+add_dependencies(recorded_mission_cli_test floornav)

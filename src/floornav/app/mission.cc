@@ -1,6 +1,7 @@
 #include "floornav/app/mission.h"
 
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <atomic>
@@ -16,6 +17,7 @@
 #include <tuple>
 
 #include "floornav/camera/camera_file.h"
+#include "floornav/core/config.h"
 #include "floornav/core/file_util.h"
 #include "floornav/core/progress.h"
 #include "floornav/mapping/map_image.h"
@@ -29,6 +31,7 @@
 #include "floornav/sim/simulator.h"
 #include "floornav/sim/world.h"
 #if __has_include("floornav/app/sim_calibration.h")
+#include "floornav/app/run_recorder.h"
 #include "floornav/app/sim_calibration.h"
 #include "floornav/camera/procedure.h"
 #define FLOORNAV_MISSION_HAS_SIM_CALIBRATION 1
@@ -176,6 +179,7 @@ class Rig {
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
     if (turn_radps) cmd = {0.0, *turn_radps};
     (void)base_->SetVelocity(cmd.linear_mps, cmd.angular_radps);
+    if (recorder_ && in.frame) Record(in, cmd);
     sim_->Step(period_);
     clock_.Set(sim_->Now());
     if (p2os_) (void)p2os_->Pump();
@@ -191,6 +195,31 @@ class Rig {
     nav_->SetPose(sim_->TruePose());
   }
 
+  // Records every camera frame of the cycles to come in DIR (RunRecorder).
+  Expected<void> StartRecording(const std::string& dir, const FloornavConfig& config) {
+    sim::RecordingHeader header;
+    header.source = p2os_ ? "sim (p2os-sim robot)" : "sim";
+    header.world = sim_->world().name;
+    header.camera = sim_->TrueCamera();
+    header.camera_options_yaml = config::DumpYaml(config.sim.camera);
+    for (const auto& t : base_->SonarLayout()) header.sonar_poses.push_back(t.T_base_sonar);
+    header.sonar_max_range_m = config.sim.sonar.max_range_m;
+    auto recorder = RunRecorder::Create(dir, header);
+    if (!recorder) return tl::unexpected(recorder.error());
+    recorder_ = std::make_unique<RunRecorder>(std::move(*recorder));
+    return {};
+  }
+  // Closes the recording; the first write error of the run, if any. Returns the frame count.
+  Expected<int> FinishRecording() {
+    if (!recorder_)
+      return record_status_ ? Expected<int>(0) : tl::unexpected(record_status_.error());
+    if (auto ok = recorder_->Close(); !ok) return tl::unexpected(ok.error());
+    const int frames = recorder_->frames();
+    recorder_.reset();
+    if (!record_status_) return tl::unexpected(record_status_.error());
+    return frames;
+  }
+
   sim::Simulator& sim() { return *sim_; }
   nav::Navigator& nav() { return *nav_; }
   const std::vector<TrajectoryRow>& rows() const { return rows_; }
@@ -199,6 +228,17 @@ class Rig {
 
  private:
   Rig() = default;
+
+  void Record(const nav::SensorInputs& in, nav::VelocityCommand cmd) {
+    auto ok = recorder_->Add(ToSeconds(in.now), *in.frame, in.odometry, in.sonar, cmd,
+                             SimTruth{sim_->TruePose(), sim_->CollisionCount()});
+    if (!ok) {  // a full disk must not stop the robot: the run goes on, the report says why
+      record_status_ = ok;
+      (void)recorder_->Close();
+      recorder_.reset();
+    }
+  }
+
   std::unique_ptr<sim::Simulator> sim_;
   ManualClock clock_;
   std::unique_ptr<sim::P2osSimRobot> p2os_;
@@ -210,6 +250,8 @@ class Rig {
   long cycle_ = 0;
   std::vector<TrajectoryRow> rows_;
   std::vector<double> cycle_ms_;
+  std::unique_ptr<RunRecorder> recorder_;
+  Expected<void> record_status_{};
 };
 
 bool Finished(nav::Mode m) {
@@ -598,6 +640,10 @@ Expected<MissionReport> RunMission(const MissionOptions& options, const Floornav
                          options.control_period_s, options.frame_every);
   if (!rig) return tl::unexpected(rig.error());
   Rig& r = **rig;
+  if (!options.record_dir.empty()) {
+    if (auto ok = r.StartRecording(options.record_dir, config); !ok)
+      return tl::unexpected(Annotate(ok.error(), "--record"));
+  }
   std::mt19937_64 rng(options.seed ^ config.random_seed);
 
   // Goals: given, the world's, or random reachable ones.
@@ -693,6 +739,12 @@ Expected<MissionReport> RunMission(const MissionOptions& options, const Floornav
     if (!p.reached)
       report.notes.push_back(fmt::format("phase {} not reached: {}", p.name, p.status));
 
+  if (!options.record_dir.empty()) {
+    auto frames = r.FinishRecording();
+    if (!frames) return tl::unexpected(Annotate(frames.error(), "--record"));
+    report.notes.push_back(fmt::format("recorded {} frames in {}", *frames, options.record_dir));
+  }
+
   // 4. Outputs.
   if (options.write_files) {
     if (auto ok = EnsureDirectory(options.out_dir); !ok) return tl::unexpected(ok.error());
@@ -753,6 +805,21 @@ Expected<RobotMissionReport> RunRobotMission(const RobotMissionOptions& options,
     return tl::unexpected(camera_source.error());
   }
   nav::Navigator navigator(file->camera, nav_options, base.SonarLayout());
+  std::optional<RunRecorder> recorder;
+  if (!options.record_dir.empty()) {
+    sim::RecordingHeader header;
+    header.source = "robot";
+    header.world = report.robot_name;
+    header.camera = file->camera;
+    for (const auto& t : base.SonarLayout()) header.sonar_poses.push_back(t.T_base_sonar);
+    header.sonar_max_range_m = robot::P2osOptions{}.sonar_max_range_m;
+    auto created = RunRecorder::Create(options.record_dir, header);
+    if (!created) {
+      (void)base.Stop();
+      return tl::unexpected(Annotate(created.error(), "--record"));
+    }
+    recorder.emplace(std::move(*created));
+  }
   std::vector<TrajectoryRow> rows;
   std::vector<double> cycle_ms;
   const Timestamp t0 = clock.Now();
@@ -796,6 +863,14 @@ Expected<RobotMissionReport> RunRobotMission(const RobotMissionOptions& options,
       failure = ok;
       break;
     }
+    if (recorder && in.frame) {
+      if (auto ok = recorder->Add(ToSeconds(cycle_start - t0), *in.frame, in.odometry, in.sonar,
+                                  cmd, std::nullopt);
+          !ok) {
+        spdlog::warn("recording stopped: {}", ok.error().ToString());
+        recorder.reset();
+      }
+    }
     const nav::NavigatorState s = navigator.State();
     rows.push_back({ToSeconds(cycle_start - t0), "robot", s.T_map_base, s.T_map_base, cmd, s.mode});
     if (++cycle % 10 == 0) progress.Update(cycle, s.status_text);
@@ -806,6 +881,7 @@ Expected<RobotMissionReport> RunRobotMission(const RobotMissionOptions& options,
   (void)base.Stop();
   (void)base.Service();
   std::signal(SIGINT, previous_handler);
+  if (recorder) (void)recorder->Close();
   const nav::NavigatorState s = navigator.State();
   progress.Finish(s.status_text);
   report.reached = s.mode == nav::Mode::kReached;

@@ -37,6 +37,9 @@ struct MissionOptions {
   std::string robot = "sim";               // "sim" or "p2os-sim"
   std::optional<std::string> camera_file;  // skip calibration, use this camera file
   std::string out_dir = "out/mission";
+  // Non-empty: record the run here (camera frames with odometry, sonar, command, true pose;
+  // docs/recording-format.md), for `floornav replay` and `floornav map --recording`.
+  std::string record_dir;
   bool kidnap = true;  // run phase 3
   // Before the kidnapping, the robot turns this much in place at the first goal (maps the room
   // it will be carried within); 0 = none.
@@ -114,6 +117,7 @@ struct RobotMissionOptions {
   double control_period_s = 0.1;
   double timeout_s = 300.0;
   std::string out_dir = "out/robot";
+  std::string record_dir;  // non-empty: record frames, odometry, sonar and commands here
   bool show_progress = true;
 };
 

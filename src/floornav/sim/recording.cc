@@ -121,6 +121,7 @@ std::string FrameToJson(const RecordedFrame& f) {
   j["image"] = f.image;
   if (!f.labels.empty()) j["labels"] = f.labels;
   j["collisions"] = f.collisions;
+  if (f.command) j["command"] = json::array({f.command->first, f.command->second});
   return j.dump();
 }
 
@@ -138,6 +139,10 @@ Expected<RecordedFrame> FrameFromJson(const std::string& line, const std::string
   f.image = r.String(j, "image");
   f.labels = r.String(j, "labels", false);
   if (j.contains("collisions")) f.collisions = static_cast<int>(r.Number(j, "collisions"));
+  if (j.contains("command")) {
+    const std::vector<double> c = r.Numbers(j, "command", 2);  // [linear_mps, angular_radps]
+    if (c.size() == 2) f.command = std::make_pair(c[0], c[1]);
+  }
   if (!r.status) return tl::unexpected(r.status.error());
   return f;
 }

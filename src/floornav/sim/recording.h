@@ -9,6 +9,7 @@
 
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "floornav/camera/floor_camera.h"
@@ -38,6 +39,9 @@ struct RecordedFrame {
   std::string image;   // path relative to the recording folder
   std::string labels;  // relative path of the ground-truth label PNG, "" if none
   int collisions = 0;  // sim: collision count so far
+  // The velocity command sent to the base in this frame's control cycle (linear m/s, angular
+  // rad/s); absent in recordings made by `floornav record` before commands were recorded.
+  std::optional<std::pair<double, double>> command;
 };
 
 // Writes the header atomically, then appends to frames.jsonl: each frame line goes to the file

@@ -30,6 +30,7 @@ TEST(RecordingTest, WriteThenReadRoundTrips) {
     f.sonar_ranges_m = {1.0, 2.5};
     f.image = RecordingWriter::FramePath(i);
     f.labels = RecordingWriter::LabelPath(i);
+    if (i > 0) f.command = std::make_pair(0.3, -0.1 * i);
     ASSERT_TRUE(w->Append(f));
   }
   auto r = ReadRecording(dir.File("rec"));
@@ -41,6 +42,24 @@ TEST(RecordingTest, WriteThenReadRoundTrips) {
   EXPECT_EQ(*r->frames[2].true_pose, (Pose2{3.0, 2.0, 0.5}));
   EXPECT_EQ(r->frames[1].sonar_ranges_m[1], 2.5);
   EXPECT_EQ(r->header.sonar_poses[0], (Pose2{0.1, 0.2, 0.3}));
+  EXPECT_FALSE(r->frames[0].command);  // older recordings have no commands
+  ASSERT_TRUE(r->frames[2].command);
+  EXPECT_EQ(*r->frames[2].command, std::make_pair(0.3, -0.2));
+}
+
+TEST(RecordingTest, ACommandOfTheWrongShapeIsAParseError) {
+  floornav::testing::TempDir dir;
+  RecordingHeader h;
+  h.camera = TrueFloorCamera(SimCameraOptions{});
+  ASSERT_TRUE(RecordingWriter::Create(dir.File("rec"), h));
+  std::ofstream(dir.File("rec/frames.jsonl"))
+      << R"({"index":0,"time_s":0,"odom_pose":[0,0,0],"sonar_ranges_m":[],"image":"a.png",)"
+      << R"("command":[0.2]})"
+      << "\n";
+  auto r = ReadRecording(dir.File("rec"));
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.error().code, ErrorCode::kParse);
+  EXPECT_THAT(r.error().message, HasSubstr("command"));
 }
 
 TEST(RecordingTest, BadFrameLinesNameFileLineAndKey) {

@@ -74,6 +74,9 @@ FLOORNAV_COMMAND(mission, "mission",
       ->capture_default_str();
   cmd.add_option("--baud", args->baud, "real robot: serial baud rate")->capture_default_str();
   cmd.add_option("--out", args->options.out_dir, "output folder")->capture_default_str();
+  cmd.add_option("--record", args->options.record_dir,
+                 "also record the run in this folder: camera frames with odometry, sonar and "
+                 "commands (docs/recording-format.md; `floornav replay` re-runs it)");
   cmd.add_option("--seed", args->options.seed, "random goals and kidnapping pose")
       ->capture_default_str();
   cmd.add_option("--timeout", args->options.phase_timeout_s, "simulated seconds per phase")
@@ -109,6 +112,7 @@ FLOORNAV_COMMAND(mission, "mission",
       r.explore = o.explore;
       r.timeout_s = o.phase_timeout_s;
       r.out_dir = o.out_dir;
+      r.record_dir = o.record_dir;
       r.show_progress = !args->no_progress && !globals.json;
       if (r.device.empty())
         return MakeError(ErrorCode::kUsage, "--robot p2os:DEVICE needs a device");
