@@ -85,6 +85,35 @@ struct Truth {
     return t;
   }
 
+  // A goal the operator gave: inside the world, on floor the robot can stand on, and (when
+  // `from` is given) reachable from there. kGoalBlocked / kNoPath name the goal and the reason.
+  Expected<void> CheckGoal(Point2 goal, const char* which, std::optional<Point2> from) const {
+    const auto& g = grid.geometry();
+    const Point2 lo = g.origin,
+                 hi = g.origin + Point2{g.width * g.resolution_m, g.height * g.resolution_m};
+    if (goal.x < lo.x || goal.y < lo.y || goal.x >= hi.x || goal.y >= hi.y)
+      return MakeError(
+          ErrorCode::kGoalBlocked,
+          "{} ({:.2f}, {:.2f}) is outside the world ({:.1f}..{:.1f}, {:.1f}..{:.1f} m)", which,
+          goal.x, goal.y, lo.x, hi.x, lo.y, hi.y);
+    if (!Free(goal))
+      return MakeError(ErrorCode::kGoalBlocked,
+                       "{} ({:.2f}, {:.2f}) lies inside a wall or an obstacle of the world", which,
+                       goal.x, goal.y);
+    if (planner.CSpace().IsBlocked(goal))
+      return MakeError(ErrorCode::kGoalBlocked,
+                       "{} ({:.2f}, {:.2f}) is too close to an obstacle for the robot to stand "
+                       "there (it needs {:.2f} m clearance)",
+                       which, goal.x, goal.y,
+                       planner.options().robot_width_m / 2 + planner.options().safety_margin_m);
+    if (from && !Shortest(*from, goal))
+      return MakeError(ErrorCode::kNoPath,
+                       "{} ({:.2f}, {:.2f}) cannot be reached from ({:.2f}, "
+                       "{:.2f}) in the world (use --explore to map what can be reached)",
+                       which, goal.x, goal.y, from->x, from->y);
+    return {};
+  }
+
   std::optional<double> Shortest(Point2 a, Point2 b) const {
     auto r = planner.Plan(a, b);
     if (!r) return std::nullopt;
@@ -655,6 +684,14 @@ Expected<MissionReport> RunMission(const MissionOptions& options, const Floornav
   if (!goal1 && !options.explore) {
     goal1 = truth->RandomReachable(rng, start.translation(), 4.0, 15.0);
     if (!goal1) return MakeError(ErrorCode::kNoPath, "no reachable goal found in {}", world->name);
+  }
+  if (goal1 && !options.explore) {
+    if (auto ok = truth->CheckGoal(*goal1, "the goal", start.translation()); !ok)
+      return tl::unexpected(ok.error());
+  }
+  if (goal2 && options.kidnap) {
+    if (auto ok = truth->CheckGoal(*goal2, "the second goal", std::nullopt); !ok)
+      return tl::unexpected(ok.error());
   }
 
   const double budget_cycles =

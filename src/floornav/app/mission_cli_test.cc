@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -50,6 +51,24 @@ TEST(MissionCliTest, RealRobotOnAMissingDeviceFailsWithItsName) {
   auto r = RunFloornav(FLOORNAV_EXE, "mission --no-progress --robot p2os:" + dir.File("no-tty") +
                                          " --camera " + dir.File("camera.yaml") + " --goal 1,0");
   EXPECT_EQ(r.exit_code, 1);
+}
+
+// Goals the robot could never reach end the run before it starts, with the reason.
+TEST(MissionCliTest, AGoalInsideAWallOutsideTheWorldOrTooCloseToAWallIsRefused) {
+  floornav::testing::TempDir dir;
+  struct Case {
+    const char* goal;
+    const char* why;
+  };
+  for (const Case& c : {Case{"10,5", "inside a wall"}, Case{"500,500", "outside the world"},
+                        Case{"0.1,0.1", "too close to an obstacle"}}) {
+    SCOPED_TRACE(c.goal);
+    auto r = RunFloornav(FLOORNAV_EXE, std::string("mission --no-progress --goal ") + c.goal +
+                                           " --out " + dir.File("out"));
+    EXPECT_EQ(r.exit_code, 1);
+    EXPECT_THAT(r.err, HasSubstr(c.why));
+    EXPECT_FALSE(std::filesystem::exists(dir.File("out/report.json")));
+  }
 }
 
 TEST(MissionCliTest, MissingWorldFileIsARuntimeError) {
