@@ -981,6 +981,14 @@ json ToJson(const AcceptanceReport& r) {
   return j;
 }
 
+namespace {
+std::string Why(const GoalOutcome& g) {
+  if (g.status == "goal reached")
+    return "the navigator says reached, but the robot truly stands more than 0.5 m from the goal";
+  return g.status;
+}
+}  // namespace
+
 std::string Summary(const AcceptanceReport& r) {
   std::string s = fmt::format(
       "acceptance: random reachable goals, {}\n",
@@ -991,6 +999,19 @@ std::string Summary(const AcceptanceReport& r) {
         "  {:<28} {:2d}/{:2d} reached  collisions {}  mean time {:5.1f} s  mean "
         "path ratio {:.2f}\n",
         w.world, w.reached, w.goals, w.collisions, w.mean_time_s, w.mean_path_ratio);
+  // The goals that failed, with the navigator's last word: where to look first.
+  int listed = 0;
+  for (std::size_t i = 0; i < r.goals.size(); ++i) {
+    const GoalOutcome& g = r.goals[i];
+    if (g.reached && g.collisions == 0) continue;
+    if (++listed > 12) {
+      s += "  ... (acceptance.json lists every goal)\n";
+      break;
+    }
+    s += fmt::format("  {} ({:.1f}, {:.1f}) -> ({:.1f}, {:.1f}): {}{}\n", g.world, g.start.x,
+                     g.start.y, g.goal.x, g.goal.y, g.reached ? "reached" : Why(g),
+                     g.collisions > 0 ? fmt::format(", {} collisions", g.collisions) : "");
+  }
   s += fmt::format(
       "  total {}/{} reached ({:.0f}%), {} collisions, mean time {:.1f} s, mean path "
       "ratio {:.2f}, {:.0f} s wall\n",
