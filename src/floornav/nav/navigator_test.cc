@@ -306,6 +306,36 @@ TEST(NavigatorTest, KidnappedRobotTurnsAFullCircleInPlaceThenFailsAfterTheTimeou
   EXPECT_FALSE(nav.State().localized);
 }
 
+// A post just inside the circle the rear corners sweep when the robot turns in place (its
+// round fake body never touches it, the real rectangular one would): the robot must not turn
+// its corner into it. The goal behind-left asks for a left turn that swings the rear right
+// corner past the post.
+TEST(NavigatorTest, NeverTurnsInPlaceWhereTheSweptCornerHitsAnObstacle) {
+  Navigator nav = MakeNavigator();
+  FakeWorld world;
+  const Circle post{{-0.05, -0.39}, 0.08};
+  world.obstacles.push_back(post);
+  const SafetyOptions& so = nav.options().safety;
+  auto clearance = [&] {
+    const Point2 c = Inverse(world.pose()) * post.c;
+    return FootprintDistance(c, so) - post.r;  // exact enough: the post is beside an edge
+  };
+  nav.Update(world.Inputs(Ring(), 0.0));
+  ASSERT_TRUE(nav.SetGoal({-2.0, 1.0}).has_value());
+  const auto ring = Ring();
+  double min_clearance = clearance();
+  Mode mode = Mode::kGoTo;
+  for (double t = 0.1; t < 60.0; t += 0.1) {
+    const VelocityCommand c = nav.Update(world.Inputs(ring, t));
+    mode = nav.State().mode;
+    if (mode == Mode::kReached || mode == Mode::kFailed) break;
+    world.Step(c, 0.1);
+    min_clearance = std::min(min_clearance, clearance());
+  }
+  EXPECT_EQ(mode, Mode::kReached) << nav.State().status_text;
+  EXPECT_GT(min_clearance, 0.02);
+}
+
 TEST(NavigatorOptionsTest, DefaultsValidateAndBadValuesAreRejected) {
   NavigatorOptions o;
   EXPECT_TRUE(Validate(o).has_value());

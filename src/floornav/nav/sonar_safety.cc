@@ -18,6 +18,12 @@ Expected<void> Validate(const SafetyOptions& o) {
                      o.slow_fraction);
   if (o.speed_stop_gain_s < 0 || o.blocked_wait_s < 0 || !(o.max_scan_age_s > 0))
     return MakeError(ErrorCode::kConfig, "speed_stop_gain_s, blocked_wait_s must be >= 0");
+  if (!(o.sweep_margin_m >= 0) || !(o.sweep_horizon_s > 0) || !(o.sweep_range_m > 0) ||
+      !(o.escape_mps > 0))
+    return MakeError(ErrorCode::kConfig,
+                     "sweep_margin_m must be >= 0, sweep_horizon_s, sweep_range_m and escape_mps "
+                     "> 0, got {}, {}, {}, {}",
+                     o.sweep_margin_m, o.sweep_horizon_s, o.sweep_range_m, o.escape_mps);
   return {};
 }
 
@@ -34,6 +40,7 @@ SafetyAssessment AssessScan(const robot::SonarScan& scan,
     const Pose2& mount = layout[i].T_base_sonar;
     for (double offset : {0.0, -half_beam, half_beam}) {
       const Point2 p = mount * Point2{r * std::cos(offset), r * std::sin(offset)};
+      if (Norm(p) <= options.sweep_range_m) out.near_points_base.push_back(p);
       if (std::abs(p.y) > half_corridor) continue;
       if (p.x >= 0.0) {
         const double clearance = std::max(0.0, p.x - options.robot_front_m);
@@ -74,6 +81,50 @@ SafetyFilterResult FilterCommand(const VelocityCommand& wanted, const SafetyAsse
   if (out.front_blocked && out.command.linear_mps > 0.0) out.command.linear_mps = 0.0;
   if (out.rear_blocked && out.command.linear_mps < 0.0) out.command.linear_mps = 0.0;
   return out;
+}
+
+double FootprintDistance(Point2 p, const SafetyOptions& o) {
+  const double dx = std::max(p.x - o.robot_front_m, -o.robot_rear_m - p.x);
+  const double dy = std::abs(p.y) - o.robot_half_width_m;
+  if (dx <= 0.0 && dy <= 0.0) return std::max(dx, dy);
+  return std::hypot(std::max(dx, 0.0), std::max(dy, 0.0));
+}
+
+bool SweepCollides(const VelocityCommand& command, const std::vector<Point2>& points_base,
+                   const SafetyOptions& options) {
+  return SweepHit(command, points_base, options).has_value();
+}
+
+std::optional<Point2> SweepHit(const VelocityCommand& command,
+                               const std::vector<Point2>& points_base, const SafetyOptions& o) {
+  if (points_base.empty()) return std::nullopt;
+  if (command.linear_mps == 0.0 && command.angular_radps == 0.0) return std::nullopt;
+  // Steps of at most 1 cm of travel and 0.05 rad of turn (a corner 0.32 m out moves 1.6 cm).
+  const double travel = std::abs(command.linear_mps) * o.sweep_horizon_s;
+  const double turn = std::abs(command.angular_radps) * o.sweep_horizon_s;
+  const int steps =
+      std::clamp(static_cast<int>(std::ceil(std::max(travel / 0.01, turn / 0.05))), 1, 200);
+  const double dt = o.sweep_horizon_s / steps;
+  std::vector<double> d0(points_base.size());
+  for (std::size_t i = 0; i < points_base.size(); ++i) d0[i] = FootprintDistance(points_base[i], o);
+  for (int k = 1; k <= steps; ++k) {
+    // Exact arc of a constant command.
+    const double t = k * dt;
+    const double th = command.angular_radps * t;
+    Point2 xy;
+    if (std::abs(command.angular_radps) < 1e-9) {
+      xy = {command.linear_mps * t, 0.0};
+    } else {
+      const double r = command.linear_mps / command.angular_radps;
+      xy = {r * std::sin(th), r * (1.0 - std::cos(th))};
+    }
+    const Pose2 inv = Inverse(Pose2{xy.x, xy.y, th});
+    for (std::size_t i = 0; i < points_base.size(); ++i) {
+      const double d = FootprintDistance(inv * points_base[i], o);
+      if (d < o.sweep_margin_m && d < d0[i] - 1e-3) return points_base[i];
+    }
+  }
+  return std::nullopt;
 }
 
 }  // namespace floornav::nav

@@ -6,6 +6,13 @@
 // distance in front of the robot blocks forward motion; the same behind blocks backing up.
 // Turning in place is always allowed, so a stop never deadlocks the robot. Between the stop and
 // the slow-down distance the forward speed limit falls linearly.
+//
+// Sweep guard: the corridor says nothing about the body's corners when the robot turns (the rear
+// corners of a Pioneer sweep a 0.32 m circle around the axle). SweepCollides() moves the
+// rectangular footprint along a command for a short horizon and reports whether it comes closer
+// than sweep_margin_m to any nearby obstacle point (sonar echoes, mapped obstacle cells) that it
+// is not already moving away from; the navigator then picks another command (turn the other
+// way, edge forward or back) instead of pushing a corner into a wall.
 #pragma once
 
 #include <optional>
@@ -30,6 +37,11 @@ struct SafetyOptions {
   double speed_stop_gain_s = 0.4;    // stop distance grows by speed * this (braking, latency)
   double blocked_wait_s = 2.5;       // a block lasting longer marks the obstacle into the map
   double max_scan_age_s = 0.5;       // older scans are ignored (and the robot slows down)
+  bool sweep_guard = true;           // check every command's swept footprint (see above)
+  double sweep_margin_m = 0.04;      // the footprint must stay this far from obstacle points
+  double sweep_horizon_s = 0.6;      // ... while following the command for this long
+  double sweep_range_m = 0.9;        // obstacle points farther than this from the axle: ignored
+  double escape_mps = 0.08;          // speed of the small forward / backward escape moves
 };
 Expected<void> Validate(const SafetyOptions& o);
 
@@ -46,6 +58,11 @@ void VisitFields(SafetyOptions& o, V& v) {
   v("speed_stop_gain_s", o.speed_stop_gain_s);
   v("blocked_wait_s", o.blocked_wait_s);
   v("max_scan_age_s", o.max_scan_age_s);
+  v("sweep_guard", o.sweep_guard);
+  v("sweep_margin_m", o.sweep_margin_m);
+  v("sweep_horizon_s", o.sweep_horizon_s);
+  v("sweep_range_m", o.sweep_range_m);
+  v("escape_mps", o.escape_mps);
 }
 
 struct SafetyAssessment {
@@ -54,6 +71,8 @@ struct SafetyAssessment {
   double rear_clearance_m = std::numeric_limits<double>::infinity();
   // Echo points (base_link) inside the forward corridor within slow_distance_m.
   std::vector<Point2> front_obstacles_base;
+  // Every echo point (beam centre and cone edges, base_link) within sweep_range_m of the axle.
+  std::vector<Point2> near_points_base;
 };
 
 // Evaluates one scan against the layout (ranges.size() may be smaller than the layout).
@@ -74,5 +93,19 @@ struct SafetyFilterResult {
 };
 SafetyFilterResult FilterCommand(const VelocityCommand& wanted, const SafetyAssessment& assessment,
                                  double current_linear_mps, const SafetyOptions& options);
+
+// Signed distance from a point (base_link) to the footprint rectangle (robot_front_m,
+// robot_rear_m, robot_half_width_m): negative inside.
+double FootprintDistance(Point2 p_base, const SafetyOptions& options);
+
+// Whether following `command` for sweep_horizon_s from the current pose brings the footprint
+// closer than sweep_margin_m to one of `points_base` (base_link) while getting closer to it:
+// a robot already near a wall may always move away from it.
+bool SweepCollides(const VelocityCommand& command, const std::vector<Point2>& points_base,
+                   const SafetyOptions& options);
+// The same check; returns the first point hit (base_link), nullopt when the sweep is clear.
+std::optional<Point2> SweepHit(const VelocityCommand& command,
+                               const std::vector<Point2>& points_base,
+                               const SafetyOptions& options);
 
 }  // namespace floornav::nav

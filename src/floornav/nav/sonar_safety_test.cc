@@ -99,5 +99,52 @@ TEST(SonarSafetyTest, DisabledSafetyPassesCommandsThrough) {
   EXPECT_EQ(FilterCommand({0.3, 0}, a, 0.0, o).command.linear_mps, 0.3);
 }
 
+// A wall 0.33 m to the right of the axle, parallel to the robot: the planner's growth, so the
+// rear corners (0.32 m from the axle) pass it with a centimetre when turning in place.
+std::vector<Point2> WallOnTheRight() {
+  std::vector<Point2> points;
+  for (double x = -0.8; x <= 0.8; x += 0.05) points.push_back({x, -0.33});
+  return points;
+}
+
+TEST(SonarSafetyTest, TurningInPlaceTowardAWallAtTheRearCornerIsASweepCollision) {
+  SafetyOptions o;
+  const std::vector<Point2> wall = WallOnTheRight();
+  // Turning left swings the rear right corner into the wall; turning right swings it away
+  // and the front corner stays clear; driving along the wall is clear.
+  EXPECT_TRUE(SweepCollides({0.0, 1.0}, wall, o));
+  EXPECT_FALSE(SweepCollides({0.0, -1.0}, wall, o));
+  EXPECT_FALSE(SweepCollides({0.3, 0.0}, wall, o));
+  // An arc toward the wall hits it.
+  EXPECT_TRUE(SweepCollides({0.3, -1.0}, wall, o));
+}
+
+TEST(SonarSafetyTest, ARobotTouchingAnObstacleMayMoveAwayFromIt) {
+  SafetyOptions o;
+  const std::vector<Point2> behind = {{-o.robot_rear_m - 0.01, 0.0}};
+  EXPECT_FALSE(SweepCollides({0.1, 0.0}, behind, o));
+  EXPECT_TRUE(SweepCollides({-0.1, 0.0}, behind, o));
+  EXPECT_FALSE(SweepCollides({}, behind, o));  // standing still never collides
+}
+
+TEST(SonarSafetyTest, FootprintDistanceIsSignedAroundTheRectangle) {
+  SafetyOptions o;
+  EXPECT_NEAR(FootprintDistance({o.robot_front_m + 0.1, 0.0}, o), 0.1, 1e-12);
+  EXPECT_NEAR(FootprintDistance({0.0, -o.robot_half_width_m - 0.2}, o), 0.2, 1e-12);
+  EXPECT_NEAR(FootprintDistance({o.robot_front_m + 0.03, o.robot_half_width_m + 0.04}, o), 0.05,
+              1e-12);
+  EXPECT_LT(FootprintDistance({0.0, 0.0}, o), 0.0);
+}
+
+TEST(SonarSafetyTest, EchoesNearTheRobotAreKeptForTheSweepGuard) {
+  SafetyOptions o;
+  robot::SonarScan scan = Clear();
+  scan.ranges_m[8] = 0.15;  // -90 degrees at the back: a wall beside the rear
+  scan.ranges_m[0] = 3.0;   // far: not kept
+  const SafetyAssessment a = AssessScan(scan, Ring(), o);
+  ASSERT_EQ(a.near_points_base.size(), 3u);  // beam centre and both cone edges
+  for (Point2 p : a.near_points_base) EXPECT_LE(Norm(p), o.sweep_range_m);
+}
+
 }  // namespace
 }  // namespace floornav::nav

@@ -107,14 +107,22 @@ struct Navigator::Impl {
   bool have_safety = false;
   bool blocked = false;
   Timestamp blocked_since{0};
+  Timestamp last_front_blocked{0};
+  int marks_while_blocked = 0;  // sonar marks since this block began
+  // Sweep guard: an opposite turn chosen because the wanted one would hit, kept for a while
+  // (turning back and forth at a wall would not get anywhere).
+  std::optional<VelocityCommand> guard_turn;
+  Timestamp guard_turn_until{0};
   // Progress and recovery.
   double best_remaining = detail::kInf;
   Timestamp progress_time{0};
+  Point2 progress_position;  // where the robot was at progress_time
   int consecutive_recoveries = 0;
   RecoveryStep recovery_step = RecoveryStep::kBackOff;
   Timestamp recovery_step_start{0};
   Pose2 recovery_start_odom;
   double recovery_turned = 0.0;
+  bool recovery_back_off_only = false;  // a sonar block: back off and replan, no look around
   Pose2 last_odom_pose;
   // Exploration.
   bool explore_paper = false;
@@ -150,6 +158,7 @@ struct Navigator::Impl {
   void ResetProgress() {
     best_remaining = detail::kInf;
     progress_time = now;
+    progress_position = st.T_map_base.translation();
   }
 
   void StartGoal(Mode mode) {
@@ -248,7 +257,15 @@ struct Navigator::Impl {
     const bool final_goal = st.mode != Mode::kExplore || explore_paper;
     follower.SetPath(waypoints, final_goal ? st.goal_yaw_rad : std::nullopt);
     st.path = path;
-    ResetProgress();
+    // Progress is measured along the new path, but a new path is no progress by itself: the
+    // stuck clock keeps running unless the robot moved since it was last reset (a robot that
+    // replans every cycle in front of an obstacle must still be found stuck).
+    best_remaining = detail::kInf;
+    if (Distance(st.T_map_base.translation(), progress_position) >=
+        options.recovery.stuck_progress_m) {
+      progress_time = now;
+      progress_position = st.T_map_base.translation();
+    }
   }
 
   // --- frames, sonar ---
@@ -344,11 +361,13 @@ struct Navigator::Impl {
     const FollowerOutput out =
         follower.Step(st.T_map_base, dt, st.command, options.safety.enabled ? limit : 1e9);
     // Progress bookkeeping.
-    if (out.remaining_m < best_remaining - options.recovery.stuck_progress_m ||
-        best_remaining == detail::kInf) {
-      if (best_remaining != detail::kInf) consecutive_recoveries = 0;
+    if (best_remaining == detail::kInf) {
+      best_remaining = out.remaining_m;
+    } else if (out.remaining_m < best_remaining - options.recovery.stuck_progress_m) {
+      consecutive_recoveries = 0;
       best_remaining = out.remaining_m;
       progress_time = now;
+      progress_position = st.T_map_base.translation();
     }
     if (out.cross_track_m > options.replanning.off_path_m) replan_requested = true;
     if (out.done) OnPathDone();
@@ -537,6 +556,7 @@ struct Navigator::Impl {
             ProjectOntoPath(follower.path(), st.T_map_base.translation(), 0);
         std::vector<Point2> rest = {proj.point};
         rest.insert(rest.end(), follower.path().begin() + proj.segment + 1, follower.path().end());
+        rest = SkipEscape(rest);
         if (!planner.IsPathFree(planning::Path{rest, PolylineLength(rest)}))
           replan_requested = true;
       }
@@ -577,6 +597,32 @@ struct Navigator::Impl {
     return cmd;
   }
 
+  // A robot inside the grown zone (next to a wall, or where the planner's escape started it)
+  // follows a path whose first few centimetres are blocked in the C-space: that part is not a
+  // reason to replan. Returns `path` from its first free point within the planner's escape
+  // distance (unchanged when it starts free or never gets free that soon).
+  std::vector<Point2> SkipEscape(const std::vector<Point2>& path) const {
+    if (path.size() < 2 || !planner.HasMap()) return path;
+    const planning::CSpaceGrid& cspace = planner.CSpace();
+    if (!cspace.IsBlocked(path[0])) return path;
+    const double step = 0.5 * options.mapping.grid.resolution_m;
+    double walked = 0.0;
+    for (std::size_t i = 0; i + 1 < path.size(); ++i) {
+      const double len = Distance(path[i], path[i + 1]);
+      for (double s = step; s <= len + 1e-9; s += step) {
+        if (walked + s > options.planning.max_escape_m) return path;
+        const Point2 p = path[i] + (s / std::max(len, 1e-9)) * (path[i + 1] - path[i]);
+        if (!cspace.IsBlocked(p)) {
+          std::vector<Point2> out = {p};
+          out.insert(out.end(), path.begin() + static_cast<std::ptrdiff_t>(i) + 1, path.end());
+          return out;
+        }
+      }
+      walked += len;
+    }
+    return path;
+  }
+
   void StartRecovery(RecoveryStep step) {
     if (st.mode != Mode::kRecovering) st.resume_mode = st.mode;
     ++consecutive_recoveries;
@@ -591,6 +637,7 @@ struct Navigator::Impl {
     recovery_step_start = now;
     recovery_start_odom = st.T_odom_base;
     recovery_turned = 0.0;
+    recovery_back_off_only = false;
   }
 
   void EndRecovery() {
@@ -609,15 +656,20 @@ struct Navigator::Impl {
           Distance(st.T_odom_base.translation(), recovery_start_odom.translation());
       const bool rear_blocked =
           have_safety && safety.rear_clearance_m <= options.safety.stop_distance_m * 0.5;
+      const VelocityCommand back{-o.back_off_mps, 0.0};
       if (moved >= o.back_off_m || elapsed > o.step_timeout_s || rear_blocked ||
-          o.back_off_m <= 0) {
+          o.back_off_m <= 0 || GuardBlocks(back)) {
+        if (recovery_back_off_only) {
+          EndRecovery();
+          return {};
+        }
         recovery_step = RecoveryStep::kLookAround;
         recovery_step_start = now;
         recovery_turned = 0.0;
         return {};
       }
       SetStatus("recovering: backing off");
-      return {-o.back_off_mps, 0.0};
+      return back;
     }
     if (recovery_turned >= o.look_around_rad || elapsed > o.step_timeout_s) {
       EndRecovery();
@@ -732,6 +784,7 @@ struct Navigator::Impl {
         break;
     }
 
+    cmd = GuardSweep(cmd);
     // Sonar safety, last word before the wheels.
     const SafetyFilterResult filtered =
         FilterCommand(cmd, safety, in.odometry.linear_mps, options.safety);
@@ -739,17 +792,30 @@ struct Navigator::Impl {
     st.front_clearance_m = safety.front_clearance_m;
     const bool wants_forward = cmd.linear_mps > 0.0 || follower.HasPath();
     if (Moving(st.mode) && filtered.front_blocked && wants_forward) {
+      last_front_blocked = now;
       if (!blocked) {
         blocked = true;
         blocked_since = now;
+        marks_while_blocked = 0;
         ++st.timings.sonar_stops;
       } else if (Seconds(now, blocked_since) > options.safety.blocked_wait_s) {
-        MarkSonarObstacles();
-        blocked_since = now;  // another mark after another wait
+        // The obstacle stays: mark it and switch paths; if marking changes nothing (the echo
+        // is an obstacle the map already has, seen at a cone edge) or the robot is still
+        // blocked after that, back off and replan from there.
+        const bool marked = marks_while_blocked == 0 && MarkSonarObstacles();
+        ++marks_while_blocked;
+        blocked_since = now;  // another step after another wait
+        if (!marked && st.mode != Mode::kRecovering) {
+          SetStatus("still blocked: backing off");
+          StartRecovery(RecoveryStep::kBackOff);
+          recovery_back_off_only = true;
+          blocked = false;
+        }
       }
       if (!st.status_text.starts_with("stopped"))
         SetStatus(fmt::format("stopped: obstacle {:.2f} m ahead", safety.front_clearance_m));
-    } else if (!filtered.front_blocked) {
+    } else if (!filtered.front_blocked && Seconds(now, last_front_blocked) > 1.0) {
+      // Clear for a second (sonar noise around the stop distance does not restart the wait).
       blocked = false;
     }
     cmd = filtered.command;
@@ -759,8 +825,9 @@ struct Navigator::Impl {
     return cmd;
   }
 
-  void MarkSonarObstacles() {
-    if (safety.front_obstacles_base.empty()) return;
+  // True when something was marked.
+  bool MarkSonarObstacles() {
+    if (safety.front_obstacles_base.empty()) return false;
     const Timestamp expires = now + FromSeconds(options.replanning.sonar_obstacle_lifetime_s);
     for (Point2 p_base : safety.front_obstacles_base) {
       sonar_obstacles.push_back({st.T_map_base * p_base, expires});
@@ -769,6 +836,83 @@ struct Navigator::Impl {
     ++st.map_version;
     replan_requested = true;
     SetStatus("obstacle stays: marked into the map, replanning");
+    return true;
+  }
+
+  // --- sweep guard ---
+
+  // Obstacle points near the robot (base_link): sonar echoes, the live map's obstacle cells
+  // and the sonar marks.
+  std::vector<Point2> SweepPoints() const {
+    const SafetyOptions& so = options.safety;
+    std::vector<Point2> points;
+    if (have_safety) points = safety.near_points_base;
+    if (!st.localized) return points;
+    const Pose2 inv = Inverse(st.T_map_base);
+    const Point2 c = st.T_map_base.translation();
+    const double r = so.sweep_range_m;
+    const mapping::CellIndex lo = live.CellAt(c - Point2{r, r});
+    const mapping::CellIndex hi = live.CellAt(c + Point2{r, r});
+    for (int y = lo.y; y <= hi.y; ++y)
+      for (int x = lo.x; x <= hi.x; ++x) {
+        const mapping::CellIndex cell{x, y};
+        if (live.StateAt(cell) != mapping::CellState::kOccupied) continue;
+        const Point2 p = inv * live.CellCenter(cell);
+        if (Norm(p) <= r) points.push_back(p);
+      }
+    for (const SonarObstacle& o : sonar_obstacles) {
+      const Point2 p = inv * o.p_map;
+      if (Norm(p) <= r) points.push_back(p);
+    }
+    return points;
+  }
+
+  bool GuardBlocks(const VelocityCommand& cmd) const {
+    if (!options.safety.enabled || !options.safety.sweep_guard) return false;
+    return SweepCollides(cmd, SweepPoints(), options.safety);
+  }
+
+  // The command the wheels get instead of one whose swept footprint would hit an obstacle: for
+  // an arc, the turn in place; for a turn in place, a small move forward (the rear corner
+  // hits) or back (a front corner hits) that frees the turn, else the opposite turn (kept for a
+  // few seconds); else a stop. Commands that sweep clear pass unchanged.
+  VelocityCommand GuardSweep(const VelocityCommand& cmd) {
+    const SafetyOptions& so = options.safety;
+    if (!so.enabled || !so.sweep_guard) return cmd;
+    if (cmd.linear_mps == 0.0 && cmd.angular_radps == 0.0) return cmd;
+    const std::vector<Point2> points = SweepPoints();
+    auto clear = [&](const VelocityCommand& c) { return !SweepCollides(c, points, so); };
+    const double w = cmd.angular_radps;
+    const bool pure_turn = std::abs(cmd.linear_mps) < 1e-9;
+    if (pure_turn && guard_turn && now < guard_turn_until &&
+        std::signbit(guard_turn->angular_radps) != std::signbit(w) && clear(*guard_turn))
+      return *guard_turn;
+    const std::optional<Point2> hit = SweepHit(cmd, points, so);
+    if (!hit) return cmd;
+    std::vector<VelocityCommand> candidates;
+    if (!pure_turn && w != 0.0) candidates.push_back({0.0, w});
+    if (w != 0.0) {
+      const VelocityCommand forward{so.escape_mps, 0.0}, backward{-so.escape_mps, 0.0};
+      const bool front_free = !have_safety || safety.front_clearance_m > so.stop_distance_m;
+      const bool rear_free = !have_safety || safety.rear_clearance_m > 0.5 * so.stop_distance_m;
+      if (hit->x < 0.0) {
+        if (front_free) candidates.push_back(forward);
+        if (rear_free) candidates.push_back(backward);
+      } else {
+        if (rear_free) candidates.push_back(backward);
+        if (front_free) candidates.push_back(forward);
+      }
+      candidates.push_back({0.0, -w});
+    }
+    for (const VelocityCommand& c : candidates) {
+      if (!clear(c)) continue;
+      if (c.linear_mps == 0.0 && std::signbit(c.angular_radps) != std::signbit(w)) {
+        guard_turn = c;
+        guard_turn_until = now + FromSeconds(3.0);
+      }
+      return c;
+    }
+    return {};
   }
 
   void RecordTrajectory() {
