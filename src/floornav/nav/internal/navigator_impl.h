@@ -812,7 +812,8 @@ struct Navigator::Impl {
           blocked = false;
         }
       }
-      if (!st.status_text.starts_with("stopped"))
+      // (A recovery or a failure just started keeps its own status.)
+      if (Moving(st.mode) && !st.status_text.starts_with("stopped"))
         SetStatus(fmt::format("stopped: obstacle {:.2f} m ahead", safety.front_clearance_m));
     } else if (!filtered.front_blocked && Seconds(now, last_front_blocked) > 1.0) {
       // Clear for a second (sonar noise around the stop distance does not restart the wait).
