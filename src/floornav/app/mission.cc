@@ -506,6 +506,104 @@ std::optional<KidnapChoice> PickKidnapPose(std::mt19937_64& rng, const Truth& tr
   return std::nullopt;
 }
 
+// The next frontier to drive towards: frontier cells of the navigator's map (its own map, not
+// the truth: free cells next to unknown ones, where the floor was seen but the walls beyond the
+// mapping range were not) within survey_radius_m of `centre` and in its line of sight (the room
+// it stands in), away from the targets already driven to; the one with the most frontier cells
+// around it, less 3 cells per metre to drive. nullopt when no cluster of min_cells is left.
+std::optional<Point2> NextSurveyTarget(const mapping::OccupancyGrid& map, Point2 centre,
+                                       Point2 robot, double survey_radius_m,
+                                       const std::vector<Point2>& visited, int min_cells) {
+  using mapping::CellState;
+  const auto& g = map.geometry();
+  const auto state = [&](int x, int y) {
+    return g.Contains({x, y}) ? map.at(x, y) : CellState::kUnknown;
+  };
+  const auto line_of_sight = [&](Point2 a, Point2 b) {
+    const double d = Distance(a, b);
+    const double step = g.resolution_m;
+    for (double t = step; t < d - step; t += step)
+      if (map.StateAt(a + (b - a) * (t / d)) == CellState::kOccupied) return false;
+    return true;
+  };
+  std::vector<Point2> frontier;
+  for (int y = 0; y < g.height; ++y)
+    for (int x = 0; x < g.width; ++x) {
+      if (map.at(x, y) != CellState::kFree) continue;
+      const Point2 p = g.CellCenter({x, y});
+      if (Distance(p, centre) > survey_radius_m) continue;
+      if (state(x + 1, y) != CellState::kUnknown && state(x - 1, y) != CellState::kUnknown &&
+          state(x, y + 1) != CellState::kUnknown && state(x, y - 1) != CellState::kUnknown)
+        continue;
+      bool done = false;
+      for (Point2 v : visited) done = done || Distance(v, p) < 1.5;
+      if (!done && line_of_sight(centre, p)) frontier.push_back(p);
+    }
+  std::optional<Point2> best;
+  double best_score = -1e9;
+  for (Point2 f : frontier) {
+    int cells = 0;
+    for (Point2 q : frontier) cells += Distance(f, q) < 1.0;
+    if (cells < min_cells) continue;
+    const double score = cells - 3.0 * Distance(f, robot);
+    if (score > best_score) {
+      best_score = score;
+      best = f;
+    }
+  }
+  return best;
+}
+
+// The survey before the kidnapping: from the first goal, the robot drives (the navigator plans
+// and follows on its own map) towards NextSurveyTarget until it is within 1.2 m of it (the
+// camera looks at the unmapped walls behind it on the way), then towards the next one, within
+// options.survey_s. No turning in place (the pose tracker drifts in heading while the robot
+// turns on the spot). Returns the number of targets driven to.
+int SurveyRoom(Rig& r, const MissionOptions& options, const Truth& truth, Progress* progress,
+               long* done, PhaseReport& report) {
+  sim::Simulator& sim = r.sim();
+  const int collisions0 = sim.CollisionCount();
+  const double t0 = sim.TimeS();
+  const double d0 = sim.DistanceTravelledM();
+  const Point2 centre = r.nav().State().T_map_base.translation();
+  const std::int64_t replans0 = r.nav().State().timings.replans;
+  report.name = "survey";
+  report.start = sim.TruePose().translation();
+  const auto left = [&] { return options.survey_s - (sim.TimeS() - t0); };
+  const auto cycle = [&] {
+    r.Cycle("survey");
+    if (progress && ++*done % 10 == 0)
+      progress->Update(*done, "survey: " + r.nav().State().status_text);
+  };
+  std::vector<Point2> visited;
+  while (left() > 3.0) {
+    const Point2 robot = r.nav().State().T_map_base.translation();
+    const auto target = NextSurveyTarget(r.nav().MapSnapshot(), centre, robot, 5.0, visited, 12);
+    if (!target) break;
+    visited.push_back(*target);
+    if (!r.nav().SetGoal(*target)) continue;
+    const double start = sim.TimeS();
+    while (left() > 0 && sim.TimeS() - start < 25.0 && !Finished(r.nav().State().mode) &&
+           Distance(r.nav().State().T_map_base.translation(), *target) > 1.2)
+      cycle();
+    r.nav().Cancel();
+  }
+  r.nav().Cancel();
+  for (int i = 0; i < 10; ++i) cycle();  // stop
+  const nav::NavigatorState s = r.nav().State();
+  report.mode = std::string(nav::ToString(s.mode));
+  report.status = fmt::format("surveyed towards {} frontiers", visited.size());
+  report.collisions = sim.CollisionCount() - collisions0;
+  report.time_s = sim.TimeS() - t0;
+  report.distance_m = sim.DistanceTravelledM() - d0;
+  const Pose2 truth_pose = sim.TruePose();
+  report.final_position_error_m = Distance(s.T_map_base.translation(), truth_pose.translation());
+  report.final_yaw_error_rad = std::abs(AngleDifference(s.T_map_base.yaw_rad, truth_pose.yaw_rad));
+  report.replans = s.timings.replans - replans0;
+  report.map = nav::CompareMaps(r.nav().Map().ToOccupancyGrid(), truth.grid);
+  return static_cast<int>(visited.size());
+}
+
 cv::Mat DrawMissionMap(const mapping::OccupancyGrid& grid, const std::vector<TrajectoryRow>& rows,
                        const std::vector<std::vector<Point2>>& paths,
                        const std::vector<Point2>& goals, const Pose2& robot) {
@@ -730,6 +828,16 @@ Expected<MissionReport> RunMission(const MissionOptions& options, const Floornav
           "after the first goal the robot turned {:.0f} deg in place to map its surroundings",
           RadToDeg(options.look_around_rad)));
     }
+    if (phase2.reached && options.survey_s > 0) {
+      PhaseReport survey;
+      const int visited = SurveyRoom(r, options, *truth, &progress, &done, survey);
+      report.phases.push_back(survey);
+      report.notes.push_back(fmt::format(
+          "before the kidnapping the robot surveyed the room for {:.0f} s (drove towards {} "
+          "unmapped edges of its floor, {:.1f} m, {} collisions) to map the walls beyond the "
+          "mapping range of the goal",
+          survey.time_s, visited, survey.distance_m, survey.collisions));
+    }
     const mapping::OccupancyGrid built = r.nav().MapSnapshot();
     auto choice = PickKidnapPose(rng, *truth, built, r.sim().TruePose().translation(), r.sim(),
                                  config.mapping.frame.max_range_m);
@@ -773,7 +881,7 @@ Expected<MissionReport> RunMission(const MissionOptions& options, const Floornav
   report.total_collisions = r.sim().CollisionCount();
   report.median_cycle_ms = Median(r.cycle_ms());
   for (const auto& p : report.phases)
-    if (!p.reached)
+    if (!p.reached && p.name != "survey")  // a survey has no goal: it ends on time
       report.notes.push_back(fmt::format("phase {} not reached: {}", p.name, p.status));
 
   if (!options.record_dir.empty()) {

@@ -41,9 +41,15 @@ struct MissionOptions {
   // docs/recording-format.md), for `floornav replay` and `floornav map --recording`.
   std::string record_dir;
   bool kidnap = true;  // run phase 3
-  // Before the kidnapping, the robot turns this much in place at the first goal (maps the room
-  // it will be carried within); 0 = none.
-  double look_around_rad = 6.2832;
+  // Before the kidnapping, the robot may turn this much in place at the first goal; 0 = none
+  // (the default: the pose tracker drifts in heading while the robot turns on the spot, about
+  // 12 deg in one turn in the office's south-east room, and warps the map it is carried into).
+  double look_around_rad = 0.0;
+  // Then it surveys the room within this many simulated seconds (0 = none): it drives towards
+  // the unmapped edges of the floor it has seen within 5 m of the goal (where the walls beyond
+  // the mapping range are), one after the other, so that the room it will be carried within
+  // is mapped. Reported as the phase "survey".
+  double survey_s = 90.0;
   bool write_files = true;
   bool show_progress = true;
   double control_period_s = 0.1;   // one navigator cycle and simulator step

@@ -144,6 +144,13 @@ struct RelocalizationOptions {
   int global_spot_attempts = 3;     // failed matches after a full turn before moving on
   double global_move_m = 1.0;       // between full turns, drive this far into free space
   double global_timeout_s = 150.0;  // then kFailed
+  // The kidnapped robot's global matches use the localization options with these two changed:
+  // the correlative search also for local maps with fewer angles than this and at most this
+  // much wall (one turn in a room gives few corners; the defaults keep it for real-map use).
+  // A candidate must put at least this much of the local map on cells the reference knows.
+  double global_min_overlap = 0.7;
+  int global_correlative_below_angles = 1000;
+  double global_correlative_max_wall_length_m = 1000.0;
 };
 Expected<void> Validate(const RelocalizationOptions& o);
 
@@ -163,6 +170,9 @@ void VisitFields(RelocalizationOptions& o, V& v) {
   v("global_spot_attempts", o.global_spot_attempts);
   v("global_move_m", o.global_move_m);
   v("global_timeout_s", o.global_timeout_s);
+  v("global_min_overlap", o.global_min_overlap);
+  v("global_correlative_below_angles", o.global_correlative_below_angles);
+  v("global_correlative_max_wall_length_m", o.global_correlative_max_wall_length_m);
 }
 
 struct ExploreOptions {

@@ -50,42 +50,71 @@ Navigator::Impl::Consistency Navigator::Impl::CheckConsistency(
   return c;
 }
 
-// One global match of the local map. The matcher's confident best candidate must also pass
-// CheckConsistency, and be confirmed by the next attempt (the local map keeps growing in
-// between, and the robot may have moved) before it is applied. True when localized.
+// One global match of the local map (correlative search included, relocalization.
+// global_correlative_*). Its candidates are re-ranked on the known map (see below); the best
+// must be confirmed by the next attempt (the local map keeps growing in between, and the robot
+// may have moved) before it is applied. True when localized.
 bool Navigator::Impl::LocalizeAttempt() {
   const auto& o = options.relocalization;
   last_localize_attempt = now;
   ++localize_attempts_here;
-  auto result = MatchLocal(/*global=*/true);
+  if (!reference) return false;
+  if (!global_matcher || (localize_spots.empty() && localize_attempts_here == 1)) {
+    localization::LocalizerOptions lo = options.localization;
+    lo.correlative_below_angles = o.global_correlative_below_angles;
+    lo.correlative_max_wall_length_m = o.global_correlative_max_wall_length_m;
+    lo.correlative_keep = std::max(lo.correlative_keep, 8);
+    global_matcher = std::make_unique<localization::MapMatcher>(*reference, lo);
+  }
+  auto result = MatchGlobal();
   std::optional<Pose2> pose;
   std::string why;
   double confidence = 0.0;
   if (!result) {
     why = result.error().message;
   } else {
+    // The candidates re-ranked by the prior that the robot stands where the reference map
+    // knows the world: score times the fraction of the local map on known reference cells.
+    // The best of those that pass the cell check with at least global_min_overlap must beat
+    // every other candidate the cell check does not rule out (floor, walls) by the margin.
     const mapping::OccupancyGrid local_grid = local.ToOccupancyGrid();
-    Consistency best_checked;
+    const std::size_t n = std::min<std::size_t>(result->candidates.size(), 8);
+    std::vector<Consistency> checks(n);
+    std::vector<double> key(n);
+    std::optional<std::size_t> best;
     int passing = 0;
-    const std::size_t n = std::min<std::size_t>(result->candidates.size(), 6);
     for (std::size_t i = 0; i < n; ++i) {
-      const Consistency c = CheckConsistency(local_grid, result->candidates[i].T_global_local);
-      if (i == 0) best_checked = c;
-      passing += c.Passes();
+      const auto& cand = result->candidates[i];
+      checks[i] = CheckConsistency(local_grid, cand.T_global_local);
+      key[i] = std::max(0.0, cand.score) * checks[i].overlap;
+      const bool ok = checks[i].Passes() && checks[i].overlap >= o.global_min_overlap;
+      passing += ok;
+      if (ok && (!best || key[i] > key[*best])) best = i;
     }
-    const bool matcher_sure = result->status == localization::LocalizationResult::kLocalized &&
-                              result->confidence >= o.global_min_confidence;
-    if (matcher_sure && n > 0 && best_checked.Passes()) {
-      pose = result->candidates.front().T_global_local;
-      confidence = result->confidence;
+    double runner_up = 0.0;
+    if (best) {
+      for (std::size_t i = 0; i < n; ++i)
+        if (i != *best && checks[i].free >= 0.95 && checks[i].walls >= 0.65)
+          runner_up = std::max(runner_up, key[i]);
+      const double margin = key[*best] > 0 ? 1.0 - runner_up / key[*best] : 0.0;
+      if (margin >= o.global_min_confidence) {
+        pose = result->candidates[*best].T_global_local;
+        confidence = margin;
+      }
+      const Consistency& c = checks[*best];
+      why = fmt::format(
+          "{}; best candidate on the known map: #{} of {} ({} pass), overlap {:.0f}%, floor "
+          "{:.0f}%, walls {:.0f}%, margin {:.2f} over the next not ruled out (need {:.2f})",
+          localization::ToString(result->status), *best + 1, n, passing, 100 * c.overlap,
+          100 * c.free, 100 * c.walls, margin, o.global_min_confidence);
+    } else {
+      const Consistency c = n > 0 ? checks[0] : Consistency{};
+      why = fmt::format(
+          "{} ({}); no candidate passes the cell check (best: overlap {:.0f}%, floor {:.0f}%, "
+          "walls {:.0f}%)",
+          localization::ToString(result->status), result->reason, 100 * c.overlap, 100 * c.free,
+          100 * c.walls);
     }
-    // (Also taking the one candidate that alone passes the cell check when the matcher is
-    // unsure gave poses 3.6 and 6.4 m off in the office demo: the check only vetoes.)
-    why = fmt::format(
-        "{} ({}); cell check of the best: overlap {:.0f}%, floor {:.0f}%, walls "
-        "{:.0f}%; {} of {} candidates pass",
-        localization::ToString(result->status), result->reason, 100 * best_checked.overlap,
-        100 * best_checked.free, 100 * best_checked.walls, passing, n);
   }
   last_localize_reason = why;
   if (!pose) {
@@ -230,6 +259,15 @@ Expected<localization::LocalizationResult> Navigator::Impl::MatchLocal(bool glob
                        : matcher->MatchNear(local_grid, st.T_map_odom * Inverse(T_local_odom),
                                             options.relocalization.search_radius_m,
                                             options.relocalization.search_yaw_rad);
+  st.timings.localize_ms = detail::MsSince(t0);
+  return result;
+}
+
+Expected<localization::LocalizationResult> Navigator::Impl::MatchGlobal() {
+  const mapping::OccupancyGrid local_grid = local.ToOccupancyGrid();
+  if (local_grid.width() == 0) return MakeError(ErrorCode::kNotLocalized, "local map is empty");
+  const auto t0 = std::chrono::steady_clock::now();
+  auto result = global_matcher->Match(local_grid);
   st.timings.localize_ms = detail::MsSince(t0);
   return result;
 }

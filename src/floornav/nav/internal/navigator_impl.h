@@ -142,6 +142,9 @@ struct Navigator::Impl {
   int confirmations = 0;
   std::string last_localize_reason;  // the last match's outcome, for the failure message
   Pose2 last_candidate;
+  // The kidnapped robot's matcher (relocalization.global_correlative_*), built at the first
+  // match after LocalizeGlobally.
+  std::unique_ptr<localization::MapMatcher> global_matcher;
   Timestamp last_track{0};
   double local_travel = 0.0;
   double trajectory_last_yaw = 0.0;
@@ -697,9 +700,11 @@ struct Navigator::Impl {
   Consistency CheckConsistency(const mapping::OccupancyGrid& local_grid,
                                const Pose2& T_map_local) const;
 
-  // One global match of the local map. The matcher's confident best candidate must also pass
-  // CheckConsistency, and be confirmed by the next attempt (the local map keeps growing in
-  // between, and the robot may have moved) before it is applied. True when localized.
+  // One global match of the local map with global_matcher. Its candidates are re-ranked by
+  // score times their CheckConsistency overlap (the robot stands where the reference knows the
+  // world); the best that passes the check with global_min_overlap must beat every other
+  // candidate the check does not rule out by global_min_confidence, and be confirmed by the
+  // next attempt before it is applied. True when localized.
   bool LocalizeAttempt();
 
   // Where to look next when the matches at this spot failed: the direction (odom frame) with
@@ -715,6 +720,8 @@ struct Navigator::Impl {
   VelocityCommand LocalizeStep();
 
   Expected<localization::LocalizationResult> MatchLocal(bool global);
+  // The kidnapped robot's match with global_matcher.
+  Expected<localization::LocalizationResult> MatchGlobal();
 
   void TrackStep();
 
