@@ -197,9 +197,10 @@ TrackResult ScanTracker::Match(const std::vector<Point2>& points_base, const Pos
 
   // One residual (point to the local line) or two (point to the cell, at corners and blobs)
   // per point against its nearest obstacle cell; calls f(residual, jacobian) per residual.
-  auto residuals = [&](const Eigen::Vector3d& pose, auto&& f) {
+  auto residuals = [&](const Eigen::Vector3d& pose, auto&& f, auto&& point_done) {
     const double c = std::cos(pose[2]), s = std::sin(pose[2]);
     for (Point2 pb : points_base) {
+      point_done();
       const Point2 p{pose[0] + c * pb.x - s * pb.y, pose[1] + s * pb.x + c * pb.y};
       const int ix = static_cast<int>(std::lround((p.x - cc.x) * inv_res));
       const int iy = static_cast<int>(std::lround((p.y - cc.y) * inv_res));
@@ -232,11 +233,14 @@ TrackResult ScanTracker::Match(const std::vector<Point2>& points_base, const Pos
   for (int it = 0; it < o.iterations; ++it) {
     Eigen::Matrix3d H = prior.asDiagonal();
     Eigen::Vector3d g = prior.cwiseProduct(x - x_pred);
-    residuals(x, [&](double r, const Eigen::Vector3d& J) {
-      const double wgt = point_info / (1.0 + r * r * inv_c2);
-      H.noalias() += wgt * J * J.transpose();
-      g.noalias() += wgt * r * J;
-    });
+    residuals(
+        x,
+        [&](double r, const Eigen::Vector3d& J) {
+          const double wgt = point_info / (1.0 + r * r * inv_c2);
+          H.noalias() += wgt * J * J.transpose();
+          g.noalias() += wgt * r * J;
+        },
+        [] {});
     const Eigen::Vector3d step = H.ldlt().solve(-g);
     if (!step.allFinite()) break;
     x += step;
@@ -245,16 +249,31 @@ TrackResult ScanTracker::Match(const std::vector<Point2>& points_base, const Pos
   const Pose2 corrected{x[0], x[1], NormalizeAngle(x[2])};
   result.correction_m = Distance(corrected.translation(), predicted.translation());
   result.correction_yaw_rad = std::abs(AngleDifference(corrected.yaw_rad, predicted.yaw_rad));
+  // Inliers are points (a corner point's two residuals must both be small), so the inlier
+  // fraction says how much of the frame the map explains.
   double sum2 = 0.0;
-  int residual_count = 0;
-  residuals(x, [&](double r, const Eigen::Vector3d&) {
-    ++residual_count;
-    if (std::abs(r) < o.inlier_m) {
+  int state = 0;  // the current point: 0 none yet, 1 all residuals in, 2 one out
+  double point_sum2 = 0.0;
+  auto close_point = [&] {
+    if (state == 1) {
       ++result.inliers;
-      sum2 += r * r;
+      sum2 += point_sum2;
     }
-  });
-  (void)residual_count;
+    state = 0;
+    point_sum2 = 0.0;
+  };
+  residuals(
+      x,
+      [&](double r, const Eigen::Vector3d&) {
+        if (std::abs(r) < o.inlier_m) {
+          point_sum2 += r * r;
+          if (state == 0) state = 1;
+        } else {
+          state = 2;
+        }
+      },
+      close_point);
+  close_point();
   result.rms_m = result.inliers > 0 ? std::sqrt(sum2 / result.inliers) : 0.0;
   if (!IsFinite(corrected)) {
     result.reason = "diverged";

@@ -123,5 +123,22 @@ TEST(ScanTrackerTest, ValidateNamesTheField) {
   EXPECT_NE(ok.error().message.find("prior_xy_m"), std::string::npos);
 }
 
+// Inliers are points, not residuals: a point matched to an isolated obstacle (a post, a table
+// leg) gives two residuals, and counting both let a frame the map barely explains pass.
+TEST(ScanTrackerTest, AFrameTheMapExplainsInOnlyAFewPostPointsIsRefused) {
+  mapping::VoteGrid grid;
+  const std::vector<Point2> posts = {{1.025, 0.525}, {1.525, -0.475}, {2.025, 0.025}};
+  for (Point2 p : posts) grid.SetVote(grid.CellAt(p), grid.options().min_vote);
+  std::vector<Point2> points;
+  for (Point2 p : posts)
+    for (int k = 0; k < 4; ++k) points.push_back(p + Point2{0.005 * k, -0.005 * k});
+  // The rest of the frame: a wall the map does not have (far from every mapped obstacle).
+  for (int k = 0; k < 22; ++k) points.push_back({3.0, -1.1 + 0.1 * k});
+  ScanTracker tracker(NoCamera(), TrackingOptions{});
+  const TrackResult r = tracker.Match(points, Pose2{}, grid, nullptr);
+  EXPECT_FALSE(r.accepted);
+  EXPECT_LE(r.inliers, 12);
+}
+
 }  // namespace
 }  // namespace floornav::nav
