@@ -32,7 +32,13 @@
 // Sonar safety: forward motion stops when an echo lies in the forward corridor closer than
 // safety.stop_distance_m; turning in place and backing out stay allowed. An obstacle that stays
 // longer than safety.blocked_wait_s is put into the planning map (for
-// replanning.sonar_obstacle_lifetime_s) and the robot switches to another path.
+// replanning.sonar_obstacle_lifetime_s) and the robot switches to another path; a block that
+// marking does not resolve (an echo at a cone edge from an obstacle the map already has) ends in
+// a back-off and a replan. Every command also passes the sweep guard (sonar_safety.h): a turn or
+// arc whose swept rectangular footprint would come within safety.sweep_margin_m of a sonar echo,
+// a mapped obstacle cell or a sonar mark is replaced by the turn in place, a small move forward
+// or back that frees the turn, the opposite turn, or a stop. The stuck clock is not reset by
+// replanning, only by progress or by the robot moving.
 //
 // Pose tracking (TrackingOptions, scan_tracker.h): before a frame is integrated, its obstacle
 // feet are matched against the obstacles mapped so far (live map plus reference); an accepted
