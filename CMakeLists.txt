@@ -24,6 +24,10 @@ if(CMAKE_BUILD_TYPE STREQUAL "RelWithDebInfo")
 endif()
 if(FLOORNAV_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  # GCC 12 with -fsanitize reports false "may be used uninitialized" inside libstdc++'s
+  # std::regex and std::function (web/server.cc): a warning, not our bug, that -Werror would
+  # turn into a failed sanitizer build.
+  add_compile_options(-Wno-maybe-uninitialized)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
