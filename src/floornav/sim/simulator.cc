@@ -44,6 +44,8 @@ Expected<void> Validate(const SonarOptions& o) {
 Expected<void> Validate(const SimulatorOptions& o) {
   if (!(o.step_s > 0 && o.step_s <= 0.1))
     return MakeError(ErrorCode::kConfig, "step_s must be in (0, 0.1]");
+  if (!(o.person_patience_s >= 0) || !std::isfinite(o.person_patience_s))
+    return MakeError(ErrorCode::kConfig, "person_patience_s must be >= 0");
   if (auto ok = Validate(o.drive); !ok) return tl::unexpected(Annotate(ok.error(), "drive"));
   if (auto ok = Validate(o.odometry); !ok) return tl::unexpected(Annotate(ok.error(), "odometry"));
   if (auto ok = Validate(o.sonar); !ok) return tl::unexpected(Annotate(ok.error(), "sonar"));
@@ -161,6 +163,8 @@ Simulator::Simulator(World world, SimulatorOptions options)
   true_pose_ = options_.start ? *options_.start : world_.start;
   for (const auto& p : world_.people) {
     person_s_.push_back(0.0);
+    person_direction_.push_back(1.0);
+    person_waited_s_.push_back(0.0);
     person_pos_.push_back(PersonPositionAt(p, 0.0));
   }
 }
@@ -209,13 +213,21 @@ void Simulator::StepPeople(double dt) {
   const std::vector<Point2> robot = Footprint(options_.drive, true_pose_);
   for (std::size_t i = 0; i < world_.people.size(); ++i) {
     const Person& p = world_.people[i];
-    const double s_next = person_s_[i] + p.speed_mps * dt;
+    const double s_next = person_s_[i] + person_direction_[i] * p.speed_mps * dt;
     const Point2 next =
         PersonPositionAt(p, s_next / std::max(1e-9, p.speed_mps) * (p.speed_mps > 0 ? 1.0 : 0.0));
     if (options_.people_wait_for_robot &&
         internal::ConvexCircleOverlap(robot, next, p.radius_m + 0.1)) {
-      continue;  // wait for the robot to pass
+      // Wait for the robot to pass; a robot that stays (it may itself be waiting for the
+      // person) is walked away from.
+      person_waited_s_[i] += dt;
+      if (options_.person_patience_s > 0 && person_waited_s_[i] >= options_.person_patience_s) {
+        person_direction_[i] = -person_direction_[i];
+        person_waited_s_[i] = 0.0;
+      }
+      continue;
     }
+    person_waited_s_[i] = 0.0;
     person_s_[i] = s_next;
     person_pos_[i] = next;
   }

@@ -82,7 +82,10 @@ struct SimulatorOptions {
   double step_s = 0.01;               // physics step; Step(dt) runs ceil(dt / step_s) of them
   std::uint64_t seed = 1;             // odometry and sonar noise (camera noise: camera.seed)
   bool people_wait_for_robot = true;  // a person stops rather than walk into the robot
-  std::optional<Pose2> start;         // overrides world.start
+  // A person kept waiting this long turns round and walks its loop the other way, as people
+  // do when a robot stands in their way (0: waits for ever).
+  double person_patience_s = 5.0;
+  std::optional<Pose2> start;  // overrides world.start
 };
 Expected<void> Validate(const SimulatorOptions& o);
 
@@ -126,6 +129,7 @@ void VisitFields(SimulatorOptions& o, V& v) {
   v("step_s", o.step_s);
   v("seed", o.seed);
   v("people_wait_for_robot", o.people_wait_for_robot);
+  v("person_patience_s", o.person_patience_s);
   v("start", o.start);
 }
 
@@ -197,7 +201,9 @@ class Simulator : public robot::RobotBase, public robot::CameraSource {
   double distance_m_ = 0.0;
   int collision_count_ = 0;
   bool in_contact_ = false;
-  std::vector<double> person_s_;  // arc length along each person's loop
+  std::vector<double> person_s_;          // arc length along each person's loop
+  std::vector<double> person_direction_;  // +1 along the loop, -1 the other way round
+  std::vector<double> person_waited_s_;   // how long each person has waited for the robot
   std::vector<Point2> person_pos_;
   RenderOutput last_render_;
 };

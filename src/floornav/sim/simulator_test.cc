@@ -206,12 +206,34 @@ TEST(SimulatorTest, PeopleWalkTheirLoopAndWaitForTheRobot) {
   w.people.push_back(p);
   SimulatorOptions o = Exact();
   o.start = Pose2{6.0, 2.0, kPi / 2};  // standing on the person's path
+  o.person_patience_s = 0.0;           // waits for ever
   Simulator sim(w, o);
   sim.Step(FromSeconds(10.0));
   // The person stopped before touching the robot.
   EXPECT_LT(sim.PersonPositions()[0].x, 6.0 - 0.19 - 0.22);
   EXPECT_GT(sim.PersonPositions()[0].x, 5.0);
   EXPECT_EQ(sim.CollisionCount(), 0);
+}
+
+TEST(SimulatorTest, APersonKeptWaitingByTheRobotTurnsRoundAndWalksBack) {
+  World w = Room();
+  Person p;
+  p.waypoints = {{2, 2}, {8, 2}};
+  p.speed_mps = 1.0;
+  w.people.push_back(p);
+  SimulatorOptions o = Exact();
+  o.start = Pose2{6.0, 2.0, kPi / 2};  // the robot stays on the person's path
+  o.person_patience_s = 3.0;
+  Simulator sim(w, o);
+  sim.Step(FromSeconds(4.0));  // walked 3.4 m, waiting since 3.4 s
+  const double waiting_x = sim.PersonPositions()[0].x;
+  EXPECT_GT(waiting_x, 5.0);
+  sim.Step(FromSeconds(4.0));  // patience over at 6.4 s: 1.6 s back towards (2, 2)
+  EXPECT_LT(sim.PersonPositions()[0].x, waiting_x - 1.0);
+  EXPECT_EQ(sim.CollisionCount(), 0);
+  SimulatorOptions bad = o;
+  bad.person_patience_s = -1;
+  EXPECT_FALSE(Validate(bad));
 }
 
 TEST(SimulatorTest, SixtySecondMissionRunsFasterThanRealTime) {
