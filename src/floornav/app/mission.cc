@@ -714,8 +714,10 @@ std::string Summary(const MissionReport& r) {
   std::string s =
       fmt::format("mission on {} ({} robot), camera: {}\n", r.world, r.robot, r.camera_source);
   for (const auto& p : r.phases) {
+    const bool survey = p.name == "survey";  // no goal: it ends on time
     s += fmt::format("  {:<10} {:<8} {:5.1f} s  {:5.1f} m", p.name,
-                     p.reached ? "reached" : "NOT reached", p.time_s, p.distance_m);
+                     survey ? "done" : (p.reached ? "reached" : "NOT reached"), p.time_s,
+                     p.distance_m);
     if (p.path_ratio) s += fmt::format("  path x{:.2f} of shortest", *p.path_ratio);
     s += fmt::format("  collisions {}", p.collisions);
     if (p.localization_error_m)
@@ -723,7 +725,7 @@ std::string Summary(const MissionReport& r) {
                        *p.localization_error_m);
     s += fmt::format("  pose error {:.2f} m  map agreement {:.0f}%\n", p.final_position_error_m,
                      100.0 * p.map.agreement);
-    if (!p.reached) s += "             " + p.status + "\n";
+    if (!p.reached && !survey) s += "             " + p.status + "\n";
   }
   s += fmt::format("  {:.0f} s simulated in {:.1f} s; median navigator cycle {:.2f} ms\n",
                    r.sim_time_s, r.wall_time_s, r.median_cycle_ms);

@@ -19,6 +19,12 @@ if(NOT FLOORNAV_ONLY OR "app" IN_LIST FLOORNAV_ONLY)
     DEPS floornav_core floornav_localization_testing nlohmann_json::nlohmann_json)
   target_compile_definitions(localize_cli_test PRIVATE FLOORNAV_EXE="$<TARGET_FILE:floornav>")
   add_dependencies(localize_cli_test floornav)
+  # The demo's kidnapping end to end (`floornav mission`, app/mission.cc).
+  floornav_add_test(mission_relocalization_cli_test SOURCES ../app/mission_relocalization_cli_test.cc
+    ../app/testing_cli.cc DEPS floornav_core nlohmann_json::nlohmann_json)
+  target_compile_definitions(mission_relocalization_cli_test PRIVATE
+    FLOORNAV_EXE="$<TARGET_FILE:floornav>")
+  add_dependencies(mission_relocalization_cli_test floornav)
 endif()
 
 # The mission's kidnapped robot in the simulator (rendered frames, vision, frame integrator).

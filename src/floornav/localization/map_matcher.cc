@@ -196,6 +196,8 @@ const MapMatcher::CorrelativeGrids& MapMatcher::Pyramids() const {
       }
       if (d <= o.correlative_see_through_reach_m + 1e-9)
         free[i] = static_cast<std::int8_t>(-std::lround(100.0 * o.correlative_see_through_penalty));
+      else if (global_cells_[i] == mapping::CellState::kUnknown)
+        free[i] = static_cast<std::int8_t>(std::lround(100.0 * o.correlative_free_unknown_score));
       if (global_cells_[i] != mapping::CellState::kUnknown) {
         const int x = static_cast<int>(i % static_cast<std::size_t>(g.width));
         const int y = static_cast<int>(i / static_cast<std::size_t>(g.width));
@@ -267,6 +269,9 @@ Expected<void> Validate(const LocalizerOptions& o) {
   if (!(o.correlative_free_penalty >= 0 && o.correlative_free_penalty <= 1.27) ||
       !(o.correlative_see_through_penalty >= 0 && o.correlative_see_through_penalty <= 1.27))
     return MakeError(ErrorCode::kConfig, "correlative penalties must be in [0, 1.27]");
+  if (!(std::abs(o.correlative_unknown_score) <= 1.27) ||
+      !(std::abs(o.correlative_free_unknown_score) <= 1.27))
+    return MakeError(ErrorCode::kConfig, "correlative unknown scores must be in [-1.27, 1.27]");
   if (!(o.correlative_free_clearance_m >= 0) || !std::isfinite(o.correlative_free_clearance_m))
     return MakeError(ErrorCode::kConfig, "correlative_free_clearance_m must be >= 0");
   if (!(o.correlative_min_score > 0 && o.correlative_min_score <= 1))

@@ -92,6 +92,7 @@ struct LocalizerOptions {
   double correlative_sigma_m = 0.07;              // a wall point scores exp(-d^2 / 2 sigma^2) ...
   double correlative_free_penalty = 1.27;         // ... or -this in global free space (d > 0.3 m)
   double correlative_unknown_score = 0.0;         // ... or this in global unknown space
+  double correlative_free_unknown_score = 0.0;    // a local free point in global unknown space
   double correlative_see_through_penalty = 1.27;  // a local free point on a global obstacle
   double correlative_see_through_reach_m = 0.1;   // "on a global obstacle": this close to a wall
   double correlative_free_clearance_m = 0.3;      // local free points this far from walls
@@ -137,6 +138,7 @@ void VisitFields(LocalizerOptions& o, V& v) {
   v("correlative_sigma_m", o.correlative_sigma_m);
   v("correlative_free_penalty", o.correlative_free_penalty);
   v("correlative_unknown_score", o.correlative_unknown_score);
+  v("correlative_free_unknown_score", o.correlative_free_unknown_score);
   v("correlative_see_through_penalty", o.correlative_see_through_penalty);
   v("correlative_see_through_reach_m", o.correlative_see_through_reach_m);
   v("correlative_free_clearance_m", o.correlative_free_clearance_m);

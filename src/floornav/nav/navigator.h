@@ -157,6 +157,11 @@ struct RelocalizationOptions {
   double global_min_overlap = 0.7;
   int global_correlative_below_angles = 1000;
   double global_correlative_max_wall_length_m = 1000.0;
+  // ... and local walls / floor landing in unknown reference space score this (the robot
+  // stands where the reference knows the world: poses that lay the local map outside the
+  // building rank lower).
+  double global_unknown_wall_score = -0.3;
+  double global_unknown_free_score = -0.1;
 };
 Expected<void> Validate(const RelocalizationOptions& o);
 
@@ -179,6 +184,8 @@ void VisitFields(RelocalizationOptions& o, V& v) {
   v("global_min_overlap", o.global_min_overlap);
   v("global_correlative_below_angles", o.global_correlative_below_angles);
   v("global_correlative_max_wall_length_m", o.global_correlative_max_wall_length_m);
+  v("global_unknown_wall_score", o.global_unknown_wall_score);
+  v("global_unknown_free_score", o.global_unknown_free_score);
 }
 
 struct ExploreOptions {

@@ -64,6 +64,8 @@ bool Navigator::Impl::LocalizeAttempt() {
     lo.correlative_below_angles = o.global_correlative_below_angles;
     lo.correlative_max_wall_length_m = o.global_correlative_max_wall_length_m;
     lo.correlative_keep = std::max(lo.correlative_keep, 8);
+    lo.correlative_unknown_score = std::clamp(o.global_unknown_wall_score, -1.27, 1.27);
+    lo.correlative_free_unknown_score = std::clamp(o.global_unknown_free_score, -1.27, 1.27);
     global_matcher = std::make_unique<localization::MapMatcher>(*reference, lo);
   }
   auto result = MatchGlobal();
@@ -74,7 +76,9 @@ bool Navigator::Impl::LocalizeAttempt() {
     why = result.error().message;
   } else {
     // The candidates re-ranked by the prior that the robot stands where the reference map
-    // knows the world: score times the fraction of the local map on known reference cells.
+    // knows the world: score times the fraction of the local map on known reference cells,
+    // times (0.5 + the fraction of its walls that match reference wall segments: a second,
+    // segment-based opinion on the point-based score).
     // The best of those that pass the cell check with at least global_min_overlap must beat
     // every other candidate the cell check does not rule out (floor, walls) by the margin.
     const mapping::OccupancyGrid local_grid = local.ToOccupancyGrid();
@@ -86,7 +90,7 @@ bool Navigator::Impl::LocalizeAttempt() {
     for (std::size_t i = 0; i < n; ++i) {
       const auto& cand = result->candidates[i];
       checks[i] = CheckConsistency(local_grid, cand.T_global_local);
-      key[i] = std::max(0.0, cand.score) * checks[i].overlap;
+      key[i] = std::max(0.0, cand.score) * checks[i].overlap * (0.5 + cand.matched_fraction);
       const bool ok = checks[i].Passes() && checks[i].overlap >= o.global_min_overlap;
       passing += ok;
       if (ok && (!best || key[i] > key[*best])) best = i;

@@ -1,0 +1,46 @@
+// The demo's kidnapping end to end (`make demo`: office, room_se then room_sw, seed 1): after
+// the first goal and the room survey the robot is carried inside the room, relocalizes against
+// the map it built and reaches the second goal, without collisions. Checked against the
+// ground truth in report.json: a localization is never accepted more than 1 m off.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "floornav/app/testing_cli.h"
+#include "floornav/core/testing/test_support.h"
+
+namespace floornav::app {
+namespace {
+
+TEST(MissionRelocalizationCliTest, DemoRobotRelocalizesInTheRoomAndReachesTheSecondGoal) {
+  if (std::getenv("FLOORNAV_SANITIZED"))
+    GTEST_SKIP() << "a 300 s simulated mission: too slow under the sanitizers";
+  floornav::testing::TempDir dir;
+  const std::string out = dir.File("demo");
+  auto r = testing::RunFloornav(FLOORNAV_EXE,
+                                "mission --world office --goal room_se --second-goal room_sw "
+                                "--seed 1 --no-progress --out " +
+                                    out);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::ifstream in(out + "/report.json");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const nlohmann::json report = nlohmann::json::parse(ss.str());
+  ASSERT_FALSE(report["kidnap_pose"].is_null()) << report.dump(2);
+  EXPECT_EQ(report["total_collisions"].get<int>(), 0);
+  const nlohmann::json* kidnapped = nullptr;
+  for (const auto& p : report["phases"])
+    if (p["name"] == "kidnapped") kidnapped = &p;
+  ASSERT_NE(kidnapped, nullptr);
+  ASSERT_FALSE((*kidnapped)["localization_error_m"].is_null()) << (*kidnapped)["status"];
+  EXPECT_LT((*kidnapped)["localization_error_m"].get<double>(), 1.0);
+  EXPECT_LT((*kidnapped)["localization_yaw_error_rad"].get<double>(), 0.2);
+  EXPECT_TRUE((*kidnapped)["reached"].get<bool>()) << (*kidnapped)["status"];
+  EXPECT_LT((*kidnapped)["goal_error_m"].get<double>(), 1.0);
+}
+
+}  // namespace
+}  // namespace floornav::app
