@@ -177,5 +177,26 @@ TEST(MissionCliTest, AcceptanceSubsetOnOfficeAndARealMapWritesAConsistentReport)
   }
 }
 
+// The acceptance criteria (every goal reached within 0.5 m of the truth, no collision) on a
+// real building map, ACES (a SLAM map of a university building), with random goals 2-12 m
+// apart. `make acceptance` runs the full 4 x 20; the closing figures are in docs/mission.md.
+TEST(MissionCliTest, AcceptanceOnTheAcesBuildingMapReachesEveryGoalWithoutCollisions) {
+  FLOORNAV_REQUIRE_DATA("maps/derived_aces/aces.yaml");
+  floornav::testing::TempDir dir;
+  const std::string aces = floornav::testing::DataPath("maps/derived_aces/aces.yaml").string();
+  const int goals = Sanitized() ? 1 : 4;
+  auto r = RunFloornav(FLOORNAV_EXE, "acceptance --no-progress --world " + aces + " --goals " +
+                                         std::to_string(goals) + " --out " + dir.File("aces"));
+  EXPECT_EQ(r.exit_code, 0) << r.out << r.err;
+  const nlohmann::json a = ReadJson(dir.File("aces/acceptance.json"));
+  EXPECT_EQ(a["total_reached"].get<int>(), goals);
+  EXPECT_EQ(a["total_collisions"].get<int>(), 0);
+  for (const auto& g : a["goals"]) {
+    // Reached means truly there, by a route not much longer than the shortest one.
+    EXPECT_TRUE(g["reached"].get<bool>()) << g["status"];
+    EXPECT_LT(g["path_ratio"].get<double>(), 1.5);
+  }
+}
+
 }  // namespace
 }  // namespace floornav::app
