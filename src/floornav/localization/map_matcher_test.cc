@@ -219,5 +219,36 @@ TEST(LocalizerOptionsTest, RejectsNonPositiveSigma) {
   EXPECT_TRUE(Validate(LocalizerOptions{}));
 }
 
+// The navigator's global matcher: the correlative search with local walls and floor that land
+// in unknown global space scored below zero still finds a window of the global map.
+TEST(MapMatcherTest, CorrelativeSearchWithUnknownSpacePenaltiesFindsAWindow) {
+  const OccupancyGrid global = OfficeWorld();
+  LocalizerOptions o;
+  o.correlative_below_angles = 1000;
+  o.correlative_max_wall_length_m = 1000;
+  o.correlative_unknown_score = -0.3;
+  o.correlative_free_unknown_score = -0.1;
+  ASSERT_TRUE(Validate(o));
+  const MapMatcher matcher(global, o);
+  const Pose2 truth{11.0, 5.5, 0.7};
+  const OccupancyGrid local = testing::CutWindow(global, truth, 6.0);
+  const auto result = matcher.Match(local);
+  ASSERT_TRUE(result) << result.error().ToString();
+  ASSERT_FALSE(result->candidates.empty()) << result->reason;
+  const Pose2 best = result->candidates.front().T_global_local;
+  EXPECT_NEAR(best.x, truth.x, 0.15);
+  EXPECT_NEAR(best.y, truth.y, 0.15);
+  EXPECT_NEAR(AngleDifference(best.yaw_rad, truth.yaw_rad), 0, DegToRad(3));
+}
+
+TEST(LocalizerOptionsTest, RejectsUnknownSpaceScoresOutsideTheGridRange) {
+  LocalizerOptions o;
+  o.correlative_free_unknown_score = -2.0;
+  EXPECT_FALSE(Validate(o));
+  o.correlative_free_unknown_score = 0.0;
+  o.correlative_unknown_score = 1.5;
+  EXPECT_FALSE(Validate(o));
+}
+
 }  // namespace
 }  // namespace floornav::localization
