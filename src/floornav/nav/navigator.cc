@@ -181,6 +181,7 @@ void Navigator::Explore(std::optional<Point2> paper_goal) {
   m.explore_paper = m.options.explore.strategy == "paper" || paper_goal.has_value();
   m.visited_frontiers.clear();
   m.explore_start = m.now;
+  m.explore_looked_around = false;
   m.st.goal_yaw_rad.reset();
   if (m.explore_paper) {
     const Pose2& p = m.st.T_map_base;

@@ -336,6 +336,21 @@ TEST(NavigatorTest, NeverTurnsInPlaceWhereTheSweptCornerHitsAnObstacle) {
   EXPECT_GT(min_clearance, 0.02);
 }
 
+TEST(NavigatorTest, ExplorationLooksAroundBeforeCallingAnEmptyMapComplete) {
+  // No camera frames: the map stays empty, so no frontier ever appears. The exploration must
+  // not end at once: it turns a full circle first, then says it is complete.
+  Navigator nav = MakeNavigator();
+  FakeWorld world;
+  nav.Update(world.Inputs(Ring(), 0.0));
+  nav.Explore();
+  const RunStats r = RunNavigator(nav, world, 60.0);
+  EXPECT_TRUE(r.saw_recovery);
+  EXPECT_EQ(r.mode, Mode::kReached) << nav.State().status_text;
+  EXPECT_NE(nav.State().status_text.find("exploration complete"), std::string::npos);
+  EXPECT_GT(r.t, 2 * kPi / nav.options().recovery.look_around_radps - 1.0);
+  EXPECT_EQ(world.collisions, 0);
+}
+
 TEST(NavigatorOptionsTest, DefaultsValidateAndBadValuesAreRejected) {
   NavigatorOptions o;
   EXPECT_TRUE(Validate(o).has_value());

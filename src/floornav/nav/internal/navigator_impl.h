@@ -126,6 +126,10 @@ struct Navigator::Impl {
   Pose2 last_odom_pose;
   // Exploration.
   bool explore_paper = false;
+  // Frontier exploration turns a full circle before it calls an exploration complete (at the
+  // start the camera has seen nothing but the view ahead): set when that look-around is done,
+  // cleared when a frontier is chosen.
+  bool explore_looked_around = false;
   Point2 paper_goal;
   std::vector<Point2> visited_frontiers;
   Timestamp explore_start{0};
@@ -539,12 +543,20 @@ struct Navigator::Impl {
         replan_requested = false;
         if (plan_failures > 0 && Seconds(now, last_failure) < ro.failure_retry_s) return {};
         if (!SelectFrontier()) {
+          if (!explore_looked_around && options.recovery.look_around_rad > 0) {
+            // Nothing left in view: look around once before calling it complete.
+            explore_looked_around = true;
+            StartRecovery(RecoveryStep::kLookAround);
+            SetStatus("exploring: no frontier in view, looking around");
+            return {};
+          }
           st.mode = Mode::kReached;
           follower.Clear();
           st.path = {};
           SetStatus("exploration complete: no reachable frontier left");
           return {};
         }
+        explore_looked_around = false;
         last_frontier_check = now;
       }
     }
