@@ -887,9 +887,12 @@ Expected<MissionReport> RunMission(const MissionOptions& options, const Floornav
       report.notes.push_back(fmt::format("phase {} not reached: {}", p.name, p.status));
 
   if (!options.record_dir.empty()) {
+    // A recording that failed part way (a full disk) is said, not fatal: the run and its report
+    // are worth more than the recording.
     auto frames = r.FinishRecording();
-    if (!frames) return tl::unexpected(Annotate(frames.error(), "--record"));
-    report.notes.push_back(fmt::format("recorded {} frames in {}", *frames, options.record_dir));
+    report.notes.push_back(
+        frames ? fmt::format("recorded {} frames in {}", *frames, options.record_dir)
+               : "the recording stopped early: " + frames.error().ToString());
   }
 
   // 4. Outputs.
