@@ -4,6 +4,7 @@
 // seen from ahead, the paper's situation) and opencv-chessboards (9x6). Square units.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <opencv2/calib3d.hpp>
 
@@ -88,7 +89,7 @@ TEST(ChessboardRealTest, OpenCvSampleBoardsMatchOpenCvFindHomography) {
   const auto dir = floornav::testing::DataPath("vision/opencv-chessboards");
   const auto left = CompareOnFolder(dir, "left", 9, 6, MaxImages());
   const auto right = CompareOnFolder(dir, "right", 9, 6, MaxImages());
-  EXPECT_GE(left.images + right.images, 10);
+  EXPECT_GE(left.images + right.images, std::min(10, 2 * MaxImages()));
   std::printf("opencv samples: %d images, worst ratio %.4f\n", left.images + right.images,
               std::max(left.worst_ratio, right.worst_ratio));
 }

@@ -255,7 +255,8 @@ TEST(MappingSimTest, RealBuildingMapAsWorldWithTruePoses) {
   ASSERT_GT(candidates.size(), 50u);
   std::mt19937 rng(5);
   std::vector<Pose2> poses;
-  const int n = Sanitized() ? 30 : 80;
+  // All 80 frames under the sanitizers too: with 30 the precision is 0.84 (fewer votes).
+  const int n = 80;
   for (int i = 0; i < n; ++i) {
     const CellIndex c = candidates[rng() % candidates.size()];
     const Point2 p = g.CellCenter(c);
