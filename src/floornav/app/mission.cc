@@ -287,16 +287,47 @@ bool Finished(nav::Mode m) {
   return m == nav::Mode::kReached || m == nav::Mode::kFailed || m == nav::Mode::kIdle;
 }
 
+// The counters at the start of a phase; Finish fills the figures every phase reports (mode,
+// collisions, time, distance, final pose error, navigator counters, map accuracy).
+struct PhaseStart {
+  int collisions = 0;
+  double time_s = 0.0;
+  double distance_m = 0.0;
+  nav::NavigatorTimings timings;
+
+  static PhaseStart Begin(Rig& rig, const std::string& name, PhaseReport& report) {
+    report.name = name;
+    report.start = rig.sim().TruePose().translation();
+    return {rig.sim().CollisionCount(), rig.sim().TimeS(), rig.sim().DistanceTravelledM(),
+            rig.nav().State().timings};
+  }
+
+  void Finish(Rig& rig, const Truth& truth, PhaseReport& report) const {
+    sim::Simulator& sim = rig.sim();
+    const nav::NavigatorState s = rig.nav().State();
+    report.mode = std::string(nav::ToString(s.mode));
+    report.collisions = sim.CollisionCount() - collisions;
+    report.time_s = sim.TimeS() - time_s;
+    report.distance_m = sim.DistanceTravelledM() - distance_m;
+    const Pose2 truth_pose = sim.TruePose();
+    report.final_position_error_m = Distance(s.T_map_base.translation(), truth_pose.translation());
+    report.final_yaw_error_rad =
+        std::abs(AngleDifference(s.T_map_base.yaw_rad, truth_pose.yaw_rad));
+    report.replans = s.timings.replans - timings.replans;
+    report.sonar_stops = s.timings.sonar_stops - timings.sonar_stops;
+    report.sonar_obstacles = s.timings.sonar_obstacles - timings.sonar_obstacles;
+    report.recoveries = s.timings.recoveries - timings.recoveries;
+    report.relocalizations = s.timings.relocalizations - timings.relocalizations;
+    report.map = nav::CompareMaps(rig.nav().Map().ToOccupancyGrid(), truth.grid);
+  }
+};
+
 // Drives until the navigator finishes or the timeout; fills the common phase figures.
 void RunPhase(Rig& rig, const std::string& name, double timeout_s, Progress* progress,
               long* progress_done, PhaseReport& report, const Truth& truth) {
   sim::Simulator& sim = rig.sim();
-  const int collisions0 = sim.CollisionCount();
-  const double t0 = sim.TimeS();
-  const double d0 = sim.DistanceTravelledM();
-  const nav::NavigatorTimings timings0 = rig.nav().State().timings;
-  report.name = name;
-  report.start = sim.TruePose().translation();
+  const PhaseStart begin = PhaseStart::Begin(rig, name, report);
+  const double t0 = begin.time_s;
   bool was_localized = rig.nav().State().localized;
   while (sim.TimeS() - t0 < timeout_s) {
     rig.Cycle(name);
@@ -316,30 +347,18 @@ void RunPhase(Rig& rig, const std::string& name, double timeout_s, Progress* pro
     }
     if (Finished(s.mode)) break;
   }
+  begin.Finish(rig, truth, report);
   const nav::NavigatorState s = rig.nav().State();
-  report.mode = std::string(nav::ToString(s.mode));
   report.status = s.status_text;
   report.reached = s.mode == nav::Mode::kReached;
   if (!Finished(s.mode))
     report.status = fmt::format("timed out after {:.0f} s: {}", timeout_s, s.status_text);
-  report.collisions = sim.CollisionCount() - collisions0;
-  report.time_s = sim.TimeS() - t0;
-  report.distance_m = sim.DistanceTravelledM() - d0;
-  const Pose2 truth_pose = sim.TruePose();
-  report.final_position_error_m = Distance(s.T_map_base.translation(), truth_pose.translation());
-  report.final_yaw_error_rad = std::abs(AngleDifference(s.T_map_base.yaw_rad, truth_pose.yaw_rad));
-  if (report.goal) report.goal_error_m = Distance(truth_pose.translation(), *report.goal);
   if (report.goal) {
+    report.goal_error_m = Distance(sim.TruePose().translation(), *report.goal);
     report.shortest_path_m = truth.Shortest(report.start, *report.goal);
     if (report.shortest_path_m && *report.shortest_path_m > 0.05 && report.reached)
       report.path_ratio = report.distance_m / *report.shortest_path_m;
   }
-  report.replans = s.timings.replans - timings0.replans;
-  report.sonar_stops = s.timings.sonar_stops - timings0.sonar_stops;
-  report.sonar_obstacles = s.timings.sonar_obstacles - timings0.sonar_obstacles;
-  report.recoveries = s.timings.recoveries - timings0.recoveries;
-  report.relocalizations = s.timings.relocalizations - timings0.relocalizations;
-  report.map = nav::CompareMaps(rig.nav().Map().ToOccupancyGrid(), truth.grid);
 }
 
 // The camera: a file, the simulated calibration procedure, or (said in the report) the exact
@@ -562,13 +581,9 @@ std::optional<Point2> NextSurveyTarget(const mapping::OccupancyGrid& map, Point2
 int SurveyRoom(Rig& r, const MissionOptions& options, const Truth& truth, Progress* progress,
                long* done, PhaseReport& report) {
   sim::Simulator& sim = r.sim();
-  const int collisions0 = sim.CollisionCount();
-  const double t0 = sim.TimeS();
-  const double d0 = sim.DistanceTravelledM();
+  const PhaseStart begin = PhaseStart::Begin(r, "survey", report);
+  const double t0 = begin.time_s;
   const Point2 centre = r.nav().State().T_map_base.translation();
-  const std::int64_t replans0 = r.nav().State().timings.replans;
-  report.name = "survey";
-  report.start = sim.TruePose().translation();
   const auto left = [&] { return options.survey_s - (sim.TimeS() - t0); };
   const auto cycle = [&] {
     r.Cycle("survey");
@@ -590,17 +605,8 @@ int SurveyRoom(Rig& r, const MissionOptions& options, const Truth& truth, Progre
   }
   r.nav().Cancel();
   for (int i = 0; i < 10; ++i) cycle();  // stop
-  const nav::NavigatorState s = r.nav().State();
-  report.mode = std::string(nav::ToString(s.mode));
+  begin.Finish(r, truth, report);
   report.status = fmt::format("surveyed towards {} frontiers", visited.size());
-  report.collisions = sim.CollisionCount() - collisions0;
-  report.time_s = sim.TimeS() - t0;
-  report.distance_m = sim.DistanceTravelledM() - d0;
-  const Pose2 truth_pose = sim.TruePose();
-  report.final_position_error_m = Distance(s.T_map_base.translation(), truth_pose.translation());
-  report.final_yaw_error_rad = std::abs(AngleDifference(s.T_map_base.yaw_rad, truth_pose.yaw_rad));
-  report.replans = s.timings.replans - replans0;
-  report.map = nav::CompareMaps(r.nav().Map().ToOccupancyGrid(), truth.grid);
   return static_cast<int>(visited.size());
 }
 
