@@ -47,16 +47,22 @@ TEST(RecordingTest, WriteThenReadRoundTrips) {
   EXPECT_EQ(*r->frames[2].command, std::make_pair(0.3, -0.2));
 }
 
-TEST(RecordingTest, ACommandOfTheWrongShapeIsAParseError) {
-  floornav::testing::TempDir dir;
+// A recording folder whose frames.jsonl holds exactly `lines`, read back.
+Expected<Recording> ReadWithFrameLines(const floornav::testing::TempDir& dir,
+                                       const std::string& lines) {
   RecordingHeader h;
   h.camera = TrueFloorCamera(SimCameraOptions{});
-  ASSERT_TRUE(RecordingWriter::Create(dir.File("rec"), h));
-  std::ofstream(dir.File("rec/frames.jsonl"))
-      << R"({"index":0,"time_s":0,"odom_pose":[0,0,0],"sonar_ranges_m":[],"image":"a.png",)"
-      << R"("command":[0.2]})"
-      << "\n";
-  auto r = ReadRecording(dir.File("rec"));
+  if (auto w = RecordingWriter::Create(dir.File("rec"), h); !w) return tl::unexpected(w.error());
+  std::ofstream(dir.File("rec/frames.jsonl")) << lines;
+  return ReadRecording(dir.File("rec"));
+}
+
+TEST(RecordingTest, ACommandOfTheWrongShapeIsAParseError) {
+  floornav::testing::TempDir dir;
+  auto r = ReadWithFrameLines(
+      dir, R"({"index":0,"time_s":0,"odom_pose":[0,0,0],"sonar_ranges_m":[],"image":"a.png",)"
+           R"("command":[0.2]})"
+           "\n");
   ASSERT_FALSE(r);
   EXPECT_EQ(r.error().code, ErrorCode::kParse);
   EXPECT_THAT(r.error().message, HasSubstr("command"));
@@ -64,15 +70,11 @@ TEST(RecordingTest, ACommandOfTheWrongShapeIsAParseError) {
 
 TEST(RecordingTest, BadFrameLinesNameFileLineAndKey) {
   floornav::testing::TempDir dir;
-  RecordingHeader h;
-  h.camera = TrueFloorCamera(SimCameraOptions{});
-  ASSERT_TRUE(RecordingWriter::Create(dir.File("rec"), h));
-  std::ofstream(dir.File("rec/frames.jsonl"))
-      << R"({"index":0,"time_s":0,"odom_pose":[0,0,0],"sonar_ranges_m":[],"image":"a.png"})"
-      << "\n"
-      << R"({"index":1,"time_s":0.1,"sonar_ranges_m":[],"image":"b.png"})"
-      << "\n";
-  auto r = ReadRecording(dir.File("rec"));
+  auto r = ReadWithFrameLines(
+      dir, R"({"index":0,"time_s":0,"odom_pose":[0,0,0],"sonar_ranges_m":[],"image":"a.png"})"
+           "\n"
+           R"({"index":1,"time_s":0.1,"sonar_ranges_m":[],"image":"b.png"})"
+           "\n");
   ASSERT_FALSE(r);
   EXPECT_EQ(r.error().code, ErrorCode::kParse);
   EXPECT_THAT(r.error().message, HasSubstr("frames.jsonl:2"));

@@ -198,16 +198,21 @@ TEST(SimulatorTest, TeleportMovesTheRobotButNotOdometry) {
   EXPECT_EQ(sim.ReadOdometry()->T_odom_base, before);
 }
 
-TEST(SimulatorTest, PeopleWalkTheirLoopAndWaitForTheRobot) {
+// A room with one person walking (2, 2) <-> (8, 2) at 1 m/s.
+World RoomWithAWalkingPerson() {
   World w = Room();
   Person p;
   p.waypoints = {{2, 2}, {8, 2}};
   p.speed_mps = 1.0;
   w.people.push_back(p);
+  return w;
+}
+
+TEST(SimulatorTest, PeopleWalkTheirLoopAndWaitForTheRobot) {
   SimulatorOptions o = Exact();
   o.start = Pose2{6.0, 2.0, kPi / 2};  // standing on the person's path
   o.person_patience_s = 0.0;           // waits for ever
-  Simulator sim(w, o);
+  Simulator sim(RoomWithAWalkingPerson(), o);
   sim.Step(FromSeconds(10.0));
   // The person stopped before touching the robot.
   EXPECT_LT(sim.PersonPositions()[0].x, 6.0 - 0.19 - 0.22);
@@ -216,15 +221,10 @@ TEST(SimulatorTest, PeopleWalkTheirLoopAndWaitForTheRobot) {
 }
 
 TEST(SimulatorTest, APersonKeptWaitingByTheRobotTurnsRoundAndWalksBack) {
-  World w = Room();
-  Person p;
-  p.waypoints = {{2, 2}, {8, 2}};
-  p.speed_mps = 1.0;
-  w.people.push_back(p);
   SimulatorOptions o = Exact();
   o.start = Pose2{6.0, 2.0, kPi / 2};  // the robot stays on the person's path
   o.person_patience_s = 3.0;
-  Simulator sim(w, o);
+  Simulator sim(RoomWithAWalkingPerson(), o);
   sim.Step(FromSeconds(4.0));  // walked 3.4 m, waiting since 3.4 s
   const double waiting_x = sim.PersonPositions()[0].x;
   EXPECT_GT(waiting_x, 5.0);
