@@ -1096,6 +1096,9 @@ json ToJson(const AcceptanceReport& r) {
                           {"distance_m", g.distance_m},
                           {"shortest_path_m", g.shortest_path_m},
                           {"path_ratio", FiniteOrNull(g.path_ratio)},
+                          {"goal_error_m", g.goal_error_m},
+                          {"final_position_error_m", g.final_position_error_m},
+                          {"final_yaw_error_rad", g.final_yaw_error_rad},
                           {"status", g.status}});
   return j;
 }
@@ -1191,6 +1194,9 @@ Expected<AcceptanceReport> RunAcceptance(const AcceptanceOptions& options,
       o.distance_m = p.distance_m;
       o.path_ratio = o.shortest_path_m > 0.05 ? o.distance_m / o.shortest_path_m : NAN;
       o.status = p.status;
+      o.goal_error_m = p.goal_error_m;
+      o.final_position_error_m = p.final_position_error_m;
+      o.final_yaw_error_rad = p.final_yaw_error_rad;
       ++ws.goals;
       ws.collisions += o.collisions;
       if (o.reached) {

@@ -173,6 +173,9 @@ struct GoalOutcome {
   double distance_m = 0.0;
   double shortest_path_m = 0.0;
   double path_ratio = 0.0;
+  double goal_error_m = 0.0;            // |true final position - goal|
+  double final_position_error_m = 0.0;  // |estimated - true| at the end
+  double final_yaw_error_rad = 0.0;
   std::string status;
 };
 

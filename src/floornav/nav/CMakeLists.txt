@@ -1,7 +1,7 @@
 # The navigator (DESIGN §5, §6 uses): go-to, explore, return home, replanning, path following,
 # sonar safety, recoveries, relocalization. Links every algorithm module but never the simulator.
 floornav_add_library(nav
-  SOURCES path_follower.cc sonar_safety.cc grid_tools.cc scan_tracker.cc navigator.cc
+  SOURCES path_follower.cc sonar_safety.cc grid_tools.cc scan_tracker.cc wall_heading.cc navigator.cc
           navigator_localization.cc
   DEPS floornav_core floornav_camera floornav_vision floornav_mapping floornav_planning
        floornav_localization floornav_robot)
@@ -10,6 +10,7 @@ floornav_add_test(path_follower_test DEPS floornav_nav)
 floornav_add_test(sonar_safety_test DEPS floornav_nav)
 floornav_add_test(grid_tools_test DEPS floornav_nav)
 floornav_add_test(scan_tracker_test DEPS floornav_nav)
+floornav_add_test(wall_heading_test DEPS floornav_nav)
 # The navigator against fakes (links the simulator only for its exact camera model).
 if(TARGET floornav_sim)
   floornav_add_test(navigator_test DEPS floornav_nav floornav_sim)

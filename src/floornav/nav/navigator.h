@@ -74,6 +74,7 @@
 #include "floornav/nav/scan_tracker.h"
 #include "floornav/nav/sonar_safety.h"
 #include "floornav/nav/types.h"
+#include "floornav/nav/wall_heading.h"
 #include "floornav/planning/planner.h"
 #include "floornav/robot/robot_base.h"
 #include "floornav/vision/floor_segmenter.h"
@@ -225,6 +226,7 @@ struct NavigatorTuning {
   RelocalizationOptions relocalization;
   ExploreOptions explore;
   TrackingOptions tracking;            // per-frame pose tracking against the map being built
+  WallHeadingOptions wall_heading;     // per-frame heading from the walls' directions
   double frame_min_period_s = 0.0;     // frames closer than this to the last one are skipped
   double trajectory_spacing_m = 0.05;  // a trajectory point every this much travel (or 0.2 rad)
   double goal_timeout_s = 0.0;         // 0 = none; else a goal fails after this long
@@ -242,6 +244,7 @@ void VisitFields(NavigatorTuning& o, V& v) {
   v("relocalization", o.relocalization);
   v("explore", o.explore);
   v("tracking", o.tracking);
+  v("wall_heading", o.wall_heading);
   v("frame_min_period_s", o.frame_min_period_s);
   v("trajectory_spacing_m", o.trajectory_spacing_m);
   v("goal_timeout_s", o.goal_timeout_s);
@@ -295,9 +298,10 @@ struct NavigatorTimings {
   std::int64_t sonar_stops = 0;      // times the sonar stopped forward motion
   std::int64_t sonar_obstacles = 0;  // obstacles the sonar put into the map
   std::int64_t recoveries = 0;
-  std::int64_t relocalizations = 0;  // corrections applied to T_map_odom
-  std::int64_t track_matches = 0;    // frames matched by the pose tracker
-  std::int64_t track_accepted = 0;   // ... whose correction was applied
+  std::int64_t relocalizations = 0;           // corrections applied to T_map_odom
+  std::int64_t track_matches = 0;             // frames matched by the pose tracker
+  std::int64_t track_accepted = 0;            // ... whose correction was applied
+  std::int64_t wall_heading_corrections = 0;  // frames whose heading the walls corrected
 };
 
 struct NavigatorState {
@@ -320,6 +324,7 @@ struct NavigatorState {
   double distance_driven_m = 0.0;        // from odometry
   std::uint64_t map_version = 0;         // grows whenever the map changes
   TrackResult last_track;                // the pose tracker's last frame
+  WallHeadingResult last_wall_heading;   // the wall-heading reference's last frame
   std::string status_text;               // one readable line for the operator
   NavigatorTimings timings;
 };

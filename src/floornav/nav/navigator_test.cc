@@ -8,6 +8,7 @@
 #include <cmath>
 
 #include "floornav/sim/camera_model.h"
+#include "floornav/sim/simulator.h"
 
 namespace floornav::nav {
 namespace {
@@ -349,6 +350,48 @@ TEST(NavigatorTest, ExplorationLooksAroundBeforeCallingAnEmptyMapComplete) {
   EXPECT_NE(nav.State().status_text.find("exploration complete"), std::string::npos);
   EXPECT_GT(r.t, 2 * kPi / nav.options().recovery.look_around_radps - 1.0);
   EXPECT_EQ(world.collisions, 0);
+}
+
+// The office world's camera frames for a robot turning in place at `rate` from its start,
+// odometry exact: returns the navigator's counters after `frames` frames.
+NavigatorTimings TurnInTheOffice(const NavigatorOptions& o, double rate, int frames) {
+  sim::SimulatorOptions so;
+  so.odometry = {};
+  sim::Simulator sim(sim::MakeOfficeWorld(), so);
+  Navigator nav(sim::TrueFloorCamera(so.camera), o, sim.SonarLayout());
+  nav.Update({sim.Now(), *sim.ReadOdometry(), std::nullopt, std::nullopt});
+  nav.SetPose(sim.TruePose());
+  for (int i = 0; i < frames; ++i) {
+    SensorInputs in;
+    in.now = sim.Now();
+    in.odometry = *sim.ReadOdometry();
+    in.odometry.angular_radps = rate;
+    in.frame = *sim.Capture();
+    nav.Update(in);
+    (void)sim.SetVelocity(0.0, rate);
+    sim.Step(FromSeconds(0.2));
+  }
+  return nav.State().timings;
+}
+
+TEST(NavigatorTest, TurnRateGateSkipsTheTrackerOnlyInFastTurns) {
+  NavigatorOptions o = TestOptions();
+  o.tracking.max_turn_rate_radps = 0.3;
+  const NavigatorTimings fast = TurnInTheOffice(o, 0.8, 10);
+  const NavigatorTimings slow = TurnInTheOffice(o, 0.2, 10);
+  EXPECT_EQ(fast.frames, 10);
+  EXPECT_EQ(fast.track_matches, 0);
+  EXPECT_GE(slow.track_matches, 9);
+  o.tracking.max_turn_rate_radps = 0.0;  // the default: every frame is matched
+  EXPECT_GE(TurnInTheOffice(o, 0.8, 10).track_matches, 9);
+}
+
+TEST(NavigatorTest, WallHeadingCorrectsWhenEnabledAndOnlyThen) {
+  NavigatorOptions o = TestOptions();
+  o.tracking.enabled = false;
+  EXPECT_EQ(TurnInTheOffice(o, 0.3, 30).wall_heading_corrections, 0);  // off by default
+  o.wall_heading.enabled = true;
+  EXPECT_GT(TurnInTheOffice(o, 0.3, 30).wall_heading_corrections, 0);
 }
 
 TEST(NavigatorOptionsTest, DefaultsValidateAndBadValuesAreRejected) {

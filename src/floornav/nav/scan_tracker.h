@@ -49,6 +49,12 @@ struct TrackingOptions {
   double max_step_m = 0.15;     // a larger correction in one frame is refused
   double max_step_yaw_rad = 0.08;
   int iterations = 8;
+  // Frames taken while the base turns faster than this are not matched while mapping without
+  // a reference map (0: all are). In a fast turn in place each frame sweeps onto walls the map
+  // has barely seen: measured on the office, the heading changed by 0.0125 rad (sd) per
+  // frame of a turn with the match, 0.007 rad with odometry alone. 0.3 raises the acceptance
+  // run from 47 to 56 of 80 goals but spoils the demo's relocalization (docs/mission.md).
+  double max_turn_rate_radps = 0.0;
 };
 Expected<void> Validate(const TrackingOptions& o);
 
@@ -70,6 +76,7 @@ void VisitFields(TrackingOptions& o, V& v) {
   v("max_step_m", o.max_step_m);
   v("max_step_yaw_rad", o.max_step_yaw_rad);
   v("iterations", o.iterations);
+  v("max_turn_rate_radps", o.max_turn_rate_radps);
 }
 
 struct TrackResult {

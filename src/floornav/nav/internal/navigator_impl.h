@@ -60,7 +60,8 @@ struct Navigator::Impl {
         local(options.mapping.grid),
         planner(detail::NavPlannerOptions(options)),
         follower(options.follower),
-        tracker(camera, options.tracking) {}
+        tracker(camera, options.tracking),
+        wall_heading(options.wall_heading) {}
 
   // --- configuration and modules ---
   camera::FloorCamera camera;
@@ -75,6 +76,8 @@ struct Navigator::Impl {
   std::unique_ptr<localization::MapMatcher> matcher;
   PathFollower follower;
   ScanTracker tracker;
+  WallHeading wall_heading;
+  double odom_angular_radps = 0.0;  // the last odometry's yaw rate
   // The local map's frame against odometry: identity until the tracker corrects it (while
   // localizing), then kept rigid to the map frame.
   Pose2 T_local_odom;
@@ -312,28 +315,31 @@ struct Navigator::Impl {
     if (changed) ++st.map_version;
   }
 
-  // Pose tracking of the frame in last_mask (see TrackingOptions): corrects T_map_odom (or,
+  // Pose tracking of the frame in last_mask (see TrackingOptions), then the wall-heading
+  // reference (WallHeadingOptions): corrects T_map_odom (or,
   // while localizing, T_local_odom) before the frame is integrated.
   void TrackFrame() {
-    if (!options.tracking.enabled) return;
     const bool track_local = !st.localized && reference && options.tracking.local_map;
-    if (!st.localized && !track_local) return;
+    // The turn-rate gate applies while mapping without a reference map only: in a fast turn
+    // the view sweeps onto walls mapped moments ago or not at all, whereas the walls of a
+    // reference map are known, and matching them in turns is what recovers a heading error.
+    const bool turning_fast = !reference && options.tracking.max_turn_rate_radps > 0 &&
+                              std::abs(odom_angular_radps) > options.tracking.max_turn_rate_radps;
+    const bool track = options.tracking.enabled && (st.localized || track_local) && !turning_fast;
+    const bool walls = options.wall_heading.enabled && st.localized;
+    if (!track && !walls) return;
     const auto t0 = std::chrono::steady_clock::now();
     const std::vector<Point2> points = tracker.FootPoints(last_mask, integrator);
-    if (st.localized) {
+    if (track && st.localized) {
       const TrackResult r =
           tracker.Match(points, st.T_map_base, live, reference ? &*reference : nullptr);
       st.last_track = r;
       ++st.timings.track_matches;
       if (r.accepted) {
         ++st.timings.track_accepted;
-        const Pose2 T_map_odom = r.T_map_base * Inverse(st.T_odom_base);
-        // The local map stays rigid to the map frame.
-        T_local_odom = T_local_odom * Inverse(st.T_map_odom) * T_map_odom;
-        st.T_map_odom = T_map_odom;
-        st.T_map_base = r.T_map_base;
+        CorrectMapPose(r.T_map_base);
       }
-    } else {
+    } else if (track) {
       const TrackResult r = tracker.Match(points, T_local_odom * st.T_odom_base, local, nullptr);
       st.last_track = r;
       ++st.timings.track_matches;
@@ -342,7 +348,26 @@ struct Navigator::Impl {
         T_local_odom = r.T_map_base * Inverse(st.T_odom_base);
       }
     }
+    if (walls) {
+      const WallHeadingResult w = wall_heading.Observe(points, st.T_map_base);
+      st.last_wall_heading = w;
+      if (w.correction_rad != 0.0) {
+        ++st.timings.wall_heading_corrections;
+        Pose2 corrected = st.T_map_base;
+        corrected.yaw_rad = NormalizeAngle(corrected.yaw_rad + w.correction_rad);
+        CorrectMapPose(corrected);
+      }
+    }
     st.timings.track_ms = detail::MsSince(t0);
+  }
+
+  // Moves the map->odom correction so that the base stands at T_map_base_new; the local map
+  // stays rigid to the map frame.
+  void CorrectMapPose(const Pose2& T_map_base_new) {
+    const Pose2 T_map_odom = T_map_base_new * Inverse(st.T_odom_base);
+    T_local_odom = T_local_odom * Inverse(st.T_map_odom) * T_map_odom;
+    st.T_map_odom = T_map_odom;
+    st.T_map_base = T_map_base_new;
   }
 
   void ProcessSonar(const robot::SonarScan& scan) {
@@ -767,6 +792,7 @@ struct Navigator::Impl {
     have_odom = true;
     last_odom_pose = odom;
     st.T_odom_base = odom;
+    odom_angular_radps = in.odometry.angular_radps;
     if (pending_pose) {
       st.T_map_odom = *pending_pose * Inverse(odom);
       pending_pose.reset();
