@@ -315,9 +315,9 @@ struct Navigator::Impl {
     if (changed) ++st.map_version;
   }
 
-  // Pose tracking of the frame in last_mask (see TrackingOptions), then the wall-heading
-  // reference (WallHeadingOptions): corrects T_map_odom (or,
-  // while localizing, T_local_odom) before the frame is integrated.
+  // Pose tracking of the frame in last_mask (TrackingOptions), then the wall-heading reference
+  // (WallHeadingOptions): corrects T_map_odom (or, while localizing, T_local_odom) before the
+  // frame is integrated.
   void TrackFrame() {
     const bool track_local = !st.localized && reference && options.tracking.local_map;
     // The turn-rate gate applies while mapping without a reference map only: in a fast turn
