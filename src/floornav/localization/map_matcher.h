@@ -173,6 +173,16 @@ struct Angle {
   int second = -1;               // segment leaving it
 };
 
+// Split-and-merge (Douglas-Peucker split, then merging neighbours whose union still fits one
+// chord within `tolerance`): the indices of the break points of an open polyline, first and
+// last included (empty for fewer than 2 points). Used by Vectorize and by the navigator's
+// wall-heading reference.
+std::vector<int> SplitAndMerge(const std::vector<Point2>& pts, double tolerance);
+
+// Total-least-squares line through pts[first..last]; returns the segment spanned by the
+// projections of the two end points, directed from pts[first] towards pts[last].
+Segment FitSegment(const std::vector<Point2>& pts, int first, int last);
+
 // Map -> wall segments (map-frame metres). Empty for a map without occupied/free boundaries.
 std::vector<Segment> Vectorize(const mapping::OccupancyGrid& grid, const LocalizerOptions& options);
 std::vector<Angle> ExtractAngles(const std::vector<Segment>& segments,

@@ -38,7 +38,8 @@ std::pair<double, int> FarthestFromChord(const std::vector<Point2>& pts, int fir
   return {best, where};
 }
 
-// Split-and-merge: indices of the break points of an open polyline (first and last included).
+}  // namespace
+
 std::vector<int> SplitAndMerge(const std::vector<Point2>& pts, double tolerance) {
   const int n = static_cast<int>(pts.size());
   std::vector<int> breaks;
@@ -76,8 +77,6 @@ std::vector<int> SplitAndMerge(const std::vector<Point2>& pts, double tolerance)
   return breaks;
 }
 
-// Total-least-squares line through pts[first..last]; returns the segment spanned by the
-// projections of the two end points.
 Segment FitSegment(const std::vector<Point2>& pts, int first, int last) {
   const int count = last - first + 1;
   Point2 mean;
@@ -99,8 +98,6 @@ Segment FitSegment(const std::vector<Point2>& pts, int first, int last) {
   s.end = mean + Dot(pts[last] - mean, u) * u;
   return s;
 }
-
-}  // namespace
 
 namespace internal {
 

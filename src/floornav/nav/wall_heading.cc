@@ -5,6 +5,7 @@
 #include <numbers>
 
 #include "floornav/core/check.h"
+#include "floornav/localization/map_matcher.h"
 
 namespace floornav::nav {
 
@@ -15,68 +16,22 @@ constexpr double kQuarterTurn = std::numbers::pi / 2;
 // The wall axis is defined modulo a quarter turn: walls at right angles share it.
 double ModQuarter(double a) { return std::remainder(a, kQuarterTurn); }
 
-// Distance of p from the line through a and b (a != b).
-double DistanceToChord(const Point2& p, const Point2& a, const Point2& b) {
-  const double dx = b.x - a.x, dy = b.y - a.y;
-  const double len = std::hypot(dx, dy);
-  if (len < 1e-9) return std::hypot(p.x - a.x, p.y - a.y);
-  return std::abs(dx * (p.y - a.y) - dy * (p.x - a.x)) / len;
-}
-
-// Splits points[first..last] (inclusive) at the point farthest from the chord while it is
-// farther than split_distance_m; appends the resulting [first, last] index pairs.
-void SplitAtCorners(const std::vector<Point2>& points, std::size_t first, std::size_t last,
-                    double split_distance_m,
-                    std::vector<std::pair<std::size_t, std::size_t>>& out) {
-  double worst = 0.0;
-  std::size_t worst_i = first;
-  for (std::size_t i = first + 1; i < last; ++i) {
-    const double d = DistanceToChord(points[i], points[first], points[last]);
-    if (d > worst) {
-      worst = d;
-      worst_i = i;
-    }
-  }
-  if (worst > split_distance_m) {
-    SplitAtCorners(points, first, worst_i, split_distance_m, out);
-    SplitAtCorners(points, worst_i, last, split_distance_m, out);
-  } else {
-    out.emplace_back(first, last);
-  }
-}
-
-// Total-least-squares line of points[first..last].
-WallRun FitRun(const std::vector<Point2>& points, std::size_t first, std::size_t last) {
-  const double n = static_cast<double>(last - first + 1);
-  double mx = 0, my = 0;
-  for (std::size_t i = first; i <= last; ++i) {
-    mx += points[i].x;
-    my += points[i].y;
-  }
-  mx /= n;
-  my /= n;
-  double sxx = 0, syy = 0, sxy = 0;
-  for (std::size_t i = first; i <= last; ++i) {
-    const double dx = points[i].x - mx, dy = points[i].y - my;
-    sxx += dx * dx;
-    syy += dy * dy;
-    sxy += dx * dy;
-  }
+// The run of points[first..last]: its total-least-squares line (localization::FitSegment),
+// with the points' rms distance from that line.
+WallRun FitRun(const std::vector<Point2>& points, int first, int last) {
+  const localization::Segment segment = localization::FitSegment(points, first, last);
   WallRun run;
-  const double angle = 0.5 * std::atan2(2 * sxy, sxx - syy);  // the principal direction
-  run.angle_rad = std::remainder(angle, std::numbers::pi);
-  const double c = std::cos(angle), s = std::sin(angle);
-  double lo = 1e9, hi = -1e9, sq = 0;
-  for (std::size_t i = first; i <= last; ++i) {
-    const double dx = points[i].x - mx, dy = points[i].y - my;
-    const double along = c * dx + s * dy, across = -s * dx + c * dy;
-    lo = std::min(lo, along);
-    hi = std::max(hi, along);
+  run.points = last - first + 1;
+  run.length_m = segment.length_m();
+  if (run.length_m <= 0) return run;
+  run.angle_rad = std::remainder(segment.direction_rad(), std::numbers::pi);
+  const Point2 u = (segment.end - segment.start) / run.length_m;
+  double sq = 0;
+  for (int i = first; i <= last; ++i) {
+    const double across = Cross(u, points[i] - segment.start);
     sq += across * across;
   }
-  run.length_m = hi - lo;
-  run.points = static_cast<int>(n);
-  run.rms_m = std::sqrt(sq / n);
+  run.rms_m = std::sqrt(sq / run.points);
   return run;
 }
 
@@ -112,36 +67,29 @@ std::vector<WallRun> FindWallRuns(const std::vector<Point2>& points,
   near.reserve(points.size());
   const double max_r2 = options.max_point_range_m * options.max_point_range_m;
   for (const Point2& p : points)
-    if (std::isfinite(p.x) && std::isfinite(p.y) && p.x * p.x + p.y * p.y <= max_r2)
-      near.push_back(p);
-  std::vector<std::pair<std::size_t, std::size_t>> pieces;
+    if (IsFinite(p) && SquaredNorm(p) <= max_r2) near.push_back(p);
+  // Chains of neighbouring feet, cut at their corners; every piece a candidate run.
+  std::vector<WallRun> runs;
   std::size_t chain_start = 0;
   for (std::size_t i = 1; i <= near.size(); ++i) {
-    const bool chain_ends =
-        i == near.size() ||
-        std::hypot(near[i].x - near[i - 1].x, near[i].y - near[i - 1].y) > options.max_gap_m;
+    const bool chain_ends = i == near.size() || Distance(near[i], near[i - 1]) > options.max_gap_m;
     if (!chain_ends) continue;
-    if (i - chain_start >= 2)
-      SplitAtCorners(near, chain_start, i - 1, options.split_distance_m, pieces);
+    const std::vector<Point2> chain(near.begin() + static_cast<std::ptrdiff_t>(chain_start),
+                                    near.begin() + static_cast<std::ptrdiff_t>(i));
     chain_start = i;
-  }
-  std::vector<WallRun> runs;
-  for (const auto& [first, last] : pieces) {
-    if (static_cast<int>(last - first + 1) < options.min_run_points) continue;
-    const WallRun run = FitRun(near, first, last);
-    if (run.length_m >= options.min_run_m && run.rms_m <= options.max_run_rms_m)
-      runs.push_back(run);
+    const std::vector<int> breaks = localization::SplitAndMerge(chain, options.split_distance_m);
+    for (std::size_t k = 0; k + 1 < breaks.size(); ++k) {
+      if (breaks[k + 1] - breaks[k] + 1 < options.min_run_points) continue;
+      const WallRun run = FitRun(chain, breaks[k], breaks[k + 1]);
+      if (run.length_m >= options.min_run_m && run.rms_m <= options.max_run_rms_m)
+        runs.push_back(run);
+    }
   }
   return runs;
 }
 
 WallHeading::WallHeading(const WallHeadingOptions& options) : options_(options) {
   FLOORNAV_CHECK_MSG(Validate(options).has_value(), "invalid WallHeadingOptions");
-}
-
-void WallHeading::Reset() {
-  axis_.reset();
-  sum_cos_ = sum_sin_ = sum_length_ = 0.0;
 }
 
 WallHeadingResult WallHeading::Observe(const std::vector<Point2>& points_base,

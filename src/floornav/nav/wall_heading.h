@@ -8,7 +8,8 @@
 // the known map's) applied to every frame against the directions learnt at the start:
 //
 //   foot points of one frame (base_link, in column order)
-//   -> straight runs (split at gaps and at corners, total-least-squares line per run)
+//   -> straight runs (split at gaps, then at corners by the map vectorizer's split-and-merge,
+//      total-least-squares line per run: localization::SplitAndMerge, FitSegment)
 //   -> the first runs, seen while the start pose is still good, fix the wall axis: the
 //      length-weighted circular mean of 4*angle (walls at right angles share one axis)
 //   -> later runs within max_deviation_rad of the axis (mod 90 deg) measure the heading error;
@@ -93,7 +94,6 @@ class WallHeading {
 
   // The wall axis in the map frame, in [0, pi/2), once locked.
   std::optional<double> axis_rad() const { return axis_; }
-  void Reset();
 
  private:
   WallHeadingOptions options_;
