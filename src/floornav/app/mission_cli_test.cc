@@ -17,16 +17,10 @@ namespace floornav::app {
 namespace {
 
 using ::testing::HasSubstr;
+using testing::ReadJson;
 using testing::RunFloornav;
 
 bool Sanitized() { return std::getenv("FLOORNAV_SANITIZED") != nullptr; }
-
-nlohmann::json ReadJson(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return nlohmann::json::parse(ss.str());
-}
 
 TEST(MissionCliTest, BadGoalIsAUsageError) {
   auto r = RunFloornav(FLOORNAV_EXE, "mission --goal abc --no-progress");

@@ -5,9 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
-#include <fstream>
 #include <nlohmann/json.hpp>
-#include <sstream>
 
 #include "floornav/app/testing_cli.h"
 #include "floornav/core/testing/test_support.h"
@@ -25,10 +23,7 @@ TEST(MissionRelocalizationCliTest, DemoRobotRelocalizesInTheRoomAndReachesTheSec
                                 "--seed 1 --no-progress --out " +
                                     out);
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  std::ifstream in(out + "/report.json");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  const nlohmann::json report = nlohmann::json::parse(ss.str());
+  const nlohmann::json report = testing::ReadJson(out + "/report.json");
   ASSERT_FALSE(report["kidnap_pose"].is_null()) << report.dump(2);
   EXPECT_EQ(report["total_collisions"].get<int>(), 0);
   const nlohmann::json* kidnapped = nullptr;

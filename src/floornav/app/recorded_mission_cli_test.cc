@@ -19,14 +19,8 @@ namespace floornav::app {
 namespace {
 
 using ::testing::HasSubstr;
+using testing::ReadJson;
 using testing::RunFloornav;
-
-nlohmann::json ReadJson(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return nlohmann::json::parse(ss.str());
-}
 
 std::vector<nlohmann::json> ReadLines(const std::string& path) {
   std::ifstream in(path);

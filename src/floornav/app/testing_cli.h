@@ -1,6 +1,7 @@
 // Test helper: runs the floornav executable and captures its exit code, stdout and stderr.
 #pragma once
 
+#include <nlohmann/json.hpp>
 #include <string>
 
 namespace floornav::app::testing {
@@ -13,5 +14,10 @@ struct CliResult {
 
 // `args` is appended to the executable path as shell words (quote them yourself).
 CliResult RunFloornav(const std::string& exe, const std::string& args);
+
+// The whole text of a file ("" when it cannot be read), and a JSON file parsed (throws on
+// malformed JSON, which fails the test).
+std::string ReadTextFile(const std::string& path);
+nlohmann::json ReadJson(const std::string& path);
 
 }  // namespace floornav::app::testing
