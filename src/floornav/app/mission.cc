@@ -120,6 +120,21 @@ struct Truth {
     return r->path.length_m + (r->start_escaped ? Distance(a, r->start_used) : 0.0);
   }
 
+  // The nearest point within max_m of `from` where the robot can stand (C-space free),
+  // nearest first on a ring search of grid cells; nullopt when there is none.
+  std::optional<Point2> NearestOpen(Point2 from, double max_m) const {
+    const double step = grid.geometry().resolution_m;
+    for (double r = step; r <= max_m; r += step) {
+      const int n = std::max(8, static_cast<int>(2 * kPi * r / step));
+      for (int i = 0; i < n; ++i) {
+        const double a = 2 * kPi * i / n;
+        const Point2 p = from + r * Point2{std::cos(a), std::sin(a)};
+        if (Free(p) && !planner.CSpace().IsBlocked(p)) return p;
+      }
+    }
+    return std::nullopt;
+  }
+
   // A random point the robot can stand on (C-space free) and reach from `from`, between the
   // distances; nullopt after many tries.
   std::optional<Point2> RandomReachable(std::mt19937_64& rng, Point2 from, double min_m,
@@ -151,6 +166,10 @@ struct TrajectoryRow {
   Pose2 estimated;
   nav::VelocityCommand command;
   nav::Mode mode;
+  // The pose corrections of this cycle's camera frame (none: no frame, or not tried): the pose
+  // tracker's and the floor odometry's yaw change, NaN when refused or not run.
+  double track_yaw_correction = NAN;
+  double floor_yaw_correction = NAN;
 };
 
 // The simulator, the robot base (direct or through the P2OS driver) and the navigator.
@@ -202,6 +221,7 @@ class Rig {
     if (cycle_ % frame_every_ == 0) {
       if (auto frame = sim_->Capture()) in.frame = std::move(*frame);
     }
+    const nav::NavigatorTimings before = nav_->State().timings;
     const auto t0 = std::chrono::steady_clock::now();
     nav::VelocityCommand cmd = nav_->Update(in);
     cycle_ms_.push_back(
@@ -213,7 +233,12 @@ class Rig {
     clock_.Set(sim_->Now());
     if (p2os_) (void)p2os_->Pump();
     const nav::NavigatorState s = nav_->State();
-    rows_.push_back({sim_->TimeS(), phase, sim_->TruePose(), s.T_map_base, cmd, s.mode});
+    TrajectoryRow row{sim_->TimeS(), phase, sim_->TruePose(), s.T_map_base, cmd, s.mode};
+    if (s.timings.track_accepted > before.track_accepted)
+      row.track_yaw_correction = s.last_track.correction_yaw_rad;
+    if (s.timings.floor_odometry_accepted > before.floor_odometry_accepted)
+      row.floor_yaw_correction = s.last_floor_motion.yaw_correction_rad;
+    rows_.push_back(row);
     ++cycle_;
   }
 
@@ -649,12 +674,14 @@ cv::Mat DrawMissionMap(const mapping::OccupancyGrid& grid, const std::vector<Tra
 std::string TrajectoryCsv(const std::vector<TrajectoryRow>& rows) {
   std::string out =
       "time_s,phase,true_x,true_y,true_yaw,est_x,est_y,est_yaw,cmd_linear_mps,cmd_angular_radps,"
-      "mode\n";
+      "mode,track_yaw_correction,floor_yaw_correction\n";
+  auto correction = [](double v) { return std::isfinite(v) ? fmt::format("{:.5f}", v) : ""; };
   for (const auto& r : rows) {
-    out += fmt::format("{:.2f},{},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.3f},{:.3f},{}\n",
-                       r.time_s, r.phase, r.true_pose.x, r.true_pose.y, r.true_pose.yaw_rad,
-                       r.estimated.x, r.estimated.y, r.estimated.yaw_rad, r.command.linear_mps,
-                       r.command.angular_radps, nav::ToString(r.mode));
+    out += fmt::format(
+        "{:.2f},{},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.3f},{:.3f},{},{},{}\n", r.time_s,
+        r.phase, r.true_pose.x, r.true_pose.y, r.true_pose.yaw_rad, r.estimated.x, r.estimated.y,
+        r.estimated.yaw_rad, r.command.linear_mps, r.command.angular_radps, nav::ToString(r.mode),
+        correction(r.track_yaw_correction), correction(r.floor_yaw_correction));
   }
   return out;
 }
@@ -1099,6 +1126,7 @@ json ToJson(const AcceptanceReport& r) {
                           {"goal_error_m", g.goal_error_m},
                           {"final_position_error_m", g.final_position_error_m},
                           {"final_yaw_error_rad", g.final_yaw_error_rad},
+                          {"carried_m", g.carried_m},
                           {"status", g.status}});
   return j;
 }
@@ -1130,9 +1158,11 @@ std::string Summary(const AcceptanceReport& r) {
       s += "  ... (acceptance.json lists every goal)\n";
       break;
     }
-    s += fmt::format("  {} ({:.1f}, {:.1f}) -> ({:.1f}, {:.1f}): {}{}\n", g.world, g.start.x,
-                     g.start.y, g.goal.x, g.goal.y, g.reached ? "reached" : Why(g),
-                     g.collisions > 0 ? fmt::format(", {} collisions", g.collisions) : "");
+    s += fmt::format(
+        "  {} ({:.1f}, {:.1f}) -> ({:.1f}, {:.1f}): {}{}{}\n", g.world, g.start.x, g.start.y,
+        g.goal.x, g.goal.y, g.reached ? "reached" : Why(g),
+        g.collisions > 0 ? fmt::format(", {} collisions", g.collisions) : "",
+        g.carried_m > 0 ? fmt::format(" (carried {:.2f} m to start)", g.carried_m) : "");
   }
   s += fmt::format(
       "  total {}/{} reached ({:.0f}%), {} collisions, mean time {:.1f} s, mean path "
@@ -1180,7 +1210,22 @@ Expected<AcceptanceReport> RunAcceptance(const AcceptanceOptions& options,
       auto goal = truth->RandomReachable(rng, o.start, options.min_goal_distance_m,
                                          options.max_goal_distance_m);
       if (!goal) goal = truth->RandomReachable(rng, o.start, 0.5, 1e9);
-      if (!goal) return MakeError(ErrorCode::kNoPath, "{}: no reachable goal", world->name);
+      if (!goal) {
+        // The last goal left the robot where the planner's robot cannot stand (pressed into a
+        // corner): carried to the nearest open spot, as an operator would, and said so.
+        const auto open = truth->NearestOpen(o.start, 2.0);
+        if (open) {
+          o.carried_m = Distance(*open, o.start);
+          r.sim().Teleport({open->x, open->y, r.sim().TruePose().yaw_rad});
+          r.ResetNavigator(camera, nav_options);
+          o.start = *open;
+          goal = truth->RandomReachable(rng, o.start, options.min_goal_distance_m,
+                                        options.max_goal_distance_m);
+        }
+      }
+      if (!goal)
+        return MakeError(ErrorCode::kNoPath, "{}: no reachable goal from ({:.2f}, {:.2f})",
+                         world->name, o.start.x, o.start.y);
       o.goal = *goal;
       o.shortest_path_m = truth->Shortest(o.start, o.goal).value_or(0.0);
       (void)r.nav().SetGoal(o.goal);
@@ -1224,6 +1269,11 @@ Expected<AcceptanceReport> RunAcceptance(const AcceptanceOptions& options,
       const cv::Mat picture =
           DrawMissionMap(r.nav().MapSnapshot(), r.rows(), paths, goal_points, r.sim().TruePose());
       if (auto ok = mapping::SaveMapImage(picture, options.out_dir + "/map-" + file + ".png"); !ok)
+        return tl::unexpected(ok.error());
+      // Every goal's true and estimated poses (phase goalN): where a missed goal went wrong.
+      if (auto ok = WriteFileAtomic(options.out_dir + "/trajectory-" + file + ".csv",
+                                    TrajectoryCsv(r.rows()));
+          !ok)
         return tl::unexpected(ok.error());
     }
     ws.mean_time_s = ws.reached > 0 ? w_time / ws.reached : 0.0;

@@ -156,7 +156,8 @@ struct AcceptanceOptions {
   std::uint64_t seed = 1;
   bool show_progress = true;
   std::string robot = "sim";
-  std::string out_dir;  // when set: map-WORLD.png (final map, trajectories, goals) per world
+  std::string out_dir;  // when set: map-WORLD.png (final map, trajectories, goals) and
+                        // trajectory-WORLD.csv (true and estimated poses, phase goalN) per world
   // false: every goal is its own trial from where the previous one ended (true pose known,
   // empty map); true: one run per world, the map and the pose estimate carry over from goal
   // to goal (odometry drift and map errors accumulate, one bad map fails the goals after it).
@@ -176,6 +177,9 @@ struct GoalOutcome {
   double goal_error_m = 0.0;            // |true final position - goal|
   double final_position_error_m = 0.0;  // |estimated - true| at the end
   double final_yaw_error_rad = 0.0;
+  // > 0: no goal was reachable from where the last goal left the robot (the C-space of a
+  // corner it was pressed into), so the robot was carried this far before this goal.
+  double carried_m = 0.0;
   std::string status;
 };
 

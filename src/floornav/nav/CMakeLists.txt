@@ -1,7 +1,8 @@
 # The navigator (DESIGN §5, §6 uses): go-to, explore, return home, replanning, path following,
 # sonar safety, recoveries, relocalization. Links every algorithm module but never the simulator.
 floornav_add_library(nav
-  SOURCES path_follower.cc sonar_safety.cc grid_tools.cc scan_tracker.cc wall_heading.cc navigator.cc
+  SOURCES path_follower.cc sonar_safety.cc grid_tools.cc scan_tracker.cc wall_heading.cc
+          floor_odometry.cc navigator.cc
           navigator_localization.cc
   DEPS floornav_core floornav_camera floornav_vision floornav_mapping floornav_planning
        floornav_localization floornav_robot)
@@ -14,7 +15,14 @@ floornav_add_test(wall_heading_test DEPS floornav_nav)
 # The navigator against fakes (links the simulator only for its exact camera model).
 if(TARGET floornav_sim)
   floornav_add_test(navigator_test DEPS floornav_nav floornav_sim)
+  floornav_add_test(floor_odometry_test DEPS floornav_nav floornav_sim)
   floornav_add_benchmark(nav_bench DEPS floornav_nav floornav_sim)
+  # Floor odometry against an ORB + RANSAC peer; features2d only for this benchmark.
+  if(FLOORNAV_BUILD_BENCHMARKS)
+    floornav_find_opencv_modules(features2d)
+  endif()
+  floornav_add_benchmark(floor_odometry_bench DEPS floornav_nav floornav_sim opencv_features2d
+    opencv_calib3d)
 endif()
 
 # `floornav mission` / `floornav acceptance` end to end (the binary is defined later; the

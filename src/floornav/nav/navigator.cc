@@ -108,6 +108,7 @@ Expected<void> Validate(const NavigatorTuning& o) {
   FLOORNAV_NAV_TRY_SECTION(Validate(o.explore), "explore");
   FLOORNAV_NAV_TRY(Validate(o.tracking));
   FLOORNAV_NAV_TRY(Validate(o.wall_heading));
+  FLOORNAV_NAV_TRY(Validate(o.floor_odometry));
   FLOORNAV_NAV_TRY(NonNegative(o.frame_min_period_s, "frame_min_period_s"));
   FLOORNAV_NAV_TRY(Positive(o.trajectory_spacing_m, "trajectory_spacing_m"));
   FLOORNAV_NAV_TRY(NonNegative(o.goal_timeout_s, "goal_timeout_s"));

@@ -70,6 +70,7 @@
 #include "floornav/mapping/mapping_options.h"
 #include "floornav/mapping/occupancy_grid.h"
 #include "floornav/mapping/vote_grid.h"
+#include "floornav/nav/floor_odometry.h"
 #include "floornav/nav/path_follower.h"
 #include "floornav/nav/scan_tracker.h"
 #include "floornav/nav/sonar_safety.h"
@@ -225,11 +226,12 @@ struct NavigatorTuning {
   RecoveryOptions recovery;
   RelocalizationOptions relocalization;
   ExploreOptions explore;
-  TrackingOptions tracking;            // per-frame pose tracking against the map being built
-  WallHeadingOptions wall_heading;     // per-frame heading from the walls' directions
-  double frame_min_period_s = 0.0;     // frames closer than this to the last one are skipped
-  double trajectory_spacing_m = 0.05;  // a trajectory point every this much travel (or 0.2 rad)
-  double goal_timeout_s = 0.0;         // 0 = none; else a goal fails after this long
+  TrackingOptions tracking;             // per-frame pose tracking against the map being built
+  WallHeadingOptions wall_heading;      // per-frame heading from the walls' directions
+  FloorOdometryOptions floor_odometry;  // frame-to-frame motion from the floor texture
+  double frame_min_period_s = 0.0;      // frames closer than this to the last one are skipped
+  double trajectory_spacing_m = 0.05;   // a trajectory point every this much travel (or 0.2 rad)
+  double goal_timeout_s = 0.0;          // 0 = none; else a goal fails after this long
 };
 Expected<void> Validate(const NavigatorTuning& o);
 
@@ -245,6 +247,7 @@ void VisitFields(NavigatorTuning& o, V& v) {
   v("explore", o.explore);
   v("tracking", o.tracking);
   v("wall_heading", o.wall_heading);
+  v("floor_odometry", o.floor_odometry);
   v("frame_min_period_s", o.frame_min_period_s);
   v("trajectory_spacing_m", o.trajectory_spacing_m);
   v("goal_timeout_s", o.goal_timeout_s);
@@ -302,6 +305,8 @@ struct NavigatorTimings {
   std::int64_t track_matches = 0;             // frames matched by the pose tracker
   std::int64_t track_accepted = 0;            // ... whose correction was applied
   std::int64_t wall_heading_corrections = 0;  // frames whose heading the walls corrected
+  std::int64_t floor_odometry_accepted = 0;   // frames whose motion the floor texture measured
+  double floor_odometry_ms = 0.0;             // last frame's floor alignment
 };
 
 struct NavigatorState {
@@ -325,6 +330,7 @@ struct NavigatorState {
   std::uint64_t map_version = 0;         // grows whenever the map changes
   TrackResult last_track;                // the pose tracker's last frame
   WallHeadingResult last_wall_heading;   // the wall-heading reference's last frame
+  FloorMotion last_floor_motion;         // the floor odometry's last frame
   std::string status_text;               // one readable line for the operator
   NavigatorTimings timings;
 };

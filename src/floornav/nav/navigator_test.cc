@@ -394,6 +394,47 @@ TEST(NavigatorTest, WallHeadingCorrectsWhenEnabledAndOnlyThen) {
   EXPECT_GT(TurnInTheOffice(o, 0.3, 30).wall_heading_corrections, 0);
 }
 
+// Turns in place in the office with an uncalibrated base (5% wheel-base error), mapping
+// without the pose tracker: returns the heading error after `frames` frames.
+double HeadingErrorAfterTurning(const NavigatorOptions& o, int frames, NavigatorTimings* t) {
+  sim::SimulatorOptions so;
+  so.odometry = {};
+  so.odometry.wheel_base_scale_error = 0.05;
+  sim::World world = sim::MakeOfficeWorld();
+  world.people.clear();
+  world.start = {4.0, 3.5, 0.3};
+  sim::Simulator sim(world, so);
+  Navigator nav(sim::TrueFloorCamera(so.camera), o, sim.SonarLayout());
+  nav.Update({sim.Now(), *sim.ReadOdometry(), std::nullopt, std::nullopt});
+  nav.SetPose(sim.TruePose());
+  for (int i = 0; i < frames; ++i) {
+    SensorInputs in;
+    in.now = sim.Now();
+    in.odometry = *sim.ReadOdometry();
+    in.frame = *sim.Capture();
+    nav.Update(in);
+    (void)sim.SetVelocity(0.0, 0.6);
+    sim.Step(FromSeconds(0.2));
+  }
+  nav.Update({sim.Now(), *sim.ReadOdometry(), std::nullopt, std::nullopt});
+  *t = nav.State().timings;
+  return AngleDifference(nav.State().T_map_base.yaw_rad, sim.TruePose().yaw_rad);
+}
+
+TEST(NavigatorTest, FloorOdometryKeepsTheHeadingThroughTurnsWhenEnabled) {
+  NavigatorOptions o = TestOptions();
+  o.tracking.enabled = false;
+  NavigatorTimings t;
+  // 30 frames at 0.6 rad/s: 3.6 rad of turning, 0.18 rad of it wrong in the odometry.
+  const double off = HeadingErrorAfterTurning(o, 30, &t);
+  EXPECT_GT(std::abs(off), 0.1);
+  EXPECT_EQ(t.floor_odometry_accepted, 0);  // off by default
+  o.floor_odometry.enabled = true;
+  const double on = HeadingErrorAfterTurning(o, 30, &t);
+  EXPECT_LT(std::abs(on), 0.02);
+  EXPECT_GE(t.floor_odometry_accepted, 25);
+}
+
 TEST(NavigatorOptionsTest, DefaultsValidateAndBadValuesAreRejected) {
   NavigatorOptions o;
   EXPECT_TRUE(Validate(o).has_value());

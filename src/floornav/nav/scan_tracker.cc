@@ -23,6 +23,7 @@ Expected<void> Validate(const TrackingOptions& o) {
                          {o.inlier_m, "inlier_m"},
                          {o.prior_xy_m, "prior_xy_m"},
                          {o.prior_yaw_rad, "prior_yaw_rad"},
+                         {o.prior_yaw_measured_rad, "prior_yaw_measured_rad"},
                          {o.max_step_m, "max_step_m"},
                          {o.max_step_yaw_rad, "max_step_yaw_rad"}}) {
     if (auto ok = positive(v, name); !ok) return ok;
@@ -137,7 +138,8 @@ struct NearestObstacle {
 
 TrackResult ScanTracker::Match(const std::vector<Point2>& points_base, const Pose2& predicted,
                                const mapping::VoteGrid& map,
-                               const mapping::OccupancyGrid* reference) const {
+                               const mapping::OccupancyGrid* reference,
+                               bool motion_measured) const {
   const TrackingOptions& o = options_;
   TrackResult result;
   result.T_map_base = predicted;
@@ -225,11 +227,11 @@ TrackResult ScanTracker::Match(const std::vector<Point2>& points_base, const Pos
   };
 
   // Gauss-Newton with a prior on the prediction.
+  const double prior_yaw = motion_measured ? o.prior_yaw_measured_rad : o.prior_yaw_rad;
   Eigen::Vector3d x(predicted.x, predicted.y, predicted.yaw_rad);
   const Eigen::Vector3d x_pred = x;
   const Eigen::Vector3d prior(1.0 / (o.prior_xy_m * o.prior_xy_m),
-                              1.0 / (o.prior_xy_m * o.prior_xy_m),
-                              1.0 / (o.prior_yaw_rad * o.prior_yaw_rad));
+                              1.0 / (o.prior_xy_m * o.prior_xy_m), 1.0 / (prior_yaw * prior_yaw));
   const double inv_c2 = 1.0 / (o.robust_scale_m * o.robust_scale_m);
   const double point_info = 1.0 / (o.point_sigma_m * o.point_sigma_m);
   for (int it = 0; it < o.iterations; ++it) {

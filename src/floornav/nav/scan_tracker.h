@@ -46,7 +46,10 @@ struct TrackingOptions {
   double min_inlier_fraction = 0.4;
   double prior_xy_m = 0.003;    // the prediction's standard deviation per frame: odometry
   double prior_yaw_rad = 0.01;  // travel is good to 0.3%, feet carry cm-size range biases
-  double max_step_m = 0.15;     // a larger correction in one frame is refused
+  // The prediction's yaw standard deviation when the floor odometry measured the frame's
+  // motion (FloorOdometryOptions; good to ~0.0003 rad per frame).
+  double prior_yaw_measured_rad = 0.002;
+  double max_step_m = 0.15;  // a larger correction in one frame is refused
   double max_step_yaw_rad = 0.08;
   int iterations = 8;
   // Frames taken while the base turns faster than this are not matched while mapping without
@@ -73,6 +76,7 @@ void VisitFields(TrackingOptions& o, V& v) {
   v("min_inlier_fraction", o.min_inlier_fraction);
   v("prior_xy_m", o.prior_xy_m);
   v("prior_yaw_rad", o.prior_yaw_rad);
+  v("prior_yaw_measured_rad", o.prior_yaw_measured_rad);
   v("max_step_m", o.max_step_m);
   v("max_step_yaw_rad", o.max_step_yaw_rad);
   v("iterations", o.iterations);
@@ -101,8 +105,11 @@ class ScanTracker {
 
   // Matches base_link points against the obstacles of `map` (and `reference`, which must have
   // the map's resolution; may be null) near `predicted`. Never fails: a refused match says why.
+  // `motion_measured`: the prediction's motion since the last frame was measured on the floor
+  // (prior_yaw_measured_rad instead of prior_yaw_rad).
   TrackResult Match(const std::vector<Point2>& points_base, const Pose2& predicted,
-                    const mapping::VoteGrid& map, const mapping::OccupancyGrid* reference) const;
+                    const mapping::VoteGrid& map, const mapping::OccupancyGrid* reference,
+                    bool motion_measured = false) const;
 
   const TrackingOptions& options() const { return options_; }
 

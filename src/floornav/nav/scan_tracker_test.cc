@@ -62,6 +62,24 @@ TEST(ScanTrackerTest, CornerCorrectsPositionAndHeading) {
   EXPECT_LT(std::abs(AngleDifference(r.T_map_base.yaw_rad, truth.yaw_rad)), DegToRad(0.5));
 }
 
+TEST(ScanTrackerTest, AMeasuredMotionHoldsTheHeadingAgainstAWrongMap) {
+  // The map's wall is rotated by 0.05 rad against the truth (a map built while the heading
+  // drifted): with the default prior the match turns the robot toward the wall; when the floor
+  // odometry measured the motion (prior_yaw_measured_rad), the heading stays near the
+  // prediction.
+  mapping::VoteGrid grid;
+  Wall(grid, {2.5 - 2.0 * std::tan(0.05), -2.0}, {2.5 + 2.0 * std::tan(0.05), 2.0});
+  const Pose2 truth{0.0, 0.0, 0.0};
+  const auto points = See({{{2.5, -2.0}, {2.5, 2.0}}}, truth, 3.5, 5);
+  ScanTracker tracker(NoCamera(), TrackingOptions{});
+  const TrackResult loose = tracker.Match(points, truth, grid, nullptr);
+  const TrackResult held = tracker.Match(points, truth, grid, nullptr, /*motion_measured=*/true);
+  ASSERT_TRUE(loose.accepted) << loose.reason;
+  ASSERT_TRUE(held.accepted) << held.reason;
+  EXPECT_GT(std::abs(loose.T_map_base.yaw_rad), 0.03);
+  EXPECT_LT(std::abs(held.T_map_base.yaw_rad), 0.01);
+}
+
 TEST(ScanTrackerTest, CorridorKeepsThePredictionAlongItsLength) {
   mapping::VoteGrid grid;
   const std::vector<std::pair<Point2, Point2>> walls = {{{-5.0, -0.975}, {10.0, -0.975}},

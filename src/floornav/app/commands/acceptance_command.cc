@@ -46,8 +46,9 @@ FLOORNAV_COMMAND(acceptance, "acceptance",
       ->capture_default_str();
   cmd.add_option("--robot", args->options.robot, "sim or p2os-sim")->capture_default_str();
   cmd.add_option("--out", args->out_dir,
-                 "writes acceptance.json and each world's final map with its trajectory "
-                 "(map-WORLD.png) here")
+                 "writes acceptance.json and, per world, the final map with its trajectory "
+                 "(map-WORLD.png) and every goal's true and estimated poses "
+                 "(trajectory-WORLD.csv) here")
       ->capture_default_str();
   cmd.add_option("--min-reached", args->min_reached, "fraction of goals that must be reached")
       ->check(CLI::Range(0.0, 1.0))

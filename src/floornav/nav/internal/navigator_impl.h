@@ -61,7 +61,8 @@ struct Navigator::Impl {
         planner(detail::NavPlannerOptions(options)),
         follower(options.follower),
         tracker(camera, options.tracking),
-        wall_heading(options.wall_heading) {}
+        wall_heading(options.wall_heading),
+        floor_odometry(camera, options.floor_odometry) {}
 
   // --- configuration and modules ---
   camera::FloorCamera camera;
@@ -77,6 +78,8 @@ struct Navigator::Impl {
   PathFollower follower;
   ScanTracker tracker;
   WallHeading wall_heading;
+  FloorOdometry floor_odometry;
+  Pose2 floor_odometry_prev_odom;   // T_odom_base at the floor odometry's previous frame
   double odom_angular_radps = 0.0;  // the last odometry's yaw rate
   // The local map's frame against odometry: identity until the tracker corrects it (while
   // localizing), then kept rigid to the map frame.
@@ -297,6 +300,7 @@ struct Navigator::Impl {
     last_mask = *mask;
     last_frame = frame.bgr;
     ++st.timings.frames;
+    MeasureFloorMotion();
     TrackFrame();
     const auto t1 = std::chrono::steady_clock::now();
     bool changed = false;
@@ -332,7 +336,8 @@ struct Navigator::Impl {
     const std::vector<Point2> points = tracker.FootPoints(last_mask, integrator);
     if (track && st.localized) {
       const TrackResult r =
-          tracker.Match(points, st.T_map_base, live, reference ? &*reference : nullptr);
+          tracker.Match(points, st.T_map_base, live, reference ? &*reference : nullptr,
+                        st.last_floor_motion.accepted);
       st.last_track = r;
       ++st.timings.track_matches;
       if (r.accepted) {
@@ -340,7 +345,8 @@ struct Navigator::Impl {
         CorrectMapPose(r.T_map_base);
       }
     } else if (track) {
-      const TrackResult r = tracker.Match(points, T_local_odom * st.T_odom_base, local, nullptr);
+      const TrackResult r = tracker.Match(points, T_local_odom * st.T_odom_base, local, nullptr,
+                                          st.last_floor_motion.accepted);
       st.last_track = r;
       ++st.timings.track_matches;
       if (r.accepted) {
@@ -359,6 +365,27 @@ struct Navigator::Impl {
       }
     }
     st.timings.track_ms = detail::MsSince(t0);
+  }
+
+  // Floor odometry (FloorOdometryOptions): the motion since the previous frame measured on the
+  // floor texture replaces the odometry's. Applied as a correction on the right of the current
+  // pose, so that a relocalization or SetPose between the frames stays as it is.
+  void MeasureFloorMotion() {
+    if (!options.floor_odometry.enabled) return;
+    const auto t0 = std::chrono::steady_clock::now();
+    const Pose2 odometry_prev_cur = Inverse(floor_odometry_prev_odom) * st.T_odom_base;
+    floor_odometry_prev_odom = st.T_odom_base;
+    const FloorMotion m = floor_odometry.Observe(last_frame, last_mask, odometry_prev_cur);
+    st.last_floor_motion = m;
+    st.timings.floor_odometry_ms = detail::MsSince(t0);
+    if (!m.accepted) return;
+    ++st.timings.floor_odometry_accepted;
+    const Pose2 fix = Inverse(odometry_prev_cur) * m.T_prev_cur;
+    if (st.localized) {
+      CorrectMapPose(st.T_map_base * fix);
+    } else {
+      T_local_odom = T_local_odom * st.T_odom_base * fix * Inverse(st.T_odom_base);
+    }
   }
 
   // Moves the map->odom correction so that the base stands at T_map_base_new; the local map

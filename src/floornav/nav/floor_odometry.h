@@ -1,0 +1,125 @@
+// Visual odometry from the floor texture: how the base moved between two camera frames,
+// measured by aligning the floor just ahead of the robot in both.
+//
+// Why: a differential base's odometry turns ~1% wrong in every turn in place (the wheel base
+// is never known exactly) and a navigating robot turns a lot (looking around, recovering):
+// measured in the acceptance runs, 50 rad of turning for 50 m of driving is common, and the
+// heading error it leaves rotates each new room of the map. The floor right in front of the
+// camera is seen at millimetre resolution, and its texture (speckle, carpet, tile grain) moves
+// rigidly with the base: aligning it measures the rotation to a small fraction of a degree,
+// whatever the walls do.
+//
+//   frame k-1: gray image -> bird's-eye patch of the floor in base_link (x in [near, far],
+//              |y| <= half_width, one sample per cell), where the floor mask says floor
+//   frame k:   the same floor points seen from the base's new pose T_prev_cur:
+//              p_cur = T_prev_cur^-1 * p_prev -> pixel (the calibrated homography) -> gray
+//   -> Gauss-Newton on (x, y, yaw, brightness offset) minimising the photometric difference
+//      (Cauchy weights), started at the odometry's motion, with a prior that holds the
+//      translation near odometry's (wheel travel is good to a few millimetres per frame; the
+//      wheel-base error only spoils the rotation) and leaves the rotation free.
+//   -> accepted when enough of the patch is floor in both frames, the fit converged and its
+//      residual is small; the caller then replaces the odometry's motion by this one.
+//
+// A featureless floor (uniform paint, glare) gives a flat cost: the rotation's information
+// is too weak (max_yaw_sigma_rad) and the frame is refused, so the pose keeps odometry's.
+#pragma once
+
+#include <opencv2/core.hpp>
+#include <optional>
+
+#include "floornav/camera/floor_camera.h"
+#include "floornav/core/error.h"
+#include "floornav/core/geometry.h"
+
+namespace floornav::nav {
+
+struct FloorOdometryOptions {
+  bool enabled = false;
+  // The patch of floor in base_link (m). The default camera (0.6 m high, 28 deg down) sees the
+  // floor from 0.64 m ahead; near the robot a pixel covers 2-3 mm, so speckle of a centimetre
+  // is sharp there.
+  double near_m = 0.75;
+  double far_m = 1.55;
+  double half_width_m = 0.45;
+  double cell_m = 0.005;
+  double blur_cells = 1.0;  // Gaussian smoothing of both patches (sigma, cells); 0 = none
+  int iterations = 10;
+  // Translation prior: the odometry's motion per frame is good to this (m); rotation is free.
+  double prior_xy_m = 0.004;
+  double intensity_sigma = 4.0;  // photometric noise, gray levels (Cauchy scale)
+  double min_valid_fraction = 0.35;   // of the patch, floor in both frames
+  double max_rms = 12.0;              // gray levels, after the fit
+  // The fit's rotation standard deviation (from the photometric information at
+  // intensity_sigma) must be below this: a flat (textureless) patch is refused. Measured on the
+  // simulator's speckled floor 0.00012 rad, on a plain floor with sensor noise 0.00047 rad.
+  double max_yaw_sigma_rad = 0.00025;
+  double max_yaw_step_rad = 0.05;     // |measured - odometry| rotation per frame
+  double max_xy_step_m = 0.03;        // |measured - odometry| translation per frame
+};
+Expected<void> Validate(const FloorOdometryOptions& o);
+
+template <class V>
+void VisitFields(FloorOdometryOptions& o, V& v) {
+  v("enabled", o.enabled);
+  v("near_m", o.near_m);
+  v("far_m", o.far_m);
+  v("half_width_m", o.half_width_m);
+  v("cell_m", o.cell_m);
+  v("blur_cells", o.blur_cells);
+  v("iterations", o.iterations);
+  v("prior_xy_m", o.prior_xy_m);
+  v("intensity_sigma", o.intensity_sigma);
+  v("min_valid_fraction", o.min_valid_fraction);
+  v("max_rms", o.max_rms);
+  v("max_yaw_sigma_rad", o.max_yaw_sigma_rad);
+  v("max_yaw_step_rad", o.max_yaw_step_rad);
+  v("max_xy_step_m", o.max_xy_step_m);
+}
+
+struct FloorMotion {
+  bool accepted = false;
+  Pose2 T_prev_cur;             // the measured motion (odometry's when not accepted)
+  double valid_fraction = 0.0;  // of the patch, floor in both frames
+  double rms = 0.0;             // photometric residual after the fit, gray levels
+  double yaw_sigma_rad = 0.0;   // the fit's rotation standard deviation
+  double yaw_correction_rad = 0.0;  // measured - odometry
+  int iterations = 0;
+  const char* reason = "";  // why not accepted
+};
+
+class FloorOdometry {
+ public:
+  // Checks Validate(options) (FLOORNAV_CHECK).
+  FloorOdometry(const camera::FloorCamera& camera, const FloorOdometryOptions& options);
+
+  // One frame: `bgr` (CV_8UC3) or gray (CV_8UC1) with its floor mask (CV_8UC1, 255 floor;
+  // empty = all floor) and the odometry's motion since the previous frame given to Observe.
+  // The first frame (and the one after Reset) only becomes the reference: not accepted.
+  FloorMotion Observe(const cv::Mat& image, const cv::Mat& floor_mask,
+                      const Pose2& odometry_prev_cur);
+  // Forget the previous frame (after a gap: the next motion would not be one frame's).
+  void Reset();
+
+  const FloorOdometryOptions& options() const { return options_; }
+
+ private:
+  struct Patch {
+    cv::Mat gray;   // CV_32F, rows = x cells (near..far), cols = y cells (left..right)
+    cv::Mat valid;  // CV_8U, 1 where the floor was seen
+  };
+  // The patch of `gray` seen through T_prev_cur^-1 (identity: the frame's own patch).
+  Patch Sample(const cv::Mat& gray, const cv::Mat& mask, const Pose2& T_prev_cur) const;
+  Point2 CellPoint(int row, int col) const;
+  // Gauss-Newton of the current frame against prev_patch_, from the odometry's motion.
+  void Align(const cv::Mat& gray, const cv::Mat& mask, const Pose2& odometry,
+             FloorMotion& out) const;
+
+  camera::FloorCamera camera_;
+  FloorOdometryOptions options_;
+  int rows_ = 0;
+  int cols_ = 0;
+  Patch prev_patch_;
+  bool have_prev_ = false;
+};
+
+}  // namespace floornav::nav
