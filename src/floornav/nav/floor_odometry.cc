@@ -32,14 +32,14 @@ Expected<void> Validate(const FloorOdometryOptions& o) {
                      rows, cols);
   if (!(o.blur_cells >= 0) || !std::isfinite(o.blur_cells))
     return MakeError(ErrorCode::kConfig, "floor_odometry.blur_cells must be >= 0");
-  if (o.iterations < 1) return MakeError(ErrorCode::kConfig, "floor_odometry.iterations must be >= 1");
+  if (o.iterations < 1)
+    return MakeError(ErrorCode::kConfig, "floor_odometry.iterations must be >= 1");
   if (!(o.min_valid_fraction > 0 && o.min_valid_fraction <= 1))
     return MakeError(ErrorCode::kConfig, "floor_odometry.min_valid_fraction must be in (0, 1]");
   return {};
 }
 
-FloorOdometry::FloorOdometry(const camera::FloorCamera& camera,
-                             const FloorOdometryOptions& options)
+FloorOdometry::FloorOdometry(const camera::FloorCamera& camera, const FloorOdometryOptions& options)
     : camera_(camera), options_(options) {
   FLOORNAV_CHECK(Validate(options_).has_value());
   rows_ = static_cast<int>(std::lround((options_.far_m - options_.near_m) / options_.cell_m));
@@ -82,8 +82,8 @@ FloorOdometry::Patch FloorOdometry::Sample(const cv::Mat& gray, const cv::Mat& m
       if (!(pixel.x >= 1 && pixel.x <= w - 2 && pixel.y >= 1 && pixel.y <= h - 2)) continue;
       mx[col] = static_cast<float>(pixel.x);
       my[col] = static_cast<float>(pixel.y);
-      ok[col] = all_floor || mask.ptr<std::uint8_t>(static_cast<int>(pixel.y + 0.5))[static_cast<int>(
-                                 pixel.x + 0.5)] > 127;
+      ok[col] = all_floor || mask.ptr<std::uint8_t>(static_cast<int>(
+                                 pixel.y + 0.5))[static_cast<int>(pixel.x + 0.5)] > 127;
     }
   }
   cv::remap(gray, patch.gray, map_x, map_y, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
@@ -99,7 +99,8 @@ FloorMotion FloorOdometry::Observe(const cv::Mat& image, const cv::Mat& floor_ma
   cv::Mat gray;
   if (image.empty() || (image.type() != CV_8UC3 && image.type() != CV_8UC1) ||
       image.cols != camera_.width_px || image.rows != camera_.height_px ||
-      (!floor_mask.empty() && (floor_mask.type() != CV_8UC1 || floor_mask.size() != image.size()))) {
+      (!floor_mask.empty() &&
+       (floor_mask.type() != CV_8UC1 || floor_mask.size() != image.size()))) {
     have_prev_ = false;
     out.reason = "image or mask does not match the camera";
     return out;
@@ -170,7 +171,8 @@ void FloorOdometry::Align(const cv::Mat& gray, const cv::Mat& mask, const Pose2&
     Eigen::Vector4d g(g4[0], g4[1], g4[2], g4[3]);
     out.valid_fraction = static_cast<double>(n) / total;
     out.rms = n > 0 ? std::sqrt(sum_r2 / n) : 0.0;
-    out.yaw_sigma_rad = H(2, 2) > 0 ? 1.0 / std::sqrt(H(2, 2)) : std::numeric_limits<double>::infinity();
+    out.yaw_sigma_rad =
+        H(2, 2) > 0 ? 1.0 / std::sqrt(H(2, 2)) : std::numeric_limits<double>::infinity();
     out.iterations = it + 1;
     if (out.valid_fraction < options_.min_valid_fraction) {
       out.reason = "too little floor in view";

@@ -46,15 +46,15 @@ struct FloorOdometryOptions {
   int iterations = 10;
   // Translation prior: the odometry's motion per frame is good to this (m); rotation is free.
   double prior_xy_m = 0.004;
-  double intensity_sigma = 4.0;  // photometric noise, gray levels (Cauchy scale)
-  double min_valid_fraction = 0.35;   // of the patch, floor in both frames
-  double max_rms = 12.0;              // gray levels, after the fit
+  double intensity_sigma = 4.0;      // photometric noise, gray levels (Cauchy scale)
+  double min_valid_fraction = 0.35;  // of the patch, floor in both frames
+  double max_rms = 12.0;             // gray levels, after the fit
   // The fit's rotation standard deviation (from the photometric information at
   // intensity_sigma) must be below this: a flat (textureless) patch is refused. Measured on the
   // simulator's speckled floor 0.00012 rad, on a plain floor with sensor noise 0.00047 rad.
   double max_yaw_sigma_rad = 0.00025;
-  double max_yaw_step_rad = 0.05;     // |measured - odometry| rotation per frame
-  double max_xy_step_m = 0.03;        // |measured - odometry| translation per frame
+  double max_yaw_step_rad = 0.05;  // |measured - odometry| rotation per frame
+  double max_xy_step_m = 0.03;     // |measured - odometry| translation per frame
 };
 Expected<void> Validate(const FloorOdometryOptions& o);
 
@@ -78,10 +78,10 @@ void VisitFields(FloorOdometryOptions& o, V& v) {
 
 struct FloorMotion {
   bool accepted = false;
-  Pose2 T_prev_cur;             // the measured motion (odometry's when not accepted)
-  double valid_fraction = 0.0;  // of the patch, floor in both frames
-  double rms = 0.0;             // photometric residual after the fit, gray levels
-  double yaw_sigma_rad = 0.0;   // the fit's rotation standard deviation
+  Pose2 T_prev_cur;                 // the measured motion (odometry's when not accepted)
+  double valid_fraction = 0.0;      // of the patch, floor in both frames
+  double rms = 0.0;                 // photometric residual after the fit, gray levels
+  double yaw_sigma_rad = 0.0;       // the fit's rotation standard deviation
   double yaw_correction_rad = 0.0;  // measured - odometry
   int iterations = 0;
   const char* reason = "";  // why not accepted

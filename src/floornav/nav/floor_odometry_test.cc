@@ -68,8 +68,8 @@ Errors Measure(const std::vector<Step>& steps, FloorOdometryOptions o = {}) {
     const double yaw = AngleDifference(m.T_prev_cur.yaw_rad, s.true_prev_cur.yaw_rad);
     e.max_yaw_error = std::max(e.max_yaw_error, std::abs(yaw));
     e.sum_yaw_error += yaw;
-    e.max_xy_error = std::max(e.max_xy_error, Distance(m.T_prev_cur.translation(),
-                                                       s.true_prev_cur.translation()));
+    e.max_xy_error = std::max(e.max_xy_error,
+                              Distance(m.T_prev_cur.translation(), s.true_prev_cur.translation()));
   }
   return e;
 }

@@ -55,9 +55,11 @@ SensorInputs RecordedInputs(const Drive& d, std::size_t i, double t) {
   return inputs;
 }
 
+// Every cycle with a frame; state.range(0) = 1: the floor odometry on.
 void BM_NavigatorCycle(benchmark::State& state) {
   const Drive& d = OfficeDrive();
   NavigatorOptions options;
+  options.floor_odometry.enabled = state.range(0) != 0;
   Navigator nav(d.camera, options, d.layout);
   SensorInputs in;
   in.odometry.T_odom_base = d.poses[0];
@@ -74,8 +76,15 @@ void BM_NavigatorCycle(benchmark::State& state) {
     i = (i + 1) % d.frames.size();
   }
   state.counters["plans"] = static_cast<double>(nav.State().timings.plans);
+  state.counters["floor_odometry_accepted"] =
+      static_cast<double>(nav.State().timings.floor_odometry_accepted);
 }
-BENCHMARK(BM_NavigatorCycle)->Name("nav.cycle_768x512")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_NavigatorCycle)
+    ->Name("nav.cycle_768x512")
+    ->ArgName("floor_odometry")
+    ->Arg(0)
+    ->Arg(1)
+    ->Unit(benchmark::kMillisecond);
 
 // The cycle without a camera frame (odometry, sonar, follower): the cost between frames.
 void BM_NavigatorCycleNoFrame(benchmark::State& state) {

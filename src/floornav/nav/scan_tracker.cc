@@ -252,7 +252,7 @@ TrackResult ScanTracker::Match(const std::vector<Point2>& points_base, const Pos
   }
   const Pose2 corrected{x[0], x[1], NormalizeAngle(x[2])};
   result.correction_m = Distance(corrected.translation(), predicted.translation());
-  result.correction_yaw_rad = std::abs(AngleDifference(corrected.yaw_rad, predicted.yaw_rad));
+  result.correction_yaw_rad = AngleDifference(corrected.yaw_rad, predicted.yaw_rad);
   // Inliers are points (a corner point's two residuals must both be small), so the inlier
   // fraction says how much of the frame the map explains.
   double sum2 = 0.0;
@@ -284,7 +284,8 @@ TrackResult ScanTracker::Match(const std::vector<Point2>& points_base, const Pos
   } else if (result.inliers < o.min_inliers ||
              result.inliers < o.min_inlier_fraction * result.points) {
     result.reason = "too few inliers";
-  } else if (result.correction_m > o.max_step_m || result.correction_yaw_rad > o.max_step_yaw_rad) {
+  } else if (result.correction_m > o.max_step_m ||
+             std::abs(result.correction_yaw_rad) > o.max_step_yaw_rad) {
     result.reason = "correction too large";
   } else {
     result.accepted = true;

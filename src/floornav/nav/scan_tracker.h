@@ -85,13 +85,13 @@ void VisitFields(TrackingOptions& o, V& v) {
 
 struct TrackResult {
   bool accepted = false;
-  Pose2 T_map_base;           // the corrected pose (the prediction when not accepted)
-  int points = 0;             // foot points matched
-  int inliers = 0;            // within inlier_m after the match
-  double rms_m = 0.0;         // inliers' residual
-  double correction_m = 0.0;  // |corrected - predicted|
-  double correction_yaw_rad = 0.0;
-  const char* reason = "";  // why not accepted
+  Pose2 T_map_base;                 // the corrected pose (the prediction when not accepted)
+  int points = 0;                   // foot points matched
+  int inliers = 0;                  // within inlier_m after the match
+  double rms_m = 0.0;               // inliers' residual
+  double correction_m = 0.0;        // |corrected - predicted|
+  double correction_yaw_rad = 0.0;  // corrected - predicted heading (signed)
+  const char* reason = "";          // why not accepted
 };
 
 class ScanTracker {
