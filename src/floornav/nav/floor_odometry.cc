@@ -46,8 +46,6 @@ FloorOdometry::FloorOdometry(const camera::FloorCamera& camera, const FloorOdome
   cols_ = static_cast<int>(std::lround(2 * options_.half_width_m / options_.cell_m));
 }
 
-void FloorOdometry::Reset() { have_prev_ = false; }
-
 Point2 FloorOdometry::CellPoint(int row, int col) const {
   return {options_.near_m + (row + 0.5) * options_.cell_m,
           options_.half_width_m - (col + 0.5) * options_.cell_m};

@@ -94,11 +94,10 @@ class FloorOdometry {
 
   // One frame: `bgr` (CV_8UC3) or gray (CV_8UC1) with its floor mask (CV_8UC1, 255 floor;
   // empty = all floor) and the odometry's motion since the previous frame given to Observe.
-  // The first frame (and the one after Reset) only becomes the reference: not accepted.
+  // The first frame (and the one after a refused image) only becomes the reference: not
+  // accepted.
   FloorMotion Observe(const cv::Mat& image, const cv::Mat& floor_mask,
                       const Pose2& odometry_prev_cur);
-  // Forget the previous frame (after a gap: the next motion would not be one frame's).
-  void Reset();
 
   const FloorOdometryOptions& options() const { return options_; }
 

@@ -57,6 +57,7 @@ struct TrackingOptions {
   // has barely seen: measured on the office, the heading changed by 0.0125 rad (sd) per
   // frame of a turn with the match, 0.007 rad with odometry alone. 0.3 raises the acceptance
   // run from 47 to 56 of 80 goals but spoils the demo's relocalization (docs/mission.md).
+  // Frames whose motion the floor odometry measured are matched at any rate.
   double max_turn_rate_radps = 0.0;
 };
 Expected<void> Validate(const TrackingOptions& o);

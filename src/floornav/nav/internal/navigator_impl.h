@@ -327,7 +327,10 @@ struct Navigator::Impl {
     // The turn-rate gate applies while mapping without a reference map only: in a fast turn
     // the view sweeps onto walls mapped moments ago or not at all, whereas the walls of a
     // reference map are known, and matching them in turns is what recovers a heading error.
-    const bool turning_fast = !reference && options.tracking.max_turn_rate_radps > 0 &&
+    // A frame whose motion the floor odometry measured is matched (the tight heading prior
+    // holds it).
+    const bool turning_fast = !reference && !st.last_floor_motion.accepted &&
+                              options.tracking.max_turn_rate_radps > 0 &&
                               std::abs(odom_angular_radps) > options.tracking.max_turn_rate_radps;
     const bool track = options.tracking.enabled && (st.localized || track_local) && !turning_fast;
     const bool walls = options.wall_heading.enabled && st.localized;
