@@ -1221,6 +1221,7 @@ Expected<AcceptanceReport> RunAcceptance(const AcceptanceOptions& options,
           o.start = *open;
           goal = truth->RandomReachable(rng, o.start, options.min_goal_distance_m,
                                         options.max_goal_distance_m);
+          if (!goal) goal = truth->RandomReachable(rng, o.start, 0.5, 1e9);
         }
       }
       if (!goal)
