@@ -221,7 +221,6 @@ class Rig {
     if (cycle_ % frame_every_ == 0) {
       if (auto frame = sim_->Capture()) in.frame = std::move(*frame);
     }
-    const nav::NavigatorTimings before = nav_->State().timings;
     const auto t0 = std::chrono::steady_clock::now();
     nav::VelocityCommand cmd = nav_->Update(in);
     cycle_ms_.push_back(
@@ -234,10 +233,11 @@ class Rig {
     if (p2os_) (void)p2os_->Pump();
     const nav::NavigatorState s = nav_->State();
     TrajectoryRow row{sim_->TimeS(), phase, sim_->TruePose(), s.T_map_base, cmd, s.mode};
-    if (s.timings.track_accepted > before.track_accepted)
+    if (s.timings.track_accepted > last_timings_.track_accepted)
       row.track_yaw_correction = s.last_track.correction_yaw_rad;
-    if (s.timings.floor_odometry_accepted > before.floor_odometry_accepted)
+    if (s.timings.floor_odometry_accepted > last_timings_.floor_odometry_accepted)
       row.floor_yaw_correction = s.last_floor_motion.yaw_correction_rad;
+    last_timings_ = s.timings;
     rows_.push_back(row);
     ++cycle_;
   }
@@ -245,6 +245,7 @@ class Rig {
   // A fresh navigator (empty map) that knows the robot's true pose.
   void ResetNavigator(const camera::FloorCamera& camera, const nav::NavigatorOptions& options) {
     nav_ = std::make_unique<nav::Navigator>(camera, options, base_->SonarLayout());
+    last_timings_ = {};
     nav_->Update({sim_->Now(), last_odom_, std::nullopt, std::nullopt});
     nav_->SetPose(sim_->TruePose());
   }
@@ -303,6 +304,8 @@ class Rig {
   int frame_every_ = 2;
   long cycle_ = 0;
   std::vector<TrajectoryRow> rows_;
+  // The navigator's counters after the last cycle: which corrections the next cycle made.
+  nav::NavigatorTimings last_timings_;
   std::vector<double> cycle_ms_;
   std::unique_ptr<RunRecorder> recorder_;
   Expected<void> record_status_{};

@@ -6,22 +6,23 @@
 #include <opencv2/imgproc.hpp>
 
 #include "floornav/core/check.h"
+#include "floornav/nav/internal/options_check.h"
 
 namespace floornav::nav {
 
 Expected<void> Validate(const FloorOdometryOptions& o) {
-  for (auto [v, name] : {std::pair{o.near_m, "near_m"},
-                         {o.cell_m, "cell_m"},
-                         {o.half_width_m, "half_width_m"},
-                         {o.prior_xy_m, "prior_xy_m"},
-                         {o.intensity_sigma, "intensity_sigma"},
-                         {o.max_rms, "max_rms"},
-                         {o.max_yaw_sigma_rad, "max_yaw_sigma_rad"},
-                         {o.max_yaw_step_rad, "max_yaw_step_rad"},
-                         {o.max_xy_step_m, "max_xy_step_m"}}) {
-    if (!(v > 0) || !std::isfinite(v))
-      return MakeError(ErrorCode::kConfig, "floor_odometry.{} must be > 0", name);
-  }
+  if (auto ok =
+          detail::RequirePositive("floor_odometry", {{o.near_m, "near_m"},
+                                                     {o.cell_m, "cell_m"},
+                                                     {o.half_width_m, "half_width_m"},
+                                                     {o.prior_xy_m, "prior_xy_m"},
+                                                     {o.intensity_sigma, "intensity_sigma"},
+                                                     {o.max_rms, "max_rms"},
+                                                     {o.max_yaw_sigma_rad, "max_yaw_sigma_rad"},
+                                                     {o.max_yaw_step_rad, "max_yaw_step_rad"},
+                                                     {o.max_xy_step_m, "max_xy_step_m"}});
+      !ok)
+    return ok;
   if (!(o.far_m > o.near_m) || !std::isfinite(o.far_m))
     return MakeError(ErrorCode::kConfig, "floor_odometry.far_m must be > near_m");
   const double rows = (o.far_m - o.near_m) / o.cell_m, cols = 2 * o.half_width_m / o.cell_m;

@@ -25,7 +25,6 @@
 #pragma once
 
 #include <opencv2/core.hpp>
-#include <optional>
 
 #include "floornav/camera/floor_camera.h"
 #include "floornav/core/error.h"

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <optional>
 
 #include "floornav/sim/camera_model.h"
 #include "floornav/sim/simulator.h"
@@ -352,12 +353,27 @@ TEST(NavigatorTest, ExplorationLooksAroundBeforeCallingAnEmptyMapComplete) {
   EXPECT_EQ(world.collisions, 0);
 }
 
-// The office world's camera frames for a robot turning in place at `rate` from its start,
-// odometry exact: returns the navigator's counters after `frames` frames.
-NavigatorTimings TurnInTheOffice(const NavigatorOptions& o, double rate, int frames) {
+struct TurnResult {
+  NavigatorTimings timings;
+  double heading_error_rad = 0.0;  // estimate - truth at the end
+};
+
+// A robot turning in place at `rate` in the office world for `frames` camera frames, one every
+// 0.2 s; odometry exact but for `wheel_base_scale_error`, reporting `rate` as its yaw rate.
+// `start`: default the world's start in the corridor; a start in a room also clears the
+// corridor's walking person.
+TurnResult TurnInTheOffice(const NavigatorOptions& o, double rate, int frames,
+                           double wheel_base_scale_error = 0.0,
+                           std::optional<Pose2> start = std::nullopt) {
   sim::SimulatorOptions so;
   so.odometry = {};
-  sim::Simulator sim(sim::MakeOfficeWorld(), so);
+  so.odometry.wheel_base_scale_error = wheel_base_scale_error;
+  sim::World world = sim::MakeOfficeWorld();
+  if (start) {
+    world.start = *start;
+    world.people.clear();
+  }
+  sim::Simulator sim(world, so);
   Navigator nav(sim::TrueFloorCamera(so.camera), o, sim.SonarLayout());
   nav.Update({sim.Now(), *sim.ReadOdometry(), std::nullopt, std::nullopt});
   nav.SetPose(sim.TruePose());
@@ -371,68 +387,44 @@ NavigatorTimings TurnInTheOffice(const NavigatorOptions& o, double rate, int fra
     (void)sim.SetVelocity(0.0, rate);
     sim.Step(FromSeconds(0.2));
   }
-  return nav.State().timings;
+  nav.Update({sim.Now(), *sim.ReadOdometry(), std::nullopt, std::nullopt});
+  const NavigatorState st = nav.State();
+  return {st.timings, AngleDifference(st.T_map_base.yaw_rad, sim.TruePose().yaw_rad)};
 }
 
 TEST(NavigatorTest, TurnRateGateSkipsTheTrackerOnlyInFastTurns) {
   NavigatorOptions o = TestOptions();
   o.tracking.max_turn_rate_radps = 0.3;
-  const NavigatorTimings fast = TurnInTheOffice(o, 0.8, 10);
-  const NavigatorTimings slow = TurnInTheOffice(o, 0.2, 10);
+  const NavigatorTimings fast = TurnInTheOffice(o, 0.8, 10).timings;
+  const NavigatorTimings slow = TurnInTheOffice(o, 0.2, 10).timings;
   EXPECT_EQ(fast.frames, 10);
   EXPECT_EQ(fast.track_matches, 0);
   EXPECT_GE(slow.track_matches, 9);
   o.tracking.max_turn_rate_radps = 0.0;  // the default: every frame is matched
-  EXPECT_GE(TurnInTheOffice(o, 0.8, 10).track_matches, 9);
+  EXPECT_GE(TurnInTheOffice(o, 0.8, 10).timings.track_matches, 9);
 }
 
 TEST(NavigatorTest, WallHeadingCorrectsWhenEnabledAndOnlyThen) {
   NavigatorOptions o = TestOptions();
   o.tracking.enabled = false;
-  EXPECT_EQ(TurnInTheOffice(o, 0.3, 30).wall_heading_corrections, 0);  // off by default
+  EXPECT_EQ(TurnInTheOffice(o, 0.3, 30).timings.wall_heading_corrections,
+            0);  // off by default
   o.wall_heading.enabled = true;
-  EXPECT_GT(TurnInTheOffice(o, 0.3, 30).wall_heading_corrections, 0);
-}
-
-// Turns in place in the office with an uncalibrated base (5% wheel-base error), mapping
-// without the pose tracker: returns the heading error after `frames` frames.
-double HeadingErrorAfterTurning(const NavigatorOptions& o, int frames, NavigatorTimings* t) {
-  sim::SimulatorOptions so;
-  so.odometry = {};
-  so.odometry.wheel_base_scale_error = 0.05;
-  sim::World world = sim::MakeOfficeWorld();
-  world.people.clear();
-  world.start = {4.0, 3.5, 0.3};
-  sim::Simulator sim(world, so);
-  Navigator nav(sim::TrueFloorCamera(so.camera), o, sim.SonarLayout());
-  nav.Update({sim.Now(), *sim.ReadOdometry(), std::nullopt, std::nullopt});
-  nav.SetPose(sim.TruePose());
-  for (int i = 0; i < frames; ++i) {
-    SensorInputs in;
-    in.now = sim.Now();
-    in.odometry = *sim.ReadOdometry();
-    in.frame = *sim.Capture();
-    nav.Update(in);
-    (void)sim.SetVelocity(0.0, 0.6);
-    sim.Step(FromSeconds(0.2));
-  }
-  nav.Update({sim.Now(), *sim.ReadOdometry(), std::nullopt, std::nullopt});
-  *t = nav.State().timings;
-  return AngleDifference(nav.State().T_map_base.yaw_rad, sim.TruePose().yaw_rad);
+  EXPECT_GT(TurnInTheOffice(o, 0.3, 30).timings.wall_heading_corrections, 0);
 }
 
 TEST(NavigatorTest, FloorOdometryKeepsTheHeadingThroughTurnsWhenEnabled) {
   NavigatorOptions o = TestOptions();
   o.tracking.enabled = false;
-  NavigatorTimings t;
-  // 30 frames at 0.6 rad/s: 3.6 rad of turning, 0.18 rad of it wrong in the odometry.
-  const double off = HeadingErrorAfterTurning(o, 30, &t);
-  EXPECT_GT(std::abs(off), 0.1);
-  EXPECT_EQ(t.floor_odometry_accepted, 0);  // off by default
+  // 30 frames at 0.6 rad/s in the south-west room with a 5% wheel-base error: 3.6 rad of
+  // turning, 0.18 rad of it wrong in the odometry.
+  const TurnResult off = TurnInTheOffice(o, 0.6, 30, 0.05, Pose2{4.0, 3.5, 0.3});
+  EXPECT_GT(std::abs(off.heading_error_rad), 0.1);
+  EXPECT_EQ(off.timings.floor_odometry_accepted, 0);  // off by default
   o.floor_odometry.enabled = true;
-  const double on = HeadingErrorAfterTurning(o, 30, &t);
-  EXPECT_LT(std::abs(on), 0.02);
-  EXPECT_GE(t.floor_odometry_accepted, 25);
+  const TurnResult on = TurnInTheOffice(o, 0.6, 30, 0.05, Pose2{4.0, 3.5, 0.3});
+  EXPECT_LT(std::abs(on.heading_error_rad), 0.02);
+  EXPECT_GE(on.timings.floor_odometry_accepted, 25);
 }
 
 TEST(NavigatorOptionsTest, DefaultsValidateAndBadValuesAreRejected) {

@@ -6,28 +6,25 @@
 #include <opencv2/imgproc.hpp>
 
 #include "floornav/core/check.h"
+#include "floornav/nav/internal/options_check.h"
 
 namespace floornav::nav {
 
 Expected<void> Validate(const TrackingOptions& o) {
-  auto positive = [](double v, const char* name) -> Expected<void> {
-    if (!(v > 0) || !std::isfinite(v))
-      return MakeError(ErrorCode::kConfig, "tracking.{} must be > 0", name);
-    return {};
-  };
   if (o.column_step < 1) return MakeError(ErrorCode::kConfig, "tracking.column_step must be >= 1");
-  for (auto [v, name] : {std::pair{o.max_point_range_m, "max_point_range_m"},
-                         {o.field_max_m, "field_max_m"},
-                         {o.point_sigma_m, "point_sigma_m"},
-                         {o.robust_scale_m, "robust_scale_m"},
-                         {o.inlier_m, "inlier_m"},
-                         {o.prior_xy_m, "prior_xy_m"},
-                         {o.prior_yaw_rad, "prior_yaw_rad"},
-                         {o.prior_yaw_measured_rad, "prior_yaw_measured_rad"},
-                         {o.max_step_m, "max_step_m"},
-                         {o.max_step_yaw_rad, "max_step_yaw_rad"}}) {
-    if (auto ok = positive(v, name); !ok) return ok;
-  }
+  if (auto ok =
+          detail::RequirePositive("tracking", {{o.max_point_range_m, "max_point_range_m"},
+                                               {o.field_max_m, "field_max_m"},
+                                               {o.point_sigma_m, "point_sigma_m"},
+                                               {o.robust_scale_m, "robust_scale_m"},
+                                               {o.inlier_m, "inlier_m"},
+                                               {o.prior_xy_m, "prior_xy_m"},
+                                               {o.prior_yaw_rad, "prior_yaw_rad"},
+                                               {o.prior_yaw_measured_rad, "prior_yaw_measured_rad"},
+                                               {o.max_step_m, "max_step_m"},
+                                               {o.max_step_yaw_rad, "max_step_yaw_rad"}});
+      !ok)
+    return ok;
   if (o.min_points < 3 || o.min_inliers < 3)
     return MakeError(ErrorCode::kConfig, "tracking.min_points and min_inliers must be >= 3");
   if (!(o.min_inlier_fraction >= 0 && o.min_inlier_fraction <= 1))

@@ -6,6 +6,7 @@
 
 #include "floornav/core/check.h"
 #include "floornav/localization/map_matcher.h"
+#include "floornav/nav/internal/options_check.h"
 
 namespace floornav::nav {
 
@@ -38,18 +39,18 @@ WallRun FitRun(const std::vector<Point2>& points, int first, int last) {
 }  // namespace
 
 Expected<void> Validate(const WallHeadingOptions& o) {
-  for (auto [v, name] : {std::pair{o.max_point_range_m, "max_point_range_m"},
-                         {o.max_gap_m, "max_gap_m"},
-                         {o.split_distance_m, "split_distance_m"},
-                         {o.min_run_m, "min_run_m"},
-                         {o.max_run_rms_m, "max_run_rms_m"},
-                         {o.lock_length_m, "lock_length_m"},
-                         {o.lock_max_spread_rad, "lock_max_spread_rad"},
-                         {o.max_deviation_rad, "max_deviation_rad"},
-                         {o.max_step_rad, "max_step_rad"}}) {
-    if (!(v > 0) || !std::isfinite(v))
-      return MakeError(ErrorCode::kConfig, "wall_heading.{} must be > 0", name);
-  }
+  if (auto ok =
+          detail::RequirePositive("wall_heading", {{o.max_point_range_m, "max_point_range_m"},
+                                                   {o.max_gap_m, "max_gap_m"},
+                                                   {o.split_distance_m, "split_distance_m"},
+                                                   {o.min_run_m, "min_run_m"},
+                                                   {o.max_run_rms_m, "max_run_rms_m"},
+                                                   {o.lock_length_m, "lock_length_m"},
+                                                   {o.lock_max_spread_rad, "lock_max_spread_rad"},
+                                                   {o.max_deviation_rad, "max_deviation_rad"},
+                                                   {o.max_step_rad, "max_step_rad"}});
+      !ok)
+    return ok;
   if (o.min_run_points < 3)
     return MakeError(ErrorCode::kConfig, "wall_heading.min_run_points must be >= 3");
   if (!(o.lock_window_m >= o.lock_length_m) || !std::isfinite(o.lock_window_m))
