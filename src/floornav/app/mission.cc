@@ -170,6 +170,8 @@ struct TrajectoryRow {
   // tracker's and the floor odometry's yaw change, NaN when refused or not run.
   double track_yaw_correction = NAN;
   double floor_yaw_correction = NAN;
+  std::string floor_refusal = {};  // why the floor odometry refused this cycle's frame (or "")
+  std::string status = {};         // the navigator's status line, when it changed this cycle
 };
 
 // The simulator, the robot base (direct or through the P2OS driver) and the navigator.
@@ -237,7 +239,10 @@ class Rig {
       row.track_yaw_correction = s.last_track.correction_yaw_rad;
     if (s.timings.floor_odometry_accepted > last_timings_.floor_odometry_accepted)
       row.floor_yaw_correction = s.last_floor_motion.yaw_correction_rad;
+    else if (s.timings.frames > last_timings_.frames && nav_->options().floor_odometry.enabled)
+      row.floor_refusal = s.last_floor_motion.reason;
     last_timings_ = s.timings;
+    if (s.status_text != last_status_) row.status = last_status_ = s.status_text;
     rows_.push_back(row);
     ++cycle_;
   }
@@ -246,6 +251,7 @@ class Rig {
   void ResetNavigator(const camera::FloorCamera& camera, const nav::NavigatorOptions& options) {
     nav_ = std::make_unique<nav::Navigator>(camera, options, base_->SonarLayout());
     last_timings_ = {};
+    last_status_.clear();
     nav_->Update({sim_->Now(), last_odom_, std::nullopt, std::nullopt});
     nav_->SetPose(sim_->TruePose());
   }
@@ -306,6 +312,7 @@ class Rig {
   std::vector<TrajectoryRow> rows_;
   // The navigator's counters after the last cycle: which corrections the next cycle made.
   nav::NavigatorTimings last_timings_;
+  std::string last_status_;
   std::vector<double> cycle_ms_;
   std::unique_ptr<RunRecorder> recorder_;
   Expected<void> record_status_{};
@@ -674,17 +681,29 @@ cv::Mat DrawMissionMap(const mapping::OccupancyGrid& grid, const std::vector<Tra
   return image;
 }
 
+// A CSV field: quoted (with doubled quotes) when it holds a comma, a quote or a line break.
+std::string CsvField(const std::string& text) {
+  if (text.find_first_of(",\"\n\r") == std::string::npos) return text;
+  std::string out = "\"";
+  for (char c : text) {
+    if (c == '"') out += '"';
+    out += c;
+  }
+  return out + "\"";
+}
+
 std::string TrajectoryCsv(const std::vector<TrajectoryRow>& rows) {
   std::string out =
       "time_s,phase,true_x,true_y,true_yaw,est_x,est_y,est_yaw,cmd_linear_mps,cmd_angular_radps,"
-      "mode,track_yaw_correction,floor_yaw_correction\n";
+      "mode,track_yaw_correction,floor_yaw_correction,floor_refusal,status\n";
   auto correction = [](double v) { return std::isfinite(v) ? fmt::format("{:.5f}", v) : ""; };
   for (const auto& r : rows) {
     out += fmt::format(
-        "{:.2f},{},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.3f},{:.3f},{},{},{}\n", r.time_s,
-        r.phase, r.true_pose.x, r.true_pose.y, r.true_pose.yaw_rad, r.estimated.x, r.estimated.y,
-        r.estimated.yaw_rad, r.command.linear_mps, r.command.angular_radps, nav::ToString(r.mode),
-        correction(r.track_yaw_correction), correction(r.floor_yaw_correction));
+        "{:.2f},{},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.3f},{:.3f},{},{},{},{},{}\n",
+        r.time_s, r.phase, r.true_pose.x, r.true_pose.y, r.true_pose.yaw_rad, r.estimated.x,
+        r.estimated.y, r.estimated.yaw_rad, r.command.linear_mps, r.command.angular_radps,
+        nav::ToString(r.mode), correction(r.track_yaw_correction),
+        correction(r.floor_yaw_correction), r.floor_refusal, CsvField(r.status));
   }
   return out;
 }

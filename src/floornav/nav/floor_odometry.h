@@ -17,6 +17,10 @@
 //      (Cauchy weights), started at the odometry's motion, with a prior that holds the
 //      translation near odometry's (wheel travel is good to a few millimetres per frame; the
 //      wheel-base error only spoils the rotation) and leaves the rotation free.
+//      Coarse to fine: the fit runs first on coarser patches (cells 2x, 4x, ... larger, sampled
+//      from the image pyramid), so that a start 0.02 rad off (the odometry's noise in one frame
+//      of a fast turn: 2 cm at the patch) still falls into the right minimum; on the fine patch
+//      alone a start more than ~3 cells off can end in a wrong one.
 //   -> accepted when enough of the patch is floor in both frames, the fit converged and its
 //      residual is small; the caller then replaces the odometry's motion by this one.
 //
@@ -25,6 +29,7 @@
 #pragma once
 
 #include <opencv2/core.hpp>
+#include <vector>
 
 #include "floornav/camera/floor_camera.h"
 #include "floornav/core/error.h"
@@ -33,7 +38,7 @@
 namespace floornav::nav {
 
 struct FloorOdometryOptions {
-  bool enabled = false;
+  bool enabled = true;  // false: the odometry's motion alone
   // The patch of floor in base_link (m). The default camera (0.6 m high, 28 deg down) sees the
   // floor from 0.64 m ahead; near the robot a pixel covers 2-3 mm, so speckle of a centimetre
   // is sharp there.
@@ -42,7 +47,9 @@ struct FloorOdometryOptions {
   double half_width_m = 0.45;
   double cell_m = 0.005;
   double blur_cells = 1.0;  // Gaussian smoothing of both patches (sigma, cells); 0 = none
-  int iterations = 10;
+  int iterations = 10;      // Gauss-Newton iterations at most, per pyramid level
+  // Pyramid levels of the coarse-to-fine fit: level k has cells 2^k * cell_m (1: fine only).
+  int levels = 3;
   // Translation prior: the odometry's motion per frame is good to this (m); rotation is free.
   double prior_xy_m = 0.004;
   double intensity_sigma = 4.0;      // photometric noise, gray levels (Cauchy scale)
@@ -66,6 +73,7 @@ void VisitFields(FloorOdometryOptions& o, V& v) {
   v("cell_m", o.cell_m);
   v("blur_cells", o.blur_cells);
   v("iterations", o.iterations);
+  v("levels", o.levels);
   v("prior_xy_m", o.prior_xy_m);
   v("intensity_sigma", o.intensity_sigma);
   v("min_valid_fraction", o.min_valid_fraction);
@@ -105,18 +113,28 @@ class FloorOdometry {
     cv::Mat gray;   // CV_32F, rows = x cells (near..far), cols = y cells (left..right)
     cv::Mat valid;  // CV_8U, 1 where the floor was seen
   };
-  // The patch of `gray` seen through T_prev_cur^-1 (identity: the frame's own patch).
-  Patch Sample(const cv::Mat& gray, const cv::Mat& mask, const Pose2& T_prev_cur) const;
-  Point2 CellPoint(int row, int col) const;
-  // Gauss-Newton of the current frame against prev_patch_, from the odometry's motion.
-  void Align(const cv::Mat& gray, const cv::Mat& mask, const Pose2& odometry,
+  struct Level {
+    double cell_m = 0.0;
+    int rows = 0;
+    int cols = 0;
+  };
+  // The gray image's pyramid: images[k] is images[0] halved k times (cv::pyrDown).
+  using Pyramid = std::vector<cv::Mat>;
+  Pyramid MakePyramid(const cv::Mat& gray) const;
+  // Level `k`'s patch of the image seen through T_prev_cur^-1 (identity: the frame's own).
+  Patch Sample(const Pyramid& pyramid, const cv::Mat& mask, const Pose2& T_prev_cur, int k) const;
+  Point2 CellPoint(const Level& level, int row, int col) const;
+  // Gauss-Newton of the current frame against prev_patches_, from the odometry's motion,
+  // coarsest level first.
+  void Align(const Pyramid& pyramid, const cv::Mat& mask, const Pose2& odometry,
              FloorMotion& out) const;
+  bool FitLevel(int k, const Pyramid& pyramid, const cv::Mat& mask, const Pose2& W_odometry,
+                Pose2& W, double& offset, FloorMotion& out) const;
 
   camera::FloorCamera camera_;
   FloorOdometryOptions options_;
-  int rows_ = 0;
-  int cols_ = 0;
-  Patch prev_patch_;
+  std::vector<Level> levels_;        // [0] = the fine patch
+  std::vector<Patch> prev_patches_;  // the previous frame's patch at every level
   bool have_prev_ = false;
 };
 

@@ -108,28 +108,38 @@ struct Accuracy {
   }
 };
 
-// FloorOdometry::Observe per frame: grayscale, patch sampling, Gauss-Newton alignment against
-// the previous frame's patch (from the odometry's motion), acceptance tests.
+// FloorOdometry::Observe per frame: grayscale, image pyramid, patch sampling, Gauss-Newton
+// alignment against the previous frame's patch (from the odometry's motion, coarse to fine),
+// acceptance tests. The argument is FloorOdometryOptions::levels (1: the fine patch only).
 void BM_FloorOdometry(benchmark::State& state) {
   const Turn& t = OfficeTurn();
   const std::size_t n = t.frames.size();
   FloorOdometryOptions options;
   options.enabled = true;
+  options.levels = static_cast<int>(state.range(0));
   FloorOdometry vo(t.camera, options);
   (void)vo.Observe(t.frames[0].bgr, t.frames[0].floor_mask, {});  // the reference, untimed
   Accuracy accuracy;
   std::size_t k = 1;
+  int iterations = 0;
   for (auto _ : state) {
     const std::size_t from = Index(k - 1, n), to = Index(k, n);
     const Pose2 truth = TrueMotion(t, from, to);
     const FloorMotion m = vo.Observe(t.frames[to].bgr, t.frames[to].floor_mask, BadOdometry(truth));
     benchmark::DoNotOptimize(m);
     accuracy.Add(m.accepted, m.T_prev_cur, truth);
+    iterations += m.iterations;
     ++k;
   }
   accuracy.Report(state);
+  state.counters["iterations"] = static_cast<double>(iterations) / static_cast<double>(k - 1);
 }
-BENCHMARK(BM_FloorOdometry)->Name("floor_odometry.observe_768x512")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_FloorOdometry)
+    ->Name("floor_odometry.observe_768x512")
+    ->ArgName("levels")
+    ->Arg(1)
+    ->Arg(3)
+    ->Unit(benchmark::kMillisecond);
 
 // The OpenCV peer, on the same floor patch as FloorOdometryOptions' defaults (x in
 // [near_m, far_m], |y| <= half_width_m, cell_m per pixel in base_link). Bird's-eye pixel

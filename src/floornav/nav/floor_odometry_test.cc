@@ -85,6 +85,38 @@ TEST(FloorOdometryTest, MeasuresTurnsInPlaceFarBetterThanBadOdometry) {
   EXPECT_LT(e.max_xy_error, 0.01);
 }
 
+TEST(FloorOdometryTest, AFastTurnFromAPoorStartEndsInTheRightMinimum) {
+  // 0.8 rad/s: 0.16 rad per frame, and odometry 0.02 rad off each frame, alternately early and
+  // late (the simulated base's heading noise in one such frame is 0.008 rad sd): 2.3 cm at the
+  // middle of the patch, more than the fine patch's reach, so the coarse levels must bring it in.
+  const auto steps = Drive({4.0, 3.5, 0.3}, 0.0, 0.8, 30);
+  FloorOdometryOptions o;
+  o.enabled = true;
+  auto run = [&](int levels) {
+    o.levels = levels;
+    FloorOdometry vo(sim::TrueFloorCamera(sim::SimCameraOptions{}), o);
+    Errors e;
+    double sign = 1.0;
+    for (const Step& s : steps) {
+      const Pose2 odometry{s.true_prev_cur.x, s.true_prev_cur.y,
+                           s.true_prev_cur.yaw_rad + 0.02 * (sign = -sign)};
+      const FloorMotion m = vo.Observe(s.bgr, s.floor_mask, odometry);
+      if (!m.accepted) continue;
+      ++e.accepted;
+      const double yaw = AngleDifference(m.T_prev_cur.yaw_rad, s.true_prev_cur.yaw_rad);
+      e.max_yaw_error = std::max(e.max_yaw_error, std::abs(yaw));
+      e.sum_yaw_error += yaw;
+    }
+    return e;
+  };
+  const Errors pyramid = run(3);
+  EXPECT_GE(pyramid.accepted, 27);
+  EXPECT_LT(pyramid.max_yaw_error, 0.002);
+  EXPECT_LT(std::abs(pyramid.sum_yaw_error), 0.02);  // 4.6 rad of turning
+  const Errors fine_only = run(1);
+  EXPECT_GT(fine_only.max_yaw_error, 0.005);  // some frames end in a wrong minimum
+}
+
 TEST(FloorOdometryTest, MeasuresDrivingAndArcs) {
   const Errors straight = Measure(Drive({2.0, 3.0, 0.0}, 0.4, 0.0, 20));
   EXPECT_GE(straight.accepted, 18);
@@ -138,6 +170,11 @@ TEST(FloorOdometryOptionsTest, BadValuesAreRejected) {
   EXPECT_FALSE(Validate(o).has_value());
   o = {};
   o.min_valid_fraction = 0.0;
+  EXPECT_FALSE(Validate(o).has_value());
+  o = {};
+  o.levels = 0;
+  EXPECT_FALSE(Validate(o).has_value());
+  o.levels = 6;  // the coarsest patch would have fewer than 8 cells a side
   EXPECT_FALSE(Validate(o).has_value());
 }
 

@@ -49,6 +49,9 @@ Expected<void> Validate(const ReplanOptions& o) {
   if (o.max_plan_failures < 1)
     return MakeError(ErrorCode::kConfig, "max_plan_failures must be >= 1");
   FLOORNAV_NAV_TRY(NonNegative(o.goal_shift_m, "goal_shift_m"));
+  if (!std::isfinite(o.squeeze_margin_m))
+    return MakeError(ErrorCode::kConfig, "squeeze_margin_m must be finite (negative: never)");
+  FLOORNAV_NAV_TRY(Positive(o.squeeze_distance_m, "squeeze_distance_m"));
   return {};
 }
 
@@ -173,8 +176,7 @@ Expected<planning::PlanResult> Navigator::SetGoal(Point2 goal_map,
   }
   m.replan_requested = false;
   m.AdoptPath(*result);
-  m.SetStatus(fmt::format("driving to ({:.2f}, {:.2f}), {:.1f} m", goal_map.x, goal_map.y,
-                          result->path.length_m));
+  m.SetDrivingStatus();
   return result;
 }
 

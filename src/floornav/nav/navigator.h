@@ -96,6 +96,15 @@ struct ReplanOptions {
   // A goal that falls into the grown zone of a newly mapped wall (its own cell not an
   // obstacle) is replaced by the nearest free point within this distance (0 = kGoalBlocked).
   double goal_shift_m = 0.4;
+  // With a reference map, when no path exists with the navigator's safety margin, the planner
+  // switches to this margin (negative = never) until the robot has moved squeeze_distance_m
+  // from where it switched. A door mapped a little narrow on either side (the reference map
+  // and the live map a few cm apart) closes with the margin: the robot is 0.5 m wide for the
+  // planner, 0.66 m with the margin, the office's doors 0.9 m. Without a reference map the
+  // live map alone says where the walls are, and the margin stays (measured: squeezing there
+  // led to a collision in the Willow Garage acceptance run).
+  double squeeze_margin_m = 0.04;
+  double squeeze_distance_m = 2.0;
 };
 Expected<void> Validate(const ReplanOptions& o);
 
@@ -110,6 +119,8 @@ void VisitFields(ReplanOptions& o, V& v) {
   v("failure_retry_s", o.failure_retry_s);
   v("max_plan_failures", o.max_plan_failures);
   v("goal_shift_m", o.goal_shift_m);
+  v("squeeze_margin_m", o.squeeze_margin_m);
+  v("squeeze_distance_m", o.squeeze_distance_m);
 }
 
 struct RecoveryOptions {

@@ -220,6 +220,47 @@ TEST(NavigatorTest, GoalInsideAKnownWallIsRejectedAsGoalBlocked) {
   EXPECT_EQ(nav.Update(world.Inputs(Ring(), 0.1)), VelocityCommand{});
 }
 
+// A closed 5 m x 5 m room cut by a wall at x in [1, 1.5) with a 0.65 m door around y = 0:
+// narrower than the planner's robot with its 0.08 m margins (0.66 m), wide enough with the
+// 0.04 m squeeze margins (0.58 m, plus a C-space cell).
+mapping::OccupancyGrid WallWithANarrowDoor() {
+  mapping::OccupancyGrid reference(mapping::GridGeometry{100, 100, 0.05, {-2.5, -2.5}},
+                                   CellState::kFree);
+  for (int i = 0; i < 100; ++i)
+    for (int j : {0, 99}) {
+      reference.set(i, j, CellState::kOccupied);
+      reference.set(j, i, CellState::kOccupied);
+    }
+  for (int y = 0; y < 100; ++y) {
+    if (y >= 43 && y < 56) continue;  // y in [-0.35, 0.3)
+    for (int x = 70; x < 80; ++x) reference.set(x, y, CellState::kOccupied);
+  }
+  return reference;
+}
+
+TEST(NavigatorTest, ANarrowDoorIsPlannedWithTheSqueezeMarginAndOnlyThen) {
+  NavigatorOptions o = TestOptions();
+  o.replanning.squeeze_margin_m = -1.0;  // never
+  Navigator strict = MakeNavigator(o);
+  strict.SetReferenceMap(WallWithANarrowDoor());
+  FakeWorld world;
+  strict.Update(world.Inputs(Ring(), 0.0));
+  auto refused = strict.SetGoal({2.0, 0.0});
+  ASSERT_FALSE(refused.has_value());
+  EXPECT_EQ(refused.error().code, ErrorCode::kNoPath);
+
+  Navigator nav = MakeNavigator();  // the default squeeze margin, 0.04 m
+  nav.SetReferenceMap(WallWithANarrowDoor());
+  nav.Update(world.Inputs(Ring(), 0.0));
+  auto plan = nav.SetGoal({2.0, 0.0});
+  ASSERT_TRUE(plan.has_value()) << plan.error().message;
+  EXPECT_NE(nav.State().status_text.find("planned with 0.04 m"), std::string::npos)
+      << nav.State().status_text;
+  const RunStats r = RunNavigator(nav, world, 30.0);
+  EXPECT_EQ(r.mode, Mode::kReached);
+  EXPECT_EQ(world.collisions, 0);
+}
+
 TEST(NavigatorTest, StuckRobotRecoversThenFailsWithoutDeadlock) {
   NavigatorOptions o = TestOptions();
   o.recovery.max_consecutive = 2;
@@ -394,6 +435,7 @@ TurnResult TurnInTheOffice(const NavigatorOptions& o, double rate, int frames,
 
 TEST(NavigatorTest, TurnRateGateSkipsTheTrackerOnlyInFastTurns) {
   NavigatorOptions o = TestOptions();
+  o.floor_odometry.enabled = false;  // the gate spares frames whose motion it measured
   o.tracking.max_turn_rate_radps = 0.3;
   const NavigatorTimings fast = TurnInTheOffice(o, 0.8, 10).timings;
   const NavigatorTimings slow = TurnInTheOffice(o, 0.2, 10).timings;
@@ -413,15 +455,16 @@ TEST(NavigatorTest, WallHeadingCorrectsWhenEnabledAndOnlyThen) {
   EXPECT_GT(TurnInTheOffice(o, 0.3, 30).timings.wall_heading_corrections, 0);
 }
 
-TEST(NavigatorTest, FloorOdometryKeepsTheHeadingThroughTurnsWhenEnabled) {
+TEST(NavigatorTest, FloorOdometryKeepsTheHeadingThroughTurns) {
   NavigatorOptions o = TestOptions();
   o.tracking.enabled = false;
+  o.floor_odometry.enabled = false;
   // 30 frames at 0.6 rad/s in the south-west room with a 5% wheel-base error: 3.6 rad of
   // turning, 0.18 rad of it wrong in the odometry.
   const TurnResult off = TurnInTheOffice(o, 0.6, 30, 0.05, Pose2{4.0, 3.5, 0.3});
   EXPECT_GT(std::abs(off.heading_error_rad), 0.1);
-  EXPECT_EQ(off.timings.floor_odometry_accepted, 0);  // off by default
-  o.floor_odometry.enabled = true;
+  EXPECT_EQ(off.timings.floor_odometry_accepted, 0);
+  o.floor_odometry.enabled = true;  // the default
   const TurnResult on = TurnInTheOffice(o, 0.6, 30, 0.05, Pose2{4.0, 3.5, 0.3});
   EXPECT_LT(std::abs(on.heading_error_rad), 0.02);
   EXPECT_GE(on.timings.floor_odometry_accepted, 25);

@@ -173,11 +173,16 @@ TrackResult ScanTracker::Match(const std::vector<Point2>& points_base, const Pos
     std::uint8_t* row = free_img.ptr<std::uint8_t>(y);
     const std::int8_t* vrow = votes.data() + static_cast<std::size_t>(y) * w;
     for (int x = 0; x < w; ++x) {
+      // Where the reference map knows a cell, it says whether the cell is an obstacle; the
+      // live map only fills in what the reference never saw. A live map built from a pose a
+      // little off (after a relocalization) would otherwise hold the pose where it is, and a
+      // person standing on the reference's floor is nothing to match.
       bool occupied = vrow[x] <= occ;
-      if (!occupied && ref0) {
+      if (ref0) {
         const mapping::CellIndex rc{ref0->x + x, ref0->y + y};
-        occupied = reference->geometry().Contains(rc) &&
-                   reference->at(rc) == mapping::CellState::kOccupied;
+        const mapping::CellState r =
+            reference->geometry().Contains(rc) ? reference->at(rc) : mapping::CellState::kUnknown;
+        if (r != mapping::CellState::kUnknown) occupied = r == mapping::CellState::kOccupied;
       }
       if (occupied) {
         row[x] = 0;

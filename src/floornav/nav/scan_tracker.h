@@ -104,8 +104,9 @@ class ScanTracker {
   std::vector<Point2> FootPoints(const cv::Mat& floor_mask,
                                  const mapping::FrameIntegrator& integrator) const;
 
-  // Matches base_link points against the obstacles of `map` (and `reference`, which must have
-  // the map's resolution; may be null) near `predicted`. Never fails: a refused match says why.
+  // Matches base_link points against the obstacles near `predicted`: those of `reference`
+  // (which must have the map's resolution; may be null) wherever it knows a cell, those of
+  // `map` elsewhere. Never fails: a refused match says why.
   // `motion_measured`: the prediction's motion since the last frame was measured on the floor
   // (prior_yaw_measured_rad instead of prior_yaw_rad).
   TrackResult Match(const std::vector<Point2>& points_base, const Pose2& predicted,

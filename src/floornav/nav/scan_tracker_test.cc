@@ -113,6 +113,31 @@ TEST(ScanTrackerTest, UsesTheReferenceMapObstacles) {
   EXPECT_LT(Distance(r.T_map_base.translation(), truth.translation()), 0.02);
 }
 
+TEST(ScanTrackerTest, WhereTheReferenceKnowsTheFloorTheLiveMapsObstaclesAreNotMatched) {
+  // The reference knows a corner and the floor in front of it; the live map holds the same
+  // walls 0.12 m off (built from a pose that was off after a relocalization). Matching both
+  // would hold the robot between them; the reference alone puts it where it is.
+  const std::vector<std::pair<Point2, Point2>> walls = {{{3.025, -2.0}, {3.025, 2.0}},
+                                                        {{0.0, 1.525}, {3.025, 1.525}}};
+  mapping::VoteGrid seed;
+  for (double x = -0.5; x < 3.0; x += 0.05)
+    for (double y = -2.0; y < 1.5; y += 0.05)
+      seed.SetVote(seed.CellAt({x, y}), seed.options().max_vote);
+  for (const auto& [a, b] : walls) Wall(seed, a, b);
+  const mapping::OccupancyGrid reference = seed.ToOccupancyGrid();
+  mapping::VoteGrid live;
+  const Point2 off{-0.12, -0.12};
+  for (const auto& [a, b] : walls) Wall(live, a + off, b + off);
+  const Pose2 truth{0.5, 0.1, 0.0};
+  TrackingOptions o = WeakPrior();
+  ScanTracker tracker(NoCamera(), o);
+  const Pose2 predicted{0.45, 0.05, 0.0};  // halfway to where the live map would put it
+  const auto points = See(walls, truth, 3.5, 4);
+  const TrackResult r = tracker.Match(points, predicted, live, &reference);
+  ASSERT_TRUE(r.accepted) << r.reason;
+  EXPECT_LT(Distance(r.T_map_base.translation(), truth.translation()), 0.02);
+}
+
 TEST(ScanTrackerTest, RefusesPointsThatMatchNothing) {
   mapping::VoteGrid grid;
   Wall(grid, {3.0, -2.0}, {3.0, 2.0});

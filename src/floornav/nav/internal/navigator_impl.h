@@ -31,10 +31,11 @@ inline double MsSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
-inline planning::PlannerOptions NavPlannerOptions(const NavigatorOptions& o) {
+// `squeeze`: with replanning.squeeze_margin_m instead of the safety margin.
+inline planning::PlannerOptions NavPlannerOptions(const NavigatorOptions& o, bool squeeze = false) {
   planning::PlannerOptions p = o.planning;
   p.robot_width_m = o.robot_width_m;
-  p.safety_margin_m = o.safety_margin_m;
+  p.safety_margin_m = squeeze ? o.replanning.squeeze_margin_m : o.safety_margin_m;
   p.unknown = "free";
   return p;
 }
@@ -107,6 +108,8 @@ struct Navigator::Impl {
   bool replan_requested = false;
   bool first_plan_of_goal = true;
   int plan_failures = 0;
+  bool squeezing = false;  // the planner uses replanning.squeeze_margin_m (SetSqueeze)
+  Point2 squeeze_start;    // where the robot stood when it started squeezing
   std::vector<SonarObstacle> sonar_obstacles;
   SafetyAssessment safety;
   Timestamp safety_time{0};
@@ -181,10 +184,29 @@ struct Navigator::Impl {
     goal_start = now;
     first_plan_of_goal = true;
     plan_failures = 0;
+    SetSqueeze(false);
     consecutive_recoveries = 0;
     replan_requested = true;
     last_improvement_check = now;
     ResetProgress();
+  }
+
+  // Switches the planner between the safety margin and replanning.squeeze_margin_m (a new
+  // planner: its map is rebuilt at the next plan).
+  void SetSqueeze(bool on) {
+    if (squeezing == on) return;
+    squeezing = on;
+    squeeze_start = st.T_map_base.translation();
+    planner = planning::VisibilityPlanner(detail::NavPlannerOptions(options, on));
+  }
+
+  void SetDrivingStatus() {
+    SetStatus(fmt::format(
+        "driving to ({:.2f}, {:.2f}), {:.1f} m{}", st.goal->x, st.goal->y, st.path.length_m,
+        squeezing ? fmt::format(" (no path with the {:.2f} m safety margin: "
+                                "planned with {:.2f} m)",
+                                options.safety_margin_m, options.replanning.squeeze_margin_m)
+                  : ""));
   }
 
   void Fail(const std::string& why) {
@@ -239,6 +261,15 @@ struct Navigator::Impl {
     }
     st.timings.plan_ms += detail::MsSince(t0);
     ++st.timings.plans;
+    const double squeeze = options.replanning.squeeze_margin_m;
+    if (!result && result.error().code == ErrorCode::kNoPath && reference &&
+        st.mode != Mode::kExplore && !squeezing && squeeze >= 0 &&
+        squeeze < options.safety_margin_m) {
+      SetSqueeze(true);
+      auto squeezed = PlanToGoal();
+      if (squeezed) return squeezed;
+      SetSqueeze(false);
+    }
     return result;
   }
 
@@ -472,14 +503,19 @@ struct Navigator::Impl {
     // too wide from afar, a warped wall). After a first look around, forget the weakly seen
     // obstacles away from the robot, then every obstacle beyond a short radius: they are
     // planned as unknown (free) and come back as soon as the camera sees them again.
+    // With a reference map, the obstacles forgotten are those where the reference knows free
+    // floor (a person, a wall seen a little off); new walls in space the reference never saw
+    // are real, and forgetting them would only send the robot back to them.
     if (error.code == ErrorCode::kNoPath && st.mode != Mode::kExplore && plan_failures >= 2) {
       const bool all = plan_failures >= 3;
       const int forgotten = ForgetObstacles(
           all ? detail::kForgetAllBeyondM : detail::kForgetWeakBeyondM,
-          all ? options.mapping.grid.min_vote - 1 : options.mapping.grid.min_vote / 2);
+          all ? options.mapping.grid.min_vote - 1 : options.mapping.grid.min_vote / 2,
+          reference.has_value());
       sonar_obstacles.clear();
-      SetStatus(fmt::format("no path ({}): forgot {} {}obstacle cells, replanning", error.message,
-                            forgotten, all ? "" : "weakly seen "));
+      SetStatus(fmt::format("no path ({}): forgot {} {}obstacle cells{}, replanning", error.message,
+                            forgotten, all ? "" : "weakly seen ",
+                            reference ? " on the reference map's free floor" : ""));
       return;
     }
     SetStatus(fmt::format("planning failed ({}), recovering", error.message));
@@ -488,8 +524,9 @@ struct Navigator::Impl {
   }
 
   // Live-map obstacle cells farther than beyond_m from the robot with a vote above
-  // above_vote (weaker evidence) become unknown. Returns how many.
-  int ForgetObstacles(double beyond_m, int above_vote) {
+  // above_vote (weaker evidence) become unknown; with `on_reference_free`, only those on free
+  // cells of the reference map. Returns how many.
+  int ForgetObstacles(double beyond_m, int above_vote, bool on_reference_free) {
     const mapping::CellBounds b = live.KnownBounds();
     const Point2 robot = st.T_map_base.translation();
     const int occupied = options.mapping.grid.occupied_threshold;
@@ -500,6 +537,9 @@ struct Navigator::Impl {
         const int v = live.VoteAt(c);
         if (v > occupied || v <= above_vote) continue;
         if (Distance(live.CellCenter(c), robot) < beyond_m) continue;
+        if (on_reference_free && reference &&
+            reference->StateAt(live.CellCenter(c)) != mapping::CellState::kFree)
+          continue;
         live.SetVote(c, 0);
         ++n;
       }
@@ -642,6 +682,11 @@ struct Navigator::Impl {
         if (result->path.length_m < (1.0 - ro.improvement_ratio) * remaining) AdoptPath(*result);
       }
     }
+    // Past the narrow place: back to the safety margin (and to squeezing again if needed).
+    if (squeezing && Distance(st.T_map_base.translation(), squeeze_start) > ro.squeeze_distance_m) {
+      SetSqueeze(false);
+      replan_requested = true;
+    }
     if (replan_requested || !follower.HasPath()) {
       if (plan_failures > 0 && Seconds(now, last_failure) < ro.failure_retry_s) return {};
       replan_requested = false;
@@ -652,9 +697,7 @@ struct Navigator::Impl {
       }
       plan_failures = 0;
       AdoptPath(*result);
-      if (st.mode == Mode::kGoTo || st.mode == Mode::kReturnHome)
-        SetStatus(fmt::format("driving to ({:.2f}, {:.2f}), {:.1f} m", st.goal->x, st.goal->y,
-                              st.path.length_m));
+      if (st.mode == Mode::kGoTo || st.mode == Mode::kReturnHome) SetDrivingStatus();
     }
     VelocityCommand cmd = FollowPath(dt);
     if (!Moving(st.mode)) return {};
