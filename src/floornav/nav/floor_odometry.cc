@@ -64,11 +64,16 @@ Point2 FloorOdometry::CellPoint(const Level& level, int row, int col) const {
 }
 
 FloorOdometry::Pyramid FloorOdometry::MakePyramid(const cv::Mat& gray) const {
+  // Coarse levels keep the texture only (the image minus its blur): shading and highlights,
+  // which move with the camera rather than with the floor, would otherwise dominate what is
+  // left of it. Done once per frame here rather than on every sampled patch.
   Pyramid pyramid{gray};
+  cv::Mat half = gray;
   for (int k = 1; k < options_.levels; ++k) {
-    cv::Mat half;
-    cv::pyrDown(pyramid.back(), half);
-    pyramid.push_back(half);
+    cv::pyrDown(half, half);
+    cv::Mat low;
+    cv::GaussianBlur(half, low, cv::Size(0, 0), 3.0);
+    pyramid.push_back(half - low);
   }
   return pyramid;
 }
@@ -112,15 +117,9 @@ FloorOdometry::Patch FloorOdometry::Sample(const Pyramid& pyramid, const cv::Mat
     }
   }
   cv::remap(gray, patch.gray, map_x, map_y, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
-  if (options_.blur_cells > 0)
+  // (Coarse levels are smooth already: cv::pyrDown.)
+  if (k == 0 && options_.blur_cells > 0)
     cv::GaussianBlur(patch.gray, patch.gray, cv::Size(0, 0), options_.blur_cells);
-  if (k > 0) {
-    // Coarse levels keep the texture only: shading and highlights, which move with the
-    // camera rather than with the floor, would otherwise dominate what is left of it.
-    cv::Mat low;
-    cv::GaussianBlur(patch.gray, low, cv::Size(0, 0), 3.0);
-    patch.gray -= low;
-  }
   return patch;
 }
 
@@ -226,10 +225,11 @@ bool FloorOdometry::FitLevel(int k, const Pyramid& pyramid, const cv::Mat& mask,
     }
     W = W * Pose2{delta(0), delta(1), delta(2)};
     offset += delta(3);
-    // Converged: on the fine patch when no point moves by more than ~0.02 mm; a coarse level
-    // only has to bring the fit within reach of the next (a tenth of its cell).
+    // Converged: on the fine patch when no point moves by more than 0.1 mm (0.06 mrad at the
+    // far edge, a third of the measured accuracy); a coarse level only has to bring the fit
+    // within reach of the next (a tenth of its cell).
     const double moved = std::hypot(delta(0), delta(1)) + std::abs(delta(2)) * options_.far_m;
-    if (moved < (k == 0 ? 2e-5 : 0.1 * level.cell_m)) break;
+    if (moved < (k == 0 ? 1e-4 : 0.1 * level.cell_m)) break;
   }
   return true;
 }

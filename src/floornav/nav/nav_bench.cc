@@ -3,6 +3,7 @@
 // frames are rendered once, before timing, along a drive down the office corridor.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <vector>
 
 #include "floornav/nav/navigator.h"
@@ -67,14 +68,29 @@ void BM_NavigatorCycle(benchmark::State& state) {
   (void)nav.SetGoal(d.poses[0] * Point2{6.0, 0.0});
   std::size_t i = 0;
   double t = 0.0;
+  // The stages' shares of the cycle (ms per cycle, from the navigator's own timings).
+  double segment_ms = 0.0, floor_ms = 0.0, track_ms = 0.0, integrate_ms = 0.0;
+  double floor_iterations = 0.0;
   for (auto _ : state) {
     t += 0.1;
     SensorInputs inputs = RecordedInputs(d, i, t);
     inputs.odometry.stamp = inputs.now;
     inputs.frame = d.frames[i];
     benchmark::DoNotOptimize(nav.Update(inputs));
+    const NavigatorTimings& tm = nav.State().timings;
+    segment_ms += tm.segment_ms;
+    floor_ms += tm.floor_odometry_ms;
+    track_ms += tm.track_ms;
+    integrate_ms += tm.integrate_ms;
+    floor_iterations += nav.State().last_floor_motion.iterations;
     i = (i + 1) % d.frames.size();
   }
+  const double cycles = std::max<double>(1.0, static_cast<double>(state.iterations()));
+  state.counters["segment_ms"] = segment_ms / cycles;
+  state.counters["floor_odometry_ms"] = floor_ms / cycles;
+  state.counters["track_ms"] = track_ms / cycles;
+  state.counters["integrate_ms"] = integrate_ms / cycles;
+  state.counters["floor_odometry_iterations"] = floor_iterations / cycles;
   state.counters["plans"] = static_cast<double>(nav.State().timings.plans);
   state.counters["floor_odometry_accepted"] =
       static_cast<double>(nav.State().timings.floor_odometry_accepted);
