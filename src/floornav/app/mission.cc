@@ -43,6 +43,9 @@ namespace {
 
 using nlohmann::json;
 
+// A goal counts as reached when the navigator says so and the robot truly stands this close.
+constexpr double kReachedToleranceM = 0.5;
+
 json PointJson(Point2 p) { return json::array({p.x, p.y}); }
 template <class T>
 json OptionalJson(const std::optional<T>& v) {
@@ -390,6 +393,12 @@ void RunPhase(Rig& rig, const std::string& name, double timeout_s, Progress* pro
     report.status = fmt::format("timed out after {:.0f} s: {}", timeout_s, s.status_text);
   if (report.goal) {
     report.goal_error_m = Distance(sim.TruePose().translation(), *report.goal);
+    if (report.reached && report.goal_error_m >= kReachedToleranceM) {
+      report.reached = false;
+      report.status = fmt::format(
+          "the navigator says reached, but the robot truly stands {:.2f} m from the goal",
+          report.goal_error_m);
+    }
     report.shortest_path_m = truth.Shortest(report.start, *report.goal);
     if (report.shortest_path_m && *report.shortest_path_m > 0.05 && report.reached)
       report.path_ratio = report.distance_m / *report.shortest_path_m;
@@ -1153,14 +1162,6 @@ json ToJson(const AcceptanceReport& r) {
   return j;
 }
 
-namespace {
-std::string Why(const GoalOutcome& g) {
-  if (g.status == "goal reached")
-    return "the navigator says reached, but the robot truly stands more than 0.5 m from the goal";
-  return g.status;
-}
-}  // namespace
-
 std::string Summary(const AcceptanceReport& r) {
   std::string s = fmt::format(
       "acceptance: random reachable goals, {}\n",
@@ -1182,7 +1183,7 @@ std::string Summary(const AcceptanceReport& r) {
     }
     s += fmt::format(
         "  {} ({:.1f}, {:.1f}) -> ({:.1f}, {:.1f}): {}{}{}\n", g.world, g.start.x, g.start.y,
-        g.goal.x, g.goal.y, g.reached ? "reached" : Why(g),
+        g.goal.x, g.goal.y, g.reached ? "reached" : g.status,
         g.collisions > 0 ? fmt::format(", {} collisions", g.collisions) : "",
         g.carried_m > 0 ? fmt::format(" (carried {:.2f} m to start)", g.carried_m) : "");
   }
@@ -1256,7 +1257,7 @@ Expected<AcceptanceReport> RunAcceptance(const AcceptanceOptions& options,
       p.goal = o.goal;
       RunPhase(r, fmt::format("goal{}", gi + 1), options.goal_timeout_s, nullptr, nullptr, p,
                *truth);
-      o.reached = p.reached && p.goal_error_m < 0.5;
+      o.reached = p.reached;  // the navigator's word and the truth (RunPhase)
       o.collisions = p.collisions;
       o.time_s = p.time_s;
       o.distance_m = p.distance_m;

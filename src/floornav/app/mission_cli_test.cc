@@ -120,10 +120,11 @@ TEST(MissionCliTest, OfficeMissionWritesItsFilesAndReportsFiguresConsistentWithT
     EXPECT_NEAR(phase["distance_m"].get<double>(), driven, 0.05 * driven + 0.1);
     if (phase["reached"].get<bool>()) {
       // Reached means within the goal tolerance (0.15 m) of the goal by the navigator's own
-      // estimate: the true error is at most that plus the estimate's error.
+      // estimate (the true error is at most that plus the estimate's error), and truly within
+      // 0.5 m.
       EXPECT_LE(phase["goal_error_m"].get<double>(),
                 0.15 + phase["final_position_error_m"].get<double>() + 0.02);
-      EXPECT_LT(phase["goal_error_m"].get<double>(), 1.0);
+      EXPECT_LT(phase["goal_error_m"].get<double>(), 0.5);
       ASSERT_FALSE(phase["path_ratio"].is_null());
       // Never shorter than the shortest path (minus the goal tolerance).
       EXPECT_GE(phase["distance_m"].get<double>(), phase["shortest_path_m"].get<double>() - 0.35);

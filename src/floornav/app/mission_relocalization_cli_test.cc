@@ -34,7 +34,7 @@ TEST(MissionRelocalizationCliTest, DemoRobotRelocalizesInTheRoomAndReachesTheSec
   EXPECT_LT((*kidnapped)["localization_error_m"].get<double>(), 1.0);
   EXPECT_LT((*kidnapped)["localization_yaw_error_rad"].get<double>(), 0.2);
   EXPECT_TRUE((*kidnapped)["reached"].get<bool>()) << (*kidnapped)["status"];
-  EXPECT_LT((*kidnapped)["goal_error_m"].get<double>(), 1.0);
+  EXPECT_LT((*kidnapped)["goal_error_m"].get<double>(), 0.5);
 }
 
 }  // namespace
