@@ -68,12 +68,13 @@ FloorOdometry::Pyramid FloorOdometry::MakePyramid(const cv::Mat& gray) const {
   // which move with the camera rather than with the floor, would otherwise dominate what is
   // left of it. Done once per frame here rather than on every sampled patch.
   Pyramid pyramid{gray};
-  cv::Mat half = gray;
+  cv::Mat smooth = gray;  // the previous level, before the texture filter
   for (int k = 1; k < options_.levels; ++k) {
-    cv::pyrDown(half, half);
-    cv::Mat low;
+    cv::Mat half, low;
+    cv::pyrDown(smooth, half);
     cv::GaussianBlur(half, low, cv::Size(0, 0), 3.0);
     pyramid.push_back(half - low);
+    smooth = half;
   }
   return pyramid;
 }

@@ -74,6 +74,7 @@ struct Navigator::Impl {
   mapping::VoteGrid live;   // map frame
   mapping::VoteGrid local;  // odom frame, recent travel (relocalization)
   planning::VisibilityPlanner planner;
+  std::optional<planning::VisibilityPlanner> spare_planner;  // the other margin's (SetSqueeze)
   std::optional<mapping::OccupancyGrid> reference;
   std::unique_ptr<localization::MapMatcher> matcher;
   PathFollower follower;
@@ -99,7 +100,6 @@ struct Navigator::Impl {
   cv::Mat last_mask;
   cv::Mat last_frame;
   std::uint64_t checked_map_version = 0;
-  std::uint64_t planner_map_version = std::numeric_limits<std::uint64_t>::max();
   Timestamp last_path_check{0};
   Timestamp last_improvement_check{0};
   Timestamp last_frontier_check{0};
@@ -191,13 +191,15 @@ struct Navigator::Impl {
     ResetProgress();
   }
 
-  // Switches the planner between the safety margin and replanning.squeeze_margin_m (a new
-  // planner: its map is rebuilt at the next plan).
+  // Switches the planner between the safety margin and replanning.squeeze_margin_m. The other
+  // one is kept with its map, so switching back costs an incremental update, not a rebuild
+  // (every plan refreshes the planner's map first: RefreshPlannerMap).
   void SetSqueeze(bool on) {
     if (squeezing == on) return;
     squeezing = on;
     squeeze_start = st.T_map_base.translation();
-    planner = planning::VisibilityPlanner(detail::NavPlannerOptions(options, on));
+    if (!spare_planner) spare_planner.emplace(detail::NavPlannerOptions(options, on));
+    std::swap(planner, *spare_planner);
   }
 
   void SetDrivingStatus() {
@@ -242,7 +244,6 @@ struct Navigator::Impl {
     const mapping::OccupancyGrid grid = ComposeGrid(include);
     auto ok = planner.HasMap() ? planner.UpdateMap(grid) : planner.SetMap(grid);
     st.timings.plan_ms = detail::MsSince(t0);
-    planner_map_version = st.map_version;
     return ok;
   }
 
@@ -510,8 +511,7 @@ struct Navigator::Impl {
       const bool all = plan_failures >= 3;
       const int forgotten = ForgetObstacles(
           all ? detail::kForgetAllBeyondM : detail::kForgetWeakBeyondM,
-          all ? options.mapping.grid.min_vote - 1 : options.mapping.grid.min_vote / 2,
-          reference.has_value());
+          all ? options.mapping.grid.min_vote - 1 : options.mapping.grid.min_vote / 2);
       sonar_obstacles.clear();
       SetStatus(fmt::format("no path ({}): forgot {} {}obstacle cells{}, replanning", error.message,
                             forgotten, all ? "" : "weakly seen ",
@@ -524,9 +524,9 @@ struct Navigator::Impl {
   }
 
   // Live-map obstacle cells farther than beyond_m from the robot with a vote above
-  // above_vote (weaker evidence) become unknown; with `on_reference_free`, only those on free
-  // cells of the reference map. Returns how many.
-  int ForgetObstacles(double beyond_m, int above_vote, bool on_reference_free) {
+  // above_vote (weaker evidence) become unknown; with a reference map, only those on its free
+  // cells. Returns how many.
+  int ForgetObstacles(double beyond_m, int above_vote) {
     const mapping::CellBounds b = live.KnownBounds();
     const Point2 robot = st.T_map_base.translation();
     const int occupied = options.mapping.grid.occupied_threshold;
@@ -537,8 +537,7 @@ struct Navigator::Impl {
         const int v = live.VoteAt(c);
         if (v > occupied || v <= above_vote) continue;
         if (Distance(live.CellCenter(c), robot) < beyond_m) continue;
-        if (on_reference_free && reference &&
-            reference->StateAt(live.CellCenter(c)) != mapping::CellState::kFree)
+        if (reference && reference->StateAt(live.CellCenter(c)) != mapping::CellState::kFree)
           continue;
         live.SetVote(c, 0);
         ++n;
