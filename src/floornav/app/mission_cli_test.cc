@@ -116,7 +116,7 @@ TEST(MissionCliTest, OfficeMissionWritesItsFilesAndReportsFiguresConsistentWithT
     // Figures against the ground truth written beside them.
     int rows = 0;
     const double driven = TrueDistance(out + "/trajectory.csv", phase["name"], &rows);
-    EXPECT_GT(rows, 10);
+    EXPECT_GE(rows, 2);  // a phase may be short (the survey of a well-mapped room: 1 s)
     EXPECT_NEAR(phase["distance_m"].get<double>(), driven, 0.05 * driven + 0.1);
     if (phase["reached"].get<bool>()) {
       // Reached means within the goal tolerance (0.15 m) of the goal by the navigator's own

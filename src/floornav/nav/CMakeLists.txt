@@ -6,6 +6,8 @@ floornav_add_library(nav
           navigator_localization.cc
   DEPS floornav_core floornav_camera floornav_vision floornav_mapping floornav_planning
        floornav_localization floornav_robot)
+# `#pragma omp simd` in the floor odometry's inner loop (no OpenMP runtime: the pragma only).
+set_source_files_properties(floor_odometry.cc PROPERTIES COMPILE_OPTIONS -fopenmp-simd)
 
 floornav_add_test(path_follower_test DEPS floornav_nav)
 floornav_add_test(sonar_safety_test DEPS floornav_nav)

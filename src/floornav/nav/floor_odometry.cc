@@ -1,6 +1,7 @@
 #include "floornav/nav/floor_odometry.h"
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <opencv2/imgproc.hpp>
@@ -9,6 +10,78 @@
 #include "floornav/nav/internal/options_check.h"
 
 namespace floornav::nav {
+namespace {
+
+// Bilinear interpolation of a one-channel image (Pixel: its type) at (x, y), 0 <= x <
+// cols - 1, 0 <= y < rows - 1. Exact, unlike cv::remap's (which rounds the position to 1/32
+// pixel).
+template <class Pixel>
+float Bilinear(const cv::Mat& image, double x, double y) {
+  const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
+  const float fx = static_cast<float>(x - x0), fy = static_cast<float>(y - y0);
+  const Pixel* a = image.ptr<Pixel>(y0) + x0;
+  const Pixel* b = image.ptr<Pixel>(y0 + 1) + x0;
+  const float a0 = a[0], a1 = a[1], b0 = b[0], b1 = b[1];
+  const float top = a0 + fx * (a1 - a0), bottom = b0 + fx * (b1 - b0);
+  return top + fy * (bottom - top);
+}
+
+// The weighted normal equations of one Gauss-Newton step: the 10 distinct entries of J^T W J
+// and J^T W r for J = (gx, gy, -gx y + gy x, 1), the squared residuals, the cells used.
+struct NormalSums {
+  double h[10] = {0};
+  double g[4] = {0};
+  double r2 = 0.0;
+  double n = 0.0;
+};
+
+struct RowView {
+  const float* warped;  // the current frame's patch row, and the rows above and below
+  const float* up;
+  const float* down;
+  const float* tmpl;  // the previous frame's
+  const std::uint8_t* warped_valid;
+  const std::uint8_t* tmpl_valid;
+};
+
+// Adds one patch row (cells 1 .. cols - 2) to `sums`: the cells floor in both frames, with
+// Cauchy weights. Summed in float along the row, written for the vectoriser (no branch; the
+// reduction order is fixed by `omp simd`, so every run gives the same bits), then in double.
+void AccumulateRow(const RowView& row, int cols, float x, float y0, float cell, float half_inv_cell,
+                   float offset, float inv_sigma2, NormalSums& sums) {
+  const float* __restrict wa = row.warped;
+  const float* __restrict wu = row.up;
+  const float* __restrict wd = row.down;
+  const float* __restrict tp = row.tmpl;
+  const std::uint8_t* __restrict va = row.warped_valid;
+  const std::uint8_t* __restrict vt = row.tmpl_valid;
+  float h0 = 0, h1 = 0, h2 = 0, h3 = 0, h4 = 0, h5 = 0, h6 = 0, h7 = 0, h8 = 0, h9 = 0;
+  float g0 = 0, g1 = 0, g2 = 0, g3 = 0, r2 = 0, n = 0;
+#pragma omp simd reduction(+ : h0, h1, h2, h3, h4, h5, h6, h7, h8, h9, g0, g1, g2, g3, r2, n)
+  for (int c = 1; c < cols - 1; ++c) {
+    const float m = static_cast<float>(va[c] & vt[c]);  // 0 or 1
+    const float y = y0 - static_cast<float>(c) * cell;
+    const float gx = (wd[c] - wu[c]) * half_inv_cell;          // d/dx: rows grow with x
+    const float gy = (wa[c - 1] - wa[c + 1]) * half_inv_cell;  // d/dy: cols grow with -y
+    const float gt = gy * x - gx * y;
+    const float res = wa[c] + offset - tp[c];
+    const float wgt = m * inv_sigma2 / (1.0f + res * res * inv_sigma2);
+    const float wx = wgt * gx, wy = wgt * gy, wt = wgt * gt;
+    h0 += wx * gx, h1 += wx * gy, h2 += wx * gt, h3 += wx;
+    h4 += wy * gy, h5 += wy * gt, h6 += wy;
+    h7 += wt * gt, h8 += wt, h9 += wgt;
+    g0 += wx * res, g1 += wy * res, g2 += wt * res, g3 += wgt * res;
+    r2 += m * res * res;
+    n += m;
+  }
+  const float hs[10] = {h0, h1, h2, h3, h4, h5, h6, h7, h8, h9}, gs[4] = {g0, g1, g2, g3};
+  for (int i = 0; i < 10; ++i) sums.h[i] += hs[i];
+  for (int i = 0; i < 4; ++i) sums.g[i] += gs[i];
+  sums.r2 += r2;
+  sums.n += n;
+}
+
+}  // namespace
 
 Expected<void> Validate(const FloorOdometryOptions& o) {
   if (auto ok =
@@ -56,6 +129,16 @@ FloorOdometry::FloorOdometry(const camera::FloorCamera& camera, const FloorOdome
     level.cols = static_cast<int>(std::lround(2 * options_.half_width_m / level.cell_m));
     levels_.push_back(level);
   }
+  if (camera_.lens) {
+    const Eigen::Matrix3d& K = camera_.lens->K;
+    const std::vector<double>& d = camera_.lens->distortion;  // k1, k2, p1, p2[, k3]
+    const auto coefficient = [&d](std::size_t i) { return i < d.size() ? d[i] : 0.0; };
+    lens_.enabled = true;
+    lens_.fx = K(0, 0), lens_.fy = K(1, 1), lens_.cx = K(0, 2), lens_.cy = K(1, 2);
+    lens_.skew = K(0, 1), lens_.inv_fx = 1.0 / K(0, 0), lens_.inv_fy = 1.0 / K(1, 1);
+    lens_.k1 = coefficient(0), lens_.k2 = coefficient(1), lens_.k3 = coefficient(4);
+    lens_.p1 = coefficient(2), lens_.p2 = coefficient(3);
+  }
 }
 
 Point2 FloorOdometry::CellPoint(const Level& level, int row, int col) const {
@@ -66,9 +149,11 @@ Point2 FloorOdometry::CellPoint(const Level& level, int row, int col) const {
 FloorOdometry::Pyramid FloorOdometry::MakePyramid(const cv::Mat& gray) const {
   // Coarse levels keep the texture only (the image minus its blur): shading and highlights,
   // which move with the camera rather than with the floor, would otherwise dominate what is
-  // left of it. Done once per frame here rather than on every sampled patch.
+  // left of it. Done once per frame here rather than on every sampled patch. The fine level
+  // stays in bytes: a quarter of the memory the sampling reads, the same values.
   Pyramid pyramid{gray};
-  cv::Mat smooth = gray;  // the previous level, before the texture filter
+  cv::Mat smooth;  // the previous level, before the texture filter
+  if (options_.levels > 1) gray.convertTo(smooth, CV_32F);
   for (int k = 1; k < options_.levels; ++k) {
     cv::Mat half, low;
     cv::pyrDown(smooth, half);
@@ -91,33 +176,37 @@ FloorOdometry::Patch FloorOdometry::Sample(const Pyramid& pyramid, const cv::Mat
   T << c, -s, T_floor_prev.x, s, c, T_floor_prev.y, 0, 0, 1;
   const Eigen::Matrix3d M = camera_.H_image_floor * T;
   const double scale = std::ldexp(1.0, -k), shift = 0.5 * scale - 0.5;
-  cv::Mat map_x(level.rows, level.cols, CV_32F), map_y(level.rows, level.cols, CV_32F);
   Patch patch;
-  patch.valid = cv::Mat::zeros(level.rows, level.cols, CV_8U);
+  patch.gray.create(level.rows, level.cols, CV_32F);
+  patch.valid.create(level.rows, level.cols, CV_8U);
   const int w = gray.cols, h = gray.rows;
   const bool all_floor = mask.empty();
+  const bool bytes = gray.type() == CV_8U;
   // Along a patch row only y changes: the homogeneous pixel moves by a constant step.
   const Eigen::Vector3d step = -level.cell_m * M.col(1);
   for (int r = 0; r < level.rows; ++r) {
-    float* mx = map_x.ptr<float>(r);
-    float* my = map_y.ptr<float>(r);
+    float* out = patch.gray.ptr<float>(r);
     std::uint8_t* ok = patch.valid.ptr<std::uint8_t>(r);
     const Point2 p0 = CellPoint(level, r, 0);
     Eigen::Vector3d q = M * Eigen::Vector3d(p0.x, p0.y, 1.0);
     for (int col = 0; col < level.cols; ++col, q += step) {
-      mx[col] = my[col] = -1.0f;
-      if (!(q.z() > 1e-12)) continue;
-      Point2 pixel{q.x() / q.z(), q.y() / q.z()};
-      if (camera_.lens) pixel = camera::DistortPixel(*camera_.lens, pixel);
-      const Point2 at{pixel.x * scale + shift, pixel.y * scale + shift};
-      if (!(at.x >= 1 && at.x <= w - 2 && at.y >= 1 && at.y <= h - 2)) continue;
-      mx[col] = static_cast<float>(at.x);
-      my[col] = static_cast<float>(at.y);
-      ok[col] = all_floor || mask.ptr<std::uint8_t>(static_cast<int>(
-                                 pixel.y + 0.5))[static_cast<int>(pixel.x + 0.5)] > 127;
+      bool inside = false;
+      Point2 pixel{-1.0, -1.0}, at{0.0, 0.0};
+      if (q.z() > 1e-12) {
+        const double inv_z = 1.0 / q.z();
+        pixel = {q.x() * inv_z, q.y() * inv_z};
+        if (lens_.enabled) pixel = lens_.Distort(pixel);
+        at = {pixel.x * scale + shift, pixel.y * scale + shift};
+        inside = at.x >= 1 && at.x <= w - 2 && at.y >= 1 && at.y <= h - 2;
+      }
+      // Outside the image the patch repeats the nearest edge pixel: its gradient stays
+      // small next to the valid cells (which alone enter the fit).
+      const double sx = std::clamp(at.x, 0.0, w - 1.001), sy = std::clamp(at.y, 0.0, h - 1.001);
+      out[col] = bytes ? Bilinear<std::uint8_t>(gray, sx, sy) : Bilinear<float>(gray, sx, sy);
+      ok[col] = inside && (all_floor || mask.ptr<std::uint8_t>(static_cast<int>(
+                                            pixel.y + 0.5))[static_cast<int>(pixel.x + 0.5)] > 127);
     }
   }
-  cv::remap(gray, patch.gray, map_x, map_y, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
   // (Coarse levels are smooth already: cv::pyrDown.)
   if (k == 0 && options_.blur_cells > 0)
     cv::GaussianBlur(patch.gray, patch.gray, cv::Size(0, 0), options_.blur_cells);
@@ -141,7 +230,6 @@ FloorMotion FloorOdometry::Observe(const cv::Mat& image, const cv::Mat& floor_ma
     cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
   else
     gray = image;
-  gray.convertTo(gray, CV_32F);
   const Pyramid pyramid = MakePyramid(gray);
   if (!have_prev_)
     out.reason = "first frame";
@@ -171,35 +259,22 @@ bool FloorOdometry::FitLevel(int k, const Pyramid& pyramid, const cv::Mat& mask,
   Eigen::Matrix4d H;
   for (int it = 0; it < options_.iterations; ++it) {
     const Patch cur = Sample(pyramid, mask, Inverse(W), k);
-    // Normal equations of J = (gx, gy, -gx y + gy x, 1), weighted: the 10 distinct entries.
-    double h[10] = {0}, g4[4] = {0};
-    double sum_r2 = 0.0;
-    int n = 0;
+    NormalSums sums;
+    const float half_inv_cell = static_cast<float>(0.5 * inv_cell);
+    const float y0 = static_cast<float>(options_.half_width_m - 0.5 * level.cell_m);
     for (int r = 1; r + 1 < level.rows; ++r) {
-      const float* wa = cur.gray.ptr<float>(r);
-      const float* wu = cur.gray.ptr<float>(r - 1);
-      const float* wd = cur.gray.ptr<float>(r + 1);
-      const float* tp = tmpl.gray.ptr<float>(r);
-      const std::uint8_t* va = cur.valid.ptr<std::uint8_t>(r);
-      const std::uint8_t* vt = tmpl.valid.ptr<std::uint8_t>(r);
+      const RowView row{cur.gray.ptr<float>(r),         cur.gray.ptr<float>(r - 1),
+                        cur.gray.ptr<float>(r + 1),     tmpl.gray.ptr<float>(r),
+                        cur.valid.ptr<std::uint8_t>(r), tmpl.valid.ptr<std::uint8_t>(r)};
       const double x = options_.near_m + (r + 0.5) * level.cell_m;
-      for (int c = 1; c + 1 < level.cols; ++c) {
-        if (!va[c] || !vt[c]) continue;
-        const double y = options_.half_width_m - (c + 0.5) * level.cell_m;
-        const double gx = 0.5 * (wd[c] - wu[c]) * inv_cell;           // d/dx: rows grow with x
-        const double gy = -0.5 * (wa[c + 1] - wa[c - 1]) * inv_cell;  // d/dy: cols grow with -y
-        const double gt = -gx * y + gy * x;
-        const double res = wa[c] + offset - tp[c];
-        const double wgt = inv_sigma2 / (1.0 + res * res * inv_sigma2);
-        const double wx = wgt * gx, wy = wgt * gy, wt = wgt * gt;
-        h[0] += wx * gx, h[1] += wx * gy, h[2] += wx * gt, h[3] += wx;
-        h[4] += wy * gy, h[5] += wy * gt, h[6] += wy;
-        h[7] += wt * gt, h[8] += wt, h[9] += wgt;
-        g4[0] += wx * res, g4[1] += wy * res, g4[2] += wt * res, g4[3] += wgt * res;
-        sum_r2 += res * res;
-        ++n;
-      }
+      AccumulateRow(row, level.cols, static_cast<float>(x), y0, static_cast<float>(level.cell_m),
+                    half_inv_cell, static_cast<float>(offset), static_cast<float>(inv_sigma2),
+                    sums);
     }
+    const double* h = sums.h;
+    const double* g4 = sums.g;
+    const double sum_r2 = sums.r2;
+    const double n = sums.n;
     H << h[0], h[1], h[2], h[3], h[1], h[4], h[5], h[6], h[2], h[5], h[7], h[8], h[3], h[6], h[8],
         h[9];
     Eigen::Vector4d g(g4[0], g4[1], g4[2], g4[3]);
@@ -226,11 +301,13 @@ bool FloorOdometry::FitLevel(int k, const Pyramid& pyramid, const cv::Mat& mask,
     }
     W = W * Pose2{delta(0), delta(1), delta(2)};
     offset += delta(3);
-    // Converged: on the fine patch when no point moves by more than 0.1 mm (0.06 mrad at the
-    // far edge, a third of the measured accuracy); a coarse level only has to bring the fit
-    // within reach of the next (a tenth of its cell).
+    // Converged: on the fine patch when the step moved no point by more than 1 mm. The coarse
+    // levels bring the fit within a millimetre, and from there one step lands well inside the
+    // measured accuracy (floor_odometry_bench: 0.089 mrad mean error, against 0.086 mrad when
+    // stopping at 0.1 mm, which takes a second fine iteration almost every frame). A coarse
+    // level only has to bring the fit within reach of the next (a tenth of its cell).
     const double moved = std::hypot(delta(0), delta(1)) + std::abs(delta(2)) * options_.far_m;
-    if (moved < (k == 0 ? 1e-4 : 0.1 * level.cell_m)) break;
+    if (moved < (k == 0 ? 1e-3 : 0.1 * level.cell_m)) break;
   }
   return true;
 }

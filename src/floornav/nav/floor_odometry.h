@@ -118,7 +118,8 @@ class FloorOdometry {
     int rows = 0;
     int cols = 0;
   };
-  // The gray image's pyramid: images[k] is images[0] halved k times (cv::pyrDown).
+  // The gray image's pyramid: images[0] is the image (CV_8U), images[k] its texture halved k
+  // times (cv::pyrDown; CV_32F).
   using Pyramid = std::vector<cv::Mat>;
   Pyramid MakePyramid(const cv::Mat& gray) const;
   // Level `k`'s patch of the image seen through T_prev_cur^-1 (identity: the frame's own).
@@ -131,8 +132,26 @@ class FloorOdometry {
   bool FitLevel(int k, const Pyramid& pyramid, const cv::Mat& mask, const Pose2& W_odometry,
                 Pose2& W, double& offset, FloorMotion& out) const;
 
+  // camera::DistortPixel with the lens's constants hoisted out of the per-cell loop (the
+  // identity without a lens).
+  struct Lens {
+    bool enabled = false;
+    double fx = 1, fy = 1, cx = 0, cy = 0, skew = 0, inv_fx = 1, inv_fy = 1;
+    double k1 = 0, k2 = 0, k3 = 0, p1 = 0, p2 = 0;
+    Point2 Distort(Point2 pixel) const {
+      const double y = (pixel.y - cy) * inv_fy;
+      const double x = (pixel.x - cx - skew * y) * inv_fx;
+      const double r2 = x * x + y * y;
+      const double radial = 1 + r2 * (k1 + r2 * (k2 + r2 * k3));
+      const double xd = x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x);
+      const double yd = y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y;
+      return {fx * xd + skew * yd + cx, fy * yd + cy};
+    }
+  };
+
   camera::FloorCamera camera_;
   FloorOdometryOptions options_;
+  Lens lens_;
   std::vector<Level> levels_;        // [0] = the fine patch
   std::vector<Patch> prev_patches_;  // the previous frame's patch at every level
   bool have_prev_ = false;

@@ -19,7 +19,8 @@ struct Step {
 };
 
 std::vector<Step> Drive(const Pose2& start, double linear, double angular, int frames,
-                        const std::string& floor_texture = "") {
+                        const std::string& floor_texture = "",
+                        const sim::SimCameraOptions& camera = {}) {
   sim::World world = sim::MakeOfficeWorld();
   if (!floor_texture.empty()) {
     world.floor.texture = floor_texture;
@@ -30,6 +31,7 @@ std::vector<Step> Drive(const Pose2& start, double linear, double angular, int f
   world.start = start;
   sim::SimulatorOptions so;
   so.odometry = {};
+  so.camera = camera;
   sim::Simulator sim(world, so);
   std::vector<Step> steps;
   Pose2 prev = sim.TruePose();
@@ -56,9 +58,10 @@ struct Errors {
   double sum_yaw_error = 0.0;  // signed: the drift left over the run
 };
 
-Errors Measure(const std::vector<Step>& steps, FloorOdometryOptions o = {}) {
+Errors Measure(const std::vector<Step>& steps, FloorOdometryOptions o = {},
+               const sim::SimCameraOptions& camera_options = {}) {
   o.enabled = true;
-  const camera::FloorCamera camera = sim::TrueFloorCamera(sim::SimCameraOptions{});
+  const camera::FloorCamera camera = sim::TrueFloorCamera(camera_options);
   FloorOdometry vo(camera, o);
   Errors e;
   for (const Step& s : steps) {
@@ -125,6 +128,25 @@ TEST(FloorOdometryTest, MeasuresDrivingAndArcs) {
   EXPECT_GE(arc.accepted, 18);
   EXPECT_LT(arc.max_yaw_error, 0.002);
   EXPECT_LT(arc.max_xy_error, 0.01);
+}
+
+TEST(FloorOdometryTest, ALensWithStrongDistortionIsFollowed) {
+  // A wide-angle lens's barrel distortion (0.1 of the radius at the image corners): the patch
+  // must be sampled through the lens model, else the turn reads wrong at the patch's sides.
+  sim::SimCameraOptions lens;
+  lens.distortion = {-0.3, 0.1, 0.001, -0.001, 0.0};
+  const auto steps = Drive({4.0, 3.5, 0.3}, 0.0, 0.6, 20, "", lens);
+  const Errors e = Measure(steps, {}, lens);
+  EXPECT_GE(e.accepted, 18);
+  EXPECT_LT(e.max_yaw_error, 0.001);  // measured 0.22 mrad
+  EXPECT_LT(e.max_xy_error, 0.005);
+  // The same frames read through a lens-free model of the camera are refused or wrong
+  // (measured: 3.4 mrad).
+  sim::SimCameraOptions no_lens = lens;
+  no_lens.distortion.clear();
+  const Errors wrong = Measure(steps, {}, no_lens);
+  EXPECT_TRUE(wrong.accepted < 10 || wrong.max_yaw_error > 0.002)
+      << wrong.accepted << " accepted, max error " << wrong.max_yaw_error;
 }
 
 TEST(FloorOdometryTest, RefusesAViewWithoutFloorAndAFeaturelessFloor) {

@@ -423,6 +423,7 @@ TurnResult TurnInTheOffice(const NavigatorOptions& o, double rate, int frames,
     in.now = sim.Now();
     in.odometry = *sim.ReadOdometry();
     in.odometry.angular_radps = rate;
+    in.sonar = *sim.ReadSonar();
     in.frame = *sim.Capture();
     nav.Update(in);
     (void)sim.SetVelocity(0.0, rate);
@@ -444,6 +445,21 @@ TEST(NavigatorTest, TurnRateGateSkipsTheTrackerOnlyInFastTurns) {
   EXPECT_GE(slow.track_matches, 9);
   o.tracking.max_turn_rate_radps = 0.0;  // the default: every frame is matched
   EXPECT_GE(TurnInTheOffice(o, 0.8, 10).timings.track_matches, 9);
+}
+
+TEST(NavigatorTest, TheTrackerDoesNotMatchWhileFacingAWallCloseUp) {
+  // Turning in place in the office corridor, 0.7 m from its wall, exact odometry: while the
+  // wall fills the bottom of the image, the segmentation's floor reference holds wall and the
+  // feet land 0.1-0.15 m behind it; matching them turned the heading 0.25 rad wrong in 3 rad.
+  NavigatorOptions o = TestOptions();
+  o.tracking.min_front_clearance_m = 0.6;
+  const Pose2 start{9.78, 7.81, 0.448};
+  const TurnResult gated = TurnInTheOffice(o, 1.0, 15, 0.0, start);
+  EXPECT_LT(std::abs(gated.heading_error_rad), 0.02);
+  EXPECT_GT(gated.timings.track_matches, 0);  // the frames facing away from the wall
+  EXPECT_LT(gated.timings.track_matches, 15);
+  o.tracking.min_front_clearance_m = 0.0;  // the default: match every frame
+  EXPECT_GT(std::abs(TurnInTheOffice(o, 1.0, 15, 0.0, start).heading_error_rad), 0.1);
 }
 
 TEST(NavigatorTest, WallHeadingCorrectsWhenEnabledAndOnlyThen) {

@@ -31,6 +31,8 @@ Expected<void> Validate(const TrackingOptions& o) {
     return MakeError(ErrorCode::kConfig, "tracking.min_inlier_fraction must lie in [0, 1]");
   if (!(o.max_turn_rate_radps >= 0) || !std::isfinite(o.max_turn_rate_radps))
     return MakeError(ErrorCode::kConfig, "tracking.max_turn_rate_radps must be >= 0");
+  if (!(o.min_front_clearance_m >= 0) || !std::isfinite(o.min_front_clearance_m))
+    return MakeError(ErrorCode::kConfig, "tracking.min_front_clearance_m must be >= 0");
   if (o.iterations < 1 || o.iterations > 100)
     return MakeError(ErrorCode::kConfig, "tracking.iterations must lie in [1, 100]");
   return {};

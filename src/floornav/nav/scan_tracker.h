@@ -59,6 +59,19 @@ struct TrackingOptions {
   // run from 47 to 56 of 80 goals but spoils the demo's relocalization (docs/mission.md).
   // Frames whose motion the floor odometry measured are matched at any rate.
   double max_turn_rate_radps = 0.0;
+  // (Frames taken while an obstacle is at the bumper, or while the robot waits for one to go,
+  // are never matched: most often a person, in no map, filling the view; matching its feet
+  // turned the heading 0.04 rad in one frame, and the pose error caused collisions in the
+  // office: 3 in each of two acceptance runs with them matched, none without.)
+  // No match either while the robot turns in place with the sonar seeing an obstacle within
+  // this of the front bumper (0: off). Facing a wall that close, the floor segmentation's
+  // reference patch at the image bottom holds wall, and the feet it gives lie 0.1-0.15 m
+  // behind the wall (measured in the office corridor): turning in place there with exact
+  // odometry, matching them turned the heading 0.25 rad wrong in 3 rad; 0.6 m prevents that.
+  // Off by default: with 0.6 the acceptance run reached 67 + 68 of 2 x 80 goals against 64 +
+  // 65, but the demo's survey built a map whose south-west door is too narrow, and the
+  // kidnapped robot reached its goal in 1 of 10 seeds instead of 6 (docs/mission.md).
+  double min_front_clearance_m = 0.0;
 };
 Expected<void> Validate(const TrackingOptions& o);
 
@@ -82,6 +95,7 @@ void VisitFields(TrackingOptions& o, V& v) {
   v("max_step_yaw_rad", o.max_step_yaw_rad);
   v("iterations", o.iterations);
   v("max_turn_rate_radps", o.max_turn_rate_radps);
+  v("min_front_clearance_m", o.min_front_clearance_m);
 }
 
 struct TrackResult {

@@ -45,8 +45,8 @@ SafetyAssessment AssessScan(const robot::SonarScan& scan,
       if (p.x >= 0.0) {
         const double clearance = std::max(0.0, p.x - options.robot_front_m);
         if (clearance < out.front_clearance_m) out.front_clearance_m = clearance;
-        if (clearance <= options.slow_distance_m && offset == 0.0)
-          out.front_obstacles_base.push_back(p);
+        if (clearance <= options.slow_distance_m)
+          (offset == 0.0 ? out.front_obstacles_base : out.front_edge_obstacles_base).push_back(p);
       } else {
         const double clearance = std::max(0.0, -p.x - options.robot_rear_m);
         out.rear_clearance_m = std::min(out.rear_clearance_m, clearance);

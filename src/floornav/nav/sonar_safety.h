@@ -69,8 +69,10 @@ struct SafetyAssessment {
   // Free distance ahead / behind along the corridor (bumper to nearest echo), infinity if clear.
   double front_clearance_m = std::numeric_limits<double>::infinity();
   double rear_clearance_m = std::numeric_limits<double>::infinity();
-  // Echo points (base_link) inside the forward corridor within slow_distance_m.
+  // Echo points (base_link) inside the forward corridor within slow_distance_m: beam centres,
+  // and the cone edges' points (where the echo may also lie) apart.
   std::vector<Point2> front_obstacles_base;
+  std::vector<Point2> front_edge_obstacles_base;
   // Every echo point (beam centre and cone edges, base_link) within sweep_range_m of the axle.
   std::vector<Point2> near_points_base;
 };

@@ -42,6 +42,22 @@ TEST(SonarSafetyTest, ObstacleDeadAheadBelowStopDistanceBlocksForwardOnly) {
   EXPECT_EQ(back.command.linear_mps, -0.1);  // backing out stays allowed
 }
 
+TEST(SonarSafetyTest, AnEchoSeenOnlyAtAConeEdgeIsReportedApartFromBeamCentres) {
+  SafetyOptions o;
+  robot::SonarScan scan = Clear();
+  // +30 degrees at 0.32 m: the beam centre lies just beside the corridor (0.26 m to the
+  // left), its right cone edge (22.5 degrees) in it, 0.26 m from the bumper.
+  scan.ranges_m[2] = 0.32;
+  const SafetyAssessment a = AssessScan(scan, Ring(), o);
+  EXPECT_TRUE(FilterCommand({0.4, 0.0}, a, 0.0, o).front_blocked);
+  EXPECT_TRUE(a.front_obstacles_base.empty());
+  ASSERT_FALSE(a.front_edge_obstacles_base.empty());
+  for (const Point2& p : a.front_edge_obstacles_base) {
+    EXPECT_GT(p.x, o.robot_front_m);
+    EXPECT_LE(std::abs(p.y), o.robot_half_width_m + o.corridor_margin_m);
+  }
+}
+
 TEST(SonarSafetyTest, WallBesideTheRobotDoesNotBlock) {
   SafetyOptions o;
   robot::SonarScan scan = Clear();

@@ -83,6 +83,7 @@ struct Navigator::Impl {
   FloorOdometry floor_odometry;
   Pose2 floor_odometry_prev_odom;   // T_odom_base at the floor odometry's previous frame
   double odom_angular_radps = 0.0;  // the last odometry's yaw rate
+  double odom_linear_mps = 0.0;     // ... and speed
   // The local map's frame against odometry: identity until the tracker corrects it (while
   // localizing), then kept rigid to the map frame.
   Pose2 T_local_odom;
@@ -364,7 +365,19 @@ struct Navigator::Impl {
     const bool turning_fast = !reference && !st.last_floor_motion.accepted &&
                               options.tracking.max_turn_rate_radps > 0 &&
                               std::abs(odom_angular_radps) > options.tracking.max_turn_rate_radps;
-    const bool track = options.tracking.enabled && (st.localized || track_local) && !turning_fast;
+    // An obstacle at the bumper, or one the robot waits for (most often a person, in no map,
+    // filling the view): no match, its feet would pull it. Turning in place in front of an
+    // obstacle closer than tracking.min_front_clearance_m (off by default): no match either.
+    // Driving on, the match stays: passing a jamb is where it keeps the robot off the walls.
+    const bool at_bumper =
+        blocked || (have_safety && safety.front_clearance_m < options.safety.stop_distance_m);
+    const bool turning_in_place = std::abs(odom_linear_mps) < 0.05;
+    const double min_clearance = options.tracking.min_front_clearance_m;
+    const bool turning_near = min_clearance > 0 && turning_in_place && have_safety &&
+                              safety.front_clearance_m < min_clearance;
+    const bool obstacle_ahead = at_bumper || turning_near;
+    const bool track = options.tracking.enabled && (st.localized || track_local) && !turning_fast &&
+                       !obstacle_ahead;
     const bool walls = options.wall_heading.enabled && st.localized;
     if (!track && !walls) return;
     const auto t0 = std::chrono::steady_clock::now();
@@ -507,7 +520,11 @@ struct Navigator::Impl {
     // With a reference map, the obstacles forgotten are those where the reference knows free
     // floor (a person, a wall seen a little off); new walls in space the reference never saw
     // are real, and forgetting them would only send the robot back to them.
-    if (error.code == ErrorCode::kNoPath && st.mode != Mode::kExplore && plan_failures >= 2) {
+    // A goal inside obstacles the robot has only seen (a person standing on it, a wall mapped
+    // a little off) is treated the same way.
+    const bool blocked_route =
+        error.code == ErrorCode::kNoPath || error.code == ErrorCode::kGoalBlocked;
+    if (blocked_route && st.mode != Mode::kExplore && plan_failures >= 2) {
       const bool all = plan_failures >= 3;
       const int forgotten = ForgetObstacles(
           all ? detail::kForgetAllBeyondM : detail::kForgetWeakBeyondM,
@@ -865,6 +882,7 @@ struct Navigator::Impl {
     last_odom_pose = odom;
     st.T_odom_base = odom;
     odom_angular_radps = in.odometry.angular_radps;
+    odom_linear_mps = in.odometry.linear_mps;
     if (pending_pose) {
       st.T_map_odom = *pending_pose * Inverse(odom);
       pending_pose.reset();
@@ -943,11 +961,18 @@ struct Navigator::Impl {
     return cmd;
   }
 
-  // True when something was marked.
+  // True when something was marked: the beam centres ahead. When only a cone edge blocks and
+  // a back-off has not helped already (no progress since), the edge's points: the echo lies
+  // somewhere on that arc, and without a mark every new plan leads into it again (measured at
+  // Intel: four back-offs in the same spot, then "stuck"). Not at the first block: a person's
+  // edge echoes, marked, close the corridor behind them for the marks' lifetime.
   bool MarkSonarObstacles() {
-    if (safety.front_obstacles_base.empty()) return false;
+    const bool use_edges = safety.front_obstacles_base.empty() && consecutive_recoveries > 0;
+    const std::vector<Point2>& points =
+        use_edges ? safety.front_edge_obstacles_base : safety.front_obstacles_base;
+    if (points.empty()) return false;
     const Timestamp expires = now + FromSeconds(options.replanning.sonar_obstacle_lifetime_s);
-    for (Point2 p_base : safety.front_obstacles_base) {
+    for (Point2 p_base : points) {
       sonar_obstacles.push_back({st.T_map_base * p_base, expires});
     }
     ++st.timings.sonar_obstacles;
