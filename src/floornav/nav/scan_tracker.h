@@ -68,8 +68,8 @@ struct TrackingOptions {
   // reference patch at the image bottom holds wall, and the feet it gives lie 0.1-0.15 m
   // behind the wall (measured in the office corridor): turning in place there with exact
   // odometry, matching them turned the heading 0.25 rad wrong in 3 rad; 0.6 m prevents that.
-  // Off by default: with 0.6 the acceptance run reached 67 + 68 of 2 x 80 goals against 64 +
-  // 65, but the demo's survey built a map whose south-west door is too narrow, and the
+  // Off by default: with 0.6 the acceptance run reached 67 + 68 of 2 x 80 goals against 61 +
+  // 64, but the demo's survey built a map whose south-west door is too narrow, and the
   // kidnapped robot reached its goal in 1 of 10 seeds instead of 6 (docs/mission.md).
   double min_front_clearance_m = 0.0;
 };
