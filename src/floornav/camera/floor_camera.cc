@@ -32,21 +32,15 @@ Point2 UndistortPixel(const LensModel& lens, Point2 pixel) {
   return {fx * x + skew * y + cx, fy * y + cy};
 }
 
-Point2 DistortPixel(const LensModel& lens, Point2 pixel) {
-  const double fx = lens.K(0, 0), fy = lens.K(1, 1), cx = lens.K(0, 2), cy = lens.K(1, 2);
-  const double skew = lens.K(0, 1);
+LensDistortion::LensDistortion(const LensModel& lens)
+    : fx(lens.K(0, 0)), fy(lens.K(1, 1)), cx(lens.K(0, 2)), cy(lens.K(1, 2)), skew(lens.K(0, 1)) {
   const auto& d = lens.distortion;
-  const double k1 = d.size() > 0 ? d[0] : 0, k2 = d.size() > 1 ? d[1] : 0;
-  const double p1 = d.size() > 2 ? d[2] : 0, p2 = d.size() > 3 ? d[3] : 0;
-  const double k3 = d.size() > 4 ? d[4] : 0;
-  const double y = (pixel.y - cy) / fy;
-  const double x = (pixel.x - cx - skew * y) / fx;
-  const double r2 = x * x + y * y;
-  const double radial = 1 + r2 * (k1 + r2 * (k2 + r2 * k3));
-  const double xd = x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x);
-  const double yd = y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y;
-  return {fx * xd + skew * yd + cx, fy * yd + cy};
+  k1 = d.size() > 0 ? d[0] : 0, k2 = d.size() > 1 ? d[1] : 0;
+  p1 = d.size() > 2 ? d[2] : 0, p2 = d.size() > 3 ? d[3] : 0;
+  k3 = d.size() > 4 ? d[4] : 0;
 }
+
+Point2 DistortPixel(const LensModel& lens, Point2 pixel) { return LensDistortion(lens)(pixel); }
 
 Expected<FloorCamera> MakeFloorCamera(int width_px, int height_px,
                                       const Eigen::Matrix3d& H_image_floor,

@@ -57,6 +57,23 @@ std::optional<Point2> PixelToFloor(const FloorCamera& camera, Point2 pixel);
 Point2 UndistortPixel(const LensModel& lens, Point2 pixel);
 Point2 DistortPixel(const LensModel& lens, Point2 pixel);
 
+// DistortPixel with the lens's constants read once, for loops over many pixels (the floor
+// odometry's patch sampling); the same arithmetic, the same results.
+struct LensDistortion {
+  explicit LensDistortion(const LensModel& lens);
+  Point2 operator()(Point2 pixel) const {
+    const double y = (pixel.y - cy) / fy;
+    const double x = (pixel.x - cx - skew * y) / fx;
+    const double r2 = x * x + y * y;
+    const double radial = 1 + r2 * (k1 + r2 * (k2 + r2 * k3));
+    const double xd = x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x);
+    const double yd = y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y;
+    return {fx * xd + skew * yd + cx, fy * yd + cy};
+  }
+  double fx, fy, cx, cy, skew;
+  double k1, k2, k3, p1, p2;  // plumb_bob; missing coefficients are 0
+};
+
 // The 3x3 matrix A with p_base ~ A * [u, v, 1] (T_base_floor folded into H^-1), for pixels
 // already undistorted. w > 0 exactly for pixels below the horizon.
 Eigen::Matrix3d BaseFromPixelMatrix(const FloorCamera& camera);

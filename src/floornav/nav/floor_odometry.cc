@@ -129,16 +129,7 @@ FloorOdometry::FloorOdometry(const camera::FloorCamera& camera, const FloorOdome
     level.cols = static_cast<int>(std::lround(2 * options_.half_width_m / level.cell_m));
     levels_.push_back(level);
   }
-  if (camera_.lens) {
-    const Eigen::Matrix3d& K = camera_.lens->K;
-    const std::vector<double>& d = camera_.lens->distortion;  // k1, k2, p1, p2[, k3]
-    const auto coefficient = [&d](std::size_t i) { return i < d.size() ? d[i] : 0.0; };
-    lens_.enabled = true;
-    lens_.fx = K(0, 0), lens_.fy = K(1, 1), lens_.cx = K(0, 2), lens_.cy = K(1, 2);
-    lens_.skew = K(0, 1), lens_.inv_fx = 1.0 / K(0, 0), lens_.inv_fy = 1.0 / K(1, 1);
-    lens_.k1 = coefficient(0), lens_.k2 = coefficient(1), lens_.k3 = coefficient(4);
-    lens_.p1 = coefficient(2), lens_.p2 = coefficient(3);
-  }
+  if (camera_.lens) lens_.emplace(*camera_.lens);
 }
 
 Point2 FloorOdometry::CellPoint(const Level& level, int row, int col) const {
@@ -195,7 +186,7 @@ FloorOdometry::Patch FloorOdometry::Sample(const Pyramid& pyramid, const cv::Mat
       if (q.z() > 1e-12) {
         const double inv_z = 1.0 / q.z();
         pixel = {q.x() * inv_z, q.y() * inv_z};
-        if (lens_.enabled) pixel = lens_.Distort(pixel);
+        if (lens_) pixel = (*lens_)(pixel);
         at = {pixel.x * scale + shift, pixel.y * scale + shift};
         inside = at.x >= 1 && at.x <= w - 2 && at.y >= 1 && at.y <= h - 2;
       }

@@ -29,6 +29,7 @@
 #pragma once
 
 #include <opencv2/core.hpp>
+#include <optional>
 #include <vector>
 
 #include "floornav/camera/floor_camera.h"
@@ -132,28 +133,11 @@ class FloorOdometry {
   bool FitLevel(int k, const Pyramid& pyramid, const cv::Mat& mask, const Pose2& W_odometry,
                 Pose2& W, double& offset, FloorMotion& out) const;
 
-  // camera::DistortPixel with the lens's constants hoisted out of the per-cell loop (the
-  // identity without a lens).
-  struct Lens {
-    bool enabled = false;
-    double fx = 1, fy = 1, cx = 0, cy = 0, skew = 0, inv_fx = 1, inv_fy = 1;
-    double k1 = 0, k2 = 0, k3 = 0, p1 = 0, p2 = 0;
-    Point2 Distort(Point2 pixel) const {
-      const double y = (pixel.y - cy) * inv_fy;
-      const double x = (pixel.x - cx - skew * y) * inv_fx;
-      const double r2 = x * x + y * y;
-      const double radial = 1 + r2 * (k1 + r2 * (k2 + r2 * k3));
-      const double xd = x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x);
-      const double yd = y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y;
-      return {fx * xd + skew * yd + cx, fy * yd + cy};
-    }
-  };
-
   camera::FloorCamera camera_;
   FloorOdometryOptions options_;
-  Lens lens_;
-  std::vector<Level> levels_;        // [0] = the fine patch
-  std::vector<Patch> prev_patches_;  // the previous frame's patch at every level
+  std::optional<camera::LensDistortion> lens_;  // camera_.lens, read once
+  std::vector<Level> levels_;                   // [0] = the fine patch
+  std::vector<Patch> prev_patches_;             // the previous frame's patch at every level
   bool have_prev_ = false;
 };
 

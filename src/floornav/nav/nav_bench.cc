@@ -77,12 +77,12 @@ void BM_NavigatorCycle(benchmark::State& state) {
     inputs.odometry.stamp = inputs.now;
     inputs.frame = d.frames[i];
     benchmark::DoNotOptimize(nav.Update(inputs));
-    const NavigatorTimings& tm = nav.State().timings;
-    segment_ms += tm.segment_ms;
-    floor_ms += tm.floor_odometry_ms;
-    track_ms += tm.track_ms;
-    integrate_ms += tm.integrate_ms;
-    floor_iterations += nav.State().last_floor_motion.iterations;
+    const NavigatorState st = nav.State();  // one copy per cycle
+    segment_ms += st.timings.segment_ms;
+    floor_ms += st.timings.floor_odometry_ms;
+    track_ms += st.timings.track_ms;
+    integrate_ms += st.timings.integrate_ms;
+    floor_iterations += st.last_floor_motion.iterations;
     i = (i + 1) % d.frames.size();
   }
   const double cycles = std::max<double>(1.0, static_cast<double>(state.iterations()));
