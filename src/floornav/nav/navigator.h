@@ -99,11 +99,13 @@ struct ReplanOptions {
   // With a reference map, when no path exists with the navigator's safety margin, the planner
   // switches to this margin (negative = never) until the robot has moved squeeze_distance_m
   // from where it switched. A door mapped a little narrow on either side (the reference map
-  // and the live map a few cm apart) closes with the margin: the robot is 0.5 m wide for the
-  // planner, 0.66 m with the margin, the office's doors 0.9 m. Without a reference map the
-  // live map alone says where the walls are, and the margin stays (measured: squeezing there
-  // led to a collision in the Willow Garage acceptance run).
-  double squeeze_margin_m = 0.04;
+  // and the live map a few cm apart, a jamb's end seen obliquely mapped 0.1-0.2 m into the
+  // opening) closes with the margin: the robot is 0.5 m wide for the planner (its body 0.38 m),
+  // 0.66 m with the margin, the office's doors 0.9 m. With 0 instead of 0.04 m the demo's
+  // kidnapped robot reached its goal in 6 of seeds 1-10 instead of 4, with no collision.
+  // Without a reference map the live map alone says where the walls are, and the margin stays
+  // (measured: squeezing there led to a collision in the Willow Garage acceptance run).
+  double squeeze_margin_m = 0.0;
   double squeeze_distance_m = 2.0;
 };
 Expected<void> Validate(const ReplanOptions& o);
@@ -241,8 +243,14 @@ struct NavigatorTuning {
   WallHeadingOptions wall_heading;      // per-frame heading from the walls' directions
   FloorOdometryOptions floor_odometry;  // frame-to-frame motion from the floor texture
   double frame_min_period_s = 0.0;      // frames closer than this to the last one are skipped
-  double trajectory_spacing_m = 0.05;   // a trajectory point every this much travel (or 0.2 rad)
-  double goal_timeout_s = 0.0;          // 0 = none; else a goal fails after this long
+  // A frame whose floor reference (vision.patch_*, and with the colour model its floor strip:
+  // the image bottom) the sonar finds an obstacle in (front clearance below the reference's far
+  // edge on the floor, 0.65 m with the simulated camera) is neither integrated nor matched:
+  // segmentation takes that reference for floor, so the obstacle becomes "floor" (free votes
+  // behind a wall) and the feet lie behind it.
+  bool skip_frames_facing_obstacle = true;
+  double trajectory_spacing_m = 0.05;  // a trajectory point every this much travel (or 0.2 rad)
+  double goal_timeout_s = 0.0;         // 0 = none; else a goal fails after this long
 };
 Expected<void> Validate(const NavigatorTuning& o);
 
@@ -260,6 +268,7 @@ void VisitFields(NavigatorTuning& o, V& v) {
   v("wall_heading", o.wall_heading);
   v("floor_odometry", o.floor_odometry);
   v("frame_min_period_s", o.frame_min_period_s);
+  v("skip_frames_facing_obstacle", o.skip_frames_facing_obstacle);
   v("trajectory_spacing_m", o.trajectory_spacing_m);
   v("goal_timeout_s", o.goal_timeout_s);
 }
@@ -307,10 +316,11 @@ struct NavigatorTimings {
   double cycle_ms = 0.0;      // the whole last Update()
   std::int64_t cycles = 0;
   std::int64_t frames = 0;
-  std::int64_t plans = 0;            // planner queries
-  std::int64_t replans = 0;          // path changes after the first plan of a goal
-  std::int64_t sonar_stops = 0;      // times the sonar stopped forward motion
-  std::int64_t sonar_obstacles = 0;  // obstacles the sonar put into the map
+  std::int64_t frames_facing_obstacle = 0;  // ... not used: an obstacle in the floor patch
+  std::int64_t plans = 0;                   // planner queries
+  std::int64_t replans = 0;                 // path changes after the first plan of a goal
+  std::int64_t sonar_stops = 0;             // times the sonar stopped forward motion
+  std::int64_t sonar_obstacles = 0;         // obstacles the sonar put into the map
   std::int64_t recoveries = 0;
   std::int64_t relocalizations = 0;           // corrections applied to T_map_odom
   std::int64_t track_matches = 0;             // frames matched by the pose tracker

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <optional>
 
+#include "floornav/nav/grid_tools.h"
 #include "floornav/sim/camera_model.h"
 #include "floornav/sim/simulator.h"
 
@@ -222,7 +223,7 @@ TEST(NavigatorTest, GoalInsideAKnownWallIsRejectedAsGoalBlocked) {
 
 // A closed 5 m x 5 m room cut by a wall at x in [1, 1.5) with a 0.65 m door around y = 0:
 // narrower than the planner's robot with its 0.08 m margins (0.66 m), wide enough with the
-// 0.04 m squeeze margins (0.58 m, plus a C-space cell).
+// 0.04 m squeeze margins (0.58 m, plus a C-space cell) and the default 0 m.
 mapping::OccupancyGrid WallWithANarrowDoor() {
   mapping::OccupancyGrid reference(mapping::GridGeometry{100, 100, 0.05, {-2.5, -2.5}},
                                    CellState::kFree);
@@ -249,7 +250,8 @@ TEST(NavigatorTest, ANarrowDoorIsPlannedWithTheSqueezeMarginAndOnlyThen) {
   ASSERT_FALSE(refused.has_value());
   EXPECT_EQ(refused.error().code, ErrorCode::kNoPath);
 
-  Navigator nav = MakeNavigator();  // the default squeeze margin, 0.04 m
+  o.replanning.squeeze_margin_m = 0.04;
+  Navigator nav = MakeNavigator(o);
   nav.SetReferenceMap(WallWithANarrowDoor());
   nav.Update(world.Inputs(Ring(), 0.0));
   auto plan = nav.SetGoal({2.0, 0.0});
@@ -259,6 +261,16 @@ TEST(NavigatorTest, ANarrowDoorIsPlannedWithTheSqueezeMarginAndOnlyThen) {
   const RunStats r = RunNavigator(nav, world, 30.0);
   EXPECT_EQ(r.mode, Mode::kReached);
   EXPECT_EQ(world.collisions, 0);
+
+  Navigator tight = MakeNavigator();  // the default squeeze margin, 0 m
+  tight.SetReferenceMap(WallWithANarrowDoor());
+  FakeWorld world2;
+  tight.Update(world2.Inputs(Ring(), 0.0));
+  ASSERT_TRUE(tight.SetGoal({2.0, 0.0}).has_value());
+  EXPECT_NE(tight.State().status_text.find("planned with 0.00 m"), std::string::npos)
+      << tight.State().status_text;
+  EXPECT_EQ(RunNavigator(tight, world2, 30.0).mode, Mode::kReached);
+  EXPECT_EQ(world2.collisions, 0);
 }
 
 TEST(NavigatorTest, StuckRobotRecoversThenFailsWithoutDeadlock) {
@@ -397,6 +409,7 @@ TEST(NavigatorTest, ExplorationLooksAroundBeforeCallingAnEmptyMapComplete) {
 struct TurnResult {
   NavigatorTimings timings;
   double heading_error_rad = 0.0;  // estimate - truth at the end
+  MapAccuracy map;
 };
 
 // A robot turning in place at `rate` in the office world for `frames` camera frames, one every
@@ -431,7 +444,8 @@ TurnResult TurnInTheOffice(const NavigatorOptions& o, double rate, int frames,
   }
   nav.Update({sim.Now(), *sim.ReadOdometry(), std::nullopt, std::nullopt});
   const NavigatorState st = nav.State();
-  return {st.timings, AngleDifference(st.T_map_base.yaw_rad, sim.TruePose().yaw_rad)};
+  return {st.timings, AngleDifference(st.T_map_base.yaw_rad, sim.TruePose().yaw_rad),
+          CompareMaps(nav.Map().ToOccupancyGrid(), sim::RasterizeWorld(world, 0.05))};
 }
 
 TEST(NavigatorTest, TurnRateGateSkipsTheTrackerOnlyInFastTurns) {
@@ -447,19 +461,42 @@ TEST(NavigatorTest, TurnRateGateSkipsTheTrackerOnlyInFastTurns) {
   EXPECT_GE(TurnInTheOffice(o, 0.8, 10).timings.track_matches, 9);
 }
 
-TEST(NavigatorTest, TheTrackerDoesNotMatchWhileFacingAWallCloseUp) {
-  // Turning in place in the office corridor, 0.7 m from its wall, exact odometry: while the
-  // wall fills the bottom of the image, the segmentation's floor reference holds wall and the
-  // feet land 0.1-0.15 m behind it; matching them turned the heading 0.25 rad wrong in 3 rad.
+// Turning in place in the office corridor, 0.7 m from its wall, exact odometry. While the wall
+// fills the bottom of the image, the segmentation's floor reference holds wall: the wall is
+// taken for floor (free votes behind it) and the feet land 0.1-0.15 m behind it.
+const Pose2 kFacingTheCorridorWall{9.78, 7.81, 0.448};
+
+TEST(NavigatorTest, FramesFacingAWallCloseUpAreNeitherIntegratedNorMatched) {
   NavigatorOptions o = TestOptions();
+  o.tracking.enabled = false;  // the map from the true poses
+  const TurnResult skipped = TurnInTheOffice(o, 1.0, 15, 0.0, kFacingTheCorridorWall);
+  EXPECT_GT(skipped.timings.frames_facing_obstacle, 0);
+  EXPECT_LT(skipped.timings.frames_facing_obstacle, 15);  // the frames facing away are used
+  EXPECT_GT(skipped.map.free_precision, 0.99);
+  o.skip_frames_facing_obstacle = false;
+  const TurnResult used = TurnInTheOffice(o, 1.0, 15, 0.0, kFacingTheCorridorWall);
+  EXPECT_EQ(used.timings.frames_facing_obstacle, 0);
+  EXPECT_LT(used.map.free_precision, 0.97);  // measured 0.955 against 0.999
+
+  o.tracking.enabled = true;  // matching those frames turned the heading 0.25 rad wrong in 3 rad
+  EXPECT_GT(std::abs(TurnInTheOffice(o, 1.0, 15, 0.0, kFacingTheCorridorWall).heading_error_rad),
+            0.1);
+  o.skip_frames_facing_obstacle = true;  // the default
+  EXPECT_LT(std::abs(TurnInTheOffice(o, 1.0, 15, 0.0, kFacingTheCorridorWall).heading_error_rad),
+            0.02);
+}
+
+TEST(NavigatorTest, TheTrackerDoesNotMatchWhileTurningCloseToAWallWhenAsked) {
+  NavigatorOptions o = TestOptions();
+  o.skip_frames_facing_obstacle = false;  // the frames are integrated, but not matched
   o.tracking.min_front_clearance_m = 0.6;
-  const Pose2 start{9.78, 7.81, 0.448};
-  const TurnResult gated = TurnInTheOffice(o, 1.0, 15, 0.0, start);
+  const TurnResult gated = TurnInTheOffice(o, 1.0, 15, 0.0, kFacingTheCorridorWall);
   EXPECT_LT(std::abs(gated.heading_error_rad), 0.02);
   EXPECT_GT(gated.timings.track_matches, 0);  // the frames facing away from the wall
   EXPECT_LT(gated.timings.track_matches, 15);
   o.tracking.min_front_clearance_m = 0.0;  // the default: match every frame
-  EXPECT_GT(std::abs(TurnInTheOffice(o, 1.0, 15, 0.0, start).heading_error_rad), 0.1);
+  EXPECT_GT(std::abs(TurnInTheOffice(o, 1.0, 15, 0.0, kFacingTheCorridorWall).heading_error_rad),
+            0.1);
 }
 
 TEST(NavigatorTest, WallHeadingCorrectsWhenEnabledAndOnlyThen) {

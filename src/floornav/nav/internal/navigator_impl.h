@@ -40,6 +40,19 @@ inline planning::PlannerOptions NavPlannerOptions(const NavigatorOptions& o, boo
   return p;
 }
 
+// How far ahead of base_link the floor the segmentation takes as its reference reaches (the top
+// edge of its floor patch, or of the colour model's floor strip when that is larger, in the
+// image's centre column); infinity when that row sees above the horizon. `vision`: resolved.
+inline double ReferenceFarEdgeM(const camera::FloorCamera& camera,
+                                const vision::SegmentationOptions& vision) {
+  double top_frac = vision.patch_bottom_frac + vision.patch_height_frac;
+  if (vision.colour_model) top_frac = std::max(top_frac, vision.model_floor_height_frac);
+  const double u = vision.patch_center_x_frac * camera.width_px;
+  const std::optional<Point2> p =
+      camera::PixelToBase(camera, Point2{u, (1.0 - top_frac) * camera.height_px});
+  return p ? p->x : kInf;
+}
+
 }  // namespace detail
 
 struct Navigator::Impl {
@@ -63,7 +76,8 @@ struct Navigator::Impl {
         follower(options.follower),
         tracker(camera, options.tracking),
         wall_heading(options.wall_heading),
-        floor_odometry(camera, options.floor_odometry) {}
+        floor_odometry(camera, options.floor_odometry),
+        reference_far_edge_m(detail::ReferenceFarEdgeM(camera, segmenter.options())) {}
 
   // --- configuration and modules ---
   camera::FloorCamera camera;
@@ -84,6 +98,7 @@ struct Navigator::Impl {
   Pose2 floor_odometry_prev_odom;   // T_odom_base at the floor odometry's previous frame
   double odom_angular_radps = 0.0;  // the last odometry's yaw rate
   double odom_linear_mps = 0.0;     // ... and speed
+  double reference_far_edge_m;      // detail::ReferenceFarEdgeM
   // The local map's frame against odometry: identity until the tracker corrects it (while
   // localizing), then kept rigid to the map frame.
   Pose2 T_local_odom;
@@ -334,6 +349,10 @@ struct Navigator::Impl {
     last_frame = frame.bgr;
     ++st.timings.frames;
     MeasureFloorMotion();
+    if (FacingObstacle()) {
+      ++st.timings.frames_facing_obstacle;
+      return;
+    }
     TrackFrame();
     const auto t1 = std::chrono::steady_clock::now();
     bool changed = false;
@@ -350,6 +369,13 @@ struct Navigator::Impl {
     }
     st.timings.integrate_ms = detail::MsSince(t1);
     if (changed) ++st.map_version;
+  }
+
+  // Whether the sonar finds an obstacle inside the segmentation's floor reference (see
+  // NavigatorTuning::skip_frames_facing_obstacle).
+  bool FacingObstacle() const {
+    if (!options.skip_frames_facing_obstacle || !have_safety) return false;
+    return safety.front_clearance_m + options.safety.robot_front_m < reference_far_edge_m;
   }
 
   // Pose tracking of the frame in last_mask (TrackingOptions), then the wall-heading reference
