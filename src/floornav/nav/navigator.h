@@ -316,7 +316,7 @@ struct NavigatorTimings {
   double cycle_ms = 0.0;      // the whole last Update()
   std::int64_t cycles = 0;
   std::int64_t frames = 0;
-  std::int64_t frames_facing_obstacle = 0;  // ... not used: an obstacle in the floor patch
+  std::int64_t frames_facing_obstacle = 0;  // frames skipped: an obstacle in the floor reference
   std::int64_t plans = 0;                   // planner queries
   std::int64_t replans = 0;                 // path changes after the first plan of a goal
   std::int64_t sonar_stops = 0;             // times the sonar stopped forward motion
