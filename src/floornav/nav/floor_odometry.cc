@@ -247,12 +247,12 @@ bool FloorOdometry::FitLevel(int k, const Pyramid& pyramid, const cv::Mat& mask,
   const double inv_sigma2 = 1.0 / (options_.intensity_sigma * options_.intensity_sigma);
   const double prior = 1.0 / (options_.prior_xy_m * options_.prior_xy_m);
   const int total = level.rows * level.cols;
+  const float half_inv_cell = static_cast<float>(0.5 * inv_cell);
+  const float y0 = static_cast<float>(options_.half_width_m - 0.5 * level.cell_m);
   Eigen::Matrix4d H;
   for (int it = 0; it < options_.iterations; ++it) {
     const Patch cur = Sample(pyramid, mask, Inverse(W), k);
     NormalSums sums;
-    const float half_inv_cell = static_cast<float>(0.5 * inv_cell);
-    const float y0 = static_cast<float>(options_.half_width_m - 0.5 * level.cell_m);
     for (int r = 1; r + 1 < level.rows; ++r) {
       const RowView row{cur.gray.ptr<float>(r),         cur.gray.ptr<float>(r - 1),
                         cur.gray.ptr<float>(r + 1),     tmpl.gray.ptr<float>(r),
@@ -263,14 +263,11 @@ bool FloorOdometry::FitLevel(int k, const Pyramid& pyramid, const cv::Mat& mask,
                     sums);
     }
     const double* h = sums.h;
-    const double* g4 = sums.g;
-    const double sum_r2 = sums.r2;
-    const double n = sums.n;
     H << h[0], h[1], h[2], h[3], h[1], h[4], h[5], h[6], h[2], h[5], h[7], h[8], h[3], h[6], h[8],
         h[9];
-    Eigen::Vector4d g(g4[0], g4[1], g4[2], g4[3]);
-    out.valid_fraction = static_cast<double>(n) / total;
-    out.rms = n > 0 ? std::sqrt(sum_r2 / n) : 0.0;
+    Eigen::Vector4d g(sums.g[0], sums.g[1], sums.g[2], sums.g[3]);
+    out.valid_fraction = sums.n / total;
+    out.rms = sums.n > 0 ? std::sqrt(sums.r2 / sums.n) : 0.0;
     out.yaw_sigma_rad =
         H(2, 2) > 0 ? 1.0 / std::sqrt(H(2, 2)) : std::numeric_limits<double>::infinity();
     ++out.iterations;

@@ -5,6 +5,7 @@
 
 #include "floornav/core/check.h"
 #include "floornav/vision/internal/fast_segmenter.h"
+#include "floornav/vision/internal/stages.h"
 
 namespace floornav::vision {
 
@@ -53,6 +54,15 @@ std::vector<std::string> ProfileNames() {
   for (const auto& p : kProfiles) names.emplace_back(p.name);
   names.emplace_back("custom");
   return names;
+}
+
+Expected<double> FloorReferenceTopRow(cv::Size size, const SegmentationOptions& options) {
+  const cv::Size working = internal::WorkingSize(size, options);
+  auto patch = internal::ReferencePatch(working, options);
+  if (!patch) return tl::unexpected(patch.error());
+  int top = patch->y;
+  if (options.colour_model) top = std::min(top, internal::ModelStripsFor(working, options).floor.y);
+  return top * static_cast<double>(size.height) / working.height;
 }
 
 Expected<SegmentationOptions> ResolveProfile(const SegmentationOptions& options) {

@@ -158,6 +158,12 @@ std::vector<std::string> ProfileNames();
 // kInvalidArgument for an unknown profile name.
 Expected<SegmentationOptions> ResolveProfile(const SegmentationOptions& options);
 
+// The highest image row the segmentation of a `size` frame learns the floor from: the top edge
+// of its reference patch or, with the colour model, of the model's floor strip when that is
+// higher; in the frame's pixels (working-resolution rows scaled back). `options`: resolved
+// (ResolveProfile). kInvalidArgument as Segment for a frame too small for the options.
+Expected<double> FloorReferenceTopRow(cv::Size size, const SegmentationOptions& options);
+
 // Intermediate images of the last frame, at the input's size, for docs and the web page.
 struct DebugImages {
   cv::Mat moment;       // CV_8UC1: sum_c mn_c / 3 scaled to 0..255 (bright = texture/edges)

@@ -387,5 +387,16 @@ TEST(FloorSegmenterTest, TemporalModelCarriesTheReferenceAndResetForgetsIt) {
   EXPECT_LT(blended_l, bright_l);
 }
 
+TEST(FloorReferenceTopRowTest, IsThePatchTopOrTheColourModelStripTop) {
+  SegmentationOptions paper;
+  paper.profile = "paper";  // full resolution, no colour model: the 10% patch, 51 rows
+  EXPECT_DOUBLE_EQ(*FloorReferenceTopRow({768, 512}, *ResolveProfile(paper)), 461.0);
+  // The default profile segments at half resolution with the colour model, whose floor strip
+  // is the bottom quarter: 64 of 256 working rows.
+  EXPECT_DOUBLE_EQ(*FloorReferenceTopRow({768, 512}, *ResolveProfile(SegmentationOptions{})),
+                   384.0);
+  EXPECT_FALSE(FloorReferenceTopRow({4, 4}, *ResolveProfile(paper)).has_value());
+}
+
 }  // namespace
 }  // namespace floornav::vision

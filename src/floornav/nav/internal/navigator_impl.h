@@ -40,17 +40,18 @@ inline planning::PlannerOptions NavPlannerOptions(const NavigatorOptions& o, boo
   return p;
 }
 
-// How far ahead of base_link the floor the segmentation takes as its reference reaches (the top
-// edge of its floor patch, or of the colour model's floor strip when that is larger, in the
-// image's centre column); infinity when that row sees above the horizon. `vision`: resolved.
-inline double ReferenceFarEdgeM(const camera::FloorCamera& camera,
-                                const vision::SegmentationOptions& vision) {
-  double top_frac = vision.patch_bottom_frac + vision.patch_height_frac;
-  if (vision.colour_model) top_frac = std::max(top_frac, vision.model_floor_height_frac);
+// The front clearance below which the segmentation's floor reference (vision::
+// FloorReferenceTopRow, in the patch's centre column) holds whatever the sonar sees ahead:
+// how far that row reaches on the floor, less base_link to the bumper. Infinity when the row
+// sees above the horizon; 0 (never) when the frame is too small for the segmentation, which
+// then refuses every frame anyway. `vision`: resolved.
+inline double ReferenceClearanceM(const camera::FloorCamera& camera,
+                                  const vision::SegmentationOptions& vision, double robot_front_m) {
+  const auto v = vision::FloorReferenceTopRow({camera.width_px, camera.height_px}, vision);
+  if (!v) return 0.0;
   const double u = vision.patch_center_x_frac * camera.width_px;
-  const std::optional<Point2> p =
-      camera::PixelToBase(camera, Point2{u, (1.0 - top_frac) * camera.height_px});
-  return p ? p->x : kInf;
+  const std::optional<Point2> p = camera::PixelToBase(camera, Point2{u, *v});
+  return p ? p->x - robot_front_m : kInf;
 }
 
 }  // namespace detail
@@ -77,7 +78,8 @@ struct Navigator::Impl {
         tracker(camera, options.tracking),
         wall_heading(options.wall_heading),
         floor_odometry(camera, options.floor_odometry),
-        reference_far_edge_m(detail::ReferenceFarEdgeM(camera, segmenter.options())) {}
+        reference_clearance_m(detail::ReferenceClearanceM(camera, segmenter.options(),
+                                                          options.safety.robot_front_m)) {}
 
   // --- configuration and modules ---
   camera::FloorCamera camera;
@@ -98,7 +100,7 @@ struct Navigator::Impl {
   Pose2 floor_odometry_prev_odom;   // T_odom_base at the floor odometry's previous frame
   double odom_angular_radps = 0.0;  // the last odometry's yaw rate
   double odom_linear_mps = 0.0;     // ... and speed
-  double reference_far_edge_m;      // detail::ReferenceFarEdgeM
+  double reference_clearance_m;     // detail::ReferenceClearanceM
   // The local map's frame against odometry: identity until the tracker corrects it (while
   // localizing), then kept rigid to the map frame.
   Pose2 T_local_odom;
@@ -375,7 +377,7 @@ struct Navigator::Impl {
   // NavigatorTuning::skip_frames_facing_obstacle).
   bool FacingObstacle() const {
     if (!options.skip_frames_facing_obstacle || !have_safety) return false;
-    return safety.front_clearance_m + options.safety.robot_front_m < reference_far_edge_m;
+    return safety.front_clearance_m < reference_clearance_m;
   }
 
   // Pose tracking of the frame in last_mask (TrackingOptions), then the wall-heading reference
