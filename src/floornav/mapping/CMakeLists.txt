@@ -6,6 +6,7 @@ floornav_add_library(mapping
 floornav_add_test(map_io_test DEPS floornav_mapping)
 floornav_add_test(vote_grid_test DEPS floornav_mapping)
 floornav_add_test(frame_integrator_test DEPS floornav_mapping)
+floornav_add_test(sonar_votes_test DEPS floornav_mapping)
 floornav_add_benchmark(mapping_bench DEPS floornav_mapping)
 
 # Accuracy against the simulator's ground truth (tests may link sim; mapping itself does not).

@@ -18,6 +18,10 @@ struct SonarVoteOptions {
   double free_limit_m = 3.0;      // free votes only this far (sonar free space is unreliable)
   double arc_thickness_m = 0.05;  // radial thickness of the occupied arc
   int vote_weight = 1;            // multiplies the grid's vote_free / vote_occupied
+  // false: the sonar only clears (free votes inside the cone, no occupied arc at the echo),
+  // stopping free_gap_m short of the echo's arc.
+  bool vote_echo = true;
+  double free_gap_m = 0.0;
 };
 
 template <class V>
@@ -28,6 +32,8 @@ void VisitFields(SonarVoteOptions& o, V& v) {
   v("free_limit_m", o.free_limit_m);
   v("arc_thickness_m", o.arc_thickness_m);
   v("vote_weight", o.vote_weight);
+  v("vote_echo", o.vote_echo);
+  v("free_gap_m", o.free_gap_m);
 }
 
 Expected<void> Validate(const SonarVoteOptions& options);

@@ -103,6 +103,8 @@ Expected<void> Validate(const ExploreOptions& o) {
 Expected<void> Validate(const NavigatorTuning& o) {
   FLOORNAV_NAV_TRY(Positive(o.robot_width_m, "robot_width_m"));
   FLOORNAV_NAV_TRY(NonNegative(o.safety_margin_m, "safety_margin_m"));
+  if (!(o.unknown_cost >= 1.0 && std::isfinite(o.unknown_cost)))
+    return MakeError(ErrorCode::kConfig, "unknown_cost must be >= 1 (got {})", o.unknown_cost);
   FLOORNAV_NAV_TRY_SECTION(Validate(o.follower), "follower");
   FLOORNAV_NAV_TRY_SECTION(Validate(o.safety), "safety");
   FLOORNAV_NAV_TRY_SECTION(Validate(o.replanning), "replanning");
@@ -113,6 +115,7 @@ Expected<void> Validate(const NavigatorTuning& o) {
   FLOORNAV_NAV_TRY(Validate(o.wall_heading));
   FLOORNAV_NAV_TRY(Validate(o.floor_odometry));
   FLOORNAV_NAV_TRY(NonNegative(o.frame_min_period_s, "frame_min_period_s"));
+  FLOORNAV_NAV_TRY(NonNegative(o.sonar_clearing_gap_m, "sonar_clearing_gap_m"));
   FLOORNAV_NAV_TRY(Positive(o.trajectory_spacing_m, "trajectory_spacing_m"));
   FLOORNAV_NAV_TRY(NonNegative(o.goal_timeout_s, "goal_timeout_s"));
   return {};

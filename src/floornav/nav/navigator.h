@@ -233,6 +233,8 @@ struct NavigatorTuning {
   // margin is what keeps the body clear while it follows the path and turns in place.
   double robot_width_m = 0.5;
   double safety_margin_m = 0.08;
+  // Overrides planning.unknown_cost (the planner plans through unknown space as free).
+  double unknown_cost = 1.0;
   FollowerOptions follower;
   SafetyOptions safety;
   ReplanOptions replanning;
@@ -249,6 +251,13 @@ struct NavigatorTuning {
   // segmentation takes that reference for floor, so the obstacle becomes "floor" (free votes
   // behind a wall) and the feet lie behind it.
   bool skip_frames_facing_obstacle = true;
+  // Each sonar scan clears the live map inside its cones (free votes up to
+  // sonar_clearing_gap_m short of the echo, at most mapping.sonar.free_limit_m away; no
+  // occupied votes). It removes what the camera mapped and is no longer there: a person who
+  // walked through a door leaves obstacle votes in it, and the planner would go round. Unused
+  // when mapping.use_sonar votes the sonar in fully.
+  bool sonar_clearing = true;
+  double sonar_clearing_gap_m = 0.1;
   double trajectory_spacing_m = 0.05;  // a trajectory point every this much travel (or 0.2 rad)
   double goal_timeout_s = 0.0;         // 0 = none; else a goal fails after this long
 };
@@ -258,6 +267,7 @@ template <class V>
 void VisitFields(NavigatorTuning& o, V& v) {
   v("robot_width_m", o.robot_width_m);
   v("safety_margin_m", o.safety_margin_m);
+  v("unknown_cost", o.unknown_cost);
   v("follower", o.follower);
   v("safety", o.safety);
   v("replanning", o.replanning);
@@ -269,6 +279,8 @@ void VisitFields(NavigatorTuning& o, V& v) {
   v("floor_odometry", o.floor_odometry);
   v("frame_min_period_s", o.frame_min_period_s);
   v("skip_frames_facing_obstacle", o.skip_frames_facing_obstacle);
+  v("sonar_clearing", o.sonar_clearing);
+  v("sonar_clearing_gap_m", o.sonar_clearing_gap_m);
   v("trajectory_spacing_m", o.trajectory_spacing_m);
   v("goal_timeout_s", o.goal_timeout_s);
 }

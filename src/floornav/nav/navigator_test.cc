@@ -190,6 +190,31 @@ TEST(NavigatorTest, WaitsForAPersonWhoWalksAwayThenContinues) {
   EXPECT_EQ(world.collisions, 0);
 }
 
+// The sonar clears the live map inside its cones (what the camera mapped and is gone: a person
+// who walked through a door) but never marks it; mapping.use_sonar votes the echoes in too.
+TEST(NavigatorTest, TheSonarClearsTheLiveMapButNeverMarksIt) {
+  auto map_after_scans = [](const NavigatorOptions& o) {
+    Navigator nav = MakeNavigator(o);
+    FakeWorld world;
+    world.obstacles.push_back({{1.5, 0.0}, 0.25});
+    for (int i = 0; i < 5; ++i) nav.Update(world.Inputs(Ring(), 0.1 * i));
+    return nav.Map().ToOccupancyGrid();
+  };
+  const Point2 before{0.8, 0.0}, echo{1.26, 0.0}, behind{1.8, 0.0};
+  NavigatorOptions o = TestOptions();
+  ASSERT_TRUE(o.sonar_clearing);  // the default
+  const mapping::OccupancyGrid cleared = map_after_scans(o);
+  EXPECT_EQ(cleared.StateAt(before), mapping::CellState::kFree);
+  EXPECT_NE(cleared.StateAt(echo), mapping::CellState::kOccupied);
+  EXPECT_EQ(cleared.StateAt(behind), mapping::CellState::kUnknown);
+  o.sonar_clearing = false;
+  EXPECT_EQ(map_after_scans(o).StateAt(before), mapping::CellState::kUnknown);
+  o.mapping.use_sonar = true;
+  const mapping::OccupancyGrid voted = map_after_scans(o);
+  EXPECT_EQ(voted.StateAt(before), mapping::CellState::kFree);
+  EXPECT_EQ(voted.StateAt(echo), mapping::CellState::kOccupied);
+}
+
 TEST(NavigatorTest, PauseStopsAndResumeContinues) {
   Navigator nav = MakeNavigator();
   FakeWorld world;
@@ -392,9 +417,12 @@ TEST(NavigatorTest, NeverTurnsInPlaceWhereTheSweptCornerHitsAnObstacle) {
 }
 
 TEST(NavigatorTest, ExplorationLooksAroundBeforeCallingAnEmptyMapComplete) {
-  // No camera frames: the map stays empty, so no frontier ever appears. The exploration must
-  // not end at once: it turns a full circle first, then says it is complete.
-  Navigator nav = MakeNavigator();
+  // No camera frames and no sonar clearing: the map stays empty, so no frontier ever appears.
+  // The exploration must not end at once: it turns a full circle first, then says it is
+  // complete.
+  NavigatorOptions o = TestOptions();
+  o.sonar_clearing = false;
+  Navigator nav = MakeNavigator(o);
   FakeWorld world;
   nav.Update(world.Inputs(Ring(), 0.0));
   nav.Explore();
@@ -469,6 +497,7 @@ const Pose2 kFacingTheCorridorWall{9.78, 7.81, 0.448};
 TEST(NavigatorTest, FramesFacingAWallCloseUpAreNeitherIntegratedNorMatched) {
   NavigatorOptions o = TestOptions();
   o.tracking.enabled = false;  // the map from the true poses
+  o.sonar_clearing = false;    // the camera's map alone
   const TurnResult skipped = TurnInTheOffice(o, 1.0, 15, 0.0, kFacingTheCorridorWall);
   EXPECT_GT(skipped.timings.frames_facing_obstacle, 0);
   EXPECT_LT(skipped.timings.frames_facing_obstacle, 15);  // the frames facing away are used

@@ -37,6 +37,10 @@ Expected<void> Validate(const PlannerOptions& o) {
     return MakeError(ErrorCode::kInvalidArgument,
                      "unknown must be \"free\" or \"obstacle\", got \"{}\"", o.unknown);
   }
+  if (!std::isfinite(o.unknown_cost) || o.unknown_cost < 1.0) {
+    return MakeError(ErrorCode::kInvalidArgument, "planning: unknown_cost must be >= 1, got {}",
+                     o.unknown_cost);
+  }
   if (o.goal_in_obstacle != "reject" && o.goal_in_obstacle != "nearest") {
     return MakeError(ErrorCode::kInvalidArgument,
                      "goal_in_obstacle must be \"reject\" or \"nearest\", got \"{}\"",
@@ -195,7 +199,8 @@ struct VisibilityPlanner::Impl {
   mapping::OccupancyGrid raw;
   CSpaceGrid cs;
   double cell_m = 1.0;
-  int W = 0, H = 0;  // C-space cells
+  double unknown_extra = 0.0;  // unknown_cost - 1 when unknown cells are free, else 0
+  int W = 0, H = 0;            // C-space cells
   std::vector<std::uint8_t> codes;
   std::int64_t node_count = 0;
 
@@ -239,7 +244,7 @@ struct VisibilityPlanner::Impl {
           if (v == source) return;
           const long dx = x - static_cast<long>(sp.x), dy = y - static_cast<long>(sp.y);
           if (!internal::Tangent(codes[static_cast<std::size_t>(v)], dx, dy)) return;
-          const double d = std::hypot(static_cast<double>(dx), static_cast<double>(dy));
+          const double d = Cost(sp, dx, dy);
           if (d < exact[static_cast<std::size_t>(v)]) {
             exact[static_cast<std::size_t>(v)] = d;
             open.emplace(d, v);
@@ -318,6 +323,28 @@ struct VisibilityPlanner::Impl {
     return p;
   }
   Point2 ToMap(Point2 p_lattice) const { return cs.geometry.origin + p_lattice * cell_m; }
+
+  // Cost of the segment a-b (lattice coordinates): its length, plus (unknown_cost - 1) times
+  // the part of it over unknown map cells (sampled every half map cell).
+  double Cost(Point2 a, Point2 b) const {
+    const double length = Distance(a, b);
+    if (unknown_extra <= 0.0 || length <= 0.0) return length;
+    const int k = params.subcells;
+    const int n = std::max(1, static_cast<int>(std::ceil(2.0 * length / k)));
+    int unknown = 0;
+    for (int i = 0; i < n; ++i) {
+      const Point2 p = a + ((i + 0.5) / n) * (b - a);
+      const int x = static_cast<int>(std::floor(p.x / k)),
+                y = static_cast<int>(std::floor(p.y / k));
+      if (x >= 0 && y >= 0 && x < raw.width() && y < raw.height() &&
+          raw.at(x, y) == mapping::CellState::kUnknown)
+        ++unknown;
+    }
+    return length * (1.0 + unknown_extra * unknown / n);
+  }
+  double Cost(Point2 a, long dx, long dy) const {
+    return Cost(a, a + Point2{static_cast<double>(dx), static_cast<double>(dy)});
+  }
   bool CellBlocked(int cx, int cy) const { return View().Blocked(cx, cy); }
 
   // After the C-space cells of rows [cy0, cy1] changed: the index and the corner codes there.
@@ -422,7 +449,7 @@ struct VisibilityPlanner::Impl {
           links.to.push_back(v);
           links.dx.push_back(static_cast<std::int32_t>(dx));
           links.dy.push_back(static_cast<std::int32_t>(dy));
-          links.cost.push_back(std::hypot(static_cast<double>(dx), static_cast<double>(dy)));
+          links.cost.push_back(Cost(p, dx, dy));
         },
         &links.box);
     ++scans_this_query;
@@ -597,6 +624,7 @@ struct VisibilityPlanner::Impl {
     params.subcells = k;
     params.exact = options.exact;
     params.unknown_blocked = options.unknown == "obstacle";
+    unknown_extra = params.unknown_blocked || options.exact ? 0.0 : options.unknown_cost - 1.0;
     params.grow_cells =
         options.exact ? 0.0 : (options.robot_width_m / 2 + options.safety_margin_m) / cell_m;
     params.smoothing_passes =
@@ -866,9 +894,11 @@ Expected<PlanResult> VisibilityPlanner::Plan(Point2 start_map, Point2 goal_map) 
     return result;
   };
   if (Distance(sp, gp) < 1e-12) return finish({sp});
-  if (start->Allows(gp - sp) && goal->Allows(sp - gp) && internal::SegmentVisible(view, sp, gp)) {
-    return finish({sp, gp});
-  }
+  // The straight line when the start sees the goal; with unknown_cost it competes with the
+  // graph's routes below.
+  const bool direct =
+      start->Allows(gp - sp) && goal->Allows(sp - gp) && internal::SegmentVisible(view, sp, gp);
+  if (direct && m.unknown_extra <= 0.0) return finish({sp, gp});
 
   // A* over the corners; the start anchor sees every direction, the goal is reached through
   // the corners that see the goal anchor.
@@ -907,8 +937,7 @@ Expected<PlanResult> VisibilityPlanner::Plan(Point2 start_map, Point2 goal_map) 
           if (v == ga) return;
           const long dx = static_cast<long>(gc.x) - x, dy = static_cast<long>(gc.y) - y;
           if (!internal::Tangent(m.codes[static_cast<std::size_t>(v)], dx, dy)) return;
-          m.goal_sweep.links.emplace_back(
-              v, std::hypot(static_cast<double>(dx), static_cast<double>(dy)));
+          m.goal_sweep.links.emplace_back(v, m.Cost(gc, -dx, -dy));
         },
         &m.goal_sweep.box);
   }
@@ -922,7 +951,7 @@ Expected<PlanResult> VisibilityPlanner::Plan(Point2 start_map, Point2 goal_map) 
         if (v == sa) return;
         const long dx = x - static_cast<long>(sc.x), dy = y - static_cast<long>(sc.y);
         if (!internal::Tangent(m.codes[static_cast<std::size_t>(v)], dx, dy)) return;
-        start_links.emplace_back(v, std::hypot(static_cast<double>(dx), static_cast<double>(dy)));
+        start_links.emplace_back(v, m.Cost(sc, dx, dy));
       },
       nullptr);
 
@@ -998,7 +1027,7 @@ Expected<PlanResult> VisibilityPlanner::Plan(Point2 start_map, Point2 goal_map) 
     if (r == start_rec) {
       if (sa != ga && start->Allows(gc - sc) && goal->Allows(sc - gc) &&
           internal::SegmentVisible(view, sc, gc)) {
-        relax(r, goal_rec, gu + Distance(sc, gc) + goal_tail, 0.0);
+        relax(r, goal_rec, gu + m.Cost(sc, gc) + goal_tail, 0.0);
       }
       for (const auto& [v, c] : start_links) reach(r, rec_index(v), gu + c);
       continue;
@@ -1040,6 +1069,10 @@ Expected<PlanResult> VisibilityPlanner::Plan(Point2 start_map, Point2 goal_map) 
       }
       reach(r, rec_index(links.to[i]), gu + links.cost[i]);
     }
+  }
+  if (direct && (!recs[static_cast<std::size_t>(goal_rec)].closed ||
+                 m.Cost(sp, gp) <= recs[static_cast<std::size_t>(goal_rec)].g)) {
+    return finish({sp, gp});
   }
   if (!recs[static_cast<std::size_t>(goal_rec)].closed) {
     return MakeError(ErrorCode::kNoPath,

@@ -55,7 +55,12 @@ struct PlannerOptions {
   // Fills free dead-end notches one C-space cell wide, up to this depth (0 = off).
   double smoothing_m = 0.05;
   std::string unknown = "free";  // "free" (exploration) or "obstacle"
-  bool exact = false;            // no growth, no smoothing, C-space = the map's blocked cells
+  // With unknown = "free": a metre through unknown cells costs this many metres (>= 1), so a
+  // route over known floor wins over a shorter guess through space nobody has seen unless the
+  // guess saves enough. Links are still the visibility graph's straight segments; 1 = plain
+  // Euclidean shortest paths.
+  double unknown_cost = 1.0;
+  bool exact = false;  // no growth, no smoothing, C-space = the map's blocked cells
   std::string goal_in_obstacle = "reject";  // "reject" (kGoalBlocked) or "nearest" reachable
   // A start inside the grown zone escapes to the nearest free point within this distance;
   // farther than that it is kStartBlocked.
@@ -76,6 +81,7 @@ void VisitFields(PlannerOptions& o, V& v) {
   v("safety_margin_m", o.safety_margin_m);
   v("smoothing_m", o.smoothing_m);
   v("unknown", o.unknown);
+  v("unknown_cost", o.unknown_cost);
   v("exact", o.exact);
   v("goal_in_obstacle", o.goal_in_obstacle);
   v("max_escape_m", o.max_escape_m);

@@ -314,6 +314,62 @@ TEST(PlannerTest, UnknownCellsAreFreeOrObstaclesByOption) {
   EXPECT_EQ(careful.Plan(a, b).error().code, ErrorCode::kNoPath);
 }
 
+// A 3 m x 3 m room with a block in the middle. Over the block is unknown space (2 m of the
+// way), under it known floor. The route over is the shorter one; with unknown_cost 3 the robot
+// goes under, over known floor only; with 1.2 the route over still saves enough.
+TEST(PlannerTest, UnknownCostPrefersKnownFloorUnlessTheGuessSavesEnough) {
+  OccupancyGrid grid = Room(60, 60);
+  Box(grid, 25, 15, 35, 40);
+  Box(grid, 10, 41, 50, 59, CellState::kUnknown);
+  const Point2 a = grid.geometry().CellCenter({5, 45}), b = grid.geometry().CellCenter({55, 45});
+  auto unknown_m = [&](const Path& path) {
+    double m = 0.0;
+    for (std::size_t i = 1; i < path.waypoints.size(); ++i) {
+      const Point2 p = path.waypoints[i - 1], q = path.waypoints[i];
+      const int n = 400;
+      for (int k = 0; k < n; ++k) {
+        if (grid.StateAt(p + ((k + 0.5) / n) * (q - p)) == CellState::kUnknown)
+          m += Distance(p, q) / n;
+      }
+    }
+    return m;
+  };
+  VisibilityPlanner plain;
+  ASSERT_TRUE(plain.SetMap(grid));
+  auto over = plain.Plan(a, b);
+  ASSERT_TRUE(over);
+  EXPECT_GT(unknown_m(over->path), 1.9);
+
+  PlannerOptions o;
+  o.unknown_cost = 3.0;
+  VisibilityPlanner careful(o);
+  ASSERT_TRUE(careful.SetMap(grid));
+  auto under = careful.Plan(a, b);
+  ASSERT_TRUE(under);
+  EXPECT_LT(unknown_m(under->path), 0.01);
+  EXPECT_GT(under->path.length_m, over->path.length_m + 1.0);
+  EXPECT_TRUE(plain.IsPathFree(under->path));
+  // Incremental updates keep the costs right: the unknown becomes known, the route over wins.
+  OccupancyGrid seen = grid;
+  Box(seen, 10, 41, 50, 59, CellState::kFree);
+  ASSERT_TRUE(careful.UpdateMap(seen));
+  auto over_again = careful.Plan(a, b);
+  ASSERT_TRUE(over_again);
+  EXPECT_NEAR(over_again->path.length_m, over->path.length_m, 1e-9);
+
+  o.unknown_cost = 1.2;
+  VisibilityPlanner bold(o);
+  ASSERT_TRUE(bold.SetMap(grid));
+  auto guess = bold.Plan(a, b);
+  ASSERT_TRUE(guess);
+  EXPECT_NEAR(guess->path.length_m, over->path.length_m, 1e-9);
+
+  PlannerOptions bad;
+  bad.unknown_cost = 0.5;
+  VisibilityPlanner invalid(bad);
+  EXPECT_EQ(invalid.SetMap(grid).error().code, ErrorCode::kInvalidArgument);
+}
+
 TEST(PlannerTest, UpdateMapGivesTheSameAnswersAsARebuild) {
   std::mt19937 rng(5);
   OccupancyGrid grid = Room(80, 60);

@@ -37,6 +37,7 @@ inline planning::PlannerOptions NavPlannerOptions(const NavigatorOptions& o, boo
   p.robot_width_m = o.robot_width_m;
   p.safety_margin_m = squeeze ? o.replanning.squeeze_margin_m : o.safety_margin_m;
   p.unknown = "free";
+  p.unknown_cost = o.unknown_cost;
   return p;
 }
 
@@ -477,12 +478,18 @@ struct Navigator::Impl {
     safety = AssessScan(scan, layout, options.safety);
     safety_time = now;
     have_safety = true;
-    if (options.mapping.use_sonar && st.localized) {
+    const bool clear_only = !options.mapping.use_sonar && options.sonar_clearing;
+    if ((options.mapping.use_sonar || clear_only) && st.localized) {
       std::vector<mapping::SonarReading> readings;
       const std::size_t n = std::min(scan.ranges_m.size(), layout.size());
       for (std::size_t i = 0; i < n; ++i)
         readings.push_back({layout[i].T_base_sonar, scan.ranges_m[i]});
-      if (auto ok = mapping::IntegrateSonar(readings, st.T_map_base, options.mapping.sonar, live);
+      mapping::SonarVoteOptions votes = options.mapping.sonar;
+      if (clear_only) {
+        votes.vote_echo = false;
+        votes.free_gap_m = options.sonar_clearing_gap_m;
+      }
+      if (auto ok = mapping::IntegrateSonar(readings, st.T_map_base, votes, live);
           ok && ok->free_cells + ok->occupied_cells > 0)
         ++st.map_version;
     }
