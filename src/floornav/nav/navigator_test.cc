@@ -559,6 +559,16 @@ TEST(NavigatorOptionsTest, DefaultsValidateAndBadValuesAreRejected) {
   auto bad = Validate(o);
   ASSERT_FALSE(bad.has_value());
   EXPECT_NE(bad.error().message.find("explore"), std::string::npos);
+  o = NavigatorOptions{};
+  o.unknown_cost = 0.5;
+  auto cheap = Validate(o);
+  ASSERT_FALSE(cheap.has_value());
+  EXPECT_NE(cheap.error().message.find("unknown_cost"), std::string::npos);
+  o = NavigatorOptions{};
+  o.sonar_clearing_gap_m = -0.1;
+  auto gap = Validate(o);
+  ASSERT_FALSE(gap.has_value());
+  EXPECT_NE(gap.error().message.find("sonar_clearing_gap_m"), std::string::npos);
 }
 
 }  // namespace
