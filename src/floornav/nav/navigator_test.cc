@@ -443,10 +443,11 @@ struct TurnResult {
 // A robot turning in place at `rate` in the office world for `frames` camera frames, one every
 // 0.2 s; odometry exact but for `wheel_base_scale_error`, reporting `rate` as its yaw rate.
 // `start`: default the world's start in the corridor; a start in a room also clears the
-// corridor's walking person.
+// corridor's walking person. `true_map_as_reference`: the true map is set as the reference map.
 TurnResult TurnInTheOffice(const NavigatorOptions& o, double rate, int frames,
                            double wheel_base_scale_error = 0.0,
-                           std::optional<Pose2> start = std::nullopt) {
+                           std::optional<Pose2> start = std::nullopt,
+                           bool true_map_as_reference = false) {
   sim::SimulatorOptions so;
   so.odometry = {};
   so.odometry.wheel_base_scale_error = wheel_base_scale_error;
@@ -459,6 +460,7 @@ TurnResult TurnInTheOffice(const NavigatorOptions& o, double rate, int frames,
   Navigator nav(sim::TrueFloorCamera(so.camera), o, sim.SonarLayout());
   nav.Update({sim.Now(), *sim.ReadOdometry(), std::nullopt, std::nullopt});
   nav.SetPose(sim.TruePose());
+  if (true_map_as_reference) nav.SetReferenceMap(sim::RasterizeWorld(world, 0.05));
   for (int i = 0; i < frames; ++i) {
     SensorInputs in;
     in.now = sim.Now();
@@ -531,10 +533,16 @@ TEST(NavigatorTest, TheTrackerDoesNotMatchWhileTurningCloseToAWallWhenAsked) {
 TEST(NavigatorTest, WallHeadingCorrectsWhenEnabledAndOnlyThen) {
   NavigatorOptions o = TestOptions();
   o.tracking.enabled = false;
-  EXPECT_EQ(TurnInTheOffice(o, 0.3, 30).timings.wall_heading_corrections,
-            0);  // off by default
-  o.wall_heading.enabled = true;
+  ASSERT_TRUE(o.wall_heading.enabled);  // the default
   EXPECT_GT(TurnInTheOffice(o, 0.3, 30).timings.wall_heading_corrections, 0);
+  // Not with a reference map (the kidnapped phase) unless asked.
+  EXPECT_EQ(TurnInTheOffice(o, 0.3, 30, 0.0, std::nullopt, true).timings.wall_heading_corrections,
+            0);
+  o.wall_heading.with_reference_map = true;
+  EXPECT_GT(TurnInTheOffice(o, 0.3, 30, 0.0, std::nullopt, true).timings.wall_heading_corrections,
+            0);
+  o.wall_heading.enabled = false;
+  EXPECT_EQ(TurnInTheOffice(o, 0.3, 30).timings.wall_heading_corrections, 0);
 }
 
 TEST(NavigatorTest, FloorOdometryKeepsTheHeadingThroughTurns) {

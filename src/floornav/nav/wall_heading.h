@@ -29,7 +29,9 @@
 namespace floornav::nav {
 
 struct WallHeadingOptions {
-  bool enabled = false;  // an option: measured neutral on the acceptance run (docs/mission.md)
+  // On by default since it measured 149 of 160 acceptance goals against 142 without it, and
+  // 10 of 10 demo seeds with with_reference_map false (docs/mission.md).
+  bool enabled = true;
   double max_point_range_m = 3.0;  // farther foot points are too coarse for angles
   double max_gap_m = 0.2;          // consecutive feet farther apart break a run
   double split_distance_m = 0.03;  // a run bends (a corner) where a point is this far off
@@ -42,6 +44,9 @@ struct WallHeadingOptions {
   double max_deviation_rad = 0.1;     // runs farther off the axis are other walls
   double gain = 0.1;                  // fraction of a frame's heading error corrected
   double max_step_rad = 0.01;         // largest correction per frame
+  // Also correct while a reference map is set (the kidnapped phase, where the reference's
+  // walls already hold the heading through the pose tracker).
+  bool with_reference_map = false;
 };
 Expected<void> Validate(const WallHeadingOptions& o);
 
@@ -60,6 +65,7 @@ void VisitFields(WallHeadingOptions& o, V& v) {
   v("max_deviation_rad", o.max_deviation_rad);
   v("gain", o.gain);
   v("max_step_rad", o.max_step_rad);
+  v("with_reference_map", o.with_reference_map);
 }
 
 // A straight run of foot points: its fitted line's direction (radians, in the points' frame,

@@ -124,9 +124,11 @@ TEST(WallHeadingTest, FirstWallsThatDisagreeNeverLock) {
   EXPECT_EQ(r.correction_rad, 0.0);
 }
 
-TEST(WallHeadingTest, DisabledByDefaultAndThenCorrectsNothing) {
+TEST(WallHeadingTest, DisabledCorrectsNothing) {
   std::mt19937 rng(9);
-  WallHeading heading{WallHeadingOptions{}};
+  WallHeadingOptions off;
+  off.enabled = false;
+  WallHeading heading{off};
   for (int i = 0; i < 5; ++i) heading.Observe(CornerView(0.0, rng), {0, 0, 0});
   EXPECT_FALSE(heading.axis_rad().has_value());
   EXPECT_EQ(heading.Observe(CornerView(-0.05, rng), {0, 0, 0}).correction_rad, 0.0);

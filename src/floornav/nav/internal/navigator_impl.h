@@ -407,7 +407,8 @@ struct Navigator::Impl {
     const bool obstacle_ahead = at_bumper || turning_near;
     const bool track = options.tracking.enabled && (st.localized || track_local) && !turning_fast &&
                        !obstacle_ahead;
-    const bool walls = options.wall_heading.enabled && st.localized;
+    const bool walls = options.wall_heading.enabled && st.localized &&
+                       (!reference || options.wall_heading.with_reference_map);
     if (!track && !walls) return;
     const auto t0 = std::chrono::steady_clock::now();
     const std::vector<Point2> points = tracker.FootPoints(last_mask, integrator);
