@@ -354,6 +354,7 @@ struct PhaseStart {
     report.replans = s.timings.replans - timings.replans;
     report.sonar_stops = s.timings.sonar_stops - timings.sonar_stops;
     report.sonar_obstacles = s.timings.sonar_obstacles - timings.sonar_obstacles;
+    report.stalls = s.timings.stalls - timings.stalls;
     report.recoveries = s.timings.recoveries - timings.recoveries;
     report.relocalizations = s.timings.relocalizations - timings.relocalizations;
     report.map = nav::CompareMaps(rig.nav().Map().ToOccupancyGrid(), truth.grid);
@@ -746,6 +747,7 @@ json ToJson(const PhaseReport& p) {
   j["replans"] = p.replans;
   j["sonar_stops"] = p.sonar_stops;
   j["sonar_obstacles"] = p.sonar_obstacles;
+  j["stalls"] = p.stalls;
   j["recoveries"] = p.recoveries;
   j["relocalizations"] = p.relocalizations;
   j["map_accuracy"] = {{"agreement", p.map.agreement},

@@ -83,6 +83,7 @@ struct PhaseReport {
   std::int64_t replans = 0;
   std::int64_t sonar_stops = 0;
   std::int64_t sonar_obstacles = 0;
+  std::int64_t stalls = 0;  // contacts found by the wheels not moving (nav.safety.stall_time_s)
   std::int64_t recoveries = 0;
   std::int64_t relocalizations = 0;
   nav::MapAccuracy map;  // the navigator's map against the true map at the end of the phase

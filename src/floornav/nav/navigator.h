@@ -333,6 +333,7 @@ struct NavigatorTimings {
   std::int64_t replans = 0;                 // path changes after the first plan of a goal
   std::int64_t sonar_stops = 0;             // times the sonar stopped forward motion
   std::int64_t sonar_obstacles = 0;         // obstacles the sonar put into the map
+  std::int64_t stalls = 0;  // contacts found by the wheels not moving (stall_time_s)
   std::int64_t recoveries = 0;
   std::int64_t relocalizations = 0;           // corrections applied to T_map_odom
   std::int64_t track_matches = 0;             // frames matched by the pose tracker

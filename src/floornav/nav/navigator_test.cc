@@ -37,6 +37,7 @@ class FakeWorld {
 
   // Exact unicycle step; returns false (no motion) when the body would touch an obstacle.
   void Step(const VelocityCommand& c, double dt) {
+    linear_mps_ = 0.0;
     if (wheels_blocked) return;
     Pose2 next = pose_;
     next.yaw_rad = NormalizeAngle(pose_.yaw_rad + c.angular_radps * dt);
@@ -49,6 +50,7 @@ class FakeWorld {
       }
     }
     pose_ = next;
+    linear_mps_ = c.linear_mps;
     time_s += dt;
   }
 
@@ -78,6 +80,7 @@ class FakeWorld {
     in.now = FromSeconds(now_s);
     in.odometry.stamp = in.now;
     in.odometry.T_odom_base = pose_;
+    in.odometry.linear_mps = linear_mps_;
     in.sonar = Scan(ring);
     return in;
   }
@@ -91,6 +94,7 @@ class FakeWorld {
 
  private:
   Pose2 pose_;
+  double linear_mps_ = 0.0;  // measured by the last step (0 when it did not move)
 };
 
 NavigatorOptions TestOptions() {
@@ -213,6 +217,31 @@ TEST(NavigatorTest, TheSonarClearsTheLiveMapButNeverMarksIt) {
   const mapping::OccupancyGrid voted = map_after_scans(o);
   EXPECT_EQ(voted.StateAt(before), mapping::CellState::kFree);
   EXPECT_EQ(voted.StateAt(echo), mapping::CellState::kOccupied);
+}
+
+// A thin post between the sonar beams, in the body's way: the robot drives into it. With the
+// stall detection it stops within stall_time_s of pressing it (the wheels do not move), marks
+// the spot, backs off and goes round; without it, it presses on until the stuck clock.
+TEST(NavigatorTest, AStalledRobotMarksTheSpotBacksOffAndGoesRound) {
+  auto run = [](const NavigatorOptions& o) {
+    Navigator nav = MakeNavigator(o);
+    FakeWorld world;
+    world.obstacles.push_back({{1.2, 0.05}, 0.02});
+    EXPECT_EQ(world.Scan(Ring()).ranges_m[8], 5.0);  // the straight-ahead beam misses it
+    nav.Update(world.Inputs(Ring(), 0.0));
+    EXPECT_TRUE(nav.SetGoal({3.0, 0.0}).has_value());
+    const RunStats r = RunNavigator(nav, world, 60.0);
+    return std::tuple{r.mode, world.collisions, nav.State().timings.stalls};
+  };
+  NavigatorOptions o = TestOptions();
+  const auto [mode, pressed_steps, stalls] = run(o);
+  EXPECT_EQ(mode, Mode::kReached);
+  EXPECT_GE(stalls, 1);
+  EXPECT_LE(pressed_steps, 8);  // 0.1 s steps: measured 6
+  o.safety.stall_time_s = 0.0;
+  const auto [mode_off, pressed_off, stalls_off] = run(o);
+  EXPECT_EQ(stalls_off, 0);
+  EXPECT_GT(pressed_off, 3 * pressed_steps);
 }
 
 TEST(NavigatorTest, PauseStopsAndResumeContinues) {

@@ -24,6 +24,9 @@ Expected<void> Validate(const SafetyOptions& o) {
                      "sweep_margin_m must be >= 0, sweep_horizon_s, sweep_range_m and escape_mps "
                      "> 0, got {}, {}, {}, {}",
                      o.sweep_margin_m, o.sweep_horizon_s, o.sweep_range_m, o.escape_mps);
+  if (!(o.stall_time_s >= 0) || !std::isfinite(o.stall_time_s))
+    return MakeError(ErrorCode::kConfig, "stall_time_s must be >= 0 (0: off), got {}",
+                     o.stall_time_s);
   return {};
 }
 

@@ -42,6 +42,11 @@ struct SafetyOptions {
   double sweep_horizon_s = 0.6;      // ... while following the command for this long
   double sweep_range_m = 0.9;        // obstacle points farther than this from the axle: ignored
   double escape_mps = 0.08;          // speed of the small forward / backward escape moves
+  // Forward motion commanded (above 0.1 m/s) while the odometry reads under 0.02 m/s for this
+  // long: the body touches something the sonar does not see (a thin leg beside its forward
+  // corridor). The robot stops, marks the bumper's width ahead into the map for the sonar
+  // marks' lifetime and backs off (0 = off).
+  double stall_time_s = 0.5;
 };
 Expected<void> Validate(const SafetyOptions& o);
 
@@ -63,6 +68,7 @@ void VisitFields(SafetyOptions& o, V& v) {
   v("sweep_horizon_s", o.sweep_horizon_s);
   v("sweep_range_m", o.sweep_range_m);
   v("escape_mps", o.escape_mps);
+  v("stall_time_s", o.stall_time_s);
 }
 
 struct SafetyAssessment {

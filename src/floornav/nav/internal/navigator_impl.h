@@ -135,6 +135,7 @@ struct Navigator::Impl {
   bool have_safety = false;
   bool blocked = false;
   Timestamp blocked_since{0};
+  std::optional<Timestamp> stall_since;  // forward commanded, the wheels not moving, since
   Timestamp last_front_blocked{0};
   int marks_while_blocked = 0;  // sonar marks since this block began
   // Sweep guard: an opposite turn chosen because the wanted one would hit, kept for a while
@@ -991,10 +992,40 @@ struct Navigator::Impl {
       blocked = false;
     }
     cmd = filtered.command;
+    if (Stalled(in.odometry.linear_mps)) cmd = {};
     if (!std::isfinite(cmd.linear_mps) || !std::isfinite(cmd.angular_radps)) cmd = {};
     st.command = cmd;
     st.timings.cycle_ms = detail::MsSince(t_start);
     return cmd;
+  }
+
+  // True when the last command drove forward and the wheels have not moved for
+  // safety.stall_time_s: the body touches what the sonar misses. Marks the bumper's width just
+  // ahead (the sweep guard and the planner keep off it) and backs off.
+  bool Stalled(double odom_linear_mps) {
+    const double limit = options.safety.stall_time_s;
+    const bool pushing = limit > 0 && Moving(st.mode) && st.mode != Mode::kRecovering &&
+                         st.command.linear_mps > 0.1 && std::abs(odom_linear_mps) < 0.02;
+    if (!pushing) {
+      stall_since.reset();
+      return false;
+    }
+    if (!stall_since) stall_since = now;
+    if (Seconds(now, *stall_since) < limit) return false;
+    stall_since.reset();
+    const SafetyOptions& so = options.safety;
+    const Timestamp expires = now + FromSeconds(options.replanning.sonar_obstacle_lifetime_s);
+    const double x = so.robot_front_m + 0.03;
+    for (double y = -so.robot_half_width_m; y <= so.robot_half_width_m + 1e-9;
+         y += so.robot_half_width_m / 2)
+      sonar_obstacles.push_back({st.T_map_base * Point2{x, y}, expires});
+    ++st.timings.stalls;
+    ++st.map_version;
+    replan_requested = true;
+    SetStatus("stalled: something the sonar does not see touches the front, backing off");
+    StartRecovery(RecoveryStep::kBackOff);
+    recovery_back_off_only = true;
+    return true;
   }
 
   // True when something was marked: the beam centres ahead. When only a cone edge blocks and
