@@ -55,6 +55,18 @@ inline double ReferenceClearanceM(const camera::FloorCamera& camera,
   return p ? p->x - robot_front_m : kInf;
 }
 
+// The sonar votes the live map takes: all of them with mapping.use_sonar, else free space only
+// with sonar_clearing (no echo arcs, stopping sonar_clearing_gap_m short of the echo), else
+// none.
+inline std::optional<mapping::SonarVoteOptions> LiveSonarVotes(const NavigatorOptions& o) {
+  if (o.mapping.use_sonar) return o.mapping.sonar;
+  if (!o.sonar_clearing) return std::nullopt;
+  mapping::SonarVoteOptions clearing = o.mapping.sonar;
+  clearing.vote_echo = false;
+  clearing.free_gap_m = o.sonar_clearing_gap_m;
+  return clearing;
+}
+
 }  // namespace detail
 
 struct Navigator::Impl {
@@ -79,8 +91,9 @@ struct Navigator::Impl {
         tracker(camera, options.tracking),
         wall_heading(options.wall_heading),
         floor_odometry(camera, options.floor_odometry),
-        reference_clearance_m(detail::ReferenceClearanceM(camera, segmenter.options(),
-                                                          options.safety.robot_front_m)) {}
+        reference_clearance_m(
+            detail::ReferenceClearanceM(camera, segmenter.options(), options.safety.robot_front_m)),
+        sonar_votes(detail::LiveSonarVotes(options)) {}
 
   // --- configuration and modules ---
   camera::FloorCamera camera;
@@ -102,6 +115,7 @@ struct Navigator::Impl {
   double odom_angular_radps = 0.0;  // the last odometry's yaw rate
   double odom_linear_mps = 0.0;     // ... and speed
   double reference_clearance_m;     // detail::ReferenceClearanceM
+  std::optional<mapping::SonarVoteOptions> sonar_votes;  // detail::LiveSonarVotes
   // The local map's frame against odometry: identity until the tracker corrects it (while
   // localizing), then kept rigid to the map frame.
   Pose2 T_local_odom;
@@ -480,18 +494,13 @@ struct Navigator::Impl {
     safety = AssessScan(scan, layout, options.safety);
     safety_time = now;
     have_safety = true;
-    const bool clear_only = !options.mapping.use_sonar && options.sonar_clearing;
-    if ((options.mapping.use_sonar || clear_only) && st.localized) {
+    if (sonar_votes && st.localized) {
       std::vector<mapping::SonarReading> readings;
       const std::size_t n = std::min(scan.ranges_m.size(), layout.size());
+      readings.reserve(n);
       for (std::size_t i = 0; i < n; ++i)
         readings.push_back({layout[i].T_base_sonar, scan.ranges_m[i]});
-      mapping::SonarVoteOptions votes = options.mapping.sonar;
-      if (clear_only) {
-        votes.vote_echo = false;
-        votes.free_gap_m = options.sonar_clearing_gap_m;
-      }
-      if (auto ok = mapping::IntegrateSonar(readings, st.T_map_base, votes, live);
+      if (auto ok = mapping::IntegrateSonar(readings, st.T_map_base, *sonar_votes, live);
           ok && ok->free_cells + ok->occupied_cells > 0)
         ++st.map_version;
     }
@@ -979,8 +988,7 @@ struct Navigator::Impl {
         blocked_since = now;  // another step after another wait
         if (!marked && st.mode != Mode::kRecovering) {
           SetStatus("still blocked: backing off");
-          StartRecovery(RecoveryStep::kBackOff);
-          recovery_back_off_only = true;
+          BackOffAndReplan();
           blocked = false;
         }
       }
@@ -992,7 +1000,7 @@ struct Navigator::Impl {
       blocked = false;
     }
     cmd = filtered.command;
-    if (Stalled(in.odometry.linear_mps)) cmd = {};
+    if (Stalled()) cmd = {};
     if (!std::isfinite(cmd.linear_mps) || !std::isfinite(cmd.angular_radps)) cmd = {};
     st.command = cmd;
     st.timings.cycle_ms = detail::MsSince(t_start);
@@ -1002,7 +1010,7 @@ struct Navigator::Impl {
   // True when the last command drove forward and the wheels have not moved for
   // safety.stall_time_s: the body touches what the sonar misses. Marks the bumper's width just
   // ahead (the sweep guard and the planner keep off it) and backs off.
-  bool Stalled(double odom_linear_mps) {
+  bool Stalled() {
     const double limit = options.safety.stall_time_s;
     const bool pushing = limit > 0 && Moving(st.mode) && st.mode != Mode::kRecovering &&
                          st.command.linear_mps > 0.1 && std::abs(odom_linear_mps) < 0.02;
@@ -1014,18 +1022,27 @@ struct Navigator::Impl {
     if (Seconds(now, *stall_since) < limit) return false;
     stall_since.reset();
     const SafetyOptions& so = options.safety;
-    const Timestamp expires = now + FromSeconds(options.replanning.sonar_obstacle_lifetime_s);
-    const double x = so.robot_front_m + 0.03;
-    for (double y = -so.robot_half_width_m; y <= so.robot_half_width_m + 1e-9;
-         y += so.robot_half_width_m / 2)
-      sonar_obstacles.push_back({st.T_map_base * Point2{x, y}, expires});
+    const double x = so.robot_front_m + 0.03, h = so.robot_half_width_m;
+    MarkForPlanning({{x, -h}, {x, -h / 2}, {x, 0.0}, {x, h / 2}, {x, h}});
     ++st.timings.stalls;
+    SetStatus("stalled: something the sonar does not see touches the front, backing off");
+    BackOffAndReplan();
+    return true;
+  }
+
+  // Obstacle points (base_link) into the planning map for replanning.sonar_obstacle_lifetime_s,
+  // and a replan.
+  void MarkForPlanning(const std::vector<Point2>& points_base) {
+    const Timestamp expires = now + FromSeconds(options.replanning.sonar_obstacle_lifetime_s);
+    for (Point2 p_base : points_base) sonar_obstacles.push_back({st.T_map_base * p_base, expires});
     ++st.map_version;
     replan_requested = true;
-    SetStatus("stalled: something the sonar does not see touches the front, backing off");
+  }
+
+  // A back-off, then a replan from there (no look-around).
+  void BackOffAndReplan() {
     StartRecovery(RecoveryStep::kBackOff);
     recovery_back_off_only = true;
-    return true;
   }
 
   // True when something was marked: the beam centres ahead. When only a cone edge blocks and
@@ -1038,13 +1055,8 @@ struct Navigator::Impl {
     const std::vector<Point2>& points =
         use_edges ? safety.front_edge_obstacles_base : safety.front_obstacles_base;
     if (points.empty()) return false;
-    const Timestamp expires = now + FromSeconds(options.replanning.sonar_obstacle_lifetime_s);
-    for (Point2 p_base : points) {
-      sonar_obstacles.push_back({st.T_map_base * p_base, expires});
-    }
+    MarkForPlanning(points);
     ++st.timings.sonar_obstacles;
-    ++st.map_version;
-    replan_requested = true;
     SetStatus("obstacle stays: marked into the map, replanning");
     return true;
   }
