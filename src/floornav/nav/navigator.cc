@@ -289,6 +289,7 @@ bool Navigator::LocalizeGlobally() {
   m.follower.Clear();
   m.st.path = {};
   m.sonar_obstacles.clear();
+  m.echo_memory.Clear();  // the robot was carried: odometry no longer knows where they are
   m.localize_phase = Impl::LocalizePhase::kTurn;
   m.localize_start = m.now;
   m.last_localize_attempt = m.now;
@@ -316,6 +317,7 @@ void Navigator::SetPose(const Pose2& T_map_base) {
   }
   m.st.home = T_map_base.translation();
   m.home_set = true;
+  m.echo_memory.Clear();  // a pose set from outside may follow a carry
   m.st.localized = true;
   m.replan_requested = m.follower.HasPath();
 }

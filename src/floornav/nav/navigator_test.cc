@@ -538,9 +538,11 @@ TEST(NavigatorTest, FramesFacingAWallCloseUpAreNeitherIntegratedNorMatched) {
   EXPECT_EQ(used.timings.frames_facing_obstacle, 0);
   EXPECT_LT(used.map.free_precision, 0.97);  // measured 0.955 against 0.999
 
-  o.tracking.enabled = true;  // matching those frames turned the heading 0.25 rad wrong in 3 rad
+  // Matching those frames turns the heading wrong: 0.06 rad in 3 rad (0.25 rad while the
+  // segmentation's column median could still paint floor over narrow non-floor columns).
+  o.tracking.enabled = true;
   EXPECT_GT(std::abs(TurnInTheOffice(o, 1.0, 15, 0.0, kFacingTheCorridorWall).heading_error_rad),
-            0.1);
+            0.04);
   o.skip_frames_facing_obstacle = true;  // the default
   EXPECT_LT(std::abs(TurnInTheOffice(o, 1.0, 15, 0.0, kFacingTheCorridorWall).heading_error_rad),
             0.02);
@@ -556,7 +558,7 @@ TEST(NavigatorTest, TheTrackerDoesNotMatchWhileTurningCloseToAWallWhenAsked) {
   EXPECT_LT(gated.timings.track_matches, 15);
   o.tracking.min_front_clearance_m = 0.0;  // the default: match every frame
   EXPECT_GT(std::abs(TurnInTheOffice(o, 1.0, 15, 0.0, kFacingTheCorridorWall).heading_error_rad),
-            0.1);
+            0.04);
 }
 
 TEST(NavigatorTest, WallHeadingCorrectsWhenEnabledAndOnlyThen) {

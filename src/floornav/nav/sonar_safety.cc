@@ -27,35 +27,68 @@ Expected<void> Validate(const SafetyOptions& o) {
   if (!(o.stall_time_s >= 0) || !std::isfinite(o.stall_time_s))
     return MakeError(ErrorCode::kConfig, "stall_time_s must be >= 0 (0: off), got {}",
                      o.stall_time_s);
+  if (!(o.echo_memory_s >= 0) || !std::isfinite(o.echo_memory_s) || !(o.echo_memory_range_m > 0) ||
+      !std::isfinite(o.echo_memory_range_m))
+    return MakeError(ErrorCode::kConfig,
+                     "echo_memory_s must be >= 0 (0: off) and echo_memory_range_m > 0, got {} and "
+                     "{}",
+                     o.echo_memory_s, o.echo_memory_range_m);
   return {};
 }
+
+namespace {
+
+// The echo points of one scan (base_link): beam centre and both cone edges at the range.
+template <class F>
+void ForEachEchoPoint(const robot::SonarScan& scan,
+                      const std::vector<robot::SonarTransducer>& layout, F&& f) {
+  const std::size_t n = std::min(scan.ranges_m.size(), layout.size());
+  const double half_beam = 0.5 * scan.beam_width_rad;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double r = scan.ranges_m[i];
+    if (!std::isfinite(r) || r >= scan.max_range_m - 1e-6 || r <= 0.0) continue;
+    for (double offset : {0.0, -half_beam, half_beam})
+      f(layout[i].T_base_sonar * Point2{r * std::cos(offset), r * std::sin(offset)}, offset);
+  }
+}
+
+// Whether one of the scan's cones sees through `p_base`: inside the cone, beyond the minimum
+// range and more than `gap_m` short of that cone's echo (the whole range when nothing echoed).
+bool SeenThrough(Point2 p_base, const robot::SonarScan& scan,
+                 const std::vector<robot::SonarTransducer>& layout, double gap_m) {
+  const std::size_t n = std::min(scan.ranges_m.size(), layout.size());
+  const double half_beam = 0.5 * scan.beam_width_rad;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double r = scan.ranges_m[i];
+    if (!std::isfinite(r) || r <= 0.0) continue;
+    const Point2 q = Inverse(layout[i].T_base_sonar) * p_base;
+    const double d = Norm(q);
+    if (d <= scan.min_range_m || d >= r - gap_m) continue;
+    if (std::abs(std::atan2(q.y, q.x)) <= half_beam + 1e-9) return true;  // edges included
+  }
+  return false;
+}
+
+}  // namespace
 
 SafetyAssessment AssessScan(const robot::SonarScan& scan,
                             const std::vector<robot::SonarTransducer>& layout,
                             const SafetyOptions& options) {
   SafetyAssessment out;
   const double half_corridor = options.robot_half_width_m + options.corridor_margin_m;
-  const std::size_t n = std::min(scan.ranges_m.size(), layout.size());
-  const double half_beam = 0.5 * scan.beam_width_rad;
-  for (std::size_t i = 0; i < n; ++i) {
-    const double r = scan.ranges_m[i];
-    if (!std::isfinite(r) || r >= scan.max_range_m - 1e-6 || r <= 0.0) continue;
-    const Pose2& mount = layout[i].T_base_sonar;
-    for (double offset : {0.0, -half_beam, half_beam}) {
-      const Point2 p = mount * Point2{r * std::cos(offset), r * std::sin(offset)};
-      if (Norm(p) <= options.sweep_range_m) out.near_points_base.push_back(p);
-      if (std::abs(p.y) > half_corridor) continue;
-      if (p.x >= 0.0) {
-        const double clearance = std::max(0.0, p.x - options.robot_front_m);
-        if (clearance < out.front_clearance_m) out.front_clearance_m = clearance;
-        if (clearance <= options.slow_distance_m)
-          (offset == 0.0 ? out.front_obstacles_base : out.front_edge_obstacles_base).push_back(p);
-      } else {
-        const double clearance = std::max(0.0, -p.x - options.robot_rear_m);
-        out.rear_clearance_m = std::min(out.rear_clearance_m, clearance);
-      }
+  ForEachEchoPoint(scan, layout, [&](Point2 p, double offset) {
+    if (Norm(p) <= options.sweep_range_m) out.near_points_base.push_back(p);
+    if (std::abs(p.y) > half_corridor) return;
+    if (p.x >= 0.0) {
+      const double clearance = std::max(0.0, p.x - options.robot_front_m);
+      if (clearance < out.front_clearance_m) out.front_clearance_m = clearance;
+      if (clearance <= options.slow_distance_m)
+        (offset == 0.0 ? out.front_obstacles_base : out.front_edge_obstacles_base).push_back(p);
+    } else {
+      const double clearance = std::max(0.0, -p.x - options.robot_rear_m);
+      out.rear_clearance_m = std::min(out.rear_clearance_m, clearance);
     }
-  }
+  });
   return out;
 }
 
@@ -128,6 +161,40 @@ std::optional<Point2> SweepHit(const VelocityCommand& command,
     }
   }
   return std::nullopt;
+}
+
+void EchoMemory::Add(const robot::SonarScan& scan,
+                     const std::vector<robot::SonarTransducer>& layout, const Pose2& T_odom_base,
+                     double time_s) {
+  constexpr double kSeeThroughGapM = 0.05, kCellM = 0.02;
+  const Pose2 T_base_odom = Inverse(T_odom_base);
+  for (auto it = points_.begin(); it != points_.end();) {
+    const Point2 p_base = T_base_odom * it->second.p_odom;
+    const bool old = time_s - it->second.time_s > options_.echo_memory_s;
+    if (old || Norm(p_base) > options_.echo_memory_range_m ||
+        SeenThrough(p_base, scan, layout, kSeeThroughGapM))
+      it = points_.erase(it);
+    else
+      ++it;
+  }
+  ForEachEchoPoint(scan, layout, [&](Point2 p_base, double) {
+    if (Norm(p_base) > options_.echo_memory_range_m) return;
+    const Point2 p = T_odom_base * p_base;
+    const std::pair<std::int64_t, std::int64_t> key{
+        static_cast<std::int64_t>(std::floor(p.x / kCellM)),
+        static_cast<std::int64_t>(std::floor(p.y / kCellM))};
+    points_[key] = {p, time_s};
+  });
+}
+
+void EchoMemory::AppendNear(const Pose2& T_odom_base, double time_s,
+                            std::vector<Point2>& out) const {
+  const Pose2 T_base_odom = Inverse(T_odom_base);
+  for (const auto& [key, echo] : points_) {
+    if (time_s - echo.time_s > options_.echo_memory_s) continue;
+    const Point2 p = T_base_odom * echo.p_odom;
+    if (Norm(p) <= options_.sweep_range_m) out.push_back(p);
+  }
 }
 
 }  // namespace floornav::nav

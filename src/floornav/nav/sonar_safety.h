@@ -13,8 +13,16 @@
 // than sweep_margin_m to any nearby obstacle point (sonar echoes, mapped obstacle cells) that it
 // is not already moving away from; the navigator then picks another command (turn the other
 // way, edge forward or back) instead of pushing a corner into a wall.
+//
+// Echo memory: close to the body the ring's cones leave gaps (a 5 cm table leg at a front corner
+// lies in none of the 16 cones of a Pioneer), so what the sonar saw on the way in is gone from
+// the scan by the time a corner reaches it. EchoMemory keeps the echo points of the last
+// echo_memory_s in the odometry frame for the sweep guard; a point is forgotten when it is that
+// old, or as soon as a cone of a newer scan looks through it (the person has walked on).
 #pragma once
 
+#include <cstdint>
+#include <map>
 #include <optional>
 #include <vector>
 
@@ -47,6 +55,11 @@ struct SafetyOptions {
   // corridor). The robot stops, marks the bumper's width ahead into the map for the sonar
   // marks' lifetime and backs off (0 = off).
   double stall_time_s = 0.5;
+  // Echo memory (see above): seconds an echo point stays in the sweep guard's view (0 = only
+  // the current scan), and how far from the axle points are kept (they come closer as the
+  // robot drives on).
+  double echo_memory_s = 3.0;
+  double echo_memory_range_m = 1.5;
 };
 Expected<void> Validate(const SafetyOptions& o);
 
@@ -69,6 +82,8 @@ void VisitFields(SafetyOptions& o, V& v) {
   v("sweep_range_m", o.sweep_range_m);
   v("escape_mps", o.escape_mps);
   v("stall_time_s", o.stall_time_s);
+  v("echo_memory_s", o.echo_memory_s);
+  v("echo_memory_range_m", o.echo_memory_range_m);
 }
 
 struct SafetyAssessment {
@@ -115,5 +130,31 @@ bool SweepCollides(const VelocityCommand& command, const std::vector<Point2>& po
 std::optional<Point2> SweepHit(const VelocityCommand& command,
                                const std::vector<Point2>& points_base,
                                const SafetyOptions& options);
+
+// Recent echo points in the odometry frame (see the echo memory above), one per 2 cm cell (the
+// newest). Deterministic: iteration follows the cells' order.
+class EchoMemory {
+ public:
+  explicit EchoMemory(const SafetyOptions& options) : options_(options) {}
+
+  // Forgets the points older than echo_memory_s before `time_s` and those a cone of `scan` looks
+  // through (more than 5 cm short of its echo), then adds the scan's echo points (beam centre
+  // and cone edges) within echo_memory_range_m of the axle.
+  void Add(const robot::SonarScan& scan, const std::vector<robot::SonarTransducer>& layout,
+           const Pose2& T_odom_base, double time_s);
+  // The remembered points (base_link of `T_odom_base`) within sweep_range_m of the axle and
+  // not older than echo_memory_s at `time_s`, appended to `out`.
+  void AppendNear(const Pose2& T_odom_base, double time_s, std::vector<Point2>& out) const;
+  void Clear() { points_.clear(); }
+  std::size_t size() const { return points_.size(); }
+
+ private:
+  struct Echo {
+    Point2 p_odom;
+    double time_s = 0.0;
+  };
+  SafetyOptions options_;
+  std::map<std::pair<std::int64_t, std::int64_t>, Echo> points_;
+};
 
 }  // namespace floornav::nav

@@ -162,5 +162,74 @@ TEST(SonarSafetyTest, EchoesNearTheRobotAreKeptForTheSweepGuard) {
   for (Point2 p : a.near_points_base) EXPECT_LE(Norm(p), o.sweep_range_m);
 }
 
+// A post 0.3 m ahead of the +10 degree sonar, seen once; then the robot drives on and the post
+// falls into the gap between the cones (the scans echo nothing it could be part of).
+TEST(SonarSafetyTest, TheEchoMemoryKeepsAPostTheConesNoLongerSee) {
+  SafetyOptions o;
+  EchoMemory memory(o);
+  robot::SonarScan seen = Clear();
+  seen.ranges_m[3] = 0.3;
+  memory.Add(seen, Ring(), {}, 0.0);
+  std::vector<Point2> now;
+  memory.AppendNear({}, 0.0, now);
+  ASSERT_EQ(now.size(), 3u);  // beam centre and both cone edges
+  const Point2 centre = now[0];
+
+  // 0.2 m on, 1 s later, with a scan of invalid readings only: no cone speaks for the points.
+  robot::SonarScan blind = Clear();
+  blind.ranges_m.assign(16, 0.0);
+  const Pose2 moved{0.2, 0.0, 0.0};
+  memory.Add(blind, Ring(), moved, 1.0);
+  std::vector<Point2> later;
+  memory.AppendNear(moved, 1.0, later);
+  ASSERT_EQ(later.size(), 3u);
+  bool shifted = false;  // the same points, 0.2 m nearer the robot
+  for (Point2 p : later) shifted |= Distance(p, centre - Point2{0.2, 0.0}) < 1e-9;
+  EXPECT_TRUE(shifted);
+  // The sweep guard sees them: driving on would hit, backing away does not.
+  EXPECT_TRUE(SweepCollides({0.3, 0.0}, later, o));
+  EXPECT_FALSE(SweepCollides({-0.1, 0.0}, later, o));
+
+  // Forgotten once older than echo_memory_s ...
+  std::vector<Point2> old;
+  memory.AppendNear(moved, o.echo_memory_s + 0.1, old);
+  EXPECT_TRUE(old.empty());
+  memory.Add(blind, Ring(), moved, o.echo_memory_s + 0.1);
+  EXPECT_EQ(memory.size(), 0u);
+}
+
+TEST(SonarSafetyTest, TheEchoMemoryForgetsWhatACleanConeLooksThrough) {
+  SafetyOptions o;
+  EchoMemory memory(o);
+  robot::SonarScan seen = Clear();
+  seen.ranges_m[3] = 0.3;  // someone 0.3 m ahead of the +10 degree sonar ...
+  memory.Add(seen, Ring(), {}, 0.0);
+  ASSERT_EQ(memory.size(), 3u);
+  memory.Add(Clear(), Ring(), {}, 0.2);  // ... walked on: the same cone echoes nothing
+  EXPECT_EQ(memory.size(), 0u);
+  // An echo farther than the memory's range is not kept at all.
+  robot::SonarScan far = Clear();
+  far.ranges_m[3] = o.echo_memory_range_m + 0.5;
+  memory.Add(far, Ring(), {}, 0.4);
+  EXPECT_EQ(memory.size(), 0u);
+}
+
+TEST(SonarSafetyTest, OptionsValidateAndBadEchoMemoryValuesAreRejected) {
+  EXPECT_TRUE(Validate(SafetyOptions{}).has_value());
+  SafetyOptions o;
+  o.echo_memory_s = -1.0;
+  const auto negative = Validate(o);
+  ASSERT_FALSE(negative.has_value());
+  EXPECT_NE(negative.error().message.find("echo_memory_s"), std::string::npos);
+  o.echo_memory_s = std::nan("");
+  EXPECT_FALSE(Validate(o).has_value());
+  o = {};
+  o.echo_memory_range_m = 0.0;
+  EXPECT_FALSE(Validate(o).has_value());
+  o = {};
+  o.echo_memory_s = 0.0;  // off
+  EXPECT_TRUE(Validate(o).has_value());
+}
+
 }  // namespace
 }  // namespace floornav::nav

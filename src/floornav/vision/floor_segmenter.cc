@@ -107,6 +107,7 @@ Expected<void> Validate(const SegmentationOptions& o) {
       {"min_saturation", o.min_saturation},
       {"column_gap_frac", o.column_gap_frac},
       {"column_smooth_frac", o.column_smooth_frac},
+      {"column_smooth_max_fill_frac", o.column_smooth_max_fill_frac},
       {"temporal_weight", o.temporal_weight},
       {"model_floor_height_frac", o.model_floor_height_frac},
       {"model_floor_width_frac", o.model_floor_width_frac},

@@ -70,6 +70,11 @@ struct SegmentationOptions {
   // with the column scan, the floor's top edge is median-filtered across columns over this
   // fraction of the image width (removes spikes that climb walls of the floor's colour);
   double column_smooth_frac = 0.0;
+  // that median adds at most this fraction of the image height of floor to a column: a narrow
+  // obstacle whose columns end far below their neighbours' (a table leg near the robot) stays,
+  // shallow notches along a wall's base are still filled (1 = the plain median, which paints a
+  // leg narrower than half the window as floor);
+  double column_smooth_max_fill_frac = 0.3;
   // with the column scan and the colour model, each column's floor top then climbs up to
   // this many working pixels through floor-coloured pixels the texture-edge test vetoed (its
   // window blurs the floor's border by about half a window; 0 = off);
@@ -130,6 +135,7 @@ void VisitFields(SegmentationOptions& o, V& v) {
   v("connect_to_reference", o.connect_to_reference);
   v("column_gap_frac", o.column_gap_frac);
   v("column_smooth_frac", o.column_smooth_frac);
+  v("column_smooth_max_fill_frac", o.column_smooth_max_fill_frac);
   v("column_extend_px", o.column_extend_px);
   v("shadow_tolerance", o.shadow_tolerance);
   v("reflection_tolerance", o.reflection_tolerance);

@@ -313,6 +313,9 @@ TEST(SegmentationOptionsTest, ValidateRejectsBadValuesNamingTheField) {
   EXPECT_FALSE(bad([](SegmentationOptions& o) { o.b_hue_deg = std::nan(""); }).has_value());
   EXPECT_FALSE(bad([](SegmentationOptions& o) { o.threads = 0; }).has_value());
   EXPECT_FALSE(bad([](SegmentationOptions& o) { o.model_bins = 1; }).has_value());
+  auto fill = bad([](SegmentationOptions& o) { o.column_smooth_max_fill_frac = 1.5; });
+  ASSERT_FALSE(fill.has_value());
+  EXPECT_NE(fill.error().message.find("column_smooth_max_fill_frac"), std::string::npos);
   EXPECT_FALSE(
       SegmentReference(cv::Mat(50, 50, CV_8UC3), SegmentationOptions{.profile = "x"}).has_value());
 }

@@ -93,8 +93,8 @@ FLOORNAV_VISION_SIMD void FillBelowTop(std::uint8_t* __restrict row, int n, int 
   for (int x = 0; x < n; ++x) row[x] = y >= top[x] ? 255 : 0;
 }
 
-void ColumnScan(cv::Mat& mask, double gap_frac, double smooth_frac, int extend_px,
-                const FloorColour* floor_colour) {
+void ColumnScan(cv::Mat& mask, double gap_frac, double smooth_frac, double max_fill_frac,
+                int extend_px, const FloorColour* floor_colour) {
   const int cols = mask.cols;
   const int gap_px = std::max(1, static_cast<int>(std::lround(gap_frac * mask.rows)));
   std::vector<std::int32_t> top(cols, mask.rows);
@@ -103,6 +103,7 @@ void ColumnScan(cv::Mat& mask, double gap_frac, double smooth_frac, int extend_p
     ScanRow(mask.ptr<uchar>(y), cols, y, gap_px, top.data(), gap.data());
   }
   const int half = static_cast<int>(std::lround(smooth_frac * cols / 2.0));
+  const int max_fill = static_cast<int>(std::lround(max_fill_frac * mask.rows));
   if (half > 0) {
     // Sliding median over the window [x - half, x + half] (clipped to the image): a count
     // per top value (0..rows), updated by one value in and one out per column; the median is
@@ -117,7 +118,9 @@ void ColumnScan(cv::Mat& mask, double gap_frac, double smooth_frac, int extend_p
       int v = 0;
       for (int seen = count[0]; seen <= size / 2; seen += count[++v]) {
       }
-      smoothed[x] = v;
+      // The median may take floor away (a spike up a wall) but adds at most max_fill rows (a
+      // deeper notch is a narrow obstacle such as a table leg).
+      smoothed[x] = top[x] - v > max_fill ? top[x] : v;
     }
     top.swap(smoothed);
   }
@@ -257,8 +260,8 @@ void PostProcess(cv::Mat& mask, const cv::Rect& patch, const SegmentationOptions
   Morphology(mask, cv::MORPH_CLOSE, options.close_px, scratch);
   if (options.connect_to_reference) KeepConnectedToPatch(mask, patch);
   if (options.column_gap_frac > 0.0)
-    ColumnScan(mask, options.column_gap_frac, options.column_smooth_frac, options.column_extend_px,
-               floor_colour);
+    ColumnScan(mask, options.column_gap_frac, options.column_smooth_frac,
+               options.column_smooth_max_fill_frac, options.column_extend_px, floor_colour);
 }
 
 }  // namespace floornav::vision::internal

@@ -126,6 +126,36 @@ TEST(VisionSimTest, FastMatchesReferenceAtStrideOneOnOfficeFrames) {
   }
 }
 
+// Two legs of the office's north-west table, 1 m and 1.6 m ahead: 5 cm posts, about 40
+// pixels wide, narrower than half the column scan's median window (10 % of the width). The
+// obstacle pixels below the table top (the legs) must stay not floor; the plain median paints
+// them over (measured: all of them floor).
+TEST(VisionSimTest, TheColumnMedianKeepsThinTableLegs) {
+  auto world = sim::LoadWorld("office");
+  ASSERT_TRUE(world.has_value());
+  const sim::Renderer renderer(*world, sim::SimCameraOptions{});
+  const sim::RenderOutput frame = renderer.Render({3.95, 13.2, -0.81}, 0.0);
+  // The legs: obstacle labels in the lower 80 % of the frame (the top's underside and the
+  // walls behind lie above).
+  const cv::Rect lower(0, frame.labels.rows / 5, frame.labels.cols, frame.labels.rows * 4 / 5);
+  const cv::Mat legs = frame.labels(lower) == sim::kLabelObstacle;
+  const int leg_pixels = cv::countNonZero(legs);
+  ASSERT_GT(leg_pixels, 2000);
+  auto floor_share_on_legs = [&](double max_fill_frac) {
+    SegmentationOptions o;  // the default profile (column scan with its median)
+    o.column_smooth_max_fill_frac = max_fill_frac;
+    FloorSegmenter segmenter(o);
+    auto mask = segmenter.Segment(frame.bgr);
+    EXPECT_TRUE(mask.has_value());
+    if (!mask) return 1.0;
+    cv::Mat on_legs;
+    cv::bitwise_and((*mask)(lower), legs, on_legs);
+    return static_cast<double>(cv::countNonZero(on_legs)) / leg_pixels;
+  };
+  EXPECT_LT(floor_share_on_legs(SegmentationOptions{}.column_smooth_max_fill_frac), 0.1);
+  EXPECT_GT(floor_share_on_legs(1.0), 0.5);  // the plain median
+}
+
 // The docs' per-profile table (not part of the suite: run with
 // --gtest_also_run_disabled_tests --gtest_filter='*PerProfile*').
 // Writes the 200 frames as images/simNNN.png and masks/simNNN.png under the directory named

@@ -93,7 +93,8 @@ struct Navigator::Impl {
         floor_odometry(camera, options.floor_odometry),
         reference_clearance_m(
             detail::ReferenceClearanceM(camera, segmenter.options(), options.safety.robot_front_m)),
-        sonar_votes(detail::LiveSonarVotes(options)) {}
+        sonar_votes(detail::LiveSonarVotes(options)),
+        echo_memory(options.safety) {}
 
   // --- configuration and modules ---
   camera::FloorCamera camera;
@@ -116,6 +117,7 @@ struct Navigator::Impl {
   double odom_linear_mps = 0.0;     // ... and speed
   double reference_clearance_m;     // detail::ReferenceClearanceM
   std::optional<mapping::SonarVoteOptions> sonar_votes;  // detail::LiveSonarVotes
+  EchoMemory echo_memory;  // the sweep guard's recent echoes (safety.echo_memory_s)
   // The local map's frame against odometry: identity until the tracker corrects it (while
   // localizing), then kept rigid to the map frame.
   Pose2 T_local_odom;
@@ -494,6 +496,8 @@ struct Navigator::Impl {
     safety = AssessScan(scan, layout, options.safety);
     safety_time = now;
     have_safety = true;
+    if (options.safety.echo_memory_s > 0)
+      echo_memory.Add(scan, layout, st.T_odom_base, ToSeconds(now));
     if (sonar_votes && st.localized) {
       std::vector<mapping::SonarReading> readings;
       const std::size_t n = std::min(scan.ranges_m.size(), layout.size());
@@ -1068,7 +1072,10 @@ struct Navigator::Impl {
   std::vector<Point2> SweepPoints() const {
     const SafetyOptions& so = options.safety;
     std::vector<Point2> points;
-    if (have_safety) points = safety.near_points_base;
+    if (so.echo_memory_s > 0)
+      echo_memory.AppendNear(st.T_odom_base, ToSeconds(now), points);
+    else if (have_safety)
+      points = safety.near_points_base;
     if (!st.localized) return points;
     const Pose2 inv = Inverse(st.T_map_base);
     const Point2 c = st.T_map_base.translation();
