@@ -173,7 +173,7 @@ TEST(SonarSafetyTest, TheEchoMemoryKeepsAPostTheConesNoLongerSee) {
   std::vector<Point2> now;
   memory.AppendNear({}, 0.0, now);
   ASSERT_EQ(now.size(), 3u);  // beam centre and both cone edges
-  const Point2 centre = now[0];
+  const Point2 first = now[0];
 
   // 0.2 m on, 1 s later, with a scan of invalid readings only: no cone speaks for the points.
   robot::SonarScan blind = Clear();
@@ -184,7 +184,7 @@ TEST(SonarSafetyTest, TheEchoMemoryKeepsAPostTheConesNoLongerSee) {
   memory.AppendNear(moved, 1.0, later);
   ASSERT_EQ(later.size(), 3u);
   bool shifted = false;  // the same points, 0.2 m nearer the robot
-  for (Point2 p : later) shifted |= Distance(p, centre - Point2{0.2, 0.0}) < 1e-9;
+  for (Point2 p : later) shifted |= Distance(p, first - Point2{0.2, 0.0}) < 1e-9;
   EXPECT_TRUE(shifted);
   // The sweep guard sees them: driving on would hit, backing away does not.
   EXPECT_TRUE(SweepCollides({0.3, 0.0}, later, o));
