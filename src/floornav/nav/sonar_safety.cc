@@ -54,14 +54,14 @@ void ForEachEchoPoint(const robot::SonarScan& scan,
 
 // Whether one of the scan's cones sees through `p_base`: inside the cone, beyond the minimum
 // range and more than `gap_m` short of that cone's echo (the whole range when nothing echoed).
+// `T_sonar_base`: the inverse mount poses, one per transducer of the scan.
 bool SeenThrough(Point2 p_base, const robot::SonarScan& scan,
-                 const std::vector<robot::SonarTransducer>& layout, double gap_m) {
-  const std::size_t n = std::min(scan.ranges_m.size(), layout.size());
+                 const std::vector<Pose2>& T_sonar_base, double gap_m) {
   const double half_beam = 0.5 * scan.beam_width_rad;
-  for (std::size_t i = 0; i < n; ++i) {
+  for (std::size_t i = 0; i < T_sonar_base.size(); ++i) {
     const double r = scan.ranges_m[i];
     if (!std::isfinite(r) || r <= 0.0) continue;
-    const Point2 q = Inverse(layout[i].T_base_sonar) * p_base;
+    const Point2 q = T_sonar_base[i] * p_base;
     const double d = Norm(q);
     if (d <= scan.min_range_m || d >= r - gap_m) continue;
     if (std::abs(std::atan2(q.y, q.x)) <= half_beam + 1e-9) return true;  // edges included
@@ -168,11 +168,14 @@ void EchoMemory::Add(const robot::SonarScan& scan,
                      double time_s) {
   constexpr double kSeeThroughGapM = 0.05, kCellM = 0.02;
   const Pose2 T_base_odom = Inverse(T_odom_base);
+  std::vector<Pose2> T_sonar_base(std::min(scan.ranges_m.size(), layout.size()));
+  for (std::size_t i = 0; i < T_sonar_base.size(); ++i)
+    T_sonar_base[i] = Inverse(layout[i].T_base_sonar);
   for (auto it = points_.begin(); it != points_.end();) {
     const Point2 p_base = T_base_odom * it->second.p_odom;
     const bool old = time_s - it->second.time_s > options_.echo_memory_s;
     if (old || Norm(p_base) > options_.echo_memory_range_m ||
-        SeenThrough(p_base, scan, layout, kSeeThroughGapM))
+        SeenThrough(p_base, scan, T_sonar_base, kSeeThroughGapM))
       it = points_.erase(it);
     else
       ++it;
