@@ -1197,6 +1197,34 @@ std::string Summary(const AcceptanceReport& r) {
   return s;
 }
 
+namespace {
+
+// A world's name as a file name part: letters, digits and '-'; anything else '_'.
+std::string FileNamePart(std::string name) {
+  for (char& c : name)
+    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '-') c = '_';
+  return name;
+}
+
+// DIR/missed-WORLD-goalN.png: the goal's map, its true and estimated trajectories (phase
+// goalN only), the navigator's last path, and the start and goal.
+Expected<void> WriteMissedGoalMap(Rig& r, const sim::World& world, int goal_number,
+                                  const GoalOutcome& o, const std::string& dir) {
+  const std::string phase = fmt::format("goal{}", goal_number);
+  std::vector<TrajectoryRow> rows;
+  for (const TrajectoryRow& row : r.rows())
+    if (row.phase == phase) rows.push_back(row);
+  const nav::NavigatorState s = r.nav().State();
+  std::vector<std::vector<Point2>> paths;
+  if (!s.path.waypoints.empty()) paths.push_back(s.path.waypoints);
+  const cv::Mat picture =
+      DrawMissionMap(r.nav().MapSnapshot(), rows, paths, {o.start, o.goal}, r.sim().TruePose());
+  return mapping::SaveMapImage(
+      picture, fmt::format("{}/missed-{}-{}.png", dir, FileNamePart(world.name), phase));
+}
+
+}  // namespace
+
 Expected<AcceptanceReport> RunAcceptance(const AcceptanceOptions& options,
                                          const FloornavConfig& config) {
   const auto wall0 = std::chrono::steady_clock::now();
@@ -1278,6 +1306,12 @@ Expected<AcceptanceReport> RunAcceptance(const AcceptanceOptions& options,
           ++w_ratio_n;
         }
       }
+      if (!options.out_dir.empty() && (!o.reached || o.collisions > 0)) {
+        // A missed goal's own picture: its map, trajectories and last path, before the next
+        // goal resets the map.
+        if (auto ok = WriteMissedGoalMap(r, *world, gi + 1, o, options.out_dir); !ok)
+          return tl::unexpected(ok.error());
+      }
       report.goals.push_back(o);
       progress.Update(++done, fmt::format("{} goal {}: {}", world->name, gi + 1,
                                           o.reached ? "reached" : "failed"));
@@ -1289,9 +1323,7 @@ Expected<AcceptanceReport> RunAcceptance(const AcceptanceOptions& options,
       const nav::NavigatorState s = r.nav().State();
       std::vector<std::vector<Point2>> paths;
       if (!s.path.waypoints.empty()) paths.push_back(s.path.waypoints);
-      std::string file = world->name;
-      for (char& c : file)
-        if (!std::isalnum(static_cast<unsigned char>(c)) && c != '-') c = '_';
+      const std::string file = FileNamePart(world->name);
       const cv::Mat picture =
           DrawMissionMap(r.nav().MapSnapshot(), r.rows(), paths, goal_points, r.sim().TruePose());
       if (auto ok = mapping::SaveMapImage(picture, options.out_dir + "/map-" + file + ".png"); !ok)

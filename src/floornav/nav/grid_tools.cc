@@ -3,6 +3,11 @@
 #include <algorithm>
 #include <cmath>
 #include <deque>
+#include <limits>
+#include <opencv2/imgproc.hpp>
+#include <queue>
+
+#include "floornav/core/check.h"
 
 namespace floornav::nav {
 
@@ -201,6 +206,83 @@ MapAccuracy CompareMaps(const OccupancyGrid& map, const OccupancyGrid& truth) {
   a.free_precision = map_free > 0 ? static_cast<double>(map_free_true) / map_free : 0.0;
   a.free_coverage = truth_free > 0 ? static_cast<double>(truth_free_seen) / truth_free : 0.0;
   return a;
+}
+
+std::vector<CellIndex> WeakestBarrier(const GridGeometry& g,
+                                      const std::vector<std::uint8_t>& evidence, Point2 start,
+                                      Point2 goal, double radius_m, double keep_start_m) {
+  FLOORNAV_CHECK(evidence.size() == static_cast<std::size_t>(g.width) * g.height);
+  const auto s = g.WorldToCell(start);
+  const auto t = g.WorldToCell(goal);
+  if (!s || !t || g.width <= 0 || g.height <= 0) return {};
+  // The C-space block: the strongest evidence within the growth radius (a disk dilation). The
+  // planner blocks a cell when any point of it is that close to any point of an obstacle cell,
+  // so centre to centre the reach is up to 1.5 cells longer.
+  const int r = std::max(0, static_cast<int>(std::ceil(radius_m / g.resolution_m + 1.5 - 1e-9)));
+  const cv::Mat ev(g.height, g.width, CV_8UC1, const_cast<std::uint8_t*>(evidence.data()));
+  cv::Mat block;
+  cv::dilate(ev, block, cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * r + 1, 2 * r + 1}));
+  const auto index = [&](CellIndex c) { return static_cast<std::size_t>(c.y) * g.width + c.x; };
+  // A* (8-connected; the straight-line distance is a lower bound of every cost).
+  constexpr double kPerEvidence = 1000.0;
+  const std::size_t n = evidence.size();
+  std::vector<double> cost(n, std::numeric_limits<double>::infinity());
+  std::vector<std::int32_t> parent(n, -1);
+  using Item = std::pair<double, std::int32_t>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<>> open;
+  const auto h = [&](CellIndex c) { return g.resolution_m * std::hypot(c.x - t->x, c.y - t->y); };
+  cost[index(*s)] = 0.0;
+  open.push({h(*s), static_cast<std::int32_t>(index(*s))});
+  bool found = false;
+  while (!open.empty()) {
+    const auto [f, i] = open.top();
+    open.pop();
+    const CellIndex c{i % g.width, i / g.width};
+    if (f > cost[static_cast<std::size_t>(i)] + h(c) + 1e-9) continue;  // stale
+    if (c.x == t->x && c.y == t->y) {
+      found = true;
+      break;
+    }
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx) {
+        if (dx == 0 && dy == 0) continue;
+        const CellIndex d{c.x + dx, c.y + dy};
+        if (!g.Contains(d)) continue;
+        const std::uint8_t b = block.at<std::uint8_t>(d.y, d.x);
+        if (b == 255) continue;  // never forgotten: impassable
+        const double step = g.resolution_m * ((dx != 0 && dy != 0) ? std::sqrt(2.0) : 1.0);
+        const double next = cost[static_cast<std::size_t>(i)] + step * (1.0 + kPerEvidence * b);
+        const std::size_t j = index(d);
+        if (next < cost[j]) {
+          cost[j] = next;
+          parent[j] = i;
+          open.push({next + h(d), static_cast<std::int32_t>(j)});
+        }
+      }
+  }
+  if (!found) return {};
+  // The obstacles within the radius of every blocked path cell.
+  std::vector<std::uint8_t> take(n, 0);
+  const double keep = radius_m + keep_start_m;
+  for (std::int32_t i = static_cast<std::int32_t>(index(*t)); i >= 0;
+       i = parent[static_cast<std::size_t>(i)]) {
+    const CellIndex c{i % g.width, i / g.width};
+    if (block.at<std::uint8_t>(c.y, c.x) == 0) continue;
+    for (int dy = -r; dy <= r; ++dy)
+      for (int dx = -r; dx <= r; ++dx) {
+        if (dx * dx + dy * dy > r * r) continue;
+        const CellIndex o{c.x + dx, c.y + dy};
+        if (!g.Contains(o)) continue;
+        const std::size_t k = index(o);
+        if (evidence[k] == 0 || evidence[k] == 255) continue;
+        if (Distance(g.CellCenter(o), start) < keep) continue;
+        take[k] = 1;
+      }
+  }
+  std::vector<CellIndex> cells;
+  for (std::size_t k = 0; k < n; ++k)
+    if (take[k]) cells.push_back({static_cast<int>(k % g.width), static_cast<int>(k / g.width)});
+  return cells;
 }
 
 }  // namespace floornav::nav

@@ -2,6 +2,7 @@
 // obstacles) and exploration frontiers.
 #pragma once
 
+#include <cstdint>
 #include <optional>
 #include <vector>
 
@@ -32,6 +33,21 @@ struct Frontier {
 // Frontier cells: free cells with an unknown 4-neighbour (cells on the grid edge count as next to
 // unknown). Clusters are 8-connected; clusters smaller than `min_size_cells` are dropped.
 std::vector<Frontier> FindFrontiers(const mapping::OccupancyGrid& grid, int min_size_cells);
+
+// When no route is free: the obstacle cells to forget so that `start` and `goal` connect, those
+// of the weakest barrier between them. A cell's block is the strongest obstacle evidence within
+// `radius_m` (the planner's growth, plus the 1.5 cells its square-to-square distance adds); the
+// cheapest path costs its length times 1 + 1000 x block
+// per cell, so it crosses the least evidence, and the shortest such path. The cells returned
+// are the obstacles within that reach of the path's blocked cells, except those within
+// radius_m + keep_start_m of `start` (the robot sees what stands next to it).
+// `evidence`: row-major, geometry.width x geometry.height (row 0 = the bottom); 0 no obstacle,
+// 1..254 an obstacle's evidence (its vote strength), 255 an obstacle never to forget.
+// Empty when start or goal lies outside the grid or only unforgettable obstacles separate them.
+std::vector<mapping::CellIndex> WeakestBarrier(const mapping::GridGeometry& geometry,
+                                               const std::vector<std::uint8_t>& evidence,
+                                               Point2 start, Point2 goal, double radius_m,
+                                               double keep_start_m = 0.1);
 
 // Fraction of the `truth` grid's free cells that `map` also calls free, and of the cells `map`
 // knows, the fraction whose state agrees with `truth` (sampled at `map`'s cell centres).

@@ -69,5 +69,42 @@ TEST(CompareMapsTest, PerfectMapScoresOneAndEmptyMapScoresZeroCoverage) {
   EXPECT_DOUBLE_EQ(empty.free_coverage, 0.0);
 }
 
+// A 6 m x 3 m room split by a wall at x = 3 m (0.1 m cells): strong evidence everywhere but
+// for a 1.4 m stretch of weak evidence (a door a person was seen in).
+struct SplitRoom {
+  GridGeometry g{60, 30, 0.1, {0, 0}};
+  std::vector<std::uint8_t> evidence = std::vector<std::uint8_t>(60 * 30, 0);
+  void Wall(int strength, int y0, int y1) {
+    for (int y = y0; y < y1; ++y) evidence[static_cast<std::size_t>(y) * 60 + 30] = strength;
+  }
+};
+
+TEST(WeakestBarrierTest, ForgetsOnlyTheWeakStretchOfTheWall) {
+  SplitRoom room;
+  room.Wall(8, 0, 30);
+  room.Wall(2, 8, 22);
+  const auto cells = WeakestBarrier(room.g, room.evidence, {1.0, 1.0}, {5.0, 1.0}, 0.3);
+  ASSERT_FALSE(cells.empty());
+  for (const auto& c : cells) {
+    EXPECT_EQ(c.x, 30);
+    EXPECT_GE(c.y, 8);
+    EXPECT_LT(c.y, 22);
+  }
+}
+
+TEST(WeakestBarrierTest, NeverForgetsMarkedObstaclesOrWhatStandsByTheStart) {
+  SplitRoom room;
+  room.Wall(255, 0, 30);
+  EXPECT_TRUE(WeakestBarrier(room.g, room.evidence, {1.0, 1.0}, {5.0, 1.0}, 0.3).empty());
+  // A uniform wall: the robot right next to it gets nothing within its reach forgotten, but
+  // the goal still gets a way through, farther along the wall.
+  room.Wall(8, 0, 30);
+  const auto cells = WeakestBarrier(room.g, room.evidence, {2.8, 1.5}, {5.0, 1.5}, 0.3);
+  ASSERT_FALSE(cells.empty());
+  for (const auto& c : cells) EXPECT_GE(Distance(room.g.CellCenter(c), {2.8, 1.5}), 0.4 - 1e-9);
+  // Start or goal off the grid.
+  EXPECT_TRUE(WeakestBarrier(room.g, room.evidence, {-1.0, 1.0}, {5.0, 1.0}, 0.3).empty());
+}
+
 }  // namespace
 }  // namespace floornav::nav

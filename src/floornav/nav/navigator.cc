@@ -52,6 +52,8 @@ Expected<void> Validate(const ReplanOptions& o) {
   if (!std::isfinite(o.squeeze_margin_m))
     return MakeError(ErrorCode::kConfig, "squeeze_margin_m must be finite (negative: never)");
   FLOORNAV_NAV_TRY(Positive(o.squeeze_distance_m, "squeeze_distance_m"));
+  if (o.forget != "barrier" && o.forget != "all")
+    return MakeError(ErrorCode::kConfig, "forget must be barrier or all, got '{}'", o.forget);
   return {};
 }
 

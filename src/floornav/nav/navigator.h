@@ -107,6 +107,14 @@ struct ReplanOptions {
   // (measured: squeezing there led to a collision in the Willow Garage acceptance run).
   double squeeze_margin_m = 0.0;
   double squeeze_distance_m = 2.0;
+  // The last resort when no route is free (third failed plan in a row): "all" forgets every
+  // obstacle more than 1.5 m away, so the robot re-discovers the room; "barrier" forgets only
+  // the weakest barrier between the robot and the goal (WeakestBarrier in grid_tools.h), and an
+  // obstacle seen again after being forgotten is not forgotten that way again for this goal
+  // (when no other barrier is left, "all" follows). "all" stays the default: over demo seeds
+  // 1-10 the kidnapped robot reached its goal in 9 with it and 8 with "barrier", and the
+  // acceptance runs do not tell them apart (docs/mission.md).
+  std::string forget = "all";
 };
 Expected<void> Validate(const ReplanOptions& o);
 
@@ -123,6 +131,7 @@ void VisitFields(ReplanOptions& o, V& v) {
   v("goal_shift_m", o.goal_shift_m);
   v("squeeze_margin_m", o.squeeze_margin_m);
   v("squeeze_distance_m", o.squeeze_distance_m);
+  v("forget", o.forget);
 }
 
 struct RecoveryOptions {

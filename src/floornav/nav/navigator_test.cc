@@ -608,6 +608,19 @@ TEST(NavigatorOptionsTest, DefaultsValidateAndBadValuesAreRejected) {
   auto gap = Validate(o);
   ASSERT_FALSE(gap.has_value());
   EXPECT_NE(gap.error().message.find("sonar_clearing_gap_m"), std::string::npos);
+  o = NavigatorOptions{};
+  o.replanning.forget = "everything";
+  auto forget = Validate(o);
+  ASSERT_FALSE(forget.has_value());
+  EXPECT_NE(forget.error().message.find("forget must be barrier or all"), std::string::npos);
+  o = NavigatorOptions{};
+  o.tracking.wide_search_scale = 0.5;
+  auto wide = Validate(o);
+  ASSERT_FALSE(wide.has_value());
+  EXPECT_NE(wide.error().message.find("wide_search_scale"), std::string::npos);
+  o = NavigatorOptions{};
+  o.tracking.large_correction_frames = -1;
+  EXPECT_FALSE(Validate(o).has_value());
 }
 
 }  // namespace

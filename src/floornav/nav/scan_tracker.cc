@@ -22,7 +22,9 @@ Expected<void> Validate(const TrackingOptions& o) {
                                                {o.prior_yaw_rad, "prior_yaw_rad"},
                                                {o.prior_yaw_measured_rad, "prior_yaw_measured_rad"},
                                                {o.max_step_m, "max_step_m"},
-                                               {o.max_step_yaw_rad, "max_step_yaw_rad"}});
+                                               {o.max_step_yaw_rad, "max_step_yaw_rad"},
+                                               {o.large_agree_m, "large_agree_m"},
+                                               {o.large_agree_yaw_rad, "large_agree_yaw_rad"}});
       !ok)
     return ok;
   if (o.min_points < 3 || o.min_inliers < 3)
@@ -33,6 +35,10 @@ Expected<void> Validate(const TrackingOptions& o) {
     return MakeError(ErrorCode::kConfig, "tracking.max_turn_rate_radps must be >= 0");
   if (!(o.min_front_clearance_m >= 0) || !std::isfinite(o.min_front_clearance_m))
     return MakeError(ErrorCode::kConfig, "tracking.min_front_clearance_m must be >= 0");
+  if (!(o.wide_search_scale >= 1) || !std::isfinite(o.wide_search_scale))
+    return MakeError(ErrorCode::kConfig, "tracking.wide_search_scale must be >= 1");
+  if (o.large_correction_frames < 0)
+    return MakeError(ErrorCode::kConfig, "tracking.large_correction_frames must be >= 0");
   if (o.iterations < 1 || o.iterations > 100)
     return MakeError(ErrorCode::kConfig, "tracking.iterations must lie in [1, 100]");
   return {};
@@ -142,6 +148,7 @@ TrackResult ScanTracker::Match(const std::vector<Point2>& points_base, const Pos
   const TrackingOptions& o = options_;
   TrackResult result;
   result.T_map_base = predicted;
+  result.proposed = predicted;
   result.points = static_cast<int>(points_base.size());
   if (result.points < o.min_points || !IsFinite(predicted)) {
     result.reason = "too few foot points";
@@ -153,8 +160,9 @@ TrackResult ScanTracker::Match(const std::vector<Point2>& points_base, const Pos
     const Point2 p = predicted * pb;
     lx = std::min(lx, p.x), ly = std::min(ly, p.y), hx = std::max(hx, p.x), hy = std::max(hy, p.y);
   }
-  const double reach = o.field_max_m + o.max_step_m + o.max_step_yaw_rad * o.max_point_range_m +
-                       2 * map.resolution_m();
+  const double wide = std::max(1.0, o.wide_search_scale);
+  const double reach = wide * o.field_max_m + o.max_step_m +
+                       o.max_step_yaw_rad * o.max_point_range_m + 2 * map.resolution_m();
   const mapping::CellIndex c0 = map.CellAt({lx - reach, ly - reach});
   const mapping::CellIndex c1 = map.CellAt({hx + reach, hy + reach});
   const mapping::CellBounds bounds{c0.x, c0.y, c1.x + 1, c1.y + 1};
@@ -205,7 +213,8 @@ TrackResult ScanTracker::Match(const std::vector<Point2>& points_base, const Pos
 
   // One residual (point to the local line) or two (point to the cell, at corners and blobs)
   // per point against its nearest obstacle cell; calls f(residual, jacobian) per residual.
-  auto residuals = [&](const Eigen::Vector3d& pose, auto&& f, auto&& point_done) {
+  auto residuals = [&](const Eigen::Vector3d& pose, double field_max_m, auto&& f,
+                       auto&& point_done) {
     const double c = std::cos(pose[2]), s = std::sin(pose[2]);
     for (Point2 pb : points_base) {
       point_done();
@@ -213,7 +222,7 @@ TrackResult ScanTracker::Match(const std::vector<Point2>& points_base, const Pos
       const int ix = static_cast<int>(std::lround((p.x - cc.x) * inv_res));
       const int iy = static_cast<int>(std::lround((p.y - cc.y) * inv_res));
       if (ix < 0 || iy < 0 || ix >= w || iy >= h) continue;
-      if (near.dist.at<float>(iy, ix) * res > o.field_max_m) continue;
+      if (near.dist.at<float>(iy, ix) * res > field_max_m) continue;
       const int label = near.labels.at<int>(iy, ix);
       const cv::Point qc = near.label_cell[static_cast<std::size_t>(label)];
       if (qc.x < 0) continue;
@@ -230,63 +239,90 @@ TrackResult ScanTracker::Match(const std::vector<Point2>& points_base, const Pos
     }
   };
 
-  // Gauss-Newton with a prior on the prediction.
+  // Gauss-Newton from `x` with a prior centred on `centre`, the field, the robust scale and
+  // the prior's standard deviations all multiplied by `scale`.
   const double prior_yaw = motion_measured ? o.prior_yaw_measured_rad : o.prior_yaw_rad;
-  Eigen::Vector3d x(predicted.x, predicted.y, predicted.yaw_rad);
-  const Eigen::Vector3d x_pred = x;
-  const Eigen::Vector3d prior(1.0 / (o.prior_xy_m * o.prior_xy_m),
-                              1.0 / (o.prior_xy_m * o.prior_xy_m), 1.0 / (prior_yaw * prior_yaw));
-  const double inv_c2 = 1.0 / (o.robust_scale_m * o.robust_scale_m);
   const double point_info = 1.0 / (o.point_sigma_m * o.point_sigma_m);
-  for (int it = 0; it < o.iterations; ++it) {
-    Eigen::Matrix3d H = prior.asDiagonal();
-    Eigen::Vector3d g = prior.cwiseProduct(x - x_pred);
+  auto solve = [&](Eigen::Vector3d x, const Eigen::Vector3d& centre, double scale) {
+    const double pxy = scale * o.prior_xy_m, pyaw = scale * prior_yaw;
+    const Eigen::Vector3d prior(1.0 / (pxy * pxy), 1.0 / (pxy * pxy), 1.0 / (pyaw * pyaw));
+    const double robust = scale * o.robust_scale_m;
+    const double inv_c2 = 1.0 / (robust * robust);
+    for (int it = 0; it < o.iterations; ++it) {
+      Eigen::Matrix3d H = prior.asDiagonal();
+      Eigen::Vector3d g = prior.cwiseProduct(x - centre);
+      residuals(
+          x, scale * o.field_max_m,
+          [&](double r, const Eigen::Vector3d& J) {
+            const double wgt = point_info / (1.0 + r * r * inv_c2);
+            H.noalias() += wgt * J * J.transpose();
+            g.noalias() += wgt * r * J;
+          },
+          [] {});
+      const Eigen::Vector3d step = H.ldlt().solve(-g);
+      if (!step.allFinite()) break;
+      x += step;
+      if (step.head<2>().norm() < 1e-4 && std::abs(step[2]) < 1e-4) break;
+    }
+    return x;
+  };
+  // Inliers are points (a corner point's two residuals must both be small), so the inlier
+  // fraction says how much of the frame the map explains. Returns {inliers, rms}.
+  auto evaluate = [&](const Eigen::Vector3d& x) {
+    double sum2 = 0.0;
+    int inliers = 0;
+    int state = 0;  // the current point: 0 none yet, 1 all residuals in, 2 one out
+    double point_sum2 = 0.0;
+    auto close_point = [&] {
+      if (state == 1) {
+        ++inliers;
+        sum2 += point_sum2;
+      }
+      state = 0;
+      point_sum2 = 0.0;
+    };
     residuals(
-        x,
-        [&](double r, const Eigen::Vector3d& J) {
-          const double wgt = point_info / (1.0 + r * r * inv_c2);
-          H.noalias() += wgt * J * J.transpose();
-          g.noalias() += wgt * r * J;
+        x, o.field_max_m,
+        [&](double r, const Eigen::Vector3d&) {
+          if (std::abs(r) < o.inlier_m) {
+            point_sum2 += r * r;
+            if (state == 0) state = 1;
+          } else {
+            state = 2;
+          }
         },
-        [] {});
-    const Eigen::Vector3d step = H.ldlt().solve(-g);
-    if (!step.allFinite()) break;
-    x += step;
-    if (step.head<2>().norm() < 1e-4 && std::abs(step[2]) < 1e-4) break;
+        close_point);
+    close_point();
+    return std::pair{inliers, inliers > 0 ? std::sqrt(sum2 / inliers) : 0.0};
+  };
+  auto enough = [&](int inliers) {
+    return inliers >= o.min_inliers && inliers >= o.min_inlier_fraction * result.points;
+  };
+  const Eigen::Vector3d x_pred(predicted.x, predicted.y, predicted.yaw_rad);
+  Eigen::Vector3d x = solve(x_pred, x_pred, 1.0);
+  auto [inliers, rms] = evaluate(x);
+  if (!enough(inliers) && wide > 1.0) {
+    // Too far off for the field: search wide (field, robust scale and prior all wider), then
+    // refine at the normal scale about the wide result. Kept only if the map then explains
+    // enough of the frame.
+    const Eigen::Vector3d x_wide = solve(x_pred, x_pred, wide);
+    const Eigen::Vector3d x_refined = solve(x_wide, x_wide, 1.0);
+    const auto [wide_inliers, wide_rms] = evaluate(x_refined);
+    if (enough(wide_inliers)) {
+      x = x_refined;
+      inliers = wide_inliers;
+      rms = wide_rms;
+    }
   }
   const Pose2 corrected{x[0], x[1], NormalizeAngle(x[2])};
+  result.proposed = corrected;
   result.correction_m = Distance(corrected.translation(), predicted.translation());
   result.correction_yaw_rad = AngleDifference(corrected.yaw_rad, predicted.yaw_rad);
-  // Inliers are points (a corner point's two residuals must both be small), so the inlier
-  // fraction says how much of the frame the map explains.
-  double sum2 = 0.0;
-  int state = 0;  // the current point: 0 none yet, 1 all residuals in, 2 one out
-  double point_sum2 = 0.0;
-  auto close_point = [&] {
-    if (state == 1) {
-      ++result.inliers;
-      sum2 += point_sum2;
-    }
-    state = 0;
-    point_sum2 = 0.0;
-  };
-  residuals(
-      x,
-      [&](double r, const Eigen::Vector3d&) {
-        if (std::abs(r) < o.inlier_m) {
-          point_sum2 += r * r;
-          if (state == 0) state = 1;
-        } else {
-          state = 2;
-        }
-      },
-      close_point);
-  close_point();
-  result.rms_m = result.inliers > 0 ? std::sqrt(sum2 / result.inliers) : 0.0;
+  result.inliers = inliers;
+  result.rms_m = rms;
   if (!IsFinite(corrected)) {
     result.reason = "diverged";
-  } else if (result.inliers < o.min_inliers ||
-             result.inliers < o.min_inlier_fraction * result.points) {
+  } else if (!enough(result.inliers)) {
     result.reason = "too few inliers";
   } else if (result.correction_m > o.max_step_m ||
              std::abs(result.correction_yaw_rad) > o.max_step_yaw_rad) {

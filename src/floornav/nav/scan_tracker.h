@@ -51,6 +51,19 @@ struct TrackingOptions {
   double prior_yaw_measured_rad = 0.002;
   double max_step_m = 0.15;  // a larger correction in one frame is refused
   double max_step_yaw_rad = 0.08;
+  // ... unless this many frames in a row propose it (each correction, in base_link, within
+  // large_agree_m and large_agree_yaw_rad of the previous frame's); 0: never. Without
+  // it a heading error past max_step_yaw_rad (made in a turn the tracker could not follow, a
+  // person at the bumper) is never corrected again: measured on the demo's kidnapped phase, a
+  // 0.09 rad error stayed for 7 m of corridor and the robot stopped 0.87 m from its goal.
+  // A frame the map does not explain (too few inliers) is matched again with the field, the
+  // robust scale and the prior this many times wider, then refined about that result (1: no
+  // second search). The normal field's 0.25 m is a heading error of 0.08 rad at 3 m: past it
+  // no foot point is near its wall and the tracker never finds its way back.
+  double wide_search_scale = 3.0;
+  int large_correction_frames = 3;
+  double large_agree_m = 0.05;
+  double large_agree_yaw_rad = 0.02;
   int iterations = 8;
   // Frames taken while the base turns faster than this are not matched while mapping without
   // a reference map (0: all are). In a fast turn in place each frame sweeps onto walls the map
@@ -93,6 +106,10 @@ void VisitFields(TrackingOptions& o, V& v) {
   v("prior_yaw_measured_rad", o.prior_yaw_measured_rad);
   v("max_step_m", o.max_step_m);
   v("max_step_yaw_rad", o.max_step_yaw_rad);
+  v("wide_search_scale", o.wide_search_scale);
+  v("large_correction_frames", o.large_correction_frames);
+  v("large_agree_m", o.large_agree_m);
+  v("large_agree_yaw_rad", o.large_agree_yaw_rad);
   v("iterations", o.iterations);
   v("max_turn_rate_radps", o.max_turn_rate_radps);
   v("min_front_clearance_m", o.min_front_clearance_m);
@@ -101,6 +118,8 @@ void VisitFields(TrackingOptions& o, V& v) {
 struct TrackResult {
   bool accepted = false;
   Pose2 T_map_base;                 // the corrected pose (the prediction when not accepted)
+  Pose2 proposed;                   // the match's pose, accepted or not (the prediction when
+                                    // no match was made)
   int points = 0;                   // foot points matched
   int inliers = 0;                  // within inlier_m after the match
   double rms_m = 0.0;               // inliers' residual

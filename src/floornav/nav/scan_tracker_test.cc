@@ -158,6 +158,30 @@ TEST(ScanTrackerTest, TooFewPointsKeepThePrediction) {
   EXPECT_EQ(r.T_map_base, (Pose2{0.1, 0, 0}));
 }
 
+// 0.3 rad off, most of the walls' points lie farther than the field from where the prediction
+// puts them: the normal match stops halfway and is refused; the wide search finds the heading.
+TEST(ScanTrackerTest, AHeadingErrorPastTheFieldIsFoundByTheWideSearch) {
+  mapping::VoteGrid grid;
+  const std::vector<std::pair<Point2, Point2>> walls = {{{3.025, -3.0}, {3.025, 3.0}},
+                                                        {{-1.0, 2.525}, {3.025, 2.525}}};
+  for (const auto& [a, b] : walls) Wall(grid, a, b);
+  const Pose2 truth{0.5, 0.1, 0.0};
+  const auto points = See(walls, truth, 3.5, 6);
+  const Pose2 predicted{0.53, 0.07, 0.3};
+  TrackingOptions narrow = WeakPrior();
+  narrow.wide_search_scale = 1.0;
+  const TrackResult lost = ScanTracker(NoCamera(), narrow).Match(points, predicted, grid, nullptr);
+  EXPECT_FALSE(lost.accepted);
+  EXPECT_STREQ(lost.reason, "too few inliers");
+  const TrackResult found =
+      ScanTracker(NoCamera(), WeakPrior()).Match(points, predicted, grid, nullptr);
+  // More than max_step_yaw_rad: proposed, for the navigator to take once frames agree.
+  EXPECT_STREQ(found.reason, "correction too large");
+  EXPECT_LT(std::abs(AngleDifference(found.proposed.yaw_rad, truth.yaw_rad)), 0.01);
+  EXPECT_LT(Distance(found.proposed.translation(), truth.translation()), 0.05);
+  EXPECT_EQ(found.T_map_base, predicted);
+}
+
 TEST(ScanTrackerTest, ValidateNamesTheField) {
   TrackingOptions o;
   o.prior_xy_m = 0.0;

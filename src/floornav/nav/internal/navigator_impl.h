@@ -9,6 +9,8 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
+#include <unordered_set>
 #include <utility>
 #include <vector>
 
@@ -143,6 +145,10 @@ struct Navigator::Impl {
   bool replan_requested = false;
   bool first_plan_of_goal = true;
   int plan_failures = 0;
+  int large_corrections = 0;    // AgreeingLargeCorrection's count of agreeing refused matches
+  Pose2 last_large_correction;  // ... and the last one's correction (base_link)
+  // Live-map cells ForgetWeakestBarrier forgot during this goal (CellKey).
+  std::unordered_set<std::int64_t> forgotten_cells;
   bool squeezing = false;  // the planner uses replanning.squeeze_margin_m (SetSqueeze)
   Point2 squeeze_start;    // where the robot stood when it started squeezing
   std::vector<SonarObstacle> sonar_obstacles;
@@ -220,6 +226,7 @@ struct Navigator::Impl {
     goal_start = now;
     first_plan_of_goal = true;
     plan_failures = 0;
+    forgotten_cells.clear();
     SetSqueeze(false);
     consecutive_recoveries = 0;
     replan_requested = true;
@@ -368,8 +375,9 @@ struct Navigator::Impl {
     last_mask = *mask;
     last_frame = frame.bgr;
     ++st.timings.frames;
-    MeasureFloorMotion();
-    if (FacingObstacle()) {
+    const bool facing = FacingObstacle();
+    MeasureFloorMotion(facing);
+    if (facing) {
       ++st.timings.frames_facing_obstacle;
       return;
     }
@@ -437,7 +445,11 @@ struct Navigator::Impl {
       ++st.timings.track_matches;
       if (r.accepted) {
         ++st.timings.track_accepted;
+        large_corrections = 0;
         CorrectMapPose(r.T_map_base);
+      } else if (AgreeingLargeCorrection(r)) {
+        ++st.timings.track_accepted;
+        CorrectMapPose(r.proposed);
       }
     } else if (track) {
       const TrackResult r = tracker.Match(points, T_local_odom * st.T_odom_base, local, nullptr,
@@ -462,15 +474,48 @@ struct Navigator::Impl {
     st.timings.track_ms = detail::MsSince(t0);
   }
 
+  // A correction refused as too large, proposed by tracking.large_correction_frames frames in a
+  // row that agree with each other: true (and the count restarts). Any other outcome restarts
+  // the count.
+  bool AgreeingLargeCorrection(const TrackResult& r) {
+    const TrackingOptions& o = options.tracking;
+    if (o.large_correction_frames <= 0 || std::string_view(r.reason) != "correction too large") {
+      large_corrections = 0;
+      return false;
+    }
+    // The correction in base_link (r.T_map_base is the prediction when refused).
+    const Pose2 correction = Inverse(r.T_map_base) * r.proposed;
+    const bool agrees =
+        large_corrections > 0 &&
+        Distance(correction.translation(), last_large_correction.translation()) <=
+            o.large_agree_m &&
+        std::abs(AngleDifference(correction.yaw_rad, last_large_correction.yaw_rad)) <=
+            o.large_agree_yaw_rad;
+    large_corrections = agrees ? large_corrections + 1 : 1;
+    last_large_correction = correction;
+    if (large_corrections < o.large_correction_frames) return false;
+    large_corrections = 0;
+    return true;
+  }
+
   // Floor odometry (FloorOdometryOptions): the motion since the previous frame measured on the
   // floor texture replaces the odometry's. Applied as a correction on the right of the current
   // pose, so that a relocalization or SetPose between the frames stays as it is.
-  void MeasureFloorMotion() {
+  // `facing_obstacle` (FacingObstacle): the patch may hold the obstacle, seen as floor. Only the
+  // rotation is then taken: the image motion of a turn does not depend on the depth of what is
+  // seen, that of a translation does (measured in the acceptance runs: the rotation measured in
+  // turns facing an obstacle still halves the heading error odometry makes, while translations
+  // measured facing a wall at a glancing angle had the robot 0.6 m off after backing 1.3 m).
+  void MeasureFloorMotion(bool facing_obstacle) {
     if (!options.floor_odometry.enabled) return;
     const auto t0 = std::chrono::steady_clock::now();
     const Pose2 odometry_prev_cur = Inverse(floor_odometry_prev_odom) * st.T_odom_base;
     floor_odometry_prev_odom = st.T_odom_base;
-    const FloorMotion m = floor_odometry.Observe(last_frame, last_mask, odometry_prev_cur);
+    FloorMotion m = floor_odometry.Observe(last_frame, last_mask, odometry_prev_cur);
+    if (facing_obstacle) {
+      m.T_prev_cur.x = odometry_prev_cur.x;
+      m.T_prev_cur.y = odometry_prev_cur.y;
+    }
     st.last_floor_motion = m;
     st.timings.floor_odometry_ms = detail::MsSince(t0);
     if (!m.accepted) return;
@@ -575,13 +620,22 @@ struct Navigator::Impl {
     const bool blocked_route =
         error.code == ErrorCode::kNoPath || error.code == ErrorCode::kGoalBlocked;
     if (blocked_route && st.mode != Mode::kExplore && plan_failures >= 2) {
-      const bool all = plan_failures >= 3;
-      const int forgotten = ForgetObstacles(
-          all ? detail::kForgetAllBeyondM : detail::kForgetWeakBeyondM,
-          all ? options.mapping.grid.min_vote - 1 : options.mapping.grid.min_vote / 2);
+      const bool last_resort = plan_failures >= 3;
+      // The weakest barrier first; when every barrier left was seen again after being
+      // forgotten, every obstacle beyond a short radius.
+      int forgotten =
+          last_resort && options.replanning.forget == "barrier" ? ForgetWeakestBarrier() : 0;
+      const bool barrier = forgotten > 0;
+      if (!barrier)
+        forgotten = ForgetObstacles(
+            last_resort ? detail::kForgetAllBeyondM : detail::kForgetWeakBeyondM,
+            last_resort ? options.mapping.grid.min_vote - 1 : options.mapping.grid.min_vote / 2);
       sonar_obstacles.clear();
       SetStatus(fmt::format("no path ({}): forgot {} {}obstacle cells{}, replanning", error.message,
-                            forgotten, all ? "" : "weakly seen ",
+                            forgotten,
+                            barrier       ? "barrier "
+                            : last_resort ? ""
+                                          : "weakly seen ",
                             reference ? " on the reference map's free floor" : ""));
       return;
     }
@@ -611,6 +665,46 @@ struct Navigator::Impl {
       }
     if (n > 0) ++st.map_version;
     return n;
+  }
+
+  // The obstacle cells of the weakest barrier between the robot and the goal become unknown
+  // (WeakestBarrier, at the planner's growth). Cells forgotten before that are obstacles again
+  // are kept: the camera saw them twice. With a reference map, its obstacles are kept too.
+  // Returns how many were forgotten.
+  int ForgetWeakestBarrier() {
+    if (!st.goal) return 0;
+    const Point2 robot = st.T_map_base.translation();
+    const mapping::OccupancyGrid grid = ComposeGrid({robot, *st.goal});
+    const mapping::GridGeometry& g = grid.geometry();
+    const int occupied = options.mapping.grid.occupied_threshold;
+    std::vector<std::uint8_t> evidence(static_cast<std::size_t>(g.width) * g.height, 0);
+    for (int y = 0; y < g.height; ++y)
+      for (int x = 0; x < g.width; ++x) {
+        const Point2 p = g.CellCenter({x, y});
+        std::uint8_t& e = evidence[static_cast<std::size_t>(y) * g.width + x];
+        if (reference && reference->StateAt(p) == mapping::CellState::kOccupied) {
+          e = 255;
+          continue;
+        }
+        const mapping::CellIndex c = live.CellAt(p);
+        const int v = live.VoteAt(c);
+        if (v > occupied) continue;
+        e = forgotten_cells.count(CellKey(c)) ? 255 : static_cast<std::uint8_t>(std::min(-v, 254));
+      }
+    const double radius = options.robot_width_m / 2 + options.safety_margin_m;
+    int n = 0;
+    for (const mapping::CellIndex& gc : WeakestBarrier(g, evidence, robot, *st.goal, radius)) {
+      const mapping::CellIndex c = live.CellAt(g.CellCenter(gc));
+      if (live.VoteAt(c) > occupied) continue;
+      live.SetVote(c, 0);
+      forgotten_cells.insert(CellKey(c));
+      ++n;
+    }
+    if (n > 0) ++st.map_version;
+    return n;
+  }
+  static std::int64_t CellKey(mapping::CellIndex c) {
+    return (static_cast<std::int64_t>(c.y) << 32) ^ static_cast<std::uint32_t>(c.x);
   }
 
   bool SelectFrontier() {
