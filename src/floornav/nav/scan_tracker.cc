@@ -143,8 +143,8 @@ struct NearestObstacle {
 
 TrackResult ScanTracker::Match(const std::vector<Point2>& points_base, const Pose2& predicted,
                                const mapping::VoteGrid& map,
-                               const mapping::OccupancyGrid* reference,
-                               bool motion_measured) const {
+                               const mapping::OccupancyGrid* reference, bool motion_measured,
+                               bool wide_search) const {
   const TrackingOptions& o = options_;
   TrackResult result;
   result.T_map_base = predicted;
@@ -160,7 +160,7 @@ TrackResult ScanTracker::Match(const std::vector<Point2>& points_base, const Pos
     const Point2 p = predicted * pb;
     lx = std::min(lx, p.x), ly = std::min(ly, p.y), hx = std::max(hx, p.x), hy = std::max(hy, p.y);
   }
-  const double wide = std::max(1.0, o.wide_search_scale);
+  const double wide = wide_search ? std::max(1.0, o.wide_search_scale) : 1.0;
   const double reach = wide * o.field_max_m + o.max_step_m +
                        o.max_step_yaw_rad * o.max_point_range_m + 2 * map.resolution_m();
   const mapping::CellIndex c0 = map.CellAt({lx - reach, ly - reach});

@@ -62,6 +62,11 @@ struct TrackingOptions {
   // no foot point is near its wall and the tracker never finds its way back.
   double wide_search_scale = 3.0;
   int large_correction_frames = 3;
+  // Both recoveries (wide_search_scale, large_correction_frames) run only against a reference
+  // map unless this is set: against the map being built, a wide match or a large correction
+  // more often pulls the heading onto the wrong wall. Measured on the acceptance run (fresh
+  // map per goal): 291 of 320 goals with them on everywhere, 11 of the 29 misses drift.
+  bool recover_without_reference = false;
   double large_agree_m = 0.05;
   double large_agree_yaw_rad = 0.02;
   int iterations = 8;
@@ -108,6 +113,7 @@ void VisitFields(TrackingOptions& o, V& v) {
   v("max_step_yaw_rad", o.max_step_yaw_rad);
   v("wide_search_scale", o.wide_search_scale);
   v("large_correction_frames", o.large_correction_frames);
+  v("recover_without_reference", o.recover_without_reference);
   v("large_agree_m", o.large_agree_m);
   v("large_agree_yaw_rad", o.large_agree_yaw_rad);
   v("iterations", o.iterations);
@@ -142,9 +148,11 @@ class ScanTracker {
   // `map` elsewhere. Never fails: a refused match says why.
   // `motion_measured`: the prediction's motion since the last frame was measured on the floor
   // (prior_yaw_measured_rad instead of prior_yaw_rad).
+  // `wide_search`: a frame the map explains too little of is searched again wider
+  // (wide_search_scale).
   TrackResult Match(const std::vector<Point2>& points_base, const Pose2& predicted,
                     const mapping::VoteGrid& map, const mapping::OccupancyGrid* reference,
-                    bool motion_measured = false) const;
+                    bool motion_measured = false, bool wide_search = true) const;
 
   const TrackingOptions& options() const { return options_; }
 

@@ -438,22 +438,24 @@ struct Navigator::Impl {
     const auto t0 = std::chrono::steady_clock::now();
     const std::vector<Point2> points = tracker.FootPoints(last_mask, integrator);
     if (track && st.localized) {
+      const bool recover = reference || options.tracking.recover_without_reference;
       const TrackResult r =
           tracker.Match(points, st.T_map_base, live, reference ? &*reference : nullptr,
-                        st.last_floor_motion.accepted);
+                        st.last_floor_motion.accepted, recover);
       st.last_track = r;
       ++st.timings.track_matches;
       if (r.accepted) {
         ++st.timings.track_accepted;
         large_corrections = 0;
         CorrectMapPose(r.T_map_base);
-      } else if (AgreeingLargeCorrection(r)) {
+      } else if (recover && AgreeingLargeCorrection(r)) {
         ++st.timings.track_accepted;
         CorrectMapPose(r.proposed);
       }
     } else if (track) {
       const TrackResult r = tracker.Match(points, T_local_odom * st.T_odom_base, local, nullptr,
-                                          st.last_floor_motion.accepted);
+                                          st.last_floor_motion.accepted,
+                                          options.tracking.recover_without_reference);
       st.last_track = r;
       ++st.timings.track_matches;
       if (r.accepted) {
