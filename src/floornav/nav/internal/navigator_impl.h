@@ -453,9 +453,9 @@ struct Navigator::Impl {
         CorrectMapPose(r.proposed);
       }
     } else if (track) {
-      const TrackResult r = tracker.Match(points, T_local_odom * st.T_odom_base, local, nullptr,
-                                          st.last_floor_motion.accepted,
-                                          options.tracking.recover_without_reference);
+      const TrackResult r =
+          tracker.Match(points, T_local_odom * st.T_odom_base, local, nullptr,
+                        st.last_floor_motion.accepted, options.tracking.recover_without_reference);
       st.last_track = r;
       ++st.timings.track_matches;
       if (r.accepted) {
