@@ -36,9 +36,9 @@ std::vector<Frontier> FindFrontiers(const mapping::OccupancyGrid& grid, int min_
 
 // When no route is free: the obstacle cells to forget so that `start` and `goal` connect, those
 // of the weakest barrier between them. A cell's block is the strongest obstacle evidence within
-// `radius_m` (the planner's growth, plus the 1.5 cells its square-to-square distance adds); the
-// cheapest path costs its length times 1 + 1000 x block
-// per cell, so it crosses the least evidence, and the shortest such path. The cells returned
+// `radius_m` (the planner's growth, plus the 1.5 cells its square-to-square distance adds); a
+// path costs, per cell, its length times 1 + 1000 x block, so the cheapest crosses the least
+// evidence, and is the shortest such path. The cells returned
 // are the obstacles within that reach of the path's blocked cells, except those within
 // radius_m + keep_start_m of `start` (the robot sees what stands next to it).
 // `evidence`: row-major, geometry.width x geometry.height (row 0 = the bottom); 0 no obstacle,

@@ -111,9 +111,10 @@ struct ReplanOptions {
   // obstacle more than 1.5 m away, so the robot re-discovers the room; "barrier" forgets only
   // the weakest barrier between the robot and the goal (WeakestBarrier in grid_tools.h), and an
   // obstacle seen again after being forgotten is not forgotten that way again for this goal
-  // (when no other barrier is left, "all" follows). "all" stays the default: over demo seeds
-  // 1-10 the kidnapped robot reached its goal in 9 with it and 8 with "barrier", and the
-  // acceptance runs do not tell them apart (docs/mission.md).
+  // (when no other barrier is left, "all" follows). "all" stays the default: with the
+  // tracker's recoveries on everywhere, the demo's kidnapped robot reached its goal in 9 of
+  // seeds 1-10 with it and 8 with "barrier", and the acceptance runs do not tell them apart
+  // (docs/mission.md).
   std::string forget = "all";
 };
 Expected<void> Validate(const ReplanOptions& o);

@@ -52,23 +52,23 @@ struct TrackingOptions {
   double max_step_m = 0.15;  // a larger correction in one frame is refused
   double max_step_yaw_rad = 0.08;
   // ... unless this many frames in a row propose it (each correction, in base_link, within
-  // large_agree_m and large_agree_yaw_rad of the previous frame's); 0: never. Without
-  // it a heading error past max_step_yaw_rad (made in a turn the tracker could not follow, a
-  // person at the bumper) is never corrected again: measured on the demo's kidnapped phase, a
+  // large_agree_m and large_agree_yaw_rad of the previous frame's); 0: never. Without it a
+  // heading error past max_step_yaw_rad (made in a turn the tracker could not follow, a person
+  // at the bumper) is never corrected again: measured on the demo's kidnapped phase, a
   // 0.09 rad error stayed for 7 m of corridor and the robot stopped 0.87 m from its goal.
+  int large_correction_frames = 3;
+  double large_agree_m = 0.05;
+  double large_agree_yaw_rad = 0.02;
   // A frame the map does not explain (too few inliers) is matched again with the field, the
   // robust scale and the prior this many times wider, then refined about that result (1: no
   // second search). The normal field's 0.25 m is a heading error of 0.08 rad at 3 m: past it
   // no foot point is near its wall and the tracker never finds its way back.
   double wide_search_scale = 3.0;
-  int large_correction_frames = 3;
-  // Both recoveries (wide_search_scale, large_correction_frames) run only against a reference
+  // Both recoveries (large_correction_frames, wide_search_scale) run only against a reference
   // map unless this is set: against the map being built, a wide match or a large correction
   // more often pulls the heading onto the wrong wall. Measured on the acceptance run (fresh
-  // map per goal): 291 of 320 goals with them on everywhere, 11 of the 29 misses drift.
+  // map per goal): 291 of 320 goals with them on everywhere, 12 of the 29 misses drift.
   bool recover_without_reference = false;
-  double large_agree_m = 0.05;
-  double large_agree_yaw_rad = 0.02;
   int iterations = 8;
   // Frames taken while the base turns faster than this are not matched while mapping without
   // a reference map (0: all are). In a fast turn in place each frame sweeps onto walls the map

@@ -505,9 +505,10 @@ struct Navigator::Impl {
   // pose, so that a relocalization or SetPose between the frames stays as it is.
   // `facing_obstacle` (FacingObstacle): the patch may hold the obstacle, seen as floor. Only the
   // rotation is then taken: the image motion of a turn does not depend on the depth of what is
-  // seen, that of a translation does (measured in the acceptance runs: the rotation measured in
-  // turns facing an obstacle still halves the heading error odometry makes, while translations
-  // measured facing a wall at a glancing angle had the robot 0.6 m off after backing 1.3 m).
+  // seen, that of a translation does (measured in the acceptance runs: in turns spent facing an
+  // obstacle the rotation measured still cuts the heading error odometry makes by a third,
+  // while translations measured backing along a wall at a glancing angle had put the estimate
+  // 0.64 m behind the robot after 1.3 m).
   void MeasureFloorMotion(bool facing_obstacle) {
     if (!options.floor_odometry.enabled) return;
     const auto t0 = std::chrono::steady_clock::now();
