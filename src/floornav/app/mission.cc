@@ -1206,6 +1206,13 @@ std::string FileNamePart(std::string name) {
   return name;
 }
 
+// The navigator's current path, as the list of paths DrawMissionMap takes (empty: none).
+std::vector<std::vector<Point2>> CurrentPaths(Rig& r) {
+  const nav::NavigatorState s = r.nav().State();
+  if (s.path.waypoints.empty()) return {};
+  return {s.path.waypoints};
+}
+
 // DIR/missed-WORLD-goalN.png: the goal's map, its true and estimated trajectories (phase
 // goalN only), the navigator's last path, and the start and goal.
 Expected<void> WriteMissedGoalMap(Rig& r, const sim::World& world, int goal_number,
@@ -1214,11 +1221,8 @@ Expected<void> WriteMissedGoalMap(Rig& r, const sim::World& world, int goal_numb
   std::vector<TrajectoryRow> rows;
   for (const TrajectoryRow& row : r.rows())
     if (row.phase == phase) rows.push_back(row);
-  const nav::NavigatorState s = r.nav().State();
-  std::vector<std::vector<Point2>> paths;
-  if (!s.path.waypoints.empty()) paths.push_back(s.path.waypoints);
-  const cv::Mat picture =
-      DrawMissionMap(r.nav().MapSnapshot(), rows, paths, {o.start, o.goal}, r.sim().TruePose());
+  const cv::Mat picture = DrawMissionMap(r.nav().MapSnapshot(), rows, CurrentPaths(r),
+                                         {o.start, o.goal}, r.sim().TruePose());
   return mapping::SaveMapImage(
       picture, fmt::format("{}/missed-{}-{}.png", dir, FileNamePart(world.name), phase));
 }
@@ -1320,12 +1324,9 @@ Expected<AcceptanceReport> RunAcceptance(const AcceptanceOptions& options,
       std::vector<Point2> goal_points;
       for (const auto& g : report.goals)
         if (g.world == world->name) goal_points.push_back(g.goal);
-      const nav::NavigatorState s = r.nav().State();
-      std::vector<std::vector<Point2>> paths;
-      if (!s.path.waypoints.empty()) paths.push_back(s.path.waypoints);
       const std::string file = FileNamePart(world->name);
-      const cv::Mat picture =
-          DrawMissionMap(r.nav().MapSnapshot(), r.rows(), paths, goal_points, r.sim().TruePose());
+      const cv::Mat picture = DrawMissionMap(r.nav().MapSnapshot(), r.rows(), CurrentPaths(r),
+                                             goal_points, r.sim().TruePose());
       if (auto ok = mapping::SaveMapImage(picture, options.out_dir + "/map-" + file + ".png"); !ok)
         return tl::unexpected(ok.error());
       // Every goal's true and estimated poses (phase goalN): where a missed goal went wrong.

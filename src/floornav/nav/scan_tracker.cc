@@ -160,7 +160,7 @@ TrackResult ScanTracker::Match(const std::vector<Point2>& points_base, const Pos
     const Point2 p = predicted * pb;
     lx = std::min(lx, p.x), ly = std::min(ly, p.y), hx = std::max(hx, p.x), hy = std::max(hy, p.y);
   }
-  const double wide = wide_search ? std::max(1.0, o.wide_search_scale) : 1.0;
+  const double wide = wide_search ? o.wide_search_scale : 1.0;  // Validate: >= 1
   const double reach = wide * o.field_max_m + o.max_step_m +
                        o.max_step_yaw_rad * o.max_point_range_m + 2 * map.resolution_m();
   const mapping::CellIndex c0 = map.CellAt({lx - reach, ly - reach});
@@ -326,7 +326,7 @@ TrackResult ScanTracker::Match(const std::vector<Point2>& points_base, const Pos
     result.reason = "too few inliers";
   } else if (result.correction_m > o.max_step_m ||
              std::abs(result.correction_yaw_rad) > o.max_step_yaw_rad) {
-    result.reason = "correction too large";
+    result.reason = kCorrectionTooLarge;
   } else {
     result.accepted = true;
     result.T_map_base = corrected;

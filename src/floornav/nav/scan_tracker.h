@@ -121,6 +121,10 @@ void VisitFields(TrackingOptions& o, V& v) {
   v("min_front_clearance_m", o.min_front_clearance_m);
 }
 
+// TrackResult::reason of a match refused only because its correction exceeds max_step_m or
+// max_step_yaw_rad (the navigator may still take it: large_correction_frames).
+inline constexpr char kCorrectionTooLarge[] = "correction too large";
+
 struct TrackResult {
   bool accepted = false;
   Pose2 T_map_base;                 // the corrected pose (the prediction when not accepted)

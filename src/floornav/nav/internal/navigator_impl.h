@@ -481,7 +481,7 @@ struct Navigator::Impl {
   // the count.
   bool AgreeingLargeCorrection(const TrackResult& r) {
     const TrackingOptions& o = options.tracking;
-    if (o.large_correction_frames <= 0 || std::string_view(r.reason) != "correction too large") {
+    if (o.large_correction_frames <= 0 || std::string_view(r.reason) != kCorrectionTooLarge) {
       large_corrections = 0;
       return false;
     }
