@@ -10,6 +10,7 @@
 #include <cmath>
 #include <csignal>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <opencv2/imgproc.hpp>
 #include <random>
@@ -123,16 +124,17 @@ struct Truth {
     return r->path.length_m + (r->start_escaped ? Distance(a, r->start_used) : 0.0);
   }
 
-  // The nearest point within max_m of `from` where the robot can stand (C-space free),
-  // nearest first on a ring search of grid cells; nullopt when there is none.
-  std::optional<Point2> NearestOpen(Point2 from, double max_m) const {
+  // The nearest point within max_m of `from` where the robot can stand (C-space free) and
+  // `accept` holds, nearest first on a ring search of grid cells; nullopt when there is none.
+  std::optional<Point2> NearestOpen(Point2 from, double max_m,
+                                    const std::function<bool(Point2)>& accept) const {
     const double step = grid.geometry().resolution_m;
     for (double r = step; r <= max_m; r += step) {
       const int n = std::max(8, static_cast<int>(2 * kPi * r / step));
       for (int i = 0; i < n; ++i) {
         const double a = 2 * kPi * i / n;
         const Point2 p = from + r * Point2{std::cos(a), std::sin(a)};
-        if (Free(p) && !planner.CSpace().IsBlocked(p)) return p;
+        if (Free(p) && !planner.CSpace().IsBlocked(p) && accept(p)) return p;
       }
     }
     return std::nullopt;
@@ -1269,8 +1271,11 @@ Expected<AcceptanceReport> RunAcceptance(const AcceptanceOptions& options,
       if (!goal) goal = truth->RandomReachable(rng, o.start, 0.5, 1e9);
       if (!goal) {
         // The last goal left the robot where the planner's robot cannot stand (pressed into a
-        // corner): carried to the nearest open spot, as an operator would, and said so.
-        const auto open = truth->NearestOpen(o.start, 2.0);
+        // corner, or in a pocket of free space too small for a goal): carried to the nearest
+        // open spot connected to the world's start, as an operator would, and said so.
+        const Point2 world_start = world->start.translation();
+        const auto open = truth->NearestOpen(
+            o.start, 5.0, [&](Point2 p) { return truth->Shortest(p, world_start).has_value(); });
         if (open) {
           o.carried_m = Distance(*open, o.start);
           r.sim().Teleport({open->x, open->y, r.sim().TruePose().yaw_rad});

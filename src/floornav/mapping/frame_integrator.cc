@@ -225,7 +225,9 @@ std::vector<int> FrameIntegrator::FindFeet(const cv::Mat& mask) const {
 }
 
 Expected<IntegrationStats> FrameIntegrator::Integrate(const cv::Mat& mask, const Pose2& T_map_base,
-                                                      VoteGrid& grid) const {
+                                                      VoteGrid& grid,
+                                                      std::vector<OccupiedVote>* occupied) const {
+  if (occupied) occupied->clear();
   if (mask.empty() || mask.type() != CV_8UC1) {
     return MakeError(ErrorCode::kInvalidArgument,
                      "floor mask must be a non-empty 8-bit single-channel image");
@@ -371,7 +373,9 @@ Expected<IntegrationStats> FrameIntegrator::Integrate(const cv::Mat& mask, const
       }
     }
   }
+  if (occupied) occupied->reserve(foot_cells.size());
   for (const CellIndex f : foot_cells) {
+    if (occupied) occupied->push_back({f, grid.VoteAt(f)});
     grid.VoteOccupied(f);
     ++stats.occupied_cells;
   }

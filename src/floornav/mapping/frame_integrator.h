@@ -61,6 +61,13 @@ struct IntegrationStats {
   int cells_examined = 0;     // map cells looked up (the frame's cost)
 };
 
+// A cell the frame voted occupied, with its vote before that vote (for callers that tell an
+// obstacle on floor seen free before, e.g. a person who walked in, from one never seen free).
+struct OccupiedVote {
+  CellIndex cell;
+  int vote_before = 0;
+};
+
 class FrameIntegrator {
  public:
   // Checks Validate(options), resolution_m > 0 and a valid camera (programmer errors; use
@@ -72,9 +79,11 @@ class FrameIntegrator {
 
   // floor_mask: CV_8UC1 of the camera's size, >= 128 floor (255), < 128 not floor (0).
   // Errors (nothing voted): kInvalidArgument for a mask of the wrong size or type, a non-finite
-  // pose, or a grid of another resolution.
+  // pose, or a grid of another resolution. When occupied is given, it receives the cells voted
+  // occupied (replacing its contents).
   Expected<IntegrationStats> Integrate(const cv::Mat& floor_mask, const Pose2& T_map_base,
-                                       VoteGrid& grid) const;
+                                       VoteGrid& grid,
+                                       std::vector<OccupiedVote>* occupied = nullptr) const;
 
   // The foot row of each column for this mask (-1: no foot in range; height_px(): blind
   // column). For tests and pictures.

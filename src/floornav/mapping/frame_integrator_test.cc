@@ -69,6 +69,30 @@ TEST_F(FrameIntegratorTest, OnlyTheFootOfAWallVotesOccupiedAndBeyondIsUntouched)
   EXPECT_GT(free_near_wall, 20);
 }
 
+// The occupied votes are reported with the vote each cell held before: a wall that appears
+// where the floor was seen (a person stepping in) shows its earlier free votes.
+TEST_F(FrameIntegratorTest, OccupiedVotesComeWithTheVoteBefore) {
+  const cv::Mat open = MaskFromFloorPredicate(cam_, [](Point2) { return true; });
+  const cv::Mat wall = MaskFromFloorPredicate(cam_, [](Point2 p) { return p.x < 2.0; });
+  VoteGrid grid;
+  std::vector<OccupiedVote> occupied = {{{0, 0}, 99}};
+  ASSERT_TRUE(integrator_.Integrate(open, Pose2{}, grid, &occupied));
+  EXPECT_TRUE(occupied.empty());  // replaced, and open floor votes no obstacle
+  for (int k = 0; k < 3; ++k) ASSERT_TRUE(integrator_.Integrate(open, Pose2{}, grid));
+  auto stats = integrator_.Integrate(wall, Pose2{}, grid, &occupied);
+  ASSERT_TRUE(stats);
+  ASSERT_EQ(static_cast<int>(occupied.size()), stats->occupied_cells);
+  int inside_view = 0;
+  for (const OccupiedVote& v : occupied) {
+    EXPECT_EQ(grid.VoteAt(v.cell), v.vote_before - VoteGridOptions{}.vote_occupied);
+    // Away from the edges of the view (where the floor's last cells fall outside the hull).
+    if (std::abs(grid.CellCenter(v.cell).y) > 1.0) continue;
+    ++inside_view;
+    EXPECT_EQ(v.vote_before, 4) << grid.CellCenter(v.cell);
+  }
+  EXPECT_GT(inside_view, 20);
+}
+
 TEST_F(FrameIntegratorTest, ShortNoiseRunsDoNotMakeAFoot) {
   cv::Mat mask = MaskFromFloorPredicate(cam_, [](Point2) { return true; });
   cv::RNG rng(7);

@@ -45,6 +45,7 @@ Expected<void> Validate(const ReplanOptions& o) {
     return MakeError(ErrorCode::kConfig, "improvement_ratio must lie in [0, 1)");
   FLOORNAV_NAV_TRY(NonNegative(o.planning_pad_m, "planning_pad_m"));
   FLOORNAV_NAV_TRY(NonNegative(o.sonar_obstacle_lifetime_s, "sonar_obstacle_lifetime_s"));
+  FLOORNAV_NAV_TRY(NonNegative(o.transient_obstacle_s, "transient_obstacle_s"));
   FLOORNAV_NAV_TRY(NonNegative(o.failure_retry_s, "failure_retry_s"));
   if (o.max_plan_failures < 1)
     return MakeError(ErrorCode::kConfig, "max_plan_failures must be >= 1");
@@ -285,6 +286,7 @@ bool Navigator::LocalizeGlobally() {
   m.st.localized = false;
   m.st.localization_confidence = 0.0;
   m.live = mapping::VoteGrid(m.options.mapping.grid);
+  m.transient_cells.clear();
   m.local = mapping::VoteGrid(m.options.mapping.grid);
   m.local_travel = 0.0;
   m.T_local_odom = {};

@@ -91,8 +91,12 @@ struct ReplanOptions {
   double planning_pad_m = 3.0;              // the planning grid extends this far around start,
                                             // goal and the known map (unknown = free space)
   double sonar_obstacle_lifetime_s = 20.0;  // a sonar-marked obstacle is forgotten after this
-  double failure_retry_s = 2.0;             // a failed plan is retried after this long
-  int max_plan_failures = 4;                // consecutive failed plans (with recoveries) -> kFailed
+  // A camera obstacle on floor the camera saw free before, with floor seen free behind it (a
+  // person, most often one standing in a door), becomes unknown after this long without a
+  // frame seeing it again, once 1.5 m or more from the robot (0 = never; docs/mission.md).
+  double transient_obstacle_s = 15.0;
+  double failure_retry_s = 2.0;  // a failed plan is retried after this long
+  int max_plan_failures = 4;     // consecutive failed plans (with recoveries) -> kFailed
   // A goal that falls into the grown zone of a newly mapped wall (its own cell not an
   // obstacle) is replaced by the nearest free point within this distance (0 = kGoalBlocked).
   double goal_shift_m = 0.4;
@@ -127,6 +131,7 @@ void VisitFields(ReplanOptions& o, V& v) {
   v("improvement_ratio", o.improvement_ratio);
   v("planning_pad_m", o.planning_pad_m);
   v("sonar_obstacle_lifetime_s", o.sonar_obstacle_lifetime_s);
+  v("transient_obstacle_s", o.transient_obstacle_s);
   v("failure_retry_s", o.failure_retry_s);
   v("max_plan_failures", o.max_plan_failures);
   v("goal_shift_m", o.goal_shift_m);

@@ -548,6 +548,72 @@ TEST(NavigatorTest, FramesFacingAWallCloseUpAreNeitherIntegratedNorMatched) {
             0.02);
 }
 
+// Occupied cells of the live map where a person stepped onto floor the camera had seen free
+// (at person_x, in front of the robot at x = 3 m in the office corridor), and of the
+// corridor's walls, after the person was seen and then `wait_s` passed without a frame.
+struct PersonAndWallCells {
+  int person = 0;
+  int walls = 0;
+};
+PersonAndWallCells MapAfterAPersonStepsIn(const NavigatorOptions& o, double wait_s,
+                                          double person_x = 5.0) {
+  sim::SimulatorOptions so;
+  so.odometry = {};
+  sim::World empty = sim::MakeOfficeWorld();
+  empty.people.clear();
+  empty.start = {3.0, 7.5, 0.0};
+  sim::World with_person = empty;
+  sim::Person person;
+  person.waypoints = {{person_x, 7.5}};  // standing still
+  with_person.people = {person};
+  sim::Simulator before(empty, so), after(with_person, so);
+  Navigator nav(sim::TrueFloorCamera(so.camera), o, before.SonarLayout());
+  nav.Update({before.Now(), *before.ReadOdometry(), std::nullopt, std::nullopt});
+  nav.SetPose(before.TruePose());
+  for (int i = 0; i < 20; ++i) {
+    sim::Simulator& sim = i < 12 ? before : after;  // the floor first, then the person on it
+    nav.Update({sim.Now(), *sim.ReadOdometry(), std::nullopt, *sim.Capture()});
+    before.Step(FromSeconds(0.2));
+    after.Step(FromSeconds(0.2));
+  }
+  for (double t = 0; t < wait_s; t += 0.2) {
+    nav.Update({before.Now(), *before.ReadOdometry(), std::nullopt, std::nullopt});
+    before.Step(FromSeconds(0.2));
+  }
+  PersonAndWallCells cells;
+  const mapping::OccupancyGrid map = nav.Map().ToOccupancyGrid();
+  const mapping::GridGeometry& g = map.geometry();
+  for (int y = 0; y < g.height; ++y)
+    for (int x = 0; x < g.width; ++x) {
+      if (map.at(x, y) != mapping::CellState::kOccupied) continue;
+      const Point2 p = g.CellCenter({x, y});
+      if (Distance(p, {person_x, 7.5}) < 0.4) ++cells.person;
+      if (p.y < 6.6 || p.y > 8.4) ++cells.walls;
+    }
+  return cells;
+}
+
+TEST(NavigatorTest, APersonOnFloorSeenFreeLeavesTheMapOnceOutOfViewTheWallsStay) {
+  NavigatorOptions o = TestOptions();
+  o.tracking.enabled = false;  // the map from the true pose
+  o.sonar_clearing = false;    // the camera's map alone
+  const double hold_s = o.replanning.transient_obstacle_s;
+  const PersonAndWallCells seen = MapAfterAPersonStepsIn(o, 0.0);
+  EXPECT_GE(seen.person, 3);
+  EXPECT_GE(seen.walls, 10);
+  const PersonAndWallCells soon = MapAfterAPersonStepsIn(o, hold_s - 3.0);
+  EXPECT_EQ(soon.person, seen.person);
+  const PersonAndWallCells later = MapAfterAPersonStepsIn(o, hold_s + 2.0);
+  EXPECT_EQ(later.person, 0);
+  EXPECT_EQ(later.walls, seen.walls);
+  // Within 1.5 m of the robot it stays.
+  const PersonAndWallCells near = MapAfterAPersonStepsIn(o, 0.0, 4.2);
+  EXPECT_GE(near.person, 3);
+  EXPECT_EQ(MapAfterAPersonStepsIn(o, hold_s + 2.0, 4.2).person, near.person);
+  o.replanning.transient_obstacle_s = 0.0;  // never
+  EXPECT_EQ(MapAfterAPersonStepsIn(o, hold_s + 2.0).person, seen.person);
+}
+
 TEST(NavigatorTest, TheTrackerDoesNotMatchWhileTurningCloseToAWallWhenAsked) {
   NavigatorOptions o = TestOptions();
   o.skip_frames_facing_obstacle = false;  // the frames are integrated, but not matched

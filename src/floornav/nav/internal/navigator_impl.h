@@ -27,7 +27,12 @@ inline constexpr double kInf = std::numeric_limits<double>::infinity();
 // No path to the goal: obstacles forgotten beyond these distances from the robot (weakly seen
 // ones at the second failed plan, all at the third; see OnPlanFailure).
 inline constexpr double kForgetWeakBeyondM = 1.0;
+// Obstacles nearer the robot are never forgotten (ForgetObstacles' last resort) nor released
+// (ReleaseTransientObstacles).
 inline constexpr double kForgetAllBeyondM = 1.5;
+// NoteTransientObstacles looks this far behind an obstacle cell for floor seen free: past a
+// person's body (0.44 m across in the simulator's worlds), on the floor they hide.
+inline constexpr double kTransientBehindM = 0.6;
 
 inline double MsSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -149,6 +154,15 @@ struct Navigator::Impl {
   Pose2 last_large_correction;  // ... and the last one's correction (base_link)
   // Live-map cells ForgetWeakestBarrier forgot during this goal (CellKey).
   std::unordered_set<std::int64_t> forgotten_cells;
+  // Live-map obstacle cells the camera saw as floor before (ReleaseTransientObstacles), by
+  // CellKey, with when a frame last voted them occupied.
+  struct TransientCell {
+    mapping::CellIndex cell;
+    Timestamp last_seen;
+  };
+  std::unordered_map<std::int64_t, TransientCell> transient_cells;
+  std::vector<mapping::OccupiedVote> occupied_votes;  // the last frame's (reused buffer)
+  Timestamp last_transient_check{0};
   bool squeezing = false;  // the planner uses replanning.squeeze_margin_m (SetSqueeze)
   Point2 squeeze_start;    // where the robot stood when it started squeezing
   std::vector<SonarObstacle> sonar_obstacles;
@@ -385,11 +399,14 @@ struct Navigator::Impl {
     const auto t1 = std::chrono::steady_clock::now();
     bool changed = false;
     if (st.localized) {
-      auto stats = integrator.Integrate(last_mask, st.T_map_base, live);
+      const bool track = options.replanning.transient_obstacle_s > 0;
+      auto stats =
+          integrator.Integrate(last_mask, st.T_map_base, live, track ? &occupied_votes : nullptr);
       if (!stats) {
         SetStatus("frame skipped: " + stats.error().message);
       } else if (stats->free_cells + stats->occupied_cells > 0) {
         changed = true;
+        if (track) NoteTransientObstacles();
       }
     }
     if (reference) {
@@ -397,6 +414,73 @@ struct Navigator::Impl {
     }
     st.timings.integrate_ms = detail::MsSince(t1);
     if (changed) ++st.map_version;
+  }
+
+  // The last frame's obstacle votes on floor seen free before, with floor seen free all the way
+  // behind it too (kTransientBehindM farther from the robot), start or renew a transient cell:
+  // an obstacle standing on open floor. Behind a wall's foot lies the wall (never seen as
+  // floor, or mapped from its other side), so a wall cell that flips from free to occupied as
+  // the view changes is not one.
+  void NoteTransientObstacles() {
+    const int free_threshold = options.mapping.grid.free_threshold;
+    const Point2 robot = st.T_map_base.translation();
+    for (const mapping::OccupiedVote& v : occupied_votes) {
+      const std::int64_t key = CellKey(v.cell);
+      if (v.vote_before >= free_threshold) {
+        if (FreeBehind(v.cell, robot)) transient_cells[key] = {v.cell, now};
+      } else if (auto it = transient_cells.find(key); it != transient_cells.end()) {
+        it->second.last_seen = now;
+      }
+    }
+  }
+
+  // Whether every live-map cell from just past `cell` to kTransientBehindM beyond it, on the
+  // line from `from`, was seen free.
+  bool FreeBehind(mapping::CellIndex cell, Point2 from) const {
+    const Point2 c = live.CellCenter(cell);
+    const double d = Distance(c, from);
+    if (d < 1e-6) return false;
+    const Point2 dir = (1.0 / d) * (c - from);
+    const double step = 0.5 * options.mapping.grid.resolution_m;
+    const int free_threshold = options.mapping.grid.free_threshold;
+    for (double s = step; s <= detail::kTransientBehindM + 1e-9; s += step) {
+      const mapping::CellIndex b = live.CellAt(c + s * dir);
+      if (b.x == cell.x && b.y == cell.y) continue;
+      if (live.VoteAt(b) < free_threshold) return false;
+    }
+    return true;
+  }
+
+  // A static world does not put obstacles on floor the camera saw free: those are people (one
+  // standing in a door closes it), or a wall mapped a little off. Such a cell no frame has
+  // voted occupied for replanning.transient_obstacle_s becomes unknown (planned as free), and
+  // the path checks find the way through it again; the camera puts it back if it is still
+  // there. A cell seen as floor again leaves the list. Checked once a second.
+  void ReleaseTransientObstacles() {
+    const double hold_s = options.replanning.transient_obstacle_s;
+    if (hold_s <= 0 || transient_cells.empty() || Seconds(now, last_transient_check) < 1.0) return;
+    last_transient_check = now;
+    const int occupied = options.mapping.grid.occupied_threshold;
+    const int free_threshold = options.mapping.grid.free_threshold;
+    int released = 0;
+    const Point2 robot = st.T_map_base.translation();
+    for (auto it = transient_cells.begin(); it != transient_cells.end();) {
+      const int v = live.VoteAt(it->second.cell);
+      const bool unseen = Seconds(now, it->second.last_seen) >= hold_s;
+      if (unseen && v >= free_threshold) {  // seen as floor again
+        it = transient_cells.erase(it);
+        continue;
+      }
+      // Near the robot an obstacle it cannot see (behind it, beside the body) stays: the sweep
+      // guard and the planner's way out need it, and a person there is the sonar's business.
+      if (unseen && v <= occupied &&
+          Distance(live.CellCenter(it->second.cell), robot) >= detail::kForgetAllBeyondM) {
+        live.SetVote(it->second.cell, 0);
+        ++released;
+      }
+      ++it;
+    }
+    if (released > 0) ++st.map_version;
   }
 
   // Whether the sonar finds an obstacle inside the segmentation's floor reference (see
@@ -1044,6 +1128,7 @@ struct Navigator::Impl {
       have_safety = false;
     }
     if (in.frame) ProcessFrame(*in.frame);
+    if (st.localized) ReleaseTransientObstacles();
     TrackStep();
 
     VelocityCommand cmd;
