@@ -154,8 +154,8 @@ struct Navigator::Impl {
   Pose2 last_large_correction;  // ... and the last one's correction (base_link)
   // Live-map cells ForgetWeakestBarrier forgot during this goal (CellKey).
   std::unordered_set<std::int64_t> forgotten_cells;
-  // Live-map obstacle cells the camera saw as floor before (ReleaseTransientObstacles), by
-  // CellKey, with when a frame last voted them occupied.
+  // Live-map obstacle cells standing on floor the camera saw free (NoteTransientObstacles;
+  // ReleaseTransientObstacles), by CellKey, with when a frame last voted them occupied.
   struct TransientCell {
     mapping::CellIndex cell;
     Timestamp last_seen;
