@@ -52,6 +52,8 @@ Expected<void> Validate(const ReplanOptions& o) {
   FLOORNAV_NAV_TRY(NonNegative(o.goal_shift_m, "goal_shift_m"));
   if (!std::isfinite(o.squeeze_margin_m))
     return MakeError(ErrorCode::kConfig, "squeeze_margin_m must be finite (negative: never)");
+  if (!std::isfinite(o.live_squeeze_margin_m))
+    return MakeError(ErrorCode::kConfig, "live_squeeze_margin_m must be finite (negative: never)");
   FLOORNAV_NAV_TRY(Positive(o.squeeze_distance_m, "squeeze_distance_m"));
   if (o.forget != "barrier" && o.forget != "all")
     return MakeError(ErrorCode::kConfig, "forget must be barrier or all, got '{}'", o.forget);
@@ -250,6 +252,8 @@ void Navigator::Cancel() {
 
 void Navigator::SetReferenceMap(mapping::OccupancyGrid reference) {
   Impl& m = *impl_;
+  m.SetSqueeze(false);
+  m.spare_planner.reset();  // its margin depends on whether a reference map is given
   m.matcher = std::make_unique<localization::MapMatcher>(reference, m.options.localization);
   m.reference = std::move(reference);
   m.local = mapping::VoteGrid(m.options.mapping.grid);

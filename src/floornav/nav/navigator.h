@@ -107,9 +107,12 @@ struct ReplanOptions {
   // opening) closes with the margin: the robot is 0.5 m wide for the planner (its body 0.38 m),
   // 0.66 m with the margin, the office's doors 0.9 m. With 0 instead of 0.04 m the demo's
   // kidnapped robot reached its goal in 6 of seeds 1-10 instead of 4, with no collision.
-  // Without a reference map the live map alone says where the walls are, and the margin stays
-  // (measured: squeezing there led to a collision in the Willow Garage acceptance run).
   double squeeze_margin_m = 0.0;
+  // The same without a reference map, the live map alone saying where the walls are (negative
+  // = never). A door a little narrower in the live map than in truth (0.75 m in navigator_test)
+  // opens again. Measured on acceptance seeds 1-8 (640 goals): 606 reached with 0 m, 598 never
+  // squeezing, no collision in either (docs/mission.md).
+  double live_squeeze_margin_m = 0.0;
   double squeeze_distance_m = 2.0;
   // The last resort when no route is free (third failed plan in a row): "all" forgets every
   // obstacle more than 1.5 m away, so the robot re-discovers the room; "barrier" forgets only
@@ -136,6 +139,7 @@ void VisitFields(ReplanOptions& o, V& v) {
   v("max_plan_failures", o.max_plan_failures);
   v("goal_shift_m", o.goal_shift_m);
   v("squeeze_margin_m", o.squeeze_margin_m);
+  v("live_squeeze_margin_m", o.live_squeeze_margin_m);
   v("squeeze_distance_m", o.squeeze_distance_m);
   v("forget", o.forget);
 }

@@ -327,6 +327,78 @@ TEST(NavigatorTest, ANarrowDoorIsPlannedWithTheSqueezeMarginAndOnlyThen) {
   EXPECT_EQ(world2.collisions, 0);
 }
 
+// Two 2.4 m x 2.4 m rooms side by side, joined by a door `door_m` wide in the wall x = 2.4
+// around y = 0; no person. The robot starts in the middle of the west room, facing the door.
+sim::World TwoRoomsJoinedByADoor(double door_m) {
+  sim::World w = sim::MakeOfficeWorld();  // its floor, materials and lighting
+  w.name = "two rooms";
+  w.walls.clear();
+  w.boxes.clear();
+  w.cylinders.clear();
+  w.tables.clear();
+  w.people.clear();
+  w.goals.clear();
+  w.floor_squares.clear();
+  w.lighting.lights.clear();
+  const double h = door_m / 2;
+  w.walls.push_back(
+      {.points = {{2.4, h}, {2.4, 1.2}, {0.0, 1.2}, {0.0, -1.2}, {2.4, -1.2}, {2.4, -h}}});
+  w.walls.push_back({.points = {{2.4, 1.2}, {4.8, 1.2}, {4.8, -1.2}, {2.4, -1.2}}});
+  w.bounds_min = {-1.0, -2.2};
+  w.bounds_max = {5.8, 2.2};
+  w.start = {1.2, 0.0, 0.0};
+  return w;
+}
+
+struct DoorRun {
+  Mode mode = Mode::kIdle;
+  int collisions = 0;
+  bool squeezed = false;  // a status said the path was planned with the squeeze margin
+};
+
+// The navigator driving the simulated robot (exact odometry) from the west room to the middle
+// of the east one, for at most max_s.
+DoorRun DriveThroughTheDoor(const NavigatorOptions& o, double door_m, double max_s) {
+  sim::SimulatorOptions so;
+  so.odometry = {};
+  sim::Simulator sim(TwoRoomsJoinedByADoor(door_m), so);
+  Navigator nav(sim::TrueFloorCamera(so.camera), o, sim.SonarLayout());
+  nav.Update({sim.Now(), *sim.ReadOdometry(), std::nullopt, std::nullopt});
+  nav.SetPose(sim.TruePose());
+  DoorRun run;
+  (void)nav.SetGoal({3.6, 0.0});
+  for (int i = 0; sim.TimeS() < max_s; ++i) {
+    SensorInputs in{sim.Now(), *sim.ReadOdometry(), *sim.ReadSonar(), std::nullopt};
+    if (i % 2 == 0) in.frame = *sim.Capture();
+    const VelocityCommand c = nav.Update(in);
+    if (nav.State().status_text.find("planned with") != std::string::npos) run.squeezed = true;
+    run.mode = nav.State().mode;
+    if (run.mode == Mode::kReached || run.mode == Mode::kFailed) break;
+    (void)sim.SetVelocity(c.linear_mps, c.angular_radps);
+    sim.Step(FromSeconds(0.1));
+  }
+  run.collisions = sim.CollisionCount();
+  return run;
+}
+
+// A 0.75 m door seen by the camera alone: mapped a little narrow, it is closed to the planner's
+// robot with its 0.08 m margins (0.66 m) and open with live_squeeze_margin_m 0 (0.5 m, the
+// default). Measured
+// in this world: a 0.8 m door behaves the same; 0.6-0.7 m ones stay out of reach even squeezed
+// (the goal fails, without a collision).
+TEST(NavigatorTest, WithoutAReferenceMapANarrowDoorIsSqueezedThroughOnlyWhenAsked) {
+  NavigatorOptions o = TestOptions();
+  o.replanning.live_squeeze_margin_m = -1.0;  // never
+  const DoorRun strict = DriveThroughTheDoor(o, 0.75, 90.0);
+  EXPECT_EQ(strict.mode, Mode::kFailed);
+  EXPECT_FALSE(strict.squeezed);
+  EXPECT_EQ(strict.collisions, 0);
+  const DoorRun squeezed = DriveThroughTheDoor(TestOptions(), 0.75, 90.0);  // the default, 0 m
+  EXPECT_EQ(squeezed.mode, Mode::kReached);
+  EXPECT_TRUE(squeezed.squeezed);
+  EXPECT_EQ(squeezed.collisions, 0);
+}
+
 TEST(NavigatorTest, StuckRobotRecoversThenFailsWithoutDeadlock) {
   NavigatorOptions o = TestOptions();
   o.recovery.max_consecutive = 2;

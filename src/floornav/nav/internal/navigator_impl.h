@@ -38,11 +38,12 @@ inline double MsSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
-// `squeeze`: with replanning.squeeze_margin_m instead of the safety margin.
-inline planning::PlannerOptions NavPlannerOptions(const NavigatorOptions& o, bool squeeze = false) {
+// The planner's options with `safety_margin_m` (the navigator's, or a squeeze margin).
+inline planning::PlannerOptions NavPlannerOptions(const NavigatorOptions& o,
+                                                  double safety_margin_m) {
   planning::PlannerOptions p = o.planning;
   p.robot_width_m = o.robot_width_m;
-  p.safety_margin_m = squeeze ? o.replanning.squeeze_margin_m : o.safety_margin_m;
+  p.safety_margin_m = safety_margin_m;
   p.unknown = "free";
   p.unknown_cost = o.unknown_cost;
   return p;
@@ -93,7 +94,7 @@ struct Navigator::Impl {
         integrator(camera, options.mapping.frame, options.mapping.grid.resolution_m),
         live(options.mapping.grid),
         local(options.mapping.grid),
-        planner(detail::NavPlannerOptions(options)),
+        planner(detail::NavPlannerOptions(options, options.safety_margin_m)),
         follower(options.follower),
         tracker(camera, options.tracking),
         wall_heading(options.wall_heading),
@@ -255,17 +256,25 @@ struct Navigator::Impl {
     if (squeezing == on) return;
     squeezing = on;
     squeeze_start = st.T_map_base.translation();
-    if (!spare_planner) spare_planner.emplace(detail::NavPlannerOptions(options, on));
+    if (!spare_planner)
+      spare_planner.emplace(
+          detail::NavPlannerOptions(options, on ? SqueezeMarginM() : options.safety_margin_m));
     std::swap(planner, *spare_planner);
   }
 
+  // replanning.squeeze_margin_m with a reference map, live_squeeze_margin_m without.
+  double SqueezeMarginM() const {
+    return reference ? options.replanning.squeeze_margin_m
+                     : options.replanning.live_squeeze_margin_m;
+  }
+
   void SetDrivingStatus() {
-    SetStatus(fmt::format(
-        "driving to ({:.2f}, {:.2f}), {:.1f} m{}", st.goal->x, st.goal->y, st.path.length_m,
-        squeezing ? fmt::format(" (no path with the {:.2f} m safety margin: "
-                                "planned with {:.2f} m)",
-                                options.safety_margin_m, options.replanning.squeeze_margin_m)
-                  : ""));
+    SetStatus(fmt::format("driving to ({:.2f}, {:.2f}), {:.1f} m{}", st.goal->x, st.goal->y,
+                          st.path.length_m,
+                          squeezing ? fmt::format(" (no path with the {:.2f} m safety margin: "
+                                                  "planned with {:.2f} m)",
+                                                  options.safety_margin_m, SqueezeMarginM())
+                                    : ""));
   }
 
   void Fail(const std::string& why) {
@@ -319,10 +328,9 @@ struct Navigator::Impl {
     }
     st.timings.plan_ms += detail::MsSince(t0);
     ++st.timings.plans;
-    const double squeeze = options.replanning.squeeze_margin_m;
-    if (!result && result.error().code == ErrorCode::kNoPath && reference &&
-        st.mode != Mode::kExplore && !squeezing && squeeze >= 0 &&
-        squeeze < options.safety_margin_m) {
+    const double squeeze = SqueezeMarginM();
+    if (!result && result.error().code == ErrorCode::kNoPath && st.mode != Mode::kExplore &&
+        !squeezing && squeeze >= 0 && squeeze < options.safety_margin_m) {
       SetSqueeze(true);
       auto squeezed = PlanToGoal();
       if (squeezed) return squeezed;
