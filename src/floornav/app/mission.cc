@@ -175,6 +175,7 @@ struct TrajectoryRow {
   // tracker's and the floor odometry's yaw change, NaN when refused or not run.
   double track_yaw_correction = NAN;
   double floor_yaw_correction = NAN;
+  double wall_yaw_correction = NAN;
   std::string floor_refusal = {};  // why the floor odometry refused this cycle's frame (or "")
   std::string status = {};         // the navigator's status line, when it changed this cycle
 };
@@ -246,6 +247,8 @@ class Rig {
       row.floor_yaw_correction = s.last_floor_motion.yaw_correction_rad;
     else if (s.timings.frames > last_timings_.frames && nav_->options().floor_odometry.enabled)
       row.floor_refusal = s.last_floor_motion.reason;
+    if (s.timings.wall_heading_corrections > last_timings_.wall_heading_corrections)
+      row.wall_yaw_correction = s.last_wall_heading.correction_rad;
     last_timings_ = s.timings;
     if (s.status_text != last_status_) row.status = last_status_ = s.status_text;
     rows_.push_back(row);
@@ -707,15 +710,16 @@ std::string CsvField(const std::string& text) {
 std::string TrajectoryCsv(const std::vector<TrajectoryRow>& rows) {
   std::string out =
       "time_s,phase,true_x,true_y,true_yaw,est_x,est_y,est_yaw,cmd_linear_mps,cmd_angular_radps,"
-      "mode,track_yaw_correction,floor_yaw_correction,floor_refusal,status\n";
+      "mode,track_yaw_correction,floor_yaw_correction,wall_yaw_correction,floor_refusal,status\n";
   auto correction = [](double v) { return std::isfinite(v) ? fmt::format("{:.5f}", v) : ""; };
   for (const auto& r : rows) {
     out += fmt::format(
-        "{:.2f},{},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.3f},{:.3f},{},{},{},{},{}\n",
+        "{:.2f},{},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.3f},{:.3f},{},{},{},{},{},{}\n",
         r.time_s, r.phase, r.true_pose.x, r.true_pose.y, r.true_pose.yaw_rad, r.estimated.x,
         r.estimated.y, r.estimated.yaw_rad, r.command.linear_mps, r.command.angular_radps,
         nav::ToString(r.mode), correction(r.track_yaw_correction),
-        correction(r.floor_yaw_correction), r.floor_refusal, CsvField(r.status));
+        correction(r.floor_yaw_correction), correction(r.wall_yaw_correction), r.floor_refusal,
+        CsvField(r.status));
   }
   return out;
 }

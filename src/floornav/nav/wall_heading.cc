@@ -57,6 +57,9 @@ Expected<void> Validate(const WallHeadingOptions& o) {
     return MakeError(ErrorCode::kConfig, "wall_heading.lock_window_m must be >= lock_length_m");
   if (!(o.max_deviation_rad < std::numbers::pi / 4))
     return MakeError(ErrorCode::kConfig, "wall_heading.max_deviation_rad must be < pi/4");
+  if (!(o.lock_min_inlier_fraction > 0.5 && o.lock_min_inlier_fraction <= 1))
+    return MakeError(ErrorCode::kConfig,
+                     "wall_heading.lock_min_inlier_fraction must lie in (0.5, 1]");
   if (!(o.gain > 0 && o.gain <= 1))
     return MakeError(ErrorCode::kConfig, "wall_heading.gain must lie in (0, 1]");
   return {};
@@ -107,15 +110,19 @@ WallHeadingResult WallHeading::Observe(const std::vector<Point2>& points_base,
       sum_cos_ += run.length_m * std::cos(a);
       sum_sin_ += run.length_m * std::sin(a);
       sum_length_ += run.length_m;
+      if (options_.lock_on_inliers)
+        learnt_.push_back({ModQuarter(T_map_base.yaw_rad + run.angle_rad), run.length_m});
     }
     if (sum_length_ < options_.lock_length_m) return result;
     const double resultant = std::hypot(sum_cos_, sum_sin_) / sum_length_;
     const double spread = std::sqrt(-2 * std::log(std::max(resultant, 1e-12))) / 4;
     if (spread <= options_.lock_max_spread_rad) {
-      double axis = std::atan2(sum_sin_, sum_cos_) / 4;
-      if (axis < 0) axis += kQuarterTurn;
-      axis_ = axis;
+      axis_ = std::atan2(sum_sin_, sum_cos_) / 4;
+    } else if (options_.lock_on_inliers) {
+      axis_ = InlierAxis();
     }
+    if (axis_ && *axis_ < 0) *axis_ += kQuarterTurn;
+    if (axis_) learnt_ = {};
     result.locked = axis_.has_value();
     return result;
   }
@@ -133,6 +140,33 @@ WallHeadingResult WallHeading::Observe(const std::vector<Point2>& points_base,
   result.correction_rad =
       -std::clamp(options_.gain * result.error_rad, -options_.max_step_rad, options_.max_step_rad);
   return result;
+}
+
+std::optional<double> WallHeading::InlierAxis() const {
+  // Every learnt run's angle is a candidate; its inliers lie within lock_max_spread_rad.
+  const double window = options_.lock_max_spread_rad;
+  double best_length = 0.0;
+  std::size_t best = 0;
+  for (std::size_t i = 0; i < learnt_.size(); ++i) {
+    double length = 0.0;
+    for (const LearntRun& r : learnt_)
+      if (std::abs(ModQuarter(r.angle_rad - learnt_[i].angle_rad)) <= window) length += r.length_m;
+    if (length > best_length) {
+      best_length = length;
+      best = i;
+    }
+  }
+  if (best_length < options_.lock_length_m ||
+      best_length < options_.lock_min_inlier_fraction * sum_length_)
+    return std::nullopt;
+  // The inliers' length-weighted mean direction (4 * angle: a quarter turn is a full one).
+  double c = 0.0, s = 0.0;
+  for (const LearntRun& r : learnt_) {
+    if (std::abs(ModQuarter(r.angle_rad - learnt_[best].angle_rad)) > window) continue;
+    c += r.length_m * std::cos(4 * r.angle_rad);
+    s += r.length_m * std::sin(4 * r.angle_rad);
+  }
+  return std::atan2(s, c) / 4;
 }
 
 }  // namespace floornav::nav

@@ -11,13 +11,14 @@
 //   -> straight runs (split at gaps, then at corners by the map vectorizer's split-and-merge,
 //      total-least-squares line per run: localization::SplitAndMerge, FitSegment)
 //   -> the first runs, seen while the start pose is still good, fix the wall axis: the
-//      length-weighted circular mean of 4*angle (walls at right angles share one axis)
+//      length-weighted circular mean of 4*angle (walls at right angles share one axis), or
+//      among clutter the angle that most of their length agrees with (lock_on_inliers)
 //   -> later runs within max_deviation_rad of the axis (mod 90 deg) measure the heading error;
 //      a small fraction of it (gain, at most max_step_rad) is corrected per frame.
 //
 // Walls that are not at right angles to the axis lie outside max_deviation_rad and are
-// ignored; a world whose first walls do not agree on one axis never locks and gets no
-// correction (the tracker alone, as before).
+// ignored; a world whose first walls do not agree on one axis (no 70% majority) never locks
+// and gets no correction (the tracker alone, as before).
 #pragma once
 
 #include <optional>
@@ -41,9 +42,15 @@ struct WallHeadingOptions {
   double lock_length_m = 6.0;         // metres of runs that fix the axis
   double lock_max_spread_rad = 0.04;  // their spread about the axis (else keep learning)
   double lock_window_m = 20.0;        // runs seen after this much learning never lock
-  double max_deviation_rad = 0.1;     // runs farther off the axis are other walls
-  double gain = 0.1;                  // fraction of a frame's heading error corrected
-  double max_step_rad = 0.01;         // largest correction per frame
+  // When the runs' spread is too wide (clutter: desks, chairs, the scan artefacts of a real
+  // map), lock on the angle that the most run length agrees with (within
+  // lock_max_spread_rad) once that is lock_length_m or more and at least
+  // lock_min_inlier_fraction of all the learnt length. false: the spread test alone.
+  bool lock_on_inliers = true;
+  double lock_min_inlier_fraction = 0.7;
+  double max_deviation_rad = 0.1;  // runs farther off the axis are other walls
+  double gain = 0.1;               // fraction of a frame's heading error corrected
+  double max_step_rad = 0.01;      // largest correction per frame
   // Also correct while a reference map is set (the kidnapped phase, where the reference's
   // walls already hold the heading through the pose tracker).
   bool with_reference_map = false;
@@ -62,6 +69,8 @@ void VisitFields(WallHeadingOptions& o, V& v) {
   v("lock_length_m", o.lock_length_m);
   v("lock_max_spread_rad", o.lock_max_spread_rad);
   v("lock_window_m", o.lock_window_m);
+  v("lock_on_inliers", o.lock_on_inliers);
+  v("lock_min_inlier_fraction", o.lock_min_inlier_fraction);
   v("max_deviation_rad", o.max_deviation_rad);
   v("gain", o.gain);
   v("max_step_rad", o.max_step_rad);
@@ -102,9 +111,17 @@ class WallHeading {
   std::optional<double> axis_rad() const { return axis_; }
 
  private:
+  // The axis the most learnt run length agrees with, if it passes the inlier test.
+  std::optional<double> InlierAxis() const;
+
   WallHeadingOptions options_;
   std::optional<double> axis_;
   double sum_cos_ = 0.0, sum_sin_ = 0.0, sum_length_ = 0.0;
+  struct LearntRun {
+    double angle_rad;  // map frame, modulo a quarter turn
+    double length_m;
+  };
+  std::vector<LearntRun> learnt_;  // lock_on_inliers only
 };
 
 }  // namespace floornav::nav

@@ -425,19 +425,19 @@ struct Navigator::Impl {
   }
 
   // The last frame's obstacle votes on floor seen free before, with floor seen free all the way
-  // behind it too (kTransientBehindM farther from the robot), start or renew a transient cell:
-  // an obstacle standing on open floor. Behind a wall's foot lies the wall (never seen as
-  // floor, or mapped from its other side), so a wall cell that flips from free to occupied as
-  // the view changes is not one.
+  // behind it too (kTransientBehindM farther from the robot), start a transient cell: an
+  // obstacle standing on open floor. Any obstacle vote on a transient cell renews it. Behind a
+  // wall's foot lies the wall (never seen as floor, or mapped from its other side), so a wall cell
+  // that flips from free to occupied as the view changes is not one.
   void NoteTransientObstacles() {
     const int free_threshold = options.mapping.grid.free_threshold;
     const Point2 robot = st.T_map_base.translation();
     for (const mapping::OccupiedVote& v : occupied_votes) {
       const std::int64_t key = CellKey(v.cell);
-      if (v.vote_before >= free_threshold) {
-        if (FreeBehind(v.cell, robot)) transient_cells[key] = {v.cell, now};
-      } else if (auto it = transient_cells.find(key); it != transient_cells.end()) {
+      if (auto it = transient_cells.find(key); it != transient_cells.end()) {
         it->second.last_seen = now;
+      } else if (v.vote_before >= free_threshold && FreeBehind(v.cell, robot)) {
+        transient_cells[key] = {v.cell, now};
       }
     }
   }
