@@ -383,9 +383,8 @@ DoorRun DriveThroughTheDoor(const NavigatorOptions& o, double door_m, double max
 
 // A 0.75 m door seen by the camera alone: mapped a little narrow, it is closed to the planner's
 // robot with its 0.08 m margins (0.66 m) and open with live_squeeze_margin_m 0 (0.5 m, the
-// default). Measured
-// in this world: a 0.8 m door behaves the same; 0.6-0.7 m ones stay out of reach even squeezed
-// (the goal fails, without a collision).
+// default). Measured in this world: a 0.8 m door behaves the same; 0.6-0.7 m ones stay out of
+// reach even squeezed (the goal fails, without a collision).
 TEST(NavigatorTest, WithoutAReferenceMapANarrowDoorIsSqueezedThroughOnlyWhenAsked) {
   NavigatorOptions o = TestOptions();
   o.replanning.live_squeeze_margin_m = -1.0;  // never
