@@ -219,6 +219,9 @@ class Rig {
   void Cycle(const std::string& phase, std::optional<double> turn_radps = std::nullopt) {
     nav::SensorInputs in;
     in.now = sim_->Now();
+    // The estimate this cycle makes is of this instant: the row pairs it with this true pose.
+    true_pose_at_estimate_ = sim_->TruePose();
+    const double sensed_s = sim_->TimeS();
     if (auto odom = base_->ReadOdometry()) {
       in.odometry = *odom;
       last_odom_ = *odom;
@@ -240,7 +243,7 @@ class Rig {
     clock_.Set(sim_->Now());
     if (p2os_) (void)p2os_->Pump();
     const nav::NavigatorState s = nav_->State();
-    TrajectoryRow row{sim_->TimeS(), phase, sim_->TruePose(), s.T_map_base, cmd, s.mode};
+    TrajectoryRow row{sensed_s, phase, true_pose_at_estimate_, s.T_map_base, cmd, s.mode};
     if (s.timings.track_accepted > last_timings_.track_accepted)
       row.track_yaw_correction = s.last_track.correction_yaw_rad;
     if (s.timings.floor_odometry_accepted > last_timings_.floor_odometry_accepted)
@@ -255,13 +258,18 @@ class Rig {
     ++cycle_;
   }
 
-  // A fresh navigator (empty map) that knows the robot's true pose.
+  // A fresh navigator (empty map) that knows the robot's true pose. The odometry it starts
+  // from is read now, at the instant of that true pose: the last cycle's reading is one step
+  // old, and a robot still turning from the last goal would start with that step's rotation as
+  // a heading error (6 degrees at the 1 rad/s turn rate).
   void ResetNavigator(const camera::FloorCamera& camera, const nav::NavigatorOptions& options) {
     nav_ = std::make_unique<nav::Navigator>(camera, options, base_->SonarLayout());
     last_timings_ = {};
     last_status_.clear();
+    if (auto odom = base_->ReadOdometry()) last_odom_ = *odom;
     nav_->Update({sim_->Now(), last_odom_, std::nullopt, std::nullopt});
-    nav_->SetPose(sim_->TruePose());
+    true_pose_at_estimate_ = sim_->TruePose();
+    nav_->SetPose(true_pose_at_estimate_);
   }
 
   // Records every camera frame of the cycles to come in DIR (RunRecorder).
@@ -292,6 +300,9 @@ class Rig {
   sim::Simulator& sim() { return *sim_; }
   nav::Navigator& nav() { return *nav_; }
   const std::vector<TrajectoryRow>& rows() const { return rows_; }
+  // The true pose at the instant the navigator's current estimate is of (the last cycle's
+  // sensing; the world has moved one step since): what estimate errors are measured against.
+  const Pose2& TruePoseAtEstimate() const { return true_pose_at_estimate_; }
   const std::vector<double>& cycle_ms() const { return cycle_ms_; }
   double period_s() const { return ToSeconds(period_); }
 
@@ -314,6 +325,7 @@ class Rig {
   robot::RobotBase* base_ = nullptr;
   std::unique_ptr<nav::Navigator> nav_;
   robot::Odometry last_odom_;
+  Pose2 true_pose_at_estimate_;
   Duration period_{};
   int frame_every_ = 2;
   long cycle_ = 0;
@@ -352,7 +364,7 @@ struct PhaseStart {
     report.collisions = sim.CollisionCount() - collisions;
     report.time_s = sim.TimeS() - time_s;
     report.distance_m = sim.DistanceTravelledM() - distance_m;
-    const Pose2 truth_pose = sim.TruePose();
+    const Pose2 truth_pose = rig.TruePoseAtEstimate();
     report.final_position_error_m = Distance(s.T_map_base.translation(), truth_pose.translation());
     report.final_yaw_error_rad =
         std::abs(AngleDifference(s.T_map_base.yaw_rad, truth_pose.yaw_rad));
@@ -378,7 +390,7 @@ void RunPhase(Rig& rig, const std::string& name, double timeout_s, Progress* pro
     const nav::NavigatorState s = rig.nav().State();
     if (!was_localized && s.localized) {
       report.localization_time_s = sim.TimeS() - t0;
-      const Pose2 truth_pose = sim.TruePose();
+      const Pose2 truth_pose = rig.TruePoseAtEstimate();
       report.localization_error_m = Distance(s.T_map_base.translation(), truth_pose.translation());
       report.localization_yaw_error_rad =
           std::abs(AngleDifference(s.T_map_base.yaw_rad, truth_pose.yaw_rad));

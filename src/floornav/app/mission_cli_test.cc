@@ -172,6 +172,47 @@ TEST(MissionCliTest, AcceptanceSubsetOnOfficeAndARealMapWritesAConsistentReport)
   }
 }
 
+// Every acceptance goal starts with a fresh navigator that knows the true pose, also when the
+// last goal timed out with the robot still driving or turning (4 s goals end mid-motion): the
+// first row of every goal has the estimate on the truth. trajectory.csv pairs each estimate
+// with the true pose of the same instant.
+TEST(MissionCliTest, AcceptanceStartsEveryGoalOnTheTruePoseEvenWhileTheRobotMoves) {
+  floornav::testing::TempDir dir;
+  const std::string out = dir.File("office");
+  auto r = RunFloornav(
+      FLOORNAV_EXE,
+      "acceptance --no-progress --world office --goals 4 --goal-timeout 4 --out " + out);
+  ASSERT_TRUE(r.exit_code == 0 || r.exit_code == 1) << r.err;
+  std::ifstream in(out + "/trajectory-office.csv");
+  std::string line;
+  std::getline(in, line);  // header
+  std::string phase;
+  int goals = 0, moving_starts = 0;
+  double last_linear = 0, last_angular = 0;
+  while (std::getline(in, line)) {
+    std::stringstream ss(line);
+    std::string cell;
+    std::vector<std::string> cells;
+    while (cells.size() < 10 && std::getline(ss, cell, ',')) cells.push_back(cell);
+    ASSERT_EQ(cells.size(), 10u) << line;
+    if (cells[1] != phase) {
+      phase = cells[1];
+      ++goals;
+      SCOPED_TRACE(phase);
+      if (goals > 1 && (std::abs(last_linear) > 0.05 || std::abs(last_angular) > 0.1))
+        ++moving_starts;
+      // time, phase, true x y yaw, estimated x y yaw (4 decimals)
+      EXPECT_NEAR(std::stod(cells[5]), std::stod(cells[2]), 1e-3);
+      EXPECT_NEAR(std::stod(cells[6]), std::stod(cells[3]), 1e-3);
+      EXPECT_NEAR(std::stod(cells[7]), std::stod(cells[4]), 2e-3);
+    }
+    last_linear = std::stod(cells[8]);
+    last_angular = std::stod(cells[9]);
+  }
+  EXPECT_EQ(goals, 4);
+  EXPECT_GE(moving_starts, 1);  // the case this test is about did happen
+}
+
 // The acceptance criteria (every goal reached within 0.5 m of the truth, no collision) on a
 // real building map, ACES (a SLAM map of a university building), with random goals 2-12 m
 // apart. `make acceptance` runs the full 4 x 20; the closing figures are in docs/mission.md.
