@@ -258,18 +258,21 @@ class Rig {
     ++cycle_;
   }
 
-  // A fresh navigator (empty map) that knows the robot's true pose. The odometry it starts
-  // from is read now, at the instant of that true pose: the last cycle's reading is one step
-  // old, and a robot still turning from the last goal would start with that step's rotation as
-  // a heading error (6 degrees at the 1 rad/s turn rate).
+  // Tells the navigator the robot's true pose, bound to the odometry of this same instant. The
+  // last cycle's reading is one step old: a robot still turning would start with that step's
+  // rotation as a heading error (6 degrees at the 1 rad/s turn rate).
+  void StartNavigatorOnTheTruth() {
+    nav_->Update({sim_->Now(), *sim_->ReadOdometry(), std::nullopt, std::nullopt});
+    true_pose_at_estimate_ = sim_->TruePose();
+    nav_->SetPose(true_pose_at_estimate_);
+  }
+
+  // A fresh navigator (empty map) that knows the robot's true pose.
   void ResetNavigator(const camera::FloorCamera& camera, const nav::NavigatorOptions& options) {
     nav_ = std::make_unique<nav::Navigator>(camera, options, base_->SonarLayout());
     last_timings_ = {};
     last_status_.clear();
-    if (auto odom = base_->ReadOdometry()) last_odom_ = *odom;
-    nav_->Update({sim_->Now(), last_odom_, std::nullopt, std::nullopt});
-    true_pose_at_estimate_ = sim_->TruePose();
-    nav_->SetPose(true_pose_at_estimate_);
+    StartNavigatorOnTheTruth();
   }
 
   // Records every camera frame of the cycles to come in DIR (RunRecorder).
@@ -886,8 +889,7 @@ Expected<MissionReport> RunMission(const MissionOptions& options, const Floornav
   std::vector<Point2> goals;
 
   // 2. Go to the goal (or explore) from a known start.
-  r.nav().Update({r.sim().Now(), *r.sim().ReadOdometry(), std::nullopt, std::nullopt});
-  r.nav().SetPose(start);
+  r.StartNavigatorOnTheTruth();
   PhaseReport phase2;
   if (options.explore) {
     r.nav().Explore();
@@ -1270,8 +1272,7 @@ Expected<AcceptanceReport> RunAcceptance(const AcceptanceOptions& options,
                            options.control_period_s, options.frame_every);
     if (!rig) return tl::unexpected(rig.error());
     Rig& r = **rig;
-    r.nav().Update({r.sim().Now(), *r.sim().ReadOdometry(), std::nullopt, std::nullopt});
-    r.nav().SetPose(r.sim().TruePose());
+    r.StartNavigatorOnTheTruth();
     std::mt19937_64 rng(options.seed * 7919 + wi);
     AcceptanceReport::WorldSummary ws;
     ws.world = world->name;

@@ -143,30 +143,29 @@ WallHeadingResult WallHeading::Observe(const std::vector<Point2>& points_base,
 }
 
 std::optional<double> WallHeading::InlierAxis() const {
-  // Every learnt run's angle is a candidate; its inliers lie within lock_max_spread_rad.
+  // Every learnt run's angle is a candidate; its inliers lie within lock_max_spread_rad. The
+  // axis is the best candidate's inliers' length-weighted mean direction (of 4 * angle: a
+  // quarter turn is a full one).
   const double window = options_.lock_max_spread_rad;
-  double best_length = 0.0;
-  std::size_t best = 0;
-  for (std::size_t i = 0; i < learnt_.size(); ++i) {
-    double length = 0.0;
-    for (const LearntRun& r : learnt_)
-      if (std::abs(ModQuarter(r.angle_rad - learnt_[i].angle_rad)) <= window) length += r.length_m;
+  double best_length = 0.0, best_cos = 0.0, best_sin = 0.0;
+  for (const LearntRun& candidate : learnt_) {
+    double length = 0.0, c = 0.0, s = 0.0;
+    for (const LearntRun& r : learnt_) {
+      if (std::abs(ModQuarter(r.angle_rad - candidate.angle_rad)) > window) continue;
+      length += r.length_m;
+      c += r.length_m * std::cos(4 * r.angle_rad);
+      s += r.length_m * std::sin(4 * r.angle_rad);
+    }
     if (length > best_length) {
       best_length = length;
-      best = i;
+      best_cos = c;
+      best_sin = s;
     }
   }
   if (best_length < options_.lock_length_m ||
       best_length < options_.lock_min_inlier_fraction * sum_length_)
     return std::nullopt;
-  // The inliers' length-weighted mean direction (4 * angle: a quarter turn is a full one).
-  double c = 0.0, s = 0.0;
-  for (const LearntRun& r : learnt_) {
-    if (std::abs(ModQuarter(r.angle_rad - learnt_[best].angle_rad)) > window) continue;
-    c += r.length_m * std::cos(4 * r.angle_rad);
-    s += r.length_m * std::sin(4 * r.angle_rad);
-  }
-  return std::atan2(s, c) / 4;
+  return std::atan2(best_sin, best_cos) / 4;
 }
 
 }  // namespace floornav::nav
