@@ -70,14 +70,19 @@ Expected<std::vector<BenchRow>> RunBenchmarks(const BenchOptions& options) {
   for (const auto& binary : binaries) {
     spdlog::info("running {}", binary.string());
     std::fprintf(stderr, "bench: %s\n", binary.filename().c_str());
-    std::string command = ShellQuote(binary.string()) +
-                          " --benchmark_format=json --benchmark_report_aggregates_only=true" +
+    // One repetition has no aggregates: its single run is the median.
+    const bool single_run = options.repetitions == 1;
+    std::string command = ShellQuote(binary.string()) + " --benchmark_format=json" +
+                          (single_run ? "" : " --benchmark_report_aggregates_only=true") +
                           fmt::format(" --benchmark_repetitions={}", options.repetitions) +
                           fmt::format(" --benchmark_min_time={}", options.min_time_s);
     if (!options.filter.empty()) command += " --benchmark_filter=" + ShellQuote(options.filter);
     command += " 2>/dev/null";
     auto output = RunAndCapture(command);
     if (!output) return tl::unexpected(output.error());
+    // A filter that matches nothing in a binary leaves its output empty: nothing to report.
+    if (!options.filter.empty() && output->find_first_not_of(" \t\r\n") == std::string::npos)
+      continue;
     nlohmann::json doc;
     try {
       doc = nlohmann::json::parse(*output);
@@ -88,7 +93,9 @@ Expected<std::vector<BenchRow>> RunBenchmarks(const BenchOptions& options) {
     std::map<std::string, BenchRow> medians;
     std::vector<std::string> order;
     for (const auto& b : doc.value("benchmarks", nlohmann::json::array())) {
-      if (b.value("aggregate_name", "") != "median") continue;
+      if (single_run ? b.value("run_type", "") != "iteration"
+                     : b.value("aggregate_name", "") != "median")
+        continue;
       BenchRow row;
       row.binary = binary.filename().string();
       row.name = b.value("run_name", b.value("name", ""));
@@ -112,6 +119,8 @@ Expected<std::vector<BenchRow>> RunBenchmarks(const BenchOptions& options) {
       rows.push_back(row);
     }
   }
+  if (rows.empty() && !options.filter.empty())
+    return MakeError(ErrorCode::kNotFound, "no benchmark matches --filter '{}'", options.filter);
   return rows;
 }
 

@@ -1,6 +1,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <fstream>
 
 #include "floornav/app/testing_cli.h"
@@ -17,6 +18,24 @@ TEST(CliTest, HelpListsCommandsAndExitsZero) {
   EXPECT_EQ(r.exit_code, 0);
   EXPECT_THAT(r.out, HasSubstr("print-config"));
   EXPECT_THAT(r.out, HasSubstr("bench"));
+}
+
+// `floornav bench --filter` runs what matches in every benchmark binary and skips the binaries
+// where nothing does; a filter that matches nothing anywhere is an error that says so. (The
+// sanitizer build has no benchmarks.)
+TEST(CliTest, BenchFilterRunsOnlyWhatMatchesAndSaysWhenNothingDoes) {
+  const std::filesystem::path bench_dir =
+      std::filesystem::path(FLOORNAV_EXE).parent_path().parent_path() / "bench";
+  if (!std::filesystem::is_directory(bench_dir)) GTEST_SKIP() << "no benchmarks built";
+  const std::string dir = " --bench-dir " + bench_dir.string();
+  auto r =
+      RunFloornav(FLOORNAV_EXE, "bench --repetitions 1 --filter '^floor_lookup_768x512'" + dir);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("floor_lookup_768x512"));
+  EXPECT_THAT(r.out, ::testing::Not(HasSubstr("phase1_10_images")));
+  r = RunFloornav(FLOORNAV_EXE, "bench --filter no_such_benchmark" + dir);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.err, HasSubstr("no benchmark matches --filter 'no_such_benchmark'"));
 }
 
 TEST(CliTest, NoCommandIsAUsageError) {
