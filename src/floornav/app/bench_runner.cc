@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <regex>
 
 #include "floornav/core/log.h"
 
@@ -36,6 +37,13 @@ Expected<std::string> RunAndCapture(const std::string& command) {
   const int status = ::pclose(pipe);
   if (status != 0) return MakeError(ErrorCode::kIo, "{} exited with status {}", command, status);
   return out;
+}
+
+// Google Benchmark writes a counter it cannot compute (the coefficient of variation of a
+// counter whose mean is 0) as a bare NaN or Infinity, which JSON has no word for: null instead.
+std::string WithNonFiniteAsNull(const std::string& json) {
+  static const std::regex non_finite(R"(:\s*-?(NaN|nan|Infinity|inf)\b)");
+  return std::regex_replace(json, non_finite, ": null");
 }
 
 std::string ShellQuote(const std::string& s) {
@@ -85,7 +93,7 @@ Expected<std::vector<BenchRow>> RunBenchmarks(const BenchOptions& options) {
       continue;
     nlohmann::json doc;
     try {
-      doc = nlohmann::json::parse(*output);
+      doc = nlohmann::json::parse(WithNonFiniteAsNull(*output));
     } catch (const nlohmann::json::exception& e) {
       return MakeError(ErrorCode::kParse, "{}: unreadable benchmark output: {}",
                        binary.filename().string(), e.what());

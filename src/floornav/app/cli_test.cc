@@ -33,6 +33,12 @@ TEST(CliTest, BenchFilterRunsOnlyWhatMatchesAndSaysWhenNothingDoes) {
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_THAT(r.out, HasSubstr("floor_lookup_768x512"));
   EXPECT_THAT(r.out, ::testing::Not(HasSubstr("phase1_10_images")));
+  // Repetitions give aggregates, some with counters Google Benchmark writes as NaN.
+  r = RunFloornav(
+      FLOORNAV_EXE,
+      "bench --repetitions 2 --filter '^floor_odometry.opencv_orb_peer/fast_threshold:20'" + dir);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("floor_odometry.opencv_orb_peer/fast_threshold:20"));
   r = RunFloornav(FLOORNAV_EXE, "bench --filter no_such_benchmark" + dir);
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_THAT(r.err, HasSubstr("no benchmark matches --filter 'no_such_benchmark'"));
