@@ -46,6 +46,27 @@ std::string WithNonFiniteAsNull(const std::string& json) {
   return std::regex_replace(json, non_finite, ": null");
 }
 
+// A benchmark's peer is named like it with ".peer" at the end ("x.peer" for "x", "a/b.peer"
+// for "a/b") or after its family name, before the arguments ("x.peer/10" for "x/10"); a fixed
+// iteration count may follow.
+bool IsPeer(const std::string& name) {
+  return name.ends_with(".peer") || name.find(".peer/") != std::string::npos;
+}
+
+std::map<std::string, BenchRow>::const_iterator FindPeer(
+    const std::string& name, const std::map<std::string, BenchRow>& medians) {
+  if (auto it = medians.find(name + ".peer"); it != medians.end()) return it;
+  const std::size_t slash = name.find('/');
+  const std::string family = name.substr(0, slash);
+  const std::string args = slash == std::string::npos ? "" : name.substr(slash);
+  const std::string peer = family + ".peer" + args;
+  if (auto it = medians.find(peer); it != medians.end()) return it;
+  // A peer with a fixed iteration count of its own ("x.peer/10/iterations:3" for "x/10").
+  auto it = medians.lower_bound(peer + "/");
+  if (it != medians.end() && it->first.starts_with(peer + "/")) return it;
+  return medians.end();
+}
+
 std::string ShellQuote(const std::string& s) {
   std::string q = "'";
   for (char c : s) {
@@ -114,9 +135,9 @@ Expected<std::vector<BenchRow>> RunBenchmarks(const BenchOptions& options) {
       medians[row.name] = row;
     }
     for (const auto& name : order) {
-      if (name.ends_with(".peer")) continue;
+      if (IsPeer(name)) continue;
       BenchRow row = medians[name];
-      if (auto peer = medians.find(name + ".peer"); peer != medians.end()) {
+      if (auto peer = FindPeer(name, medians); peer != medians.end()) {
         row.has_peer = true;
         row.peer_median = peer->second.median;
         row.peer_label = peer->second.label;

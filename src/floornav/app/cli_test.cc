@@ -39,6 +39,12 @@ TEST(CliTest, BenchFilterRunsOnlyWhatMatchesAndSaysWhenNothingDoes) {
       "bench --repetitions 2 --filter '^floor_odometry.opencv_orb_peer/fast_threshold:20'" + dir);
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_THAT(r.out, HasSubstr("floor_odometry.opencv_orb_peer/fast_threshold:20"));
+  // A peer named before the benchmark's arguments is paired with it, not listed on its own.
+  r = RunFloornav(FLOORNAV_EXE,
+                  "bench --repetitions 1 --filter '^render_walls_10(\\.peer)?/10$'" + dir);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_THAT(r.out, ::testing::ContainsRegex("render_walls_10/10 .* [0-9.]+x"));
+  EXPECT_THAT(r.out, ::testing::Not(HasSubstr("render_walls_10.peer")));
   r = RunFloornav(FLOORNAV_EXE, "bench --filter no_such_benchmark" + dir);
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_THAT(r.err, HasSubstr("no benchmark matches --filter 'no_such_benchmark'"));
