@@ -373,6 +373,7 @@ struct PhaseStart {
         std::abs(AngleDifference(s.T_map_base.yaw_rad, truth_pose.yaw_rad));
     report.replans = s.timings.replans - timings.replans;
     report.sonar_stops = s.timings.sonar_stops - timings.sonar_stops;
+    report.give_ways = s.timings.give_ways - timings.give_ways;
     report.sonar_obstacles = s.timings.sonar_obstacles - timings.sonar_obstacles;
     report.stalls = s.timings.stalls - timings.stalls;
     report.recoveries = s.timings.recoveries - timings.recoveries;
@@ -767,6 +768,7 @@ json ToJson(const PhaseReport& p) {
   j["localization_yaw_error_rad"] = OptionalJson(p.localization_yaw_error_rad);
   j["replans"] = p.replans;
   j["sonar_stops"] = p.sonar_stops;
+  j["give_ways"] = p.give_ways;
   j["sonar_obstacles"] = p.sonar_obstacles;
   j["stalls"] = p.stalls;
   j["recoveries"] = p.recoveries;

@@ -82,6 +82,7 @@ struct PhaseReport {
   std::optional<double> localization_yaw_error_rad;
   std::int64_t replans = 0;
   std::int64_t sonar_stops = 0;
+  std::int64_t give_ways = 0;  // the robot stood still for a mover ahead
   std::int64_t sonar_obstacles = 0;
   std::int64_t stalls = 0;  // contacts found by the wheels not moving (nav.safety.stall_time_s)
   std::int64_t recoveries = 0;

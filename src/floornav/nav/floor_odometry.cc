@@ -84,16 +84,17 @@ void AccumulateRow(const RowView& row, int cols, float x, float y0, float cell, 
 }  // namespace
 
 Expected<void> Validate(const FloorOdometryOptions& o) {
-  if (auto ok =
-          detail::RequirePositive("floor_odometry", {{o.near_m, "near_m"},
-                                                     {o.cell_m, "cell_m"},
-                                                     {o.half_width_m, "half_width_m"},
-                                                     {o.prior_xy_m, "prior_xy_m"},
-                                                     {o.intensity_sigma, "intensity_sigma"},
-                                                     {o.max_rms, "max_rms"},
-                                                     {o.max_yaw_sigma_rad, "max_yaw_sigma_rad"},
-                                                     {o.max_yaw_step_rad, "max_yaw_step_rad"},
-                                                     {o.max_xy_step_m, "max_xy_step_m"}});
+  if (auto ok = detail::RequirePositive("floor_odometry",
+                                        {{o.near_m, "near_m"},
+                                         {o.cell_m, "cell_m"},
+                                         {o.half_width_m, "half_width_m"},
+                                         {o.prior_xy_m, "prior_xy_m"},
+                                         {o.intensity_sigma, "intensity_sigma"},
+                                         {o.max_rms, "max_rms"},
+                                         {o.max_yaw_sigma_rad, "max_yaw_sigma_rad"},
+                                         {o.max_yaw_step_rad, "max_yaw_step_rad"},
+                                         {o.max_yaw_step_still_rad, "max_yaw_step_still_rad"},
+                                         {o.max_xy_step_m, "max_xy_step_m"}});
       !ok)
     return ok;
   if (!(o.far_m > o.near_m) || !std::isfinite(o.far_m))
@@ -104,6 +105,8 @@ Expected<void> Validate(const FloorOdometryOptions& o) {
                      "floor_odometry: the patch must have 8 to 2000 cells a side (now {:.0f} x "
                      "{:.0f}); change cell_m",
                      rows, cols);
+  if (!(o.max_yaw_step_per_rad >= 0) || !std::isfinite(o.max_yaw_step_per_rad))
+    return MakeError(ErrorCode::kConfig, "floor_odometry.max_yaw_step_per_rad must be >= 0");
   if (!(o.blur_cells >= 0) || !std::isfinite(o.blur_cells))
     return MakeError(ErrorCode::kConfig, "floor_odometry.blur_cells must be >= 0");
   if (o.iterations < 1)
@@ -316,7 +319,7 @@ void FloorOdometry::Align(const Pyramid& pyramid, const cv::Mat& mask, const Pos
     out.reason = "floor texture too weak";
   } else if (out.rms > options_.max_rms) {
     out.reason = "the floor patches disagree";
-  } else if (std::abs(out.yaw_correction_rad) > options_.max_yaw_step_rad ||
+  } else if (std::abs(out.yaw_correction_rad) > MaxYawStep(std::abs(odometry.yaw_rad)) ||
              Distance(measured.translation(), odometry.translation()) > options_.max_xy_step_m) {
     out.reason = "too far from odometry";
   } else {

@@ -28,6 +28,7 @@
 // is too weak (max_yaw_sigma_rad) and the frame is refused, so the pose keeps odometry's.
 #pragma once
 
+#include <algorithm>
 #include <opencv2/core.hpp>
 #include <optional>
 #include <vector>
@@ -60,8 +61,18 @@ struct FloorOdometryOptions {
   // intensity_sigma) must be below this: a flat (textureless) patch is refused. Measured on the
   // simulator's speckled floor 0.00012 rad, on a plain floor with sensor noise 0.00047 rad.
   double max_yaw_sigma_rad = 0.00025;
-  double max_yaw_step_rad = 0.05;  // |measured - odometry| rotation per frame
-  double max_xy_step_m = 0.03;     // |measured - odometry| translation per frame
+  // |measured - odometry| rotation per frame: at most max_yaw_step_still_rad plus
+  // max_yaw_step_per_rad of the odometry's own rotation in the frame, and never more than
+  // max_yaw_step_rad. The odometry's heading error grows with the turn (wheel-base error,
+  // wheel slip); driving straight it is a fraction of a milliradian a frame, so a large
+  // "correction" there is a fit pulled by something moving in the patch (a person's feet
+  // stepping through it): measured on the acceptance runs, 52 of 80,000 frames commanded
+  // straight were corrected by 0.015-0.05 rad, 36 of them in the office with its walking
+  // person, and one goal ended 1.38 m off after four such frames in a back-off.
+  double max_yaw_step_rad = 0.05;
+  double max_yaw_step_still_rad = 0.015;
+  double max_yaw_step_per_rad = 0.35;
+  double max_xy_step_m = 0.03;  // |measured - odometry| translation per frame
 };
 Expected<void> Validate(const FloorOdometryOptions& o);
 
@@ -81,6 +92,8 @@ void VisitFields(FloorOdometryOptions& o, V& v) {
   v("max_rms", o.max_rms);
   v("max_yaw_sigma_rad", o.max_yaw_sigma_rad);
   v("max_yaw_step_rad", o.max_yaw_step_rad);
+  v("max_yaw_step_still_rad", o.max_yaw_step_still_rad);
+  v("max_yaw_step_per_rad", o.max_yaw_step_per_rad);
   v("max_xy_step_m", o.max_xy_step_m);
 }
 
@@ -108,6 +121,14 @@ class FloorOdometry {
                       const Pose2& odometry_prev_cur);
 
   const FloorOdometryOptions& options() const { return options_; }
+
+  // The largest |measured - odometry| rotation accepted for a frame in which the odometry
+  // turned by `odometry_turn_rad` (>= 0).
+  double MaxYawStep(double odometry_turn_rad) const {
+    return std::min(
+        options_.max_yaw_step_rad,
+        options_.max_yaw_step_still_rad + options_.max_yaw_step_per_rad * odometry_turn_rad);
+  }
 
  private:
   struct Patch {

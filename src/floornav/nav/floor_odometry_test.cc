@@ -130,6 +130,35 @@ TEST(FloorOdometryTest, MeasuresDrivingAndArcs) {
   EXPECT_LT(arc.max_xy_error, 0.01);
 }
 
+// The same 0.025 rad disagreement with the odometry: accepted in a turn (the odometry's
+// heading error grows with its rotation), refused driving straight, where odometry is good to a
+// fraction of a milliradian a frame and such a fit is pulled by something moving in the patch.
+TEST(FloorOdometryTest, ALargeCorrectionIsRefusedDrivingStraightAndAcceptedInATurn) {
+  auto observe = [](const std::vector<Step>& steps) {
+    FloorOdometryOptions o;
+    o.enabled = true;
+    FloorOdometry vo(sim::TrueFloorCamera(sim::SimCameraOptions{}), o);
+    int accepted = 0;
+    std::string reason;
+    for (const Step& s : steps) {
+      const Pose2 odometry = {s.true_prev_cur.x, s.true_prev_cur.y,
+                              s.true_prev_cur.yaw_rad + 0.025};
+      const FloorMotion m = vo.Observe(s.bgr, s.floor_mask, odometry);
+      accepted += m.accepted;
+      if (!m.accepted && std::string(m.reason) != "first frame") reason = m.reason;
+    }
+    return std::make_pair(accepted, reason);
+  };
+  const auto [turn_accepted, turn_reason] = observe(Drive({4.0, 3.5, 0.3}, 0.0, 0.6, 8));
+  EXPECT_GE(turn_accepted, 6) << turn_reason;  // 0.12 rad a frame: up to 0.05 rad allowed
+  const auto [straight_accepted, straight_reason] = observe(Drive({2.0, 3.0, 0.0}, 0.4, 0.0, 8));
+  EXPECT_EQ(straight_accepted, 0);
+  EXPECT_EQ(straight_reason, "too far from odometry");
+  FloorOdometryOptions o;
+  EXPECT_DOUBLE_EQ(FloorOdometry(sim::TrueFloorCamera(sim::SimCameraOptions{}), o).MaxYawStep(0.0),
+                   o.max_yaw_step_still_rad);
+}
+
 TEST(FloorOdometryTest, ALensWithStrongDistortionIsFollowed) {
   // A wide-angle lens's barrel distortion (0.1 of the radius at the image corners): the patch
   // must be sampled through the lens model, else the turn reads wrong at the patch's sides.

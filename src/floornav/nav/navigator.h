@@ -34,11 +34,13 @@
 // longer than safety.blocked_wait_s is put into the planning map (for
 // replanning.sonar_obstacle_lifetime_s) and the robot switches to another path; a block that
 // marking does not resolve (an echo at a cone edge from an obstacle the map already has) ends in
-// a back-off and a replan. Every command also passes the sweep guard (sonar_safety.h): a turn or
-// arc whose swept rectangular footprint would come within safety.sweep_margin_m of a sonar echo,
-// a mapped obstacle cell or a sonar mark is replaced by the turn in place, a small move forward
-// or back that frees the turn, the opposite turn, or a stop. The stuck clock is not reset by
-// replanning, only by progress or by the robot moving.
+// a back-off and a replan. A blocker that moves (a person walking in, or following the robot
+// as it backs away: safety.give_way_s) is given way instead: the robot stands still, once a
+// block, for up to give_way_s or until the front clears. Every command also passes the sweep guard
+// (sonar_safety.h): a turn or arc whose swept rectangular footprint would come within
+// safety.sweep_margin_m of a sonar echo, a mapped obstacle cell or a sonar mark is replaced by the
+// turn in place, a small move forward or back that frees the turn, the opposite turn, or a stop.
+// The stuck clock is not reset by replanning, only by progress or by the robot moving.
 //
 // Pose tracking (TrackingOptions, scan_tracker.h): before a frame is integrated, its obstacle
 // feet are matched against the obstacles mapped so far (live map plus reference); an accepted
@@ -351,6 +353,7 @@ struct NavigatorTimings {
   std::int64_t plans = 0;                   // planner queries
   std::int64_t replans = 0;                 // path changes after the first plan of a goal
   std::int64_t sonar_stops = 0;             // times the sonar stopped forward motion
+  std::int64_t give_ways = 0;               // times the robot stood still for a mover ahead
   std::int64_t sonar_obstacles = 0;         // obstacles the sonar put into the map
   std::int64_t stalls = 0;  // contacts found by the wheels not moving (stall_time_s)
   std::int64_t recoveries = 0;

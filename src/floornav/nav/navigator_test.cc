@@ -194,6 +194,80 @@ TEST(NavigatorTest, WaitsForAPersonWhoWalksAwayThenContinues) {
   EXPECT_EQ(world.collisions, 0);
 }
 
+// A person in the robot's lane at its bumper, walking at it, who steps forward whenever the
+// robot gives ground and, blocked, waits 5 s before turning back (the simulator's people do the
+// same). The goal lies behind the robot: it cannot turn with the person that close, and every
+// escape move or back-off lets the person follow. Standing still is what frees it.
+struct PersonAtTheBumperResult {
+  Mode mode = Mode::kIdle;
+  std::int64_t give_ways = 0;
+  std::int64_t recoveries = 0;
+  int collisions = 0;
+  double min_gap_m = 1e9;  // person's surface to the robot's body circle
+  std::string status;
+};
+
+PersonAtTheBumperResult RunPersonAtTheBumper(const NavigatorOptions& o) {
+  Navigator nav = MakeNavigator(o);
+  FakeWorld world;
+  const double person_r = 0.25, keep_m = 0.21 + 0.08 + person_r;  // centre to axle when waiting
+  Point2 person{keep_m + 0.01, 0.0};
+  double direction = -1.0, waited_s = 0.0;
+  const auto ring = Ring();
+  nav.Update(world.Inputs(ring, 0.0));
+  EXPECT_TRUE(nav.SetGoal({-3.0, 0.0}).has_value());
+  PersonAtTheBumperResult r;
+  for (double t = 0.1; t < 120.0; t += 0.1) {
+    world.obstacles = {{person, person_r}};
+    const VelocityCommand c = nav.Update(world.Inputs(ring, t));
+    const Mode m = nav.State().mode;
+    if (m == Mode::kReached || m == Mode::kFailed) break;
+    world.Step(c, 0.1);
+    // Walks 0.07 m a step, or as far as keeps keep_m from the robot's axle; waits when that is
+    // (next to) nothing.
+    const Point2 robot = world.pose().translation();
+    double step = 0.07;
+    while (step > 0.0 && Distance({person.x + direction * step, person.y}, robot) < keep_m)
+      step -= 0.005;
+    if (step < 0.004) {
+      waited_s += 0.1;
+      if (waited_s >= 5.0) {
+        direction = -direction;
+        waited_s = 0.0;
+      }
+    } else {
+      person.x += direction * step;
+      waited_s = 0.0;
+    }
+    r.min_gap_m = std::min(
+        r.min_gap_m, Distance(person, world.pose().translation()) - person_r - world.body_radius_m);
+  }
+  r.mode = nav.State().mode;
+  r.give_ways = nav.State().timings.give_ways;
+  r.recoveries = nav.State().timings.recoveries;
+  r.collisions = world.collisions;
+  r.status = nav.State().status_text;
+  return r;
+}
+
+TEST(NavigatorTest, StandsStillForAPersonWhoFollowsEveryBackOffThenGoes) {
+  const PersonAtTheBumperResult r = RunPersonAtTheBumper(TestOptions());
+  EXPECT_EQ(r.mode, Mode::kReached) << r.status;
+  EXPECT_EQ(r.give_ways, 1);
+  EXPECT_EQ(r.recoveries, 0);  // it waited the person out: no back-off drew them after it
+  EXPECT_EQ(r.collisions, 0);
+  EXPECT_GT(r.min_gap_m, -0.05);  // the body circle is wider than the footprint's sides
+
+  // Without giving way the robot keeps edging back, the person keeps following, and only the
+  // back-off recoveries (which fail the goal after recovery.max_consecutive) get it round.
+  NavigatorOptions never = TestOptions();
+  never.safety.give_way_s = 0.0;
+  const PersonAtTheBumperResult without = RunPersonAtTheBumper(never);
+  EXPECT_EQ(without.give_ways, 0);
+  EXPECT_GE(without.recoveries, 2);
+  EXPECT_EQ(without.collisions, 0);
+}
+
 // The sonar clears the live map inside its cones (what the camera mapped and is gone: a person
 // who walked through a door) but never marks it; mapping.use_sonar votes the echoes in too.
 TEST(NavigatorTest, TheSonarClearsTheLiveMapButNeverMarksIt) {
@@ -757,6 +831,14 @@ TEST(NavigatorOptionsTest, DefaultsValidateAndBadValuesAreRejected) {
   EXPECT_NE(wide.error().message.find("wide_search_scale"), std::string::npos);
   o = NavigatorOptions{};
   o.tracking.large_correction_frames = -1;
+  EXPECT_FALSE(Validate(o).has_value());
+  o = NavigatorOptions{};
+  o.safety.give_way_s = std::nan("");
+  auto give_way = Validate(o);
+  ASSERT_FALSE(give_way.has_value());
+  EXPECT_NE(give_way.error().message.find("give_way_s"), std::string::npos);
+  o = NavigatorOptions{};
+  o.safety.mover_shift_m = 0.0;
   EXPECT_FALSE(Validate(o).has_value());
 }
 

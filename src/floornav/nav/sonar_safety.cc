@@ -33,6 +33,13 @@ Expected<void> Validate(const SafetyOptions& o) {
                      "echo_memory_s must be >= 0 (0: off) and echo_memory_range_m > 0, got {} and "
                      "{}",
                      o.echo_memory_s, o.echo_memory_range_m);
+  if (!(o.give_way_s >= 0) || !std::isfinite(o.give_way_s) || !(o.mover_shift_m > 0) ||
+      !std::isfinite(o.mover_shift_m) || !(o.mover_window_s > 0) ||
+      !std::isfinite(o.mover_window_s))
+    return MakeError(ErrorCode::kConfig,
+                     "give_way_s must be >= 0 (0: off), mover_shift_m and mover_window_s > 0, got "
+                     "{}, {} and {}",
+                     o.give_way_s, o.mover_shift_m, o.mover_window_s);
   return {};
 }
 

@@ -60,6 +60,19 @@ struct SafetyOptions {
   // robot drives on).
   double echo_memory_s = 3.0;
   double echo_memory_range_m = 1.5;
+  // Giving way to a mover: when a block has lasted blocked_wait_s (or during a back-off) and
+  // the front echo has come more than mover_shift_m towards the robot's rear along the heading
+  // within the last mover_window_s (a person walking into the robot, or following it as it
+  // backs away; compared at the same heading, the base nearly still), the robot stands still,
+  // without turn or escape move, for up to give_way_s (or until the front clears) before it marks
+  // the obstacle and backs off. A person the robot keeps edging towards never gets past it:
+  // measured on the office acceptance runs (seeds 1-8), five goals failed "stuck" with the
+  // walking person following each back-off along the corridor; with giving way none did, and
+  // the 640 goals went from 603 to 613 reached with the floor odometry's limit (docs/mission.md).
+  // Once a block (0 = off).
+  double give_way_s = 7.0;
+  double mover_shift_m = 0.08;
+  double mover_window_s = 2.5;
 };
 Expected<void> Validate(const SafetyOptions& o);
 
@@ -84,6 +97,9 @@ void VisitFields(SafetyOptions& o, V& v) {
   v("stall_time_s", o.stall_time_s);
   v("echo_memory_s", o.echo_memory_s);
   v("echo_memory_range_m", o.echo_memory_range_m);
+  v("give_way_s", o.give_way_s);
+  v("mover_shift_m", o.mover_shift_m);
+  v("mover_window_s", o.mover_window_s);
 }
 
 struct SafetyAssessment {

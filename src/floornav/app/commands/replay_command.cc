@@ -128,6 +128,7 @@ FLOORNAV_COMMAND(replay, "replay",
         {"mode", std::string(nav::ToString(s.mode))},
         {"status", s.status_text},
         {"sonar_stops", s.timings.sonar_stops},
+        {"give_ways", s.timings.give_ways},
         {"plans", s.timings.plans}};
     if (auto ok = WriteFileAtomic(dir + "replay.json", report.dump(2) + "\n"); !ok)
       return tl::unexpected(ok.error());

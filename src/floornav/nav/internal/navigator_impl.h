@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <deque>
 #include <limits>
 #include <memory>
 #include <optional>
@@ -175,6 +176,16 @@ struct Navigator::Impl {
   std::optional<Timestamp> stall_since;  // forward commanded, the wheels not moving, since
   Timestamp last_front_blocked{0};
   int marks_while_blocked = 0;  // sonar marks since this block began
+  // Giving way to a mover (SafetyOptions::give_way_s): the recent front echoes, and the end of
+  // the current wait.
+  struct FrontEcho {
+    Timestamp time;
+    Pose2 T_odom_base;
+    double clearance_m = 0.0;
+  };
+  std::deque<FrontEcho> front_echoes;
+  std::optional<Timestamp> give_way_until;
+  bool gave_way = false;  // during this block
   // Sweep guard: an opposite turn chosen because the wanted one would hit, kept for a while
   // (turning back and forth at a wall would not get anywhere).
   std::optional<VelocityCommand> guard_turn;
@@ -246,6 +257,8 @@ struct Navigator::Impl {
     consecutive_recoveries = 0;
     replan_requested = true;
     last_improvement_check = now;
+    give_way_until.reset();
+    gave_way = false;
     ResetProgress();
   }
 
@@ -1025,6 +1038,7 @@ struct Navigator::Impl {
       const bool rear_blocked =
           have_safety && safety.rear_clearance_m <= options.safety.stop_distance_m * 0.5;
       const VelocityCommand back{-o.back_off_mps, 0.0};
+      if (FollowedByAMover()) return {};
       if (moved >= o.back_off_m || elapsed > o.step_timeout_s || rear_blocked ||
           o.back_off_m <= 0 || GuardBlocks(back)) {
         if (recovery_back_off_only) {
@@ -1159,6 +1173,9 @@ struct Navigator::Impl {
         break;
     }
 
+    RecordFrontEcho();
+    const bool giving_way = GivingWay();
+    if (giving_way) cmd = {};
     cmd = GuardSweep(cmd);
     // Sonar safety, last word before the wheels.
     const SafetyFilterResult filtered =
@@ -1166,13 +1183,17 @@ struct Navigator::Impl {
     st.front_blocked = filtered.front_blocked;
     st.front_clearance_m = safety.front_clearance_m;
     const bool wants_forward = cmd.linear_mps > 0.0 || follower.HasPath();
-    if (Moving(st.mode) && filtered.front_blocked && wants_forward) {
+    if (giving_way) {
+      last_front_blocked = now;
+    } else if (Moving(st.mode) && filtered.front_blocked && wants_forward) {
       last_front_blocked = now;
       if (!blocked) {
         blocked = true;
         blocked_since = now;
         marks_while_blocked = 0;
         ++st.timings.sonar_stops;
+      } else if (Seconds(now, blocked_since) > options.safety.blocked_wait_s && StartGivingWay()) {
+        // (GivingWay() holds the robot from the next cycle on.)
       } else if (Seconds(now, blocked_since) > options.safety.blocked_wait_s) {
         // The obstacle stays: mark it and switch paths; if marking changes nothing (the echo
         // is an obstacle the map already has, seen at a cone edge) or the robot is still
@@ -1187,11 +1208,12 @@ struct Navigator::Impl {
         }
       }
       // (A recovery or a failure just started keeps its own status.)
-      if (Moving(st.mode) && !st.status_text.starts_with("stopped"))
+      if (Moving(st.mode) && !st.status_text.starts_with("stopped") && !give_way_until)
         SetStatus(fmt::format("stopped: obstacle {:.2f} m ahead", safety.front_clearance_m));
     } else if (!filtered.front_blocked && Seconds(now, last_front_blocked) > 1.0) {
       // Clear for a second (sonar noise around the stop distance does not restart the wait).
       blocked = false;
+      gave_way = false;
     }
     cmd = filtered.command;
     if (Stalled()) cmd = {};
@@ -1199,6 +1221,85 @@ struct Navigator::Impl {
     st.command = cmd;
     st.timings.cycle_ms = detail::MsSince(t_start);
     return cmd;
+  }
+
+  // --- giving way to a mover (SafetyOptions::give_way_s) ---
+
+  // Keeps the front echoes of the last mover_window_s: the odometry pose and the clearance.
+  // Only while the base is nearly still or creeping (an escape move, a back-off): a scan is a
+  // little older than the odometry, and at cruise speed or in a fast turn that lag alone moves
+  // a wall's echo by several centimetres.
+  void RecordFrontEcho() {
+    const SafetyOptions& so = options.safety;
+    while (!front_echoes.empty() && Seconds(now, front_echoes.front().time) > so.mover_window_s)
+      front_echoes.pop_front();
+    constexpr double kCreepMps = 0.15, kCreepRadps = 0.3;
+    if (!have_safety || !(safety.front_clearance_m <= so.slow_distance_m)) return;
+    if (std::abs(odom_linear_mps) > kCreepMps || std::abs(odom_angular_radps) > kCreepRadps) return;
+    front_echoes.push_back({now, st.T_odom_base, safety.front_clearance_m});
+  }
+
+  // True when the nearest echo ahead has come more than mover_shift_m towards the robot's rear
+  // along the heading within the window: a person walking in, or following the robot as it
+  // backs away (a wall the robot backs away from stays put). Only echoes taken at nearly the
+  // same heading are compared, so that a turn sweeping the beams along a wall is not motion.
+  bool MoverAhead() const {
+    constexpr double kSameHeadingRad = 0.05;
+    if (front_echoes.size() < 2) return false;
+    const FrontEcho& latest = front_echoes.back();
+    const double c = std::cos(latest.T_odom_base.yaw_rad), s = std::sin(latest.T_odom_base.yaw_rad);
+    auto along = [&](const FrontEcho& e) {
+      const Point2 p = e.T_odom_base.translation();
+      return c * p.x + s * p.y + e.clearance_m;
+    };
+    for (const FrontEcho& e : front_echoes) {
+      const double turned = AngleDifference(e.T_odom_base.yaw_rad, latest.T_odom_base.yaw_rad);
+      if (std::abs(turned) > kSameHeadingRad) continue;
+      if (along(e) - along(latest) > options.safety.mover_shift_m) return true;
+    }
+    return false;
+  }
+
+  // During a back-off: what stood ahead follows the robot back. Ends the recovery and gives
+  // way instead (backing further only draws the person after the robot).
+  bool FollowedByAMover() {
+    if (gave_way || options.safety.give_way_s <= 0 || !have_safety ||
+        !(safety.front_clearance_m <= options.safety.stop_distance_m) || !MoverAhead())
+      return false;
+    EndRecovery();
+    if (!Moving(st.mode)) return false;
+    return StartGivingWay();
+  }
+
+  // At the end of a block's wait: starts standing still when the blocker moves. Once a block:
+  // again only after the front has been clear for a second or a wait ended with it clear.
+  bool StartGivingWay() {
+    const SafetyOptions& so = options.safety;
+    if (gave_way || so.give_way_s <= 0 || st.mode == Mode::kRecovering || !MoverAhead())
+      return false;
+    gave_way = true;
+    give_way_until = now + FromSeconds(so.give_way_s);
+    ++st.timings.give_ways;
+    SetStatus(fmt::format("giving way: something moves {:.2f} m ahead", safety.front_clearance_m));
+    return true;
+  }
+
+  // True while the robot gives way; ends when the time is up, the front clears or the mode
+  // changes, and then restarts the block's wait (the mark and the back-off come after it).
+  bool GivingWay() {
+    if (!give_way_until) return false;
+    const bool clear = !have_safety || safety.front_clearance_m > options.safety.stop_distance_m;
+    if (now >= *give_way_until || clear || !Moving(st.mode) || st.mode == Mode::kRecovering) {
+      give_way_until.reset();
+      // What moved has moved off: a new block is a new reason to give way.
+      if (clear) gave_way = false;
+      blocked_since = now;
+      ResetProgress();
+      if (st.mode == Mode::kGoTo || st.mode == Mode::kReturnHome) SetDrivingStatus();
+      return false;
+    }
+    ResetProgress();  // waiting for a person is not being stuck
+    return true;
   }
 
   // True when the last command drove forward and the wheels have not moved for
