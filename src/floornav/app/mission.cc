@@ -260,9 +260,11 @@ class Rig {
 
   // Tells the navigator the robot's true pose, bound to the odometry of this same instant. The
   // last cycle's reading is one step old: a robot still turning would start with that step's
-  // rotation as a heading error (6 degrees at the 1 rad/s turn rate).
+  // rotation as a heading error (6 degrees at the 1 rad/s turn rate). The odometry is the
+  // robot's, the one every cycle gives the navigator (the P2OS driver's behind p2os-sim).
   void StartNavigatorOnTheTruth() {
-    nav_->Update({sim_->Now(), *sim_->ReadOdometry(), std::nullopt, std::nullopt});
+    if (auto odom = base_->ReadOdometry()) last_odom_ = *odom;
+    nav_->Update({sim_->Now(), last_odom_, std::nullopt, std::nullopt});
     true_pose_at_estimate_ = sim_->TruePose();
     nav_->SetPose(true_pose_at_estimate_);
   }

@@ -72,20 +72,29 @@ TEST(MissionCliTest, MissingWorldFileIsARuntimeError) {
   EXPECT_THAT(r.err, HasSubstr("none.yaml"));
 }
 
-// Path length of the true trajectory in trajectory.csv for one phase.
-double TrueDistance(const std::string& csv_path, const std::string& phase, int* rows) {
+// The rows of a trajectory.csv after its header, each split at every comma (the numeric
+// columns come first; a quoted status may hold commas of its own).
+std::vector<std::vector<std::string>> TrajectoryRows(const std::string& csv_path) {
   std::ifstream in(csv_path);
   std::string line;
   std::getline(in, line);  // header
+  std::vector<std::vector<std::string>> rows;
+  while (std::getline(in, line)) {
+    std::stringstream ss(line);
+    std::string cell;
+    std::vector<std::string>& cells = rows.emplace_back();
+    while (std::getline(ss, cell, ',')) cells.push_back(cell);
+  }
+  return rows;
+}
+
+// Path length of the true trajectory in trajectory.csv for one phase.
+double TrueDistance(const std::string& csv_path, const std::string& phase, int* rows) {
   double total = 0;
   bool have = false;
   double px = 0, py = 0;
   *rows = 0;
-  while (std::getline(in, line)) {
-    std::stringstream ss(line);
-    std::string cell;
-    std::vector<std::string> cells;
-    while (std::getline(ss, cell, ',')) cells.push_back(cell);
+  for (const std::vector<std::string>& cells : TrajectoryRows(csv_path)) {
     if (cells.size() < 11 || cells[1] != phase) continue;
     const double x = std::stod(cells[2]), y = std::stod(cells[3]);
     if (have) total += std::hypot(x - px, y - py);
@@ -183,18 +192,11 @@ TEST(MissionCliTest, AcceptanceStartsEveryGoalOnTheTruePoseEvenWhileTheRobotMove
       FLOORNAV_EXE,
       "acceptance --no-progress --world office --goals 4 --goal-timeout 4 --out " + out);
   ASSERT_TRUE(r.exit_code == 0 || r.exit_code == 1) << r.err;
-  std::ifstream in(out + "/trajectory-office.csv");
-  std::string line;
-  std::getline(in, line);  // header
   std::string phase;
   int goals = 0, moving_starts = 0;
   double last_linear = 0, last_angular = 0;
-  while (std::getline(in, line)) {
-    std::stringstream ss(line);
-    std::string cell;
-    std::vector<std::string> cells;
-    while (cells.size() < 10 && std::getline(ss, cell, ',')) cells.push_back(cell);
-    ASSERT_EQ(cells.size(), 10u) << line;
+  for (const std::vector<std::string>& cells : TrajectoryRows(out + "/trajectory-office.csv")) {
+    ASSERT_GE(cells.size(), 10u);
     if (cells[1] != phase) {
       phase = cells[1];
       ++goals;

@@ -110,8 +110,11 @@ WallHeadingResult WallHeading::Observe(const std::vector<Point2>& points_base,
       sum_cos_ += run.length_m * std::cos(a);
       sum_sin_ += run.length_m * std::sin(a);
       sum_length_ += run.length_m;
-      if (options_.lock_on_inliers)
-        learnt_.push_back({ModQuarter(T_map_base.yaw_rad + run.angle_rad), run.length_m});
+      if (options_.lock_on_inliers) {
+        const double angle = ModQuarter(T_map_base.yaw_rad + run.angle_rad);
+        learnt_.push_back({angle, run.length_m, run.length_m * std::cos(4 * angle),
+                           run.length_m * std::sin(4 * angle)});
+      }
     }
     if (sum_length_ < options_.lock_length_m) return result;
     const double resultant = std::hypot(sum_cos_, sum_sin_) / sum_length_;
@@ -153,8 +156,8 @@ std::optional<double> WallHeading::InlierAxis() const {
     for (const LearntRun& r : learnt_) {
       if (std::abs(ModQuarter(r.angle_rad - candidate.angle_rad)) > window) continue;
       length += r.length_m;
-      c += r.length_m * std::cos(4 * r.angle_rad);
-      s += r.length_m * std::sin(4 * r.angle_rad);
+      c += r.weighted_cos4;
+      s += r.weighted_sin4;
     }
     if (length > best_length) {
       best_length = length;

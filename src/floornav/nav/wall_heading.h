@@ -120,6 +120,7 @@ class WallHeading {
   struct LearntRun {
     double angle_rad;  // map frame, modulo a quarter turn
     double length_m;
+    double weighted_cos4, weighted_sin4;  // length_m * cos / sin of 4 * angle_rad
   };
   std::vector<LearntRun> learnt_;  // lock_on_inliers only
 };

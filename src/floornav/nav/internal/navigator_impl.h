@@ -1187,14 +1187,15 @@ struct Navigator::Impl {
       last_front_blocked = now;
     } else if (Moving(st.mode) && filtered.front_blocked && wants_forward) {
       last_front_blocked = now;
+      const bool waited = blocked && Seconds(now, blocked_since) > options.safety.blocked_wait_s;
       if (!blocked) {
         blocked = true;
         blocked_since = now;
         marks_while_blocked = 0;
         ++st.timings.sonar_stops;
-      } else if (Seconds(now, blocked_since) > options.safety.blocked_wait_s && StartGivingWay()) {
-        // (GivingWay() holds the robot from the next cycle on.)
-      } else if (Seconds(now, blocked_since) > options.safety.blocked_wait_s) {
+      } else if (waited && st.mode != Mode::kRecovering && MayGiveWay()) {
+        GiveWay();  // GivingWay() holds the robot from the next cycle on
+      } else if (waited) {
         // The obstacle stays: mark it and switch paths; if marking changes nothing (the echo
         // is an obstacle the map already has, seen at a cone edge) or the robot is still
         // blocked after that, back off and replan from there.
@@ -1263,25 +1264,25 @@ struct Navigator::Impl {
   // During a back-off: what stood ahead follows the robot back. Ends the recovery and gives
   // way instead (backing further only draws the person after the robot).
   bool FollowedByAMover() {
-    if (gave_way || options.safety.give_way_s <= 0 || !have_safety ||
-        !(safety.front_clearance_m <= options.safety.stop_distance_m) || !MoverAhead())
+    if (!have_safety || !(safety.front_clearance_m <= options.safety.stop_distance_m) ||
+        !MayGiveWay())
       return false;
     EndRecovery();
     if (!Moving(st.mode)) return false;
-    return StartGivingWay();
+    GiveWay();
+    return true;
   }
 
-  // At the end of a block's wait: starts standing still when the blocker moves. Once a block:
-  // again only after the front has been clear for a second or a wait ended with it clear.
-  bool StartGivingWay() {
-    const SafetyOptions& so = options.safety;
-    if (gave_way || so.give_way_s <= 0 || st.mode == Mode::kRecovering || !MoverAhead())
-      return false;
+  // A mover ahead that the robot has not given way to yet. Once a block: again only after the
+  // front has been clear for a second or a wait ended with it clear.
+  bool MayGiveWay() const { return !gave_way && options.safety.give_way_s > 0 && MoverAhead(); }
+
+  // Starts standing still (GivingWay() holds the robot until the wait ends).
+  void GiveWay() {
     gave_way = true;
-    give_way_until = now + FromSeconds(so.give_way_s);
+    give_way_until = now + FromSeconds(options.safety.give_way_s);
     ++st.timings.give_ways;
     SetStatus(fmt::format("giving way: something moves {:.2f} m ahead", safety.front_clearance_m));
-    return true;
   }
 
   // True while the robot gives way; ends when the time is up, the front clears or the mode
