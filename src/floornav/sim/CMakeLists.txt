@@ -1,5 +1,7 @@
 floornav_add_library(sim
-  SOURCES world.cc scene.cc camera_model.cc renderer.cc sim_cli.cc simulator.cc recording.cc world_image.cc
+  SOURCES world.cc scene.cc camera_model.cc renderer.cc render/reference_renderer.cc
+          render/fast_renderer.cc render/floor_shading.cc render/shading_kernels.cc
+          sim_cli.cc simulator.cc recording.cc world_image.cc
   DEPS floornav_core floornav_camera floornav_mapping floornav_robot opencv_imgproc opencv_calib3d)
 
 # P2OS/ARCOS emulator in front of the simulator (the real driver runs against it).
