@@ -1,6 +1,7 @@
 floornav_add_library(planning
   SOURCES planner.cc moving_ai.cc grid_astar.cc planning_image.cc map_loading.cc
-          internal/lattice.cc internal/cspace.cc
+          internal/lattice.cc internal/cspace.cc internal/corner_graph.cc
+          internal/corner_search.cc
   DEPS floornav_core floornav_mapping opencv_core opencv_imgproc)
 
 floornav_add_test(lattice_test DEPS floornav_planning)
