@@ -1,5 +1,6 @@
 floornav_add_library(localization
-  SOURCES vectorize.cc map_matcher.cc match_picture.cc correlative.cc
+  SOURCES vectorize.cc map_matcher.cc angle_hypotheses.cc match_verification.cc
+          match_picture.cc correlative.cc
   DEPS floornav_core floornav_mapping)
 
 # Test-only helpers: CARMEN logs (gzip through zlib), local maps from scans, map windows.

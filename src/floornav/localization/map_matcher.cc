@@ -7,83 +7,10 @@
 #include <vector>
 
 #include "floornav/localization/internal/correlative.h"
+#include "floornav/localization/internal/match_steps.h"
 #include "floornav/localization/internal/wall_mask.h"
 
 namespace floornav::localization {
-namespace {
-
-// A pose hypothesis, stored as where the local map's reference point (the centroid of its
-// segments) lands in the global map and the yaw: origin-independent coordinates.
-struct Hypothesis {
-  double x, y, yaw, weight;
-  double density = 0;
-};
-
-// Open-addressing table from a 64-bit bin key to a range of a sorted array.
-class BinTable {
- public:
-  explicit BinTable(std::size_t n) {
-    std::size_t cap = 16;
-    while (cap < 2 * n + 1) cap <<= 1;
-    keys_.assign(cap, kEmpty);
-    ranges_.assign(cap, {0, 0});
-    mask_ = cap - 1;
-  }
-  void Insert(std::uint64_t key, int begin, int end) {
-    std::size_t i = Hash(key) & mask_;
-    while (keys_[i] != kEmpty) i = (i + 1) & mask_;
-    keys_[i] = key;
-    ranges_[i] = {begin, end};
-  }
-  const std::pair<int, int>* Find(std::uint64_t key) const {
-    std::size_t i = Hash(key) & mask_;
-    while (keys_[i] != kEmpty) {
-      if (keys_[i] == key) return &ranges_[i];
-      i = (i + 1) & mask_;
-    }
-    return nullptr;
-  }
-
- private:
-  static constexpr std::uint64_t kEmpty = ~std::uint64_t{0};
-  static std::size_t Hash(std::uint64_t k) {
-    k ^= k >> 33;
-    k *= 0xff51afd7ed558ccdULL;
-    k ^= k >> 33;
-    return static_cast<std::size_t>(k);
-  }
-  std::vector<std::uint64_t> keys_;
-  std::vector<std::pair<int, int>> ranges_;
-  std::size_t mask_ = 0;
-};
-
-std::uint64_t BinKey(int ix, int iy, int it) {
-  return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(ix) & 0x1fffff) << 42) |
-         (static_cast<std::uint64_t>(static_cast<std::uint32_t>(iy) & 0x1fffff) << 21) |
-         (static_cast<std::uint64_t>(static_cast<std::uint32_t>(it) & 0x1fffff));
-}
-
-Segment Transform(const Pose2& T, const Segment& s) {
-  Segment out = s;
-  out.start = T * s.start;
-  out.end = T * s.end;
-  return out;
-}
-
-double LineDistance(Point2 p, const Segment& s) {
-  const Point2 d = s.end - s.start;
-  const double len = Norm(d);
-  if (len <= 0) return Distance(p, s.start);
-  return std::abs(Cross(d, p - s.start)) / len;
-}
-
-struct MatchTerm {
-  int global = -1;
-  double term = 0;
-};
-
-}  // namespace
-
 // Local points of the correlative search: the wall surface (occupied cells next to free ones)
 // and free cells away from the walls, thinned to one per bin, relative to the walls' centroid.
 MapMatcher::CorrelativePoints MapMatcher::CorrelativeLocalPoints(
@@ -366,19 +293,20 @@ Expected<LocalizationResult> MapMatcher::DoMatch(const mapping::OccupancyGrid& l
   }
   LocalizationResult result;
   result.global_angles = static_cast<int>(angles_.size());
-  const std::vector<Segment> local_segments = Vectorize(local, o);
-  const std::vector<Angle> local_angles = ExtractAngles(local_segments, o);
-  result.local_segments = static_cast<int>(local_segments.size());
-  result.local_angles = static_cast<int>(local_angles.size());
+  internal::MatchQuery q;
+  q.segments = Vectorize(local, o);
+  q.angles = ExtractAngles(q.segments, o);
+  result.local_segments = static_cast<int>(q.segments.size());
+  result.local_angles = static_cast<int>(q.angles.size());
   // Small local maps (few corners, little wall) are searched correlatively instead of by
   // angle votes.
   double wall_length = 0;
-  for (const Segment& sg : local_segments) wall_length += sg.length_m();
+  for (const Segment& sg : q.segments) wall_length += sg.length_m();
   result.local_wall_length_m = wall_length;
-  const bool use_corr = o.correlative_below_angles > 0 &&
-                        static_cast<int>(local_angles.size()) < o.correlative_below_angles &&
-                        wall_length <= o.correlative_max_wall_length_m;
-  if (local_segments.empty()) {
+  q.use_corr = o.correlative_below_angles > 0 &&
+               static_cast<int>(q.angles.size()) < o.correlative_below_angles &&
+               wall_length <= o.correlative_max_wall_length_m;
+  if (q.segments.empty()) {
     result.reason = "the local map has no walls";
     return result;
   }
@@ -386,537 +314,233 @@ Expected<LocalizationResult> MapMatcher::DoMatch(const mapping::OccupancyGrid& l
     result.reason = "the global map has no corners";
     return result;
   }
-  if (!use_corr && static_cast<int>(local_angles.size()) < o.min_local_angles) {
-    result.reason = fmt::format("the local map has {} corner(s), {} needed", local_angles.size(),
+  if (!q.use_corr && static_cast<int>(q.angles.size()) < o.min_local_angles) {
+    result.reason = fmt::format("the local map has {} corner(s), {} needed", q.angles.size(),
                                 o.min_local_angles);
     return result;
   }
   // Reference point of the local map: the length-weighted centroid of its segments.
-  Point2 ref;
-  double total_length = 0;
-  for (const Segment& s : local_segments) {
-    ref += s.length_m() * s.centroid();
-    total_length += s.length_m();
+  for (const Segment& s : q.segments) {
+    q.ref += s.length_m() * s.centroid();
+    q.total_length += s.length_m();
   }
-  ref = ref / total_length;
-
+  q.ref = q.ref / q.total_length;
   // Points along the local walls (every cell) for the agreement check.
-  std::vector<Point2> local_surface;
-  for (const Segment& seg : local_segments) {
+  for (const Segment& seg : q.segments) {
     const int n = std::max(1, static_cast<int>(seg.length_m() / local.resolution_m()));
     for (int k = 0; k <= n; ++k) {
-      local_surface.push_back(seg.start + (static_cast<double>(k) / n) * (seg.end - seg.start));
+      q.surface.push_back(seg.start + (static_cast<double>(k) / n) * (seg.end - seg.start));
     }
   }
-  const double third_m = resolution_m_ / 3.0;
-  auto agreement = [&](const Pose2& T) {
-    if (local_surface.empty()) return 0.0;
-    double sum = 0;
-    auto lookup = [&](Point2 p, int& dist, mapping::CellState& st) {
-      const auto c = global_geometry_.WorldToCell(p);
-      if (!c) {
-        dist = 255;
-        st = mapping::CellState::kUnknown;
-        return;
-      }
-      const std::size_t i = static_cast<std::size_t>(c->y) * global_geometry_.width + c->x;
-      dist = wall_distance_[i];
-      st = global_cells_[i];
-    };
-    for (Point2 p : local_surface) {
-      int dist;
-      mapping::CellState st;
-      lookup(T * p, dist, st);
-      const double d = dist * third_m;
-      if (d <= 0.1) {
-        sum += 1;
-      } else if (d <= 0.25) {
-        sum += (0.25 - d) / 0.15;
-      } else if (d > 0.3 && st == mapping::CellState::kFree) {
-        sum -= 1;
-      }
-    }
-    return std::clamp(sum / local_surface.size(), 0.0, 1.0);
-  };
-
-  const double distinct_xy = o.distinct_xy_m;
-  const double distinct_yaw = DegToRad(o.distinct_yaw_deg);
-  auto same_pose = [&](double x1, double y1, double t1, double x2, double y2, double t2) {
-    return std::hypot(x1 - x2, y1 - y2) < distinct_xy &&
-           std::abs(AngleDifference(t1, t2)) < distinct_yaw;
-  };
-  struct Peak {
-    double x, y, yaw, vote;
-  };
-  std::vector<Peak> peaks;
-  Point2 prior_ref;
-  if (prior) prior_ref = prior->pose * ref;
-  // Correlative search (step 3b): the best few poses of the local walls on the global map.
-  CorrelativePoints corr_points;
-  if (use_corr) {
-    corr_points = CorrelativeLocalPoints(local, local_segments);
-    if (corr_points.walls.empty()) {
+  internal::SearchWindow window;
+  if (prior) {
+    window = {prior->pose, prior->radius_m, prior->yaw_rad};
+    q.prior = &window;
+    q.prior_ref = prior->pose * q.ref;
+  }
+  const internal::GlobalView g{segments_,      angles_,       index_origin_, index_cell_m_,
+                               index_width_,   index_height_, index_,        global_geometry_,
+                               wall_distance_, global_cells_, resolution_m_};
+  std::optional<internal::CorrelativeView> corr;
+  if (q.use_corr) {
+    CorrelativePoints points = CorrelativeLocalPoints(local, q.segments);
+    if (points.walls.empty()) {
       result.reason = "the local map has no walls";
       return result;
     }
+    q.corr_walls = std::move(points.walls);
+    q.corr_free = std::move(points.free);
+    q.corr_centre = points.centre;
     const auto& pyr = Pyramids();
-    internal::CorrelativeQuery q;
-    q.wall_points = corr_points.walls;
-    q.free_points = corr_points.free;
-    q.keep = std::max(2, o.correlative_keep);
-    q.distinct_xy_m = o.distinct_xy_m;
-    q.distinct_yaw_rad = DegToRad(o.distinct_yaw_deg);
-    // Poses below (1 - margin) x the acceptance level cannot make the best one ambiguous.
-    q.min_score = static_cast<int>(std::floor((1.0 - o.ambiguity_margin) * o.correlative_min_score *
-                                              100.0 * static_cast<double>(q.wall_points.size())));
-    const double step = DegToRad(o.correlative_yaw_step_deg);
-    if (prior) {
-      const double yaw0 = prior->pose.yaw_rad;
-      for (double d = -prior->yaw_rad; d <= prior->yaw_rad + 1e-9; d += step)
-        q.yaws.push_back(NormalizeAngle(yaw0 + d));
-      const Point2 centre = prior->pose * corr_points.centre;
-      const double r = prior->radius_m;
-      const mapping::CellIndex lo = global_geometry_.CellAt(centre - Point2{r, r});
-      const mapping::CellIndex hi = global_geometry_.CellAt(centre + Point2{r, r});
-      q.x0 = std::max(pyr.x0, lo.x);
-      q.x1 = std::min(pyr.x1, hi.x);
-      q.y0 = std::max(pyr.y0, lo.y);
-      q.y1 = std::min(pyr.y1, hi.y);
-    } else {
-      const int n = std::max(1, static_cast<int>(std::lround(2 * kPi / step)));
-      // Yaw prefilter: rotations that line the local wall directions up with the global ones
-      // (circular correlation of length-weighted direction histograms, 1 degree bins).
-      std::vector<double> corr(static_cast<std::size_t>(n), 1.0);
-      if (o.correlative_yaw_filter > 0) {
-        const auto& gh = GlobalDirectionHistogram();
-        std::vector<double> lh(360, 0.0);
-        for (const Segment& sg : local_segments) {
-          const int bin =
-              static_cast<int>(std::floor(RadToDeg(NormalizeAngle(sg.direction_rad())) + 180.0)) %
-              360;
-          lh[static_cast<std::size_t>(std::max(0, bin))] += sg.length_m();
-        }
-        double best = 0;
-        for (int k = 0; k < n; ++k) {
-          const int shift = static_cast<int>(std::lround(RadToDeg(k * 2 * kPi / n)));  // -pi + yaw
-          double c = 0;
-          for (int b = 0; b < 360; ++b) {
-            if (lh[static_cast<std::size_t>(b)] == 0) continue;
-            // A local wall at direction d lands at d + yaw; yaw = -pi + k * step.
-            c += lh[static_cast<std::size_t>(b)] *
-                 gh[static_cast<std::size_t>(((b + shift + 180) % 360 + 360) % 360)];
-          }
-          corr[static_cast<std::size_t>(k)] = c;
-          best = std::max(best, c);
-        }
-        for (double& c : corr) c = best > 0 ? c / best : 1.0;
-      }
-      for (int k = 0; k < n; ++k) {
-        if (corr[static_cast<std::size_t>(k)] >= o.correlative_yaw_filter)
-          q.yaws.push_back(NormalizeAngle(-kPi + k * 2 * kPi / n));
-      }
-      q.x0 = pyr.x0;
-      q.x1 = pyr.x1;
-      q.y0 = pyr.y0;
-      q.y1 = pyr.y1;
-    }
-    const auto poses = internal::SearchCorrelative(pyr.walls, pyr.free, global_geometry_, q);
-    result.hypotheses = static_cast<std::int64_t>(q.yaws.size());
-    for (const auto& cp : poses) {
-      const double c = std::cos(cp.yaw), sn = std::sin(cp.yaw);
-      const Pose2 T{cp.centre.x - (c * corr_points.centre.x - sn * corr_points.centre.y),
-                    cp.centre.y - (sn * corr_points.centre.x + c * corr_points.centre.y), cp.yaw};
-      const Point2 landed = T * ref;
-      peaks.push_back({landed.x, landed.y, cp.yaw,
-                       cp.score / (100.0 * static_cast<double>(corr_points.walls.size()))});
-    }
-    if (peaks.empty()) {
-      result.reason =
-          fmt::format("no pose explains {:.0f}% of the local walls (correlative search)",
-                      100 * o.correlative_min_score);
-      return result;
-    }
+    const bool filter = !prior && o.correlative_yaw_filter > 0;
+    corr.emplace(internal::CorrelativeView{pyr.walls, pyr.free, pyr.x0, pyr.x1, pyr.y0, pyr.y1,
+                                           filter ? &GlobalDirectionHistogram() : nullptr});
   }
-  // Score of a pose on the correlative grids, per local wall point (<= 1).
-  auto corr_score = [&](const Pose2& T) {
-    const auto& pyr = Pyramids();
-    const Pose2 Tc = T * Pose2{corr_points.centre.x, corr_points.centre.y, 0.0};
-    int sum = 0;
-    for (Point2 p : corr_points.walls) {
-      const mapping::CellIndex c = global_geometry_.CellAt(Tc * p);
-      sum += pyr.walls.at(0, c.x, c.y);
-    }
-    for (Point2 p : corr_points.free) {
-      const mapping::CellIndex c = global_geometry_.CellAt(Tc * p);
-      sum += pyr.free.at(0, c.x, c.y);
-    }
-    return sum / (100.0 * static_cast<double>(std::max<std::size_t>(1, corr_points.walls.size())));
-  };
-
-  // --- Hypotheses (eq. 12) ---
-  if (!use_corr) {
-    std::vector<Hypothesis> hyps;
-    hyps.reserve(local_angles.size() * angles_.size() / 2 + 16);
-    for (const Angle& la : local_angles) {
-      for (const Angle& ga : angles_) {
-        const double damp = std::abs(la.amplitude_deg - ga.amplitude_deg);
-        if (damp > o.max_amplitude_difference_deg) continue;
-        const double yaw = NormalizeAngle(ga.orientation_rad - la.orientation_rad);
-        const double c = std::cos(yaw), s = std::sin(yaw);
-        // Where ref lands: ga.vertex + R * (ref - la.vertex).
-        const Point2 d = ref - la.vertex;
-        const double x = ga.vertex.x + c * d.x - s * d.y;
-        const double y = ga.vertex.y + s * d.x + c * d.y;
-        if (prior) {
-          if (std::hypot(x - prior_ref.x, y - prior_ref.y) > prior->radius_m) continue;
-          if (std::abs(AngleDifference(yaw, prior->pose.yaw_rad)) > prior->yaw_rad) continue;
-        }
-        hyps.push_back({x, y, yaw, o.vote_height * std::exp(-damp / o.amplitude_scale_deg)});
-      }
-    }
-    result.hypotheses = static_cast<std::int64_t>(hyps.size());
-    if (hyps.empty()) {
-      result.reason = "no pair of local and global corners agrees";
-      return result;
-    }
-
-    // --- Summed Gaussians, evaluated at the hypotheses (binned: 3 sigma bins, 2 per axis) ---
-    const double sxy = o.sigma_xy_m;
-    const double sth = DegToRad(o.sigma_theta_deg);
-    const double bxy = 3 * sxy;
-    const int n_theta = std::max(1, static_cast<int>(std::floor(2 * kPi / (3 * sth))));
-    const double bth = 2 * kPi / n_theta;
-    struct Binned {
-      std::uint64_t key;
-      int index;
-    };
-    std::vector<Binned> binned(hyps.size());
-    auto bin_of = [&](const Hypothesis& h, int& ix, int& iy, int& it, double& fx, double& fy,
-                      double& ft) {
-      const double gx = h.x / bxy, gy = h.y / bxy, gt = (h.yaw + kPi) / bth;
-      ix = static_cast<int>(std::floor(gx));
-      iy = static_cast<int>(std::floor(gy));
-      it = static_cast<int>(std::floor(gt)) % n_theta;
-      if (it < 0) it += n_theta;
-      fx = gx - std::floor(gx);
-      fy = gy - std::floor(gy);
-      ft = gt - std::floor(gt);
-    };
-    for (std::size_t i = 0; i < hyps.size(); ++i) {
-      int ix, iy, it;
-      double fx, fy, ft;
-      bin_of(hyps[i], ix, iy, it, fx, fy, ft);
-      binned[i] = {BinKey(ix, iy, it), static_cast<int>(i)};
-    }
-    std::sort(binned.begin(), binned.end(),
-              [](const Binned& a, const Binned& b) { return a.key < b.key; });
-    BinTable table(binned.size());
-    for (std::size_t i = 0; i < binned.size();) {
-      std::size_t j = i;
-      while (j < binned.size() && binned[j].key == binned[i].key) ++j;
-      table.Insert(binned[i].key, static_cast<int>(i), static_cast<int>(j));
-      i = j;
-    }
-    const double inv2sxy = 1.0 / (2 * sxy * sxy);
-    const double inv2sth = 1.0 / (2 * sth * sth);
-    // Visits the hypotheses near h (its bin and the nearer neighbour bin along each axis).
-    auto for_neighbours = [&](const Hypothesis& h, auto&& fn) {
-      int ix, iy, it;
-      double fx, fy, ft;
-      bin_of(h, ix, iy, it, fx, fy, ft);
-      const int ox = fx < 0.5 ? -1 : 1, oy = fy < 0.5 ? -1 : 1, ot = ft < 0.5 ? -1 : 1;
-      for (int a = 0; a < 2; ++a) {
-        for (int b = 0; b < 2; ++b) {
-          for (int c = 0; c < (n_theta > 1 ? 2 : 1); ++c) {
-            const int tt = ((it + c * ot) % n_theta + n_theta) % n_theta;
-            const auto* range = table.Find(BinKey(ix + a * ox, iy + b * oy, tt));
-            if (!range) continue;
-            for (int k = range->first; k < range->second; ++k) fn(hyps[binned[k].index]);
-          }
-        }
-      }
-    };
-    for (Hypothesis& h : hyps) {
-      double sum = 0;
-      for_neighbours(h, [&](const Hypothesis& q) {
-        const double dx = q.x - h.x, dy = q.y - h.y;
-        const double dt = AngleDifference(q.yaw, h.yaw);
-        sum += q.weight * std::exp(-(dx * dx + dy * dy) * inv2sxy - dt * dt * inv2sth);
-      });
-      h.density = sum;
-    }
-
-    // --- Maxima: best hypotheses, mutually distinct, each moved to its local weighted mean ---
-    std::vector<int> order(hyps.size());
-    for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
-    std::sort(order.begin(), order.end(),
-              [&](int a, int b) { return hyps[a].density > hyps[b].density; });
-    // Prescreen (our addition): the densest hypotheses are re-ranked by density times a quick,
-    // forgiving agreement check on a few dozen local wall points, so that a true pose supported
-    // by a single well-matched corner is not crowded out by chance coincidences of angles.
-    if (o.prescreen_hypotheses > 0 && !local_surface.empty()) {
-      const std::size_t m =
-          std::min(order.size(), static_cast<std::size_t>(o.prescreen_hypotheses));
-      const std::size_t stride = std::max<std::size_t>(1, local_surface.size() / 48);
-      std::vector<Point2> probe;
-      for (std::size_t i = 0; i < local_surface.size(); i += stride)
-        probe.push_back(local_surface[i]);
-      std::vector<double> rank(hyps.size(), 0.0);
-      for (std::size_t k = 0; k < m; ++k) {
-        const Hypothesis& h = hyps[order[k]];
-        const double c = std::cos(h.yaw), sn = std::sin(h.yaw);
-        const Pose2 T{h.x - (c * ref.x - sn * ref.y), h.y - (sn * ref.x + c * ref.y), h.yaw};
-        double sum = 0;
-        for (Point2 p : probe) {
-          const auto cell = global_geometry_.WorldToCell(T * p);
-          if (!cell) continue;
-          const std::size_t i =
-              static_cast<std::size_t>(cell->y) * global_geometry_.width + cell->x;
-          const double d = wall_distance_[i] * third_m;
-          if (d <= 0.3) {
-            sum += 1;
-          } else if (d > 0.5 && global_cells_[i] == mapping::CellState::kFree) {
-            sum -= 1;
-          }
-        }
-        rank[order[k]] = h.density * (0.05 + std::max(0.0, sum / probe.size()));
-      }
-      std::sort(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(m),
-                [&](int a, int b) { return rank[a] > rank[b]; });
-    }
-    for (int idx : order) {
-      if (static_cast<int>(peaks.size()) >= o.top_candidates) break;
-      const Hypothesis& h = hyps[idx];
-      bool dup = false;
-      for (const Peak& p : peaks) {
-        if (same_pose(p.x, p.y, p.yaw, h.x, h.y, h.yaw)) {
-          dup = true;
-          break;
-        }
-      }
-      if (dup) continue;
-      // One mean-shift step.
-      double wsum = 0, mx = 0, my = 0, mc = 0, ms = 0;
-      for_neighbours(h, [&](const Hypothesis& q) {
-        const double dx = q.x - h.x, dy = q.y - h.y;
-        const double dt = AngleDifference(q.yaw, h.yaw);
-        const double w = q.weight * std::exp(-(dx * dx + dy * dy) * inv2sxy - dt * dt * inv2sth);
-        wsum += w;
-        mx += w * q.x;
-        my += w * q.y;
-        mc += w * std::cos(dt);
-        ms += w * std::sin(dt);
-      });
-      Peak p{h.x, h.y, h.yaw, h.density};
-      if (wsum > 0) {
-        p.x = mx / wsum;
-        p.y = my / wsum;
-        p.yaw = NormalizeAngle(h.yaw + std::atan2(ms, mc));
-      }
-      peaks.push_back(p);
-    }
-  }  // !use_corr
-
-  // --- Verification by segment matching (eq. 13), with least-squares refinement ---
-  const double angle_thr = DegToRad(o.segment_angle_threshold_deg);
-  std::vector<int> stamp(segments_.size(), -1);
-  int stamp_id = 0;
-  std::vector<int> near;
-  // Best eq. 13 term per local segment under pose T.
-  auto match_all = [&](const Pose2& T, std::vector<MatchTerm>& terms) {
-    terms.assign(local_segments.size(), {});
-    for (std::size_t i = 0; i < local_segments.size(); ++i) {
-      const Segment s = Transform(T, local_segments[i]);
-      const double ls = s.length_m();
-      const double dir = s.direction_rad();
-      const Point2 c = s.centroid();
-      ++stamp_id;
-      near.clear();
-      const int x0 = static_cast<int>(
-          std::floor((std::min(s.start.x, s.end.x) - index_origin_.x) / index_cell_m_));
-      const int x1 = static_cast<int>(
-          std::floor((std::max(s.start.x, s.end.x) - index_origin_.x) / index_cell_m_));
-      const int y0 = static_cast<int>(
-          std::floor((std::min(s.start.y, s.end.y) - index_origin_.y) / index_cell_m_));
-      const int y1 = static_cast<int>(
-          std::floor((std::max(s.start.y, s.end.y) - index_origin_.y) / index_cell_m_));
-      for (int y = std::max(0, y0); y <= std::min(index_height_ - 1, y1); ++y) {
-        for (int x = std::max(0, x0); x <= std::min(index_width_ - 1, x1); ++x) {
-          for (int g : index_[static_cast<std::size_t>(y) * index_width_ + x]) {
-            if (stamp[g] == stamp_id) continue;
-            stamp[g] = stamp_id;
-            near.push_back(g);
-          }
-        }
-      }
-      for (int g : near) {
-        const Segment& gs = segments_[g];
-        const double dth = std::abs(AngleDifference(gs.direction_rad(), dir));
-        if (dth >= angle_thr) continue;
-        const double lg = gs.length_m();
-        if (Distance(gs.centroid(), c) >= 0.5 * std::max(ls, lg)) continue;
-        // Largest distance of the shorter segment's ends from the longer one's line.
-        const double maxd = ls <= lg ? std::max(LineDistance(s.start, gs), LineDistance(s.end, gs))
-                                     : std::max(LineDistance(gs.start, s), LineDistance(gs.end, s));
-        if (maxd >= o.segment_max_distance_m) continue;
-        const double term = o.K * std::exp(-RadToDeg(dth) / o.K1_deg) * std::exp(-maxd / o.K2_m);
-        if (term > terms[i].term) terms[i] = {g, term};
-      }
-    }
-  };
-  // Gauss-Newton on point-to-line distances of matched local segments; rotation about the
-  // transformed reference point keeps the problem well conditioned.
-  auto refine_step = [&](Pose2& T, const std::vector<MatchTerm>& terms) {
-    double A[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};
-    double bvec[3] = {0, 0, 0};
-    const Point2 pivot = T * ref;
-    int used = 0;
-    for (std::size_t i = 0; i < local_segments.size(); ++i) {
-      if (terms[i].global < 0) continue;
-      const Segment& gs = segments_[terms[i].global];
-      const Point2 gd = gs.end - gs.start;
-      const double glen = Norm(gd);
-      if (glen <= 0) continue;
-      const Point2 n{-gd.y / glen, gd.x / glen};
-      const Segment s = Transform(T, local_segments[i]);
-      const double wgt = s.length_m() / 3.0;
-      for (double t : {0.0, 0.5, 1.0}) {
-        const Point2 q = s.start + t * (s.end - s.start);
-        const double r = Dot(n, q - gs.start);
-        const Point2 rq = q - pivot;
-        const double J[3] = {n.x, n.y, n.x * -rq.y + n.y * rq.x};
-        for (int u = 0; u < 3; ++u) {
-          bvec[u] -= wgt * J[u] * r;
-          for (int v = 0; v < 3; ++v) A[u][v] += wgt * J[u] * J[v];
-        }
-      }
-      ++used;
-    }
-    if (used < 2) return;
-    const double trace = A[0][0] + A[1][1] + A[2][2];
-    for (int u = 0; u < 3; ++u) A[u][u] += 1e-6 * trace + 1e-12;
-    // Cramer's rule.
-    auto det3 = [](const double m[3][3]) {
-      return m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) -
-             m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
-             m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
-    };
-    const double det = det3(A);
-    if (!(std::abs(det) > 0)) return;
-    double sol[3];
-    for (int k = 0; k < 3; ++k) {
-      double M[3][3];
-      for (int u = 0; u < 3; ++u)
-        for (int v = 0; v < 3; ++v) M[u][v] = v == k ? bvec[u] : A[u][v];
-      sol[k] = det3(M) / det;
-    }
-    if (!std::isfinite(sol[0]) || !std::isfinite(sol[1]) || !std::isfinite(sol[2])) return;
-    // New pose: rotate by sol[2] about pivot, then translate by (sol[0], sol[1]).
-    const Pose2 delta_rot{pivot.x - (std::cos(sol[2]) * pivot.x - std::sin(sol[2]) * pivot.y),
-                          pivot.y - (std::sin(sol[2]) * pivot.x + std::cos(sol[2]) * pivot.y),
-                          sol[2]};
-    const Pose2 delta{delta_rot.x + sol[0], delta_rot.y + sol[1], delta_rot.yaw_rad};
-    T = delta * T;
-    T.yaw_rad = NormalizeAngle(T.yaw_rad);
-  };
-
-  std::vector<Candidate> candidates;
-  std::vector<MatchTerm> terms;
-  for (const Peak& p : peaks) {
-    const double c = std::cos(p.yaw), s = std::sin(p.yaw);
-    Pose2 T{p.x - (c * ref.x - s * ref.y), p.y - (s * ref.x + c * ref.y), p.yaw};
-    const Pose2 unrefined = T;
-    for (int it = 0; it < o.refine_iterations; ++it) {
-      match_all(T, terms);
-      refine_step(T, terms);
-    }
-    // A correlative pose is already on the 1-cell, 1-step lattice: refinement (unconstrained
-    // along a corridor) is kept only when it stays near and scores no worse.
-    if (use_corr && (Distance(T * ref, unrefined * ref) > 2 * resolution_m_ ||
-                     std::abs(AngleDifference(T.yaw_rad, unrefined.yaw_rad)) >
-                         DegToRad(2 * o.correlative_yaw_step_deg) ||
-                     corr_score(T) < corr_score(unrefined))) {
-      T = unrefined;
-    }
-    match_all(T, terms);
-    Candidate cand;
-    cand.T_global_local = T;
-    cand.angle_vote = p.vote;
-    double matched_len = 0;
-    for (std::size_t i = 0; i < local_segments.size(); ++i) {
-      cand.segment_score += terms[i].term;
-      if (terms[i].global >= 0) matched_len += local_segments[i].length_m();
-    }
-    cand.matched_fraction = matched_len / total_length;
-    cand.agreement = agreement(T);
-    cand.score = use_corr ? corr_score(T) : (cand.angle_vote + cand.segment_score) * cand.agreement;
-    if (prior) {
-      const Point2 landed = T * ref;
-      if (Distance(landed, prior_ref) > prior->radius_m ||
-          std::abs(AngleDifference(T.yaw_rad, prior->pose.yaw_rad)) > prior->yaw_rad)
-        continue;
-    }
-    candidates.push_back(cand);
-  }
-  std::sort(candidates.begin(), candidates.end(),
-            [](const Candidate& a, const Candidate& b) { return a.score > b.score; });
-  // Refinement may have merged peaks: keep mutually distinct poses only.
-  std::vector<Candidate> distinct;
-  for (const Candidate& cand : candidates) {
-    const Point2 pc = cand.T_global_local * ref;
-    bool dup = false;
-    for (const Candidate& kept : distinct) {
-      const Point2 pk = kept.T_global_local * ref;
-      if (same_pose(pc.x, pc.y, cand.T_global_local.yaw_rad, pk.x, pk.y,
-                    kept.T_global_local.yaw_rad)) {
-        dup = true;
-        break;
-      }
-    }
-    if (!dup) distinct.push_back(cand);
-  }
-  result.candidates = std::move(distinct);
+  const std::optional<std::vector<internal::Peak>> peaks =
+      q.use_corr ? internal::CorrelativePeaks(g, *corr, q, o, &result)
+                 : internal::AnglePeaks(g, q, o, &result);
+  if (!peaks) return result;
+  result.candidates = internal::Verify(g, corr ? &*corr : nullptr, q, o, *peaks);
   if (result.candidates.empty()) {
     result.reason = "no candidate within the search window";
     return result;
   }
-  const Candidate& best = result.candidates.front();
-  result.T_global_local = best.T_global_local;
-  result.score = best.score;
-  const double second = result.candidates.size() > 1 ? result.candidates[1].score : 0.0;
-  result.confidence = best.score > 0 ? std::clamp((best.score - second) / best.score, 0.0, 1.0) : 0;
-  if (use_corr && best.score < o.correlative_min_score) {
-    result.status = LocalizationResult::kNotLocalized;
-    result.reason = fmt::format(
-        "the best pose explains {:.0f}% of the local walls (correlative search, need {:.0f}%)",
-        100 * best.score, 100 * o.correlative_min_score);
-  } else if (use_corr) {
-    if (result.confidence < o.ambiguity_margin) {
-      result.status = LocalizationResult::kAmbiguous;
-      result.reason = fmt::format(
-          "runner-up explains {:.0f}% of the local walls against {:.0f}% (margin {:.2f} "
-          "< {:.2f}, correlative search)",
-          100 * second, 100 * best.score, result.confidence, o.ambiguity_margin);
-    } else {
-      result.status = LocalizationResult::kLocalized;
-    }
-  } else if (best.matched_fraction < o.min_matched_fraction) {
-    result.status = LocalizationResult::kNotLocalized;
-    result.reason = fmt::format("only {:.0f}% of the local walls match the global map",
-                                100 * best.matched_fraction);
-  } else if (best.agreement < o.min_agreement) {
-    result.status = LocalizationResult::kNotLocalized;
-    result.reason = fmt::format(
-        "only {:.0f}% of the local walls land on global walls at the best pose (need {:.0f}%)",
-        100 * best.agreement, 100 * o.min_agreement);
-  } else if (result.confidence < o.ambiguity_margin) {
-    result.status = LocalizationResult::kAmbiguous;
-    result.reason = fmt::format("runner-up scores {:.1f} against {:.1f} (margin {:.2f} < {:.2f})",
-                                second, best.score, result.confidence, o.ambiguity_margin);
-  } else {
-    result.status = LocalizationResult::kLocalized;
-  }
+  internal::Decide(q.use_corr, o, &result);
   return result;
 }
 
+namespace internal {
+
+double Agreement(const GlobalView& g, const MatchQuery& q, const Pose2& T) {
+  if (q.surface.empty()) return 0.0;
+  const double third_m = g.resolution_m / 3.0;
+  double sum = 0;
+  for (Point2 p : q.surface) {
+    int dist = 255;
+    mapping::CellState st = mapping::CellState::kUnknown;
+    if (const auto c = g.geometry.WorldToCell(T * p)) {
+      const std::size_t i = static_cast<std::size_t>(c->y) * g.geometry.width + c->x;
+      dist = g.wall_distance[i];
+      st = g.cells[i];
+    }
+    const double d = dist * third_m;
+    if (d <= 0.1) {
+      sum += 1;
+    } else if (d <= 0.25) {
+      sum += (0.25 - d) / 0.15;
+    } else if (d > 0.3 && st == mapping::CellState::kFree) {
+      sum -= 1;
+    }
+  }
+  return std::clamp(sum / q.surface.size(), 0.0, 1.0);
+}
+
+double CorrelativeScore(const GlobalView& g, const CorrelativeView& c, const MatchQuery& q,
+                        const Pose2& T) {
+  const Pose2 Tc = T * Pose2{q.corr_centre.x, q.corr_centre.y, 0.0};
+  int sum = 0;
+  for (Point2 p : q.corr_walls) {
+    const mapping::CellIndex cell = g.geometry.CellAt(Tc * p);
+    sum += c.walls.at(0, cell.x, cell.y);
+  }
+  for (Point2 p : q.corr_free) {
+    const mapping::CellIndex cell = g.geometry.CellAt(Tc * p);
+    sum += c.free.at(0, cell.x, cell.y);
+  }
+  return sum / (100.0 * static_cast<double>(std::max<std::size_t>(1, q.corr_walls.size())));
+}
+
+std::optional<std::vector<Peak>> CorrelativePeaks(const GlobalView& g, const CorrelativeView& c,
+                                                  const MatchQuery& q, const LocalizerOptions& o,
+                                                  LocalizationResult* result) {
+  const SearchWindow* prior = q.prior;
+  CorrelativeQuery cq;
+  cq.wall_points = q.corr_walls;
+  cq.free_points = q.corr_free;
+  cq.keep = std::max(2, o.correlative_keep);
+  cq.distinct_xy_m = o.distinct_xy_m;
+  cq.distinct_yaw_rad = DegToRad(o.distinct_yaw_deg);
+  // Poses below (1 - margin) x the acceptance level cannot make the best one ambiguous.
+  cq.min_score = static_cast<int>(std::floor((1.0 - o.ambiguity_margin) * o.correlative_min_score *
+                                             100.0 * static_cast<double>(cq.wall_points.size())));
+  if (prior) {
+    const double step = DegToRad(o.correlative_yaw_step_deg);
+    const double yaw0 = prior->pose.yaw_rad;
+    for (double d = -prior->yaw_rad; d <= prior->yaw_rad + 1e-9; d += step)
+      cq.yaws.push_back(NormalizeAngle(yaw0 + d));
+    const Point2 centre = prior->pose * q.corr_centre;
+    const double r = prior->radius_m;
+    const mapping::CellIndex lo = g.geometry.CellAt(centre - Point2{r, r});
+    const mapping::CellIndex hi = g.geometry.CellAt(centre + Point2{r, r});
+    cq.x0 = std::max(c.x0, lo.x);
+    cq.x1 = std::min(c.x1, hi.x);
+    cq.y0 = std::max(c.y0, lo.y);
+    cq.y1 = std::min(c.y1, hi.y);
+  } else {
+    cq.yaws = CorrelativeYaws(q, c.histogram, o);
+    cq.x0 = c.x0;
+    cq.x1 = c.x1;
+    cq.y0 = c.y0;
+    cq.y1 = c.y1;
+  }
+  const auto poses = SearchCorrelative(c.walls, c.free, g.geometry, cq);
+  result->hypotheses = static_cast<std::int64_t>(cq.yaws.size());
+  std::vector<Peak> peaks;
+  const Point2 centre = q.corr_centre;
+  for (const auto& pose : poses) {
+    const double cs = std::cos(pose.yaw), sn = std::sin(pose.yaw);
+    const Pose2 T{pose.centre.x - (cs * centre.x - sn * centre.y),
+                  pose.centre.y - (sn * centre.x + cs * centre.y), pose.yaw};
+    const Point2 landed = T * q.ref;
+    peaks.push_back({landed.x, landed.y, pose.yaw,
+                     pose.score / (100.0 * static_cast<double>(q.corr_walls.size()))});
+  }
+  if (peaks.empty()) {
+    result->reason = fmt::format("no pose explains {:.0f}% of the local walls (correlative search)",
+                                 100 * o.correlative_min_score);
+    return std::nullopt;
+  }
+  return peaks;
+}
+
+// Every yaw step, less the rotations that do not line the local wall directions up with the
+// global ones (circular correlation of length-weighted direction histograms, 1 degree bins,
+// below correlative_yaw_filter of the best).
+std::vector<double> CorrelativeYaws(const MatchQuery& q, const std::vector<double>* histogram,
+                                    const LocalizerOptions& o) {
+  const double step = DegToRad(o.correlative_yaw_step_deg);
+  const int n = std::max(1, static_cast<int>(std::lround(2 * kPi / step)));
+  std::vector<double> corr(static_cast<std::size_t>(n), 1.0);
+  if (o.correlative_yaw_filter > 0) {
+    const std::vector<double>& gh = *histogram;
+    std::vector<double> lh(360, 0.0);
+    for (const Segment& sg : q.segments) {
+      const int bin =
+          static_cast<int>(std::floor(RadToDeg(NormalizeAngle(sg.direction_rad())) + 180.0)) % 360;
+      lh[static_cast<std::size_t>(std::max(0, bin))] += sg.length_m();
+    }
+    double best = 0;
+    for (int k = 0; k < n; ++k) {
+      const int shift = static_cast<int>(std::lround(RadToDeg(k * 2 * kPi / n)));  // -pi + yaw
+      double c = 0;
+      for (int b = 0; b < 360; ++b) {
+        if (lh[static_cast<std::size_t>(b)] == 0) continue;
+        // A local wall at direction d lands at d + yaw; yaw = -pi + k * step.
+        c += lh[static_cast<std::size_t>(b)] *
+             gh[static_cast<std::size_t>(((b + shift + 180) % 360 + 360) % 360)];
+      }
+      corr[static_cast<std::size_t>(k)] = c;
+      best = std::max(best, c);
+    }
+    for (double& c : corr) c = best > 0 ? c / best : 1.0;
+  }
+  std::vector<double> yaws;
+  for (int k = 0; k < n; ++k) {
+    if (corr[static_cast<std::size_t>(k)] >= o.correlative_yaw_filter)
+      yaws.push_back(NormalizeAngle(-kPi + k * 2 * kPi / n));
+  }
+  return yaws;
+}
+
+void Decide(bool correlative, const LocalizerOptions& o, LocalizationResult* result) {
+  LocalizationResult& r = *result;
+  const Candidate& best = r.candidates.front();
+  r.T_global_local = best.T_global_local;
+  r.score = best.score;
+  const double second = r.candidates.size() > 1 ? r.candidates[1].score : 0.0;
+  r.confidence = best.score > 0 ? std::clamp((best.score - second) / best.score, 0.0, 1.0) : 0;
+  if (correlative && best.score < o.correlative_min_score) {
+    r.status = LocalizationResult::kNotLocalized;
+    r.reason = fmt::format(
+        "the best pose explains {:.0f}% of the local walls (correlative search, need {:.0f}%)",
+        100 * best.score, 100 * o.correlative_min_score);
+  } else if (correlative) {
+    if (r.confidence < o.ambiguity_margin) {
+      r.status = LocalizationResult::kAmbiguous;
+      r.reason = fmt::format(
+          "runner-up explains {:.0f}% of the local walls against {:.0f}% (margin {:.2f} "
+          "< {:.2f}, correlative search)",
+          100 * second, 100 * best.score, r.confidence, o.ambiguity_margin);
+    } else {
+      r.status = LocalizationResult::kLocalized;
+    }
+  } else if (best.matched_fraction < o.min_matched_fraction) {
+    r.status = LocalizationResult::kNotLocalized;
+    r.reason = fmt::format("only {:.0f}% of the local walls match the global map",
+                           100 * best.matched_fraction);
+  } else if (best.agreement < o.min_agreement) {
+    r.status = LocalizationResult::kNotLocalized;
+    r.reason = fmt::format(
+        "only {:.0f}% of the local walls land on global walls at the best pose (need {:.0f}%)",
+        100 * best.agreement, 100 * o.min_agreement);
+  } else if (r.confidence < o.ambiguity_margin) {
+    r.status = LocalizationResult::kAmbiguous;
+    r.reason = fmt::format("runner-up scores {:.1f} against {:.1f} (margin {:.2f} < {:.2f})",
+                           second, best.score, r.confidence, o.ambiguity_margin);
+  } else {
+    r.status = LocalizationResult::kLocalized;
+  }
+}
+
+}  // namespace internal
 }  // namespace floornav::localization

@@ -152,6 +152,117 @@ void ExpandDistances(const int* dl, const int* dr, int x0, int n, std::uint8_t* 
   for (int oo = 0; x < n; ++oo) one(c, oo);
 }
 
+// Per raw row within reach of `window` (rows [*ry_lo, *ry_hi]): the horizontal distance
+// (C-space cells, capped at 255) from each window column to the row's nearest obstacle cell
+// (dist_out, row-major, window.width per row) and whether the row has any (any_out).
+void RowObstacleDistances(const mapping::OccupancyGrid& raw, bool unknown_blocked, int k, int W,
+                          const cv::Rect& window, int max_reach, int max_gap,
+                          std::vector<std::uint8_t>* dist_out, std::vector<std::uint8_t>* any_out,
+                          int* ry_lo, int* ry_hi) {
+  const auto& cells = raw.cells();
+  const int raw_w = raw.width();
+  const int ww = window.width, wh = window.height;
+  // Horizontal distance (C-space cells, capped at 255) from each window column to the
+  // nearest obstacle cell of each raw row within reach.
+  const int x_lo = std::max(0, window.x - max_reach), x_hi = std::min(W, window.x + ww + max_reach);
+  *ry_lo = std::max(0, (window.y - max_gap - 1) / k);
+  *ry_hi = std::min(raw.height() - 1, (window.y + wh + max_gap) / k);
+  const int lo = *ry_lo, hi = *ry_hi;
+  const int rows = hi - lo + 1;
+  dist_out->assign(static_cast<std::size_t>(rows) * ww, 255);
+  any_out->assign(static_cast<std::size_t>(rows), 0);
+  std::vector<std::uint8_t>& dist = *dist_out;
+  std::vector<std::uint8_t>& any = *any_out;
+  // Per raw row: distances in raw cells to the nearest obstacle cell on the left (dl) and
+  // on the right (dr), then per C-space column x (raw cell c = x / k, offset o = x % k): 0 in an
+  // obstacle cell, else min(dl * k - (k - 1 - o), dr * k - o).
+  const int c_lo = x_lo / k, c_hi = (x_hi - 1) / k;
+  const int raw_span = c_hi - c_lo + 1;
+  std::vector<std::uint8_t> obstacle(static_cast<std::size_t>(raw_span));
+  std::vector<int> dl(static_cast<std::size_t>(raw_span)), dr(static_cast<std::size_t>(raw_span));
+  constexpr int kFar = 1 << 20;
+  for (int ry = lo; ry <= hi; ++ry) {
+    const auto* raw_row = cells.data() + static_cast<std::size_t>(ry) * raw_w + c_lo;
+    std::uint8_t has = 0;
+    for (int c = 0; c < raw_span; ++c) {
+      const std::uint8_t o = IsObstacle(raw_row[c], unknown_blocked) ? 1 : 0;
+      obstacle[static_cast<std::size_t>(c)] = o;
+      has |= o;
+    }
+    if (!has) continue;
+    any[static_cast<std::size_t>(ry - lo)] = 1;
+    int last = -kFar;
+    for (int c = 0; c < raw_span; ++c) {
+      if (obstacle[static_cast<std::size_t>(c)]) last = c;
+      dl[static_cast<std::size_t>(c)] = c - last;
+    }
+    last = kFar;
+    for (int c = raw_span - 1; c >= 0; --c) {
+      if (obstacle[static_cast<std::size_t>(c)]) last = c;
+      dr[static_cast<std::size_t>(c)] = last - c;
+    }
+    std::uint8_t* out = dist.data() + static_cast<std::size_t>(ry - lo) * ww;
+    switch (k) {
+      case 1:
+        ExpandDistances<1>(dl.data(), dr.data(), window.x - c_lo, ww, out);
+        break;
+      case 2:
+        ExpandDistances<2>(dl.data(), dr.data(), window.x - 2 * c_lo, ww, out);
+        break;
+      case 3:
+        ExpandDistances<3>(dl.data(), dr.data(), window.x - 3 * c_lo, ww, out);
+        break;
+      default:
+        ExpandDistances<4>(dl.data(), dr.data(), window.x - 4 * c_lo, ww, out);
+        break;
+    }
+  }
+}
+
+// The grown flags of `window` (C-space cells) into pre: blocked when an obstacle cell of the
+// raw map is nearer than grow_cells (square to square). False when the growth reaches 255
+// cells or more (the caller falls back to the reference).
+bool GrowObstacles(const mapping::OccupancyGrid& raw, const CSpaceParams& params, int k, int W,
+                   const cv::Rect& window, std::uint8_t* pre_data, std::size_t pre_step) {
+  const bool unknown_blocked = params.unknown_blocked;
+  const int ww = window.width, wh = window.height;
+  // A cell is blocked when some obstacle cell is at square-to-square distance < r, i.e. with
+  // per-axis gaps gx = max(0, |dx| - 1), gy = max(0, |dy| - 1): gx^2 + gy^2 < r^2 (r shaved
+  // by 1e-4 as in the reference). For each gap gy, reach[gy] is the largest |dx| allowed.
+  const double r = params.grow_cells - 1e-4;
+  const double r2 = r * r;
+  const int max_gap = static_cast<int>(std::ceil(r));  // gy < r
+  std::vector<int> reach(static_cast<std::size_t>(max_gap) + 1, 0);
+  for (int g = 0; g <= max_gap; ++g) {
+    int h = 0;
+    while (static_cast<double>(h) * h + static_cast<double>(g) * g < r2) ++h;
+    reach[static_cast<std::size_t>(g)] = h;  // gx < h  <=>  |dx| <= h
+  }
+  const int max_reach = reach[0];
+  if (max_reach >= 255) return false;
+  std::vector<std::uint8_t> dist, any;
+  int ry_lo = 0, ry_hi = -1;
+  RowObstacleDistances(raw, unknown_blocked, k, W, window, max_reach, max_gap, &dist, &any, &ry_lo,
+                       &ry_hi);
+  for (int y = 0; y < wh; ++y) {
+    const int cy = window.y + y;
+    std::uint8_t* out = pre_data + static_cast<std::size_t>(y) * pre_step;
+    const int a = std::max(ry_lo, (cy - max_gap - 1) / k);
+    const int b = std::min(ry_hi, (cy + max_gap + 1) / k);
+    for (int ry = a; ry <= b; ++ry) {
+      if (!any[static_cast<std::size_t>(ry - ry_lo)]) continue;
+      // Gap between row cy and the C-space rows [ry * k, ry * k + k - 1] of raw row ry.
+      const int dy = std::max({0, ry * k - cy, cy - (ry * k + k - 1)});
+      const int gy = std::max(0, dy - 1);
+      if (gy > max_gap || reach[static_cast<std::size_t>(gy)] == 0) continue;
+      const std::uint8_t thr = static_cast<std::uint8_t>(reach[static_cast<std::size_t>(gy)]);
+      const std::uint8_t* d = dist.data() + static_cast<std::size_t>(ry - ry_lo) * ww;
+      for (int x = 0; x < ww; ++x) out[x] |= d[x] <= thr ? 1 : 0;
+    }
+  }
+  return true;
+}
+
 }  // namespace
 
 void ComputeCSpace(const mapping::OccupancyGrid& raw, const CSpaceParams& params, cv::Rect rect,
@@ -195,90 +306,8 @@ void ComputeCSpace(const mapping::OccupancyGrid& raw, const CSpaceParams& params
         out[x] = IsObstacle(raw_row[(window.x + x) / k], unknown_blocked) ? 1 : 0;
       }
     }
-  } else {
-    // A cell is blocked when some obstacle cell is at square-to-square distance < r, i.e. with
-    // per-axis gaps gx = max(0, |dx| - 1), gy = max(0, |dy| - 1): gx^2 + gy^2 < r^2 (r shaved
-    // by 1e-4 as in the reference). For each gap gy, reach[gy] is the largest |dx| allowed.
-    const double r = params.grow_cells - 1e-4;
-    const double r2 = r * r;
-    const int max_gap = static_cast<int>(std::ceil(r));  // gy < r
-    std::vector<int> reach(static_cast<std::size_t>(max_gap) + 1, 0);
-    for (int g = 0; g <= max_gap; ++g) {
-      int h = 0;
-      while (static_cast<double>(h) * h + static_cast<double>(g) * g < r2) ++h;
-      reach[static_cast<std::size_t>(g)] = h;  // gx < h  <=>  |dx| <= h
-    }
-    const int max_reach = reach[0];
-    if (max_reach >= 255) return ComputeCSpaceReference(raw, params, rect, blocked);
-    // Horizontal distance (C-space cells, capped at 255) from each window column to the
-    // nearest obstacle cell of each raw row within reach.
-    const int x_lo = std::max(0, window.x - max_reach),
-              x_hi = std::min(W, window.x + ww + max_reach);
-    const int ry_lo = std::max(0, (window.y - max_gap - 1) / k);
-    const int ry_hi = std::min(raw.height() - 1, (window.y + wh + max_gap) / k);
-    const int rows = ry_hi - ry_lo + 1;
-    std::vector<std::uint8_t> dist(static_cast<std::size_t>(rows) * ww, 255);
-    std::vector<std::uint8_t> any(static_cast<std::size_t>(rows), 0);
-    // Per raw row: distances in raw cells to the nearest obstacle cell on the left (dl) and
-    // on the right (dr), then per C-space column x (raw cell c = x / k, offset o = x % k): 0 in an
-    // obstacle cell, else min(dl * k - (k - 1 - o), dr * k - o).
-    const int c_lo = x_lo / k, c_hi = (x_hi - 1) / k;
-    const int raw_span = c_hi - c_lo + 1;
-    std::vector<std::uint8_t> obstacle(static_cast<std::size_t>(raw_span));
-    std::vector<int> dl(static_cast<std::size_t>(raw_span)), dr(static_cast<std::size_t>(raw_span));
-    constexpr int kFar = 1 << 20;
-    for (int ry = ry_lo; ry <= ry_hi; ++ry) {
-      const auto* raw_row = cells.data() + static_cast<std::size_t>(ry) * raw_w + c_lo;
-      std::uint8_t has = 0;
-      for (int c = 0; c < raw_span; ++c) {
-        const std::uint8_t o = IsObstacle(raw_row[c], unknown_blocked) ? 1 : 0;
-        obstacle[static_cast<std::size_t>(c)] = o;
-        has |= o;
-      }
-      if (!has) continue;
-      any[static_cast<std::size_t>(ry - ry_lo)] = 1;
-      int last = -kFar;
-      for (int c = 0; c < raw_span; ++c) {
-        if (obstacle[static_cast<std::size_t>(c)]) last = c;
-        dl[static_cast<std::size_t>(c)] = c - last;
-      }
-      last = kFar;
-      for (int c = raw_span - 1; c >= 0; --c) {
-        if (obstacle[static_cast<std::size_t>(c)]) last = c;
-        dr[static_cast<std::size_t>(c)] = last - c;
-      }
-      std::uint8_t* out = dist.data() + static_cast<std::size_t>(ry - ry_lo) * ww;
-      switch (k) {
-        case 1:
-          ExpandDistances<1>(dl.data(), dr.data(), window.x - c_lo, ww, out);
-          break;
-        case 2:
-          ExpandDistances<2>(dl.data(), dr.data(), window.x - 2 * c_lo, ww, out);
-          break;
-        case 3:
-          ExpandDistances<3>(dl.data(), dr.data(), window.x - 3 * c_lo, ww, out);
-          break;
-        default:
-          ExpandDistances<4>(dl.data(), dr.data(), window.x - 4 * c_lo, ww, out);
-          break;
-      }
-    }
-    for (int y = 0; y < wh; ++y) {
-      const int cy = window.y + y;
-      std::uint8_t* out = pre_data + static_cast<std::size_t>(y) * pre_step;
-      const int a = std::max(ry_lo, (cy - max_gap - 1) / k);
-      const int b = std::min(ry_hi, (cy + max_gap + 1) / k);
-      for (int ry = a; ry <= b; ++ry) {
-        if (!any[static_cast<std::size_t>(ry - ry_lo)]) continue;
-        // Gap between row cy and the C-space rows [ry * k, ry * k + k - 1] of raw row ry.
-        const int dy = std::max({0, ry * k - cy, cy - (ry * k + k - 1)});
-        const int gy = std::max(0, dy - 1);
-        if (gy > max_gap || reach[static_cast<std::size_t>(gy)] == 0) continue;
-        const std::uint8_t thr = static_cast<std::uint8_t>(reach[static_cast<std::size_t>(gy)]);
-        const std::uint8_t* d = dist.data() + static_cast<std::size_t>(ry - ry_lo) * ww;
-        for (int x = 0; x < ww; ++x) out[x] |= d[x] <= thr ? 1 : 0;
-      }
-    }
+  } else if (!GrowObstacles(raw, params, k, W, window, pre_data, pre_step)) {
+    return ComputeCSpaceReference(raw, params, rect, blocked);
   }
   Smooth(pre_data, pre_step, ww, wh, passes);
   if (direct) return;
