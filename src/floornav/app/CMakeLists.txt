@@ -1,7 +1,7 @@
 # The app links every module that exists; commands register themselves (command.h), so a new
 # command is a new file in commands/.
 set(FLOORNAV_APP_DEPS floornav_core)
-foreach(module camera vision mapping planning localization robot sim nav)
+foreach(module camera vision mapping planning localization robot sim nav eval)
   if(TARGET floornav_${module})
     list(APPEND FLOORNAV_APP_DEPS floornav_${module})
   endif()
@@ -9,7 +9,7 @@ endforeach()
 add_subdirectory(web)  # floornav_web (the operator's web server); appends it to FLOORNAV_APP_DEPS
 
 floornav_add_library(app
-  SOURCES cli.cc config.cc bench_runner.cc mission.cc run_recorder.cc sim_calibration.cc
+  SOURCES cli.cc config.cc bench_runner.cc mission_files.cc
   DEPS ${FLOORNAV_APP_DEPS} CLI11::CLI11)
 target_compile_definitions(floornav_app PRIVATE FLOORNAV_DEFAULT_BENCH_DIR="${FLOORNAV_BENCH_DIR}")
 

@@ -7,6 +7,9 @@
 
 #include "floornav/camera/options.h"
 #include "floornav/core/config.h"
+#include "floornav/eval/acceptance_options.h"
+#include "floornav/eval/mission_options.h"
+#include "floornav/eval/run_config.h"
 #include "floornav/localization/map_matcher.h"
 #include "floornav/mapping/mapping_options.h"
 #include "floornav/nav/navigator.h"
@@ -25,6 +28,8 @@ struct FloornavConfig {
   camera::CameraOptions camera;
   localization::LocalizerOptions localization;
   nav::NavigatorTuning nav;
+  eval::MissionOptions mission;        // `floornav mission` (its flags override these)
+  eval::AcceptanceOptions acceptance;  // `floornav acceptance` (its flags override these)
 };
 
 template <class V>
@@ -37,10 +42,15 @@ void VisitFields(FloornavConfig& c, V& v) {
   v("camera", c.camera);
   v("localization", c.localization);
   v("nav", c.nav);
+  v("mission", c.mission);
+  v("acceptance", c.acceptance);
 }
 
 // Defaults, then the --config file, then the --set overrides.
 struct GlobalOptions;
 Expected<FloornavConfig> LoadFloornavConfig(const GlobalOptions& globals);
+
+// The modules' sections an evaluation run (mission, acceptance, calibration) takes.
+eval::RunConfig MakeRunConfig(const FloornavConfig& config);
 
 }  // namespace floornav::app

@@ -20,7 +20,4 @@ floornav_add_test(calibration_cli_test SOURCES ../app/calibration_cli_test.cc ..
 target_compile_definitions(calibration_cli_test PRIVATE FLOORNAV_EXE="$<TARGET_FILE:floornav>")
 add_dependencies(calibration_cli_test floornav)
 
-# `calibrate sim` (app/sim_calibration.cc) against the simulator's true camera.
-# (floornav_app is defined after this folder; the link resolves at generate time.)
-floornav_add_test(sim_calibration_test SOURCES ../app/sim_calibration_test.cc DEPS floornav_app)
 floornav_add_benchmark(camera_bench DEPS floornav_camera floornav_camera_testing opencv_calib3d)

@@ -4,6 +4,8 @@
 // floornav calibrate sim --world W -o camera.yaml
 // The paper's two calibration phases (docs/calibration.md); --json prints the residuals and the
 // fitted parameters.
+#include <fmt/format.h>
+
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -16,10 +18,10 @@
 
 #include "floornav/app/command.h"
 #include "floornav/app/config.h"
-#include "floornav/app/sim_calibration.h"
 #include "floornav/camera/procedure.h"
 #include "floornav/core/file_util.h"
 #include "floornav/core/image_io.h"
+#include "floornav/eval/sim_calibration.h"
 
 namespace floornav::app {
 namespace {
@@ -219,6 +221,88 @@ Expected<void> RunRobot(const RobotArgs& args, const GlobalOptions& globals) {
     std::fputs(camera::Phase2Text(*phase2).c_str(), stdout);
     std::printf("wrote %s\n", args.output.c_str());
   }
+  return {};
+}
+
+// `calibrate sim --world W -o camera.yaml [--save-views DIR]`.
+struct SimCalibrationArgs {
+  std::string world = "office";
+  std::string output;
+  std::string save_views;
+  double square_m = 0.21;
+};
+
+void AddSimCalibrationOptions(CLI::App& cmd, SimCalibrationArgs& args) {
+  cmd.add_option("--world", args.world, "world: 'office' or a world/ROS map YAML")
+      ->default_val("office");
+  cmd.add_option("-o,--output", args.output, "camera file to write (YAML)")->required();
+  cmd.add_option("--square", args.square_m, "side of the white square (m)")->default_val(0.21);
+  cmd.add_option("--save-views", args.save_views,
+                 "write the rendered views (PNG) and views.csv to this folder");
+}
+
+// DIR/viewNN.png and DIR/views.csv (image, odometry x, y, yaw): the views the procedure kept.
+Expected<void> WriteViews(const std::string& dir, const eval::SimCalibrationResult& result) {
+  if (auto ok = EnsureDirectory(dir); !ok) return ok;
+  std::string csv = "image,x_m,y_m,yaw_rad\n";
+  for (std::size_t i = 0; i < result.images.size(); ++i) {
+    const std::string name = fmt::format("view{:02d}.png", i);
+    const auto path = (std::filesystem::path(dir) / name).string();
+    if (auto ok = WriteImageAtomic(path, result.images[i]); !ok) return ok;
+    const Pose2& p = result.odometry[i];
+    csv += fmt::format("{},{:.6f},{:.6f},{:.6f}\n", name, p.x, p.y, p.yaw_rad);
+  }
+  return WriteFileAtomic((std::filesystem::path(dir) / "views.csv").string(), csv);
+}
+
+void PrintSimCalibration(const SimCalibrationArgs& args, const eval::SimCalibrationResult& result,
+                         bool json) {
+  const eval::TruthCheck& t = result.truth;
+  if (json) {
+    nlohmann::json j = {{"output", args.output},
+                        {"world", args.world},
+                        {"views", result.images.size()},
+                        {"camera", camera::CameraFileJson(result.file)},
+                        {"phase1", camera::Phase1Json(result.phase1)},
+                        {"phase2", camera::Phase2Json(result.phase2)},
+                        {"truth_check",
+                         {{"median_error_m", t.median_error_m},
+                          {"max_error_m", t.max_error_m},
+                          {"points", t.points},
+                          {"alpha_error_deg", t.alpha_error_deg},
+                          {"dx_error_mm", t.dx_error_mm},
+                          {"dy_error_mm", t.dy_error_mm}}}};
+    std::puts(j.dump(2).c_str());
+    return;
+  }
+  std::printf("%zu views of the square\n", result.images.size());
+  std::fputs(camera::Phase1Text(result.phase1).c_str(), stdout);
+  std::fputs(camera::Phase2Text(result.phase2).c_str(), stdout);
+  std::printf(
+      "against the true camera: floor points to 3 m: median %.1f mm, max %.1f mm; alpha %+.3f "
+      "deg, dx %+.1f mm, dy %+.1f mm\n",
+      1000 * t.median_error_m, 1000 * t.max_error_m, t.alpha_error_deg, t.dx_error_mm,
+      t.dy_error_mm);
+  std::printf("wrote %s\n", args.output.c_str());
+}
+
+// The procedure in the simulator (eval::CalibrateInSimulator), then its files and its figures.
+Expected<void> RunSimCalibration(const SimCalibrationArgs& args, const GlobalOptions& globals) {
+  auto config = LoadFloornavConfig(globals);
+  if (!config) return tl::unexpected(config.error());
+  auto world = sim::LoadWorld(args.world);
+  if (!world) return tl::unexpected(world.error());
+  eval::SimCalibrationOptions options;
+  options.square_side_m = args.square_m;
+  options.date = UtcNow();
+  auto result = eval::CalibrateInSimulator(*world, config->sim, config->camera, options);
+  if (!result) return tl::unexpected(result.error());
+  if (!args.save_views.empty()) {
+    if (auto ok = WriteViews(args.save_views, *result); !ok) return ok;
+  }
+  if (auto ok = camera::SaveCameraFile(args.output, result->file, config->camera.file); !ok)
+    return ok;
+  PrintSimCalibration(args, *result, globals.json);
   return {};
 }
 

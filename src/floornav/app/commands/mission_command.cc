@@ -6,7 +6,9 @@
 
 #include "floornav/app/command.h"
 #include "floornav/app/config.h"
-#include "floornav/app/mission.h"
+#include "floornav/app/mission_files.h"
+#include "floornav/eval/mission.h"
+#include "floornav/eval/robot_mission.h"
 
 namespace floornav::app {
 namespace {
@@ -37,8 +39,27 @@ bool IsGoalName(const std::string& text) {
   });
 }
 
+// A goal flag: x,y or a world goal's name (RunMission says when the world has no such goal).
+struct GoalFlag {
+  std::optional<Point2> point;
+  std::optional<std::string> name;
+  bool given() const { return point || name; }
+};
+
+Expected<GoalFlag> ParseGoalFlag(const std::string& text, const std::string& flag) {
+  GoalFlag g;
+  if (IsGoalName(text)) {
+    g.name = text;
+  } else if (!text.empty()) {
+    auto p = ParsePoint(text, flag);
+    if (!p) return tl::unexpected(p.error());
+    g.point = *p;
+  }
+  return g;
+}
+
 struct MissionArgs {
-  MissionOptions options;
+  eval::MissionOptions flags;  // the flags' values; applied over the config's `mission:` section
   std::string goal;
   std::string second_goal;
   bool no_kidnap = false;
@@ -46,114 +67,147 @@ struct MissionArgs {
   std::string camera;
   std::string camera_device = "0";
   int baud = 9600;
+  std::string out_dir = "out/mission";
+  // The flags that were given override the config.
+  CLI::Option* world = nullptr;
+  CLI::Option* explore = nullptr;
+  CLI::Option* robot = nullptr;
+  CLI::Option* record = nullptr;
+  CLI::Option* seed = nullptr;
+  CLI::Option* timeout = nullptr;
 };
+
+// The config's mission options with the given flags applied over them.
+Expected<eval::MissionOptions> ApplyFlags(const MissionArgs& a, eval::MissionOptions o) {
+  auto goal = ParseGoalFlag(a.goal, "--goal");
+  if (!goal) return tl::unexpected(goal.error());
+  auto second = ParseGoalFlag(a.second_goal, "--second-goal");
+  if (!second) return tl::unexpected(second.error());
+  if (goal->given()) {
+    o.goal = goal->point;
+    o.goal_name = goal->name;
+    o.explore = false;
+  }
+  if (second->given()) {
+    o.second_goal = second->point;
+    o.second_goal_name = second->name;
+  }
+  if (a.world->count()) o.world = a.flags.world;
+  if (a.explore->count()) o.explore = true;
+  if (a.robot->count()) o.robot = a.flags.robot;
+  if (a.record->count()) o.record_dir = a.flags.record_dir;
+  if (a.seed->count()) o.seed = a.flags.seed;
+  if (a.timeout->count()) o.phase_timeout_s = a.flags.phase_timeout_s;
+  if (!a.camera.empty()) o.camera_file = a.camera;
+  if (a.no_kidnap) o.kidnap = false;
+  return o;
+}
+
+void AddMissionFlags(CLI::App& cmd, MissionArgs& a) {
+  a.world = cmd.add_option("--world", a.flags.world,
+                           "office, a world YAML or a ROS map YAML used as the world")
+                ->capture_default_str();
+  auto* goal = cmd.add_option("--goal", a.goal,
+                              "first goal: x,y in metres (world frame) or the name of one of the "
+                              "world's goals (office: corridor_end, room_sw, room_se, ...)");
+  a.explore = cmd.add_flag("--explore", a.flags.explore,
+                           "explore (nav.explore.strategy) instead of going to a goal");
+  goal->excludes(a.explore);
+  cmd.add_option("--second-goal", a.second_goal,
+                 "goal after the kidnapping: x,y or a world goal's name");
+  a.robot = cmd.add_option("--robot", a.flags.robot,
+                           "sim (the simulator directly) or p2os-sim (the simulator behind the "
+                           "P2OS emulator and floornav's P2OS driver)")
+                ->capture_default_str();
+  cmd.add_option("--camera", a.camera,
+                 "camera file: skip the calibration phase (required with --robot p2os:DEVICE)");
+  cmd.add_option("--camera-device", a.camera_device,
+                 "real robot: OpenCV capture (V4L2 index, /dev/videoN or a video file)")
+      ->capture_default_str();
+  cmd.add_option("--baud", a.baud, "real robot: serial baud rate")->capture_default_str();
+  cmd.add_option("--out", a.out_dir, "output folder")->capture_default_str();
+  a.record = cmd.add_option("--record", a.flags.record_dir,
+                            "also record the run in this folder: camera frames with odometry, "
+                            "sonar and commands (docs/recording-format.md; `floornav replay` "
+                            "re-runs it)");
+  a.seed = cmd.add_option("--seed", a.flags.seed, "random goals and kidnapping pose")
+               ->capture_default_str();
+  a.timeout = cmd.add_option("--timeout", a.flags.phase_timeout_s, "simulated seconds per phase")
+                  ->check(CLI::PositiveNumber)
+                  ->capture_default_str();
+  cmd.add_flag("--no-kidnap", a.no_kidnap, "skip phase 3 (kidnapping and relocalization)");
+  cmd.add_flag("--no-progress", a.no_progress, "no progress display on stderr");
+}
+
+// A real Pioneer: no simulator, no ground truth, real time (docs/real-robot.md).
+Expected<void> RunOnRobot(const MissionArgs& a, const eval::MissionOptions& o,
+                          const FloornavConfig& config, const GlobalOptions& globals) {
+  eval::RobotMissionOptions r;
+  r.device = o.robot.substr(5);
+  r.baud = a.baud;
+  r.camera_file = o.camera_file.value_or("");
+  r.camera_device = a.camera_device;
+  r.goal = o.goal;
+  r.explore = o.explore;
+  r.timeout_s = o.phase_timeout_s;
+  r.record_dir = o.record_dir;
+  if (r.device.empty()) return MakeError(ErrorCode::kUsage, "--robot p2os:DEVICE needs a device");
+  if (r.camera_file.empty())
+    return MakeError(ErrorCode::kUsage,
+                     "--robot {} needs --camera FILE: calibrate the real camera first "
+                     "(docs/real-robot.md)",
+                     o.robot);
+  if (!r.goal && !r.explore)
+    return MakeError(ErrorCode::kUsage, "--robot {} needs --goal x,y or --explore", o.robot);
+  auto run = eval::RunRobotMission(r, MakeRunConfig(config), !a.no_progress && !globals.json);
+  if (!run) return tl::unexpected(run.error());
+  if (auto ok = WriteRobotMissionFiles(a.out_dir, *run); !ok) return ok;
+  if (!run->outcome) return run->outcome;
+  const eval::RobotMissionReport& report = run->report;
+  if (globals.json) {
+    std::fputs((eval::ToJson(report).dump(2) + "\n").c_str(), stdout);
+  } else {
+    std::printf("robot %s: %s after %.0f s, %.1f m driven; wrote %s/\n", report.robot_name.c_str(),
+                report.reached ? "goal reached" : "stopped", report.time_s, report.distance_m,
+                a.out_dir.c_str());
+  }
+  return {};
+}
+
+Expected<void> RunInSimulator(const MissionArgs& a, const eval::MissionOptions& o,
+                              const FloornavConfig& config, const GlobalOptions& globals) {
+  if (o.robot != "sim" && o.robot != "p2os-sim")
+    return MakeError(ErrorCode::kUsage, "--robot {}: expected sim, p2os-sim or p2os:DEVICE",
+                     o.robot);
+  auto run = eval::RunMission(o, MakeRunConfig(config), !a.no_progress && !globals.json);
+  if (!run) return tl::unexpected(run.error());
+  if (auto ok = WriteMissionFiles(a.out_dir, *run); !ok) return ok;
+  if (globals.json) {
+    std::fputs((eval::ToJson(run->report).dump(2) + "\n").c_str(), stdout);
+  } else {
+    std::fputs(eval::Summary(run->report).c_str(), stdout);
+    std::printf("  wrote %s/{map.yaml,map.pgm,map.png,trajectory.csv,report.json}\n",
+                a.out_dir.c_str());
+  }
+  return {};
+}
 
 FLOORNAV_COMMAND(mission, "mission",
                  "The whole system in the simulator: calibrate, go to a goal (or explore), get "
                  "kidnapped, relocalize, reach a second goal; writes map, trajectory and report") {
   auto args = std::make_shared<MissionArgs>();
-  cmd.add_option("--world", args->options.world,
-                 "office, a world YAML or a ROS map YAML used as the world")
-      ->capture_default_str();
-  auto* goal = cmd.add_option("--goal", args->goal,
-                              "first goal: x,y in metres (world frame) or the name of one of the "
-                              "world's goals (office: corridor_end, room_sw, room_se, ...)");
-  auto* explore = cmd.add_flag("--explore", args->options.explore,
-                               "explore (nav.explore.strategy) instead of going to a goal");
-  goal->excludes(explore);
-  cmd.add_option("--second-goal", args->second_goal,
-                 "goal after the kidnapping: x,y or a world goal's name");
-  cmd.add_option("--robot", args->options.robot,
-                 "sim (the simulator directly) or p2os-sim (the simulator behind the P2OS "
-                 "emulator and floornav's P2OS driver)")
-      ->capture_default_str();
-  cmd.add_option("--camera", args->camera,
-                 "camera file: skip the calibration phase (required with --robot p2os:DEVICE)");
-  cmd.add_option("--camera-device", args->camera_device,
-                 "real robot: OpenCV capture (V4L2 index, /dev/videoN or a video file)")
-      ->capture_default_str();
-  cmd.add_option("--baud", args->baud, "real robot: serial baud rate")->capture_default_str();
-  cmd.add_option("--out", args->options.out_dir, "output folder")->capture_default_str();
-  cmd.add_option("--record", args->options.record_dir,
-                 "also record the run in this folder: camera frames with odometry, sonar and "
-                 "commands (docs/recording-format.md; `floornav replay` re-runs it)");
-  cmd.add_option("--seed", args->options.seed, "random goals and kidnapping pose")
-      ->capture_default_str();
-  cmd.add_option("--timeout", args->options.phase_timeout_s, "simulated seconds per phase")
-      ->check(CLI::PositiveNumber)
-      ->capture_default_str();
-  cmd.add_flag("--no-kidnap", args->no_kidnap, "skip phase 3 (kidnapping and relocalization)");
-  cmd.add_flag("--no-progress", args->no_progress, "no progress display on stderr");
+  AddMissionFlags(cmd, *args);
   return [args](const GlobalOptions& globals) -> Expected<void> {
-    MissionOptions o = args->options;
-    // x,y, or a name looked up in the world (RunMission says when there is no such goal).
-    if (IsGoalName(args->goal)) {
-      o.goal_name = args->goal;
-    } else if (!args->goal.empty()) {
-      auto p = ParsePoint(args->goal, "--goal");
-      if (!p) return tl::unexpected(p.error());
-      o.goal = *p;
-    }
-    if (IsGoalName(args->second_goal)) {
-      o.second_goal_name = args->second_goal;
-    } else if (!args->second_goal.empty()) {
-      auto p = ParsePoint(args->second_goal, "--second-goal");
-      if (!p) return tl::unexpected(p.error());
-      o.second_goal = *p;
-    }
-    if (o.robot.starts_with("p2os:")) {
-      // A real Pioneer: no simulator, no ground truth, real time (docs/real-robot.md).
-      RobotMissionOptions r;
-      r.device = o.robot.substr(5);
-      r.baud = args->baud;
-      r.camera_file = args->camera;
-      r.camera_device = args->camera_device;
-      r.goal = o.goal;
-      r.explore = o.explore;
-      r.timeout_s = o.phase_timeout_s;
-      r.out_dir = o.out_dir;
-      r.record_dir = o.record_dir;
-      r.show_progress = !args->no_progress && !globals.json;
-      if (r.device.empty())
-        return MakeError(ErrorCode::kUsage, "--robot p2os:DEVICE needs a device");
-      if (r.camera_file.empty())
-        return MakeError(ErrorCode::kUsage,
-                         "--robot {} needs --camera FILE: calibrate the real camera first "
-                         "(docs/real-robot.md)",
-                         o.robot);
-      if (!r.goal && !r.explore)
-        return MakeError(ErrorCode::kUsage, "--robot {} needs --goal x,y or --explore", o.robot);
-      auto config = LoadFloornavConfig(globals);
-      if (!config) return tl::unexpected(config.error());
-      auto report = RunRobotMission(r, *config);
-      if (!report) return tl::unexpected(report.error());
-      if (globals.json) {
-        std::fputs((ToJson(*report).dump(2) + "\n").c_str(), stdout);
-      } else {
-        std::printf("robot %s: %s after %.0f s, %.1f m driven; wrote %s/\n",
-                    report->robot_name.c_str(), report->reached ? "goal reached" : "stopped",
-                    report->time_s, report->distance_m, r.out_dir.c_str());
-      }
-      return {};
-    }
-    if (o.robot != "sim" && o.robot != "p2os-sim")
-      return MakeError(ErrorCode::kUsage, "--robot {}: expected sim, p2os-sim or p2os:DEVICE",
-                       o.robot);
-    if (!args->camera.empty()) o.camera_file = args->camera;
-    o.kidnap = !args->no_kidnap;
-    o.show_progress = !args->no_progress && !globals.json;
+    // Bad goal flags are usage errors before any file is read.
+    for (auto [text, flag] :
+         {std::pair{&args->goal, "--goal"}, std::pair{&args->second_goal, "--second-goal"}})
+      if (auto g = ParseGoalFlag(*text, flag); !g) return tl::unexpected(g.error());
     auto config = LoadFloornavConfig(globals);
     if (!config) return tl::unexpected(config.error());
-    auto report = RunMission(o, *config);
-    if (!report) return tl::unexpected(report.error());
-    if (globals.json) {
-      std::fputs((ToJson(*report).dump(2) + "\n").c_str(), stdout);
-    } else {
-      std::fputs(Summary(*report).c_str(), stdout);
-      std::printf("  wrote %s/{map.yaml,map.pgm,map.png,trajectory.csv,report.json}\n",
-                  o.out_dir.c_str());
-    }
-    return {};
+    auto options = ApplyFlags(*args, config->mission);
+    if (!options) return tl::unexpected(options.error());
+    if (options->robot.starts_with("p2os:")) return RunOnRobot(*args, *options, *config, globals);
+    return RunInSimulator(*args, *options, *config, globals);
   };
 }
 

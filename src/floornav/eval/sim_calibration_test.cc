@@ -2,7 +2,7 @@
 // camera mounts. The camera has its default noise and blur. Odometry is exact for the issue's
 // tightest claims (alpha 0.2 deg, 5 mm); with the simulator's default odometry error the
 // procedure is checked against what a user needs (1 deg, 1 cm) over several seeds.
-#include "floornav/app/sim_calibration.h"
+#include "floornav/eval/sim_calibration.h"
 
 #include <gtest/gtest.h>
 
@@ -12,7 +12,7 @@
 
 #include "floornav/sim/camera_model.h"
 
-namespace floornav::app {
+namespace floornav::eval {
 namespace {
 
 struct MountCase {
@@ -94,4 +94,4 @@ TEST(SimCalibrationTest, TypicalOdometryErrorOtherSeedsAreTolerated) {
 }
 
 }  // namespace
-}  // namespace floornav::app
+}  // namespace floornav::eval

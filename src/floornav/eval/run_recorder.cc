@@ -1,10 +1,10 @@
-#include "floornav/app/run_recorder.h"
+#include "floornav/eval/run_recorder.h"
 
 #include <utility>
 
 #include "floornav/core/image_io.h"
 
-namespace floornav::app {
+namespace floornav::eval {
 
 Expected<RunRecorder> RunRecorder::Create(const std::string& dir,
                                           const sim::RecordingHeader& header) {
@@ -37,4 +37,4 @@ Expected<void> RunRecorder::Add(double time_s, const robot::Frame& frame,
   return {};
 }
 
-}  // namespace floornav::app
+}  // namespace floornav::eval

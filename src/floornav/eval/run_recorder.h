@@ -13,7 +13,7 @@
 #include "floornav/robot/robot_base.h"
 #include "floornav/sim/recording.h"
 
-namespace floornav::app {
+namespace floornav::eval {
 
 // What the simulator alone knows about a cycle.
 struct SimTruth {
@@ -44,4 +44,4 @@ class RunRecorder {
   int frames_ = 0;
 };
 
-}  // namespace floornav::app
+}  // namespace floornav::eval

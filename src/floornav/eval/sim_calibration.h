@@ -1,4 +1,4 @@
-// `floornav calibrate sim`: the paper's calibration procedure performed in the simulator, as a
+// The paper's calibration procedure performed in the simulator, as a
 // user would with a real robot. A white square is placed on the floor in front of the robot;
 // the robot drives (with its noisy odometry) to several poses, backing up and turning; at each
 // it renders a frame, detects the square and records the odometry. Phase 1 runs on all frames,
@@ -6,20 +6,19 @@
 // camera (TrueFloorCamera), which a real robot cannot do.
 #pragma once
 
-#include <CLI/CLI.hpp>
 #include <opencv2/core.hpp>
 #include <string>
 #include <vector>
 
-#include "floornav/app/command.h"
 #include "floornav/camera/calibration.h"
 #include "floornav/camera/camera_file.h"
 #include "floornav/camera/options.h"
 #include "floornav/core/error.h"
+#include "floornav/eval/calibration_check.h"
 #include "floornav/sim/simulator.h"
 #include "floornav/sim/world.h"
 
-namespace floornav::app {
+namespace floornav::eval {
 
 struct SimCalibrationOptions {
   double square_side_m = 0.21;
@@ -30,16 +29,6 @@ struct SimCalibrationOptions {
   std::vector<double> backups_m = {0.0, -0.2, -0.4};
   std::vector<double> yaws_rad = {0.0, 0.14, -0.14};
   std::string date;  // written into the camera file
-};
-
-struct TruthCheck {
-  double median_error_m = 0;  // floor points up to 3 m ahead, fitted vs true camera
-  double max_error_m = 0;
-  int points = 0;
-  Pose2 true_T_base_floor;  // for the detected labelling of the first view
-  double alpha_error_deg = 0;
-  double dx_error_mm = 0;
-  double dy_error_mm = 0;
 };
 
 struct SimCalibrationResult {
@@ -58,14 +47,4 @@ Expected<SimCalibrationResult> CalibrateInSimulator(sim::World world,
                                                     const camera::CameraOptions& camera_options,
                                                     const SimCalibrationOptions& options);
 
-// The CLI: `floornav calibrate sim --world W -o camera.yaml [--save-views DIR]`.
-struct SimCalibrationArgs {
-  std::string world = "office";
-  std::string output;
-  std::string save_views;
-  double square_m = 0.21;
-};
-void AddSimCalibrationOptions(CLI::App& cmd, SimCalibrationArgs& args);
-Expected<void> RunSimCalibration(const SimCalibrationArgs& args, const GlobalOptions& globals);
-
-}  // namespace floornav::app
+}  // namespace floornav::eval

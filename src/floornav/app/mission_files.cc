@@ -1,0 +1,141 @@
+#include "floornav/app/mission_files.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+
+#include "floornav/core/file_util.h"
+#include "floornav/mapping/map_image.h"
+#include "floornav/mapping/map_io.h"
+
+namespace floornav::app {
+
+namespace {
+
+// A CSV field: quoted (with doubled quotes) when it holds a comma, a quote or a line break.
+std::string CsvField(const std::string& text) {
+  if (text.find_first_of(",\"\n\r") == std::string::npos) return text;
+  std::string out = "\"";
+  for (char c : text) {
+    if (c == '"') out += '"';
+    out += c;
+  }
+  return out + "\"";
+}
+
+// A world's name as a file name part: letters, digits and '-'; anything else '_'.
+std::string FileNamePart(std::string name) {
+  for (char& c : name)
+    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '-') c = '_';
+  return name;
+}
+
+// The trajectories of the picture, thinned to points 5 cm apart; the estimated one leaves out
+// the cycles spent localizing (the robot was kidnapped, its estimate meant nothing).
+void AddTrajectories(const std::vector<eval::TrajectoryRow>& rows, mapping::MapDrawing& d) {
+  for (const auto& r : rows) {
+    if (d.true_trajectory.empty() ||
+        Distance(d.true_trajectory.back().translation(), r.true_pose.translation()) > 0.05)
+      d.true_trajectory.push_back(r.true_pose);
+  }
+  for (const auto& r : rows) {
+    if (r.mode == nav::Mode::kLocalizing) continue;
+    if (d.estimated_trajectory.empty() ||
+        Distance(d.estimated_trajectory.back().translation(), r.estimated.translation()) > 0.05)
+      d.estimated_trajectory.push_back(r.estimated);
+  }
+}
+
+}  // namespace
+
+cv::Mat DrawMissionMap(const eval::RunPicture& picture) {
+  const mapping::OccupancyGrid& grid = picture.map;
+  const auto& paths = picture.paths;
+  mapping::MapDrawing d;
+  AddTrajectories(picture.rows, d);
+  d.goals = picture.goals;
+  d.robot = picture.robot;
+  const int cells = std::max(grid.width(), grid.height());
+  d.scale = std::clamp(1600 / std::max(1, cells), 1, 4);
+  if (!paths.empty()) d.path = paths.back();
+  cv::Mat image = mapping::RenderMapImage(grid, d);
+  // Earlier phases' planned paths in a lighter blue.
+  for (std::size_t i = 0; i + 1 < paths.size(); ++i) {
+    std::vector<cv::Point> pts;
+    for (Point2 p : paths[i]) {
+      const Point2 q = mapping::MapToImagePixel(grid.geometry(), d.scale, p);
+      pts.emplace_back(static_cast<int>(std::lround(q.x)), static_cast<int>(std::lround(q.y)));
+    }
+    if (pts.size() >= 2)
+      cv::polylines(image, pts, false, cv::Scalar(230, 160, 60), std::max(1, d.scale / 2),
+                    cv::LINE_AA);
+  }
+  return image;
+}
+
+std::string TrajectoryCsv(const std::vector<eval::TrajectoryRow>& rows) {
+  std::string out =
+      "time_s,phase,true_x,true_y,true_yaw,est_x,est_y,est_yaw,cmd_linear_mps,cmd_angular_radps,"
+      "mode,track_yaw_correction,floor_yaw_correction,wall_yaw_correction,floor_refusal,status\n";
+  auto correction = [](double v) { return std::isfinite(v) ? fmt::format("{:.5f}", v) : ""; };
+  for (const auto& r : rows) {
+    out += fmt::format(
+        "{:.2f},{},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.3f},{:.3f},{},{},{},{},{},{}\n",
+        r.time_s, r.phase, r.true_pose.x, r.true_pose.y, r.true_pose.yaw_rad, r.estimated.x,
+        r.estimated.y, r.estimated.yaw_rad, r.command.linear_mps, r.command.angular_radps,
+        nav::ToString(r.mode), correction(r.track_yaw_correction),
+        correction(r.floor_yaw_correction), correction(r.wall_yaw_correction), r.floor_refusal,
+        CsvField(r.status));
+  }
+  return out;
+}
+
+Expected<void> WriteMissionFiles(const std::string& out_dir, const eval::MissionRun& run) {
+  if (auto ok = EnsureDirectory(out_dir); !ok) return ok;
+  const std::string dir = out_dir + "/";
+  if (auto ok = mapping::SaveRosMap(run.picture.map, dir + "map.yaml"); !ok) return ok;
+  if (auto ok = mapping::SaveMapImage(DrawMissionMap(run.picture), dir + "map.png"); !ok) return ok;
+  if (auto ok = WriteFileAtomic(dir + "trajectory.csv", TrajectoryCsv(run.picture.rows)); !ok)
+    return ok;
+  return WriteFileAtomic(dir + "report.json", eval::ToJson(run.report).dump(2) + "\n");
+}
+
+Expected<void> WriteRobotMissionFiles(const std::string& out_dir,
+                                      const eval::RobotMissionRun& run) {
+  if (auto ok = EnsureDirectory(out_dir); !ok) return ok;
+  const std::string dir = out_dir + "/";
+  if (auto ok = mapping::SaveRosMap(run.map, dir + "map.yaml"); !ok) return ok;
+  mapping::MapDrawing d;
+  d.estimated_trajectory = run.trajectory;
+  d.path = run.path;
+  d.goals = run.goals;
+  d.robot = run.robot;
+  if (auto ok = mapping::SaveMapImage(mapping::RenderMapImage(run.map, d), dir + "map.png"); !ok)
+    return ok;
+  if (auto ok = WriteFileAtomic(dir + "trajectory.csv", TrajectoryCsv(run.rows)); !ok) return ok;
+  return WriteFileAtomic(dir + "report.json", eval::ToJson(run.report).dump(2) + "\n");
+}
+
+eval::AcceptanceOutputs AcceptanceFiles(const std::string& dir) {
+  eval::AcceptanceOutputs outputs;
+  outputs.missed_goal = [dir](const std::string& world, int goal_number,
+                              const eval::RunPicture& picture) {
+    return mapping::SaveMapImage(
+        DrawMissionMap(picture),
+        fmt::format("{}/missed-{}-goal{}.png", dir, FileNamePart(world), goal_number));
+  };
+  outputs.world_done = [dir](const std::string& world,
+                             const eval::RunPicture& picture) -> Expected<void> {
+    const std::string file = FileNamePart(world);
+    if (auto ok = mapping::SaveMapImage(DrawMissionMap(picture), dir + "/map-" + file + ".png");
+        !ok)
+      return ok;
+    return WriteFileAtomic(dir + "/trajectory-" + file + ".csv", TrajectoryCsv(picture.rows));
+  };
+  return outputs;
+}
+
+}  // namespace floornav::app

@@ -1,0 +1,49 @@
+// The options of `floornav acceptance` (the `acceptance:` section of the configuration; the
+// command's flags override them).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "floornav/core/error.h"
+
+namespace floornav::eval {
+
+struct AcceptanceOptions {
+  // World names or files ("office", a world YAML, a ROS map YAML). Empty: the command's default
+  // set, the office and three real building maps from the shared data folder.
+  std::vector<std::string> worlds;
+  int goals_per_world = 20;
+  double min_goal_distance_m = 2.0;
+  double max_goal_distance_m = 12.0;
+  double goal_timeout_s = 200.0;  // simulated seconds per goal
+  double control_period_s = 0.1;
+  int frame_every = 2;
+  std::uint64_t seed = 1;
+  std::string robot = "sim";  // "sim" or "p2os-sim"
+  // false: every goal is its own trial from where the previous one ended (true pose known,
+  // empty map); true: one run per world, the map and the pose estimate carry over from goal
+  // to goal (odometry drift and map errors accumulate, one bad map fails the goals after it).
+  bool keep_map = false;
+};
+
+template <class V>
+void VisitFields(AcceptanceOptions& o, V& v) {
+  v("worlds", o.worlds);
+  v("goals_per_world", o.goals_per_world);
+  v("min_goal_distance_m", o.min_goal_distance_m);
+  v("max_goal_distance_m", o.max_goal_distance_m);
+  v("goal_timeout_s", o.goal_timeout_s);
+  v("control_period_s", o.control_period_s);
+  v("frame_every", o.frame_every);
+  v("seed", o.seed);
+  v("robot", o.robot);
+  v("keep_map", o.keep_map);
+}
+
+// kConfig naming the field: at least one goal, 0 <= min <= max goal distance, the timeout and
+// the period positive, frame_every >= 1.
+Expected<void> Validate(const AcceptanceOptions& o);
+
+}  // namespace floornav::eval

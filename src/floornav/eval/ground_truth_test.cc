@@ -1,0 +1,94 @@
+// The ground truth, the map coverage of a place and the survey's frontier choice on the office
+// world and on small hand-made grids.
+#include "floornav/eval/ground_truth.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "floornav/eval/coverage.h"
+#include "floornav/eval/survey.h"
+#include "floornav/sim/world.h"
+
+namespace floornav::eval {
+namespace {
+
+using mapping::CellState;
+
+const GroundTruth& OfficeTruth() {
+  static const GroundTruth truth = [] {
+    auto t = GroundTruth::Make(sim::MakeOfficeWorld(), nav::NavigatorOptions{}, 0.05);
+    EXPECT_TRUE(t.has_value());
+    return std::move(*t);
+  }();
+  return truth;
+}
+
+TEST(GroundTruthTest, GoalsOutsideTheWorldOrInAWallAreRefusedWithTheReason) {
+  const GroundTruth& truth = OfficeTruth();
+  auto outside = truth.CheckGoal({500, 500}, "the goal", std::nullopt);
+  ASSERT_FALSE(outside.has_value());
+  EXPECT_EQ(outside.error().code, ErrorCode::kGoalBlocked);
+  EXPECT_NE(outside.error().message.find("outside the world"), std::string::npos);
+  auto wall = truth.CheckGoal({10, 5}, "the goal", std::nullopt);
+  ASSERT_FALSE(wall.has_value());
+  EXPECT_NE(wall.error().message.find("inside a wall"), std::string::npos);
+}
+
+TEST(GroundTruthTest, RandomGoalsAreReachableWithinTheDistancesAndRepeatWithTheSeed) {
+  const GroundTruth& truth = OfficeTruth();
+  const Point2 start = sim::MakeOfficeWorld().start.translation();
+  std::mt19937_64 a(7), b(7);
+  for (int i = 0; i < 3; ++i) {
+    auto goal = truth.RandomReachable(a, start, 2.0, 12.0);
+    ASSERT_TRUE(goal.has_value());
+    EXPECT_GE(Distance(*goal, start), 2.0);
+    EXPECT_LE(Distance(*goal, start), 12.0);
+    EXPECT_TRUE(truth.CheckGoal(*goal, "goal", start).has_value());
+    auto again = truth.RandomReachable(b, start, 2.0, 12.0);
+    ASSERT_TRUE(again.has_value());
+    EXPECT_EQ(goal->x, again->x);
+    EXPECT_EQ(goal->y, again->y);
+  }
+}
+
+TEST(CoverageTest, TheTrueMapKnowsEverythingAnEmptyMapNothing) {
+  const GroundTruth& truth = OfficeTruth();
+  const Point2 start = sim::MakeOfficeWorld().start.translation();
+  const MappedCoverage all = CoverageFrom(truth, truth.grid, start, 3.0);
+  EXPECT_EQ(all.rays, 72);
+  ASSERT_GT(all.wall_rays, 0);
+  EXPECT_DOUBLE_EQ(all.walls, 1.0);
+  EXPECT_DOUBLE_EQ(all.free, 1.0);
+  const mapping::OccupancyGrid empty(truth.grid.geometry(), CellState::kUnknown);
+  const MappedCoverage none = CoverageFrom(truth, empty, start, 3.0);
+  EXPECT_EQ(none.wall_rays, all.wall_rays);
+  EXPECT_DOUBLE_EQ(none.walls, 0.0);
+  EXPECT_DOUBLE_EQ(none.free, 0.0);
+}
+
+// A 4 m x 4 m grid, unknown but for a free 2 m square in its middle: the frontier is the
+// square's border.
+mapping::OccupancyGrid FreeSquareInUnknown() {
+  mapping::GridGeometry g{40, 40, 0.1, {0, 0}};
+  mapping::OccupancyGrid grid(g, CellState::kUnknown);
+  for (int y = 10; y < 30; ++y)
+    for (int x = 10; x < 30; ++x) grid.set(x, y, CellState::kFree);
+  return grid;
+}
+
+TEST(SurveyTest, TheNextTargetIsOnTheFrontierAndNoneWhenTheClusterIsTooSmall) {
+  const mapping::OccupancyGrid grid = FreeSquareInUnknown();
+  const Point2 centre{2.0, 2.0};
+  auto target = NextSurveyTarget(grid, centre, {2.6, 2.0}, 5.0, {}, 3);
+  ASSERT_TRUE(target.has_value());
+  const mapping::CellIndex c = grid.geometry().CellAt(*target);
+  EXPECT_EQ(grid.at(c), CellState::kFree);
+  const bool on_border = c.x == 10 || c.x == 29 || c.y == 10 || c.y == 29;
+  EXPECT_TRUE(on_border) << target->x << ", " << target->y;
+  EXPECT_GT(target->x, 2.0);  // nearer the robot, east of the centre
+  EXPECT_FALSE(NextSurveyTarget(grid, centre, centre, 5.0, {}, 1000).has_value());
+}
+
+}  // namespace
+}  // namespace floornav::eval

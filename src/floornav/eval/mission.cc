@@ -1,0 +1,264 @@
+#include "floornav/eval/mission.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <memory>
+#include <optional>
+#include <random>
+#include <string>
+#include <tuple>
+
+#include "floornav/core/progress.h"
+#include "floornav/eval/camera_choice.h"
+#include "floornav/eval/ground_truth.h"
+#include "floornav/eval/internal/report_json.h"
+#include "floornav/eval/kidnap.h"
+#include "floornav/eval/phase.h"
+#include "floornav/eval/survey.h"
+#include "floornav/sim/world.h"
+
+namespace floornav::eval {
+
+namespace {
+
+// What every step of the mission works on.
+struct Mission {
+  const MissionOptions& options;
+  const RunConfig& config;
+  const GroundTruth& truth;
+  Rig& rig;
+  std::mt19937_64& rng;
+  PhaseProgress progress;
+  MissionRun& run;
+};
+
+// The options with the goals given by name (goal_name, second_goal_name) looked up in the
+// world; kUsage naming the world's goals when it has no such goal.
+Expected<MissionOptions> ResolveNamedGoals(const MissionOptions& options, const sim::World& world) {
+  MissionOptions named = options;
+  for (auto [name, point, flag] :
+       {std::tuple{&options.goal_name, &named.goal, "--goal"},
+        std::tuple{&options.second_goal_name, &named.second_goal, "--second-goal"}}) {
+    if (!*name) continue;
+    auto it = std::find_if(world.goals.begin(), world.goals.end(),
+                           [&](const auto& g) { return g.name == **name; });
+    if (it == world.goals.end()) {
+      std::string known;
+      for (const auto& g : world.goals) known += (known.empty() ? "" : ", ") + g.name;
+      return MakeError(ErrorCode::kUsage,
+                       "{} {}: expected x,y in metres or one of the goals of {} ({})", flag, **name,
+                       world.name, known.empty() ? "none" : known);
+    }
+    *point = it->position;
+  }
+  return named;
+}
+
+struct MissionGoals {
+  std::optional<Point2> first;   // none when exploring
+  std::optional<Point2> second;  // none: drawn at random after the kidnapping
+};
+
+// The goals: given, the world's, or (the first) a random reachable one; each checked against
+// the truth (the first also for being reachable from the start).
+Expected<MissionGoals> ChooseGoals(Mission& m, const MissionOptions& named, const sim::World& world,
+                                   Point2 start) {
+  const MissionOptions& options = m.options;
+  MissionGoals goals{named.goal, named.second_goal};
+  if (!goals.first && !options.explore && !world.goals.empty())
+    goals.first = world.goals[0].position;
+  if (!goals.second && world.goals.size() >= 2) goals.second = world.goals[1].position;
+  if (!goals.first && !options.explore) {
+    goals.first = m.truth.RandomReachable(m.rng, start, 4.0, 15.0);
+    if (!goals.first)
+      return MakeError(ErrorCode::kNoPath, "no reachable goal found in {}", world.name);
+  }
+  if (goals.first && !options.explore) {
+    if (auto ok = m.truth.CheckGoal(*goals.first, "the goal", start); !ok)
+      return tl::unexpected(ok.error());
+  }
+  if (goals.second && options.kidnap) {
+    if (auto ok = m.truth.CheckGoal(*goals.second, "the second goal", std::nullopt); !ok)
+      return tl::unexpected(ok.error());
+  }
+  return goals;
+}
+
+// Phase 2: to the first goal (or exploring) from the known start.
+PhaseReport GoToFirstGoal(Mission& m, const MissionGoals& goals) {
+  m.rig.StartNavigatorOnTheTruth();
+  PhaseReport phase2;
+  if (m.options.explore) {
+    m.rig.nav().Explore();
+  } else {
+    m.run.picture.goals.push_back(*goals.first);
+    phase2.goal = goals.first;
+    auto plan = m.rig.nav().SetGoal(*goals.first);
+    if (plan) m.run.picture.paths.push_back(plan->path.waypoints);
+  }
+  RunPhase(m.rig, m.options.explore ? "explore" : "goto", m.options.phase_timeout_s, m.progress,
+           phase2, m.truth);
+  m.run.report.phases.push_back(phase2);
+  return phase2;
+}
+
+// One turn in place at the goal maps the room the robot stands in, the place it will be
+// carried to.
+void LookAround(Mission& m) {
+  const double rate = m.config.nav.recovery.look_around_radps;
+  const double t_turn = m.options.look_around_rad / rate;
+  for (double t = 0; t < t_turn; t += m.options.control_period_s) m.rig.Cycle("look-around", rate);
+  for (int i = 0; i < 10; ++i) m.rig.Cycle("look-around");  // settle
+  m.run.report.notes.push_back(fmt::format(
+      "after the first goal the robot turned {:.0f} deg in place to map its surroundings",
+      RadToDeg(m.options.look_around_rad)));
+}
+
+void Survey(Mission& m) {
+  PhaseReport survey;
+  const int visited = SurveyRoom(m.rig, m.options.survey_s, m.truth, m.progress, survey);
+  m.run.report.phases.push_back(survey);
+  m.run.report.notes.push_back(fmt::format(
+      "before the kidnapping the robot surveyed the room for {:.0f} s (drove towards {} "
+      "unmapped edges of its floor, {:.1f} m, {} collisions) to map the walls beyond the "
+      "mapping range of the goal",
+      survey.time_s, visited, survey.distance_m, survey.collisions));
+}
+
+// Phase 3 proper: carried to the chosen pose, the navigator localizes against the map it built
+// and drives to the second goal (drawn at random near the pose when none was given, else the
+// start).
+void CarryAndRelocalize(Mission& m, const KidnapChoice& choice, const mapping::OccupancyGrid& built,
+                        Point2 start, std::optional<Point2> goal2) {
+  MissionReport& report = m.run.report;
+  const Pose2 pose = choice.pose;
+  report.kidnap_pose = pose;
+  report.notes.push_back(fmt::format(
+      "carried to ({:.2f}, {:.2f}, {:.0f} deg): the built map knows {:.0f}% of the walls and "
+      "{:.0f}% of the floor in view there",
+      pose.x, pose.y, RadToDeg(pose.yaw_rad), 100.0 * choice.coverage.walls,
+      100.0 * choice.coverage.free));
+  if (!goal2) goal2 = m.truth.RandomReachable(m.rng, pose.translation(), 3.0, 12.0);
+  if (!goal2) goal2 = start;
+  m.rig.sim().Teleport(pose);
+  m.rig.nav().SetReferenceMap(built);
+  m.rig.nav().LocalizeGlobally();
+  PhaseReport phase3;
+  phase3.goal = goal2;
+  m.run.picture.goals.push_back(*goal2);
+  (void)m.rig.nav().SetGoal(*goal2);
+  RunPhase(m.rig, "kidnapped", m.options.phase_timeout_s, m.progress, phase3, m.truth);
+  if (!phase3.localization_time_s) {
+    report.notes.push_back("phase 3: the robot did not localize against the built map");
+  } else if (phase3.localization_error_m && *phase3.localization_error_m > 1.0) {
+    report.notes.push_back(
+        fmt::format("phase 3: the robot localized at a WRONG pose ({:.2f} m from the truth)",
+                    *phase3.localization_error_m));
+  }
+  report.phases.push_back(phase3);
+}
+
+// Phase 3: after the first goal was reached, the look-around and the survey; then the
+// kidnapping to a place the built map knows (skipped, and said, when there is none).
+void Kidnap(Mission& m, const PhaseReport& phase2, Point2 start, std::optional<Point2> goal2) {
+  if (phase2.reached && m.options.look_around_rad > 0) LookAround(m);
+  if (phase2.reached && m.options.survey_s > 0) Survey(m);
+  const mapping::OccupancyGrid built = m.rig.nav().MapSnapshot();
+  auto choice = PickKidnapPose(m.rng, m.truth, built, m.rig.sim().TruePose().translation(),
+                               m.rig.sim(), m.config.nav.mapping.frame.max_range_m);
+  if (!choice) {
+    m.run.report.notes.push_back(
+        "kidnapping skipped: no clear place that the built map knows well enough (70% of the "
+        "walls and floor in view) away from the walking people");
+    return;
+  }
+  CarryAndRelocalize(m, *choice, built, start, goal2);
+}
+
+// The run's totals, the notes on phases not reached and on the recording, and what the output
+// files show.
+void FinishRun(Mission& m) {
+  MissionReport& report = m.run.report;
+  Rig& r = m.rig;
+  report.sim_time_s = r.sim().TimeS();
+  report.total_collisions = r.sim().CollisionCount();
+  report.median_cycle_ms = internal::Median(r.cycle_ms());
+  for (const auto& p : report.phases)
+    if (!p.reached && p.name != "survey")  // a survey has no goal: it ends on time
+      report.notes.push_back(fmt::format("phase {} not reached: {}", p.name, p.status));
+  if (!m.options.record_dir.empty()) {
+    // A recording that failed part way (a full disk) is said, not fatal: the run and its report
+    // are worth more than the recording.
+    auto frames = r.FinishRecording();
+    report.notes.push_back(
+        frames ? fmt::format("recorded {} frames in {}", *frames, m.options.record_dir)
+               : "the recording stopped early: " + frames.error().ToString());
+  }
+  m.run.picture.map = r.nav().MapSnapshot();
+  m.run.picture.rows = r.rows();
+  m.run.picture.robot = r.sim().TruePose();
+}
+
+}  // namespace
+
+Expected<MissionRun> RunMission(const MissionOptions& options, const RunConfig& config,
+                                bool show_progress) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  MissionRun run;
+  run.report.robot = options.robot;
+  auto world = sim::LoadWorld(options.world);
+  if (!world) return tl::unexpected(world.error());
+  run.report.world = world->name;
+  if (auto ok = nav::Validate(config.nav); !ok) return tl::unexpected(ok.error());
+  auto named = ResolveNamedGoals(options, *world);
+  if (!named) return tl::unexpected(named.error());
+
+  // 1. Calibration.
+  CameraChoiceReport camera_report;
+  auto camera =
+      ChooseCamera(options.camera_file,
+                   {options.max_calibration_error_m, options.max_calibration_alpha_error_deg},
+                   *world, config.sim, config.camera, camera_report);
+  if (!camera) return tl::unexpected(camera.error());
+  run.report.camera_source = camera_report.source;
+  run.report.calibration = camera_report.calibration;
+  run.report.notes = camera_report.notes;
+
+  auto truth = GroundTruth::Make(*world, config.nav, config.nav.mapping.grid.resolution_m);
+  if (!truth) return tl::unexpected(Annotate(truth.error(), "true map"));
+  auto rig = Rig::Create(*world, config.sim, config.nav, *camera, options.robot,
+                         options.control_period_s, options.frame_every);
+  if (!rig) return tl::unexpected(rig.error());
+  if (!options.record_dir.empty()) {
+    if (auto ok = (*rig)->StartRecording(options.record_dir, config.sim); !ok)
+      return tl::unexpected(Annotate(ok.error(), "--record"));
+  }
+  std::mt19937_64 rng(options.seed ^ config.random_seed);
+  Mission m{options, config, *truth, **rig, rng, {}, run};
+
+  // Goals: given, the world's, or random reachable ones.
+  const Pose2 start = m.rig.sim().TruePose();
+  auto goals = ChooseGoals(m, *named, *world, start.translation());
+  if (!goals) return tl::unexpected(goals.error());
+  const double budget_cycles =
+      (options.kidnap ? 2.0 : 1.0) * options.phase_timeout_s / options.control_period_s;
+  Progress progress("mission", static_cast<long>(budget_cycles), stderr, show_progress);
+  long done = 0;
+  m.progress = {&progress, &done};
+  // 2. Go to the goal (or explore) from a known start.
+  const PhaseReport phase2 = GoToFirstGoal(m, *goals);
+  // 3. Kidnapped: carried to an unknown pose, localize against the map built so far.
+  if (options.kidnap) Kidnap(m, phase2, start.translation(), goals->second);
+  const nav::NavigatorState final_state = m.rig.nav().State();
+  if (!final_state.path.waypoints.empty()) run.picture.paths.push_back(final_state.path.waypoints);
+  progress.Finish(final_state.status_text);
+  FinishRun(m);
+  run.report.wall_time_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  return run;
+}
+
+}  // namespace floornav::eval

@@ -1,0 +1,41 @@
+// The main job (`floornav mission`, `make demo`): the paper's whole system in the simulator.
+//
+//   1. calibration: the camera is calibrated in the simulator with the square (phase 1 and 2),
+//      unless a camera file is given (the report says which camera was used);
+//   2. go to the goal (or explore), mapping, replanning and stopping for the walking person;
+//   3. kidnapped: the robot surveys the room it reached, is carried to a pose the built map
+//      knows, builds a fresh local map, localizes against the map built so far and reaches a
+//      second goal.
+//
+// The report's figures are measured against the simulator's ground truth: the true pose, the
+// collision counter and the true map (sim::RasterizeWorld) with the same planner for the
+// shortest path. The run returns what the output files show; it writes none (except the
+// recording, MissionOptions::record_dir, which is written as the run goes).
+#pragma once
+
+#include <vector>
+
+#include "floornav/core/error.h"
+#include "floornav/core/geometry.h"
+#include "floornav/eval/mission_options.h"
+#include "floornav/eval/mission_report.h"
+#include "floornav/eval/rig.h"
+#include "floornav/eval/run_config.h"
+#include "floornav/mapping/occupancy_grid.h"
+
+namespace floornav::eval {
+
+struct MissionRun {
+  MissionReport report;
+  // The navigator's final map, every cycle's row, the first goal's plan then the final path,
+  // the goals driven to and the robot's true pose at the end.
+  RunPicture picture;
+};
+
+// Runs the mission; a progress display on stderr when show_progress. Errors: bad world or
+// camera file (kNotFound, kParse, kConfig), a named goal the world lacks (kUsage), a goal that
+// is blocked or cannot be reached (kGoalBlocked, kNoPath), the recording cannot start (kIo).
+Expected<MissionRun> RunMission(const MissionOptions& options, const RunConfig& config,
+                                bool show_progress);
+
+}  // namespace floornav::eval
