@@ -1,12 +1,13 @@
 floornav_add_library(mapping
   SOURCES occupancy_grid.cc map_io.cc vote_grid.cc frame_integrator.cc sonar_votes.cc
-          vote_io.cc map_image.cc
-  DEPS floornav_core floornav_camera opencv_core opencv_imgproc opencv_imgcodecs)
+          vote_io.cc map_image.cc frame_pipeline.cc
+  DEPS floornav_core floornav_camera floornav_vision opencv_core opencv_imgproc opencv_imgcodecs)
 
 floornav_add_test(map_io_test DEPS floornav_mapping)
 floornav_add_test(vote_grid_test DEPS floornav_mapping)
 floornav_add_test(frame_integrator_test DEPS floornav_mapping)
 floornav_add_test(sonar_votes_test DEPS floornav_mapping)
+floornav_add_test(frame_pipeline_test DEPS floornav_mapping)
 floornav_add_benchmark(mapping_bench DEPS floornav_mapping)
 
 # Accuracy against the simulator's ground truth (tests may link sim; mapping itself does not).
