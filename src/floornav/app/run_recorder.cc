@@ -7,8 +7,8 @@
 namespace floornav::app {
 
 Expected<RunRecorder> RunRecorder::Create(const std::string& dir,
-                                          const sim::RecordingHeader& header) {
-  auto writer = sim::RecordingWriter::Create(dir, header);
+                                          const robot::RecordingHeader& header) {
+  auto writer = robot::RecordingWriter::Create(dir, header);
   if (!writer) return tl::unexpected(writer.error());
   return RunRecorder(std::move(*writer));
 }
@@ -20,12 +20,12 @@ Expected<void> RunRecorder::Add(double time_s, const robot::Frame& frame,
                                 const std::optional<SimTruth>& truth) {
   if (frame.bgr.empty())
     return MakeError(ErrorCode::kInvalidArgument, "recording: frame {} has no image", frames_);
-  sim::RecordedFrame rec;
+  robot::RecordedFrame rec;
   rec.index = frames_;
   rec.time_s = time_s;
   rec.odom_pose = odometry.T_odom_base;
   if (sonar) rec.sonar_ranges_m = sonar->ranges_m;
-  rec.image = sim::RecordingWriter::FramePath(frames_);
+  rec.image = robot::RecordingWriter::FramePath(frames_);
   rec.command = std::make_pair(command.linear_mps, command.angular_radps);
   if (truth) {
     rec.true_pose = truth->pose;

@@ -10,8 +10,14 @@
 #include "floornav/core/error.h"
 #include "floornav/core/geometry.h"
 #include "floornav/nav/types.h"
+#include "floornav/robot/recording.h"
 #include "floornav/robot/robot_base.h"
-#include "floornav/sim/recording.h"
+
+// The recording format now lives in robot/; the mission still names its header by the old
+// namespace. Remove this alias once the mission says robot::RecordingHeader.
+namespace floornav::sim {
+using robot::RecordingHeader;
+}  // namespace floornav::sim
 
 namespace floornav::app {
 
@@ -24,7 +30,7 @@ struct SimTruth {
 class RunRecorder {
  public:
   // Creates DIR (and DIR/frames) with the header; kIo when DIR cannot be written.
-  static Expected<RunRecorder> Create(const std::string& dir, const sim::RecordingHeader& header);
+  static Expected<RunRecorder> Create(const std::string& dir, const robot::RecordingHeader& header);
 
   // Appends one frame: writes its image (PNG, atomically), then its line. `time_s` is seconds
   // since the run started.
@@ -39,8 +45,8 @@ class RunRecorder {
   const std::string& dir() const { return writer_.dir(); }
 
  private:
-  explicit RunRecorder(sim::RecordingWriter writer) : writer_(std::move(writer)) {}
-  sim::RecordingWriter writer_;
+  explicit RunRecorder(robot::RecordingWriter writer) : writer_(std::move(writer)) {}
+  robot::RecordingWriter writer_;
   int frames_ = 0;
 };
 

@@ -7,7 +7,7 @@
 
 #include "floornav/app/testing_cli.h"
 #include "floornav/core/testing/test_support.h"
-#include "floornav/sim/recording.h"
+#include "floornav/robot/recording.h"
 
 namespace floornav::app {
 namespace {
@@ -57,7 +57,7 @@ TEST(SimCliTest, RecordWritesAReadableRecording) {
   auto r = RunFloornav(FLOORNAV_EXE,
                        "record --world office --path \"3,7.5;3.5,7.8\" --every 5 --out " + out);
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  auto rec = sim::ReadRecording(out);
+  auto rec = robot::ReadRecording(out);
   ASSERT_TRUE(rec) << rec.error().ToString();
   EXPECT_EQ(rec->header.world, "office");
   ASSERT_GE(rec->frames.size(), 3u);

@@ -1,5 +1,8 @@
 floornav_add_library(robot
   SOURCES p2os_protocol.cc byte_link.cc p2os_robot.cc camera_sources.cc
-  DEPS floornav_core opencv_core opencv_imgcodecs opencv_videoio)
+          recording.cc
+  DEPS floornav_core floornav_camera opencv_core opencv_imgcodecs opencv_videoio
+  PRIVATE_DEPS nlohmann_json::nlohmann_json)
 
 floornav_add_test(p2os_protocol_test DEPS floornav_robot)
+floornav_add_test(recording_test DEPS floornav_robot floornav_camera_testing)

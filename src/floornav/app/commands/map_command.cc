@@ -1,7 +1,7 @@
 // floornav map --recording DIR [--camera camera.yaml] [--use-truth-pose] [--use-labels]
 //              -o map.yaml [--png map.png] [--votes map.votes] [--resume map.votes]
 //              [--every N] [--max-frames N] [--json]
-// Replays a recording folder (sim/recording.h) into the vote grid (paper §4): each frame is
+// Replays a recording folder (robot/recording.h) into the vote grid (paper §4): each frame is
 // segmented (vision module; or the recording's ground-truth labels with --use-labels), placed
 // with the odometry pose (aligned to the first true pose when there is one) or the true pose,
 // and integrated. Writes a ROS map_server map, optionally a picture and the raw votes.
@@ -26,7 +26,7 @@
 #include "floornav/mapping/sonar_votes.h"
 #include "floornav/mapping/vote_grid.h"
 #include "floornav/mapping/vote_io.h"
-#include "floornav/sim/recording.h"
+#include "floornav/robot/recording.h"
 #include "floornav/sim/renderer.h"
 #include "floornav/sim/sim_cli.h"
 #include "floornav/vision/floor_segmenter.h"
@@ -93,7 +93,7 @@ Expected<void> Run(const MapArgs& args, const GlobalOptions& globals) {
   if (!config) return tl::unexpected(config.error());
   const mapping::MappingOptions& options = config->mapping;
 
-  auto recording = sim::ReadRecording(args.recording);
+  auto recording = robot::ReadRecording(args.recording);
   if (!recording) return tl::unexpected(recording.error());
   if (recording->frames.empty()) {
     return MakeError(ErrorCode::kInvalidArgument, "{}: the recording has no frames",
@@ -141,7 +141,7 @@ Expected<void> Run(const MapArgs& args, const GlobalOptions& globals) {
   Progress progress("map", total, stderr, !globals.json);
   const auto t_start = std::chrono::steady_clock::now();
   for (long k = 0; k < total; ++k) {
-    const sim::RecordedFrame& frame = recording->frames[k];
+    const robot::RecordedFrame& frame = recording->frames[k];
     progress.Update(k);
     if (k % std::max(1, args.every) != 0) continue;
     if (args.max_frames > 0 && frames_used >= args.max_frames) break;

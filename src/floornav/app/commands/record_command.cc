@@ -5,7 +5,7 @@
 #include "floornav/app/config.h"
 #include "floornav/core/image_io.h"
 #include "floornav/core/progress.h"
-#include "floornav/sim/recording.h"
+#include "floornav/robot/recording.h"
 #include "floornav/sim/sim_cli.h"
 #include "floornav/sim/simulator.h"
 #include "floornav/sim/world.h"
@@ -67,14 +67,14 @@ FLOORNAV_COMMAND(record, "record",
                        simulator.TruePose().x, simulator.TruePose().y);
     }
 
-    sim::RecordingHeader header;
+    robot::RecordingHeader header;
     header.source = "sim";
     header.world = world->name;
     header.camera = simulator.TrueCamera();
     header.camera_options_yaml = config::DumpYaml(options.camera);
     for (const auto& t : simulator.SonarLayout()) header.sonar_poses.push_back(t.T_base_sonar);
     header.sonar_max_range_m = options.sonar.max_range_m;
-    auto writer = sim::RecordingWriter::Create(args->out, header);
+    auto writer = robot::RecordingWriter::Create(args->out, header);
     if (!writer) return tl::unexpected(writer.error());
 
     int tick = 0, index = 0;
@@ -87,14 +87,14 @@ FLOORNAV_COMMAND(record, "record",
         status = MakeError(ErrorCode::kInternal, "simulator read failed");
         return false;
       }
-      sim::RecordedFrame rec;
+      robot::RecordedFrame rec;
       rec.index = index;
       rec.time_s = s.TimeS();
       rec.true_pose = s.TruePose();
       rec.odom_pose = odom->T_odom_base;
       rec.sonar_ranges_m = sonar->ranges_m;
-      rec.image = sim::RecordingWriter::FramePath(index);
-      if (!args->no_labels) rec.labels = sim::RecordingWriter::LabelPath(index);
+      rec.image = robot::RecordingWriter::FramePath(index);
+      if (!args->no_labels) rec.labels = robot::RecordingWriter::LabelPath(index);
       rec.collisions = s.CollisionCount();
       if (auto ok = WriteImageAtomic(args->out + "/" + rec.image, frame->bgr); !ok) {
         status = ok;

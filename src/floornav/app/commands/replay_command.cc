@@ -14,7 +14,7 @@
 #include "floornav/mapping/map_image.h"
 #include "floornav/mapping/map_io.h"
 #include "floornav/nav/navigator.h"
-#include "floornav/sim/recording.h"
+#include "floornav/robot/recording.h"
 
 namespace floornav::app {
 namespace {
@@ -40,7 +40,7 @@ FLOORNAV_COMMAND(replay, "replay",
   return [args](const GlobalOptions& globals) -> Expected<void> {
     auto config = LoadFloornavConfig(globals);
     if (!config) return tl::unexpected(config.error());
-    auto rec = sim::ReadRecording(args->recording);
+    auto rec = robot::ReadRecording(args->recording);
     if (!rec) return tl::unexpected(rec.error());
     if (rec->frames.empty())
       return MakeError(ErrorCode::kParse, "{}: the recording has no frames", args->recording);
@@ -66,7 +66,7 @@ FLOORNAV_COMMAND(replay, "replay",
     int n_err = 0;
     bool first = true;
     for (std::size_t i = 0; i < rec->frames.size(); ++i) {
-      const sim::RecordedFrame& f = rec->frames[i];
+      const robot::RecordedFrame& f = rec->frames[i];
       nav::SensorInputs in;
       in.now = FromSeconds(f.time_s);
       in.odometry.stamp = in.now;

@@ -1,23 +1,33 @@
-#include "floornav/sim/recording.h"
+#include "floornav/robot/recording.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <fstream>
 
+#include "floornav/camera/testing/synthetic_floor.h"
+#include "floornav/core/check.h"
 #include "floornav/core/testing/test_support.h"
-#include "floornav/sim/camera_model.h"
 
-namespace floornav::sim {
+namespace floornav::robot {
 namespace {
 
 using ::testing::HasSubstr;
+
+// A valid floor camera (the synthetic mount of the camera tests) for the headers.
+camera::FloorCamera TestCamera() {
+  const camera::testing::SyntheticMount mount;
+  auto cam = camera::MakeFloorCamera(mount.width_px, mount.height_px,
+                                     camera::testing::TrueHImageBase(mount), Pose2{});
+  FLOORNAV_CHECK(cam.has_value());
+  return *cam;
+}
 
 TEST(RecordingTest, WriteThenReadRoundTrips) {
   floornav::testing::TempDir dir;
   RecordingHeader h;
   h.world = "office";
-  h.camera = TrueFloorCamera(SimCameraOptions{});
+  h.camera = TestCamera();
   h.sonar_poses = {{0.1, 0.2, 0.3}};
   auto w = RecordingWriter::Create(dir.File("rec"), h);
   ASSERT_TRUE(w) << w.error().ToString();
@@ -51,7 +61,7 @@ TEST(RecordingTest, WriteThenReadRoundTrips) {
 Expected<Recording> ReadWithFrameLines(const floornav::testing::TempDir& dir,
                                        const std::string& lines) {
   RecordingHeader h;
-  h.camera = TrueFloorCamera(SimCameraOptions{});
+  h.camera = TestCamera();
   if (auto w = RecordingWriter::Create(dir.File("rec"), h); !w) return tl::unexpected(w.error());
   std::ofstream(dir.File("rec/frames.jsonl")) << lines;
   return ReadRecording(dir.File("rec"));
@@ -84,7 +94,7 @@ TEST(RecordingTest, BadFrameLinesNameFileLineAndKey) {
 TEST(RecordingTest, AppendedFramesAreReadableWhileTheWriterIsOpen) {
   floornav::testing::TempDir dir;
   RecordingHeader h;
-  h.camera = TrueFloorCamera(SimCameraOptions{});
+  h.camera = TestCamera();
   auto w = RecordingWriter::Create(dir.File("rec"), h);
   ASSERT_TRUE(w) << w.error().ToString();
   for (int i = 0; i < 200; ++i) {
@@ -111,7 +121,7 @@ TEST(RecordingTest, AppendedFramesAreReadableWhileTheWriterIsOpen) {
 TEST(RecordingTest, AnUnterminatedLastLineIsNotAFrame) {
   floornav::testing::TempDir dir;
   RecordingHeader h;
-  h.camera = TrueFloorCamera(SimCameraOptions{});
+  h.camera = TestCamera();
   {
     auto w = RecordingWriter::Create(dir.File("rec"), h);
     ASSERT_TRUE(w);
@@ -133,4 +143,4 @@ TEST(RecordingTest, MissingFolderIsNotFound) {
 }
 
 }  // namespace
-}  // namespace floornav::sim
+}  // namespace floornav::robot

@@ -1,5 +1,7 @@
 // Recording folders: what `floornav record` writes (simulator) and the real robot's recorder
-// writes too, and what mapping replays. Format: docs/recording-format.md.
+// writes too, and what mapping and replay read. The format belongs to the robot, not to the
+// simulator, so reading a real robot's recording needs no simulator. Format:
+// docs/recording-format.md.
 //
 //   DIR/recording.json    header: format version, world name, camera options, the true
 //                         FloorCamera (H_image_floor, T_base_floor), image size
@@ -16,7 +18,7 @@
 #include "floornav/core/error.h"
 #include "floornav/core/geometry.h"
 
-namespace floornav::sim {
+namespace floornav::robot {
 
 inline constexpr int kRecordingFormatVersion = 1;
 
@@ -89,4 +91,4 @@ Expected<RecordedFrame> FrameFromJson(const std::string& line, const std::string
 std::string HeaderToJson(const RecordingHeader& header);
 Expected<RecordingHeader> HeaderFromJson(const std::string& text, const std::string& where);
 
-}  // namespace floornav::sim
+}  // namespace floornav::robot

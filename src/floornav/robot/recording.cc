@@ -1,4 +1,4 @@
-#include "floornav/sim/recording.h"
+#include "floornav/robot/recording.h"
 
 #include <fcntl.h>
 #include <unistd.h>
@@ -13,7 +13,7 @@
 
 #include "floornav/core/file_util.h"
 
-namespace floornav::sim {
+namespace floornav::robot {
 namespace {
 
 using nlohmann::json;
@@ -314,4 +314,4 @@ Expected<Recording> ReadRecording(const std::string& dir) {
   return rec;
 }
 
-}  // namespace floornav::sim
+}  // namespace floornav::robot
