@@ -1,17 +1,17 @@
 // floornav map --recording DIR [--camera camera.yaml] [--use-truth-pose] [--use-labels]
 //              -o map.yaml [--png map.png] [--votes map.votes] [--resume map.votes]
 //              [--every N] [--max-frames N] [--json]
-// Replays a recording folder (robot/recording.h) into the vote grid (paper §4): each frame is
-// segmented (vision module; or the recording's ground-truth labels with --use-labels), placed
-// with the odometry pose (aligned to the first true pose when there is one) or the true pose,
-// and integrated. Writes a ROS map_server map, optionally a picture and the raw votes.
+// Replays a recording folder (robot/recording.h) into the vote grid (paper §4) through the
+// frames-to-map pipeline (mapping/frame_pipeline.h): each frame is segmented (or the
+// recording's ground-truth labels are used with --use-labels), placed with the odometry pose
+// (aligned to the first true pose when there is one) or the true pose, and integrated with its
+// sonar ranges. Writes a ROS map_server map, optionally a picture and the raw votes.
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
 #include <nlohmann/json.hpp>
-#include <optional>
 #include <string>
 #include <vector>
 
@@ -20,10 +20,9 @@
 #include "floornav/camera/camera_file.h"
 #include "floornav/core/image_io.h"
 #include "floornav/core/progress.h"
-#include "floornav/mapping/frame_integrator.h"
+#include "floornav/mapping/frame_pipeline.h"
 #include "floornav/mapping/map_image.h"
 #include "floornav/mapping/map_io.h"
-#include "floornav/mapping/sonar_votes.h"
 #include "floornav/mapping/vote_grid.h"
 #include "floornav/mapping/vote_io.h"
 #include "floornav/robot/recording.h"
@@ -105,8 +104,31 @@ Expected<void> Run(const MapArgs& args, const GlobalOptions& globals) {
     if (!file) return tl::unexpected(file.error());
     cam = file->camera;
   }
-  auto integrator = mapping::FrameIntegrator::Make(cam, options.frame, options.grid.resolution_m);
-  if (!integrator) return tl::unexpected(Annotate(integrator.error(), "camera"));
+  // Odometry is in its own frame; put its start on the first true pose when the recording has
+  // one, so odometry and truth maps are comparable (and drift shows).
+  Pose2 T_map_odom;
+  const auto& first = recording->frames.front();
+  if (first.true_pose) T_map_odom = *first.true_pose * Inverse(first.odom_pose);
+
+  const std::vector<Pose2>& sonar_poses = recording->header.sonar_poses;
+  const bool sonar = options.use_sonar && !sonar_poses.empty();
+  mapping::FramePipelineSetup setup;
+  setup.camera = cam;
+  if (!args.use_labels) {
+    if (auto ok = vision::Validate(config->vision); !ok)
+      return tl::unexpected(Annotate(ok.error(), "vision"));
+    setup.segmentation = config->vision;
+  }
+  setup.frame = options.frame;
+  setup.resolution_m = options.grid.resolution_m;
+  if (sonar) {
+    setup.sonar = options.sonar;
+    setup.sonar->max_range_m =
+        std::min(setup.sonar->max_range_m, recording->header.sonar_max_range_m);
+    setup.sonar_poses = sonar_poses;
+  }
+  auto pipeline = mapping::FramePipeline::Make(std::move(setup));
+  if (!pipeline) return tl::unexpected(Annotate(pipeline.error(), "camera"));
 
   mapping::VoteGrid grid(options.grid);
   if (!args.resume.empty()) {
@@ -120,20 +142,6 @@ Expected<void> Run(const MapArgs& args, const GlobalOptions& globals) {
     grid = std::move(*loaded);
   }
 
-  std::optional<vision::FloorSegmenter> segmenter;
-  if (!args.use_labels) segmenter.emplace(config->vision);
-
-  // Odometry is in its own frame; put its start on the first true pose when the recording has
-  // one, so odometry and truth maps are comparable (and drift shows).
-  Pose2 T_map_odom;
-  const auto& first = recording->frames.front();
-  if (first.true_pose) T_map_odom = *first.true_pose * Inverse(first.odom_pose);
-
-  const bool sonar = options.use_sonar && !recording->header.sonar_poses.empty();
-  mapping::SonarVoteOptions sonar_options = options.sonar;
-  sonar_options.max_range_m =
-      std::min(sonar_options.max_range_m, recording->header.sonar_max_range_m);
-
   std::vector<double> integrate_ms, segment_ms;
   std::vector<Pose2> true_traj, est_traj;
   long frames_used = 0;
@@ -146,21 +154,20 @@ Expected<void> Run(const MapArgs& args, const GlobalOptions& globals) {
     if (k % std::max(1, args.every) != 0) continue;
     if (args.max_frames > 0 && frames_used >= args.max_frames) break;
     const std::string where = fmt::format("{}: frame {}", args.recording, frame.index);
-    Pose2 T_map_base;
+    mapping::PipelineFrame in;
     if (args.use_truth_pose) {
       if (!frame.true_pose) {
         return MakeError(ErrorCode::kInvalidArgument,
                          "{} has no true pose (a robot recording?): drop --use-truth-pose", where);
       }
-      T_map_base = *frame.true_pose;
+      in.T_map_base = *frame.true_pose;
     } else {
-      T_map_base = T_map_odom * frame.odom_pose;
+      in.T_map_base = T_map_odom * frame.odom_pose;
     }
     if (frame.true_pose) true_traj.push_back(*frame.true_pose);
-    est_traj.push_back(T_map_base);
+    est_traj.push_back(in.T_map_base);
 
-    cv::Mat mask;
-    const auto t_seg = std::chrono::steady_clock::now();
+    const auto t_read = std::chrono::steady_clock::now();
     if (args.use_labels) {
       if (frame.labels.empty()) {
         return MakeError(ErrorCode::kInvalidArgument,
@@ -169,28 +176,20 @@ Expected<void> Run(const MapArgs& args, const GlobalOptions& globals) {
       }
       auto m = LabelsToMask((fs::path(args.recording) / frame.labels).string());
       if (!m) return tl::unexpected(Annotate(m.error(), where));
-      mask = *m;
+      in.floor_mask = *m;
     } else {
       auto image = ReadColorImage((fs::path(args.recording) / frame.image).string());
       if (!image) return tl::unexpected(Annotate(image.error(), where));
-      auto m = segmenter->Segment(*image);
-      if (!m) return tl::unexpected(Annotate(m.error(), where));
-      mask = *m;
+      in.bgr = *image;
     }
-    const auto t_int = std::chrono::steady_clock::now();
-    auto stats = integrator->Integrate(mask, T_map_base, grid);
-    const auto t_done = std::chrono::steady_clock::now();
-    if (!stats) return tl::unexpected(Annotate(stats.error(), where));
-    if (sonar && frame.sonar_ranges_m.size() == recording->header.sonar_poses.size()) {
-      std::vector<mapping::SonarReading> readings;
-      for (std::size_t i = 0; i < frame.sonar_ranges_m.size(); ++i) {
-        readings.push_back({recording->header.sonar_poses[i], frame.sonar_ranges_m[i]});
-      }
-      auto s = mapping::IntegrateSonar(readings, T_map_base, sonar_options, grid);
-      if (!s) return tl::unexpected(Annotate(s.error(), where));
-    }
-    segment_ms.push_back(Ms(t_int - t_seg));
-    integrate_ms.push_back(Ms(t_done - t_int));
+    const double read_ms = Ms(std::chrono::steady_clock::now() - t_read);
+    // A frame whose ranges do not match the header's transducers gives no sonar votes.
+    if (sonar && frame.sonar_ranges_m.size() == sonar_poses.size())
+      in.sonar_ranges_m = frame.sonar_ranges_m;
+    auto votes = pipeline->AddFrame(in, grid);
+    if (!votes) return tl::unexpected(Annotate(votes.error(), where));
+    segment_ms.push_back(read_ms + votes->segment_ms);
+    integrate_ms.push_back(votes->integrate_ms);
     ++frames_used;
   }
   progress.Finish();
