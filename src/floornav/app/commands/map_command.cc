@@ -82,6 +82,63 @@ Expected<cv::Mat> LabelsToMask(const std::string& path) {
   return mask;
 }
 
+// The pipeline's parts for this recording: no segmentation with --use-labels, and the sonar
+// (when it votes) capped at the recording's sonar range.
+Expected<mapping::FramePipelineSetup> PipelineSetup(const MapArgs& args,
+                                                    const FloornavConfig& config,
+                                                    const robot::RecordingHeader& header,
+                                                    const camera::FloorCamera& cam) {
+  const mapping::MappingOptions& options = config.mapping;
+  mapping::FramePipelineSetup setup;
+  setup.camera = cam;
+  if (!args.use_labels) {
+    if (auto ok = vision::Validate(config.vision); !ok)
+      return tl::unexpected(Annotate(ok.error(), "vision"));
+    setup.segmentation = config.vision;
+  }
+  setup.frame = options.frame;
+  setup.resolution_m = options.grid.resolution_m;
+  if (options.use_sonar && !header.sonar_poses.empty()) {
+    setup.sonar = options.sonar;
+    setup.sonar->max_range_m = std::min(setup.sonar->max_range_m, header.sonar_max_range_m);
+    setup.sonar_poses = header.sonar_poses;
+  }
+  return setup;
+}
+
+// Where the frame is placed: its true pose with --use-truth-pose, else its odometry in the map.
+Expected<Pose2> FramePose(const MapArgs& args, const robot::RecordedFrame& frame,
+                          const Pose2& T_map_odom, const std::string& where) {
+  if (!args.use_truth_pose) return T_map_odom * frame.odom_pose;
+  if (!frame.true_pose) {
+    return MakeError(ErrorCode::kInvalidArgument,
+                     "{} has no true pose (a robot recording?): drop --use-truth-pose", where);
+  }
+  return *frame.true_pose;
+}
+
+// The frame's camera image, or its ground-truth floor mask with --use-labels.
+Expected<mapping::PipelineFrame> ReadFrameImage(const MapArgs& args,
+                                                const robot::RecordedFrame& frame,
+                                                const std::string& where) {
+  mapping::PipelineFrame in;
+  if (args.use_labels) {
+    if (frame.labels.empty()) {
+      return MakeError(ErrorCode::kInvalidArgument,
+                       "{} has no label image (not a simulator recording?): drop --use-labels",
+                       where);
+    }
+    auto m = LabelsToMask((fs::path(args.recording) / frame.labels).string());
+    if (!m) return tl::unexpected(Annotate(m.error(), where));
+    in.floor_mask = *m;
+  } else {
+    auto image = ReadColorImage((fs::path(args.recording) / frame.image).string());
+    if (!image) return tl::unexpected(Annotate(image.error(), where));
+    in.bgr = *image;
+  }
+  return in;
+}
+
 Expected<void> Run(const MapArgs& args, const GlobalOptions& globals) {
   for (auto check :
        {CheckOutputPath(args.output, "-o", ".yaml"), CheckOutputPath(args.png, "--png", ".png"),
@@ -110,24 +167,9 @@ Expected<void> Run(const MapArgs& args, const GlobalOptions& globals) {
   const auto& first = recording->frames.front();
   if (first.true_pose) T_map_odom = *first.true_pose * Inverse(first.odom_pose);
 
-  const std::vector<Pose2>& sonar_poses = recording->header.sonar_poses;
-  const bool sonar = options.use_sonar && !sonar_poses.empty();
-  mapping::FramePipelineSetup setup;
-  setup.camera = cam;
-  if (!args.use_labels) {
-    if (auto ok = vision::Validate(config->vision); !ok)
-      return tl::unexpected(Annotate(ok.error(), "vision"));
-    setup.segmentation = config->vision;
-  }
-  setup.frame = options.frame;
-  setup.resolution_m = options.grid.resolution_m;
-  if (sonar) {
-    setup.sonar = options.sonar;
-    setup.sonar->max_range_m =
-        std::min(setup.sonar->max_range_m, recording->header.sonar_max_range_m);
-    setup.sonar_poses = sonar_poses;
-  }
-  auto pipeline = mapping::FramePipeline::Make(std::move(setup));
+  auto setup = PipelineSetup(args, *config, recording->header, cam);
+  if (!setup) return tl::unexpected(setup.error());
+  auto pipeline = mapping::FramePipeline::Make(std::move(*setup));
   if (!pipeline) return tl::unexpected(Annotate(pipeline.error(), "camera"));
 
   mapping::VoteGrid grid(options.grid);
@@ -154,39 +196,20 @@ Expected<void> Run(const MapArgs& args, const GlobalOptions& globals) {
     if (k % std::max(1, args.every) != 0) continue;
     if (args.max_frames > 0 && frames_used >= args.max_frames) break;
     const std::string where = fmt::format("{}: frame {}", args.recording, frame.index);
-    mapping::PipelineFrame in;
-    if (args.use_truth_pose) {
-      if (!frame.true_pose) {
-        return MakeError(ErrorCode::kInvalidArgument,
-                         "{} has no true pose (a robot recording?): drop --use-truth-pose", where);
-      }
-      in.T_map_base = *frame.true_pose;
-    } else {
-      in.T_map_base = T_map_odom * frame.odom_pose;
-    }
+    auto T_map_base = FramePose(args, frame, T_map_odom, where);
+    if (!T_map_base) return tl::unexpected(T_map_base.error());
     if (frame.true_pose) true_traj.push_back(*frame.true_pose);
-    est_traj.push_back(in.T_map_base);
+    est_traj.push_back(*T_map_base);
 
     const auto t_read = std::chrono::steady_clock::now();
-    if (args.use_labels) {
-      if (frame.labels.empty()) {
-        return MakeError(ErrorCode::kInvalidArgument,
-                         "{} has no label image (not a simulator recording?): drop --use-labels",
-                         where);
-      }
-      auto m = LabelsToMask((fs::path(args.recording) / frame.labels).string());
-      if (!m) return tl::unexpected(Annotate(m.error(), where));
-      in.floor_mask = *m;
-    } else {
-      auto image = ReadColorImage((fs::path(args.recording) / frame.image).string());
-      if (!image) return tl::unexpected(Annotate(image.error(), where));
-      in.bgr = *image;
-    }
+    auto in = ReadFrameImage(args, frame, where);
+    if (!in) return tl::unexpected(in.error());
     const double read_ms = Ms(std::chrono::steady_clock::now() - t_read);
+    in->T_map_base = *T_map_base;
     // A frame whose ranges do not match the header's transducers gives no sonar votes.
-    if (sonar && frame.sonar_ranges_m.size() == sonar_poses.size())
-      in.sonar_ranges_m = frame.sonar_ranges_m;
-    auto votes = pipeline->AddFrame(in, grid);
+    if (pipeline->votes_sonar() && frame.sonar_ranges_m.size() == pipeline->sonar_poses().size())
+      in->sonar_ranges_m = frame.sonar_ranges_m;
+    auto votes = pipeline->AddFrame(*in, grid);
     if (!votes) return tl::unexpected(Annotate(votes.error(), where));
     segment_ms.push_back(read_ms + votes->segment_ms);
     integrate_ms.push_back(votes->integrate_ms);
