@@ -5,7 +5,7 @@
 #include <utility>
 
 #include "floornav/core/config.h"
-#include "floornav/sim/recording.h"
+#include "floornav/robot/recording.h"
 
 namespace floornav::eval {
 
@@ -101,7 +101,7 @@ void Rig::ResetNavigator(const camera::FloorCamera& camera, const nav::Navigator
 
 Expected<void> Rig::StartRecording(const std::string& dir,
                                    const sim::SimulatorOptions& sim_options) {
-  sim::RecordingHeader header;
+  robot::RecordingHeader header;
   header.source = p2os_ ? "sim (p2os-sim robot)" : "sim";
   header.world = sim_->world().name;
   header.camera = sim_->TrueCamera();

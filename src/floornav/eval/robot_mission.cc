@@ -46,7 +46,7 @@ Expected<std::optional<RunRecorder>> StartRecorder(const RobotMissionOptions& op
                                                    const camera::FloorCamera& camera,
                                                    const robot::P2osRobot& base) {
   if (options.record_dir.empty()) return std::optional<RunRecorder>();
-  sim::RecordingHeader header;
+  robot::RecordingHeader header;
   header.source = "robot";
   header.world = robot_name;
   header.camera = camera;

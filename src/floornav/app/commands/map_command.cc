@@ -1,17 +1,17 @@
 // floornav map --recording DIR [--camera camera.yaml] [--use-truth-pose] [--use-labels]
 //              -o map.yaml [--png map.png] [--votes map.votes] [--resume map.votes]
 //              [--every N] [--max-frames N] [--json]
-// Replays a recording folder (sim/recording.h) into the vote grid (paper §4): each frame is
-// segmented (vision module; or the recording's ground-truth labels with --use-labels), placed
-// with the odometry pose (aligned to the first true pose when there is one) or the true pose,
-// and integrated. Writes a ROS map_server map, optionally a picture and the raw votes.
+// Replays a recording folder (robot/recording.h) into the vote grid (paper §4) through the
+// frames-to-map pipeline (mapping/frame_pipeline.h): each frame is segmented (or the
+// recording's ground-truth labels are used with --use-labels), placed with the odometry pose
+// (aligned to the first true pose when there is one) or the true pose, and integrated with its
+// sonar ranges. Writes a ROS map_server map, optionally a picture and the raw votes.
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
 #include <nlohmann/json.hpp>
-#include <optional>
 #include <string>
 #include <vector>
 
@@ -20,13 +20,12 @@
 #include "floornav/camera/camera_file.h"
 #include "floornav/core/image_io.h"
 #include "floornav/core/progress.h"
-#include "floornav/mapping/frame_integrator.h"
+#include "floornav/mapping/frame_pipeline.h"
 #include "floornav/mapping/map_image.h"
 #include "floornav/mapping/map_io.h"
-#include "floornav/mapping/sonar_votes.h"
 #include "floornav/mapping/vote_grid.h"
 #include "floornav/mapping/vote_io.h"
-#include "floornav/sim/recording.h"
+#include "floornav/robot/recording.h"
 #include "floornav/sim/renderer.h"
 #include "floornav/sim/sim_cli.h"
 #include "floornav/vision/floor_segmenter.h"
@@ -83,6 +82,63 @@ Expected<cv::Mat> LabelsToMask(const std::string& path) {
   return mask;
 }
 
+// The pipeline's parts for this recording: no segmentation with --use-labels, and the sonar
+// (when it votes) capped at the recording's sonar range.
+Expected<mapping::FramePipelineSetup> PipelineSetup(const MapArgs& args,
+                                                    const FloornavConfig& config,
+                                                    const robot::RecordingHeader& header,
+                                                    const camera::FloorCamera& cam) {
+  const mapping::MappingOptions& options = config.mapping;
+  mapping::FramePipelineSetup setup;
+  setup.camera = cam;
+  if (!args.use_labels) {
+    if (auto ok = vision::Validate(config.vision); !ok)
+      return tl::unexpected(Annotate(ok.error(), "vision"));
+    setup.segmentation = config.vision;
+  }
+  setup.frame = options.frame;
+  setup.resolution_m = options.grid.resolution_m;
+  if (options.use_sonar && !header.sonar_poses.empty()) {
+    setup.sonar = options.sonar;
+    setup.sonar->max_range_m = std::min(setup.sonar->max_range_m, header.sonar_max_range_m);
+    setup.sonar_poses = header.sonar_poses;
+  }
+  return setup;
+}
+
+// Where the frame is placed: its true pose with --use-truth-pose, else its odometry in the map.
+Expected<Pose2> FramePose(const MapArgs& args, const robot::RecordedFrame& frame,
+                          const Pose2& T_map_odom, const std::string& where) {
+  if (!args.use_truth_pose) return T_map_odom * frame.odom_pose;
+  if (!frame.true_pose) {
+    return MakeError(ErrorCode::kInvalidArgument,
+                     "{} has no true pose (a robot recording?): drop --use-truth-pose", where);
+  }
+  return *frame.true_pose;
+}
+
+// The frame's camera image, or its ground-truth floor mask with --use-labels.
+Expected<mapping::PipelineFrame> ReadFrameImage(const MapArgs& args,
+                                                const robot::RecordedFrame& frame,
+                                                const std::string& where) {
+  mapping::PipelineFrame in;
+  if (args.use_labels) {
+    if (frame.labels.empty()) {
+      return MakeError(ErrorCode::kInvalidArgument,
+                       "{} has no label image (not a simulator recording?): drop --use-labels",
+                       where);
+    }
+    auto m = LabelsToMask((fs::path(args.recording) / frame.labels).string());
+    if (!m) return tl::unexpected(Annotate(m.error(), where));
+    in.floor_mask = *m;
+  } else {
+    auto image = ReadColorImage((fs::path(args.recording) / frame.image).string());
+    if (!image) return tl::unexpected(Annotate(image.error(), where));
+    in.bgr = *image;
+  }
+  return in;
+}
+
 Expected<void> Run(const MapArgs& args, const GlobalOptions& globals) {
   for (auto check :
        {CheckOutputPath(args.output, "-o", ".yaml"), CheckOutputPath(args.png, "--png", ".png"),
@@ -93,7 +149,7 @@ Expected<void> Run(const MapArgs& args, const GlobalOptions& globals) {
   if (!config) return tl::unexpected(config.error());
   const mapping::MappingOptions& options = config->mapping;
 
-  auto recording = sim::ReadRecording(args.recording);
+  auto recording = robot::ReadRecording(args.recording);
   if (!recording) return tl::unexpected(recording.error());
   if (recording->frames.empty()) {
     return MakeError(ErrorCode::kInvalidArgument, "{}: the recording has no frames",
@@ -105,8 +161,16 @@ Expected<void> Run(const MapArgs& args, const GlobalOptions& globals) {
     if (!file) return tl::unexpected(file.error());
     cam = file->camera;
   }
-  auto integrator = mapping::FrameIntegrator::Make(cam, options.frame, options.grid.resolution_m);
-  if (!integrator) return tl::unexpected(Annotate(integrator.error(), "camera"));
+  // Odometry is in its own frame; put its start on the first true pose when the recording has
+  // one, so odometry and truth maps are comparable (and drift shows).
+  Pose2 T_map_odom;
+  const auto& first = recording->frames.front();
+  if (first.true_pose) T_map_odom = *first.true_pose * Inverse(first.odom_pose);
+
+  auto setup = PipelineSetup(args, *config, recording->header, cam);
+  if (!setup) return tl::unexpected(setup.error());
+  auto pipeline = mapping::FramePipeline::Make(std::move(*setup));
+  if (!pipeline) return tl::unexpected(Annotate(pipeline.error(), "camera"));
 
   mapping::VoteGrid grid(options.grid);
   if (!args.resume.empty()) {
@@ -120,20 +184,6 @@ Expected<void> Run(const MapArgs& args, const GlobalOptions& globals) {
     grid = std::move(*loaded);
   }
 
-  std::optional<vision::FloorSegmenter> segmenter;
-  if (!args.use_labels) segmenter.emplace(config->vision);
-
-  // Odometry is in its own frame; put its start on the first true pose when the recording has
-  // one, so odometry and truth maps are comparable (and drift shows).
-  Pose2 T_map_odom;
-  const auto& first = recording->frames.front();
-  if (first.true_pose) T_map_odom = *first.true_pose * Inverse(first.odom_pose);
-
-  const bool sonar = options.use_sonar && !recording->header.sonar_poses.empty();
-  mapping::SonarVoteOptions sonar_options = options.sonar;
-  sonar_options.max_range_m =
-      std::min(sonar_options.max_range_m, recording->header.sonar_max_range_m);
-
   std::vector<double> integrate_ms, segment_ms;
   std::vector<Pose2> true_traj, est_traj;
   long frames_used = 0;
@@ -141,56 +191,28 @@ Expected<void> Run(const MapArgs& args, const GlobalOptions& globals) {
   Progress progress("map", total, stderr, !globals.json);
   const auto t_start = std::chrono::steady_clock::now();
   for (long k = 0; k < total; ++k) {
-    const sim::RecordedFrame& frame = recording->frames[k];
+    const robot::RecordedFrame& frame = recording->frames[k];
     progress.Update(k);
     if (k % std::max(1, args.every) != 0) continue;
     if (args.max_frames > 0 && frames_used >= args.max_frames) break;
     const std::string where = fmt::format("{}: frame {}", args.recording, frame.index);
-    Pose2 T_map_base;
-    if (args.use_truth_pose) {
-      if (!frame.true_pose) {
-        return MakeError(ErrorCode::kInvalidArgument,
-                         "{} has no true pose (a robot recording?): drop --use-truth-pose", where);
-      }
-      T_map_base = *frame.true_pose;
-    } else {
-      T_map_base = T_map_odom * frame.odom_pose;
-    }
+    auto T_map_base = FramePose(args, frame, T_map_odom, where);
+    if (!T_map_base) return tl::unexpected(T_map_base.error());
     if (frame.true_pose) true_traj.push_back(*frame.true_pose);
-    est_traj.push_back(T_map_base);
+    est_traj.push_back(*T_map_base);
 
-    cv::Mat mask;
-    const auto t_seg = std::chrono::steady_clock::now();
-    if (args.use_labels) {
-      if (frame.labels.empty()) {
-        return MakeError(ErrorCode::kInvalidArgument,
-                         "{} has no label image (not a simulator recording?): drop --use-labels",
-                         where);
-      }
-      auto m = LabelsToMask((fs::path(args.recording) / frame.labels).string());
-      if (!m) return tl::unexpected(Annotate(m.error(), where));
-      mask = *m;
-    } else {
-      auto image = ReadColorImage((fs::path(args.recording) / frame.image).string());
-      if (!image) return tl::unexpected(Annotate(image.error(), where));
-      auto m = segmenter->Segment(*image);
-      if (!m) return tl::unexpected(Annotate(m.error(), where));
-      mask = *m;
-    }
-    const auto t_int = std::chrono::steady_clock::now();
-    auto stats = integrator->Integrate(mask, T_map_base, grid);
-    const auto t_done = std::chrono::steady_clock::now();
-    if (!stats) return tl::unexpected(Annotate(stats.error(), where));
-    if (sonar && frame.sonar_ranges_m.size() == recording->header.sonar_poses.size()) {
-      std::vector<mapping::SonarReading> readings;
-      for (std::size_t i = 0; i < frame.sonar_ranges_m.size(); ++i) {
-        readings.push_back({recording->header.sonar_poses[i], frame.sonar_ranges_m[i]});
-      }
-      auto s = mapping::IntegrateSonar(readings, T_map_base, sonar_options, grid);
-      if (!s) return tl::unexpected(Annotate(s.error(), where));
-    }
-    segment_ms.push_back(Ms(t_int - t_seg));
-    integrate_ms.push_back(Ms(t_done - t_int));
+    const auto t_read = std::chrono::steady_clock::now();
+    auto in = ReadFrameImage(args, frame, where);
+    if (!in) return tl::unexpected(in.error());
+    const double read_ms = Ms(std::chrono::steady_clock::now() - t_read);
+    in->T_map_base = *T_map_base;
+    // A frame whose ranges do not match the header's transducers gives no sonar votes.
+    if (pipeline->votes_sonar() && frame.sonar_ranges_m.size() == pipeline->sonar_poses().size())
+      in->sonar_ranges_m = frame.sonar_ranges_m;
+    auto votes = pipeline->AddFrame(*in, grid);
+    if (!votes) return tl::unexpected(Annotate(votes.error(), where));
+    segment_ms.push_back(read_ms + votes->segment_ms);
+    integrate_ms.push_back(votes->integrate_ms);
     ++frames_used;
   }
   progress.Finish();
