@@ -72,8 +72,12 @@
 #include "floornav/mapping/mapping_options.h"
 #include "floornav/mapping/occupancy_grid.h"
 #include "floornav/mapping/vote_grid.h"
+#include "floornav/nav/explorer.h"
 #include "floornav/nav/floor_odometry.h"
 #include "floornav/nav/path_follower.h"
+#include "floornav/nav/recovery.h"
+#include "floornav/nav/relocalizer.h"
+#include "floornav/nav/replan_options.h"
 #include "floornav/nav/scan_tracker.h"
 #include "floornav/nav/sonar_safety.h"
 #include "floornav/nav/types.h"
@@ -83,169 +87,6 @@
 #include "floornav/vision/floor_segmenter.h"
 
 namespace floornav::nav {
-
-struct ReplanOptions {
-  double path_check_period_s = 0.5;         // how often new votes are checked against the path
-  double off_path_m = 0.5;                  // farther from the path than this: replan
-  double improvement_check_period_s = 3.0;  // how often a possibly better path is looked for
-  double improvement_ratio = 0.15;          // a new path replaces the current one only when it is
-                                            // shorter than (1 - ratio) * the remaining length
-  double planning_pad_m = 3.0;              // the planning grid extends this far around start,
-                                            // goal and the known map (unknown = free space)
-  double sonar_obstacle_lifetime_s = 20.0;  // a sonar-marked obstacle is forgotten after this
-  // A camera obstacle on floor the camera saw free before, with floor seen free behind it (a
-  // person, most often one standing in a door), becomes unknown after this long without a
-  // frame seeing it again, once 1.5 m or more from the robot (0 = never; docs/mission.md).
-  double transient_obstacle_s = 15.0;
-  double failure_retry_s = 2.0;  // a failed plan is retried after this long
-  int max_plan_failures = 4;     // consecutive failed plans (with recoveries) -> kFailed
-  // A goal that falls into the grown zone of a newly mapped wall (its own cell not an
-  // obstacle) is replaced by the nearest free point within this distance (0 = kGoalBlocked).
-  double goal_shift_m = 0.4;
-  // With a reference map, when no path exists with the navigator's safety margin, the planner
-  // switches to this margin (negative = never) until the robot has moved squeeze_distance_m
-  // from where it switched. A door mapped a little narrow on either side (the reference map
-  // and the live map a few cm apart, a jamb's end seen obliquely mapped 0.1-0.2 m into the
-  // opening) closes with the margin: the robot is 0.5 m wide for the planner (its body 0.38 m),
-  // 0.66 m with the margin, the office's doors 0.9 m. With 0 instead of 0.04 m the demo's
-  // kidnapped robot reached its goal in 6 of seeds 1-10 instead of 4, with no collision.
-  double squeeze_margin_m = 0.0;
-  // The same without a reference map, the live map alone saying where the walls are (negative
-  // = never). A door a little narrower in the live map than in truth (0.75 m in navigator_test)
-  // opens again. Measured on acceptance seeds 1-8 (640 goals): 606 reached with 0 m, 598 never
-  // squeezing, no collision in either (docs/mission.md).
-  double live_squeeze_margin_m = 0.0;
-  double squeeze_distance_m = 2.0;
-  // The last resort when no route is free (third failed plan in a row): "all" forgets every
-  // obstacle more than 1.5 m away, so the robot re-discovers the room; "barrier" forgets only
-  // the weakest barrier between the robot and the goal (WeakestBarrier in grid_tools.h), and an
-  // obstacle seen again after being forgotten is not forgotten that way again for this goal
-  // (when no other barrier is left, "all" follows). "all" stays the default: with the
-  // tracker's recoveries on everywhere, the demo's kidnapped robot reached its goal in 9 of
-  // seeds 1-10 with it and 8 with "barrier", and the acceptance runs do not tell them apart
-  // (docs/mission.md).
-  std::string forget = "all";
-};
-Expected<void> Validate(const ReplanOptions& o);
-
-template <class V>
-void VisitFields(ReplanOptions& o, V& v) {
-  v("path_check_period_s", o.path_check_period_s);
-  v("off_path_m", o.off_path_m);
-  v("improvement_check_period_s", o.improvement_check_period_s);
-  v("improvement_ratio", o.improvement_ratio);
-  v("planning_pad_m", o.planning_pad_m);
-  v("sonar_obstacle_lifetime_s", o.sonar_obstacle_lifetime_s);
-  v("transient_obstacle_s", o.transient_obstacle_s);
-  v("failure_retry_s", o.failure_retry_s);
-  v("max_plan_failures", o.max_plan_failures);
-  v("goal_shift_m", o.goal_shift_m);
-  v("squeeze_margin_m", o.squeeze_margin_m);
-  v("live_squeeze_margin_m", o.live_squeeze_margin_m);
-  v("squeeze_distance_m", o.squeeze_distance_m);
-  v("forget", o.forget);
-}
-
-struct RecoveryOptions {
-  double stuck_window_s = 12.0;     // no progress for this long -> recovery
-  double stuck_progress_m = 0.2;    // progress = the remaining distance shrinking by this much
-  double back_off_m = 0.25;         // first recovery step: drive backwards this far ...
-  double back_off_mps = 0.12;       // ... at this speed
-  double look_around_rad = 6.2832;  // second step: turn in place this much ...
-  double look_around_radps = 0.7;   // ... at this rate
-  double step_timeout_s = 12.0;     // each step ends after this long whatever happened
-  int max_consecutive = 4;          // recoveries without progress before the goal fails
-};
-Expected<void> Validate(const RecoveryOptions& o);
-
-template <class V>
-void VisitFields(RecoveryOptions& o, V& v) {
-  v("stuck_window_s", o.stuck_window_s);
-  v("stuck_progress_m", o.stuck_progress_m);
-  v("back_off_m", o.back_off_m);
-  v("back_off_mps", o.back_off_mps);
-  v("look_around_rad", o.look_around_rad);
-  v("look_around_radps", o.look_around_radps);
-  v("step_timeout_s", o.step_timeout_s);
-  v("max_consecutive", o.max_consecutive);
-}
-
-struct RelocalizationOptions {
-  bool tracking = true;             // periodic map->odom correction when a reference is set
-  double period_s = 8.0;            // time between two tracking matches
-  double local_map_travel_m = 6.0;  // the local map keeps about this much of recent travel
-  double search_radius_m = 1.0;     // tracking: hypotheses this close to the current estimate
-  double search_yaw_rad = 0.35;
-  double min_confidence = 0.15;   // weaker matches are not applied
-  double max_correction_m = 0.8;  // tracking corrections larger than this are refused
-  // Global localization (unknown start):
-  double global_turn_radps = 0.5;        // rotation rate while building the local map
-  double global_attempt_period_s = 2.5;  // time between two global matches
-  double global_min_confidence = 0.2;
-  int global_confirmations = 2;     // consecutive agreeing matches needed
-  int global_spot_attempts = 3;     // failed matches after a full turn before moving on
-  double global_move_m = 1.0;       // between full turns, drive this far into free space
-  double global_timeout_s = 150.0;  // then kFailed
-  // The kidnapped robot's global matches use the localization options with these two changed:
-  // the correlative search also for local maps with fewer angles than this and at most this
-  // much wall (one turn in a room gives few corners; the defaults keep it for real-map use).
-  // A candidate must put at least this much of the local map on cells the reference knows.
-  double global_min_overlap = 0.7;
-  int global_correlative_below_angles = 1000;
-  double global_correlative_max_wall_length_m = 1000.0;
-  // ... and local walls / floor landing in unknown reference space score this (the robot
-  // stands where the reference knows the world: poses that lay the local map outside the
-  // building rank lower).
-  double global_unknown_wall_score = -0.3;
-  double global_unknown_free_score = -0.1;
-};
-Expected<void> Validate(const RelocalizationOptions& o);
-
-template <class V>
-void VisitFields(RelocalizationOptions& o, V& v) {
-  v("tracking", o.tracking);
-  v("period_s", o.period_s);
-  v("local_map_travel_m", o.local_map_travel_m);
-  v("search_radius_m", o.search_radius_m);
-  v("search_yaw_rad", o.search_yaw_rad);
-  v("min_confidence", o.min_confidence);
-  v("max_correction_m", o.max_correction_m);
-  v("global_turn_radps", o.global_turn_radps);
-  v("global_attempt_period_s", o.global_attempt_period_s);
-  v("global_min_confidence", o.global_min_confidence);
-  v("global_confirmations", o.global_confirmations);
-  v("global_spot_attempts", o.global_spot_attempts);
-  v("global_move_m", o.global_move_m);
-  v("global_timeout_s", o.global_timeout_s);
-  v("global_min_overlap", o.global_min_overlap);
-  v("global_correlative_below_angles", o.global_correlative_below_angles);
-  v("global_correlative_max_wall_length_m", o.global_correlative_max_wall_length_m);
-  v("global_unknown_wall_score", o.global_unknown_wall_score);
-  v("global_unknown_free_score", o.global_unknown_free_score);
-}
-
-struct ExploreOptions {
-  std::string strategy = "frontier";   // "frontier" or "paper" (an unreachable goal)
-  int min_frontier_cells = 6;          // smaller frontier clusters are ignored
-  double frontier_reached_m = 0.5;     // a frontier target counts as visited this close
-  double target_check_period_s = 2.0;  // how often the frontier target is re-evaluated
-  double size_weight_m = 0.02;         // cost = distance - size_weight_m * cluster cells
-  // "paper": the unreachable goal when Explore() is given none, this far ahead of the robot.
-  double paper_goal_distance_m = 40.0;
-  double max_time_s = 0.0;  // 0 = unlimited; then the exploration ends as reached
-};
-Expected<void> Validate(const ExploreOptions& o);
-
-template <class V>
-void VisitFields(ExploreOptions& o, V& v) {
-  v("strategy", o.strategy);
-  v("min_frontier_cells", o.min_frontier_cells);
-  v("frontier_reached_m", o.frontier_reached_m);
-  v("target_check_period_s", o.target_check_period_s);
-  v("size_weight_m", o.size_weight_m);
-  v("paper_goal_distance_m", o.paper_goal_distance_m);
-  v("max_time_s", o.max_time_s);
-}
 
 // The navigator's own tunables (the `nav` section of floornav's configuration).
 struct NavigatorTuning {
