@@ -48,8 +48,11 @@ if(FLOORNAV_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
 endif()
 
-# Read-only real data beside the checkout (../shared/data); tests skip with a message if absent.
-get_filename_component(FLOORNAV_SHARED_DATA_DIR "${CMAKE_SOURCE_DIR}/../shared/data" ABSOLUTE)
+# Read-only real data beside the checkout (../shared/data). A test whose data is absent is
+# skipped, naming the path, or fails under CI=true (core/testing/test_support.h).
+get_filename_component(FLOORNAV_DEFAULT_SHARED_DATA_DIR "${CMAKE_SOURCE_DIR}/../shared/data" ABSOLUTE)
+set(FLOORNAV_SHARED_DATA_DIR "${FLOORNAV_DEFAULT_SHARED_DATA_DIR}" CACHE PATH
+  "The shared real data the data tests read")
 set(FLOORNAV_BENCH_DIR "${CMAKE_BINARY_DIR}/bench")
 
 include(CTest)
@@ -67,3 +70,7 @@ foreach(module IN LISTS FLOORNAV_MODULES)
     add_subdirectory(src/floornav/${module})
   endif()
 endforeach()
+
+# The arrows enforced: a file including a header across a missing arrow must not compile, one
+# including an allowed header must (cmake/arrow_check/).
+include(cmake/arrow_check/arrow_check.cmake)

@@ -1,5 +1,5 @@
 # The app links every module that exists; commands register themselves (command.h), so a new
-# command is a new file in commands/.
+# command is a new file in commands/, listed below.
 set(FLOORNAV_APP_DEPS floornav_core)
 foreach(module camera vision mapping planning localization robot sim nav)
   if(TARGET floornav_${module})
@@ -10,20 +10,62 @@ add_subdirectory(web)  # floornav_web (the operator's web server); appends it to
 
 floornav_add_library(app
   SOURCES cli.cc config.cc bench_runner.cc mission.cc run_recorder.cc sim_calibration.cc
-  DEPS ${FLOORNAV_APP_DEPS} CLI11::CLI11)
+  DEPS ${FLOORNAV_APP_DEPS} floornav_core_io CLI11::CLI11
+  PRIVATE_DEPS nlohmann_json::nlohmann_json)
 target_compile_definitions(floornav_app PRIVATE FLOORNAV_DEFAULT_BENCH_DIR="${FLOORNAV_BENCH_DIR}")
 
-file(GLOB FLOORNAV_COMMAND_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/commands/*.cc)
-add_executable(floornav main.cc ${FLOORNAV_COMMAND_SOURCES})
-target_link_libraries(floornav PRIVATE floornav_app)
+# The commands (command.h): each file registers one `floornav <command>`.
+add_executable(floornav main.cc
+  commands/acceptance_command.cc
+  commands/bench_command.cc
+  commands/calibrate_command.cc
+  commands/localize_command.cc
+  commands/map_command.cc
+  commands/mission_command.cc
+  commands/plan_command.cc
+  commands/print_config_command.cc
+  commands/project_command.cc
+  commands/record_command.cc
+  commands/render_command.cc
+  commands/replay_command.cc
+  commands/segment_command.cc
+  commands/serve_command.cc
+  commands/world_image_command.cc)
+target_link_libraries(floornav PRIVATE floornav_app nlohmann_json::nlohmann_json)
 set_target_properties(floornav PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
-floornav_add_test(cli_test SOURCES cli_test.cc testing_cli.cc DEPS floornav_core)
-target_compile_definitions(cli_test PRIVATE FLOORNAV_EXE="$<TARGET_FILE:floornav>")
-add_dependencies(cli_test floornav)
+# `calibrate sim` (sim_calibration.cc) against the simulator's true camera.
+floornav_add_test(sim_calibration_test DEPS floornav_app)
 
+# The commands end to end, through the floornav executable (testing_cli.h runs it).
+floornav_add_cli_test(cli_test SOURCES cli_test.cc testing_cli.cc DEPS floornav_core_io)
+floornav_add_cli_test(calibration_cli_test SOURCES calibration_cli_test.cc testing_cli.cc
+  DEPS floornav_camera floornav_camera_testing opencv_imgcodecs nlohmann_json::nlohmann_json
+  DATA_CASES ^CalibrationCliRealTest[.])
+floornav_add_cli_test(segment_cli_test SOURCES segment_cli_test.cc testing_cli.cc
+  DEPS floornav_core_io opencv_imgcodecs
+  DATA_CASES WritesMasksOfTheInputSizeAndOverlays ScoresMasksAsTextAndJson
+             ProfileAndConfigFileChooseTheOptions MissingGroundTruthMaskIsARuntimeFailure)
+floornav_add_cli_test(map_cli_test SOURCES map_cli_test.cc testing_cli.cc
+  DEPS floornav_core_io floornav_mapping floornav_camera nlohmann_json::nlohmann_json)
+floornav_add_cli_test(plan_cli_test SOURCES plan_cli_test.cc testing_cli.cc
+  DEPS floornav_core_io
+  DATA_CASES PlansOnARosMap JsonOnAMovingAiMap ScenarioPrintsOneJsonObjectPerQuery PngDrawsThePlan
+             OutsideTheMapAndNanAreRejected)
+floornav_add_cli_test(localize_cli_test SOURCES localize_cli_test.cc testing_cli.cc
+  DEPS floornav_core_io floornav_localization_testing nlohmann_json::nlohmann_json
+  DATA_CASES PrintsThePoseOfAWindow TextOutputNamesPoseStatusAndTime MalformedLocalMap
+             LocalMapWithoutCornersIsNotLocalized VeryDifferentResolutionIsRefusedClearly)
+floornav_add_cli_test(sim_cli_test SOURCES sim_cli_test.cc testing_cli.cc
+  DEPS floornav_sim opencv_imgcodecs
+  DATA_CASES RosMapRendersAsWorld)
+# `floornav mission` / `floornav acceptance`, and the demo's kidnapping.
+floornav_add_cli_test(mission_cli_test SOURCES mission_cli_test.cc testing_cli.cc
+  DEPS floornav_core_io nlohmann_json::nlohmann_json
+  DATA_CASES AcceptanceSubsetOnOfficeAndARealMap AcceptanceOnTheAcesBuildingMap)
+floornav_add_cli_test(mission_relocalization_cli_test SOURCES mission_relocalization_cli_test.cc
+  testing_cli.cc DEPS floornav_core_io nlohmann_json::nlohmann_json)
 # A mission through the P2OS driver and emulator, recorded, then replayed and mapped.
-floornav_add_test(recorded_mission_cli_test SOURCES recorded_mission_cli_test.cc testing_cli.cc
-  DEPS floornav_core nlohmann_json::nlohmann_json)
-target_compile_definitions(recorded_mission_cli_test PRIVATE FLOORNAV_EXE="$<TARGET_FILE:floornav>")
-add_dependencies(recorded_mission_cli_test floornav)
+floornav_add_cli_test(recorded_mission_cli_test SOURCES recorded_mission_cli_test.cc testing_cli.cc
+  DEPS floornav_core_io nlohmann_json::nlohmann_json)
+floornav_add_cli_test(serve_cli_test SOURCES serve_cli_test.cc testing_cli.cc DEPS floornav_core_io)

@@ -1,7 +1,9 @@
 floornav_add_library(camera
   SOURCES floor_camera.cc square_detector.cc target.cc calibration.cc camera_file.cc
           floor_lookup.cc procedure.cc internal/least_squares.cc
-  DEPS floornav_core opencv_core opencv_imgproc opencv_calib3d Eigen3::Eigen yaml-cpp)
+  DEPS floornav_core opencv_core opencv_imgproc opencv_calib3d Eigen3::Eigen
+       nlohmann_json::nlohmann_json
+  PRIVATE_DEPS floornav_core_io yaml-cpp)
 
 # Test-only: synthetic floor images through a known homography.
 add_library(floornav_camera_testing testing/synthetic_floor.cc)
@@ -9,18 +11,11 @@ target_link_libraries(floornav_camera_testing PUBLIC floornav_core Eigen3::Eigen
 
 floornav_add_test(square_detector_test DEPS floornav_camera floornav_camera_testing)
 floornav_add_test(calibration_test DEPS floornav_camera floornav_camera_testing)
-floornav_add_test(camera_file_test DEPS floornav_camera floornav_camera_testing)
+floornav_add_test(camera_file_test DEPS floornav_camera floornav_camera_testing
+  DATA_CASES ReadsOpenCvFileStorageFromTheSharedData)
 floornav_add_test(floor_lookup_test DEPS floornav_camera floornav_camera_testing)
 floornav_add_test(procedure_test DEPS floornav_camera)
-floornav_add_test(chessboard_real_test DEPS floornav_camera opencv_imgcodecs)
+floornav_add_test(chessboard_real_test DEPS floornav_camera floornav_core_io opencv_imgcodecs
+  LABELS data)
 
-# The calibration CLI (floornav calibrate / project), run through the floornav executable.
-floornav_add_test(calibration_cli_test SOURCES ../app/calibration_cli_test.cc ../app/testing_cli.cc
-  DEPS floornav_camera floornav_camera_testing opencv_imgcodecs nlohmann_json::nlohmann_json)
-target_compile_definitions(calibration_cli_test PRIVATE FLOORNAV_EXE="$<TARGET_FILE:floornav>")
-add_dependencies(calibration_cli_test floornav)
-
-# `calibrate sim` (app/sim_calibration.cc) against the simulator's true camera.
-# (floornav_app is defined after this folder; the link resolves at generate time.)
-floornav_add_test(sim_calibration_test SOURCES ../app/sim_calibration_test.cc DEPS floornav_app)
 floornav_add_benchmark(camera_bench DEPS floornav_camera floornav_camera_testing opencv_calib3d)

@@ -1,14 +1,24 @@
+# core: the vocabulary every module shares, with no I/O: geometry, Expected/Error, CHECK, clock.
 floornav_add_library(core
-  SOURCES config.cc error.cc file_util.cc geometry.cc image_io.cc log.cc progress.cc
-  DEPS Eigen3::Eigen yaml-cpp nlohmann_json::nlohmann_json fmt::fmt spdlog::spdlog
-       tl::expected opencv_core opencv_imgproc opencv_imgcodecs Threads::Threads)
+  SOURCES error.cc geometry.cc
+  HEADERS check.h clock.h error.h geometry.h
+  DEPS fmt::fmt tl::expected)
+
+# core_io: files, images, YAML configuration, logging and progress lines. Modules that read or
+# write files link it themselves (usually PRIVATE); algorithms never need it.
+floornav_add_library(core_io
+  SOURCES config.cc file_util.cc image_io.cc log.cc progress.cc
+  HEADERS config.h file_util.h image_io.h log.h progress.h
+  DEPS floornav_core yaml-cpp opencv_core spdlog::spdlog
+  PRIVATE_DEPS opencv_imgproc opencv_imgcodecs)
 
 # Test-only helpers, linked by every test and benchmark.
 add_library(floornav_testing testing/test_support.cc)
 target_link_libraries(floornav_testing PUBLIC floornav_core GTest::gtest)
+floornav_declare_headers(floornav_testing core/testing)
 target_compile_definitions(floornav_testing PRIVATE
   FLOORNAV_SHARED_DATA_DIR="${FLOORNAV_SHARED_DATA_DIR}")
 
 floornav_add_test(geometry_test DEPS floornav_core)
-floornav_add_test(config_test DEPS floornav_core)
-floornav_add_test(file_util_test DEPS floornav_core)
+floornav_add_test(config_test DEPS floornav_core_io)
+floornav_add_test(file_util_test DEPS floornav_core_io)

@@ -8,24 +8,11 @@ add_library(floornav_localization_testing STATIC testing/localization_testing.cc
 target_link_libraries(floornav_localization_testing PUBLIC floornav_localization ZLIB::ZLIB)
 
 floornav_add_test(map_matcher_test DEPS floornav_localization_testing)
-floornav_add_test(localization_accuracy_test DEPS floornav_localization_testing)
-floornav_add_test(localization_log_test DEPS floornav_localization_testing)
+floornav_add_test(localization_accuracy_test DEPS floornav_localization_testing LABELS data)
+floornav_add_test(localization_log_test DEPS floornav_localization_testing
+  DATA_CASES CarmenReaderReadsTheCorrectedIntelLog IntelStretches AcesStretches)
 floornav_add_test(localization_sim_test DEPS floornav_localization_testing floornav_sim)
 floornav_add_benchmark(localization_bench DEPS floornav_localization_testing)
-
-# CLI behaviour of `floornav localize` (the floornav target is defined later in the configure).
-if(NOT FLOORNAV_ONLY OR "app" IN_LIST FLOORNAV_ONLY)
-  floornav_add_test(localize_cli_test SOURCES ../app/localize_cli_test.cc ../app/testing_cli.cc
-    DEPS floornav_core floornav_localization_testing nlohmann_json::nlohmann_json)
-  target_compile_definitions(localize_cli_test PRIVATE FLOORNAV_EXE="$<TARGET_FILE:floornav>")
-  add_dependencies(localize_cli_test floornav)
-  # The demo's kidnapping end to end (`floornav mission`, app/mission.cc).
-  floornav_add_test(mission_relocalization_cli_test SOURCES ../app/mission_relocalization_cli_test.cc
-    ../app/testing_cli.cc DEPS floornav_core nlohmann_json::nlohmann_json)
-  target_compile_definitions(mission_relocalization_cli_test PRIVATE
-    FLOORNAV_EXE="$<TARGET_FILE:floornav>")
-  add_dependencies(mission_relocalization_cli_test floornav)
-endif()
 
 # The mission's kidnapped robot in the simulator (rendered frames, vision, frame integrator).
 add_library(floornav_localization_simtesting STATIC testing/sim_relocalization.cc)

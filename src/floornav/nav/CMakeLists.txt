@@ -26,10 +26,3 @@ if(TARGET floornav_sim)
   floornav_add_benchmark(floor_odometry_bench DEPS floornav_nav floornav_sim opencv_features2d
     opencv_calib3d)
 endif()
-
-# `floornav mission` / `floornav acceptance` end to end (the binary is defined later; the
-# generator expression resolves at generate time).
-floornav_add_test(mission_cli_test SOURCES ../app/mission_cli_test.cc ../app/testing_cli.cc
-  DEPS floornav_core nlohmann_json::nlohmann_json)
-target_compile_definitions(mission_cli_test PRIVATE FLOORNAV_EXE="$<TARGET_FILE:floornav>")
-add_dependencies(mission_cli_test floornav)

@@ -1,5 +1,6 @@
 floornav_add_library(robot
   SOURCES p2os_protocol.cc byte_link.cc p2os_robot.cc camera_sources.cc
-  DEPS floornav_core opencv_core opencv_imgcodecs opencv_videoio)
+  DEPS floornav_core opencv_core
+  PRIVATE_DEPS floornav_core_io opencv_imgcodecs opencv_videoio)
 
-floornav_add_test(p2os_protocol_test DEPS floornav_robot)
+floornav_add_test(p2os_protocol_test DEPS floornav_robot DATA_CASES CaptureTest[.])

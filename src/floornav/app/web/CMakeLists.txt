@@ -8,7 +8,7 @@ set(FLOORNAV_WEB_DIR "${CMAKE_BINARY_DIR}/web")
 floornav_add_library(web
   SOURCES server.cc fake_session.cc live_session.cc web_dir.cc
   DEPS floornav_core floornav_mapping floornav_sim floornav_nav
-  PRIVATE_DEPS PkgConfig::CPPHTTPLIB nlohmann_json::nlohmann_json)
+  PRIVATE_DEPS floornav_core_io PkgConfig::CPPHTTPLIB nlohmann_json::nlohmann_json opencv_imgcodecs)
 target_compile_definitions(floornav_web PRIVATE FLOORNAV_DEFAULT_WEB_DIR="${FLOORNAV_WEB_DIR}")
 set(FLOORNAV_APP_DEPS ${FLOORNAV_APP_DEPS} floornav_web PARENT_SCOPE)
 
@@ -19,7 +19,10 @@ floornav_add_test(web_server_test DEPS floornav_web PkgConfig::CPPHTTPLIB nlohma
 find_program(FLOORNAV_NODE node)
 find_program(FLOORNAV_NPM npm)
 if(FLOORNAV_NODE AND FLOORNAV_NPM AND NOT FLOORNAV_SANITIZE)
-  file(GLOB FLOORNAV_WEB_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/web/src/*)
+  set(FLOORNAV_WEB_SOURCES)
+  foreach(file api.js index.html main.js map2d.js style.css view3d.js)
+    list(APPEND FLOORNAV_WEB_SOURCES ${PROJECT_SOURCE_DIR}/web/src/${file})
+  endforeach()
   add_custom_command(
     OUTPUT ${FLOORNAV_WEB_DIR}/index.html ${FLOORNAV_WEB_DIR}/app.js
     COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/build-web ${FLOORNAV_WEB_DIR}
@@ -39,12 +42,9 @@ if(FLOORNAV_NODE AND FLOORNAV_NPM AND NOT FLOORNAV_SANITIZE)
             --floornav $<TARGET_FILE:floornav> --web-dir ${FLOORNAV_WEB_DIR}
             --out ${CMAKE_BINARY_DIR}/web-e2e
     WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
-  set_tests_properties(web_e2e_test PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+  set_tests_properties(web_e2e_test PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 LABELS unit)
 elseif(NOT FLOORNAV_SANITIZE)
   message(WARNING "node/npm not found: the operator's web page and its browser test are not built")
 endif()
 
 floornav_add_test(live_session_test DEPS floornav_web floornav_sim)
-floornav_add_test(serve_cli_test SOURCES ../serve_cli_test.cc ../testing_cli.cc DEPS floornav_core)
-target_compile_definitions(serve_cli_test PRIVATE FLOORNAV_EXE="$<TARGET_FILE:floornav>")
-add_dependencies(serve_cli_test floornav)
