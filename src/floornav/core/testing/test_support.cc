@@ -4,6 +4,7 @@
 
 #include <cstdlib>
 #include <random>
+#include <string_view>
 
 namespace floornav::testing {
 
@@ -13,6 +14,11 @@ std::filesystem::path SharedDataDir() {
 }
 
 std::filesystem::path DataPath(const std::string& relative) { return SharedDataDir() / relative; }
+
+bool DataRequired() {
+  const char* ci = std::getenv("CI");
+  return ci != nullptr && std::string_view(ci) == "true";
+}
 
 TempDir::TempDir() {
   std::random_device unused_entropy_is_fine_for_names;

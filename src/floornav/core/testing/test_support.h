@@ -9,8 +9,11 @@ namespace floornav::testing {
 // The shared real data folder (../shared/data beside the checkout), or FLOORNAV_SHARED_DATA
 // from the environment when set.
 std::filesystem::path SharedDataDir();
-// SharedDataDir() / relative; tests use FLOORNAV_REQUIRE_DATA to skip when it is absent.
+// SharedDataDir() / relative; tests call FLOORNAV_REQUIRE_DATA before reading it.
 std::filesystem::path DataPath(const std::string& relative);
+// True when CI=true is set in the environment: missing shared data is then a failure, so a
+// renamed or unmounted data folder cannot silently turn the data tests off.
+bool DataRequired();
 
 // A fresh, empty temporary directory, removed when the object goes out of scope.
 class TempDir {
@@ -28,10 +31,15 @@ class TempDir {
 
 }  // namespace floornav::testing
 
-// Skips the current test, with a message, when a shared data path does not exist.
-#define FLOORNAV_REQUIRE_DATA(relative)                                                     \
-  do {                                                                                      \
-    if (!std::filesystem::exists(::floornav::testing::DataPath(relative))) {                \
-      GTEST_SKIP() << "shared data not found: " << ::floornav::testing::DataPath(relative); \
-    }                                                                                       \
+// The one gate of every test that reads shared data: when the path does not exist, fails the
+// current test under CI=true and skips it otherwise, naming the path it looked for.
+#define FLOORNAV_REQUIRE_DATA(relative)                                                         \
+  do {                                                                                          \
+    const ::std::filesystem::path floornav_data_path = ::floornav::testing::DataPath(relative); \
+    if (!::std::filesystem::exists(floornav_data_path)) {                                       \
+      if (::floornav::testing::DataRequired()) {                                                \
+        GTEST_FAIL() << "shared data not found (CI=true): " << floornav_data_path;              \
+      }                                                                                         \
+      GTEST_SKIP() << "shared data not found: " << floornav_data_path;                          \
+    }                                                                                           \
   } while (false)
