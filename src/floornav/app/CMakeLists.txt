@@ -62,10 +62,12 @@ floornav_add_cli_test(sim_cli_test SOURCES sim_cli_test.cc testing_cli.cc
 # `floornav mission` / `floornav acceptance`, and the demo's kidnapping.
 floornav_add_cli_test(mission_cli_test SOURCES mission_cli_test.cc testing_cli.cc
   DEPS floornav_core_io nlohmann_json::nlohmann_json
-  DATA_CASES AcceptanceSubsetOnOfficeAndARealMap AcceptanceOnTheAcesBuildingMap)
+  DATA_CASES AcceptanceSubsetOnOfficeAndARealMap AcceptanceOnTheAcesBuildingMap
+  SLOW_CASES OfficeMissionWritesItsFiles AcceptanceSubsetOnOffice AcceptanceStartsEveryGoal
+             AcceptanceOnTheAcesBuildingMap)
 floornav_add_cli_test(mission_relocalization_cli_test SOURCES mission_relocalization_cli_test.cc
-  testing_cli.cc DEPS floornav_core_io nlohmann_json::nlohmann_json)
+  testing_cli.cc DEPS floornav_core_io nlohmann_json::nlohmann_json LABELS slow)
 # A mission through the P2OS driver and emulator, recorded, then replayed and mapped.
 floornav_add_cli_test(recorded_mission_cli_test SOURCES recorded_mission_cli_test.cc testing_cli.cc
-  DEPS floornav_core_io nlohmann_json::nlohmann_json)
+  DEPS floornav_core_io nlohmann_json::nlohmann_json SLOW_CASES ^RecordedP2osMission[.])
 floornav_add_cli_test(serve_cli_test SOURCES serve_cli_test.cc testing_cli.cc DEPS floornav_core_io)
