@@ -7,7 +7,7 @@ floornav_add_library(eval
           calibration_check.cc sim_calibration.cc camera_choice.cc options.cc mission_report.cc
           mission.cc robot_mission.cc acceptance_report.cc acceptance.cc
   DEPS floornav_core floornav_camera floornav_mapping floornav_planning floornav_robot
-       floornav_sim floornav_nav nlohmann_json::nlohmann_json)
+       floornav_sim floornav_nav floornav_core_io nlohmann_json::nlohmann_json)
 
 # The calibration procedure in the simulator against the simulator's true camera.
 floornav_add_test(sim_calibration_test DEPS floornav_eval)

@@ -1,8 +1,8 @@
 floornav_add_library(robot
   SOURCES p2os_protocol.cc byte_link.cc p2os_robot.cc camera_sources.cc
           recording.cc
-  DEPS floornav_core floornav_camera opencv_core opencv_imgcodecs opencv_videoio
-  PRIVATE_DEPS nlohmann_json::nlohmann_json)
+  DEPS floornav_core floornav_camera opencv_core
+  PRIVATE_DEPS floornav_core_io opencv_imgcodecs opencv_videoio nlohmann_json::nlohmann_json)
 
-floornav_add_test(p2os_protocol_test DEPS floornav_robot)
+floornav_add_test(p2os_protocol_test DEPS floornav_robot DATA_CASES CaptureTest[.])
 floornav_add_test(recording_test DEPS floornav_robot floornav_camera_testing)
