@@ -217,7 +217,7 @@ TEST(MissionCliTest, AcceptanceStartsEveryGoalOnTheTruePoseEvenWhileTheRobotMove
 
 // The acceptance criteria (every goal reached within 0.5 m of the truth, no collision) on a
 // real building map, ACES (a SLAM map of a university building), with random goals 2-12 m
-// apart. `make acceptance` runs the full 4 x 20; the closing figures are in docs/mission.md.
+// apart. `make acceptance` runs the full 4 x 20; its figures are in CHANGELOG.md.
 TEST(MissionCliTest, AcceptanceOnTheAcesBuildingMapReachesEveryGoalWithoutCollisions) {
   FLOORNAV_REQUIRE_DATA("maps/derived_aces/aces.yaml");
   floornav::testing::TempDir dir;

@@ -31,8 +31,7 @@ namespace floornav::mapping {
 
 struct FrameIntegratorOptions {
   // Floor points farther from base_link are ignored. 3 m: beyond it the pixels of the paper's
-  // camera are coarse and their false obstacles closed the office corridor's end in the mission
-  // (goto reached in 3 of 8 simulator seeds at 4 m, 8 of 8 at 3 m; docs/mission.md).
+  // camera are coarse and their false obstacles close corridors' ends (figures: CHANGELOG.md).
   double max_range_m = 3.0;
   double min_range_m = 0.0;            // nearer ones too (e.g. the robot's own bumper in view)
   int min_obstacle_run_px = 3;         // shorter non-floor runs (noise) do not make a foot
