@@ -9,7 +9,9 @@
 //   Expected<void> Validate(const GridOptions& o);   // optional, called after loading
 //
 // From that one list come the YAML loader (unknown or mistyped keys rejected with the key's
-// path and line), the `--set key.path=value` overrides and `floornav print-config`.
+// path and line), the `--set key.path=value` overrides and `floornav print-config`. Numbers
+// are written in their shortest form that reads back to the same value (`0.05`, not
+// `0.050000000000000003`), so a dump loads back exactly.
 // Supported field types: bool, integers, double, float, std::string, Point2, Pose2,
 // std::optional<T>, std::vector<T> and nested configurable structs.
 #pragma once
@@ -53,8 +55,25 @@ Expected<YAML::Node> LoadYamlFile(const std::string& path);
 // Parses YAML text (for tests and --set values); `source` names it in errors.
 Expected<YAML::Node> ParseYaml(const std::string& text, std::string_view source);
 // Applies "a.b.c=value" to a YAML tree, creating maps as needed. The value is parsed as YAML,
-// so "--set planning.robot_width_m=0.5" and "--set sim.goals=[1,2]" both work.
+// so "--set planning.smoothing_m=0.1" and "--set sim.goals=[1,2]" both work.
 Expected<void> ApplySet(YAML::Node& root, std::string_view assignment);
+
+// The tree a configuration is decoded from: the file (if any), then the --set overrides.
+// `source` names the file (or "--set") in errors.
+struct ConfigTree {
+  YAML::Node root{YAML::NodeType::Map};
+  std::string source = "--set";
+};
+Expected<ConfigTree> LoadConfigTree(const std::optional<std::string>& file,
+                                    const std::vector<std::string>& sets);
+// The node at a dotted key path ("sim.drive.wheel_base_m"); an undefined node when any part of
+// the path is absent. `root` is not modified.
+YAML::Node FindKey(const YAML::Node& root, std::string_view dotted_path);
+// Removes the key at a dotted path when it is there (from a tree about to be printed).
+void RemoveKey(YAML::Node& root, std::string_view dotted_path);
+// A number's shortest text that reads back to the same value ("0.05", "3", "1e-05").
+std::string ShortestNumber(double value);
+std::string ShortestNumber(float value);
 
 namespace detail {
 
@@ -204,17 +223,19 @@ struct EncodeVisitor {
 
 template <class T>
 YAML::Node Encode(const T& value) {
-  if constexpr (std::is_same_v<T, Point2>) {
+  if constexpr (std::is_floating_point_v<T>) {
+    return YAML::Node(ShortestNumber(value));
+  } else if constexpr (std::is_same_v<T, Point2>) {
     YAML::Node n(YAML::NodeType::Sequence);
-    n.push_back(value.x);
-    n.push_back(value.y);
+    n.push_back(Encode(value.x));
+    n.push_back(Encode(value.y));
     n.SetStyle(YAML::EmitterStyle::Flow);
     return n;
   } else if constexpr (std::is_same_v<T, Pose2>) {
     YAML::Node n(YAML::NodeType::Sequence);
-    n.push_back(value.x);
-    n.push_back(value.y);
-    n.push_back(value.yaw_rad);
+    n.push_back(Encode(value.x));
+    n.push_back(Encode(value.y));
+    n.push_back(Encode(value.yaw_rad));
     n.SetStyle(YAML::EmitterStyle::Flow);
     return n;
   } else if constexpr (IsOptional<T>::value) {
@@ -255,26 +276,22 @@ Expected<T> DecodeYaml(const YAML::Node& node, std::string_view source) {
 template <Configurable T>
 Expected<T> LoadConfig(const std::optional<std::string>& file,
                        const std::vector<std::string>& sets = {}) {
-  YAML::Node root(YAML::NodeType::Map);
-  std::string source = "--set";
-  if (file) {
-    auto loaded = LoadYamlFile(*file);
-    if (!loaded) return tl::unexpected(loaded.error());
-    if (!loaded->IsNull()) root = *loaded;
-    source = *file;
-  }
-  for (const auto& s : sets) {
-    if (auto ok = ApplySet(root, s); !ok) return tl::unexpected(ok.error());
-  }
-  return DecodeYaml<T>(root, source);
+  auto tree = LoadConfigTree(file, sets);
+  if (!tree) return tl::unexpected(tree.error());
+  return DecodeYaml<T>(tree->root, tree->source);
 }
 
+// The YAML tree of `value`, every field included (defaults too).
+template <Configurable T>
+YAML::Node EncodeYaml(const T& value) {
+  return detail::Encode(value);
+}
+// The YAML text of a tree.
+std::string DumpYaml(const YAML::Node& node);
 // The YAML text of `value`, every field included (defaults too).
 template <Configurable T>
 std::string DumpYaml(const T& value) {
-  YAML::Emitter out;
-  out << detail::Encode(value);
-  return std::string(out.c_str()) + "\n";
+  return DumpYaml(EncodeYaml(value));
 }
 
 }  // namespace floornav::config
