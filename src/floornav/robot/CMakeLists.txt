@@ -1,5 +1,5 @@
 floornav_add_library(robot
-  SOURCES p2os_protocol.cc byte_link.cc p2os_robot.cc camera_sources.cc
+  SOURCES p2os_protocol.cc byte_link.cc p2os_robot.cc camera_sources.cc robot_model.cc
   DEPS floornav_core opencv_core opencv_imgcodecs opencv_videoio)
 
 floornav_add_test(p2os_protocol_test DEPS floornav_robot)

@@ -15,13 +15,6 @@ Expected<void> Validate(const CameraIntrinsics& k) {
   return {};
 }
 
-Expected<void> Validate(const CameraMount& m) {
-  if (!(m.height_m > 0)) return MakeError(ErrorCode::kConfig, "height_m must be > 0");
-  if (!(m.pitch_rad > -kPi / 2 && m.pitch_rad < kPi / 2))
-    return MakeError(ErrorCode::kConfig, "pitch_rad must be in (-pi/2, pi/2)");
-  return {};
-}
-
 Expected<void> Validate(const SimCameraOptions& o) {
   if (!o.distortion.empty() && o.distortion.size() != 4 && o.distortion.size() != 5)
     return MakeError(ErrorCode::kConfig,

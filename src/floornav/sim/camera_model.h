@@ -15,6 +15,7 @@
 #include "floornav/camera/floor_camera.h"
 #include "floornav/core/config.h"
 #include "floornav/core/geometry.h"
+#include "floornav/robot/robot_model.h"
 
 namespace floornav::sim {
 
@@ -31,16 +32,8 @@ struct CameraIntrinsics {
 };
 Expected<void> Validate(const CameraIntrinsics& k);
 
-// Where the camera sits on base_link. Default: 0.6 m high, 0.15 m ahead of the axle, pitched
-// 28 degrees down: the floor is visible from about 0.63 m to about 7 m ahead.
-struct CameraMount {
-  double x_m = 0.15;
-  double y_m = 0.0;
-  double height_m = 0.6;
-  double pitch_rad = 0.4887;  // positive = looking down
-  double yaw_rad = 0.0;       // positive = looking left
-};
-Expected<void> Validate(const CameraMount& m);
+// Where the camera sits on base_link: the robot model's (robot/robot_model.h).
+using robot::CameraMount;
 
 struct SimCameraOptions {
   CameraIntrinsics intrinsics;
@@ -65,14 +58,6 @@ void VisitFields(CameraIntrinsics& k, V& v) {
   v("cx_px", k.cx_px);
   v("cy_px", k.cy_px);
   v("skew", k.skew);
-}
-template <class V>
-void VisitFields(CameraMount& m, V& v) {
-  v("x_m", m.x_m);
-  v("y_m", m.y_m);
-  v("height_m", m.height_m);
-  v("pitch_rad", m.pitch_rad);
-  v("yaw_rad", m.yaw_rad);
 }
 template <class V>
 void VisitFields(SimCameraOptions& o, V& v) {
