@@ -27,3 +27,6 @@ floornav_add_test(recorded_mission_cli_test SOURCES recorded_mission_cli_test.cc
   DEPS floornav_core nlohmann_json::nlohmann_json)
 target_compile_definitions(recorded_mission_cli_test PRIVATE FLOORNAV_EXE="$<TARGET_FILE:floornav>")
 add_dependencies(recorded_mission_cli_test floornav)
+
+# The robot section: one robot model that every module takes its robot from.
+floornav_add_test(robot_config_test DEPS floornav_app)

@@ -678,10 +678,19 @@ int SurveyRoom(Rig& r, const MissionOptions& options, const Truth& truth, Progre
   return static_cast<int>(visited.size());
 }
 
+// The disc map pictures draw the robot as: the simulated robot's (the robot model's) footprint.
+double PictureRadiusM(const sim::Simulator& sim) {
+  const sim::DiffDriveOptions& d = sim.options().drive;
+  return robot::BoundingRadiusM(
+      {d.footprint_front_m, d.footprint_rear_m, d.footprint_half_width_m});
+}
+
 cv::Mat DrawMissionMap(const mapping::OccupancyGrid& grid, const std::vector<TrajectoryRow>& rows,
                        const std::vector<std::vector<Point2>>& paths,
-                       const std::vector<Point2>& goals, const Pose2& robot) {
+                       const std::vector<Point2>& goals, const Pose2& robot,
+                       double robot_radius_m) {
   mapping::MapDrawing d;
+  d.robot_radius_m = robot_radius_m;
   for (const auto& r : rows) {
     if (d.true_trajectory.empty() ||
         Distance(d.true_trajectory.back().translation(), r.true_pose.translation()) > 0.05)
@@ -992,7 +1001,8 @@ Expected<MissionReport> RunMission(const MissionOptions& options, const Floornav
     const mapping::OccupancyGrid map = r.nav().MapSnapshot();
     if (auto ok = mapping::SaveRosMap(map, dir + "map.yaml"); !ok)
       return tl::unexpected(ok.error());
-    const cv::Mat picture = DrawMissionMap(map, r.rows(), paths, goals, r.sim().TruePose());
+    const cv::Mat picture =
+        DrawMissionMap(map, r.rows(), paths, goals, r.sim().TruePose(), PictureRadiusM(r.sim()));
     if (auto ok = mapping::SaveMapImage(picture, dir + "map.png"); !ok)
       return tl::unexpected(ok.error());
     if (auto ok = WriteFileAtomic(dir + "trajectory.csv", TrajectoryCsv(r.rows())); !ok)
@@ -1141,6 +1151,7 @@ Expected<RobotMissionReport> RunRobotMission(const RobotMissionOptions& options,
   d.path = s.path.waypoints;
   d.goals = goals;
   d.robot = s.T_map_base;
+  d.robot_radius_m = robot::BoundingRadiusM(config.robot.footprint);
   if (auto ok = mapping::SaveMapImage(mapping::RenderMapImage(map, d), dir + "map.png"); !ok)
     return tl::unexpected(ok.error());
   if (auto ok = WriteFileAtomic(dir + "trajectory.csv", TrajectoryCsv(rows)); !ok)
@@ -1245,8 +1256,9 @@ Expected<void> WriteMissedGoalMap(Rig& r, const sim::World& world, int goal_numb
   std::vector<TrajectoryRow> rows;
   for (const TrajectoryRow& row : r.rows())
     if (row.phase == phase) rows.push_back(row);
-  const cv::Mat picture = DrawMissionMap(r.nav().MapSnapshot(), rows, CurrentPaths(r),
-                                         {o.start, o.goal}, r.sim().TruePose());
+  const cv::Mat picture =
+      DrawMissionMap(r.nav().MapSnapshot(), rows, CurrentPaths(r), {o.start, o.goal},
+                     r.sim().TruePose(), PictureRadiusM(r.sim()));
   return mapping::SaveMapImage(
       picture, fmt::format("{}/missed-{}-{}.png", dir, FileNamePart(world.name), phase));
 }
@@ -1351,8 +1363,9 @@ Expected<AcceptanceReport> RunAcceptance(const AcceptanceOptions& options,
       for (const auto& g : report.goals)
         if (g.world == world->name) goal_points.push_back(g.goal);
       const std::string file = FileNamePart(world->name);
-      const cv::Mat picture = DrawMissionMap(r.nav().MapSnapshot(), r.rows(), CurrentPaths(r),
-                                             goal_points, r.sim().TruePose());
+      const cv::Mat picture =
+          DrawMissionMap(r.nav().MapSnapshot(), r.rows(), CurrentPaths(r), goal_points,
+                         r.sim().TruePose(), PictureRadiusM(r.sim()));
       if (auto ok = mapping::SaveMapImage(picture, options.out_dir + "/map-" + file + ".png"); !ok)
         return tl::unexpected(ok.error());
       // Every goal's true and estimated poses (phase goalN): where a missed goal went wrong.

@@ -58,8 +58,9 @@ void DrawExtras(cv::Mat& img, const GridGeometry& g, const MapDrawing& d, int sc
   }
   if (d.robot && IsFinite(*d.robot)) {
     const cv::Point c = ToPixel(g, scale, d.robot->translation());
-    const double r_m =
-        std::isfinite(d.robot_radius_m) && d.robot_radius_m > 0 ? d.robot_radius_m : 0.25;
+    const double r_m = std::isfinite(d.robot_radius_m) && d.robot_radius_m > 0
+                           ? d.robot_radius_m
+                           : MapDrawing{}.robot_radius_m;
     const int r = std::max(2, static_cast<int>(std::lround(r_m / g.resolution_m * scale)));
     cv::circle(img, c, r, cv::Scalar(0, 140, 255), std::max(1, scale / 2), cv::LINE_AA);
     const Point2 tip = d.robot->translation() +

@@ -24,7 +24,9 @@ struct MapDrawing {
   std::vector<Point2> path;                 // blue polyline
   std::vector<Point2> goals;                // magenta crosses
   std::optional<Pose2> robot;               // orange disc with a heading tick
-  double robot_radius_m = 0.25;
+  // The disc's radius; the app passes robot::BoundingRadiusM of the robot model's footprint
+  // (the default is about that of the default model, a Pioneer P3-DX).
+  double robot_radius_m = 0.322;
   int scale = 2;  // pixels per cell, 1..16
 };
 

@@ -251,7 +251,8 @@ void VisitFields(ExploreOptions& o, V& v) {
 struct NavigatorTuning {
   // The robot the planner plans for: these override planning.robot_width_m and
   // planning.safety_margin_m. Visibility-graph paths touch the grown obstacles' corners, so the
-  // margin is what keeps the body clear while it follows the path and turns in place.
+  // margin is what keeps the body clear while it follows the path and turns in place. In
+  // floornav's configuration robot_width_m is derived from the robot model (app/config.h).
   double robot_width_m = 0.5;
   double safety_margin_m = 0.08;
   // Overrides planning.unknown_cost (the planner plans through unknown space as free).

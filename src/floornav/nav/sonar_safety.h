@@ -35,6 +35,7 @@ namespace floornav::nav {
 
 struct SafetyOptions {
   bool enabled = true;
+  // The footprint; in floornav's configuration derived from robot.footprint (app/config.h).
   double robot_front_m = 0.21;       // base_link origin to the front bumper
   double robot_rear_m = 0.26;        // ... to the rear bumper
   double robot_half_width_m = 0.19;  // half the body width

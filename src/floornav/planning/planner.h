@@ -47,6 +47,8 @@
 namespace floornav::planning {
 
 struct PlannerOptions {
+  // In floornav's configuration derived from the robot model (robot.footprint plus
+  // robot.planning_clearance_m, app/config.h), not a key of its own.
   double robot_width_m = 0.45;
   // Extra clearance on each side. A door of width w passes when
   // w >= robot_width_m + 2 * safety_margin_m (plus up to one C-space cell when it is not

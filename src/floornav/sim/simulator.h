@@ -31,7 +31,8 @@ struct DiffDriveOptions {
   double max_angular_radps = 1.75;
   double max_linear_accel_mps2 = 0.6;
   double max_angular_accel_radps2 = 2.5;
-  // Rectangular footprint in base_link (base_link = centre of the wheel axle).
+  // Rectangular footprint in base_link (base_link = centre of the wheel axle). In floornav's
+  // configuration the wheels, footprint and body height come from the robot model (app/config.h).
   double footprint_front_m = 0.21;
   double footprint_rear_m = 0.26;
   double footprint_half_width_m = 0.19;
@@ -60,7 +61,8 @@ Expected<void> Validate(const OdometryErrorOptions& o);
 OdometryErrorOptions TypicalOdometryError();
 
 struct SonarOptions {
-  // Transducer mount poses in base_link. Empty: the 16-sonar ring of a Pioneer P3-DX.
+  // Transducer mount poses in base_link. Empty: the 16-sonar ring of a Pioneer P3-DX. In
+  // floornav's configuration the poses, beam and ranges come from robot.sonar (app/config.h).
   std::vector<Pose2> poses;
   double beam_width_rad = 0.26;  // full cone angle
   double min_range_m = 0.1;

@@ -97,8 +97,8 @@ cv::Mat DrawWorld(const World& world_in, const WorldImageOptions& options) {
       cv::addWeighted(overlay, 0.25, img, 0.75, 0, img);
     }
   }
-  const std::vector<Point2> fp = {robot * Point2{0.21, -0.19}, robot * Point2{0.21, 0.19},
-                                  robot * Point2{-0.26, 0.19}, robot * Point2{-0.26, -0.19}};
+  std::vector<Point2> fp = floornav::robot::FootprintCorners(options.footprint);
+  for (Point2& corner : fp) corner = robot * corner;
   cv::fillConvexPoly(img, poly(fp), cv::Scalar(40, 40, 200), cv::LINE_AA);
   cv::arrowedLine(img, px(robot.translation()), px(robot * Point2{0.5, 0}),
                   cv::Scalar(255, 255, 255), 2, cv::LINE_AA, 0, 0.3);

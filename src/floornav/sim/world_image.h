@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "floornav/core/geometry.h"
+#include "floornav/robot/robot_model.h"
 #include "floornav/sim/camera_model.h"
 #include "floornav/sim/world.h"
 
@@ -15,6 +16,7 @@ namespace floornav::sim {
 struct WorldImageOptions {
   double pixels_per_m = 40.0;
   std::optional<Pose2> robot;              // default: world.start
+  robot::Footprint footprint;              // the robot drawn at `robot`
   double time_s = 0.0;                     // people positions
   std::optional<SimCameraOptions> camera;  // draws the camera's floor view when set
   std::vector<Point2> path;                // drawn as a polyline (e.g. a recorded trajectory)

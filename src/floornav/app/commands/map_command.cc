@@ -208,6 +208,7 @@ Expected<void> Run(const MapArgs& args, const GlobalOptions& globals) {
   }
   if (!args.png.empty()) {
     mapping::MapDrawing drawing;
+    drawing.robot_radius_m = robot::BoundingRadiusM(config->robot.footprint);
     drawing.true_trajectory = true_traj;
     drawing.estimated_trajectory = args.use_truth_pose ? std::vector<Pose2>{} : est_traj;
     if (!est_traj.empty()) drawing.robot = est_traj.back();

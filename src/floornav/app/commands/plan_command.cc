@@ -211,7 +211,8 @@ FLOORNAV_COMMAND(plan, "plan", "Plan the shortest safe path on a map (visibility
   cmd.add_option("--from", args->from, "start x,y (metres; cell corners for .map)");
   cmd.add_option("--to", args->to, "goal x,y (metres; cell corners for .map)");
   cmd.add_option("--scen", args->scen, "Moving AI .scen file: plan every query");
-  cmd.add_option("--robot-width", args->robot_width_m, "robot width in metres (default 0.45)")
+  cmd.add_option("--robot-width", args->robot_width_m,
+                 "robot width in metres (default: the robot model's planning width, 0.5)")
       ->check(CLI::NonNegativeNumber);
   cmd.add_option("--unknown", args->unknown, "unknown cells: free (default) or obstacle")
       ->check(CLI::IsMember({"free", "obstacle"}));

@@ -12,7 +12,7 @@ FLOORNAV_COMMAND(print_config, "print-config",
   return [](const GlobalOptions& globals) -> Expected<void> {
     auto config = LoadFloornavConfig(globals);
     if (!config) return tl::unexpected(config.error());
-    std::fputs(config::DumpYaml(*config).c_str(), stdout);
+    std::fputs(DumpFloornavConfig(*config).c_str(), stdout);
     return {};
   };
 }

@@ -109,6 +109,7 @@ FLOORNAV_COMMAND(replay, "replay",
     if (auto ok = mapping::SaveRosMap(map, dir + "map.yaml"); !ok)
       return tl::unexpected(ok.error());
     mapping::MapDrawing drawing;
+    drawing.robot_radius_m = robot::BoundingRadiusM(config->robot.footprint);
     drawing.true_trajectory = true_traj;
     drawing.estimated_trajectory = s.trajectory;
     drawing.path = s.path.waypoints;

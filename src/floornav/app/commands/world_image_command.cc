@@ -1,6 +1,7 @@
 #include <memory>
 
 #include "floornav/app/command.h"
+#include "floornav/app/config.h"
 #include "floornav/core/image_io.h"
 #include "floornav/sim/sim_cli.h"
 #include "floornav/sim/world.h"
@@ -27,10 +28,13 @@ FLOORNAV_COMMAND(world_image, "world-image",
   cmd.add_option("--pixels-per-m", args->pixels_per_m, "scale")->check(CLI::Range(1.0, 400.0));
   cmd.add_option("--time", args->time_s, "simulated time (people positions)");
   cmd.add_flag("--no-view", args->no_view, "do not draw the camera's floor view");
-  return [args](const GlobalOptions&) -> Expected<void> {
+  return [args](const GlobalOptions& globals) -> Expected<void> {
+    auto config = LoadFloornavConfig(globals);
+    if (!config) return tl::unexpected(config.error());
     auto world = sim::LoadWorld(args->world);
     if (!world) return tl::unexpected(world.error());
     sim::WorldImageOptions options;
+    options.footprint = config->robot.footprint;
     options.pixels_per_m = args->pixels_per_m;
     options.time_s = args->time_s;
     if (!args->pose.empty()) {
@@ -38,7 +42,7 @@ FLOORNAV_COMMAND(world_image, "world-image",
       if (!pose) return tl::unexpected(pose.error());
       options.robot = *pose;
     }
-    if (!args->no_view) options.camera = sim::SimCameraOptions{};
+    if (!args->no_view) options.camera = config->sim.camera;
     return WriteImageAtomic(args->out, sim::DrawWorld(*world, options));
   };
 }

@@ -5,6 +5,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "floornav/mapping/map_io.h"
+#include "floornav/robot/robot_model.h"
 #include "floornav/sim/camera_model.h"
 
 namespace floornav::app::web {
@@ -81,8 +82,8 @@ LiveSession::LiveSession(std::unique_ptr<sim::Simulator> sim,
   snapshot_.sonar_beam_width_rad = sonar.beam_width_rad;
   snapshot_.sonar_max_range_m = sonar.max_range_m;
   const auto& drive = sim_->options().drive;
-  snapshot_.robot_radius_m = std::hypot(std::max(drive.footprint_front_m, drive.footprint_rear_m),
-                                        drive.footprint_half_width_m);
+  snapshot_.robot_radius_m = robot::BoundingRadiusM(
+      {drive.footprint_front_m, drive.footprint_rear_m, drive.footprint_half_width_m});
   PublishLocked(false);
 }
 

@@ -18,6 +18,7 @@
 #include "floornav/core/error.h"
 #include "floornav/core/geometry.h"
 #include "floornav/mapping/occupancy_grid.h"
+#include "floornav/robot/robot_model.h"
 
 namespace floornav::app::web {
 
@@ -45,9 +46,10 @@ struct SessionSnapshot {
   double cycle_hz = 0.0;                 // measured control-loop rate
   double camera_hz = 0.0;                // measured camera-frame rate
   std::vector<SonarReading> sonar;
-  double sonar_beam_width_rad = 0.26;
-  double sonar_max_range_m = 5.0;
-  double robot_radius_m = 0.25;
+  double sonar_beam_width_rad = robot::SonarRing{}.beam_width_rad;
+  double sonar_max_range_m = robot::SonarRing{}.max_range_m;
+  // The disc the page draws the robot as: robot::BoundingRadiusM of the robot model's footprint.
+  double robot_radius_m = robot::BoundingRadiusM(robot::Footprint{});
   std::uint64_t map_version = 0;    // changes whenever the map (or its C-space) changes
   std::uint64_t image_version = 0;  // changes with every new camera frame and mask
 };
