@@ -11,6 +11,7 @@ namespace floornav::app {
 namespace {
 
 using ::testing::HasSubstr;
+using ::testing::Not;
 using testing::RunFloornav;
 
 TEST(CliTest, HelpListsCommandsAndExitsZero) {
@@ -73,6 +74,17 @@ TEST(CliTest, PrintConfigDumpsDefaultsAndHonoursSet) {
   auto r = RunFloornav(FLOORNAV_EXE, "print-config --set random_seed=77");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_THAT(r.out, HasSubstr("random_seed: 77"));
+}
+
+TEST(CliTest, PrintConfigShowsOneRobotSectionAndRejectsItsDerivedKeys) {
+  auto r = RunFloornav(FLOORNAV_EXE, "print-config --set robot.footprint.half_width_m=0.25");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("robot:\n  footprint:\n"));
+  EXPECT_THAT(r.out, HasSubstr("half_width_m: 0.25\n"));
+  EXPECT_THAT(r.out, Not(HasSubstr("robot_width_m")));
+  auto derived = RunFloornav(FLOORNAV_EXE, "print-config --set nav.robot_width_m=0.6");
+  EXPECT_EQ(derived.exit_code, 1);
+  EXPECT_THAT(derived.err, HasSubstr("nav.robot_width_m comes from the robot model"));
 }
 
 TEST(CliTest, ConfigErrorsAreRuntimeFailuresWithOneLineMessages) {
