@@ -114,4 +114,15 @@ std::string DumpFloornavConfig(const FloornavConfig& config) {
   return config::DumpYaml(tree);
 }
 
+eval::RunConfig MakeRunConfig(const FloornavConfig& config) {
+  eval::RunConfig run;
+  run.random_seed = config.random_seed;
+  run.nav = nav::MakeNavigatorOptions(config.nav, config.vision, config.mapping, config.planning,
+                                      config.localization);
+  run.sim = config.sim;
+  run.camera = config.camera;
+  run.robot = config.robot;
+  return run;
+}
+
 }  // namespace floornav::app

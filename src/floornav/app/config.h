@@ -17,6 +17,9 @@
 
 #include "floornav/camera/options.h"
 #include "floornav/core/config.h"
+#include "floornav/eval/acceptance_options.h"
+#include "floornav/eval/mission_options.h"
+#include "floornav/eval/run_config.h"
 #include "floornav/localization/map_matcher.h"
 #include "floornav/mapping/mapping_options.h"
 #include "floornav/nav/navigator.h"
@@ -37,6 +40,8 @@ struct FloornavConfig {
   camera::CameraOptions camera;
   localization::LocalizerOptions localization;
   nav::NavigatorTuning nav;
+  eval::MissionOptions mission;        // `floornav mission` (its flags override these)
+  eval::AcceptanceOptions acceptance;  // `floornav acceptance` (its flags override these)
 };
 
 template <class V>
@@ -50,6 +55,8 @@ void VisitFields(FloornavConfig& c, V& v) {
   v("camera", c.camera);
   v("localization", c.localization);
   v("nav", c.nav);
+  v("mission", c.mission);
+  v("acceptance", c.acceptance);
 }
 
 // A module key whose value comes from the robot model, and the robot key it comes from.
@@ -74,5 +81,8 @@ Expected<FloornavConfig> LoadFloornavConfig(const std::optional<std::string>& fi
 // The YAML that print-config writes: every key but the derived ones and those the vision
 // profile fixes, so that it loads back (LoadFloornavConfig) to the same configuration.
 std::string DumpFloornavConfig(const FloornavConfig& config);
+
+// The modules' sections an evaluation run (mission, acceptance, calibration) takes.
+eval::RunConfig MakeRunConfig(const FloornavConfig& config);
 
 }  // namespace floornav::app
