@@ -68,3 +68,6 @@ floornav_add_cli_test(mission_relocalization_cli_test SOURCES mission_relocaliza
 floornav_add_cli_test(recorded_mission_cli_test SOURCES recorded_mission_cli_test.cc testing_cli.cc
   DEPS floornav_core_io nlohmann_json::nlohmann_json SLOW_CASES ^RecordedP2osMission[.])
 floornav_add_cli_test(serve_cli_test SOURCES serve_cli_test.cc testing_cli.cc DEPS floornav_core_io)
+
+# The robot section: one robot model that every module takes its robot from.
+floornav_add_test(robot_config_test DEPS floornav_app)

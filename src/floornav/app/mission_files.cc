@@ -58,6 +58,7 @@ cv::Mat DrawMissionMap(const eval::RunPicture& picture) {
   AddTrajectories(picture.rows, d);
   d.goals = picture.goals;
   d.robot = picture.robot;
+  d.robot_radius_m = picture.robot_radius_m;
   const int cells = std::max(grid.width(), grid.height());
   d.scale = std::clamp(1600 / std::max(1, cells), 1, 4);
   if (!paths.empty()) d.path = paths.back();
@@ -113,6 +114,7 @@ Expected<void> WriteRobotMissionFiles(const std::string& out_dir,
   d.path = run.path;
   d.goals = run.goals;
   d.robot = run.robot;
+  d.robot_radius_m = run.robot_radius_m;
   if (auto ok = mapping::SaveMapImage(mapping::RenderMapImage(run.map, d), dir + "map.png"); !ok)
     return ok;
   if (auto ok = WriteFileAtomic(dir + "trajectory.csv", TrajectoryCsv(run.rows)); !ok) return ok;

@@ -96,8 +96,12 @@ Expected<GoalOutcome> RunGoal(WorldRun& w, int gi) {
 // The picture of a missed goal: its map, its own rows, the last path, the start and the goal.
 RunPicture MissedGoalPicture(Rig& r, int goal_number, const GoalOutcome& o) {
   const std::string phase = fmt::format("goal{}", goal_number);
-  RunPicture picture{
-      r.nav().MapSnapshot(), {}, CurrentPaths(r), {o.start, o.goal}, r.sim().TruePose()};
+  RunPicture picture{.map = r.nav().MapSnapshot(),
+                     .rows = {},
+                     .paths = CurrentPaths(r),
+                     .goals = {o.start, o.goal},
+                     .robot = r.sim().TruePose(),
+                     .robot_radius_m = PictureRadiusM(r.sim())};
   for (const TrajectoryRow& row : r.rows())
     if (row.phase == phase) picture.rows.push_back(row);
   return picture;
@@ -141,8 +145,12 @@ Expected<void> RunWorld(WorldRun& w, const AcceptanceOutputs& outputs, Progress&
                                         o->reached ? "reached" : "failed"));
   }
   if (outputs.world_done) {
-    RunPicture picture{
-        w.rig.nav().MapSnapshot(), w.rig.rows(), CurrentPaths(w.rig), {}, w.rig.sim().TruePose()};
+    RunPicture picture{.map = w.rig.nav().MapSnapshot(),
+                       .rows = w.rig.rows(),
+                       .paths = CurrentPaths(w.rig),
+                       .goals = {},
+                       .robot = w.rig.sim().TruePose(),
+                       .robot_radius_m = PictureRadiusM(w.rig.sim())};
     for (const auto& g : report.goals)
       if (g.world == w.world.name) picture.goals.push_back(g.goal);
     if (auto ok = outputs.world_done(w.world.name, picture); !ok) return ok;

@@ -200,6 +200,7 @@ void FinishRun(Mission& m) {
   m.run.picture.map = r.nav().MapSnapshot();
   m.run.picture.rows = r.rows();
   m.run.picture.robot = r.sim().TruePose();
+  m.run.picture.robot_radius_m = PictureRadiusM(r.sim());
 }
 
 }  // namespace

@@ -6,8 +6,15 @@
 
 #include "floornav/core/config.h"
 #include "floornav/robot/recording.h"
+#include "floornav/robot/robot_model.h"
 
 namespace floornav::eval {
+
+double PictureRadiusM(const sim::Simulator& sim) {
+  const sim::DiffDriveOptions& d = sim.options().drive;
+  return robot::BoundingRadiusM(
+      {d.footprint_front_m, d.footprint_rear_m, d.footprint_half_width_m});
+}
 
 Expected<std::unique_ptr<Rig>> Rig::Create(const sim::World& world,
                                            const sim::SimulatorOptions& sim_options,

@@ -45,8 +45,13 @@ struct RunPicture {
   std::vector<TrajectoryRow> rows;         // the true and estimated trajectories
   std::vector<std::vector<Point2>> paths;  // planned paths: the last as the path, earlier lighter
   std::vector<Point2> goals;
-  Pose2 robot;  // the robot's true pose
+  Pose2 robot;                  // the robot's true pose
+  double robot_radius_m = 0.0;  // the disc the robot is drawn as: PictureRadiusM(simulator)
 };
+
+// The disc map pictures draw the robot as: the bounding radius of the simulated robot's (the
+// robot model's) footprint.
+double PictureRadiusM(const sim::Simulator& sim);
 
 class Rig {
  public:

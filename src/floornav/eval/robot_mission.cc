@@ -19,6 +19,7 @@
 #include "floornav/robot/byte_link.h"
 #include "floornav/robot/camera_sources.h"
 #include "floornav/robot/p2os_robot.h"
+#include "floornav/robot/robot_model.h"
 
 namespace floornav::eval {
 
@@ -200,6 +201,7 @@ Expected<RobotMissionRun> RunRobotMission(const RobotMissionOptions& options,
   run.path = s.path.waypoints;
   if (options.goal) run.goals.push_back(*options.goal);
   run.robot = s.T_map_base;
+  run.robot_radius_m = robot::BoundingRadiusM(config.robot.footprint);
   return run;
 }
 

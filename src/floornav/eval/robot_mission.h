@@ -46,8 +46,9 @@ struct RobotMissionRun {
   std::vector<Pose2> trajectory;    // the navigator's estimated trajectory
   std::vector<Point2> path;         // its last planned path
   std::vector<Point2> goals;
-  Pose2 robot;             // its final pose estimate
-  Expected<void> outcome;  // the error that stopped the run (the robot, the link)
+  Pose2 robot;                  // its final pose estimate
+  double robot_radius_m = 0.0;  // the disc it is drawn as: BoundingRadiusM of the footprint
+  Expected<void> outcome;       // the error that stopped the run (the robot, the link)
 };
 
 // Connects to the robot, drives to the goal (or explores) until reached, failed, the timeout or

@@ -6,6 +6,7 @@
 
 #include "floornav/camera/options.h"
 #include "floornav/nav/navigator.h"
+#include "floornav/robot/robot_model.h"
 #include "floornav/sim/simulator.h"
 
 namespace floornav::eval {
@@ -15,6 +16,7 @@ struct RunConfig {
   nav::NavigatorOptions nav;      // nav::MakeNavigatorOptions of the config's sections
   sim::SimulatorOptions sim;
   camera::CameraOptions camera;
+  robot::RobotModel robot;  // the model the sections above were derived from (ApplyRobotModel)
 };
 
 }  // namespace floornav::eval
