@@ -56,7 +56,7 @@ include(CTest)
 include(cmake/floornav.cmake)
 
 # Modules in dependency order (see ARCHITECTURE.md). A module's folder exists once it has code.
-set(FLOORNAV_MODULES core camera vision mapping planning localization robot sim nav app)
+set(FLOORNAV_MODULES core camera vision mapping planning localization robot sim nav foxglove app)
 # For working on a few modules while others are mid-edit: -DFLOORNAV_ONLY="core;robot".
 set(FLOORNAV_ONLY "" CACHE STRING "Configure only these modules (empty: all)")
 foreach(module IN LISTS FLOORNAV_MODULES)

@@ -1,0 +1,46 @@
+# floornav_foxglove: Foxglove and MCAP output (docs/foxglove.md). The MCAP writer and reader
+# (mcap.dev/spec, compressed with Debian's zstd and lz4), the foxglove.websocket.v1 live server
+# (websocketpp + standalone asio, header-only Debian packages), and encoders from floornav's
+# types to Foxglove's well-known schemas (JSON with JSON Schema).
+find_package(PkgConfig REQUIRED)
+find_package(ZLIB REQUIRED)
+pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
+pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
+
+floornav_add_library(foxglove
+  SOURCES internal/mcap_bytes.cc mcap_writer.cc mcap_reader.cc
+  DEPS floornav_core
+  PRIVATE_DEPS ZLIB::ZLIB PkgConfig::ZSTD PkgConfig::LZ4)
+
+# Where the tests leave the MCAP files that the @mcap/core test reads.
+set(FLOORNAV_MCAP_TEST_DIR "${CMAKE_BINARY_DIR}/foxglove-mcap")
+
+floornav_add_test(mcap_test DEPS floornav_foxglove)
+target_compile_definitions(mcap_test PRIVATE FLOORNAV_MCAP_TEST_DIR="${FLOORNAV_MCAP_TEST_DIR}")
+set_tests_properties(mcap_test PROPERTIES FIXTURES_SETUP foxglove_mcap_files)
+
+# The node tests with the official clients (@foxglove/ws-protocol, @mcap/core), installed at
+# build time from node/package-lock.json; not in the sanitizer build.
+find_program(FLOORNAV_NODE node)
+find_program(FLOORNAV_NPM npm)
+if(FLOORNAV_NODE AND FLOORNAV_NPM AND NOT FLOORNAV_SANITIZE)
+  set(FLOORNAV_FOXGLOVE_NODE_DIR ${CMAKE_CURRENT_SOURCE_DIR}/node)
+  set(FLOORNAV_FOXGLOVE_NODE_STAMP ${CMAKE_CURRENT_BINARY_DIR}/node-deps.stamp)
+  add_custom_command(
+    OUTPUT ${FLOORNAV_FOXGLOVE_NODE_STAMP}
+    COMMAND bash ${FLOORNAV_FOXGLOVE_NODE_DIR}/install-node-deps ${FLOORNAV_FOXGLOVE_NODE_STAMP}
+    DEPENDS ${FLOORNAV_FOXGLOVE_NODE_DIR}/package.json ${FLOORNAV_FOXGLOVE_NODE_DIR}/package-lock.json
+            ${FLOORNAV_FOXGLOVE_NODE_DIR}/install-node-deps
+    COMMENT "Installing the Foxglove test clients (npm ci)"
+    VERBATIM)
+  add_custom_target(floornav_foxglove_node ALL DEPENDS ${FLOORNAV_FOXGLOVE_NODE_STAMP})
+
+  add_test(NAME mcap_node_test
+    COMMAND ${FLOORNAV_NODE} --test ${FLOORNAV_FOXGLOVE_NODE_DIR}/mcap.test.mjs
+    WORKING_DIRECTORY ${FLOORNAV_FOXGLOVE_NODE_DIR})
+  set_tests_properties(mcap_node_test PROPERTIES
+    ENVIRONMENT "FLOORNAV_MCAP_DIR=${FLOORNAV_MCAP_TEST_DIR}"
+    FIXTURES_REQUIRED foxglove_mcap_files TIMEOUT 300)
+elseif(NOT FLOORNAV_SANITIZE)
+  message(WARNING "node/npm not found: the Foxglove node tests are not run")
+endif()

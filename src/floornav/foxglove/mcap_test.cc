@@ -1,0 +1,186 @@
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <random>
+
+#include "floornav/core/file_util.h"
+#include "floornav/core/testing/test_support.h"
+#include "floornav/foxglove/mcap_reader.h"
+#include "floornav/foxglove/mcap_writer.h"
+
+namespace floornav::foxglove {
+namespace {
+
+namespace fs = std::filesystem;
+
+// Files kept for the @mcap/core test (node/mcap.test.mjs), which reads every one of them.
+std::string KeptFile(const std::string& name) {
+  fs::create_directories(FLOORNAV_MCAP_TEST_DIR);
+  return (fs::path(FLOORNAV_MCAP_TEST_DIR) / name).string();
+}
+
+struct Written {
+  std::uint64_t messages = 0;
+  std::map<std::uint16_t, std::uint64_t> per_channel;
+};
+
+// Two channels, a few hundred messages of varied sizes over several chunks.
+Written WriteSample(const std::string& path, McapWriterOptions options) {
+  auto writer = McapWriter::Open(path, options);
+  EXPECT_TRUE(writer) << writer.error().ToString();
+  auto schema = (*writer)->AddSchema("floornav.Test", "jsonschema", R"({"type":"object"})");
+  EXPECT_TRUE(schema);
+  auto a = (*writer)->AddChannel(*schema, "/a", "json", {{"k", "v"}});
+  auto b = (*writer)->AddChannel(*schema, "/b", "json");
+  EXPECT_TRUE(a && b);
+  Written w;
+  for (int i = 0; i < 300; ++i) {
+    const auto channel = i % 3 == 0 ? *b : *a;
+    const std::string payload = fmt::format(
+        R"({{"i":{},"pad":"{}"}})", i, std::string(static_cast<std::size_t>(i * 37 % 4000), 'x'));
+    EXPECT_TRUE((*writer)->Write(channel, 1'000'000'000ull + i * 100'000'000ull, payload));
+    ++w.messages;
+    ++w.per_channel[channel];
+  }
+  EXPECT_TRUE((*writer)->Finish());
+  return w;
+}
+
+class McapRoundTrip : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(McapRoundTrip, WritesAnIndexedFileThatReadsBack) {
+  McapWriterOptions options;
+  options.compression = GetParam();
+  options.chunk_bytes = 64 * 1024;
+  const std::string name = GetParam().empty() ? "none" : GetParam();
+  const std::string path = KeptFile("roundtrip_" + name + ".mcap");
+  const Written w = WriteSample(path, options);
+  EXPECT_FALSE(fs::exists(path + ".part"));
+
+  auto reader = McapReader::Open(path);
+  ASSERT_TRUE(reader) << reader.error().ToString();
+  const McapSummary& s = (*reader)->summary();
+  EXPECT_EQ(s.library, "floornav");
+  ASSERT_EQ(s.schemas.size(), 1u);
+  EXPECT_EQ(s.schemas.at(1).name, "floornav.Test");
+  ASSERT_EQ(s.channels.size(), 2u);
+  EXPECT_EQ(s.channels.at(1).topic, "/a");
+  EXPECT_EQ(s.channels.at(1).metadata.at("k"), "v");
+  ASSERT_TRUE(s.statistics);
+  EXPECT_EQ(s.statistics->message_count, w.messages);
+  EXPECT_EQ(s.statistics->channel_message_counts, w.per_channel);
+  EXPECT_GT(s.chunk_indexes.size(), 3u);
+  for (const auto& c : s.chunk_indexes) EXPECT_EQ(c.compression, GetParam());
+  EXPECT_EQ(s.summary_offsets.size(), 4u);  // schemas, channels, statistics, chunk indexes
+
+  ASSERT_TRUE((*reader)->Verify()) << (*reader)->Verify().error().ToString();
+  std::uint64_t count = 0, last_time = 0;
+  ASSERT_TRUE((*reader)->ForEachMessage([&](const McapMessage& m) {
+    EXPECT_GE(m.log_time_ns, last_time);
+    last_time = m.log_time_ns;
+    EXPECT_NE(m.data.find(fmt::format(R"("i":{},)", count)), std::string_view::npos);
+    ++count;
+    return true;
+  }));
+  EXPECT_EQ(count, w.messages);
+}
+
+INSTANTIATE_TEST_SUITE_P(Compression, McapRoundTrip, ::testing::Values("zstd", "lz4", ""));
+
+TEST(McapWriter, AnEmptyRecordingIsStillValid) {
+  const std::string path = KeptFile("empty.mcap");
+  {
+    auto writer = McapWriter::Open(path);
+    ASSERT_TRUE(writer);
+  }  // the destructor finishes it
+  auto reader = McapReader::Open(path);
+  ASSERT_TRUE(reader) << reader.error().ToString();
+  EXPECT_TRUE((*reader)->Verify());
+  EXPECT_EQ((*reader)->summary().statistics->message_count, 0u);
+}
+
+TEST(McapWriter, RejectsUnknownChannelsAndBadOptions) {
+  testing::TempDir dir;
+  auto writer = McapWriter::Open(dir.File("x.mcap"));
+  ASSERT_TRUE(writer);
+  EXPECT_FALSE((*writer)->Write(7, 0, "{}"));
+  EXPECT_FALSE((*writer)->AddChannel(3, "/x", "json"));
+  McapWriterOptions bad;
+  bad.compression = "gzip";
+  EXPECT_FALSE(McapWriter::Open(dir.File("y.mcap"), bad));
+}
+
+TEST(McapWriter, OnlyTheFinishedFileHasTheRealName) {
+  testing::TempDir dir;
+  const std::string path = dir.File("run.mcap");
+  auto writer = McapWriter::Open(path);
+  ASSERT_TRUE(writer);
+  EXPECT_TRUE(fs::exists(path + ".part"));
+  EXPECT_FALSE(fs::exists(path));
+  ASSERT_TRUE((*writer)->Finish());
+  EXPECT_TRUE(fs::exists(path));
+  EXPECT_FALSE(fs::exists(path + ".part"));
+}
+
+// A damaged file: every prefix, and random byte flips, give an error or (for flips in payload
+// bytes the CRCs do not cover) a clean read, never a crash.
+class McapDamage : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    McapWriterOptions options;
+    options.chunk_bytes = 4096;
+    WriteSample(dir_.File("good.mcap"), options);
+    bytes_ = *ReadFile(dir_.File("good.mcap"));
+  }
+  Expected<void> ReadAll(const std::string& content) {
+    const std::string path = dir_.File("bad.mcap");
+    std::ofstream(path, std::ios::binary | std::ios::trunc) << content;
+    auto reader = McapReader::Open(path);
+    if (!reader) return tl::unexpected(reader.error());
+    if (auto ok = (*reader)->Verify(); !ok) return ok;
+    return (*reader)->ForEachMessage([](const McapMessage&) { return true; });
+  }
+  testing::TempDir dir_;
+  std::string bytes_;
+};
+
+TEST_F(McapDamage, TruncatedFilesAreErrors) {
+  for (std::size_t n = 0; n < bytes_.size(); n += 1 + n / 7) {
+    EXPECT_FALSE(ReadAll(bytes_.substr(0, n))) << n;
+  }
+}
+
+TEST_F(McapDamage, FlippedBytesAreCaughtByTheCrcs) {
+  std::mt19937 rng(7);
+  int caught = 0;
+  for (int i = 0; i < 300; ++i) {
+    std::string damaged = bytes_;
+    const std::size_t at = std::uniform_int_distribution<std::size_t>(0, bytes_.size() - 1)(rng);
+    damaged[at] = static_cast<char>(damaged[at] ^ (1 + rng() % 255));
+    caught += !ReadAll(damaged);
+  }
+  // zstd frames and both section CRCs cover every byte: a flip is always noticed.
+  EXPECT_EQ(caught, 300);
+}
+
+TEST_F(McapDamage, HugeLengthsAreRefusedWithoutAllocating) {
+  // The header record's length set to 2^63: refused by bounds, not by a failed allocation.
+  std::string damaged = bytes_;
+  for (int i = 0; i < 8; ++i) damaged[9 + i] = static_cast<char>(i == 7 ? 0x7F : 0xFF);
+  auto result = ReadAll(damaged);
+  ASSERT_FALSE(result);
+  EXPECT_EQ(result.error().code, ErrorCode::kParse);
+  // A chunk announcing 1 TiB uncompressed.
+  McapReaderLimits limits;
+  limits.max_chunk_bytes = 1024;
+  std::ofstream(dir_.File("small.mcap"), std::ios::binary) << bytes_;
+  auto reader = McapReader::Open(dir_.File("small.mcap"), limits);
+  ASSERT_TRUE(reader);
+  auto verify = (*reader)->Verify();
+  ASSERT_FALSE(verify);
+  EXPECT_NE(verify.error().message.find("exceeds the limit"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace floornav::foxglove
