@@ -8,8 +8,9 @@ pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
 
 floornav_add_library(foxglove
-  SOURCES internal/mcap_bytes.cc mcap_writer.cc mcap_reader.cc
-  DEPS floornav_core
+  SOURCES internal/mcap_bytes.cc mcap_writer.cc mcap_reader.cc schemas.cc encoders.cc
+  DEPS floornav_core floornav_camera floornav_mapping floornav_planning floornav_robot
+       floornav_nav nlohmann_json::nlohmann_json opencv_imgcodecs
   PRIVATE_DEPS ZLIB::ZLIB PkgConfig::ZSTD PkgConfig::LZ4)
 
 # Where the tests leave the MCAP files that the @mcap/core test reads.
@@ -17,6 +18,8 @@ set(FLOORNAV_MCAP_TEST_DIR "${CMAKE_BINARY_DIR}/foxglove-mcap")
 
 floornav_add_test(mcap_test DEPS floornav_foxglove)
 target_compile_definitions(mcap_test PRIVATE FLOORNAV_MCAP_TEST_DIR="${FLOORNAV_MCAP_TEST_DIR}")
+# The encoders against the simulator's exact camera (tests may link sim; foxglove does not).
+floornav_add_test(encoders_test DEPS floornav_foxglove floornav_sim)
 set_tests_properties(mcap_test PROPERTIES FIXTURES_SETUP foxglove_mcap_files)
 
 # The node tests with the official clients (@foxglove/ws-protocol, @mcap/core), installed at

@@ -1,0 +1,333 @@
+#include "floornav/foxglove/encoders.h"
+
+#include <Eigen/SVD>
+#include <algorithm>
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+namespace floornav::foxglove {
+namespace {
+
+using nlohmann::json;
+
+constexpr double kLineHeightM = 0.02;  // drawings sit just above the map's plane
+
+json Time(double time_s) {
+  const std::uint64_t ns = ToNanoseconds(time_s);
+  return {{"sec", ns / 1'000'000'000ull}, {"nsec", ns % 1'000'000'000ull}};
+}
+json Vec3(const Eigen::Vector3d& v) { return {{"x", v.x()}, {"y", v.y()}, {"z", v.z()}}; }
+json Quat(const Eigen::Quaterniond& q) {
+  return {{"x", q.x()}, {"y", q.y()}, {"z", q.z()}, {"w", q.w()}};
+}
+json IdentityPose() {
+  return {{"position", Vec3(Eigen::Vector3d::Zero())},
+          {"orientation", Quat(Eigen::Quaterniond::Identity())}};
+}
+json Point(Point2 p, double z = kLineHeightM) { return {{"x", p.x}, {"y", p.y}, {"z", z}}; }
+json Color(Rgba c) { return {{"r", c.r}, {"g", c.g}, {"b", c.b}, {"a", c.a}}; }
+
+json Entity(std::string_view id, double time_s, std::string_view frame_id) {
+  return {{"timestamp", Time(time_s)},
+          {"frame_id", frame_id},
+          {"id", id},
+          {"lifetime", {{"sec", 0}, {"nsec", 0}}},  // until replaced
+          {"frame_locked", false},
+          {"metadata", json::array()},
+          {"arrows", json::array()},
+          {"cubes", json::array()},
+          {"spheres", json::array()},
+          {"cylinders", json::array()},
+          {"lines", json::array()},
+          {"triangles", json::array()},
+          {"texts", json::array()},
+          {"models", json::array()}};
+}
+
+json Line(int type, json points, Rgba color, double thickness_m) {
+  return {{"type", type},  // 0 LINE_STRIP, 1 LINE_LOOP, 2 LINE_LIST
+          {"pose", IdentityPose()},
+          {"thickness", thickness_m},
+          {"scale_invariant", false},
+          {"points", std::move(points)},
+          {"color", Color(color)},
+          {"colors", json::array()},
+          {"indices", json::array()}};
+}
+
+std::string SceneUpdate(json entity) {
+  return json{{"deletions", json::array()}, {"entities", json::array({std::move(entity)})}}.dump();
+}
+
+}  // namespace
+
+std::uint64_t ToNanoseconds(double time_s) {
+  if (!(time_s > 0)) return 0;
+  return static_cast<std::uint64_t>(std::llround(time_s * 1e9));
+}
+
+Transform3 ToTransform3(const Pose2& pose) {
+  Transform3 t;
+  t.translation = {pose.x, pose.y, 0.0};
+  t.rotation = Eigen::Quaterniond(Eigen::AngleAxisd(pose.yaw_rad, Eigen::Vector3d::UnitZ()));
+  return t;
+}
+
+Expected<Transform3> CameraInBase(const camera::FloorCamera& camera, const Eigen::Matrix3d& K) {
+  if (!K.allFinite() || std::abs(K.determinant()) < 1e-12 || !camera.H_image_floor.allFinite()) {
+    return MakeError(ErrorCode::kInvalidArgument, "camera matrix or homography not usable");
+  }
+  // H ~ K [r1 r2 t]: scale so that r1 is a unit vector (positive: floor points in front).
+  const Eigen::Matrix3d M = K.inverse() * camera.H_image_floor;
+  const double norm = M.col(0).norm();
+  if (!(norm > 1e-12)) return MakeError(ErrorCode::kInvalidArgument, "degenerate homography");
+  const Eigen::Matrix3d A = M / norm;
+  Eigen::Matrix3d R;
+  R.col(0) = A.col(0);
+  R.col(1) = A.col(1);
+  R.col(2) = A.col(0).cross(A.col(1));
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(R, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const Eigen::Matrix3d R_camera_floor = svd.matrixU() * svd.matrixV().transpose();
+  const Eigen::Matrix3d R_floor_camera = R_camera_floor.transpose();
+  const Eigen::Vector3d c_floor = -R_floor_camera * A.col(2);
+  // T_base_floor is planar: a yaw and a shift.
+  const Transform3 base_floor = ToTransform3(camera.T_base_floor);
+  Transform3 out;
+  out.rotation = base_floor.rotation * Eigen::Quaterniond(R_floor_camera);
+  out.rotation.normalize();
+  out.translation = base_floor.rotation * c_floor + base_floor.translation;
+  return out;
+}
+
+std::string EncodeGrid(const mapping::OccupancyGrid& grid, double time_s,
+                       std::string_view frame_id) {
+  std::string data(grid.cells().size(), '\0');
+  for (std::size_t i = 0; i < data.size(); ++i) {
+    switch (grid.cells()[i]) {
+      case mapping::CellState::kFree:
+        data[i] = 0;
+        break;
+      case mapping::CellState::kUnknown:
+        data[i] = 50;
+        break;
+      case mapping::CellState::kOccupied:
+        data[i] = 100;
+        break;
+    }
+  }
+  const auto& g = grid.geometry();
+  return json{{"timestamp", Time(time_s)},
+              {"frame_id", frame_id},
+              {"pose",
+               {{"position", Vec3({g.origin.x, g.origin.y, 0.0})},
+                {"orientation", Quat(Eigen::Quaterniond::Identity())}}},
+              {"column_count", g.width},
+              {"cell_size", {{"x", g.resolution_m}, {"y", g.resolution_m}}},
+              {"row_stride", g.width},
+              {"cell_stride", 1},
+              {"fields", json::array({{{"name", "occupancy"}, {"offset", 0}, {"type", 1}}})},
+              {"data", Base64(data)}}
+      .dump();
+}
+
+std::string EncodeFrameTransform(std::string_view parent, std::string_view child,
+                                 const Transform3& T_parent_child, double time_s) {
+  return json{{"timestamp", Time(time_s)},
+              {"parent_frame_id", parent},
+              {"child_frame_id", child},
+              {"translation", Vec3(T_parent_child.translation)},
+              {"rotation", Quat(T_parent_child.rotation)}}
+      .dump();
+}
+
+Expected<std::string> EncodeJpeg(const cv::Mat& image, int quality) {
+  if (image.empty() || image.depth() != CV_8U || (image.channels() != 1 && image.channels() != 3)) {
+    return MakeError(ErrorCode::kInvalidArgument, "JPEG needs an 8-bit, 1- or 3-channel image");
+  }
+  if (quality < 1 || quality > 100) {
+    return MakeError(ErrorCode::kInvalidArgument, "JPEG quality {} not in [1, 100]", quality);
+  }
+  std::vector<uchar> bytes;
+  if (!cv::imencode(".jpg", image, bytes, {cv::IMWRITE_JPEG_QUALITY, quality})) {
+    return MakeError(ErrorCode::kInternal, "JPEG encoding failed");
+  }
+  return std::string(bytes.begin(), bytes.end());
+}
+
+std::string EncodeCompressedImage(std::string_view jpeg, std::string_view frame_id, double time_s,
+                                  std::string_view format) {
+  return json{{"timestamp", Time(time_s)},
+              {"frame_id", frame_id},
+              {"data", Base64(jpeg)},
+              {"format", format}}
+      .dump();
+}
+
+std::string EncodeCameraCalibration(int width_px, int height_px, const Eigen::Matrix3d& K,
+                                    const std::vector<double>& distortion,
+                                    std::string_view frame_id, double time_s) {
+  json k = json::array(), p = json::array();
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) k.push_back(K(r, c));
+    for (int c = 0; c < 4; ++c) p.push_back(c < 3 ? K(r, c) : 0.0);
+  }
+  std::vector<double> d = distortion;
+  d.resize(std::max<std::size_t>(d.size(), 5), 0.0);
+  return json{{"timestamp", Time(time_s)},
+              {"frame_id", frame_id},
+              {"width", width_px},
+              {"height", height_px},
+              {"distortion_model", "plumb_bob"},
+              {"D", d},
+              {"K", k},
+              {"R", {1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0}},
+              {"P", p}}
+      .dump();
+}
+
+std::string EncodeSonar(const robot::SonarScan& scan,
+                        const std::vector<robot::SonarTransducer>& layout, double time_s,
+                        int bins) {
+  bins = std::max(bins, 1);
+  std::vector<double> ranges(static_cast<std::size_t>(bins), 0.0);
+  const double step = 2 * M_PI / bins;
+  for (std::size_t i = 0; i < layout.size() && i < scan.ranges_m.size(); ++i) {
+    const double r = scan.ranges_m[i];
+    if (!std::isfinite(r) || r >= scan.max_range_m) continue;  // no echo: nothing to draw
+    const Point2 hit = layout[i].T_base_sonar * Point2{r, 0.0};
+    const double bearing = std::atan2(hit.y, hit.x);
+    const int bin = std::clamp(static_cast<int>(std::floor((bearing + M_PI) / step)), 0, bins - 1);
+    const double distance = std::hypot(hit.x, hit.y);
+    double& slot = ranges[static_cast<std::size_t>(bin)];
+    if (slot == 0.0 || distance < slot) slot = distance;
+  }
+  return json{{"timestamp", Time(time_s)},    {"frame_id", "base_link"},
+              {"pose", IdentityPose()},       {"start_angle", -M_PI + step / 2},
+              {"end_angle", M_PI - step / 2}, {"ranges", ranges},
+              {"intensities", json::array()}}
+      .dump();
+}
+
+std::string EncodePolyline(std::string_view id, const std::vector<Point2>& points, Rgba color,
+                           double thickness_m, double time_s, std::string_view frame_id) {
+  json entity = Entity(id, time_s, frame_id);
+  if (points.size() >= 2) {
+    json pts = json::array();
+    for (const Point2& p : points) pts.push_back(Point(p));
+    entity["lines"].push_back(Line(0, std::move(pts), color, thickness_m));
+  }
+  return SceneUpdate(std::move(entity));
+}
+
+std::string EncodeGrownObstacles(const planning::CSpaceGrid& cspace, double time_s) {
+  json entity = Entity("grown_obstacles", time_s, "map");
+  const auto& g = cspace.geometry;
+  const Rgba color{0.9, 0.35, 0.1, 0.35};
+  if (!cspace.blocked.empty()) {
+    for (int y = 0; y < cspace.blocked.rows; ++y) {
+      const auto* row = cspace.blocked.ptr<std::uint8_t>(y);
+      for (int x = 0; x < cspace.blocked.cols;) {
+        if (row[x] == 0) {
+          ++x;
+          continue;
+        }
+        int end = x;
+        while (end < cspace.blocked.cols && row[end] != 0) ++end;
+        const double cx = g.origin.x + (x + end) * 0.5 * g.resolution_m;
+        const double cy = g.origin.y + (y + 0.5) * g.resolution_m;
+        entity["cubes"].push_back(
+            {{"pose",
+              {{"position", Vec3({cx, cy, 0.005})},
+               {"orientation", Quat(Eigen::Quaterniond::Identity())}}},
+             {"size", Vec3({(end - x) * g.resolution_m, g.resolution_m, 0.01})},
+             {"color", Color(color)}});
+        x = end;
+      }
+    }
+  }
+  return SceneUpdate(std::move(entity));
+}
+
+std::string EncodeVisibilityGraph(const std::vector<std::pair<Point2, Point2>>& links,
+                                  double time_s) {
+  json entity = Entity("visibility_graph", time_s, "map");
+  if (!links.empty()) {
+    json pts = json::array();
+    for (const auto& [a, b] : links) {
+      pts.push_back(Point(a));
+      pts.push_back(Point(b));
+    }
+    entity["lines"].push_back(Line(2, std::move(pts), {0.3, 0.5, 1.0, 0.5}, 0.01));
+  }
+  return SceneUpdate(std::move(entity));
+}
+
+std::string EncodeLog(LogLevel level, std::string_view message, std::string_view name,
+                      double time_s) {
+  return json{{"timestamp", Time(time_s)},
+              {"level", static_cast<int>(level)},
+              {"message", message},
+              {"name", name},
+              {"file", ""},
+              {"line", 0}}
+      .dump();
+}
+
+Expected<Pose2> DecodeGoal(std::string_view pose_in_frame_json) {
+  const json j = json::parse(pose_in_frame_json, nullptr, /*allow_exceptions=*/false);
+  if (j.is_discarded() || !j.is_object()) {
+    return MakeError(ErrorCode::kParse, "goal: not a JSON object");
+  }
+  const std::string frame = j.value("frame_id", std::string());
+  if (!frame.empty() && frame != "map") {
+    return MakeError(ErrorCode::kParse, "goal: frame '{}' (only 'map')", frame);
+  }
+  const auto pose = j.find("pose");
+  if (pose == j.end() || !pose->is_object() || !pose->contains("position") ||
+      !(*pose)["position"].is_object()) {
+    return MakeError(ErrorCode::kParse, "goal: no pose.position");
+  }
+  auto number = [](const json& o, const char* key, double fallback) {
+    const auto it = o.find(key);
+    return it != o.end() && it->is_number() ? it->get<double>() : fallback;
+  };
+  const json& p = (*pose)["position"];
+  const double nan = std::nan("");
+  Pose2 goal{number(p, "x", nan), number(p, "y", nan), 0.0};
+  if (const auto q = pose->find("orientation"); q != pose->end() && q->is_object()) {
+    const double x = number(*q, "x", 0), y = number(*q, "y", 0), z = number(*q, "z", 0),
+                 w = number(*q, "w", 1);
+    goal.yaw_rad = std::atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z));
+  }
+  if (!IsFinite(goal)) return MakeError(ErrorCode::kInvalidArgument, "goal: position not finite");
+  return goal;
+}
+
+std::string Base64(std::string_view bytes) {
+  static constexpr char kAlphabet[] =
+      "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  out.reserve((bytes.size() + 2) / 3 * 4);
+  std::size_t i = 0;
+  for (; i + 2 < bytes.size(); i += 3) {
+    const std::uint32_t v = (static_cast<std::uint8_t>(bytes[i]) << 16) |
+                            (static_cast<std::uint8_t>(bytes[i + 1]) << 8) |
+                            static_cast<std::uint8_t>(bytes[i + 2]);
+    out += kAlphabet[v >> 18];
+    out += kAlphabet[(v >> 12) & 63];
+    out += kAlphabet[(v >> 6) & 63];
+    out += kAlphabet[v & 63];
+  }
+  if (i < bytes.size()) {
+    std::uint32_t v = static_cast<std::uint8_t>(bytes[i]) << 16;
+    if (i + 1 < bytes.size()) v |= static_cast<std::uint8_t>(bytes[i + 1]) << 8;
+    out += kAlphabet[v >> 18];
+    out += kAlphabet[(v >> 12) & 63];
+    out += i + 1 < bytes.size() ? kAlphabet[(v >> 6) & 63] : '=';
+    out += '=';
+  }
+  return out;
+}
+
+}  // namespace floornav::foxglove
