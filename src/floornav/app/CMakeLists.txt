@@ -1,7 +1,7 @@
 # The app links every module that exists; commands register themselves (command.h), so a new
 # command is a new file in commands/.
 set(FLOORNAV_APP_DEPS floornav_core)
-foreach(module camera vision mapping planning localization robot sim nav)
+foreach(module camera vision mapping planning localization robot sim nav foxglove)
   if(TARGET floornav_${module})
     list(APPEND FLOORNAV_APP_DEPS floornav_${module})
   endif()

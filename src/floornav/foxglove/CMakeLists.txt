@@ -9,9 +9,13 @@ pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
 
 floornav_add_library(foxglove
   SOURCES internal/mcap_bytes.cc mcap_writer.cc mcap_reader.cc schemas.cc encoders.cc
+          ws_server.cc bridge.cc
   DEPS floornav_core floornav_camera floornav_mapping floornav_planning floornav_robot
        floornav_nav nlohmann_json::nlohmann_json opencv_imgcodecs
   PRIVATE_DEPS ZLIB::ZLIB PkgConfig::ZSTD PkgConfig::LZ4)
+# websocketpp 0.8 (Debian 12) does not compile as C++20: its one translation unit is C++17 and
+# its header uses only the standard library.
+set_source_files_properties(ws_server.cc PROPERTIES COMPILE_OPTIONS -std=c++17)
 
 # Where the tests leave the MCAP files that the @mcap/core test reads.
 set(FLOORNAV_MCAP_TEST_DIR "${CMAKE_BINARY_DIR}/foxglove-mcap")
@@ -44,6 +48,16 @@ if(FLOORNAV_NODE AND FLOORNAV_NPM AND NOT FLOORNAV_SANITIZE)
   set_tests_properties(mcap_node_test PROPERTIES
     ENVIRONMENT "FLOORNAV_MCAP_DIR=${FLOORNAV_MCAP_TEST_DIR}"
     FIXTURES_REQUIRED foxglove_mcap_files TIMEOUT 300)
+
+  # `floornav serve --foxglove-port 0` with the official client (the page is built too: serve
+  # needs its folder). The binary and the page are defined later; generator expressions
+  # resolve at generate time.
+  add_test(NAME foxglove_ws_node_test
+    COMMAND ${FLOORNAV_NODE} --test ${FLOORNAV_FOXGLOVE_NODE_DIR}/ws.test.mjs
+    WORKING_DIRECTORY ${FLOORNAV_FOXGLOVE_NODE_DIR})
+  set_tests_properties(foxglove_ws_node_test PROPERTIES
+    ENVIRONMENT "FLOORNAV_EXE=$<TARGET_FILE:floornav>;FLOORNAV_WEB_DIR=${CMAKE_BINARY_DIR}/web"
+    TIMEOUT 300)
 elseif(NOT FLOORNAV_SANITIZE)
   message(WARNING "node/npm not found: the Foxglove node tests are not run")
 endif()

@@ -11,7 +11,10 @@
 #include "floornav/app/web/live_session.h"
 #include "floornav/app/web/server.h"
 #include "floornav/app/web/web_dir.h"
+#include "floornav/core/log.h"
+#include "floornav/foxglove/bridge.h"
 #include "floornav/mapping/map_io.h"
+#include "floornav/sim/camera_model.h"
 #include "floornav/sim/world.h"
 
 namespace floornav::app {
@@ -24,7 +27,47 @@ struct ServeArgs {
   web::ServerOptions server;
   web::LiveSessionOptions session;
   double duration_s = 0.0;  // 0: until interrupted
+  int foxglove_port = -1;   // -1: no Foxglove server; 0: any free port
+  foxglove::BridgeOptions foxglove;
 };
+
+// The Foxglove server fed from the session's control loop (docs/foxglove.md): same bind
+// address and token rule as the web page; a /goal from Foxglove is a click on the page.
+Expected<std::unique_ptr<foxglove::FoxgloveBridge>> StartFoxglove(const ServeArgs& args,
+                                                                  const sim::SimulatorOptions& sim,
+                                                                  web::LiveSession& session) {
+  const camera::FloorCamera camera = sim::TrueFloorCamera(sim.camera);
+  auto info = foxglove::MakeCameraInfo(camera, sim::CameraMatrix(sim.camera.intrinsics));
+  if (!info) return tl::unexpected(info.error());
+  info->distortion = sim.camera.distortion;
+  foxglove::WsServerOptions server;
+  server.bind_address = args.server.bind_address;
+  server.port = args.foxglove_port;
+  server.token = args.server.token;
+  std::vector<robot::SonarTransducer> sonar_layout;  // as the simulator builds it
+  for (const Pose2& pose : sim.sonar.poses) sonar_layout.push_back({pose});
+  auto bridge = foxglove::FoxgloveBridge::Start(
+      args.foxglove, server, std::move(*info), std::move(sonar_layout),
+      [&session](const Pose2& goal) {
+        if (auto ok = session.SetGoal(goal.translation()); !ok) {
+          spdlog::warn("Foxglove goal ({:.2f}, {:.2f}): {}", goal.x, goal.y, ok.error().ToString());
+        }
+      });
+  if (!bridge) return tl::unexpected(bridge.error());
+  // The map and the planner's layers are copied at the bridge's map rate, the rest every cycle.
+  auto next_map_s = std::make_shared<double>(0.0);
+  session.SetCycleObserver([b = bridge->get(), next_map_s, rate = args.foxglove.map_rate_hz](
+                               const web::LiveSession::CycleView& v) {
+    const double t = v.sim.TimeS();
+    const bool with_map = t >= *next_map_s;
+    if (with_map) *next_map_s = t + 1.0 / rate;
+    foxglove::RobotFrame frame =
+        foxglove::FrameFromNavigator(v.navigator, t, v.new_frame, with_map, v.sonar);
+    frame.true_pose = v.sim.TruePose();
+    b->Submit(std::move(frame));
+  });
+  return bridge;
+}
 
 // Blocks SIGINT and SIGTERM in every thread started after this call and waits for one of them
 // (or the duration) on the calling thread.
@@ -78,6 +121,12 @@ FLOORNAV_COMMAND(serve, "serve",
       ->default_val(1.0);
   cmd.add_option("--duration", args->duration_s, "stop after this many seconds (0: never)")
       ->default_val(0.0);
+  cmd.add_option("--foxglove-port", args->foxglove_port,
+                 "also serve the run to Foxglove (foxglove.websocket.v1) on this port (0: any "
+                 "free port; same --bind and --token as the page)");
+  cmd.add_option("--foxglove-jpeg-quality", args->foxglove.jpeg_quality,
+                 "JPEG quality of the Foxglove camera channels")
+      ->default_val(80);
   return [args](const GlobalOptions& globals) -> Expected<void> {
     auto config = LoadFloornavConfig(globals);
     if (!config) return tl::unexpected(config.error());
@@ -104,21 +153,38 @@ FLOORNAV_COMMAND(serve, "serve",
     nav_options.vision = config->vision;
     nav_options.mapping = config->mapping;
     SignalWaiter signals;  // before any thread starts
+    // Declared before the session, so it outlives the session's thread that feeds it.
+    std::unique_ptr<foxglove::FoxgloveBridge> bridge;
     auto session = web::LiveSession::CreateSimulated(std::move(*world), config->sim, nav_options,
                                                      args->session, std::move(reference));
     if (!session) return tl::unexpected(session.error());
+    if (args->foxglove_port >= 0) {
+      auto started = StartFoxglove(*args, config->sim, **session);
+      if (!started) return tl::unexpected(started.error());
+      bridge = std::move(*started);
+    }
     (*session)->Start();
     auto server = web::WebServer::Start(**session, args->server);
     if (!server) return tl::unexpected(server.error());
     if (globals.json) {
-      std::printf(
-          "%s\n",
-          nlohmann::json{{"url", (*server)->Url()}, {"port", (*server)->port()}}.dump().c_str());
+      nlohmann::json out{{"url", (*server)->Url()}, {"port", (*server)->port()}};
+      if (bridge) {
+        out["foxglove_url"] = bridge->Url();
+        out["foxglove_port"] = bridge->port();
+      }
+      std::printf("%s\n", out.dump().c_str());
     } else {
       std::printf("floornav serve: open %s (Ctrl-C to stop)\n", (*server)->Url().c_str());
+      if (bridge) std::printf("floornav serve: Foxglove at %s\n", bridge->Url().c_str());
     }
     std::fflush(stdout);
     signals.Wait(args->duration_s);
+    if (bridge) {
+      const auto stats = bridge->Stats();
+      bridge->Stop();
+      spdlog::info("Foxglove: {} frames encoded, {} merged, {} messages sent, {} dropped",
+                   stats.frames, stats.frames_replaced, stats.server.sent, stats.server.dropped);
+    }
     (*server)->Stop();
     return {};
   };

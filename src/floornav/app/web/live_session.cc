@@ -148,6 +148,13 @@ void LiveSession::CycleLocked() {
     (void)sim_->SetVelocity(command.linear_mps, command.angular_radps);
   }
   PublishLocked(new_frame);
+  if (observer_) observer_(CycleView{*navigator_, *sim_, last_sonar_, new_frame});
+}
+
+void LiveSession::SetCycleObserver(std::function<void(const CycleView&)> observer) {
+  FLOORNAV_CHECK(!thread_.joinable());
+  std::lock_guard lock(nav_mutex_);
+  observer_ = std::move(observer);
 }
 
 void LiveSession::PublishLocked(bool new_frame) {

@@ -8,6 +8,7 @@
 
 #include <atomic>
 #include <condition_variable>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -36,6 +37,18 @@ class LiveSession final : public Session {
       sim::World world, sim::SimulatorOptions sim_options, nav::NavigatorOptions nav_options,
       LiveSessionOptions options, std::optional<mapping::OccupancyGrid> reference = {});
   ~LiveSession() override;
+
+  // What a cycle observer sees: the robot and the navigator right after a control cycle.
+  struct CycleView {
+    const nav::Navigator& navigator;
+    const sim::Simulator& sim;
+    const std::optional<robot::SonarScan>& sonar;  // the latest reading
+    bool new_frame;                                // the cycle took a camera frame
+  };
+  // Called after every control cycle on the session's thread, under the navigator's lock:
+  // copy what is needed and return (the Foxglove publisher hands it to its own thread). Set
+  // before Start().
+  void SetCycleObserver(std::function<void(const CycleView&)> observer);
 
   // Starts the background thread (idempotent).
   void Start();
@@ -73,6 +86,7 @@ class LiveSession final : public Session {
   std::unique_ptr<nav::Navigator> navigator_;
   double next_frame_s_ = 0.0;
   std::optional<robot::SonarScan> last_sonar_;
+  std::function<void(const CycleView&)> observer_;
 
   // What request threads read: under snapshot_mutex_.
   mutable std::mutex snapshot_mutex_;
