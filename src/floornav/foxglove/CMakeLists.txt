@@ -24,7 +24,11 @@ floornav_add_test(mcap_test DEPS floornav_foxglove)
 target_compile_definitions(mcap_test PRIVATE FLOORNAV_MCAP_TEST_DIR="${FLOORNAV_MCAP_TEST_DIR}")
 # The encoders against the simulator's exact camera (tests may link sim; foxglove does not).
 floornav_add_test(encoders_test DEPS floornav_foxglove floornav_sim)
-set_tests_properties(mcap_test PROPERTIES FIXTURES_SETUP foxglove_mcap_files)
+# The recorder on a short simulated run (its file is checked by @mcap/core too) and the server
+# against raw sockets: a slow client, the token rule.
+floornav_add_test(bridge_test DEPS floornav_foxglove floornav_sim)
+target_compile_definitions(bridge_test PRIVATE FLOORNAV_MCAP_TEST_DIR="${FLOORNAV_MCAP_TEST_DIR}")
+set_tests_properties(mcap_test bridge_test PROPERTIES FIXTURES_SETUP foxglove_mcap_files)
 
 # The node tests with the official clients (@foxglove/ws-protocol, @mcap/core), installed at
 # build time from node/package-lock.json; not in the sanitizer build.
