@@ -65,3 +65,6 @@ if(FLOORNAV_NODE AND FLOORNAV_NPM AND NOT FLOORNAV_SANITIZE)
 elseif(NOT FLOORNAV_SANITIZE)
   message(WARNING "node/npm not found: the Foxglove node tests are not run")
 endif()
+
+# MCAP recording per frame against the PNG folder recording (a `.peer` in `floornav bench`).
+floornav_add_benchmark(foxglove_bench DEPS floornav_foxglove floornav_sim)

@@ -1,0 +1,116 @@
+// Recording cost per camera frame at 768x512, on one core: MCAP (JPEG quality 80, the map as a
+// foxglove.Grid, zstd chunks) against the folder recording's PNG frame written atomically.
+#include <benchmark/benchmark.h>
+
+#include <filesystem>
+#include <opencv2/core.hpp>
+
+#include "floornav/core/file_util.h"
+#include "floornav/core/image_io.h"
+#include "floornav/core/testing/test_support.h"
+#include "floornav/foxglove/encoders.h"
+#include "floornav/foxglove/mcap_writer.h"
+#include "floornav/foxglove/schemas.h"
+#include "floornav/sim/simulator.h"
+#include "floornav/sim/world.h"
+
+namespace floornav::foxglove {
+namespace {
+
+// Rendered office frames, the robot turning in place (real images: JPEG and PNG sizes depend
+// on content). More distinct frames than a chunk holds, so zstd cannot match whole frames.
+const cv::Mat& OfficeFrame(int i) {
+  static const std::vector<cv::Mat> frames = [] {
+    auto world = sim::LoadWorld("office");
+    FLOORNAV_CHECK(world.has_value());
+    sim::Simulator simulator(std::move(*world), sim::SimulatorOptions{});
+    (void)simulator.SetVelocity(0.0, 0.5);
+    std::vector<cv::Mat> out;
+    for (int k = 0; k < 40; ++k) {
+      simulator.Step(FromSeconds(0.2));
+      auto captured = simulator.Capture();
+      FLOORNAV_CHECK(captured.has_value());
+      out.push_back(captured->bgr.clone());
+    }
+    return out;
+  }();
+  return frames[static_cast<std::size_t>(i) % frames.size()];
+}
+
+// A 20 m x 15 m map at 5 cm, a third known.
+mapping::OccupancyGrid OfficeSizedMap() {
+  mapping::GridGeometry g;
+  g.width = 400;
+  g.height = 300;
+  g.resolution_m = 0.05;
+  mapping::OccupancyGrid grid(g);
+  for (int y = 0; y < g.height; ++y) {
+    for (int x = 0; x < g.width / 3; ++x) {
+      grid.set(
+          x, y,
+          (x % 40 == 0 || y % 50 == 0) ? mapping::CellState::kOccupied : mapping::CellState::kFree);
+    }
+  }
+  return grid;
+}
+
+void BM_McapFrameAndMap(benchmark::State& state) {
+  cv::setNumThreads(1);
+  const mapping::OccupancyGrid map = OfficeSizedMap();
+  testing::TempDir dir;
+  auto writer = McapWriter::Open(dir.File("bench.mcap"));
+  FLOORNAV_CHECK(writer.has_value());
+  const auto image_schema =
+      *(*writer)->AddSchema(kCompressedImage, "jsonschema", JsonSchema(kCompressedImage));
+  const auto grid_schema = *(*writer)->AddSchema(kGrid, "jsonschema", JsonSchema(kGrid));
+  const auto image = *(*writer)->AddChannel(image_schema, "/camera/image", "json");
+  const auto grid = *(*writer)->AddChannel(grid_schema, "/map", "json");
+  double t = 0;
+  int i = 0;
+  for (auto _ : state) {
+    t += 0.2;
+    auto jpeg = EncodeJpeg(OfficeFrame(i++), 80);
+    FLOORNAV_CHECK((*writer)
+                       ->Write(image, ToNanoseconds(t), EncodeCompressedImage(*jpeg, "camera", t))
+                       .has_value());
+    FLOORNAV_CHECK((*writer)->Write(grid, ToNanoseconds(t), EncodeGrid(map, t)).has_value());
+  }
+  FLOORNAV_CHECK((*writer)->Finish().has_value());
+  const double bytes = static_cast<double>(std::filesystem::file_size(dir.File("bench.mcap")));
+  state.counters["bytes_per_frame"] = bytes / static_cast<double>(state.iterations());
+}
+BENCHMARK(BM_McapFrameAndMap)->Name("record_frame_768x512")->Unit(benchmark::kMillisecond);
+
+// The peer: the folder recording's frame, a PNG written atomically (temporary file, fsync,
+// rename).
+void BM_PngFolderFrame(benchmark::State& state) {
+  cv::setNumThreads(1);
+  testing::TempDir dir;
+  int i = 0;
+  double bytes = 0;
+  for (auto _ : state) {
+    const std::string path = dir.File("frame_" + std::to_string(i % 16) + ".png");
+    FLOORNAV_CHECK(WriteImageAtomic(path, OfficeFrame(i++)).has_value());
+    state.PauseTiming();
+    bytes += static_cast<double>(std::filesystem::file_size(path));
+    state.ResumeTiming();
+  }
+  state.counters["bytes_per_frame"] = bytes / static_cast<double>(state.iterations());
+}
+BENCHMARK(BM_PngFolderFrame)->Name("record_frame_768x512.peer")->Unit(benchmark::kMillisecond);
+
+// The JPEG alone (the live server's cost per camera frame and channel).
+void BM_JpegFrame(benchmark::State& state) {
+  cv::setNumThreads(1);
+  double bytes = 0;
+  int i = 0;
+  for (auto _ : state) {
+    auto jpeg = EncodeJpeg(OfficeFrame(i++), 80);
+    bytes += static_cast<double>(jpeg->size());
+  }
+  state.counters["jpeg_bytes"] = bytes / static_cast<double>(state.iterations());
+}
+BENCHMARK(BM_JpegFrame)->Name("jpeg_768x512_q80")->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace floornav::foxglove
