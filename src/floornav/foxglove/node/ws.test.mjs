@@ -3,6 +3,7 @@
 // official @foxglove/schemas JSON Schemas, the camera rate, and a /goal published by the
 // client that the navigator takes (seen in the web API's /api/state).
 import { test, before, after } from "node:test";
+import fs from "node:fs";
 import assert from "node:assert/strict";
 import { spawn } from "node:child_process";
 import readline from "node:readline";
@@ -55,6 +56,11 @@ test("serverInfo, advertise, subscribe: every channel's messages match the offic
   for (const t of ["/map", "/tf", "/camera/image", "/camera/floor_mask", "/camera/calibration",
     "/sonar", "/plan", "/trajectory", "/planner/grown", "/planner/graph", "/status"]) {
     assert.ok(topics.includes(t), `${t} not advertised`);
+  }
+  // The layout floornav ships names only advertised topics.
+  const layout = JSON.parse(fs.readFileSync(new URL("../floornav-layout.json", import.meta.url)));
+  for (const t of Object.keys(layout.configById["3D!floornav"].topics)) {
+    assert.ok(topics.includes(t), `the layout names ${t}, which is not advertised`);
   }
   const byId = new Map(channels.map((c) => [c.id, c]));
   for (const c of channels) {
