@@ -8,9 +8,11 @@
 #include "floornav/core/file_util.h"
 #include "floornav/core/image_io.h"
 #include "floornav/core/testing/test_support.h"
+#include "floornav/foxglove/bridge.h"
 #include "floornav/foxglove/encoders.h"
 #include "floornav/foxglove/mcap_writer.h"
 #include "floornav/foxglove/schemas.h"
+#include "floornav/sim/camera_model.h"
 #include "floornav/sim/simulator.h"
 #include "floornav/sim/world.h"
 
@@ -111,6 +113,53 @@ void BM_JpegFrame(benchmark::State& state) {
   state.counters["jpeg_bytes"] = bytes / static_cast<double>(state.iterations());
 }
 BENCHMARK(BM_JpegFrame)->Name("jpeg_768x512_q80")->Unit(benchmark::kMillisecond);
+
+// What the live server costs the control loop: one 10 Hz navigator cycle on the simulator (a
+// camera frame every other cycle), and the same cycle plus the bridge's share on the loop's
+// thread (FrameFromNavigator, the map every fifth cycle, Submit). Encoding and sending happen
+// on the bridge's own thread (here without subscribers: the CPU column is the loop thread's).
+void NavigatorCycles(benchmark::State& state, bool with_bridge) {
+  cv::setNumThreads(1);
+  auto world = sim::LoadWorld("office");
+  FLOORNAV_CHECK(world.has_value());
+  sim::Simulator simulator(std::move(*world), sim::SimulatorOptions{});
+  nav::Navigator navigator(simulator.TrueCamera(), nav::NavigatorOptions{},
+                           simulator.SonarLayout());
+  navigator.SetPose(simulator.TruePose());
+  navigator.Explore();
+  std::unique_ptr<FoxgloveBridge> bridge;
+  if (with_bridge) {
+    auto info = MakeCameraInfo(simulator.TrueCamera(),
+                               sim::CameraMatrix(simulator.options().camera.intrinsics));
+    WsServerOptions server;
+    server.port = 0;
+    auto started = FoxgloveBridge::Start({}, server, *info, simulator.SonarLayout(), {});
+    FLOORNAV_CHECK(started.has_value());
+    bridge = std::move(*started);
+  }
+  int i = 0;
+  for (auto _ : state) {
+    simulator.Step(FromSeconds(0.1));
+    nav::SensorInputs inputs;
+    inputs.now = simulator.Now();
+    inputs.odometry = *simulator.ReadOdometry();
+    auto sonar = simulator.ReadSonar();
+    if (sonar) inputs.sonar = *sonar;
+    const bool new_frame = i % 2 == 0;
+    if (new_frame) inputs.frame = *simulator.Capture();
+    const auto command = navigator.Update(inputs);
+    (void)simulator.SetVelocity(command.linear_mps, command.angular_radps);
+    if (bridge) {
+      bridge->Submit(FrameFromNavigator(navigator, simulator.TimeS(), new_frame, i % 5 == 0,
+                                        sonar ? std::optional(*sonar) : std::nullopt));
+    }
+    ++i;
+  }
+}
+void BM_NavigatorCycle(benchmark::State& state) { NavigatorCycles(state, false); }
+void BM_NavigatorCycleWithBridge(benchmark::State& state) { NavigatorCycles(state, true); }
+BENCHMARK(BM_NavigatorCycleWithBridge)->Name("cycle_with_foxglove")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_NavigatorCycle)->Name("cycle_with_foxglove.peer")->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace floornav::foxglove
