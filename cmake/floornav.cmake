@@ -31,15 +31,16 @@ function(floornav_add_library module)
 endfunction()
 
 # floornav_add_test(<name> [SOURCES ...] DEPS ... [LABELS ...] [DATA_CASES <regex>...]
-#                   [SLOW_CASES <regex>...] [TIMEOUT <s>])
+#                   [SLOW_CASES <regex>...] [TIMEOUT <s>] [PROPERTIES <name> <value>...])
 # One ctest entry per gtest case, named <name>.<Suite>.<Case>, found when ctest runs (not at
 # build time), each with TIMEOUT seconds (default 900). Labels: LABELS for every case (default
 # `unit`); a case whose <Suite>.<Case> matches a DATA_CASES regex reads ../shared/data and is
 # labelled `data`, one matching SLOW_CASES takes more than about 20 s and is labelled `slow`;
 # either replaces `unit`. A GTEST_SKIP'd case is reported as skipped (CMake's discovery maps
-# gtest's "[  SKIPPED ]" to it).
+# gtest's "[  SKIPPED ]" to it). PROPERTIES are further ctest properties of every case (for
+# example FIXTURES_SETUP).
 function(floornav_add_test name)
-  cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;DEPS;LABELS;DATA_CASES;SLOW_CASES" ${ARGN})
+  cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;DEPS;LABELS;DATA_CASES;SLOW_CASES;PROPERTIES" ${ARGN})
   if(NOT ARG_SOURCES)
     set(ARG_SOURCES ${name}.cc)
   endif()
@@ -62,7 +63,7 @@ function(floornav_add_test name)
     WORKING_DIRECTORY ${CMAKE_BINARY_DIR}
     DISCOVERY_MODE PRE_TEST
     DISCOVERY_TIMEOUT 60
-    PROPERTIES TIMEOUT ${ARG_TIMEOUT} ${labels})
+    PROPERTIES TIMEOUT ${ARG_TIMEOUT} ${labels} ${ARG_PROPERTIES})
   if(ARG_DATA_CASES OR ARG_SLOW_CASES)
     _floornav_case_labels(${name} "${ARG_LABELS}" "${ARG_DATA_CASES}" "${ARG_SLOW_CASES}")
   endif()
