@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <memory>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -13,8 +14,11 @@
 #include <string_view>
 
 #include "floornav/core/check.h"
+#include "floornav/core/checked.h"
 #include "floornav/core/config.h"
 #include "floornav/core/file_util.h"
+#include "floornav/core/image_io.h"
+#include "floornav/core/limits.h"
 #include "floornav/core/log.h"
 
 namespace floornav::mapping {
@@ -41,14 +45,17 @@ Expected<T> Required(const YAML::Node& root, const char* key, const std::string&
   }
 }
 
-Expected<RosMapMetadata> ParseMetadata(const std::string& yaml_path) {
-  auto root = config::LoadYamlFile(yaml_path);
+}  // namespace
+
+Expected<RosMapMetadata> ParseRosMapYaml(const std::string& text, const std::string& yaml_path) {
+  auto root = config::ParseYaml(text, yaml_path);
   if (!root) return tl::unexpected(root.error());
   if (!root->IsMap()) return MakeError(ErrorCode::kParse, "{}: not a map_server YAML", yaml_path);
   for (const auto& entry : *root) {
     const std::string key = entry.first.Scalar();
-    static const char* kKnown[] = {"image",           "resolution",  "origin", "negate",
-                                   "occupied_thresh", "free_thresh", "mode"};
+    static const char* kKnown[] = {"image",           "resolution",    "origin", "negate",
+                                   "occupied_thresh", "free_thresh",   "mode",   "image_width",
+                                   "image_height",    "image_checksum"};
     if (std::find(std::begin(kKnown), std::end(kKnown), key) == std::end(kKnown)) {
       spdlog::warn("{}: ignoring key '{}' (not a map_server key)", yaml_path, key);
     }
@@ -59,9 +66,9 @@ Expected<RosMapMetadata> ParseMetadata(const std::string& yaml_path) {
   m.image = *image;
   auto resolution = Required<double>(*root, "resolution", yaml_path);
   if (!resolution) return tl::unexpected(resolution.error());
-  if (*resolution <= 0) {
-    return MakeError(ErrorCode::kParse, "{}: resolution must be positive, got {}", yaml_path,
-                     *resolution);
+  if (!(*resolution >= limits::kMinResolutionM && *resolution <= limits::kMaxResolutionM)) {
+    return MakeError(ErrorCode::kParse, "{}: resolution {} m is outside the limit of {}..{} m",
+                     yaml_path, *resolution, limits::kMinResolutionM, limits::kMaxResolutionM);
   }
   m.resolution_m = *resolution;
   auto origin = Required<std::vector<double>>(*root, "origin", yaml_path);
@@ -72,6 +79,13 @@ Expected<RosMapMetadata> ParseMetadata(const std::string& yaml_path) {
                      yaml_path);
   }
   m.origin = {(*origin)[0], (*origin)[1], (*origin)[2]};
+  for (int i = 0; i < 2; ++i) {
+    if (auto ok = CheckedMagnitude((*origin)[i], i == 0 ? "origin x" : "origin y",
+                                   limits::kMaxCoordinateM);
+        !ok) {
+      return MakeError(ErrorCode::kParse, "{}: {} m", yaml_path, ok.error().message);
+    }
+  }
   if (std::abs(m.origin.yaw_rad) > 1e-9) {
     return MakeError(ErrorCode::kUnsupported,
                      "{}: origin yaw {} rad is not supported (rotate the image instead)", yaml_path,
@@ -97,6 +111,18 @@ Expected<RosMapMetadata> ParseMetadata(const std::string& yaml_path) {
     if (!mode) return tl::unexpected(mode.error());
     m.mode = *mode;
   }
+  for (auto [key, out] : {std::pair<const char*, long long*>{"image_width", &m.image_width},
+                          {"image_height", &m.image_height}}) {
+    if (!(*root)[key]) continue;
+    auto v = Required<long long>(*root, key, yaml_path);
+    if (!v) return tl::unexpected(v.error());
+    *out = *v;
+  }
+  if ((*root)["image_checksum"]) {
+    auto sum = Required<std::string>(*root, "image_checksum", yaml_path);
+    if (!sum) return tl::unexpected(sum.error());
+    m.image_checksum = *sum;
+  }
   if (m.mode != "trinary" && m.mode != "scale" && m.mode != "raw") {
     return MakeError(ErrorCode::kParse, "{}: unknown mode '{}' (trinary, scale or raw)", yaml_path,
                      m.mode);
@@ -108,6 +134,8 @@ Expected<RosMapMetadata> ParseMetadata(const std::string& yaml_path) {
   }
   return m;
 }
+
+namespace {
 
 // One read of the whole file into an uninitialised buffer (ReadFile goes through stream
 // iterators and zero-fills: slow for big maps).
@@ -158,7 +186,9 @@ Expected<OccupancyGrid> LoadRosMap(const std::string& yaml_path) {
 }
 
 Expected<OccupancyGrid> LoadRosMap(const std::string& yaml_path, RosMapMetadata* metadata) {
-  auto meta = ParseMetadata(yaml_path);
+  auto text = ReadFile(yaml_path);
+  if (!text) return tl::unexpected(text.error());
+  auto meta = ParseRosMapYaml(*text, yaml_path);
   if (!meta) return tl::unexpected(meta.error());
   fs::path image_path = meta->image;
   if (image_path.is_relative()) image_path = fs::path(yaml_path).parent_path() / image_path;
@@ -169,62 +199,117 @@ Expected<OccupancyGrid> LoadRosMap(const std::string& yaml_path, RosMapMetadata*
   }
   auto bytes = ReadWholeFile(image_path.string());
   if (!bytes) return tl::unexpected(bytes.error());
+  auto grid = DecodeRosMapImage(*meta, bytes->view(), image_path.string(), yaml_path);
+  if (grid && metadata) *metadata = *meta;
+  return grid;
+}
+
+std::string MapImageChecksum(std::string_view bytes) {
+  std::uint64_t h = 14695981039346656037ull;  // FNV-1a 64
+  for (const char c : bytes) {
+    h ^= static_cast<std::uint8_t>(c);
+    h *= 1099511628211ull;
+  }
+  return fmt::format("fnv1a64:{:016x}", h);
+}
+
+namespace {
+
+// Decodes a PNG, JPEG or BMP map image (anything but PGM) to 8-bit grey plus its alpha.
+Expected<cv::Mat> DecodeOtherImage(std::string_view data, const std::string& image_source,
+                                   const std::string& yaml_path, cv::Mat& alpha) {
+  auto decoded = DecodeImage(data, image_source, cv::IMREAD_UNCHANGED, limits::kMaxMapSideCells,
+                             limits::kMaxMapCells);
+  if (!decoded) return tl::unexpected(Annotate(decoded.error(), yaml_path));
+  cv::Mat image = *decoded;
+  if (image.depth() == CV_16U) image.convertTo(image, CV_8U, 1.0 / 257.0);
+  if (image.depth() != CV_8U) {
+    return MakeError(ErrorCode::kUnsupported, "{}: unsupported map image depth", yaml_path);
+  }
+  if (image.channels() == 4) {
+    cv::extractChannel(image, alpha, 3);
+    cv::cvtColor(image, image, cv::COLOR_BGRA2BGR);
+  } else if (image.channels() == 2) {
+    cv::extractChannel(image, alpha, 1);
+    cv::extractChannel(image, image, 0);
+  }
+  if (image.channels() == 3) {
+    // map_server averages the colour channels.
+    cv::Mat gray(image.rows, image.cols, CV_8UC1);
+    for (int r = 0; r < image.rows; ++r) {
+      const cv::Vec3b* src = image.ptr<cv::Vec3b>(r);
+      std::uint8_t* dst = gray.ptr<std::uint8_t>(r);
+      for (int c = 0; c < image.cols; ++c) {
+        dst[c] = static_cast<std::uint8_t>((src[c][0] + src[c][1] + src[c][2]) / 3);
+      }
+    }
+    image = gray;
+  }
+  return image;
+}
+
+// The YAML's optional pair keys (written by SaveRosMap) must describe this image.
+Expected<void> CheckPair(const RosMapMetadata& meta, std::string_view data, const cv::Mat& image,
+                         const std::string& image_source, const std::string& yaml_path) {
+  if ((meta.image_width >= 0 && meta.image_width != image.cols) ||
+      (meta.image_height >= 0 && meta.image_height != image.rows)) {
+    return MakeError(ErrorCode::kParse,
+                     "{}: image_width x image_height = {} x {} but map image {} is {} x {} "
+                     "(the map and its image are not one pair)",
+                     yaml_path, meta.image_width, meta.image_height, image_source, image.cols,
+                     image.rows);
+  }
+  if (!meta.image_checksum.empty() && meta.image_checksum != MapImageChecksum(data)) {
+    return MakeError(ErrorCode::kParse,
+                     "{}: image_checksum {} does not match map image {} ({}): the map and its "
+                     "image are not one pair (remove the key to accept an edited image)",
+                     yaml_path, meta.image_checksum, image_source, MapImageChecksum(data));
+  }
+  return {};
+}
+
+}  // namespace
+
+Expected<OccupancyGrid> DecodeRosMapImage(const RosMapMetadata& meta, std::string_view data,
+                                          const std::string& image_source,
+                                          const std::string& yaml_path) {
   cv::Mat image;
   cv::Mat alpha;  // scale mode: fully transparent pixels are unknown (as map_server does)
-  const std::string ext = image_path.extension().string();
-  const std::string_view data = bytes->view();
+  const std::string ext = fs::path(image_source).extension().string();
   const bool pnm_magic = data.size() >= 2 && data[0] == 'P' && (data[1] == '2' || data[1] == '5');
   if (pnm_magic) {
-    auto pgm = DecodePgmView(data, image_path.string());
+    auto pgm = DecodePgmView(data, image_source);
     if (!pgm) return tl::unexpected(Annotate(pgm.error(), yaml_path));
     image = *pgm;
+  } else if (ext == ".pgm") {
+    return MakeError(ErrorCode::kParse,
+                     "{}: map image {} is not a PGM (wrong magic number, expected P5 or P2)",
+                     yaml_path, image_source);
   } else {
-    if (ext == ".pgm") {
-      return MakeError(ErrorCode::kParse,
-                       "{}: map image {} is not a PGM (wrong magic number, expected P5 or P2)",
-                       yaml_path, image_path.string());
-    }
-    const cv::Mat raw(1, static_cast<int>(data.size()), CV_8UC1, bytes->data.get());
-    image = cv::imdecode(raw, cv::IMREAD_UNCHANGED);
-    if (image.empty()) {
-      return MakeError(ErrorCode::kParse, "{}: map image {} is not a readable image", yaml_path,
-                       image_path.string());
-    }
-    if (image.depth() == CV_16U) image.convertTo(image, CV_8U, 1.0 / 257.0);
-    if (image.depth() != CV_8U) {
-      return MakeError(ErrorCode::kUnsupported, "{}: unsupported map image depth", yaml_path);
-    }
-    if (image.channels() == 4) {
-      cv::extractChannel(image, alpha, 3);
-      cv::cvtColor(image, image, cv::COLOR_BGRA2BGR);
-    } else if (image.channels() == 2) {
-      cv::extractChannel(image, alpha, 1);
-      cv::extractChannel(image, image, 0);
-    }
-    if (image.channels() == 3) {
-      // map_server averages the colour channels.
-      cv::Mat gray(image.rows, image.cols, CV_8UC1);
-      for (int r = 0; r < image.rows; ++r) {
-        const cv::Vec3b* src = image.ptr<cv::Vec3b>(r);
-        std::uint8_t* dst = gray.ptr<std::uint8_t>(r);
-        for (int c = 0; c < image.cols; ++c) {
-          dst[c] = static_cast<std::uint8_t>((src[c][0] + src[c][1] + src[c][2]) / 3);
-        }
-      }
-      image = gray;
-    }
+    auto other = DecodeOtherImage(data, image_source, yaml_path, alpha);
+    if (!other) return tl::unexpected(other.error());
+    image = *other;
   }
   if (image.cols <= 0 || image.rows <= 0) {
-    return MakeError(ErrorCode::kParse, "{}: map image {} is empty", yaml_path,
-                     image_path.string());
+    return MakeError(ErrorCode::kParse, "{}: map image {} is empty", yaml_path, image_source);
   }
-  GridGeometry geometry{
-      image.cols, image.rows, meta->resolution_m, {meta->origin.x, meta->origin.y}};
+  if (auto ok = CheckPair(meta, data, image, image_source, yaml_path); !ok) {
+    return tl::unexpected(ok.error());
+  }
+  const double width_m = image.cols * meta.resolution_m;
+  const double height_m = image.rows * meta.resolution_m;
+  if (width_m > limits::kMaxMapExtentM || height_m > limits::kMaxMapExtentM) {
+    return MakeError(ErrorCode::kParse,
+                     "{}: map extent {} x {} m ({} x {} cells of {} m) exceeds the limit of {} m",
+                     yaml_path, width_m, height_m, image.cols, image.rows, meta.resolution_m,
+                     limits::kMaxMapExtentM);
+  }
+  GridGeometry geometry{image.cols, image.rows, meta.resolution_m, {meta.origin.x, meta.origin.y}};
   OccupancyGrid grid(geometry);
   // One classification per grey level.
   CellState table[256];
-  for (int v = 0; v < 256; ++v) table[v] = Classify(v, *meta);
-  const bool use_alpha = !alpha.empty() && meta->mode == "scale";
+  for (int v = 0; v < 256; ++v) table[v] = Classify(v, meta);
+  const bool use_alpha = !alpha.empty() && meta.mode == "scale";
   auto& cells = grid.mutable_cells();
   for (int row = 0; row < image.rows; ++row) {
     const std::uint8_t* src = image.ptr<std::uint8_t>(row);
@@ -237,7 +322,6 @@ Expected<OccupancyGrid> LoadRosMap(const std::string& yaml_path, RosMapMetadata*
       }
     }
   }
-  if (metadata) *metadata = *meta;
   return grid;
 }
 
@@ -288,9 +372,11 @@ Expected<cv::Mat> DecodePgmView(std::string_view bytes, const std::string& sourc
   if (!height) return tl::unexpected(height.error());
   auto maxval = read_int("maximum value");
   if (!maxval) return tl::unexpected(maxval.error());
-  if (*width <= 0 || *height <= 0 || *width > 100000 || *height > 100000) {
-    return MakeError(ErrorCode::kParse, "{}: PGM size {}x{} is out of range", source, *width,
-                     *height);
+  // Checked before anything is allocated (an ASCII header may claim any size).
+  if (auto size =
+          CheckedRasterSize(*width, *height, "PGM", limits::kMaxMapSideCells, limits::kMaxMapCells);
+      !size) {
+    return MakeError(ErrorCode::kParse, "{}: {}", source, size.error().message);
   }
   if (*maxval <= 0 || *maxval > 65535) {
     return MakeError(ErrorCode::kParse, "{}: PGM maximum value {} is out of range", source,
@@ -310,6 +396,13 @@ Expected<cv::Mat> DecodePgmView(std::string_view bytes, const std::string& sourc
     return static_cast<std::uint8_t>(mv == 255 ? v : (v * 255 + mv / 2) / mv);
   };
   if (ascii) {
+    // Each value takes a digit and a separator: a header claiming more than the file can
+    // hold is refused before the raster is allocated.
+    if ((bytes.size() - pos + 1) / 2 < n) {
+      return MakeError(ErrorCode::kParse,
+                       "{}: PGM header says {}x{} ({} values) but the file holds {} bytes", source,
+                       w, h, n, bytes.size() - pos);
+    }
     allocate();
     for (std::size_t i = 0; i < n; ++i) {
       auto v = read_int("pixel value");
@@ -419,15 +512,27 @@ Expected<void> SaveRosMap(const OccupancyGrid& grid, const std::string& yaml_pat
     const CellState* src = &cells[static_cast<std::size_t>(y) * w];
     for (std::size_t x = 0; x < w; ++x) dst[x] = table[static_cast<int>(src[x])];
   }
-  if (auto written = WriteFileAtomic(image_path.string(), pgm); !written) {
-    return written;
-  }
   const auto& o = grid.geometry().origin;
   const std::string text = fmt::format(
       "image: {}\nmode: trinary\nresolution: {}\norigin: [{}, {}, 0.0]\nnegate: 0\n"
-      "occupied_thresh: 0.65\nfree_thresh: 0.196\n",
-      image_name, grid.resolution_m(), o.x, o.y);
-  return WriteFileAtomic(yaml_path, text);
+      "occupied_thresh: 0.65\nfree_thresh: 0.196\nimage_width: {}\nimage_height: {}\n"
+      "image_checksum: {}\n",
+      image_name, grid.resolution_m(), o.x, o.y, grid.width(), grid.height(),
+      MapImageChecksum(pgm));
+  // One pair: the YAML goes to its temporary first, then the image is written and renamed,
+  // then the YAML is renamed. A crash in between leaves the old YAML naming a new image, which
+  // the reader refuses (image_checksum), never a silently mismatched map.
+  Expected<void> image_written;
+  auto yaml_written = WriteViaTempFile(yaml_path, [&](const std::string& temp) {
+    std::ofstream out(temp, std::ios::binary | std::ios::trunc);
+    out << text;
+    out.flush();
+    if (!out) return false;
+    image_written = WriteFileAtomic(image_path.string(), pgm);
+    return image_written.has_value();
+  });
+  if (!image_written) return image_written;
+  return yaml_written;
 }
 
 }  // namespace floornav::mapping

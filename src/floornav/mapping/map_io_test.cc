@@ -245,5 +245,55 @@ TEST(MapIoTest, ColourPngMapsLoadLikeMapServer) {
   EXPECT_EQ(grid->at(1, 0), CellState::kFree);
 }
 
+TEST(MapIoTest, AYamlWhoseImageIsNotItsPairIsRefused) {
+  testing::TempDir dir;
+  OccupancyGrid a(GridGeometry{7, 5, 0.1, {0, 0}});
+  OccupancyGrid b(GridGeometry{7, 5, 0.1, {0, 0}}, CellState::kFree);
+  ASSERT_TRUE(SaveRosMap(a, dir.File("a.yaml")));
+  ASSERT_TRUE(SaveRosMap(b, dir.File("b.yaml")));
+  // As a crash between the two renames would leave it: b's image under a's YAML.
+  std::filesystem::copy_file(dir.File("b.pgm"), dir.File("a.pgm"),
+                             std::filesystem::copy_options::overwrite_existing);
+  auto mixed = LoadRosMap(dir.File("a.yaml"));
+  ASSERT_FALSE(mixed);
+  EXPECT_THAT(mixed.error().message, HasSubstr("image_checksum"));
+  OccupancyGrid c(GridGeometry{3, 5, 0.1, {0, 0}});
+  ASSERT_TRUE(SaveRosMap(c, dir.File("c.yaml")));
+  std::filesystem::copy_file(dir.File("c.pgm"), dir.File("b.pgm"),
+                             std::filesystem::copy_options::overwrite_existing);
+  auto sized = LoadRosMap(dir.File("b.yaml"));
+  ASSERT_FALSE(sized);
+  EXPECT_THAT(sized.error().message, HasSubstr("image_width x image_height = 7 x 5"));
+  // No temporaries are left beside the pair.
+  int files = 0;
+  for (const auto& e : std::filesystem::directory_iterator(dir.path())) files += !e.path().empty();
+  EXPECT_EQ(files, 6);
+}
+
+TEST(MapIoTest, SizesAndResolutionOutsideTheLimitsAreRefusedBeforeAllocating) {
+  auto ascii = DecodePgm("P2 100000 100000 255\n0 0 0\n", "big.pgm");
+  ASSERT_FALSE(ascii);
+  EXPECT_THAT(ascii.error().message, HasSubstr("outside the limit of 1..65536 per side"));
+  auto area = DecodePgm("P5 60000 60000 255\n", "area.pgm");
+  ASSERT_FALSE(area);
+  EXPECT_THAT(area.error().message, HasSubstr("exceeds the limit of 134217728"));
+  auto claims = DecodePgm("P2 10000 10000 255\n0 0 0\n", "short.pgm");
+  ASSERT_FALSE(claims);
+  EXPECT_THAT(claims.error().message, HasSubstr("but the file holds"));
+  auto tiny = ParseRosMapYaml("image: m.pgm\nresolution: 1e-12\norigin: [0, 0, 0]\n", "m.yaml");
+  ASSERT_FALSE(tiny);
+  EXPECT_THAT(tiny.error().message, HasSubstr("resolution 1e-12 m is outside the limit"));
+  auto far = ParseRosMapYaml("image: m.pgm\nresolution: 0.05\norigin: [1e12, 0, 0]\n", "m.yaml");
+  ASSERT_FALSE(far);
+  EXPECT_THAT(far.error().message,
+              HasSubstr("origin x = 1000000000000 is outside the limit of +-100000 m"));
+  // A PNG whose IHDR claims 2^31 x 2^31 pixels: refused from the header, nothing decoded.
+  std::string png("\x89PNG\r\n\x1a\n\0\0\0\x0dIHDR\x80\0\0\0\x80\0\0\0\x08\0\0\0\0", 29);
+  RosMapMetadata meta;
+  auto huge = DecodeRosMapImage(meta, png, "huge.png", "huge.yaml");
+  ASSERT_FALSE(huge);
+  EXPECT_THAT(huge.error().message, HasSubstr("huge.png: image size 2147483648 x 2147483648"));
+}
+
 }  // namespace
 }  // namespace floornav::mapping
