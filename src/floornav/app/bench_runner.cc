@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <regex>
 
+#include "floornav/core/json_text.h"
 #include "floornav/core/log.h"
 
 namespace floornav::app {
@@ -188,7 +189,7 @@ std::string BenchRowsToJson(const std::vector<BenchRow>& rows) {
     }
     out.push_back(j);
   }
-  return out.dump(2) + "\n";
+  return JsonText(out, 2) + "\n";
 }
 
 }  // namespace floornav::app

@@ -12,6 +12,7 @@
 #include "floornav/camera/procedure.h"
 #include "floornav/core/file_util.h"
 #include "floornav/core/image_io.h"
+#include "floornav/core/json_text.h"
 #include "floornav/sim/camera_model.h"
 
 namespace floornav::app {
@@ -302,7 +303,7 @@ Expected<void> RunSimCalibration(const SimCalibrationArgs& args, const GlobalOpt
                           {"alpha_error_deg", t.alpha_error_deg},
                           {"dx_error_mm", t.dx_error_mm},
                           {"dy_error_mm", t.dy_error_mm}}}};
-    std::puts(j.dump(2).c_str());
+    std::puts(JsonText(j, 2).c_str());
   } else {
     std::printf("%zu views of the square\n", result->images.size());
     std::fputs(camera::Phase1Text(result->phase1).c_str(), stdout);

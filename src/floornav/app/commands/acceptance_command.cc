@@ -9,6 +9,7 @@
 #include "floornav/app/config.h"
 #include "floornav/app/mission.h"
 #include "floornav/core/file_util.h"
+#include "floornav/core/json_text.h"
 
 namespace floornav::app {
 namespace {
@@ -78,7 +79,7 @@ FLOORNAV_COMMAND(acceptance, "acceptance",
     if (!config) return tl::unexpected(config.error());
     auto report = RunAcceptance(o, *config);
     if (!report) return tl::unexpected(report.error());
-    const std::string text = ToJson(*report).dump(2) + "\n";
+    const std::string text = JsonText(ToJson(*report), 2) + "\n";
     if (auto ok = EnsureDirectory(args->out_dir); !ok) return tl::unexpected(ok.error());
     if (auto ok = WriteFileAtomic(args->out_dir + "/acceptance.json", text); !ok)
       return tl::unexpected(ok.error());

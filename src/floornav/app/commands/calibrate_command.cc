@@ -20,6 +20,7 @@
 #include "floornav/camera/procedure.h"
 #include "floornav/core/file_util.h"
 #include "floornav/core/image_io.h"
+#include "floornav/core/json_text.h"
 
 namespace floornav::app {
 namespace {
@@ -154,7 +155,7 @@ Expected<void> RunFloor(const FloorArgs& args, const GlobalOptions& globals) {
                         {"images", args.images},
                         {"camera", camera::CameraFileJson(*file)},
                         {"phase1", camera::Phase1Json(*phase1)}};
-    std::puts(j.dump(2).c_str());
+    std::puts(JsonText(j, 2).c_str());
   } else {
     std::fputs(camera::Phase1Text(*phase1).c_str(), stdout);
     std::printf("wrote %s (%s, %dx%d)\n", args.output.c_str(), camera::Describe(*target).c_str(),
@@ -214,7 +215,7 @@ Expected<void> RunRobot(const RobotArgs& args, const GlobalOptions& globals) {
                         {"views", paths},
                         {"camera", camera::CameraFileJson(file)},
                         {"phase2", camera::Phase2Json(*phase2)}};
-    std::puts(j.dump(2).c_str());
+    std::puts(JsonText(j, 2).c_str());
   } else {
     std::fputs(camera::Phase2Text(*phase2).c_str(), stdout);
     std::printf("wrote %s\n", args.output.c_str());

@@ -13,6 +13,7 @@
 #include "floornav/app/command.h"
 #include "floornav/app/config.h"
 #include "floornav/core/image_io.h"
+#include "floornav/core/json_text.h"
 #include "floornav/localization/map_matcher.h"
 #include "floornav/localization/match_picture.h"
 #include "floornav/mapping/map_io.h"
@@ -124,7 +125,7 @@ Expected<void> Run(const LocalizeArgs& args, const GlobalOptions& globals) {
     j["global_angles"] = r.global_angles;
     j["hypotheses"] = r.hypotheses;
     j["time_ms"] = {{"load", load_ms}, {"precompute", precompute_ms}, {"match", match_ms}};
-    std::printf("%s\n", j.dump(2).c_str());
+    std::printf("%s\n", JsonText(j, 2).c_str());
   } else {
     if (has_pose) {
       std::printf("pose of the local map in the global map: x %.3f m  y %.3f m  yaw %.2f deg\n",

@@ -19,6 +19,7 @@
 #include "floornav/app/config.h"
 #include "floornav/camera/camera_file.h"
 #include "floornav/core/image_io.h"
+#include "floornav/core/json_text.h"
 #include "floornav/core/progress.h"
 #include "floornav/mapping/frame_integrator.h"
 #include "floornav/mapping/map_image.h"
@@ -237,7 +238,7 @@ Expected<void> Run(const MapArgs& args, const GlobalOptions& globals) {
     j["map"] = args.output;
     j["width"] = occ.width();
     j["height"] = occ.height();
-    std::printf("%s\n", j.dump().c_str());
+    std::printf("%s\n", JsonText(j).c_str());
     return {};
   }
   std::printf("frames: %ld integrated (%s poses, %s masks)\n", frames_used,

@@ -7,6 +7,7 @@
 #include "floornav/app/command.h"
 #include "floornav/app/config.h"
 #include "floornav/app/mission.h"
+#include "floornav/core/json_text.h"
 
 namespace floornav::app {
 namespace {
@@ -128,7 +129,7 @@ FLOORNAV_COMMAND(mission, "mission",
       auto report = RunRobotMission(r, *config);
       if (!report) return tl::unexpected(report.error());
       if (globals.json) {
-        std::fputs((ToJson(*report).dump(2) + "\n").c_str(), stdout);
+        std::fputs((JsonText(ToJson(*report), 2) + "\n").c_str(), stdout);
       } else {
         std::printf("robot %s: %s after %.0f s, %.1f m driven; wrote %s/\n",
                     report->robot_name.c_str(), report->reached ? "goal reached" : "stopped",
@@ -147,7 +148,7 @@ FLOORNAV_COMMAND(mission, "mission",
     auto report = RunMission(o, *config);
     if (!report) return tl::unexpected(report.error());
     if (globals.json) {
-      std::fputs((ToJson(*report).dump(2) + "\n").c_str(), stdout);
+      std::fputs((JsonText(ToJson(*report), 2) + "\n").c_str(), stdout);
     } else {
       std::fputs(Summary(*report).c_str(), stdout);
       std::printf("  wrote %s/{map.yaml,map.pgm,map.png,trajectory.csv,report.json}\n",

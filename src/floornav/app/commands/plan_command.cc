@@ -14,6 +14,7 @@
 #include "floornav/app/command.h"
 #include "floornav/app/config.h"
 #include "floornav/core/image_io.h"
+#include "floornav/core/json_text.h"
 #include "floornav/planning/map_loading.h"
 #include "floornav/planning/moving_ai.h"
 #include "floornav/planning/planner.h"
@@ -99,7 +100,7 @@ Expected<void> RunScenarios(const PlanArgs& args, const planning::LoadedMap& map
       if (q.reference_length < 0 && r.error().code == ErrorCode::kNoPath) ++matched;
     }
     if (json) {
-      std::printf("%s\n", j.dump().c_str());
+      std::printf("%s\n", JsonText(j).c_str());
     } else {
       std::printf("%5zu  (%d,%d) -> (%d,%d)  length %.6f  reference %.6f  %.3f ms%s\n", i,
                   q.start_x, q.start_y, q.goal_x, q.goal_y, r ? r->path.length_m : -1.0,
@@ -181,7 +182,7 @@ Expected<void> Run(const PlanArgs& args, const GlobalOptions& globals) {
     j["expanded_nodes"] = result->stats.expanded_nodes;
     j["build_ms"] = build_ms;
     j["plan_ms"] = plan_ms;
-    std::printf("%s\n", j.dump().c_str());
+    std::printf("%s\n", JsonText(j).c_str());
     return {};
   }
   std::printf("status: ok\nlength: %.6f %s\nwaypoints:", result->path.length_m, unit);

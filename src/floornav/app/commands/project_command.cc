@@ -10,6 +10,7 @@
 #include "floornav/app/command.h"
 #include "floornav/app/config.h"
 #include "floornav/camera/camera_file.h"
+#include "floornav/core/json_text.h"
 
 namespace floornav::app {
 namespace {
@@ -65,7 +66,7 @@ Expected<void> Run(const ProjectArgs& args, const GlobalOptions& globals) {
                           {"above_horizon", !p.has_value()},
                           {"frame", file->has_floor_to_base ? "base_link" : "floor"}};
       if (p) j["point"] = {p->x, p->y};
-      std::puts(j.dump(2).c_str());
+      std::puts(JsonText(j, 2).c_str());
     } else if (p) {
       std::printf("pixel (%.2f, %.2f) -> floor point (%.4f, %.4f) m in %s%s\n", px->x, px->y, p->x,
                   p->y, frame, inside ? "" : " (pixel outside the image)");
@@ -85,7 +86,7 @@ Expected<void> Run(const ProjectArgs& args, const GlobalOptions& globals) {
                         {"inside_image", inside},
                         {"frame", file->has_floor_to_base ? "base_link" : "floor"}};
     if (px) j["pixel"] = {px->x, px->y};
-    std::puts(j.dump(2).c_str());
+    std::puts(JsonText(j, 2).c_str());
   } else if (px) {
     std::printf("floor point (%.4f, %.4f) m in %s -> pixel (%.2f, %.2f)%s\n", pt->x, pt->y, frame,
                 px->x, px->y, inside ? "" : " (outside the image)");

@@ -10,6 +10,7 @@
 #include "floornav/app/config.h"
 #include "floornav/core/file_util.h"
 #include "floornav/core/image_io.h"
+#include "floornav/core/json_text.h"
 #include "floornav/core/progress.h"
 #include "floornav/mapping/map_image.h"
 #include "floornav/mapping/map_io.h"
@@ -130,10 +131,10 @@ FLOORNAV_COMMAND(replay, "replay",
         {"sonar_stops", s.timings.sonar_stops},
         {"give_ways", s.timings.give_ways},
         {"plans", s.timings.plans}};
-    if (auto ok = WriteFileAtomic(dir + "replay.json", report.dump(2) + "\n"); !ok)
+    if (auto ok = WriteFileAtomic(dir + "replay.json", JsonText(report, 2) + "\n"); !ok)
       return tl::unexpected(ok.error());
     if (globals.json) {
-      std::fputs((report.dump(2) + "\n").c_str(), stdout);
+      std::fputs((JsonText(report, 2) + "\n").c_str(), stdout);
     } else {
       std::printf("replayed %zu frames of %s: map %dx%d cells, status: %s\n", rec->frames.size(),
                   args->recording.c_str(), map.width(), map.height(), s.status_text.c_str());

@@ -14,6 +14,7 @@
 #include "floornav/app/config.h"
 #include "floornav/core/file_util.h"
 #include "floornav/core/image_io.h"
+#include "floornav/core/json_text.h"
 #include "floornav/vision/floor_segmenter.h"
 
 namespace floornav::app {
@@ -135,7 +136,7 @@ Expected<void> Run(const SegmentArgs& args, const GlobalOptions& globals) {
       j["mean"]["precision"] = precision / n;
       j["mean"]["recall"] = recall / n;
     }
-    std::printf("%s\n", j.dump(2).c_str());
+    std::printf("%s\n", JsonText(j, 2).c_str());
     return {};
   }
   std::printf("%-24s %7s %9s %7s %8s\n", "image", "iou", "precision", "recall", "ms");

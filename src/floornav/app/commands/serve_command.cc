@@ -11,6 +11,7 @@
 #include "floornav/app/web/live_session.h"
 #include "floornav/app/web/server.h"
 #include "floornav/app/web/web_dir.h"
+#include "floornav/core/json_text.h"
 #include "floornav/mapping/map_io.h"
 #include "floornav/sim/world.h"
 
@@ -113,7 +114,7 @@ FLOORNAV_COMMAND(serve, "serve",
     if (globals.json) {
       std::printf(
           "%s\n",
-          nlohmann::json{{"url", (*server)->Url()}, {"port", (*server)->port()}}.dump().c_str());
+          JsonText(nlohmann::json{{"url", (*server)->Url()}, {"port", (*server)->port()}}).c_str());
     } else {
       std::printf("floornav serve: open %s (Ctrl-C to stop)\n", (*server)->Url().c_str());
     }

@@ -14,7 +14,11 @@
 #include <regex>
 #include <thread>
 
+#include "floornav/app/web/api_handlers.h"
+#include "floornav/core/checked.h"
 #include "floornav/core/file_util.h"
+#include "floornav/core/json_text.h"
+#include "floornav/core/limits.h"
 #include "floornav/core/log.h"
 
 namespace floornav::app::web {
@@ -154,7 +158,7 @@ int HttpStatusFor(ErrorCode code) {
 void SendJson(httplib::Response& res, int status, const json& body) {
   res.status = status;
   res.set_header("Cache-Control", "no-store");
-  res.set_content(body.dump(), "application/json");
+  res.set_content(JsonText(body), "application/json");
 }
 
 void SendError(httplib::Response& res, int status, std::string_view code,
@@ -184,11 +188,6 @@ std::string ContentTypeFor(const fs::path& path) {
   const auto it = kTypes.find(path.extension().string());
   return it == kTypes.end() ? "application/octet-stream" : it->second;
 }
-
-struct StaticFile {
-  std::string content_type;
-  std::string body;
-};
 
 Expected<std::map<std::string, StaticFile>> LoadStaticFiles(const std::string& dir,
                                                             std::size_t max_bytes) {
@@ -245,7 +244,7 @@ Expected<double> NumberField(const json& body, const char* name) {
   if (it == body.end()) return MakeError(ErrorCode::kInvalidArgument, "missing field '{}'", name);
   if (!it->is_number()) {
     return MakeError(ErrorCode::kInvalidArgument, "field '{}' must be a number, got {}", name,
-                     it->dump());
+                     JsonText(*it));
   }
   const double v = it->get<double>();
   if (!std::isfinite(v)) {
@@ -280,50 +279,300 @@ Expected<void> Validate(const ServerOptions& o) {
   return {};
 }
 
+std::size_t JsonNestingDepth(std::string_view text) {
+  std::size_t depth = 0, deepest = 0;
+  bool in_string = false, escaped = false;
+  for (const char c : text) {
+    if (in_string) {
+      if (escaped) {
+        escaped = false;
+      } else if (c == '\\') {
+        escaped = true;
+      } else if (c == '"') {
+        in_string = false;
+      }
+    } else if (c == '"') {
+      in_string = true;
+    } else if (c == '[' || c == '{') {
+      deepest = std::max(deepest, ++depth);
+    } else if ((c == ']' || c == '}') && depth > 0) {
+      --depth;
+    }
+  }
+  return deepest;
+}
+
+std::string StateEventChunk(const SessionSnapshot& snapshot) {
+  return "event: state\ndata: " + JsonText(SnapshotJson(snapshot)) + "\n\n";
+}
+
+ApiHandlers::ApiHandlers(Session& session, const ServerOptions& options,
+                         std::map<std::string, StaticFile> files)
+    : session_(session), options_(options), files_(std::move(files)) {}
+
+void ApiHandlers::Handle(const httplib::Request& req, httplib::Response& res) {
+  try {
+    if (PreRoute(req, res)) return;
+    Route(req, res);
+  } catch (const std::exception& e) {
+    res.headers.clear();
+    SendError(res, 500, "internal", e.what());
+  } catch (...) {
+    res.headers.clear();
+    SendError(res, 500, "internal", "unexpected exception");
+  }
+}
+
+bool ApiHandlers::Authorized(const httplib::Request& req) const {
+  if (options_.token.empty()) return true;
+  std::string given;
+  const std::string auth = req.get_header_value("Authorization");
+  if (auth.starts_with("Bearer ")) {
+    given = auth.substr(7);
+  } else if (req.has_param("token")) {
+    given = req.get_param_value("token");
+  }
+  return !given.empty() && ConstantTimeEquals(given, options_.token);
+}
+
+// True when the request was answered here (refused).
+bool ApiHandlers::PreRoute(const httplib::Request& req, httplib::Response& res) const {
+  if (options_.token.empty()) {
+    // Loopback only: refuse pages of other origins reached through DNS rebinding.
+    const std::string host = HostName(req.get_header_value("Host"));
+    if (!IsLoopbackAddress(host)) {
+      SendError(res, 403, "forbidden", "Host must be a loopback address (start with --token)");
+      return true;
+    }
+  }
+  if (req.path.starts_with("/api/") && !Authorized(req)) {
+    SendError(res, 401, "unauthorized",
+              "missing or wrong token (Authorization: Bearer T, or ?token=T)");
+    return true;
+  }
+  return false;
+}
+
+namespace {
+
+// Parses a POST body as a JSON object ({} when empty); sends the 4xx itself on failure.
+std::optional<json> Body(const httplib::Request& req, httplib::Response& res,
+                         std::size_t max_bytes) {
+  const std::string type = req.get_header_value("Content-Type");
+  if (!type.starts_with("application/json")) {
+    SendError(res, 415, "unsupported_media_type",
+              "POST bodies must be JSON: send Content-Type: application/json");
+    return std::nullopt;
+  }
+  if (req.body.empty()) return json::object();
+  if (req.body.size() > max_bytes) {
+    SendError(res, 413, "payload_too_large",
+              fmt::format("request body of {} bytes exceeds the limit of {} bytes", req.body.size(),
+                          max_bytes));
+    return std::nullopt;
+  }
+  if (const std::size_t depth = JsonNestingDepth(req.body); depth > limits::kMaxJsonDepth) {
+    SendError(res, 400, "bad_request",
+              fmt::format("the body nests {} levels deep, more than the limit of {}", depth,
+                          limits::kMaxJsonDepth));
+    return std::nullopt;
+  }
+  json body = json::parse(req.body, nullptr, /*allow_exceptions=*/false);
+  if (body.is_discarded() || !body.is_object()) {
+    SendError(res, 400, "bad_request", "the body must be a JSON object");
+    return std::nullopt;
+  }
+  return body;
+}
+
+Expected<Point2> PointFields(const json& body) {
+  auto x = NumberField(body, "x");
+  if (!x) return tl::unexpected(x.error());
+  auto y = NumberField(body, "y");
+  if (!y) return tl::unexpected(y.error());
+  for (const auto& [name, v] : {std::pair<const char*, double>{"x", *x}, {"y", *y}}) {
+    if (auto ok = CheckedMagnitude(v, fmt::format("field '{}'", name), limits::kMaxCoordinateM);
+        !ok) {
+      return tl::unexpected(ok.error());
+    }
+  }
+  return Point2{*x, *y};
+}
+
+}  // namespace
+
+void ApiHandlers::Route(const httplib::Request& req, httplib::Response& res) {
+  if (req.method == "GET" || req.method == "HEAD") return Get(req, res);
+  if (req.method == "POST") return Post(req, res);
+  res.set_header("Allow", "GET, POST");
+  SendError(res, 405, "method_not_allowed", "use GET, or POST with a JSON body");
+}
+
+void ApiHandlers::Get(const httplib::Request& req, httplib::Response& res) {
+  const std::string& path = req.path;
+  if (path == "/api/info") {
+    return SendJson(res, 200,
+                    {{"name", "floornav"},
+                     {"version", "0.1.0"},
+                     {"event_rate_hz", options_.event_rate_hz},
+                     {"token_required", !options_.token.empty()}});
+  }
+  if (path == "/api/state") return SendJson(res, 200, SnapshotJson(session_.Snapshot()));
+  if (path == "/api/map") {
+    const std::string name = req.has_param("layer") ? req.get_param_value("layer") : "map";
+    if (name != "map" && name != "grown") {
+      return SendError(res, 400, "bad_request",
+                       "layer must be 'map' or 'grown', got '" + name + "'");
+    }
+    auto layer = session_.Map(name == "grown" ? Layer::kGrown : Layer::kMap);
+    if (!layer) return SendError(res, layer.error());
+    return SendJson(res, 200, MapJson(*layer, name));
+  }
+  if (path == "/api/camera.jpg" || path == "/api/mask.png") {
+    const bool mask = path == "/api/mask.png";
+    const cv::Mat img = mask ? session_.FloorMask() : session_.CameraImage();
+    if (img.empty()) return SendError(res, 404, "not_found", "no camera frame yet");
+    std::vector<unsigned char> bytes;
+    const bool ok = mask ? cv::imencode(".png", img, bytes)
+                         : cv::imencode(".jpg", img, bytes, {cv::IMWRITE_JPEG_QUALITY, 80});
+    if (!ok) return SendError(res, 500, "internal", "cannot encode the image");
+    res.set_header("Cache-Control", "no-store");
+    res.set_content(std::string(bytes.begin(), bytes.end()), mask ? "image/png" : "image/jpeg");
+    return;
+  }
+  if (path == "/api/events") return ServeEvents(res);
+  // A GET of a POST-only endpoint: say so instead of a bare 404.
+  for (const char* post : {"/api/goal", "/api/pose", "/api/stop", "/api/resume", "/api/explore",
+                           "/api/home", "/api/relocalize", "/api/map/save"}) {
+    if (path == post) {
+      res.set_header("Allow", "POST");
+      return SendError(res, 405, "method_not_allowed", "use POST with a JSON body");
+    }
+  }
+  if (path.starts_with("/api/")) {
+    return SendError(res, 404, "not_found", "no such API endpoint: " + path);
+  }
+  const auto it = files_.find(path == "/" ? "/index.html" : path);
+  if (it == files_.end()) return SendError(res, 404, "not_found", "no such file: " + path);
+  res.set_header("Cache-Control", "no-cache");
+  res.set_header("X-Content-Type-Options", "nosniff");
+  res.set_content(it->second.body, it->second.content_type);
+}
+
+void ApiHandlers::Post(const httplib::Request& req, httplib::Response& res) {
+  const std::string& path = req.path;
+  const std::map<std::string, std::function<Expected<void>()>> commands = {
+      {"/api/stop", [this] { return session_.Stop(); }},
+      {"/api/resume", [this] { return session_.Resume(); }},
+      {"/api/explore", [this] { return session_.Explore(); }},
+      {"/api/home", [this] { return session_.ReturnHome(); }},
+      {"/api/relocalize", [this] { return session_.Relocalize(); }},
+  };
+  const auto command = commands.find(path);
+  const bool known = command != commands.end() || path == "/api/goal" || path == "/api/pose" ||
+                     path == "/api/map/save";
+  if (!known) return SendError(res, 404, "not_found", "no such resource: " + path);
+  auto body = Body(req, res, options_.max_body_bytes);
+  if (!body) return;
+  if (command != commands.end()) {
+    if (auto ok = command->second(); !ok) return SendError(res, ok.error());
+    return SendJson(res, 200, {{"ok", true}});
+  }
+  if (path == "/api/goal") {
+    auto goal = PointFields(*body);
+    if (!goal) return SendError(res, goal.error());
+    auto answer = session_.SetGoal(*goal);
+    if (!answer) return SendError(res, answer.error());
+    return SendJson(res, 200,
+                    {{"ok", true},
+                     {"goal", PointJson(*goal)},
+                     {"path", PointsJson(answer->path, 10000)},
+                     {"length_m", Round3(answer->length_m)}});
+  }
+  if (path == "/api/pose") {
+    auto at = PointFields(*body);
+    if (!at) return SendError(res, at.error());
+    auto yaw = NumberField(*body, "yaw_rad");
+    if (!yaw) return SendError(res, yaw.error());
+    const Pose2 pose{at->x, at->y, NormalizeAngle(*yaw)};
+    if (auto ok = session_.SetPose(pose); !ok) return SendError(res, ok.error());
+    return SendJson(res, 200, {{"ok", true}, {"pose", PoseJson(pose)}});
+  }
+  // /api/map/save
+  std::string name = "map";
+  if (body->contains("name")) {
+    if (!(*body)["name"].is_string()) {
+      return SendError(res, 400, "bad_request", "field 'name' must be a string");
+    }
+    name = (*body)["name"].get<std::string>();
+  }
+  static const std::regex kName("[A-Za-z0-9][A-Za-z0-9_-]{0,63}");
+  if (name.size() > 64 || !std::regex_match(name, kName)) {
+    return SendError(res, 400, "bad_request",
+                     "map name must be 1-64 letters, digits, '_' or '-' (no folders)");
+  }
+  const std::string yaml = (fs::path(options_.map_dir) / (name + ".yaml")).string();
+  if (auto ok = session_.SaveMap(yaml); !ok) return SendError(res, ok.error());
+  SendJson(res, 200, {{"ok", true}, {"yaml", yaml}});
+}
+
+void ApiHandlers::ServeEvents(httplib::Response& res) {
+  if (open_streams_->fetch_add(1) >= options_.max_event_streams) {
+    open_streams_->fetch_sub(1);
+    return SendError(res, 503, "too_many_streams", "too many open event streams");
+  }
+  res.set_header("Cache-Control", "no-store");
+  res.set_header("X-Accel-Buffering", "no");
+  const auto period = std::chrono::duration_cast<Duration>(
+      std::chrono::duration<double>(1.0 / options_.event_rate_hz));
+  auto last_sent = std::make_shared<std::uint64_t>(0);
+  auto next = std::make_shared<std::chrono::steady_clock::time_point>();
+  res.set_chunked_content_provider(
+      "text/event-stream",
+      [this, period, last_sent, next](std::size_t, httplib::DataSink& sink) {
+        if (stopping_) return false;
+        try {
+          if (*last_sent == 0) {
+            const std::string hello = "retry: 1000\n\n";
+            if (!sink.write(hello.data(), hello.size())) return false;
+          }
+          std::this_thread::sleep_until(*next);
+          // Wait in short slices so Stop() and closed connections end the stream quickly.
+          bool fresh = false;
+          for (int i = 0; i < 10 && !fresh; ++i) {
+            if (stopping_ || !sink.is_writable()) return false;
+            fresh = session_.WaitForUpdate(*last_sent, std::chrono::milliseconds(100));
+          }
+          std::string chunk;
+          if (fresh) {
+            const SessionSnapshot snapshot = session_.Snapshot();
+            *last_sent = snapshot.sequence;
+            chunk = StateEventChunk(snapshot);
+          } else {
+            chunk = ": idle\n\n";  // keeps proxies and dead-connection detection honest
+          }
+          *next = std::chrono::steady_clock::now() + period;
+          return sink.write(chunk.data(), chunk.size());
+        } catch (const std::exception& e) {
+          spdlog::error("event stream ended: {}", e.what());
+          return false;
+        }
+      },
+      [streams = open_streams_](bool) { streams->fetch_sub(1); });
+}
+
 struct WebServer::Impl {
-  Session& session;
   ServerOptions options;
-  std::map<std::string, StaticFile> files;
+  ApiHandlers handlers;
   httplib::Server http;
   std::thread thread;
   int port = 0;
-  std::atomic<bool> stopping{false};
-  std::shared_ptr<std::atomic<int>> open_streams = std::make_shared<std::atomic<int>>(0);
   std::once_flag stopped;
 
-  Impl(Session& s, ServerOptions o) : session(s), options(std::move(o)) {}
-
-  bool Authorized(const httplib::Request& req) const {
-    if (options.token.empty()) return true;
-    std::string given;
-    const std::string auth = req.get_header_value("Authorization");
-    if (auth.starts_with("Bearer ")) {
-      given = auth.substr(7);
-    } else if (req.has_param("token")) {
-      given = req.get_param_value("token");
-    }
-    return !given.empty() && ConstantTimeEquals(given, options.token);
-  }
-
-  // Parses a POST body as a JSON object ({} when empty); sends the 4xx itself on failure.
-  std::optional<json> Body(const httplib::Request& req, httplib::Response& res) const {
-    const std::string type = req.get_header_value("Content-Type");
-    if (!type.starts_with("application/json")) {
-      SendError(res, 415, "unsupported_media_type",
-                "POST bodies must be JSON: send Content-Type: application/json");
-      return std::nullopt;
-    }
-    if (req.body.empty()) return json::object();
-    json body = json::parse(req.body, nullptr, /*allow_exceptions=*/false);
-    if (body.is_discarded() || !body.is_object()) {
-      SendError(res, 400, "bad_request", "the body must be a JSON object");
-      return std::nullopt;
-    }
-    return body;
-  }
+  Impl(Session& s, ServerOptions o, std::map<std::string, StaticFile> files)
+      : options(std::move(o)), handlers(s, options, std::move(files)) {}
 
   void Routes();
-  void ServeEvents(const httplib::Request& req, httplib::Response& res);
 };
 
 void WebServer::Impl::Routes() {
@@ -333,23 +582,6 @@ void WebServer::Impl::Routes() {
   http.set_write_timeout(5);
   const std::size_t threads = static_cast<std::size_t>(options.max_event_streams) + 8;
   http.new_task_queue = [threads] { return new httplib::ThreadPool(threads); };
-
-  http.set_pre_routing_handler([this](const httplib::Request& req, httplib::Response& res) {
-    if (options.token.empty()) {
-      // Loopback only: refuse pages of other origins reached through DNS rebinding.
-      const std::string host = HostName(req.get_header_value("Host"));
-      if (!IsLoopbackAddress(host)) {
-        SendError(res, 403, "forbidden", "Host must be a loopback address (start with --token)");
-        return httplib::Server::HandlerResponse::Handled;
-      }
-    }
-    if (req.path.starts_with("/api/") && !Authorized(req)) {
-      SendError(res, 401, "unauthorized",
-                "missing or wrong token (Authorization: Bearer T, or ?token=T)");
-      return httplib::Server::HandlerResponse::Handled;
-    }
-    return httplib::Server::HandlerResponse::Unhandled;
-  });
   http.set_error_handler([](const httplib::Request& req, httplib::Response& res) {
     if (!res.body.empty()) return;
     if (res.status == 404) {
@@ -372,165 +604,11 @@ void WebServer::Impl::Routes() {
         }
         SendError(res, 500, "internal", what);
       });
-
-  http.Get("/api/info", [this](const httplib::Request&, httplib::Response& res) {
-    SendJson(res, 200,
-             {{"name", "floornav"},
-              {"version", "0.1.0"},
-              {"event_rate_hz", options.event_rate_hz},
-              {"token_required", !options.token.empty()}});
-  });
-  http.Get("/api/state", [this](const httplib::Request&, httplib::Response& res) {
-    SendJson(res, 200, SnapshotJson(session.Snapshot()));
-  });
-  http.Get("/api/map", [this](const httplib::Request& req, httplib::Response& res) {
-    const std::string name = req.has_param("layer") ? req.get_param_value("layer") : "map";
-    if (name != "map" && name != "grown") {
-      SendError(res, 400, "bad_request", "layer must be 'map' or 'grown', got '" + name + "'");
-      return;
-    }
-    auto layer = session.Map(name == "grown" ? Layer::kGrown : Layer::kMap);
-    if (!layer) return SendError(res, layer.error());
-    SendJson(res, 200, MapJson(*layer, name));
-  });
-  auto image = [this](bool mask) {
-    return [this, mask](const httplib::Request&, httplib::Response& res) {
-      const cv::Mat img = mask ? session.FloorMask() : session.CameraImage();
-      if (img.empty()) return SendError(res, 404, "not_found", "no camera frame yet");
-      std::vector<unsigned char> bytes;
-      const bool ok = mask ? cv::imencode(".png", img, bytes)
-                           : cv::imencode(".jpg", img, bytes, {cv::IMWRITE_JPEG_QUALITY, 80});
-      if (!ok) return SendError(res, 500, "internal", "cannot encode the image");
-      res.set_header("Cache-Control", "no-store");
-      res.set_content(std::string(bytes.begin(), bytes.end()), mask ? "image/png" : "image/jpeg");
-    };
+  auto handle = [this](const httplib::Request& req, httplib::Response& res) {
+    handlers.Handle(req, res);
   };
-  http.Get("/api/camera.jpg", image(false));
-  http.Get("/api/mask.png", image(true));
-  http.Get("/api/events",
-           [this](const httplib::Request& req, httplib::Response& res) { ServeEvents(req, res); });
-
-  http.Post("/api/goal", [this](const httplib::Request& req, httplib::Response& res) {
-    auto body = Body(req, res);
-    if (!body) return;
-    auto x = NumberField(*body, "x");
-    auto y = NumberField(*body, "y");
-    if (!x) return SendError(res, x.error());
-    if (!y) return SendError(res, y.error());
-    auto answer = session.SetGoal({*x, *y});
-    if (!answer) return SendError(res, answer.error());
-    SendJson(res, 200,
-             {{"ok", true},
-              {"goal", PointJson({*x, *y})},
-              {"path", PointsJson(answer->path, 10000)},
-              {"length_m", Round3(answer->length_m)}});
-  });
-  http.Post("/api/pose", [this](const httplib::Request& req, httplib::Response& res) {
-    auto body = Body(req, res);
-    if (!body) return;
-    auto x = NumberField(*body, "x");
-    auto y = NumberField(*body, "y");
-    auto yaw = NumberField(*body, "yaw_rad");
-    for (const auto* v : {&x, &y, &yaw}) {
-      if (!*v) return SendError(res, v->error());
-    }
-    if (auto ok = session.SetPose({*x, *y, NormalizeAngle(*yaw)}); !ok) {
-      return SendError(res, ok.error());
-    }
-    SendJson(res, 200, {{"ok", true}, {"pose", PoseJson({*x, *y, NormalizeAngle(*yaw)})}});
-  });
-  const std::vector<std::pair<std::string, std::function<Expected<void>()>>> commands = {
-      {"/api/stop", [this] { return session.Stop(); }},
-      {"/api/resume", [this] { return session.Resume(); }},
-      {"/api/explore", [this] { return session.Explore(); }},
-      {"/api/home", [this] { return session.ReturnHome(); }},
-      {"/api/relocalize", [this] { return session.Relocalize(); }},
-  };
-  for (const auto& [path, command] : commands) {
-    http.Post(path, [this, command](const httplib::Request& req, httplib::Response& res) {
-      if (!Body(req, res)) return;
-      if (auto ok = command(); !ok) return SendError(res, ok.error());
-      SendJson(res, 200, {{"ok", true}});
-    });
-  }
-  http.Post("/api/map/save", [this](const httplib::Request& req, httplib::Response& res) {
-    auto body = Body(req, res);
-    if (!body) return;
-    std::string name = "map";
-    if (body->contains("name")) {
-      if (!(*body)["name"].is_string()) {
-        return SendError(res, 400, "bad_request", "field 'name' must be a string");
-      }
-      name = (*body)["name"].get<std::string>();
-    }
-    static const std::regex kName("[A-Za-z0-9][A-Za-z0-9_-]{0,63}");
-    if (!std::regex_match(name, kName)) {
-      return SendError(res, 400, "bad_request",
-                       "map name must be 1-64 letters, digits, '_' or '-' (no folders)");
-    }
-    const std::string yaml = (fs::path(options.map_dir) / (name + ".yaml")).string();
-    if (auto ok = session.SaveMap(yaml); !ok) return SendError(res, ok.error());
-    SendJson(res, 200, {{"ok", true}, {"yaml", yaml}});
-  });
-  // A GET of a POST-only endpoint: say so instead of a bare 404.
-  for (const char* path : {"/api/goal", "/api/pose", "/api/stop", "/api/resume", "/api/explore",
-                           "/api/home", "/api/relocalize", "/api/map/save"}) {
-    http.Get(path, [](const httplib::Request&, httplib::Response& res) {
-      res.set_header("Allow", "POST");
-      SendError(res, 405, "method_not_allowed", "use POST with a JSON body");
-    });
-  }
-  http.Get(R"(/api/.*)", [](const httplib::Request& req, httplib::Response& res) {
-    SendError(res, 404, "not_found", "no such API endpoint: " + req.path);
-  });
-  http.Get(R"(/.*)", [this](const httplib::Request& req, httplib::Response& res) {
-    const std::string path = req.path == "/" ? "/index.html" : req.path;
-    const auto it = files.find(path);
-    if (it == files.end()) return SendError(res, 404, "not_found", "no such file: " + req.path);
-    res.set_header("Cache-Control", "no-cache");
-    res.set_header("X-Content-Type-Options", "nosniff");
-    res.set_content(it->second.body, it->second.content_type);
-  });
-}
-
-void WebServer::Impl::ServeEvents(const httplib::Request&, httplib::Response& res) {
-  if (open_streams->fetch_add(1) >= options.max_event_streams) {
-    open_streams->fetch_sub(1);
-    return SendError(res, 503, "too_many_streams", "too many open event streams");
-  }
-  res.set_header("Cache-Control", "no-store");
-  res.set_header("X-Accel-Buffering", "no");
-  const auto period = std::chrono::duration_cast<Duration>(
-      std::chrono::duration<double>(1.0 / options.event_rate_hz));
-  auto last_sent = std::make_shared<std::uint64_t>(0);
-  auto next = std::make_shared<std::chrono::steady_clock::time_point>();
-  res.set_chunked_content_provider(
-      "text/event-stream",
-      [this, period, last_sent, next](std::size_t, httplib::DataSink& sink) {
-        if (stopping) return false;
-        if (*last_sent == 0) {
-          const std::string hello = "retry: 1000\n\n";
-          if (!sink.write(hello.data(), hello.size())) return false;
-        }
-        std::this_thread::sleep_until(*next);
-        // Wait in short slices so Stop() and closed connections end the stream quickly.
-        bool fresh = false;
-        for (int i = 0; i < 10 && !fresh; ++i) {
-          if (stopping || !sink.is_writable()) return false;
-          fresh = session.WaitForUpdate(*last_sent, std::chrono::milliseconds(100));
-        }
-        std::string chunk;
-        if (fresh) {
-          const SessionSnapshot snapshot = session.Snapshot();
-          *last_sent = snapshot.sequence;
-          chunk = "event: state\ndata: " + SnapshotJson(snapshot).dump() + "\n\n";
-        } else {
-          chunk = ": idle\n\n";  // keeps proxies and dead-connection detection honest
-        }
-        *next = std::chrono::steady_clock::now() + period;
-        return sink.write(chunk.data(), chunk.size());
-      },
-      [streams = open_streams](bool) { streams->fetch_sub(1); });
+  http.Get(R"(/.*)", handle);
+  http.Post(R"(/.*)", handle);
 }
 
 WebServer::WebServer(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -541,8 +619,7 @@ Expected<std::unique_ptr<WebServer>> WebServer::Start(Session& session, ServerOp
   if (auto ok = Validate(options); !ok) return tl::unexpected(ok.error());
   auto files = LoadStaticFiles(options.web_dir, options.max_static_bytes);
   if (!files) return tl::unexpected(files.error());
-  auto impl = std::make_unique<Impl>(session, std::move(options));
-  impl->files = std::move(*files);
+  auto impl = std::make_unique<Impl>(session, std::move(options), std::move(*files));
   impl->Routes();
   const ServerOptions& o = impl->options;
   if (o.port == 0) {
@@ -579,7 +656,7 @@ std::string WebServer::Url() const {
 void WebServer::Stop() {
   if (!impl_) return;
   std::call_once(impl_->stopped, [this] {
-    impl_->stopping = true;
+    impl_->handlers.Stop();
     impl_->http.stop();
     if (impl_->thread.joinable()) impl_->thread.join();
   });

@@ -1,5 +1,6 @@
 // The web API against the scripted FakeSession: every endpoint, good and bad requests. Servers
 // bind 127.0.0.1 on a free port; every wait is bounded.
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <httplib.h>
 
@@ -9,6 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
+#include "floornav/app/web/api_handlers.h"
 #include "floornav/app/web/fake_session.h"
 #include "floornav/app/web/server.h"
 #include "floornav/core/testing/test_support.h"
@@ -388,6 +390,43 @@ TEST(WebServerOptionsTest, BadPortsAndRatesAreRefused) {
   options.port = 0;
   options.event_rate_hz = 0;
   EXPECT_FALSE(Validate(options));
+}
+
+TEST(ApiHandlersTest, EventsAndAnswersReplaceInvalidUtf8InsteadOfThrowing) {
+  SessionSnapshot snapshot;
+  snapshot.status_text = "goal \xff\xfe reached";
+  snapshot.mode = "idle\xc3";
+  const std::string chunk = StateEventChunk(snapshot);
+  ASSERT_TRUE(chunk.starts_with("event: state\ndata: "));
+  const auto json = nlohmann::json::parse(chunk.substr(19), nullptr, false);
+  ASSERT_FALSE(json.is_discarded());
+  EXPECT_EQ(json["status"], "goal \xef\xbf\xbd\xef\xbf\xbd reached");
+}
+
+TEST(ApiHandlersTest, DeepBodiesAndUnknownMethodsAreClientErrors) {
+  EXPECT_EQ(JsonNestingDepth(R"({"a": [1, {"b": "[[[["}]})"), 3u);
+  FakeSession session;
+  ServerOptions options;
+  ApiHandlers handlers(session, options, {});
+  httplib::Request req;
+  req.method = "POST";
+  req.path = "/api/goal";
+  req.headers.emplace("Host", "127.0.0.1");
+  req.headers.emplace("Content-Type", "application/json");
+  req.body = std::string(40, '[') + std::string(40, ']');
+  httplib::Response res;
+  handlers.Handle(req, res);
+  EXPECT_EQ(res.status, 400);
+  EXPECT_THAT(res.body, ::testing::HasSubstr("limit of 32"));
+  req.body = R"({"x": 1e300, "y": 0})";
+  res = httplib::Response();
+  handlers.Handle(req, res);
+  EXPECT_EQ(res.status, 400);
+  EXPECT_THAT(res.body, ::testing::HasSubstr("outside the limit"));
+  req.method = "DELETE";
+  res = httplib::Response();
+  handlers.Handle(req, res);
+  EXPECT_EQ(res.status, 405);
 }
 
 }  // namespace
