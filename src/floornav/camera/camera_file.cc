@@ -10,8 +10,10 @@
 #include <type_traits>
 #include <vector>
 
+#include "floornav/core/checked.h"
 #include "floornav/core/config.h"
 #include "floornav/core/file_util.h"
+#include "floornav/core/limits.h"
 
 namespace floornav::camera {
 
@@ -160,7 +162,8 @@ struct Reader {
       auto c = Integer(n["cols"], fmt::format("{}.cols", path));
       if (!r) return tl::unexpected(r.error());
       if (!c) return tl::unexpected(c.error());
-      if (*r < 0 || *c < 0 || static_cast<std::size_t>(*r * *c) != values->size()) {
+      if (*r < 0 || *c < 0 ||
+          static_cast<std::size_t>(*r) * static_cast<std::size_t>(*c) != values->size()) {
         return MakeError(ErrorCode::kParse, "{}: rows x cols = {}x{} but {} values", Where(n, path),
                          *r, *c, values->size());
       }
@@ -208,6 +211,11 @@ Expected<void> ValidateCameraFile(const CameraFile& file, const CameraFileOption
   if (c.width_px <= 0 || c.height_px <= 0) {
     return MakeError(ErrorCode::kInvalidArgument, "image size must be positive, got {}x{}",
                      c.width_px, c.height_px);
+  }
+  if (auto area = CheckedRasterSize(c.width_px, c.height_px, "image", limits::kMaxImageSidePx,
+                                    limits::kMaxImagePixels);
+      !area) {
+    return tl::unexpected(area.error());
   }
   if (!c.H_image_floor.allFinite() || !c.H_floor_image.allFinite()) {
     return MakeError(ErrorCode::kInvalidArgument, "H_image_floor or H_floor_image is not finite");
@@ -357,10 +365,16 @@ Expected<CameraFile> CameraFileFromYaml(const std::string& text, std::string_vie
     if (!n) return tl::unexpected(n.error());
     auto v = rd.Integer(*n, key);
     if (!v) return tl::unexpected(v.error());
-    if (*v <= 0) {
-      return MakeError(ErrorCode::kParse, "{}: must be positive, got {}", rd.Where(*n, key), *v);
+    if (*v <= 0 || *v > limits::kMaxImageSidePx) {
+      return MakeError(ErrorCode::kParse, "{}: {} is outside the limit of 1..{} pixels",
+                       rd.Where(*n, key), *v, limits::kMaxImageSidePx);
     }
     *out = *v;
+  }
+  if (auto area = CheckedRasterSize(file.camera.width_px, file.camera.height_px, "image",
+                                    limits::kMaxImageSidePx, limits::kMaxImagePixels);
+      !area) {
+    return MakeError(ErrorCode::kParse, "{}: {}", source, area.error().message);
   }
   {
     auto t = rd.Child(root, "target", "target");
@@ -412,6 +426,9 @@ Expected<CameraFile> CameraFileFromYaml(const std::string& text, std::string_vie
       if (!n) return tl::unexpected(n.error());
       auto x = rd.Number(*n, path);
       if (!x) return tl::unexpected(x.error());
+      if (auto ok = CheckedMagnitude(*x, path, limits::kMaxCoordinateM); !ok) {
+        return MakeError(ErrorCode::kParse, "{}: {}", rd.Where(*n, ""), ok.error().message);
+      }
       v[i] = *x;
     }
     file.camera.T_base_floor = Pose2{v[1], v[2], v[0]};
@@ -499,9 +516,20 @@ Expected<CameraFile> LoadCameraFile(const std::string& path, const CameraFileOpt
 
 namespace {
 
-Expected<Intrinsics> IntrinsicsFromFileStorage(const std::string& path) {
+// The size an import states, when it states one: 0 (unknown) or 1..kMaxImageSidePx.
+Expected<int> ImportedSide(double value, const std::string& path, const char* key) {
+  if (value == 0) return 0;
+  auto side = CheckedToInt(value, key, limits::kMaxImageSidePx);
+  if (!side || *side < 0) {
+    return MakeError(ErrorCode::kParse, "{}: {} = {} is outside the limit of 1..{} pixels", path,
+                     key, value, limits::kMaxImageSidePx);
+  }
+  return side;
+}
+
+Expected<Intrinsics> IntrinsicsFromFileStorage(const std::string& text, const std::string& path) {
   try {
-    cv::FileStorage fs(path, cv::FileStorage::READ);
+    cv::FileStorage fs(text, cv::FileStorage::READ | cv::FileStorage::MEMORY);
     if (!fs.isOpened()) {
       return MakeError(ErrorCode::kParse, "{}: not a readable OpenCV FileStorage file", path);
     }
@@ -539,8 +567,16 @@ Expected<Intrinsics> IntrinsicsFromFileStorage(const std::string& path) {
       D = D.reshape(1, 1);
       for (int i = 0; i < D.cols; ++i) out.lens.distortion.push_back(D.at<double>(0, i));
     }
-    if (!fs["image_width"].empty()) out.width_px = static_cast<int>(fs["image_width"]);
-    if (!fs["image_height"].empty()) out.height_px = static_cast<int>(fs["image_height"]);
+    for (auto [key, side] : {std::pair<const char*, int*>{"image_width", &out.width_px},
+                             {"image_height", &out.height_px}}) {
+      if (fs[key].empty()) continue;
+      if (!fs[key].isInt() && !fs[key].isReal()) {
+        return MakeError(ErrorCode::kParse, "{}: {} must be a number", path, key);
+      }
+      auto v = ImportedSide(static_cast<double>(fs[key]), path, key);
+      if (!v) return tl::unexpected(v.error());
+      *side = *v;
+    }
     if (auto ok = ValidateLens(out.lens, path + ": "); !ok) return tl::unexpected(ok.error());
     return out;
   } catch (const cv::Exception& e) {
@@ -554,10 +590,14 @@ Expected<Intrinsics> IntrinsicsFromFileStorage(const std::string& path) {
 Expected<Intrinsics> LoadIntrinsics(const std::string& path) {
   auto text = ReadFile(path);
   if (!text) return tl::unexpected(text.error());
-  const bool opencv = text->rfind("%YAML", 0) == 0 || text->rfind("<?xml", 0) == 0 ||
-                      text->find("<opencv_storage>") != std::string::npos;
-  if (opencv) return IntrinsicsFromFileStorage(path);
-  auto parsed = config::ParseYaml(*text, path);
+  return ParseIntrinsics(*text, path);
+}
+
+Expected<Intrinsics> ParseIntrinsics(const std::string& text, const std::string& path) {
+  const bool opencv = text.rfind("%YAML", 0) == 0 || text.rfind("<?xml", 0) == 0 ||
+                      text.find("<opencv_storage>") != std::string::npos;
+  if (opencv) return IntrinsicsFromFileStorage(text, path);
+  auto parsed = config::ParseYaml(text, path);
   if (!parsed) return tl::unexpected(parsed.error());
   if (!parsed->IsMap()) {
     return MakeError(ErrorCode::kParse, "{}: expected a ROS camera_info YAML mapping", path);
@@ -570,12 +610,16 @@ Expected<Intrinsics> LoadIntrinsics(const std::string& path) {
   if ((*parsed)["image_width"]) {
     auto w = rd.Integer((*parsed)["image_width"], "image_width");
     if (!w) return tl::unexpected(w.error());
-    out.width_px = *w;
+    auto side = ImportedSide(*w, path, "image_width");
+    if (!side) return tl::unexpected(side.error());
+    out.width_px = *side;
   }
   if ((*parsed)["image_height"]) {
     auto h = rd.Integer((*parsed)["image_height"], "image_height");
     if (!h) return tl::unexpected(h.error());
-    out.height_px = *h;
+    auto side = ImportedSide(*h, path, "image_height");
+    if (!side) return tl::unexpected(side.error());
+    out.height_px = *side;
   }
   return out;
 }

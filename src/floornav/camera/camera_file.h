@@ -65,6 +65,8 @@ void VisitFields(CameraFileOptions& o, V& v) {
 }
 Expected<void> Validate(const CameraFileOptions& o);
 
+// Limits (docs/limits.md): image_width and image_height 1..limits::kMaxImageSidePx each and
+// at most kMaxImagePixels together; floor_to_base within kMaxCoordinateM.
 // Checks what a loaded file must satisfy (also run before saving): positive size, finite
 // invertible H, horizon above the bottom floor region, finite T, valid intrinsics.
 Expected<void> ValidateCameraFile(const CameraFile& file, const CameraFileOptions& options = {});
@@ -88,5 +90,7 @@ struct Intrinsics {
 // OpenCV FileStorage YAML/XML (keys camera_matrix/cameraMatrix/K/M1 and
 // distortion_coefficients/distCoeffs/D/D1). Errors: kNotFound, kParse with the key at fault.
 Expected<Intrinsics> LoadIntrinsics(const std::string& path);
+// The same from the file's text (`path` names it in errors).
+Expected<Intrinsics> ParseIntrinsics(const std::string& text, const std::string& path);
 
 }  // namespace floornav::camera

@@ -8,6 +8,8 @@
 #include <sstream>
 
 #include "floornav/core/check.h"
+#include "floornav/core/checked.h"
+#include "floornav/core/limits.h"
 
 namespace floornav::camera {
 
@@ -267,6 +269,9 @@ Expected<std::vector<ViewRow>> ParseViewsCsv(std::string_view text, std::string_
       if (!std::isfinite(*v)) {
         return MakeError(ErrorCode::kParse, "{}:{}: {} must be finite, got '{}'", source, number,
                          names[k], fields[k + 1]);
+      }
+      if (auto ok = CheckedMagnitude(*v, names[k], limits::kMaxCoordinateM); !ok) {
+        return MakeError(ErrorCode::kParse, "{}:{}: {}", source, number, ok.error().message);
       }
       values[k] = *v;
     }

@@ -4,7 +4,9 @@
 #include <cmath>
 #include <cstring>
 
+#include "floornav/core/checked.h"
 #include "floornav/core/file_util.h"
+#include "floornav/core/limits.h"
 
 namespace floornav::mapping {
 
@@ -12,7 +14,9 @@ namespace {
 
 constexpr char kMagic[8] = {'F', 'N', 'V', 'O', 'T', 'E', 'S', '1'};
 
-std::uint32_t Crc32(const char* data, std::size_t n) {
+}  // namespace
+
+std::uint32_t VoteFileCrc32(const char* data, std::size_t n) {
   static const std::array<std::uint32_t, 256> table = [] {
     std::array<std::uint32_t, 256> t{};
     for (std::uint32_t i = 0; i < 256; ++i) {
@@ -28,6 +32,8 @@ std::uint32_t Crc32(const char* data, std::size_t n) {
   }
   return crc ^ 0xffffffffu;
 }
+
+namespace {
 
 // Little-endian on every platform floornav targets (x86-64, aarch64); values are memcpy'd.
 template <class T>
@@ -83,7 +89,7 @@ std::string EncodeVotes(const VoteGrid& grid) {
     Put(out, static_cast<std::int32_t>(t.y));
     out.append(reinterpret_cast<const char*>(grid.TileData(t.x, t.y)), T2);
   }
-  Put(out, Crc32(out.data(), out.size()));
+  Put(out, VoteFileCrc32(out.data(), out.size()));
   return out;
 }
 
@@ -97,7 +103,7 @@ Expected<VoteGrid> DecodeVotes(const std::string& bytes, const std::string& sour
   const std::size_t body = bytes.size() - 4;
   std::uint32_t stored_crc;
   std::memcpy(&stored_crc, bytes.data() + body, 4);
-  if (Crc32(bytes.data(), body) != stored_crc) {
+  if (VoteFileCrc32(bytes.data(), body) != stored_crc) {
     return MakeError(ErrorCode::kParse, "{}: vote file is corrupt or truncated (CRC mismatch)",
                      source);
   }
@@ -120,7 +126,15 @@ Expected<VoteGrid> DecodeVotes(const std::string& bytes, const std::string& sour
   if (auto valid = Validate(o); !valid) {
     return MakeError(ErrorCode::kParse, "{}: bad grid options: {}", source, valid.error().message);
   }
-  if (!IsFinite(anchor)) return MakeError(ErrorCode::kParse, "{}: anchor is not finite", source);
+  if (!(o.resolution_m >= limits::kMinResolutionM && o.resolution_m <= limits::kMaxResolutionM)) {
+    return MakeError(ErrorCode::kParse, "{}: resolution {} m is outside the limit of {}..{} m",
+                     source, o.resolution_m, limits::kMinResolutionM, limits::kMaxResolutionM);
+  }
+  for (const double v : {anchor.x, anchor.y}) {
+    if (auto ok = CheckedMagnitude(v, "anchor", limits::kMaxCoordinateM); !ok) {
+      return MakeError(ErrorCode::kParse, "{}: {} m", source, ok.error().message);
+    }
+  }
   const std::size_t T2 = static_cast<std::size_t>(o.tile_size_cells) * o.tile_size_cells;
   if (tile_count > in.remaining() / (8 + T2) || tile_count * (8 + T2) != in.remaining()) {
     return MakeError(ErrorCode::kParse,

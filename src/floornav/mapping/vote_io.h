@@ -6,6 +6,8 @@
 // corrupt file is an error (kParse), never a half grid.
 #pragma once
 
+#include <cstddef>
+#include <cstdint>
 #include <string>
 
 #include "floornav/core/error.h"
@@ -18,6 +20,10 @@ Expected<VoteGrid> LoadVotes(const std::string& path);
 
 // The same as bytes (for tests and the web).
 std::string EncodeVotes(const VoteGrid& grid);
+// Limits: resolution limits::kMinResolutionM..kMaxResolutionM, anchor within kMaxCoordinateM,
+// tile indices within VoteGrid::kMaxTileIndex; the tile count must match the file's size.
 Expected<VoteGrid> DecodeVotes(const std::string& bytes, const std::string& source);
+// The file's trailing checksum (CRC-32, IEEE) of everything before it.
+std::uint32_t VoteFileCrc32(const char* data, std::size_t n);
 
 }  // namespace floornav::mapping

@@ -4,7 +4,9 @@
 #include <cmath>
 #include <sstream>
 
+#include "floornav/core/checked.h"
 #include "floornav/core/file_util.h"
+#include "floornav/core/limits.h"
 
 namespace floornav::planning {
 
@@ -56,6 +58,11 @@ Expected<mapping::OccupancyGrid> ParseMovingAiMap(const std::string& text,
     return MakeError(ErrorCode::kParse,
                      "{}: missing 'height', 'width' or 'map' header (not a Moving AI map?)",
                      source);
+  }
+  if (auto cells =
+          CheckedRasterSize(width, height, "map", limits::kMaxMapSideCells, limits::kMaxMapCells);
+      !cells) {
+    return MakeError(ErrorCode::kParse, "{}: {}", source, cells.error().message);
   }
   if (lines.size() < i + static_cast<std::size_t>(height)) {
     return MakeError(ErrorCode::kParse, "{}: expected {} map rows, found {}", source, height,

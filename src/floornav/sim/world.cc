@@ -6,7 +6,9 @@
 #include <limits>
 #include <queue>
 
+#include "floornav/core/checked.h"
 #include "floornav/core/file_util.h"
+#include "floornav/core/limits.h"
 #include "floornav/mapping/map_io.h"
 #include "floornav/sim/internal/scene.h"
 
@@ -108,7 +110,119 @@ Expected<void> Validate(const Goal& g) {
   return {};
 }
 
+namespace {
+
+// Every coordinate within kMaxCoordinateM and every length within kMaxWorldExtentM, named by
+// its key path; the number of primitives within kMaxWorldPrimitives.
+class WorldLimits {
+ public:
+  Expected<void> Check(const World& w) {
+    Point("bounds_min", w.bounds_min);
+    Point("bounds_max", w.bounds_max);
+    for (std::size_t i = 0; i < w.walls.size(); ++i) {
+      const std::string key = fmt::format("walls[{}]", i);
+      for (std::size_t k = 0; k < w.walls[i].points.size(); ++k) {
+        Point(fmt::format("{}.points[{}]", key, k), w.walls[i].points[k]);
+      }
+      Length(key + ".thickness_m", w.walls[i].thickness_m);
+      Length(key + ".height_m", w.walls[i].height_m);
+    }
+    for (std::size_t i = 0; i < w.boxes.size(); ++i) {
+      const std::string key = fmt::format("boxes[{}]", i);
+      Point(key + ".pose", w.boxes[i].pose.translation());
+      Length(key + ".size_x_m", w.boxes[i].size_x_m);
+      Length(key + ".size_y_m", w.boxes[i].size_y_m);
+      Length(key + ".height_m", w.boxes[i].height_m);
+    }
+    for (std::size_t i = 0; i < w.cylinders.size(); ++i) {
+      const std::string key = fmt::format("cylinders[{}]", i);
+      Point(key + ".center", w.cylinders[i].center);
+      Length(key + ".radius_m", w.cylinders[i].radius_m);
+      Length(key + ".height_m", w.cylinders[i].height_m);
+    }
+    for (std::size_t i = 0; i < w.tables.size(); ++i) {
+      const std::string key = fmt::format("tables[{}]", i);
+      Point(key + ".pose", w.tables[i].pose.translation());
+      Length(key + ".size_x_m", w.tables[i].size_x_m);
+      Length(key + ".size_y_m", w.tables[i].size_y_m);
+      Length(key + ".height_m", w.tables[i].height_m);
+    }
+    for (std::size_t i = 0; i < w.people.size(); ++i) {
+      const std::string key = fmt::format("people[{}]", i);
+      for (std::size_t k = 0; k < w.people[i].waypoints.size(); ++k) {
+        Point(fmt::format("{}.waypoints[{}]", key, k), w.people[i].waypoints[k]);
+      }
+      Length(key + ".radius_m", w.people[i].radius_m);
+      Length(key + ".height_m", w.people[i].height_m);
+      Length(key + ".speed_mps", w.people[i].speed_mps);
+      Coordinate(key + ".start_offset_m", w.people[i].start_offset_m);
+    }
+    for (std::size_t i = 0; i < w.lighting.lights.size(); ++i) {
+      const std::string key = fmt::format("lighting.lights[{}]", i);
+      Point(key + ".position", w.lighting.lights[i].position);
+      Length(key + ".height_m", w.lighting.lights[i].height_m);
+      Length(key + ".falloff_m", w.lighting.lights[i].falloff_m);
+    }
+    for (std::size_t i = 0; i < w.floor_squares.size(); ++i) {
+      const std::string key = fmt::format("floor_squares[{}]", i);
+      Point(key + ".pose", w.floor_squares[i].pose.translation());
+      Length(key + ".side_m", w.floor_squares[i].side_m);
+    }
+    for (std::size_t i = 0; i < w.goals.size(); ++i) {
+      Point(fmt::format("goals[{}].position", i), w.goals[i].position);
+    }
+    Point("start", w.start.translation());
+    if (!status_) return status_;
+    std::size_t count = w.walls.size() + w.boxes.size() + w.cylinders.size() + w.tables.size() +
+                        w.people.size() + w.lighting.lights.size() + w.floor_squares.size() +
+                        w.goals.size();
+    for (const auto& wall : w.walls) count += wall.points.size();
+    for (const auto& person : w.people) count += person.waypoints.size();
+    if (count > limits::kMaxWorldPrimitives) {
+      return MakeError(ErrorCode::kConfig,
+                       "the world holds {} primitives (walls, vertices, objects, people, "
+                       "waypoints, lights, goals), more than the limit of {}",
+                       count, limits::kMaxWorldPrimitives);
+    }
+    return {};
+  }
+
+ private:
+  void Coordinate(const std::string& key, double v) {
+    if (!status_) return;
+    if (auto ok = CheckedMagnitude(v, key, limits::kMaxCoordinateM); !ok) {
+      status_ = MakeError(ErrorCode::kConfig, "{} m", ok.error().message);
+    }
+  }
+  void Point(const std::string& key, Point2 p) {
+    Coordinate(key + ".x", p.x);
+    Coordinate(key + ".y", p.y);
+  }
+  void Length(const std::string& key, double v) {
+    if (!status_) return;
+    if (auto ok = CheckedMagnitude(v, key, limits::kMaxWorldExtentM); !ok) {
+      status_ = MakeError(ErrorCode::kConfig, "{} m", ok.error().message);
+    }
+  }
+  Expected<void> status_;
+};
+
+}  // namespace
+
+Expected<void> CheckWorldExtent(const World& w) {
+  const double width = w.bounds_max.x - w.bounds_min.x;
+  const double height = w.bounds_max.y - w.bounds_min.y;
+  if (!(width <= limits::kMaxWorldExtentM && height <= limits::kMaxWorldExtentM)) {
+    return MakeError(ErrorCode::kConfig,
+                     "the world's bounds span {:.6g} x {:.6g} m, more than the limit of {} m "
+                     "per side (bounds_min/bounds_max, or the geometry when they are not given)",
+                     width, height, limits::kMaxWorldExtentM);
+  }
+  return {};
+}
+
 Expected<void> Validate(const World& w) {
+  if (auto ok = WorldLimits().Check(w); !ok) return ok;
   const bool has_bounds = !(w.bounds_min == Point2{} && w.bounds_max == Point2{});
   if (has_bounds && !(w.bounds_max.x > w.bounds_min.x && w.bounds_max.y > w.bounds_min.y))
     return MakeError(ErrorCode::kConfig, "bounds_max must exceed bounds_min");
@@ -328,6 +442,7 @@ Expected<World> ParseWorldYaml(const std::string& text, const std::string& sourc
   w.name = std::filesystem::path(source).stem().string();
   if (auto ok = config::DecodeYaml(*node, w, source); !ok) return tl::unexpected(ok.error());
   FillDefaultBounds(w);
+  if (auto ok = CheckWorldExtent(w); !ok) return tl::unexpected(Annotate(ok.error(), source));
   return w;
 }
 
@@ -348,13 +463,20 @@ Expected<World> LoadWorld(const std::string& name_or_path, const RosMapWorldOpti
   if (node->IsMap() && (*node)["image"].IsDefined()) {
     auto grid = mapping::LoadRosMap(name_or_path);
     if (!grid) return tl::unexpected(grid.error());
-    return WorldFromGrid(std::move(*grid), map_options,
-                         std::filesystem::path(name_or_path).stem().string());
+    World w = WorldFromGrid(std::move(*grid), map_options,
+                            std::filesystem::path(name_or_path).stem().string());
+    if (auto ok = CheckWorldExtent(w); !ok) {
+      return tl::unexpected(Annotate(ok.error(), name_or_path));
+    }
+    return w;
   }
   World w;
   w.name = std::filesystem::path(name_or_path).stem().string();
   if (auto ok = config::DecodeYaml(*node, w, name_or_path); !ok) return tl::unexpected(ok.error());
   FillDefaultBounds(w);
+  if (auto ok = CheckWorldExtent(w); !ok) {
+    return tl::unexpected(Annotate(ok.error(), name_or_path));
+  }
   if (map_options.start) w.start = *map_options.start;
   return w;
 }
@@ -366,8 +488,16 @@ mapping::OccupancyGrid RasterizeWorld(const World& world, double resolution_m) {
   mapping::GridGeometry geo;
   geo.resolution_m = resolution_m;
   geo.origin = w.bounds_min;
-  geo.width = static_cast<int>(std::ceil((w.bounds_max.x - w.bounds_min.x) / resolution_m));
-  geo.height = static_cast<int>(std::ceil((w.bounds_max.y - w.bounds_min.y) / resolution_m));
+  // A world within CheckWorldExtent at a sane resolution fits: anything else is a caller's bug.
+  auto cells = [&](double extent_m, const char* field) {
+    auto n = CheckedToInt(std::ceil(extent_m / resolution_m), field, limits::kMaxMapSideCells);
+    FLOORNAV_CHECK(n.has_value());
+    return *n;
+  };
+  geo.width = cells(w.bounds_max.x - w.bounds_min.x, "rasterised world width");
+  geo.height = cells(w.bounds_max.y - w.bounds_min.y, "rasterised world height");
+  FLOORNAV_CHECK(static_cast<std::size_t>(geo.width) * static_cast<std::size_t>(geo.height) <=
+                 limits::kMaxMapCells);
   mapping::OccupancyGrid grid(geo, mapping::CellState::kFree);
   const internal::Scene scene = internal::BuildScene(w);
   auto cell_poly = [&](int x, int y) {

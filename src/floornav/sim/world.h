@@ -152,7 +152,12 @@ struct World {
   // A named goal, or nullopt.
   std::optional<Point2> FindGoal(const std::string& goal_name) const;
 };
+// Also checks the limits of docs/limits.md: every coordinate within limits::kMaxCoordinateM,
+// every size within kMaxWorldExtentM, at most kMaxWorldPrimitives primitives.
 Expected<void> Validate(const World& w);
+// The floor's bounds (after FillDefaultBounds) span at most limits::kMaxWorldExtentM per side;
+// LoadWorld and ParseWorldYaml check it.
+Expected<void> CheckWorldExtent(const World& w);
 
 template <class V>
 void VisitFields(Material& m, V& v) {
