@@ -3,3 +3,4 @@ floornav_add_library(robot
   DEPS floornav_core opencv_core opencv_imgcodecs opencv_videoio)
 
 floornav_add_test(p2os_protocol_test DEPS floornav_robot)
+floornav_add_test(byte_link_test DEPS floornav_robot)

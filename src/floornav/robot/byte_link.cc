@@ -6,7 +6,9 @@
 #include <termios.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <chrono>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -20,19 +22,36 @@ FdByteLink::~FdByteLink() {
 }
 
 Expected<void> FdByteLink::Write(std::span<const std::uint8_t> bytes) {
+  using Clock = std::chrono::steady_clock;
+  const Clock::time_point deadline =
+      Clock::now() + std::chrono::duration_cast<Clock::duration>(write_deadline_);
   std::size_t done = 0;
   while (done < bytes.size()) {
     const ssize_t n = ::write(fd_, bytes.data() + done, bytes.size() - done);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      if (errno == EAGAIN) {
-        pollfd p{fd_, POLLOUT, 0};
-        ::poll(&p, 1, 100);
-        continue;
-      }
+    if (n >= 0) {
+      done += static_cast<std::size_t>(n);
+      continue;
+    }
+    if (errno == EINTR) continue;
+    if (errno != EAGAIN && errno != EWOULDBLOCK) {
       return MakeError(ErrorCode::kIo, "{}: write failed: {}", name_, std::strerror(errno));
     }
-    done += static_cast<std::size_t>(n);
+    // The device's buffer is full: wait for room, but never past the deadline (a wedged
+    // adapter must not stall the control loop, which then stops the robot).
+    const auto left =
+        std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now()).count();
+    if (left <= 0) {
+      return MakeError(
+          ErrorCode::kTimeout,
+          "{}: write did not complete within {} ms ({} of {} bytes sent): the link "
+          "is not draining",
+          name_, std::chrono::duration_cast<std::chrono::milliseconds>(write_deadline_).count(),
+          done, bytes.size());
+    }
+    pollfd p{fd_, POLLOUT, 0};
+    if (::poll(&p, 1, static_cast<int>(std::min<long long>(left, 1000))) < 0 && errno != EINTR) {
+      return MakeError(ErrorCode::kIo, "{}: poll failed: {}", name_, std::strerror(errno));
+    }
   }
   return {};
 }

@@ -16,6 +16,7 @@ namespace floornav::robot {
 class ByteLink {
  public:
   virtual ~ByteLink() = default;
+  // Writes all of `bytes` or fails; never blocks past the link's write deadline (kTimeout).
   virtual Expected<void> Write(std::span<const std::uint8_t> bytes) = 0;
   // Reads what is available, waiting at most `timeout` for the first byte; 0 bytes on timeout.
   virtual Expected<std::size_t> Read(std::span<std::uint8_t> buffer, Duration timeout) = 0;
@@ -31,10 +32,15 @@ class FdByteLink final : public ByteLink {
   Expected<void> Write(std::span<const std::uint8_t> bytes) override;
   Expected<std::size_t> Read(std::span<std::uint8_t> buffer, Duration timeout) override;
   int fd() const { return fd_; }
+  // How long one Write may wait for the device to take its bytes (default 200 ms: a P2OS
+  // packet is 10 ms at 9600 baud, and the control loop runs at 10 Hz).
+  void set_write_deadline(Duration deadline) { write_deadline_ = deadline; }
+  Duration write_deadline() const { return write_deadline_; }
 
  private:
   int fd_;
   std::string name_;
+  Duration write_deadline_ = std::chrono::milliseconds(200);
 };
 
 // Opens a serial device raw, 8N1, no flow control, at `baud` (9600, 19200, 38400, 57600,

@@ -1,0 +1,51 @@
+#include "floornav/robot/byte_link.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <vector>
+
+namespace floornav::robot {
+namespace {
+
+using ::testing::HasSubstr;
+
+TEST(ByteLinkTest, AWedgedWriterReturnsATimeoutWithinTheDeadline) {
+  auto pair = MakeLinkPair();
+  ASSERT_TRUE(pair) << pair.error().message;
+  auto& [writer, reader] = *pair;
+  writer->set_write_deadline(std::chrono::milliseconds(150));
+  // The reader never reads: once the socket buffers are full the writer is wedged.
+  const std::vector<std::uint8_t> chunk(64 * 1024, 0x55);
+  const auto start = std::chrono::steady_clock::now();
+  Expected<void> written;
+  for (int i = 0; i < 200 && written; ++i) written = writer->Write(chunk);
+  const double elapsed_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  ASSERT_FALSE(written) << "200 x 64 KiB were accepted by a peer that never reads";
+  EXPECT_EQ(written.error().code, ErrorCode::kTimeout);
+  EXPECT_THAT(written.error().message, HasSubstr("within 150 ms"));
+  // The failing write waited at most its deadline (plus scheduling slack); the earlier ones
+  // returned at once while the buffers still had room.
+  EXPECT_LT(elapsed_s, 0.15 + 0.5);
+  const auto again = std::chrono::steady_clock::now();
+  EXPECT_FALSE(writer->Write(chunk));
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - again).count(),
+            0.15 + 0.5);
+}
+
+TEST(ByteLinkTest, AWriteThePeerDrainsCompletes) {
+  auto pair = MakeLinkPair();
+  ASSERT_TRUE(pair) << pair.error().message;
+  auto& [writer, reader] = *pair;
+  const std::vector<std::uint8_t> packet = {0xFA, 0xFB, 0x03, 0x00, 0x00, 0x00};
+  ASSERT_TRUE(writer->Write(packet));
+  std::vector<std::uint8_t> got(16);
+  auto n = reader->Read(got, std::chrono::milliseconds(100));
+  ASSERT_TRUE(n);
+  EXPECT_EQ(*n, packet.size());
+}
+
+}  // namespace
+}  // namespace floornav::robot
