@@ -67,3 +67,9 @@ foreach(module IN LISTS FLOORNAV_MODULES)
     add_subdirectory(src/floornav/${module})
   endif()
 endforeach()
+
+# The fuzz entry points and their corpus replay test (fuzz/CMakeLists.txt); they use every
+# parser, so only in a build of all modules.
+if(NOT FLOORNAV_ONLY)
+  add_subdirectory(fuzz)
+endif()

@@ -1,11 +1,13 @@
 # floornav's front door. Every target installs missing Debian packages first (scripts/install-deps).
 BUILD ?= build
 SAN_BUILD ?= build-sanitize
+FUZZ_BUILD ?= build-fuzz
+FUZZ_SECONDS ?= 60
 JOBS ?= $(shell nproc)
 OUT ?= out/demo
 CMAKE_FLAGS ?=
 
-.PHONY: all deps configure build demo test bench sanitize format format-check clean
+.PHONY: all deps configure build demo test bench sanitize fuzz format format-check clean
 
 all: build
 
@@ -37,6 +39,28 @@ sanitize: deps
 	  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
 	  ctest --test-dir $(SAN_BUILD) --output-on-failure -j $(JOBS)
 
+# Every libFuzzer target (fuzz/) for FUZZ_SECONDS each, one at a time, in a clang build with
+# ASan + UBSan. New corpus entries go to $(FUZZ_BUILD)/corpus/<target>; a crash stops the run
+# and its input is left as $(FUZZ_BUILD)/crash-* (copy it to fuzz/crashes/<target>/ with the
+# fix, so make test replays it). docs/limits.md.
+FUZZ_TARGETS = map_yaml map_image camera_file intrinsics world_yaml views_csv moving_ai_map \
+  moving_ai_scen votes config p2os_stream web_request
+fuzz: deps
+	cmake -S . -B $(FUZZ_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+	  -DCMAKE_CXX_COMPILER=clang++-14 -DFLOORNAV_FUZZ=ON -DFLOORNAV_BUILD_BENCHMARKS=OFF \
+	  -DCMAKE_CXX_FLAGS="-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer" \
+	  -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" $(CMAKE_FLAGS)
+	cmake --build $(FUZZ_BUILD) -j $(JOBS) --target fuzz_targets
+	@for t in $(FUZZ_TARGETS); do \
+	  mkdir -p $(FUZZ_BUILD)/corpus/$$t fuzz/crashes/$$t; \
+	  echo "fuzz: $$t for $(FUZZ_SECONDS) s"; \
+	  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
+	  $(FUZZ_BUILD)/bin/fuzz_$$t -max_total_time=$(FUZZ_SECONDS) \
+	    -rss_limit_mb=3000 -timeout=10 -max_len=65536 -print_final_stats=1 \
+	    -artifact_prefix=$(FUZZ_BUILD)/crash-$$t- \
+	    $(FUZZ_BUILD)/corpus/$$t fuzz/corpus/$$t fuzz/crashes/$$t || exit 1; \
+	done
+
 format:
 	git ls-files '*.cc' '*.h' | xargs clang-format -i
 
@@ -44,7 +68,7 @@ format-check:
 	git ls-files '*.cc' '*.h' | xargs clang-format --dry-run --Werror
 
 clean:
-	rm -rf $(BUILD) $(SAN_BUILD)
+	rm -rf $(BUILD) $(SAN_BUILD) $(FUZZ_BUILD)
 
 # The full acceptance run (docs/mission.md): 20 random goals on the office and three real maps.
 .PHONY: acceptance

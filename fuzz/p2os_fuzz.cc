@@ -1,0 +1,112 @@
+// The P2OS byte stream: the packet parser under any split of the bytes, every payload decoder,
+// and the driver itself (handshake, SIPs, SYNC2 names, sonar) reading the stream from a link.
+#include <cmath>
+#include <deque>
+#include <vector>
+
+#include "floornav/core/check.h"
+#include "floornav/core/clock.h"
+#include "floornav/robot/p2os_protocol.h"
+#include "floornav/robot/p2os_robot.h"
+#include "fuzz_entries.h"
+
+namespace floornav::fuzz {
+namespace {
+
+using robot::p2os::PacketParser;
+
+// The chunk sizes a serial read delivers: taken from the bytes themselves, so the fuzzer
+// explores splits as well as contents.
+std::vector<std::span<const std::uint8_t>> Chunks(std::span<const std::uint8_t> bytes) {
+  std::vector<std::span<const std::uint8_t>> chunks;
+  std::size_t pos = 0, k = 0;
+  while (pos < bytes.size()) {
+    const std::size_t n =
+        std::min<std::size_t>(bytes.size() - pos, 1 + (bytes[k % bytes.size()] % 61));
+    chunks.push_back(bytes.subspan(pos, n));
+    pos += n;
+    k += 7;
+  }
+  return chunks;
+}
+
+void DecodePayload(std::span<const std::uint8_t> payload, robot::p2os::OdometryUnwrapper& odom) {
+  namespace p2os = robot::p2os;
+  (void)p2os::DecodeCommand(payload);
+  if (auto id = p2os::DecodeSync2Reply(payload)) {
+    FLOORNAV_CHECK(payload.size() >= 4);
+  }
+  if (!p2os::IsSip(payload)) return;
+  auto sip = p2os::DecodeSip(payload);
+  if (!sip) return;
+  const Pose2 pose = odom.Update(*sip);
+  FLOORNAV_CHECK(IsFinite(pose));
+  // What the emulator encodes from a SIP decodes to the same fields.
+  auto again = p2os::DecodeSip(p2os::EncodeSipPayload(*sip));
+  FLOORNAV_CHECK(again.has_value());
+  FLOORNAV_CHECK(again->x_raw == sip->x_raw && again->theta_raw == sip->theta_raw &&
+                 again->sonar.size() == sip->sonar.size());
+}
+
+// A link that delivers the fuzz bytes in chunks and swallows whatever the driver writes.
+class ReplayLink final : public robot::ByteLink {
+ public:
+  explicit ReplayLink(std::vector<std::span<const std::uint8_t>> chunks)
+      : chunks_(chunks.begin(), chunks.end()) {}
+  Expected<void> Write(std::span<const std::uint8_t>) override { return {}; }
+  Expected<std::size_t> Read(std::span<std::uint8_t> buffer, Duration) override {
+    if (chunks_.empty()) return std::size_t{0};
+    const auto chunk = chunks_.front();
+    const std::size_t n = std::min(chunk.size(), buffer.size());
+    std::copy(chunk.begin(), chunk.begin() + static_cast<std::ptrdiff_t>(n), buffer.begin());
+    if (n == chunk.size()) {
+      chunks_.pop_front();
+    } else {
+      chunks_.front() = chunk.subspan(n);
+    }
+    return n;
+  }
+  bool done() const { return chunks_.empty(); }
+
+ private:
+  std::deque<std::span<const std::uint8_t>> chunks_;
+};
+
+}  // namespace
+
+int FuzzP2osStream(const std::uint8_t* data, std::size_t size) {
+  const std::span<const std::uint8_t> bytes(data, size);
+  const auto chunks = Chunks(bytes);
+  {
+    PacketParser parser;
+    robot::p2os::OdometryUnwrapper odom(robot::p2os::RobotProfile{});
+    std::size_t payload_bytes = 0;
+    for (const auto chunk : chunks) {
+      for (const auto& payload : parser.Feed(chunk)) {
+        FLOORNAV_CHECK(!payload.empty() && payload.size() <= robot::p2os::kMaxPayload);
+        payload_bytes += payload.size() + 5;
+        DecodePayload(payload, odom);
+      }
+    }
+    FLOORNAV_CHECK(payload_bytes <= size);
+    FLOORNAV_CHECK(parser.skipped_bytes() >= 0 && parser.bad_checksums() >= 0);
+  }
+  {
+    ManualClock clock;
+    auto link = std::make_unique<ReplayLink>(chunks);
+    const ReplayLink* replay = link.get();
+    robot::P2osRobot driver(std::move(link), clock);
+    for (int cycle = 0; cycle < 4096 && !replay->done(); ++cycle) {
+      clock.Advance(std::chrono::milliseconds(50));
+      if (!driver.Service()) continue;
+      (void)driver.SetVelocity(0.3, 0.2);
+      if (auto odometry = driver.ReadOdometry()) FLOORNAV_CHECK(IsFinite(odometry->T_odom_base));
+      if (auto sonar = driver.ReadSonar()) {
+        for (const double r : sonar->ranges_m) FLOORNAV_CHECK(std::isfinite(r));
+      }
+    }
+  }
+  return 0;
+}
+
+}  // namespace floornav::fuzz
