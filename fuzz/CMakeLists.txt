@@ -38,6 +38,14 @@ if(FLOORNAV_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
     message(FATAL_ERROR "FLOORNAV_FUZZ needs clang (libFuzzer): -DCMAKE_CXX_COMPILER=clang++")
   endif()
+  # clang-only warnings in code the fuzzers link (not parsers): kept as warnings here.
+  set_source_files_properties(${PROJECT_SOURCE_DIR}/src/floornav/planning/internal/cspace.cc
+    DIRECTORY ${PROJECT_SOURCE_DIR}/src/floornav/planning
+    PROPERTIES COMPILE_OPTIONS -Wno-error=for-loop-analysis)
+  set_source_files_properties(${PROJECT_SOURCE_DIR}/src/floornav/sim/renderer.cc
+    DIRECTORY ${PROJECT_SOURCE_DIR}/src/floornav/sim
+    PROPERTIES COMPILE_OPTIONS
+      "-Wno-error=bitwise-conditional-parentheses;-Wno-error=bitwise-instead-of-logical")
   # target, entry function, entry library
   set(FLOORNAV_FUZZ_TABLE
       map_yaml FuzzMapYaml map  map_image FuzzMapImage map  camera_file FuzzCameraFile camera

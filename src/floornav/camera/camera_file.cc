@@ -82,6 +82,11 @@ struct Reader {
 
   Expected<YAML::Node> Child(const YAML::Node& parent, const std::string& key,
                              std::string_view path) const {
+    // operator[] on a scalar or a list throws: a key under a non-mapping is a parse error.
+    if (!parent.IsMap()) {
+      return MakeError(ErrorCode::kParse, "{}: expected a mapping holding '{}'",
+                       Where(parent, path), key);
+    }
     const YAML::Node n = parent[key];
     if (!n.IsDefined() || n.IsNull()) {
       return MakeError(ErrorCode::kParse, "{}: missing key '{}'", source, path);
@@ -528,6 +533,11 @@ Expected<int> ImportedSide(double value, const std::string& path, const char* ke
 }
 
 Expected<Intrinsics> IntrinsicsFromFileStorage(const std::string& text, const std::string& path) {
+  // OpenCV's in-memory parser reads past a NUL byte (a crash, found by fuzzing); a YAML or XML
+  // text never holds one.
+  if (text.find('\0') != std::string::npos) {
+    return MakeError(ErrorCode::kParse, "{}: not a text file (holds a NUL byte)", path);
+  }
   try {
     cv::FileStorage fs(text, cv::FileStorage::READ | cv::FileStorage::MEMORY);
     if (!fs.isOpened()) {
@@ -579,7 +589,8 @@ Expected<Intrinsics> IntrinsicsFromFileStorage(const std::string& text, const st
     }
     if (auto ok = ValidateLens(out.lens, path + ": "); !ok) return tl::unexpected(ok.error());
     return out;
-  } catch (const cv::Exception& e) {
+  } catch (const std::exception& e) {
+    // cv::Exception, and the std::length_error OpenCV's parser lets escape on some inputs.
     return MakeError(ErrorCode::kParse, "{}: cannot parse as OpenCV FileStorage: {}", path,
                      e.what());
   }
