@@ -38,7 +38,8 @@ if(FLOORNAV_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
     message(FATAL_ERROR "FLOORNAV_FUZZ needs clang (libFuzzer): -DCMAKE_CXX_COMPILER=clang++")
   endif()
-  # clang-only warnings in code the fuzzers link (not parsers): kept as warnings here.
+  # The project's -Werror is tuned for gcc: clang's extra warnings (bitwise operators on
+  # bools, loop analysis) in code the fuzzers only link stay warnings in this build.
   set_source_files_properties(${PROJECT_SOURCE_DIR}/src/floornav/planning/internal/cspace.cc
     DIRECTORY ${PROJECT_SOURCE_DIR}/src/floornav/planning
     PROPERTIES COMPILE_OPTIONS -Wno-error=for-loop-analysis)
@@ -46,6 +47,9 @@ if(FLOORNAV_FUZZ)
     DIRECTORY ${PROJECT_SOURCE_DIR}/src/floornav/sim
     PROPERTIES COMPILE_OPTIONS
       "-Wno-error=bitwise-conditional-parentheses;-Wno-error=bitwise-instead-of-logical")
+  foreach(module vision localization nav web)
+    target_compile_options(floornav_${module} PRIVATE -Wno-error)
+  endforeach()
   # target, entry function, entry library
   set(FLOORNAV_FUZZ_TABLE
       map_yaml FuzzMapYaml map  map_image FuzzMapImage map  camera_file FuzzCameraFile camera

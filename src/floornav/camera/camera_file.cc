@@ -532,6 +532,22 @@ Expected<int> ImportedSide(double value, const std::string& path, const char* ke
   return side;
 }
 
+// An opencv-matrix node states its rows and cols, which OpenCV allocates before reading the
+// data: a lens matrix is at most 16 values, so anything larger is refused first.
+Expected<void> CheckSmallMatrix(const cv::FileNode& node, const std::string& path,
+                                const char* key) {
+  if (!node.isMap()) return {};  // a plain list: its size is what the file holds
+  for (const char* side : {"rows", "cols"}) {
+    const cv::FileNode n = node[side];
+    const double v = n.isInt() || n.isReal() ? static_cast<double>(n) : -1;
+    if (!(v >= 1 && v <= 16)) {
+      return MakeError(ErrorCode::kParse, "{}: {}.{} must be 1..16, got {}", path, key, side,
+                       n.isString() ? n.string() : fmt::format("{}", v));
+    }
+  }
+  return {};
+}
+
 Expected<Intrinsics> IntrinsicsFromFileStorage(const std::string& text, const std::string& path) {
   // OpenCV's in-memory parser reads past a NUL byte (a crash, found by fuzzing); a YAML or XML
   // text never holds one.
@@ -547,6 +563,7 @@ Expected<Intrinsics> IntrinsicsFromFileStorage(const std::string& text, const st
     std::string k_key, d_key;
     for (const char* key : {"camera_matrix", "cameraMatrix", "K", "M1", "M"}) {
       if (!fs[key].empty()) {
+        if (auto ok = CheckSmallMatrix(fs[key], path, key); !ok) return tl::unexpected(ok.error());
         fs[key] >> K;
         k_key = key;
         break;
@@ -555,6 +572,7 @@ Expected<Intrinsics> IntrinsicsFromFileStorage(const std::string& text, const st
     for (const char* key :
          {"distortion_coefficients", "distCoeffs", "dist_coeffs", "D", "D1", "distortion"}) {
       if (!fs[key].empty()) {
+        if (auto ok = CheckSmallMatrix(fs[key], path, key); !ok) return tl::unexpected(ok.error());
         fs[key] >> D;
         d_key = key;
         break;
