@@ -1,6 +1,7 @@
 // The damaged inputs of docs/limits.md through the CLI: each is refused with exit 1, a one-line
 // message naming the file, the field and the limit, and no output file, quickly, under a 3 GB
 // address-space limit (ulimit -v; not under the sanitizers, whose shadow memory needs more).
+#include <fmt/format.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -9,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
 
 #include "floornav/app/testing_cli.h"
 #include "floornav/core/testing/test_support.h"
@@ -49,7 +51,9 @@ class LimitsCliTest : public ::testing::Test {
     } else {
       EXPECT_FALSE(fs::exists(output)) << output << " was written";
     }
-    if (!sanitized) EXPECT_LT(seconds, 2.0);
+    if (!sanitized) {
+      EXPECT_LT(seconds, 2.0);
+    }
   }
 
   void WriteMapYaml(const std::string& name, const std::string& image, double resolution) const {

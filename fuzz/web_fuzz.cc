@@ -105,7 +105,8 @@ httplib::Request ParseRequest(std::string_view text) {
 }
 
 void CheckResponse(const httplib::Response& res) {
-  FLOORNAV_CHECK(res.status >= 100 && res.status <= 599);
+  // -1: not set by the handler, which cpp-httplib sends as 200.
+  FLOORNAV_CHECK(res.status == -1 || (res.status >= 100 && res.status <= 599));
   if (res.get_header_value("Content-Type").starts_with("application/json")) {
     const auto body = nlohmann::json::parse(res.body, nullptr, false);
     FLOORNAV_CHECK(!body.is_discarded());

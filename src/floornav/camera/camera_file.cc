@@ -370,7 +370,10 @@ Expected<CameraFile> CameraFileFromYaml(const std::string& text, std::string_vie
     if (!n) return tl::unexpected(n.error());
     auto v = rd.Integer(*n, key);
     if (!v) return tl::unexpected(v.error());
-    if (*v <= 0 || *v > limits::kMaxImageSidePx) {
+    if (*v <= 0) {
+      return MakeError(ErrorCode::kParse, "{}: must be positive, got {}", rd.Where(*n, key), *v);
+    }
+    if (*v > limits::kMaxImageSidePx) {
       return MakeError(ErrorCode::kParse, "{}: {} is outside the limit of 1..{} pixels",
                        rd.Where(*n, key), *v, limits::kMaxImageSidePx);
     }
