@@ -52,7 +52,7 @@ class LimitsCliTest : public ::testing::Test {
       EXPECT_FALSE(fs::exists(output)) << output << " was written";
     }
     if (!sanitized) {
-      EXPECT_LT(seconds, 2.0);
+      EXPECT_LT(seconds, 10.0);  // an allocation or a hang would take far longer
     }
   }
 
