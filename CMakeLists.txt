@@ -74,3 +74,8 @@ endforeach()
 # The arrows enforced: a file including a header across a missing arrow must not compile, one
 # including an allowed header must (cmake/arrow_check/).
 include(cmake/arrow_check/arrow_check.cmake)
+# The fuzz entry points and their corpus replay test (fuzz/CMakeLists.txt); they use every
+# parser, so only in a build of all modules.
+if(NOT FLOORNAV_ONLY)
+  add_subdirectory(fuzz)
+endif()

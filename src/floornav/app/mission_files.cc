@@ -8,6 +8,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "floornav/core/file_util.h"
+#include "floornav/core/json_text.h"
 #include "floornav/mapping/map_image.h"
 #include "floornav/mapping/map_io.h"
 
@@ -101,7 +102,7 @@ Expected<void> WriteMissionFiles(const std::string& out_dir, const eval::Mission
   if (auto ok = mapping::SaveMapImage(DrawMissionMap(run.picture), dir + "map.png"); !ok) return ok;
   if (auto ok = WriteFileAtomic(dir + "trajectory.csv", TrajectoryCsv(run.picture.rows)); !ok)
     return ok;
-  return WriteFileAtomic(dir + "report.json", eval::ToJson(run.report).dump(2) + "\n");
+  return WriteFileAtomic(dir + "report.json", JsonText(eval::ToJson(run.report), 2) + "\n");
 }
 
 Expected<void> WriteRobotMissionFiles(const std::string& out_dir,
@@ -118,7 +119,7 @@ Expected<void> WriteRobotMissionFiles(const std::string& out_dir,
   if (auto ok = mapping::SaveMapImage(mapping::RenderMapImage(run.map, d), dir + "map.png"); !ok)
     return ok;
   if (auto ok = WriteFileAtomic(dir + "trajectory.csv", TrajectoryCsv(run.rows)); !ok) return ok;
-  return WriteFileAtomic(dir + "report.json", eval::ToJson(run.report).dump(2) + "\n");
+  return WriteFileAtomic(dir + "report.json", JsonText(eval::ToJson(run.report), 2) + "\n");
 }
 
 eval::AcceptanceOutputs AcceptanceFiles(const std::string& dir) {

@@ -1,15 +1,15 @@
 # core: the vocabulary every module shares, with no I/O: geometry, Expected/Error, CHECK, clock.
 floornav_add_library(core
   SOURCES error.cc geometry.cc
-  HEADERS check.h clock.h error.h geometry.h
+  HEADERS check.h checked.h clock.h error.h geometry.h limits.h
   DEPS fmt::fmt tl::expected)
 
 # core_io: files, images, YAML configuration, logging and progress lines. Modules that read or
 # write files link it themselves (usually PRIVATE); algorithms never need it.
 floornav_add_library(core_io
   SOURCES config.cc file_util.cc image_io.cc log.cc progress.cc
-  HEADERS config.h file_util.h image_io.h log.h progress.h
-  DEPS floornav_core yaml-cpp opencv_core spdlog::spdlog
+  HEADERS config.h file_util.h image_io.h json_text.h log.h progress.h
+  DEPS floornav_core yaml-cpp opencv_core spdlog::spdlog nlohmann_json::nlohmann_json
   PRIVATE_DEPS opencv_imgproc opencv_imgcodecs)
 
 # Test-only helpers, linked by every test and benchmark.

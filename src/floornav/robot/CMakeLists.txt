@@ -6,3 +6,4 @@ floornav_add_library(robot
 
 floornav_add_test(p2os_protocol_test DEPS floornav_robot DATA_CASES CaptureTest[.])
 floornav_add_test(recording_test DEPS floornav_robot floornav_camera_testing)
+floornav_add_test(byte_link_test DEPS floornav_robot)

@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "floornav/core/file_util.h"
+#include "floornav/core/json_text.h"
 
 namespace floornav::robot {
 namespace {
@@ -122,7 +123,7 @@ std::string FrameToJson(const RecordedFrame& f) {
   if (!f.labels.empty()) j["labels"] = f.labels;
   j["collisions"] = f.collisions;
   if (f.command) j["command"] = json::array({f.command->first, f.command->second});
-  return j.dump();
+  return JsonText(j);
 }
 
 Expected<RecordedFrame> FrameFromJson(const std::string& line, const std::string& where) {
@@ -167,7 +168,7 @@ std::string HeaderToJson(const RecordingHeader& h) {
   for (const auto& p : h.sonar_poses) sonars.push_back(PoseJson(p));
   j["sonar_poses"] = sonars;
   j["sonar_max_range_m"] = h.sonar_max_range_m;
-  return j.dump(2) + "\n";
+  return JsonText(j, 2) + "\n";
 }
 
 Expected<RecordingHeader> HeaderFromJson(const std::string& text, const std::string& where) {

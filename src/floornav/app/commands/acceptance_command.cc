@@ -9,6 +9,7 @@
 #include "floornav/app/config.h"
 #include "floornav/app/mission_files.h"
 #include "floornav/core/file_util.h"
+#include "floornav/core/json_text.h"
 #include "floornav/eval/acceptance.h"
 
 namespace floornav::app {
@@ -103,7 +104,7 @@ FLOORNAV_COMMAND(acceptance, "acceptance",
         *o, MakeRunConfig(*config), !args->no_progress && !globals.json,
         args->out_dir.empty() ? eval::AcceptanceOutputs{} : AcceptanceFiles(args->out_dir));
     if (!report) return tl::unexpected(report.error());
-    const std::string text = eval::ToJson(*report).dump(2) + "\n";
+    const std::string text = JsonText(eval::ToJson(*report), 2) + "\n";
     if (auto ok = WriteFileAtomic(args->out_dir + "/acceptance.json", text); !ok)
       return tl::unexpected(ok.error());
     std::fputs(globals.json ? text.c_str() : eval::Summary(*report).c_str(), stdout);

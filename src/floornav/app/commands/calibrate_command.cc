@@ -21,6 +21,7 @@
 #include "floornav/camera/procedure.h"
 #include "floornav/core/file_util.h"
 #include "floornav/core/image_io.h"
+#include "floornav/core/json_text.h"
 #include "floornav/eval/sim_calibration.h"
 
 namespace floornav::app {
@@ -156,7 +157,7 @@ Expected<void> RunFloor(const FloorArgs& args, const GlobalOptions& globals) {
                         {"images", args.images},
                         {"camera", camera::CameraFileJson(*file)},
                         {"phase1", camera::Phase1Json(*phase1)}};
-    std::puts(j.dump(2).c_str());
+    std::puts(JsonText(j, 2).c_str());
   } else {
     std::fputs(camera::Phase1Text(*phase1).c_str(), stdout);
     std::printf("wrote %s (%s, %dx%d)\n", args.output.c_str(), camera::Describe(*target).c_str(),
@@ -216,7 +217,7 @@ Expected<void> RunRobot(const RobotArgs& args, const GlobalOptions& globals) {
                         {"views", paths},
                         {"camera", camera::CameraFileJson(file)},
                         {"phase2", camera::Phase2Json(*phase2)}};
-    std::puts(j.dump(2).c_str());
+    std::puts(JsonText(j, 2).c_str());
   } else {
     std::fputs(camera::Phase2Text(*phase2).c_str(), stdout);
     std::printf("wrote %s\n", args.output.c_str());
@@ -272,7 +273,7 @@ void PrintSimCalibration(const SimCalibrationArgs& args, const eval::SimCalibrat
                           {"alpha_error_deg", t.alpha_error_deg},
                           {"dx_error_mm", t.dx_error_mm},
                           {"dy_error_mm", t.dy_error_mm}}}};
-    std::puts(j.dump(2).c_str());
+    std::puts(JsonText(j, 2).c_str());
     return;
   }
   std::printf("%zu views of the square\n", result.images.size());

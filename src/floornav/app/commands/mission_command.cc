@@ -7,6 +7,7 @@
 #include "floornav/app/command.h"
 #include "floornav/app/config.h"
 #include "floornav/app/mission_files.h"
+#include "floornav/core/json_text.h"
 #include "floornav/eval/mission.h"
 #include "floornav/eval/robot_mission.h"
 
@@ -165,7 +166,7 @@ Expected<void> RunOnRobot(const MissionArgs& a, const eval::MissionOptions& o,
   if (!run->outcome) return run->outcome;
   const eval::RobotMissionReport& report = run->report;
   if (globals.json) {
-    std::fputs((eval::ToJson(report).dump(2) + "\n").c_str(), stdout);
+    std::fputs((JsonText(eval::ToJson(report), 2) + "\n").c_str(), stdout);
   } else {
     std::printf("robot %s: %s after %.0f s, %.1f m driven; wrote %s/\n", report.robot_name.c_str(),
                 report.reached ? "goal reached" : "stopped", report.time_s, report.distance_m,
@@ -183,7 +184,7 @@ Expected<void> RunInSimulator(const MissionArgs& a, const eval::MissionOptions& 
   if (!run) return tl::unexpected(run.error());
   if (auto ok = WriteMissionFiles(a.out_dir, *run); !ok) return ok;
   if (globals.json) {
-    std::fputs((eval::ToJson(run->report).dump(2) + "\n").c_str(), stdout);
+    std::fputs((JsonText(eval::ToJson(run->report), 2) + "\n").c_str(), stdout);
   } else {
     std::fputs(eval::Summary(run->report).c_str(), stdout);
     std::printf("  wrote %s/{map.yaml,map.pgm,map.png,trajectory.csv,report.json}\n",

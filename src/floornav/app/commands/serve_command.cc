@@ -11,6 +11,7 @@
 #include "floornav/app/web/live_session.h"
 #include "floornav/app/web/server.h"
 #include "floornav/app/web/web_dir.h"
+#include "floornav/core/json_text.h"
 #include "floornav/core/log.h"
 #include "floornav/foxglove/bridge.h"
 #include "floornav/mapping/map_io.h"
@@ -172,7 +173,7 @@ FLOORNAV_COMMAND(serve, "serve",
         out["foxglove_url"] = bridge->Url();
         out["foxglove_port"] = bridge->port();
       }
-      std::printf("%s\n", out.dump().c_str());
+      std::printf("%s\n", JsonText(out).c_str());
     } else {
       std::printf("floornav serve: open %s (Ctrl-C to stop)\n", (*server)->Url().c_str());
       if (bridge) std::printf("floornav serve: Foxglove at %s\n", bridge->Url().c_str());
