@@ -6,9 +6,19 @@ floornav_add_library(eval
   SOURCES ground_truth.cc run_recorder.cc rig.cc phase.cc coverage.cc kidnap.cc survey.cc
           calibration_check.cc sim_calibration.cc camera_choice.cc options.cc mission_report.cc
           mission.cc robot_mission.cc acceptance_report.cc acceptance.cc
+          splits.cc
   DEPS floornav_core floornav_camera floornav_mapping floornav_planning floornav_robot
        floornav_sim floornav_nav nlohmann_json::nlohmann_json)
 
+# The compiled-in default of the splits file (eval/splits.yaml at the repository root).
+set_source_files_properties(splits.cc PROPERTIES
+  COMPILE_DEFINITIONS FLOORNAV_SPLITS_FILE="${PROJECT_SOURCE_DIR}/eval/splits.yaml")
+
+# The studies of `floornav eval` (accuracy on the fixed splits).
+add_subdirectory(studies)
+
+# The fixed tune/validation splits file reader.
+floornav_add_test(splits_test DEPS floornav_eval)
 # The calibration procedure in the simulator against the simulator's true camera.
 floornav_add_test(sim_calibration_test DEPS floornav_eval)
 # Ground truth, coverage and the survey's frontier choice.

@@ -1,0 +1,192 @@
+#include "floornav/eval/studies/suite.h"
+
+#include <fmt/format.h>
+
+#include <chrono>
+#include <map>
+#include <tuple>
+
+#include "floornav/eval/studies/acceptance_study.h"
+#include "floornav/eval/studies/calibration_study.h"
+#include "floornav/eval/studies/planning_study.h"
+#include "floornav/eval/studies/vision_study.h"
+
+namespace floornav::eval::studies {
+namespace {
+
+// The quick suite's subset: a few planning queries per map, a few photos per calibration set,
+// one world with two goals per split. The vision study is fast enough to run whole.
+constexpr int kQuickQueriesPerMap = 5;
+constexpr int kQuickCalibrationImages = 3;
+constexpr int kQuickAcceptanceGoals = 2;
+constexpr int kFullAcceptanceGoals = 20;
+
+// Localization on map windows and real logs: the hook for the study localization/ is getting.
+// Until it exists the suite lists the study as skipped with this reason.
+constexpr const char* kLocalizationPending =
+    "no study API in localization/ yet (hook: the localization entry of RunSuite)";
+
+class Runner {
+ public:
+  Runner(const ProgressFn& progress, SuiteResults& r) : progress_(progress), results_(r) {}
+
+  // Runs `study` and files its measurements under `split`, timing it.
+  template <class Fn>
+  Expected<void> Run(const std::string& study, const std::string& split, Fn fn) {
+    if (progress_) progress_(fmt::format("[{}] {} ...", split, study));
+    const auto start = std::chrono::steady_clock::now();
+    Expected<std::vector<Measurement>> ms = fn();
+    if (!ms) return tl::unexpected(Annotate(ms.error(), study + " study on " + split));
+    const double s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    for (auto& m : *ms) results_.measurements.push_back({split, std::move(m)});
+    results_.timings.push_back({study, split, s});
+    if (progress_) progress_(fmt::format("[{}] {} done in {:.1f} s", split, study, s));
+    return {};
+  }
+
+ private:
+  const ProgressFn& progress_;
+  SuiteResults& results_;
+};
+
+}  // namespace
+
+Expected<SuiteResults> RunSuite(const SuiteOptions& o, const Splits& splits,
+                                const ProgressFn& progress) {
+  SuiteResults results;
+  results.suite = o.quick ? "quick" : "full";
+  results.splits = o.splits;
+  Runner runner(progress, results);
+  for (const auto& split : o.splits) {
+    if (split != "tune" && split != "validation") {
+      return MakeError(ErrorCode::kUsage, "unknown split '{}' (tune or validation)", split);
+    }
+  }
+  for (const auto& split : o.splits) {
+    auto ran_vision = runner.Run("vision", split, [&] {
+      return RunVisionStudy({o.data_dir, splits.hospital_floor.Get(split), {}, o.vision}, progress);
+    });
+    if (!ran_vision) return tl::unexpected(ran_vision.error());
+    auto ran_planning = runner.Run("planning", split, [&] {
+      return RunPlanningStudy(
+          {o.data_dir, splits.moving_ai.Get(split), o.quick ? kQuickQueriesPerMap : 0}, progress);
+    });
+    if (!ran_planning) return tl::unexpected(ran_planning.error());
+  }
+  auto ran_calibration = runner.Run("calibration", "once", [&] {
+    return RunCalibrationStudy({o.data_dir, o.quick ? kQuickCalibrationImages : 0}, progress);
+  });
+  if (!ran_calibration) return tl::unexpected(ran_calibration.error());
+  for (const auto& split : o.splits) {
+    auto ran_acceptance = runner.Run("acceptance", split, [&] {
+      const auto& worlds = splits.worlds.Get(split);
+      AcceptanceStudyInputs in;
+      in.data_dir = o.data_dir;
+      in.worlds = o.quick && !worlds.empty() ? std::vector<std::string>{worlds.front()} : worlds;
+      in.goals_per_world = o.quick ? kQuickAcceptanceGoals : kFullAcceptanceGoals;
+      in.seed = splits.Seeds(split).first;
+      return RunAcceptanceStudy(in, o.run, progress);
+    });
+    if (!ran_acceptance) return tl::unexpected(ran_acceptance.error());
+  }
+  results.skipped.push_back({"localization", kLocalizationPending});
+  return results;
+}
+
+namespace {
+
+nlohmann::json ToJson(const Measurement& m) {
+  return {
+      {"metric", m.metric}, {"conditions", m.conditions}, {"value", m.value}, {"items", m.items}};
+}
+
+// One table row: a (study, metric, conditions) with its value on each split.
+struct Row {
+  std::string study, metric, conditions;
+  std::map<std::string, const Measurement*> by_split;
+};
+
+std::vector<Row> Rows(const SuiteResults& r) {
+  std::vector<Row> rows;
+  std::map<std::tuple<std::string, std::string, std::string>, std::size_t> index;
+  for (const auto& sm : r.measurements) {
+    const auto key = std::make_tuple(sm.m.study, sm.m.metric, sm.m.conditions);
+    auto it = index.find(key);
+    if (it == index.end()) {
+      it = index.emplace(key, rows.size()).first;
+      rows.push_back({sm.m.study, sm.m.metric, sm.m.conditions, {}});
+    }
+    rows[it->second].by_split[sm.split] = &sm.m;
+  }
+  return rows;
+}
+
+const Measurement* Find(const Row& row, const std::string& split) {
+  auto it = row.by_split.find(split);
+  return it == row.by_split.end() ? nullptr : it->second;
+}
+
+}  // namespace
+
+nlohmann::json ToJson(const SuiteResults& r, const Provenance& p) {
+  nlohmann::json j;
+  j["suite"] = r.suite;
+  j["splits"] = r.splits;
+  j["provenance"] = {
+      {"commit", p.commit}, {"splits_file", p.splits_file}, {"data_dir", p.data_dir}};
+  j["studies"] = nlohmann::json::object();
+  for (const auto& sm : r.measurements) j["studies"][sm.m.study][sm.split].push_back(ToJson(sm.m));
+  j["rows"] = nlohmann::json::array();
+  for (const auto& row : Rows(r)) {
+    nlohmann::json e{{"study", row.study}, {"metric", row.metric}, {"conditions", row.conditions}};
+    for (const auto& [split, m] : row.by_split)
+      e[split] = {{"value", m->value}, {"items", m->items}};
+    j["rows"].push_back(e);
+  }
+  j["skipped"] = nlohmann::json::array();
+  for (const auto& s : r.skipped) {
+    j["skipped"].push_back({{"study", s.study}, {"reason", s.reason}});
+    j["studies"][s.study] = {{"skipped", s.reason}};
+  }
+  j["timings"] = nlohmann::json::array();
+  for (const auto& t : r.timings) {
+    j["timings"].push_back({{"study", t.study}, {"split", t.split}, {"wall_s", t.wall_s}});
+  }
+  return j;
+}
+
+std::string ToMarkdown(const SuiteResults& r, const Provenance& p) {
+  std::string out = "# floornav evaluation results\n\n";
+  out += fmt::format(
+      "Generated by `floornav eval --suite {}` from commit `{}`, splits `{}`, data `{}`. "
+      "Figures on `validation` were never used to choose a parameter; `tune` is beside them.\n\n",
+      r.suite, p.commit.empty() ? "unknown" : p.commit, p.splits_file, p.data_dir);
+  out += "| study | metric | conditions | tune | validation | items (tune / validation) |\n";
+  out += "|---|---|---|---|---|---|\n";
+  auto value = [](const Measurement* m) { return m ? fmt::format("{:.4f}", m->value) : "-"; };
+  auto items = [](const Measurement* m) { return m ? fmt::format("{}", m->items) : "-"; };
+  for (const auto& row : Rows(r)) {
+    if (const Measurement* once = Find(row, "once")) {
+      out +=
+          fmt::format("| {} | {} | {} | {:.4f} (not split) | {:.4f} (not split) | {} |\n",
+                      row.study, row.metric, row.conditions, once->value, once->value, once->items);
+      continue;
+    }
+    const Measurement* t = Find(row, "tune");
+    const Measurement* v = Find(row, "validation");
+    out += fmt::format("| {} | {} | {} | {} | {} | {} / {} |\n", row.study, row.metric,
+                       row.conditions, value(t), value(v), items(t), items(v));
+  }
+  if (!r.skipped.empty()) {
+    out += "\nNot run:\n\n";
+    for (const auto& s : r.skipped) out += fmt::format("- {}: {}\n", s.study, s.reason);
+  }
+  out += "\nWall time per study:\n\n";
+  for (const auto& t : r.timings) {
+    out += fmt::format("- {} ({}): {:.1f} s\n", t.study, t.split, t.wall_s);
+  }
+  return out;
+}
+
+}  // namespace floornav::eval::studies
