@@ -50,3 +50,11 @@ clean:
 .PHONY: acceptance
 acceptance: build
 	$(BUILD)/bin/floornav acceptance --out out/acceptance
+
+# The full evaluation suite (docs/eval.md): every study on tune and validation, written to
+# out/eval/, and docs/results.md regenerated from it (naming the commit and the data).
+.PHONY: eval
+eval: build
+	$(BUILD)/bin/floornav eval --suite full --out out/eval \
+	  --commit "$$(git rev-parse --short HEAD)$$(git diff --quiet HEAD || echo -dirty)"
+	cp out/eval/results.md docs/results.md

@@ -12,7 +12,7 @@ namespace {
 
 // One row set over `goals` (the path ratio over the goals that have one).
 void Emit(const std::string& world, const std::vector<GoalOutcome>& goals, std::uint64_t seed,
-          std::vector<Measurement>& out) {
+          bool seed_in_conditions, std::vector<Measurement>& out) {
   int reached = 0, collisions = 0, with_ratio = 0;
   double ratio_sum = 0.0;
   for (const auto& g : goals) {
@@ -23,7 +23,9 @@ void Emit(const std::string& world, const std::vector<GoalOutcome>& goals, std::
       ++with_ratio;
     }
   }
-  const std::string c = fmt::format("{}, seed {}, {}", world, seed, kAcceptanceConditions);
+  const std::string c = seed_in_conditions
+                            ? fmt::format("{}, seed {}, {}", world, seed, kAcceptanceConditions)
+                            : fmt::format("{}, {}", world, kAcceptanceConditions);
   const int n = static_cast<int>(goals.size());
   const double d = n > 0 ? n : 1;
   out.push_back({"acceptance", "goals reached", c, reached / d, n});
@@ -65,10 +67,11 @@ Expected<std::vector<Measurement>> RunAcceptanceStudy(const AcceptanceStudyInput
     options.keep_map = false;
     auto report = RunAcceptance(options, config, /*show_progress=*/false);
     if (!report) return tl::unexpected(Annotate(report.error(), world));
-    Emit(world, report->goals, in.seed, out);
+    Emit(world, report->goals, in.seed, true, out);
     all.insert(all.end(), report->goals.begin(), report->goals.end());
   }
-  if (in.worlds.size() > 1) Emit("all worlds", all, in.seed, out);
+  // The same conditions on every split, so that the tune and validation figures pair up.
+  Emit("the split's worlds, its first seed", all, in.seed, false, out);
   return out;
 }
 

@@ -164,12 +164,12 @@ std::string ToMarkdown(const SuiteResults& r, const Provenance& p) {
       r.suite, p.commit.empty() ? "unknown" : p.commit, p.splits_file, p.data_dir);
   out += "| study | metric | conditions | tune | validation | items (tune / validation) |\n";
   out += "|---|---|---|---|---|---|\n";
-  auto value = [](const Measurement* m) { return m ? fmt::format("{:.4f}", m->value) : "-"; };
+  auto value = [](const Measurement* m) { return m ? fmt::format("{:.4g}", m->value) : "-"; };
   auto items = [](const Measurement* m) { return m ? fmt::format("{}", m->items) : "-"; };
   for (const auto& row : Rows(r)) {
     if (const Measurement* once = Find(row, "once")) {
       out +=
-          fmt::format("| {} | {} | {} | {:.4f} (not split) | {:.4f} (not split) | {} |\n",
+          fmt::format("| {} | {} | {} | {:.4g} (not split) | {:.4g} (not split) | {} |\n",
                       row.study, row.metric, row.conditions, once->value, once->value, once->items);
       continue;
     }

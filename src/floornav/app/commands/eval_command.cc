@@ -1,0 +1,86 @@
+// floornav eval [--split tune|validation|both] [--suite quick|full] [--out DIR]
+//               [--splits FILE] [--data DIR] [--commit HASH]
+// Runs the accuracy studies (eval/studies) on the fixed splits and writes DIR/results.json and
+// DIR/results.md (the tune/validation table). Progress goes to stderr.
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <memory>
+#include <string>
+
+#include "floornav/app/command.h"
+#include "floornav/app/config.h"
+#include "floornav/core/file_util.h"
+#include "floornav/eval/splits.h"
+#include "floornav/eval/studies/suite.h"
+
+namespace floornav::app {
+namespace {
+
+struct EvalArgs {
+  std::string split = "both";
+  std::string suite = "full";
+  std::string out_dir = "out/eval";
+  std::string splits_file = eval::DefaultSplitsPath();
+  std::string data_dir;
+  std::string commit;
+};
+
+std::string DataDir(const std::string& flag) {
+  if (!flag.empty()) return flag;
+  const char* env = std::getenv("FLOORNAV_SHARED_DATA");
+  return env ? env : "../shared/data";
+}
+
+Expected<void> Run(const EvalArgs& args, const GlobalOptions& globals) {
+  auto config = LoadFloornavConfig(globals);
+  if (!config) return tl::unexpected(config.error());
+  auto splits = eval::LoadSplits(args.splits_file);
+  if (!splits) return tl::unexpected(splits.error());
+  eval::studies::SuiteOptions options;
+  options.data_dir = DataDir(args.data_dir);
+  if (args.split == "both") {
+    options.splits = {"tune", "validation"};
+  } else {
+    options.splits = {args.split};
+  }
+  options.quick = args.suite == "quick";
+  options.vision = config->vision;
+  options.run = MakeRunConfig(*config);
+  if (auto ok = EnsureDirectory(args.out_dir); !ok) return ok;
+
+  auto results = eval::studies::RunSuite(options, *splits, [](const std::string& line) {
+    std::fprintf(stderr, "eval: %s\n", line.c_str());
+  });
+  if (!results) return tl::unexpected(results.error());
+  const eval::studies::Provenance provenance{args.commit, args.splits_file, options.data_dir};
+  const std::filesystem::path out(args.out_dir);
+  if (auto ok = WriteFileAtomic((out / "results.json").string(),
+                                eval::studies::ToJson(*results, provenance).dump(2) + "\n");
+      !ok) {
+    return ok;
+  }
+  const std::string markdown = eval::studies::ToMarkdown(*results, provenance);
+  if (auto ok = WriteFileAtomic((out / "results.md").string(), markdown); !ok) return ok;
+  if (!globals.json) std::printf("%s", markdown.c_str());
+  return {};
+}
+
+FLOORNAV_COMMAND(eval, "eval",
+                 "Accuracy studies on the fixed tune/validation splits: results.json, results.md") {
+  auto args = std::make_shared<EvalArgs>();
+  cmd.add_option("--split", args->split, "tune, validation or both")
+      ->check(CLI::IsMember({"tune", "validation", "both"}));
+  cmd.add_option("--suite", args->suite, "quick (the tests' subset) or full")
+      ->check(CLI::IsMember({"quick", "full"}));
+  cmd.add_option("--out", args->out_dir, "write DIR/results.json and DIR/results.md");
+  cmd.add_option("--splits", args->splits_file, "the splits file (default: the repository's)")
+      ->check(CLI::ExistingFile);
+  cmd.add_option("--data", args->data_dir,
+                 "shared data folder (default: $FLOORNAV_SHARED_DATA or ../shared/data)");
+  cmd.add_option("--commit", args->commit, "the commit the build came from (for the report)");
+  return [args](const GlobalOptions& globals) { return Run(*args, globals); };
+}
+
+}  // namespace
+}  // namespace floornav::app

@@ -1,0 +1,43 @@
+// `floornav eval --suite quick` through the executable: both splits and every study appear in
+// results.json (localization as skipped until its study exists), and results.md is the table.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "floornav/app/testing_cli.h"
+#include "floornav/core/testing/test_support.h"
+
+namespace floornav::app {
+namespace {
+
+TEST(EvalCliTest, QuickSuiteWritesBothSplitsAndEveryStudy) {
+  FLOORNAV_REQUIRE_DATA("vision/hospital-floor");
+  const auto out = std::filesystem::temp_directory_path() / "floornav_eval_cli_test";
+  std::filesystem::remove_all(out);
+  const auto r = testing::RunFloornav(FLOORNAV_EXE,
+                                      "eval --suite quick --out '" + out.string() + "' --data '" +
+                                          floornav::testing::SharedDataDir().string() + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("eval: "), std::string::npos) << "progress on stderr";
+  const auto j = testing::ReadJson((out / "results.json").string());
+  EXPECT_EQ(j["suite"], "quick");
+  EXPECT_EQ(j["splits"], (nlohmann::json{"tune", "validation"}));
+  for (const char* study : {"vision", "planning", "acceptance"}) {
+    for (const char* split : {"tune", "validation"}) {
+      ASSERT_TRUE(j["studies"].contains(study)) << study;
+      ASSERT_TRUE(j["studies"][study].contains(split)) << study << " " << split;
+      EXPECT_FALSE(j["studies"][study][split].empty()) << study << " " << split;
+    }
+  }
+  ASSERT_TRUE(j["studies"].contains("calibration"));
+  EXPECT_FALSE(j["studies"]["calibration"]["once"].empty());
+  ASSERT_TRUE(j["studies"].contains("localization"));
+  EXPECT_TRUE(j["studies"]["localization"].contains("skipped"));
+  const std::string md = testing::ReadTextFile((out / "results.md").string());
+  EXPECT_NE(md.find("| study | metric | conditions | tune | validation |"), std::string::npos);
+  EXPECT_NE(md.find("true-pose starts, fresh map per goal, exact camera"), std::string::npos);
+  std::filesystem::remove_all(out);
+}
+
+}  // namespace
+}  // namespace floornav::app
