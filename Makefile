@@ -55,6 +55,6 @@ acceptance: build
 # out/eval/, and docs/results.md regenerated from it (naming the commit and the data).
 .PHONY: eval
 eval: build
-	$(BUILD)/bin/floornav eval --suite full --out out/eval \
+	$(BUILD)/bin/floornav eval --suite full --out out/eval --splits eval/splits.yaml \
 	  --commit "$$(git rev-parse --short HEAD)$$(git diff --quiet HEAD || echo -dirty)"
 	cp out/eval/results.md docs/results.md
