@@ -19,6 +19,7 @@ add_executable(floornav main.cc
   commands/acceptance_command.cc
   commands/bench_command.cc
   commands/calibrate_command.cc
+  commands/eval_command.cc
   commands/localize_command.cc
   commands/map_command.cc
   commands/mission_command.cc
@@ -31,7 +32,7 @@ add_executable(floornav main.cc
   commands/segment_command.cc
   commands/serve_command.cc
   commands/world_image_command.cc)
-target_link_libraries(floornav PRIVATE floornav_app nlohmann_json::nlohmann_json)
+target_link_libraries(floornav PRIVATE floornav_app floornav_eval_studies nlohmann_json::nlohmann_json)
 set_target_properties(floornav PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
 # The commands end to end, through the floornav executable (testing_cli.h runs it).
@@ -71,3 +72,7 @@ floornav_add_cli_test(serve_cli_test SOURCES serve_cli_test.cc testing_cli.cc DE
 
 # The robot section: one robot model that every module takes its robot from.
 floornav_add_test(robot_config_test DEPS floornav_app)
+
+# `floornav eval --suite quick` (every study on both splits) through the executable.
+floornav_add_cli_test(eval_cli_test SOURCES ../eval/studies/eval_cli_test.cc testing_cli.cc
+  DEPS floornav_core_io nlohmann_json::nlohmann_json LABELS data)
