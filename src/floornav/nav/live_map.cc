@@ -19,9 +19,8 @@ std::int64_t CellKey(mapping::CellIndex c) {
 
 }  // namespace
 
-LiveMap::LiveMap(const mapping::VoteGridOptions& grid, const ReplanOptions& replan,
-                 std::optional<mapping::SonarVoteOptions> sonar_votes)
-    : grid_options_(grid), replan_(replan), sonar_votes_(std::move(sonar_votes)), live_(grid) {}
+LiveMap::LiveMap(const mapping::VoteGridOptions& grid, const ReplanOptions& replan)
+    : grid_options_(grid), replan_(replan), live_(grid) {}
 
 void LiveMap::Clear() {
   live_ = mapping::VoteGrid(grid_options_);
@@ -29,11 +28,10 @@ void LiveMap::Clear() {
   marks_.clear();
 }
 
-Expected<bool> LiveMap::IntegrateFrame(const mapping::FrameIntegrator& integrator,
-                                       const cv::Mat& mask, const Pose2& T_map_base,
-                                       Timestamp now) {
+Expected<bool> LiveMap::IntegrateFrame(const mapping::FramePipeline& pipeline, const cv::Mat& mask,
+                                       const Pose2& T_map_base, Timestamp now) {
   const bool track = replan_.transient_obstacle_s > 0;
-  auto stats = integrator.Integrate(mask, T_map_base, live_, track ? &occupied_votes_ : nullptr);
+  auto stats = pipeline.IntegrateMask(mask, T_map_base, live_, track ? &occupied_votes_ : nullptr);
   if (!stats) return tl::unexpected(stats.error());
   if (stats->free_cells + stats->occupied_cells == 0) return false;
   if (track) NoteTransientObstacles(T_map_base.translation(), now);
@@ -106,16 +104,10 @@ bool LiveMap::ReleaseTransientObstacles(Point2 robot, Timestamp now) {
   return released > 0;
 }
 
-bool LiveMap::IntegrateSonar(const robot::SonarScan& scan,
-                             const std::vector<robot::SonarTransducer>& layout,
-                             const Pose2& T_map_base) {
-  if (!sonar_votes_) return false;
-  std::vector<mapping::SonarReading> readings;
-  const std::size_t n = std::min(scan.ranges_m.size(), layout.size());
-  readings.reserve(n);
-  for (std::size_t i = 0; i < n; ++i)
-    readings.push_back({layout[i].T_base_sonar, scan.ranges_m[i]});
-  const auto ok = mapping::IntegrateSonar(readings, T_map_base, *sonar_votes_, live_);
+bool LiveMap::IntegrateSonar(const mapping::FramePipeline& pipeline,
+                             const std::vector<double>& ranges_m, const Pose2& T_map_base) {
+  if (!pipeline.votes_sonar()) return false;
+  const auto ok = pipeline.IntegrateSonar(ranges_m, T_map_base, live_);
   return ok && ok->free_cells + ok->occupied_cells > 0;
 }
 

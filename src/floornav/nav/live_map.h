@@ -14,20 +14,16 @@
 #include "floornav/core/clock.h"
 #include "floornav/core/error.h"
 #include "floornav/core/geometry.h"
-#include "floornav/mapping/frame_integrator.h"
+#include "floornav/mapping/frame_pipeline.h"
 #include "floornav/mapping/occupancy_grid.h"
-#include "floornav/mapping/sonar_votes.h"
 #include "floornav/mapping/vote_grid.h"
 #include "floornav/nav/replan_options.h"
-#include "floornav/robot/robot_base.h"
 
 namespace floornav::nav {
 
 class LiveMap {
  public:
-  // `sonar_votes`: the sonar votes each scan adds (nullopt: none).
-  LiveMap(const mapping::VoteGridOptions& grid, const ReplanOptions& replan,
-          std::optional<mapping::SonarVoteOptions> sonar_votes);
+  LiveMap(const mapping::VoteGridOptions& grid, const ReplanOptions& replan);
 
   const mapping::VoteGrid& votes() const { return live_; }
   // Forgets everything: votes, transient cells and marks (the robot was carried).
@@ -35,13 +31,15 @@ class LiveMap {
   // A new goal: every barrier may be forgotten once again (ForgetWeakestBarrier).
   void NewGoal() { forgotten_cells_.clear(); }
 
-  // Integrates a frame's floor mask seen from T_map_base; true when a cell got a vote. With
-  // replanning.transient_obstacle_s, its obstacle votes on floor seen free start transient cells.
-  Expected<bool> IntegrateFrame(const mapping::FrameIntegrator& integrator, const cv::Mat& mask,
+  // Integrates a frame's floor mask seen from T_map_base (pipeline step 2); true when a cell
+  // got a vote. With replanning.transient_obstacle_s, its obstacle votes on floor seen free
+  // start transient cells.
+  Expected<bool> IntegrateFrame(const mapping::FramePipeline& pipeline, const cv::Mat& mask,
                                 const Pose2& T_map_base, Timestamp now);
-  // The sonar votes of one scan from T_map_base; true when a cell got a vote.
-  bool IntegrateSonar(const robot::SonarScan& scan,
-                      const std::vector<robot::SonarTransducer>& layout, const Pose2& T_map_base);
+  // The sonar votes of one scan's ranges from T_map_base (pipeline step 3); true when a cell
+  // got a vote. False, nothing voted, when the pipeline's sonar does not vote or on an error.
+  bool IntegrateSonar(const mapping::FramePipeline& pipeline, const std::vector<double>& ranges_m,
+                      const Pose2& T_map_base);
   // Transient cells no frame has voted occupied for transient_obstacle_s, 1.5 m or more from
   // `robot`, become unknown; checked once a second. True when a cell was released.
   bool ReleaseTransientObstacles(Point2 robot, Timestamp now);
@@ -87,7 +85,6 @@ class LiveMap {
 
   mapping::VoteGridOptions grid_options_;
   ReplanOptions replan_;
-  std::optional<mapping::SonarVoteOptions> sonar_votes_;
   mapping::VoteGrid live_;  // map frame
   std::vector<TimedMark> marks_;
   // Obstacle cells standing on floor the camera saw free, by CellKey, with when a frame last

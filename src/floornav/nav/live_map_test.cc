@@ -4,6 +4,8 @@
 
 #include <cmath>
 
+#include "floornav/mapping/testing/synthetic_camera.h"
+
 namespace floornav::nav {
 namespace {
 
@@ -11,28 +13,30 @@ using mapping::CellState;
 
 Timestamp At(double s) { return Timestamp{FromSeconds(s)}; }
 
-// One sonar looking along +x from the axle.
-std::vector<robot::SonarTransducer> OneSonar() { return {{Pose2{}}}; }
-
-robot::SonarScan Echo(double range_m) {
-  robot::SonarScan scan;
-  scan.ranges_m = {range_m};
-  return scan;
+// A pipeline (masks given, no segmentation) whose one sonar looks along +x from the axle and
+// votes with `sonar` (nullopt: the sonar does not vote).
+mapping::FramePipeline OneSonarPipeline(std::optional<mapping::SonarVoteOptions> sonar) {
+  mapping::FramePipelineSetup setup;
+  setup.camera = mapping::testing::MakePinholeFloorCamera();
+  setup.sonar = std::move(sonar);
+  setup.sonar_poses = {Pose2{}};
+  return mapping::FramePipeline(std::move(setup));
 }
 
-// A live map whose sonar votes echoes as obstacles.
+// A live map (SeeWall votes echoes into it as obstacles).
 LiveMap SonarMap(const ReplanOptions& replan = {}) {
-  return LiveMap(mapping::VoteGridOptions{}, replan, mapping::SonarVoteOptions{});
+  return LiveMap(mapping::VoteGridOptions{}, replan);
 }
 
 // Votes an echo `range_m` ahead of `from` often enough to be an obstacle.
 void SeeWall(LiveMap& map, const Pose2& from, double range_m) {
-  for (int i = 0; i < 6; ++i) ASSERT_TRUE(map.IntegrateSonar(Echo(range_m), OneSonar(), from));
+  const mapping::FramePipeline pipeline = OneSonarPipeline(mapping::SonarVoteOptions{});
+  for (int i = 0; i < 6; ++i) ASSERT_TRUE(map.IntegrateSonar(pipeline, {range_m}, from));
 }
 
 TEST(LiveMapTest, WithoutSonarVotesTheSonarLeavesTheMapAlone) {
-  LiveMap map(mapping::VoteGridOptions{}, ReplanOptions{}, std::nullopt);
-  EXPECT_FALSE(map.IntegrateSonar(Echo(1.0), OneSonar(), Pose2{}));
+  LiveMap map(mapping::VoteGridOptions{}, ReplanOptions{});
+  EXPECT_FALSE(map.IntegrateSonar(OneSonarPipeline(std::nullopt), {1.0}, Pose2{}));
   EXPECT_EQ(map.votes().KnownBounds().max_x, map.votes().KnownBounds().min_x);
 }
 

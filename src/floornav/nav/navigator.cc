@@ -49,15 +49,30 @@ std::optional<mapping::SonarVoteOptions> LiveSonarVotes(const NavigatorOptions& 
   return clearing;
 }
 
+// The live maps' frame pipeline: the navigator's segmentation, frame and grid options, the
+// sonar votes of LiveSonarVotes from the transducers of `layout`.
+mapping::FramePipelineSetup LivePipelineSetup(const camera::FloorCamera& camera,
+                                              const NavigatorOptions& o,
+                                              const std::vector<robot::SonarTransducer>& layout) {
+  mapping::FramePipelineSetup setup;
+  setup.camera = camera;
+  setup.segmentation = o.vision;
+  setup.frame = o.mapping.frame;
+  setup.resolution_m = o.mapping.grid.resolution_m;
+  setup.sonar = LiveSonarVotes(o);
+  setup.sonar_poses.reserve(layout.size());
+  for (const robot::SonarTransducer& t : layout) setup.sonar_poses.push_back(t.T_base_sonar);
+  return setup;
+}
+
 }  // namespace
 
 Navigator::Impl::Impl(camera::FloorCamera cam, NavigatorOptions opts,
                       const std::vector<robot::SonarTransducer>& sonar_layout)
     : camera(std::move(cam)),
       options(std::move(opts)),
-      segmenter(options.vision),
-      integrator(camera, options.mapping.frame, options.mapping.grid.resolution_m),
-      live(options.mapping.grid, options.replanning, LiveSonarVotes(options)),
+      pipeline(LivePipelineSetup(camera, options, sonar_layout)),
+      live(options.mapping.grid, options.replanning),
       route(NavPlannerOptions(options), options.safety_margin_m, options.replanning,
             options.mapping.grid.resolution_m),
       follower(options.follower),
@@ -68,7 +83,7 @@ Navigator::Impl::Impl(camera::FloorCamera cam, NavigatorOptions opts,
       relocalizer(options.relocalization, options.localization, options.mapping.grid,
                   options.safety, options.robot_width_m, options.safety_margin_m),
       reference_clearance_m(
-          ReferenceClearanceM(camera, segmenter.options(), options.safety.robot_front_m)) {}
+          ReferenceClearanceM(camera, pipeline.segmentation(), options.safety.robot_front_m)) {}
 
 NavigatorState Navigator::Impl::Published() const {
   NavigatorState s = st;

@@ -74,7 +74,7 @@ bool Navigator::Impl::TakeOdometry(const robot::Odometry& odometry) {
 
 void Navigator::Impl::ProcessSonar(const robot::SonarScan& scan) {
   governor.OnScan(scan, pose.T_odom_base, now);
-  if (st.localized && live.IntegrateSonar(scan, governor.layout(), pose.T_map_base))
+  if (st.localized && live.IntegrateSonar(pipeline, scan.ranges_m, pose.T_map_base))
     ++st.map_version;
 }
 
@@ -84,7 +84,7 @@ void Navigator::Impl::ProcessFrame(const robot::Frame& frame) {
       ToSeconds(now - last_frame_time) < options.frame_min_period_s)
     return;
   const auto t0 = std::chrono::steady_clock::now();
-  auto mask = segmenter.Segment(frame.bgr);
+  auto mask = pipeline.Segment(frame.bgr);
   st.timings.segment_ms = MsSince(t0);
   if (!mask) {
     SetStatus("frame skipped: " + mask.error().message);
@@ -121,7 +121,7 @@ void Navigator::Impl::CorrectPose(bool facing_obstacle) {
   in.blocked = governor.blocked();
   in.front_near_stop = governor.FrontCloserThan(options.safety.stop_distance_m);
   in.front_near_turn = governor.FrontCloserThan(options.tracking.min_front_clearance_m);
-  corrector.CorrectFrame(last_mask, integrator, in, pose, st.timings);
+  corrector.CorrectFrame(last_mask, pipeline.integrator(), in, pose, st.timings);
 }
 
 void Navigator::Impl::IntegrateFrame() {
@@ -129,13 +129,13 @@ void Navigator::Impl::IntegrateFrame() {
   bool changed = false;
   if (st.localized) {
     const Expected<bool> integrated =
-        live.IntegrateFrame(integrator, last_mask, pose.T_map_base, now);
+        live.IntegrateFrame(pipeline, last_mask, pose.T_map_base, now);
     if (!integrated)
       SetStatus("frame skipped: " + integrated.error().message);
     else
       changed = *integrated;
   }
-  relocalizer.IntegrateFrame(integrator, last_mask, pose.T_local_odom * pose.T_odom_base);
+  relocalizer.IntegrateFrame(pipeline, last_mask, pose.T_local_odom * pose.T_odom_base);
   st.timings.integrate_ms = MsSince(t1);
   if (changed) ++st.map_version;
 }

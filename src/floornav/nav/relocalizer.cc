@@ -97,10 +97,10 @@ void Relocalizer::SetReference(mapping::OccupancyGrid reference, Timestamp now) 
   last_track_ = now;
 }
 
-void Relocalizer::IntegrateFrame(const mapping::FrameIntegrator& integrator, const cv::Mat& mask,
+void Relocalizer::IntegrateFrame(const mapping::FramePipeline& pipeline, const cv::Mat& mask,
                                  const Pose2& T_local_base) {
   if (!reference_) return;
-  (void)integrator.Integrate(mask, T_local_base, local_);
+  (void)pipeline.IntegrateMask(mask, T_local_base, local_);
 }
 
 void Relocalizer::AddMotion(double distance_m, double turn_rad) {

@@ -14,7 +14,7 @@
 #include "floornav/core/error.h"
 #include "floornav/core/geometry.h"
 #include "floornav/localization/map_matcher.h"
-#include "floornav/mapping/frame_integrator.h"
+#include "floornav/mapping/frame_pipeline.h"
 #include "floornav/mapping/occupancy_grid.h"
 #include "floornav/mapping/vote_grid.h"
 #include "floornav/nav/pose_corrector.h"
@@ -118,7 +118,7 @@ class Relocalizer {
   const mapping::OccupancyGrid* reference() const { return reference_ ? &*reference_ : nullptr; }
   const mapping::VoteGrid& local() const { return local_; }
   // Integrates a frame into the local map (seen from T_local_base; only with a reference).
-  void IntegrateFrame(const mapping::FrameIntegrator& integrator, const cv::Mat& mask,
+  void IntegrateFrame(const mapping::FramePipeline& pipeline, const cv::Mat& mask,
                       const Pose2& T_local_base);
   // The odometry moved `distance_m` and turned `turn_rad` (absolute) this cycle.
   void AddMotion(double distance_m, double turn_rad);

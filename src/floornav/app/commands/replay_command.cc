@@ -26,9 +26,10 @@ struct ReplayArgs {
   bool no_progress = false;
 };
 
-// Re-runs the navigator's pipeline offline on a recording (docs/recording-format.md): every
-// frame is segmented and integrated at its recorded odometry pose, the sonar is checked, and
-// with --goal the navigator plans and computes the commands it would have sent (open loop).
+// Re-runs the navigator offline on a recording (docs/recording-format.md): every frame is fed to
+// the navigator, whose frame pipeline (mapping::FramePipeline, the one the map command uses)
+// segments it and integrates it at its recorded odometry pose; the sonar is checked, and with
+// --goal the navigator plans and computes the commands it would have sent (open loop).
 FLOORNAV_COMMAND(replay, "replay",
                  "Re-run the navigation pipeline offline on a recording; writes the map and the "
                  "commands the navigator would have sent") {

@@ -26,8 +26,9 @@ struct Navigator::Impl {
   // --- configuration and parts ---
   camera::FloorCamera camera;
   NavigatorOptions options;
-  vision::FloorSegmenter segmenter;
-  mapping::FrameIntegrator integrator;
+  // Frames to maps (segmentation, the masks' and the sonar's votes) for the live map and the
+  // relocalizer's local map.
+  mapping::FramePipeline pipeline;
   LiveMap live;
   RoutePlanner route;
   PathFollower follower;
