@@ -139,7 +139,189 @@ struct NearestObstacle {
   }
 };
 
+// The map window a match may reach: the predicted points' bounds plus the search reach (the
+// field, widened by `wide`, the largest step and the largest turn's sweep at max range).
+mapping::CellBounds MatchWindow(const std::vector<Point2>& points_base, const Pose2& predicted,
+                                const mapping::VoteGrid& map, const TrackingOptions& o,
+                                double wide) {
+  double lx = 1e18, ly = 1e18, hx = -1e18, hy = -1e18;
+  for (Point2 pb : points_base) {
+    const Point2 p = predicted * pb;
+    lx = std::min(lx, p.x), ly = std::min(ly, p.y), hx = std::max(hx, p.x), hy = std::max(hy, p.y);
+  }
+  const double reach = wide * o.field_max_m + o.max_step_m +
+                       o.max_step_yaw_rad * o.max_point_range_m + 2 * map.resolution_m();
+  const mapping::CellIndex c0 = map.CellAt({lx - reach, ly - reach});
+  const mapping::CellIndex c1 = map.CellAt({hx + reach, hy + reach});
+  return mapping::CellBounds{c0.x, c0.y, c1.x + 1, c1.y + 1};
+}
+
+// The window's obstacle image (CV_8U, 0 at obstacle cells, 255 elsewhere) and how many obstacle
+// cells it holds.
+struct ObstacleImage {
+  cv::Mat free_img;
+  int obstacles = 0;
+};
+
+// Where the reference map knows a cell, it says whether the cell is an obstacle; the live map
+// only fills in what the reference never saw. A live map built from a pose a little off (after a
+// relocalization) would otherwise hold the pose where it is, and a person standing on the
+// reference's floor is nothing to match. `reference` is used only at the map's resolution.
+ObstacleImage WindowObstacles(const mapping::VoteGrid& map, const mapping::OccupancyGrid* reference,
+                              const mapping::CellBounds& bounds) {
+  const int w = bounds.width(), h = bounds.height();
+  const std::vector<std::int8_t> votes = map.VotesIn(bounds);
+  ObstacleImage image;
+  image.free_img = cv::Mat(h, w, CV_8UC1, cv::Scalar(255));
+  const int occ = map.options().occupied_threshold;
+  std::optional<mapping::CellIndex> ref0;
+  if (reference && reference->width() > 0 &&
+      std::abs(reference->resolution_m() - map.resolution_m()) < 1e-9)
+    ref0 = reference->geometry().CellAt(map.CellCenter({bounds.min_x, bounds.min_y}));
+  for (int y = 0; y < h; ++y) {
+    std::uint8_t* row = image.free_img.ptr<std::uint8_t>(y);
+    const std::int8_t* vrow = votes.data() + static_cast<std::size_t>(y) * w;
+    for (int x = 0; x < w; ++x) {
+      bool occupied = vrow[x] <= occ;
+      if (ref0) {
+        const mapping::CellIndex rc{ref0->x + x, ref0->y + y};
+        const mapping::CellState r =
+            reference->geometry().Contains(rc) ? reference->at(rc) : mapping::CellState::kUnknown;
+        if (r != mapping::CellState::kUnknown) occupied = r == mapping::CellState::kOccupied;
+      }
+      if (occupied) {
+        row[x] = 0;
+        ++image.obstacles;
+      }
+    }
+  }
+  return image;
+}
+
+// The likelihood field of one match: the window's nearest obstacles, placed in the map.
+class MatchField {
+ public:
+  MatchField(const ObstacleImage& image, const mapping::VoteGrid& map,
+             const mapping::CellBounds& bounds)
+      : w_(bounds.width()),
+        h_(bounds.height()),
+        res_(map.resolution_m()),
+        inv_res_(1.0 / res_),
+        cc_(map.CellCenter({bounds.min_x, bounds.min_y})) {
+    near_.occupied = image.free_img;
+    near_.Build();
+  }
+
+  // One residual (point to the local line) or two (point to the cell, at corners and blobs)
+  // per point of `points_base` at `pose` (x, y, yaw) against its nearest obstacle cell within
+  // field_max_m; calls point_done() before each point and f(residual, jacobian) per residual.
+  template <class F, class D>
+  void ForEachResidual(const std::vector<Point2>& points_base, const Eigen::Vector3d& pose,
+                       double field_max_m, F&& f, D&& point_done) const {
+    const double c = std::cos(pose[2]), s = std::sin(pose[2]);
+    for (Point2 pb : points_base) {
+      point_done();
+      const Point2 p{pose[0] + c * pb.x - s * pb.y, pose[1] + s * pb.x + c * pb.y};
+      const int ix = static_cast<int>(std::lround((p.x - cc_.x) * inv_res_));
+      const int iy = static_cast<int>(std::lround((p.y - cc_.y) * inv_res_));
+      if (ix < 0 || iy < 0 || ix >= w_ || iy >= h_) continue;
+      if (near_.dist.at<float>(iy, ix) * res_ > field_max_m) continue;
+      const int label = near_.labels.at<int>(iy, ix);
+      const cv::Point qc = near_.label_cell[static_cast<std::size_t>(label)];
+      if (qc.x < 0) continue;
+      const Point2 q{cc_.x + qc.x * res_, cc_.y + qc.y * res_};
+      const Point2 dp_dyaw{-s * pb.x - c * pb.y, c * pb.x - s * pb.y};
+      const auto& line = near_.LineAt(label);
+      if (line.is_line) {
+        const Point2 n = line.normal;
+        f(Dot(n, p - q), Eigen::Vector3d(n.x, n.y, Dot(n, dp_dyaw)));
+      } else {
+        f(p.x - q.x, Eigen::Vector3d(1.0, 0.0, dp_dyaw.x));
+        f(p.y - q.y, Eigen::Vector3d(0.0, 1.0, dp_dyaw.y));
+      }
+    }
+  }
+
+ private:
+  int w_ = 0;
+  int h_ = 0;
+  double res_ = 0.0;
+  double inv_res_ = 0.0;
+  Point2 cc_;  // the centre of the window's first cell
+  NearestObstacle near_;
+};
+
+// Gauss-Newton from `x` with a prior centred on `centre` (standard deviations prior_xy_m and
+// `prior_yaw`), Cauchy weights; the field, the robust scale and the prior's standard
+// deviations all multiplied by `scale`.
+Eigen::Vector3d SolvePose(const MatchField& field, const std::vector<Point2>& points_base,
+                          const TrackingOptions& o, double prior_yaw, Eigen::Vector3d x,
+                          const Eigen::Vector3d& centre, double scale) {
+  const double point_info = 1.0 / (o.point_sigma_m * o.point_sigma_m);
+  const double pxy = scale * o.prior_xy_m, pyaw = scale * prior_yaw;
+  const Eigen::Vector3d prior(1.0 / (pxy * pxy), 1.0 / (pxy * pxy), 1.0 / (pyaw * pyaw));
+  const double robust = scale * o.robust_scale_m;
+  const double inv_c2 = 1.0 / (robust * robust);
+  for (int it = 0; it < o.iterations; ++it) {
+    Eigen::Matrix3d H = prior.asDiagonal();
+    Eigen::Vector3d g = prior.cwiseProduct(x - centre);
+    field.ForEachResidual(
+        points_base, x, scale * o.field_max_m,
+        [&](double r, const Eigen::Vector3d& J) {
+          const double wgt = point_info / (1.0 + r * r * inv_c2);
+          H.noalias() += wgt * J * J.transpose();
+          g.noalias() += wgt * r * J;
+        },
+        [] {});
+    const Eigen::Vector3d step = H.ldlt().solve(-g);
+    if (!step.allFinite()) break;
+    x += step;
+    if (step.head<2>().norm() < 1e-4 && std::abs(step[2]) < 1e-4) break;
+  }
+  return x;
+}
+
+struct MatchFit {
+  int inliers = 0;
+  double rms_m = 0.0;  // the inliers' residual
+};
+
+// Inliers are points (a corner point's two residuals must both be within inlier_m), so the
+// inlier fraction says how much of the frame the map explains.
+MatchFit EvaluatePose(const MatchField& field, const std::vector<Point2>& points_base,
+                      const TrackingOptions& o, const Eigen::Vector3d& x) {
+  double sum2 = 0.0;
+  int inliers = 0;
+  int state = 0;  // the current point: 0 none yet, 1 all residuals in, 2 one out
+  double point_sum2 = 0.0;
+  auto close_point = [&] {
+    if (state == 1) {
+      ++inliers;
+      sum2 += point_sum2;
+    }
+    state = 0;
+    point_sum2 = 0.0;
+  };
+  field.ForEachResidual(
+      points_base, x, o.field_max_m,
+      [&](double r, const Eigen::Vector3d&) {
+        if (std::abs(r) < o.inlier_m) {
+          point_sum2 += r * r;
+          if (state == 0) state = 1;
+        } else {
+          state = 2;
+        }
+      },
+      close_point);
+  close_point();
+  return {inliers, inliers > 0 ? std::sqrt(sum2 / inliers) : 0.0};
+}
+
 }  // namespace
+
+bool ScanTracker::Enough(int inliers, int points) const {
+  return inliers >= options_.min_inliers && inliers >= options_.min_inlier_fraction * points;
+}
 
 TrackResult ScanTracker::Match(const std::vector<Point2>& points_base, const Pose2& predicted,
                                const mapping::VoteGrid& map,
@@ -154,175 +336,52 @@ TrackResult ScanTracker::Match(const std::vector<Point2>& points_base, const Pos
     result.reason = "too few foot points";
     return result;
   }
-  // The window: the predicted points' bounds plus the search reach.
-  double lx = 1e18, ly = 1e18, hx = -1e18, hy = -1e18;
-  for (Point2 pb : points_base) {
-    const Point2 p = predicted * pb;
-    lx = std::min(lx, p.x), ly = std::min(ly, p.y), hx = std::max(hx, p.x), hy = std::max(hy, p.y);
-  }
   const double wide = wide_search ? o.wide_search_scale : 1.0;  // Validate: >= 1
-  const double reach = wide * o.field_max_m + o.max_step_m +
-                       o.max_step_yaw_rad * o.max_point_range_m + 2 * map.resolution_m();
-  const mapping::CellIndex c0 = map.CellAt({lx - reach, ly - reach});
-  const mapping::CellIndex c1 = map.CellAt({hx + reach, hy + reach});
-  const mapping::CellBounds bounds{c0.x, c0.y, c1.x + 1, c1.y + 1};
+  const mapping::CellBounds bounds = MatchWindow(points_base, predicted, map, o, wide);
   const int w = bounds.width(), h = bounds.height();
   if (w <= 2 || h <= 2 || static_cast<long>(w) * h > 4'000'000) {
     result.reason = "bad window";
     return result;
   }
-  const std::vector<std::int8_t> votes = map.VotesIn(bounds);
-  cv::Mat free_img(h, w, CV_8UC1, cv::Scalar(255));
-  const int occ = map.options().occupied_threshold;
-  int obstacles = 0;
-  std::optional<mapping::CellIndex> ref0;
-  if (reference && reference->width() > 0 &&
-      std::abs(reference->resolution_m() - map.resolution_m()) < 1e-9)
-    ref0 = reference->geometry().CellAt(map.CellCenter({bounds.min_x, bounds.min_y}));
-  for (int y = 0; y < h; ++y) {
-    std::uint8_t* row = free_img.ptr<std::uint8_t>(y);
-    const std::int8_t* vrow = votes.data() + static_cast<std::size_t>(y) * w;
-    for (int x = 0; x < w; ++x) {
-      // Where the reference map knows a cell, it says whether the cell is an obstacle; the
-      // live map only fills in what the reference never saw. A live map built from a pose a
-      // little off (after a relocalization) would otherwise hold the pose where it is, and a
-      // person standing on the reference's floor is nothing to match.
-      bool occupied = vrow[x] <= occ;
-      if (ref0) {
-        const mapping::CellIndex rc{ref0->x + x, ref0->y + y};
-        const mapping::CellState r =
-            reference->geometry().Contains(rc) ? reference->at(rc) : mapping::CellState::kUnknown;
-        if (r != mapping::CellState::kUnknown) occupied = r == mapping::CellState::kOccupied;
-      }
-      if (occupied) {
-        row[x] = 0;
-        ++obstacles;
-      }
-    }
-  }
-  if (obstacles < o.min_inliers / 2) {
+  const ObstacleImage obstacles = WindowObstacles(map, reference, bounds);
+  if (obstacles.obstacles < o.min_inliers / 2) {
     result.reason = "no map obstacles near";
     return result;
   }
-  NearestObstacle near;
-  near.occupied = free_img;
-  near.Build();
-  const double res = map.resolution_m();
-  const double inv_res = 1.0 / res;
-  const Point2 cc = map.CellCenter({bounds.min_x, bounds.min_y});
-
-  // One residual (point to the local line) or two (point to the cell, at corners and blobs)
-  // per point against its nearest obstacle cell; calls f(residual, jacobian) per residual.
-  auto residuals = [&](const Eigen::Vector3d& pose, double field_max_m, auto&& f,
-                       auto&& point_done) {
-    const double c = std::cos(pose[2]), s = std::sin(pose[2]);
-    for (Point2 pb : points_base) {
-      point_done();
-      const Point2 p{pose[0] + c * pb.x - s * pb.y, pose[1] + s * pb.x + c * pb.y};
-      const int ix = static_cast<int>(std::lround((p.x - cc.x) * inv_res));
-      const int iy = static_cast<int>(std::lround((p.y - cc.y) * inv_res));
-      if (ix < 0 || iy < 0 || ix >= w || iy >= h) continue;
-      if (near.dist.at<float>(iy, ix) * res > field_max_m) continue;
-      const int label = near.labels.at<int>(iy, ix);
-      const cv::Point qc = near.label_cell[static_cast<std::size_t>(label)];
-      if (qc.x < 0) continue;
-      const Point2 q{cc.x + qc.x * res, cc.y + qc.y * res};
-      const Point2 dp_dyaw{-s * pb.x - c * pb.y, c * pb.x - s * pb.y};
-      const auto& line = near.LineAt(label);
-      if (line.is_line) {
-        const Point2 n = line.normal;
-        f(Dot(n, p - q), Eigen::Vector3d(n.x, n.y, Dot(n, dp_dyaw)));
-      } else {
-        f(p.x - q.x, Eigen::Vector3d(1.0, 0.0, dp_dyaw.x));
-        f(p.y - q.y, Eigen::Vector3d(0.0, 1.0, dp_dyaw.y));
-      }
-    }
-  };
-
-  // Gauss-Newton from `x` with a prior centred on `centre`, the field, the robust scale and
-  // the prior's standard deviations all multiplied by `scale`.
+  const MatchField field(obstacles, map, bounds);
   const double prior_yaw = motion_measured ? o.prior_yaw_measured_rad : o.prior_yaw_rad;
-  const double point_info = 1.0 / (o.point_sigma_m * o.point_sigma_m);
-  auto solve = [&](Eigen::Vector3d x, const Eigen::Vector3d& centre, double scale) {
-    const double pxy = scale * o.prior_xy_m, pyaw = scale * prior_yaw;
-    const Eigen::Vector3d prior(1.0 / (pxy * pxy), 1.0 / (pxy * pxy), 1.0 / (pyaw * pyaw));
-    const double robust = scale * o.robust_scale_m;
-    const double inv_c2 = 1.0 / (robust * robust);
-    for (int it = 0; it < o.iterations; ++it) {
-      Eigen::Matrix3d H = prior.asDiagonal();
-      Eigen::Vector3d g = prior.cwiseProduct(x - centre);
-      residuals(
-          x, scale * o.field_max_m,
-          [&](double r, const Eigen::Vector3d& J) {
-            const double wgt = point_info / (1.0 + r * r * inv_c2);
-            H.noalias() += wgt * J * J.transpose();
-            g.noalias() += wgt * r * J;
-          },
-          [] {});
-      const Eigen::Vector3d step = H.ldlt().solve(-g);
-      if (!step.allFinite()) break;
-      x += step;
-      if (step.head<2>().norm() < 1e-4 && std::abs(step[2]) < 1e-4) break;
-    }
-    return x;
-  };
-  // Inliers are points (a corner point's two residuals must both be small), so the inlier
-  // fraction says how much of the frame the map explains. Returns {inliers, rms}.
-  auto evaluate = [&](const Eigen::Vector3d& x) {
-    double sum2 = 0.0;
-    int inliers = 0;
-    int state = 0;  // the current point: 0 none yet, 1 all residuals in, 2 one out
-    double point_sum2 = 0.0;
-    auto close_point = [&] {
-      if (state == 1) {
-        ++inliers;
-        sum2 += point_sum2;
-      }
-      state = 0;
-      point_sum2 = 0.0;
-    };
-    residuals(
-        x, o.field_max_m,
-        [&](double r, const Eigen::Vector3d&) {
-          if (std::abs(r) < o.inlier_m) {
-            point_sum2 += r * r;
-            if (state == 0) state = 1;
-          } else {
-            state = 2;
-          }
-        },
-        close_point);
-    close_point();
-    return std::pair{inliers, inliers > 0 ? std::sqrt(sum2 / inliers) : 0.0};
-  };
-  auto enough = [&](int inliers) {
-    return inliers >= o.min_inliers && inliers >= o.min_inlier_fraction * result.points;
-  };
   const Eigen::Vector3d x_pred(predicted.x, predicted.y, predicted.yaw_rad);
-  Eigen::Vector3d x = solve(x_pred, x_pred, 1.0);
-  auto [inliers, rms] = evaluate(x);
-  if (!enough(inliers) && wide > 1.0) {
+  Eigen::Vector3d x = SolvePose(field, points_base, o, prior_yaw, x_pred, x_pred, 1.0);
+  MatchFit fit = EvaluatePose(field, points_base, o, x);
+  if (!Enough(fit.inliers, result.points) && wide > 1.0) {
     // Too far off for the field: search wide (field, robust scale and prior all wider), then
     // refine at the normal scale about the wide result. Kept only if the map then explains
     // enough of the frame.
-    const Eigen::Vector3d x_wide = solve(x_pred, x_pred, wide);
-    const Eigen::Vector3d x_refined = solve(x_wide, x_wide, 1.0);
-    const auto [wide_inliers, wide_rms] = evaluate(x_refined);
-    if (enough(wide_inliers)) {
+    const Eigen::Vector3d x_wide =
+        SolvePose(field, points_base, o, prior_yaw, x_pred, x_pred, wide);
+    const Eigen::Vector3d x_refined =
+        SolvePose(field, points_base, o, prior_yaw, x_wide, x_wide, 1.0);
+    const MatchFit wide_fit = EvaluatePose(field, points_base, o, x_refined);
+    if (Enough(wide_fit.inliers, result.points)) {
       x = x_refined;
-      inliers = wide_inliers;
-      rms = wide_rms;
+      fit = wide_fit;
     }
   }
-  const Pose2 corrected{x[0], x[1], NormalizeAngle(x[2])};
+  Judge(Pose2{x[0], x[1], NormalizeAngle(x[2])}, fit.inliers, fit.rms_m, predicted, result);
+  return result;
+}
+
+void ScanTracker::Judge(const Pose2& corrected, int inliers, double rms_m, const Pose2& predicted,
+                        TrackResult& result) const {
+  const TrackingOptions& o = options_;
   result.proposed = corrected;
   result.correction_m = Distance(corrected.translation(), predicted.translation());
   result.correction_yaw_rad = AngleDifference(corrected.yaw_rad, predicted.yaw_rad);
   result.inliers = inliers;
-  result.rms_m = rms;
+  result.rms_m = rms_m;
   if (!IsFinite(corrected)) {
     result.reason = "diverged";
-  } else if (!enough(result.inliers)) {
+  } else if (!Enough(result.inliers, result.points)) {
     result.reason = "too few inliers";
   } else if (result.correction_m > o.max_step_m ||
              std::abs(result.correction_yaw_rad) > o.max_step_yaw_rad) {
@@ -331,7 +390,6 @@ TrackResult ScanTracker::Match(const std::vector<Point2>& points_base, const Pos
     result.accepted = true;
     result.T_map_base = corrected;
   }
-  return result;
 }
 
 }  // namespace floornav::nav

@@ -161,6 +161,14 @@ class ScanTracker {
   const TrackingOptions& options() const { return options_; }
 
  private:
+  // Whether `inliers` of `points` foot points are enough to trust a match (min_inliers and
+  // min_inlier_fraction).
+  bool Enough(int inliers, int points) const;
+  // Fills the verdict of `result` on the match's pose `corrected`: why it is refused, or
+  // accepted as T_map_base.
+  void Judge(const Pose2& corrected, int inliers, double rms_m, const Pose2& predicted,
+             TrackResult& result) const;
+
   camera::FloorCamera camera_;
   TrackingOptions options_;
   int width_ = 0;
