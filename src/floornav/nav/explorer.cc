@@ -25,6 +25,40 @@ Expected<void> Validate(const ExploreOptions& o) {
   return {};
 }
 
+Expected<void> Validate(const SurveyOptions& o) {
+  FLOORNAV_NAV_TRY(Positive(o.radius_m, "survey radius_m"));
+  FLOORNAV_NAV_TRY(NonNegative(o.done_m, "survey done_m"));
+  FLOORNAV_NAV_TRY(Positive(o.neighbour_m, "survey neighbour_m"));
+  if (o.min_cells < 1) return MakeError(ErrorCode::kConfig, "survey min_cells must be >= 1");
+  FLOORNAV_NAV_TRY(NonNegative(o.cells_per_m, "survey cells_per_m"));
+  return {};
+}
+
+namespace {
+
+// Whether no obstacle cell of `map` lies on the segment from `a` to `b` (sampled every cell,
+// the ends excluded).
+bool LineOfSight(const mapping::OccupancyGrid& map, Point2 a, Point2 b) {
+  const double d = Distance(a, b);
+  const double step = map.geometry().resolution_m;
+  for (double t = step; t < d - step; t += step)
+    if (map.StateAt(a + (b - a) * (t / d)) == mapping::CellState::kOccupied) return false;
+  return true;
+}
+
+// Whether the free cell (x, y) of `map` has an unknown 4-neighbour (outside the grid is unknown).
+bool NextToUnknown(const mapping::OccupancyGrid& map, int x, int y) {
+  using mapping::CellState;
+  const auto& g = map.geometry();
+  const auto state = [&](int cx, int cy) {
+    return g.Contains({cx, cy}) ? map.at(cx, cy) : CellState::kUnknown;
+  };
+  return state(x + 1, y) == CellState::kUnknown || state(x - 1, y) == CellState::kUnknown ||
+         state(x, y + 1) == CellState::kUnknown || state(x, y - 1) == CellState::kUnknown;
+}
+
+}  // namespace
+
 void Explorer::Start(bool paper, Timestamp now) {
   paper_ = paper;
   visited_.clear();
@@ -61,6 +95,43 @@ bool Explorer::Visited(Point2 target) const {
   for (Point2 v : visited_)
     if (Distance(v, target) < 2.0 * options_.frontier_reached_m) visited = true;
   return visited;
+}
+
+// The survey's frontier cells, in row-major order: free, next to unknown space, within
+// radius_m of `centre`, farther than done_m from every visited target, in sight of `centre`.
+std::vector<Point2> Explorer::SurveyFrontier(const mapping::OccupancyGrid& map, Point2 centre,
+                                             const SurveyOptions& survey) const {
+  const auto& g = map.geometry();
+  std::vector<Point2> frontier;
+  for (int y = 0; y < g.height; ++y)
+    for (int x = 0; x < g.width; ++x) {
+      if (map.at(x, y) != mapping::CellState::kFree) continue;
+      const Point2 p = g.CellCenter({x, y});
+      if (Distance(p, centre) > survey.radius_m) continue;
+      if (!NextToUnknown(map, x, y)) continue;
+      bool done = false;
+      for (Point2 v : visited_) done = done || Distance(v, p) < survey.done_m;
+      if (!done && LineOfSight(map, centre, p)) frontier.push_back(p);
+    }
+  return frontier;
+}
+
+std::optional<Point2> Explorer::NextSurveyTarget(const mapping::OccupancyGrid& map, Point2 centre,
+                                                 Point2 robot, const SurveyOptions& survey) const {
+  const std::vector<Point2> frontier = SurveyFrontier(map, centre, survey);
+  std::optional<Point2> best;
+  double best_score = -1e9;
+  for (Point2 f : frontier) {
+    int cells = 0;
+    for (Point2 q : frontier) cells += Distance(f, q) < survey.neighbour_m;
+    if (cells < survey.min_cells) continue;
+    const double score = cells - survey.cells_per_m * Distance(f, robot);
+    if (score > best_score) {
+      best_score = score;
+      best = f;
+    }
+  }
+  return best;
 }
 
 bool Explorer::TimeUp(Timestamp now) const {

@@ -1,7 +1,8 @@
 // The explorer (DESIGN §5, kExplore): which frontier between free and unknown space to drive to
 // next, which targets are done, and when an exploration ends. It plans nothing itself: the
-// navigator (or a mission's survey) plans to the ranked targets in order and reports the ones
-// it could not reach with MarkVisited.
+// navigator plans to the ranked targets in order and reports the ones it could not reach with
+// MarkVisited. A survey of one room (a mission's, before the kidnapping) chooses its targets
+// with NextSurveyTarget instead.
 #pragma once
 
 #include <optional>
@@ -40,6 +41,27 @@ void VisitFields(ExploreOptions& o, V& v) {
   v("max_time_s", o.max_time_s);
 }
 
+// The survey's frontier choice (Explorer::NextSurveyTarget): frontier cells of the robot's map
+// (free cells next to unknown ones, where the floor was seen but the walls beyond the mapping
+// range were not) around a centre and in its line of sight, scored by their neighbours.
+struct SurveyOptions {
+  double radius_m = 5.0;     // frontier cells farther than this from the centre are ignored
+  double done_m = 1.5;       // frontier cells this close to a visited target are done
+  double neighbour_m = 1.0;  // a cell's neighbours: the frontier cells closer than this
+  int min_cells = 12;        // cells with fewer neighbours (itself included) are ignored
+  double cells_per_m = 3.0;  // score: neighbours less this many per metre from the robot
+};
+Expected<void> Validate(const SurveyOptions& o);
+
+template <class V>
+void VisitFields(SurveyOptions& o, V& v) {
+  v("radius_m", o.radius_m);
+  v("done_m", o.done_m);
+  v("neighbour_m", o.neighbour_m);
+  v("min_cells", o.min_cells);
+  v("cells_per_m", o.cells_per_m);
+}
+
 // A frontier worth driving to: the cell nearest its centroid the robot can stand on.
 struct FrontierTarget {
   double cost = 0.0;  // distance from the robot - size_weight_m * the cluster's cells
@@ -65,6 +87,14 @@ class Explorer {
   // A target reached, found stale or unreachable: it and its surroundings are not chosen again
   // in this exploration.
   void MarkVisited(Point2 target) { visited_.push_back(target); }
+  const std::vector<Point2>& visited() const { return visited_; }
+
+  // The survey's next target (SurveyOptions): of the frontier cells of `map` within radius_m
+  // of `centre`, in its line of sight (the room it stands in) and not done, the one with the
+  // best score; the first of equal scores in row-major order. nullopt when no cell has
+  // min_cells neighbours.
+  std::optional<Point2> NextSurveyTarget(const mapping::OccupancyGrid& map, Point2 centre,
+                                         Point2 robot, const SurveyOptions& survey) const;
 
   // Whether the exploration has run for longer than max_time_s (never when 0).
   bool TimeUp(Timestamp now) const;
@@ -83,6 +113,8 @@ class Explorer {
 
  private:
   bool Visited(Point2 target) const;
+  std::vector<Point2> SurveyFrontier(const mapping::OccupancyGrid& map, Point2 centre,
+                                     const SurveyOptions& survey) const;
 
   ExploreOptions options_;
   bool paper_ = false;
