@@ -294,8 +294,8 @@ bool FloorOdometry::FitLevel(int k, const Pyramid& pyramid, const cv::Mat& mask,
     offset += delta(3);
     // Converged: on the fine patch when the step moved no point by more than 1 mm. The coarse
     // levels bring the fit within a millimetre, and from there one step lands well inside the
-    // measured accuracy (floor_odometry_bench: 0.089 mrad mean error, against 0.086 mrad when
-    // stopping at 0.1 mm, which takes a second fine iteration almost every frame). A coarse
+    // fit's accuracy; a finer stop costs a second fine iteration almost every frame for next to
+    // nothing (floor_odometry_bench; docs/design-notes-nav.md). A coarse
     // level only has to bring the fit within reach of the next (a tenth of its cell).
     const double moved = std::hypot(delta(0), delta(1)) + std::abs(delta(2)) * options_.far_m;
     if (moved < (k == 0 ? 1e-3 : 0.1 * level.cell_m)) break;

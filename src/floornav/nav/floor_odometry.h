@@ -2,9 +2,9 @@
 // measured by aligning the floor just ahead of the robot in both.
 //
 // Why: a differential base's odometry turns ~1% wrong in every turn in place (the wheel base
-// is never known exactly) and a navigating robot turns a lot (looking around, recovering):
-// measured in the acceptance runs, 50 rad of turning for 50 m of driving is common, and the
-// heading error it leaves rotates each new room of the map. The floor right in front of the
+// is never known exactly) and a navigating robot turns a lot (looking around, recovering, as
+// much turning as driving; docs/design-notes-nav.md), and the heading error it leaves rotates
+// each new room of the map. The floor right in front of the
 // camera is seen at millimetre resolution, and its texture (speckle, carpet, tile grain) moves
 // rigidly with the base: aligning it measures the rotation to a small fraction of a degree,
 // whatever the walls do.
@@ -58,17 +58,16 @@ struct FloorOdometryOptions {
   double min_valid_fraction = 0.35;  // of the patch, floor in both frames
   double max_rms = 12.0;             // gray levels, after the fit
   // The fit's rotation standard deviation (from the photometric information at
-  // intensity_sigma) must be below this: a flat (textureless) patch is refused. Measured on the
-  // simulator's speckled floor 0.00012 rad, on a plain floor with sensor noise 0.00047 rad.
+  // intensity_sigma) must be below this: a flat (textureless) patch is refused, a textured one
+  // passes (docs/design-notes-nav.md).
   double max_yaw_sigma_rad = 0.00025;
   // |measured - odometry| rotation per frame: at most max_yaw_step_still_rad plus
   // max_yaw_step_per_rad of the odometry's own rotation in the frame, and never more than
   // max_yaw_step_rad. The odometry's heading error grows with the turn (wheel-base error,
   // wheel slip); driving straight it is a fraction of a milliradian a frame, so a large
   // "correction" there is a fit pulled by something moving in the patch (a person's feet
-  // stepping through it): measured on the acceptance runs, 52 of 80,000 frames commanded
-  // straight were corrected by 0.015-0.05 rad, 36 of them in the office with its walking
-  // person, and one goal ended 1.38 m off after four such frames in a back-off.
+  // stepping through it), and a few of them in a row put a goal far off
+  // (docs/design-notes-nav.md).
   double max_yaw_step_rad = 0.05;
   double max_yaw_step_still_rad = 0.015;
   double max_yaw_step_per_rad = 0.35;

@@ -1,6 +1,7 @@
 // The navigator: the paper's whole loop (Fig. 1, DESIGN §5) as one steppable object.
 //
-//   frame -> floor segmentation -> vote grid (map frame, via T_map_odom * odometry)
+//   frame -> mapping::FramePipeline (floor segmentation -> vote grid, map frame, via
+//            T_map_odom * odometry)
 //   vote grid (+ reference map + sonar obstacles) -> planning grid -> visibility planner -> path
 //   path -> follower -> sonar safety -> velocity command
 //   recent local map (odom frame) -> map matcher against the reference map -> T_map_odom
@@ -8,6 +9,17 @@
 // One Update() is one control cycle; the caller owns the robot, the camera and the clock and
 // passes their readings in SensorInputs (time comes from inputs.now: no clock is read here, no
 // file is touched). The same object runs on the simulator, on a recording and on a robot.
+//
+// Parts (each with its own header, options and tests): the navigator is a mode machine over
+//   LiveMap         the live vote grid, transient obstacles, sonar and bumper marks, forgetting
+//   RoutePlanner    planning on the composed grid, goal shifts, the door squeeze
+//   PoseCorrector   scan tracker, floor odometry and wall axis fused into pose corrections, with
+//                   the reasons a correction is refused
+//   SafetyGovernor  sonar stop, giving way, stall and sweep guards
+//   Explorer        the frontier choice (also the mission's survey)
+//   Recovery        back-off and look-around steps
+//   Relocalizer     global localization and relocalization against the reference map
+// and PathFollower; internal/navigator_impl.h wires them together.
 //
 // Modes (NavigatorState::mode):
 //   kGoTo        SetGoal(): plan with unknown space as free, drive, replan when new votes cut

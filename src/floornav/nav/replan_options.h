@@ -30,24 +30,20 @@ struct ReplanOptions {
   // switches to this margin (negative = never) until the robot has moved squeeze_distance_m
   // from where it switched. A door mapped a little narrow on either side (the reference map
   // and the live map a few cm apart, a jamb's end seen obliquely mapped 0.1-0.2 m into the
-  // opening) closes with the margin: the robot is 0.5 m wide for the planner (its body 0.38 m),
-  // 0.66 m with the margin, the office's doors 0.9 m. With 0 instead of 0.04 m the demo's
-  // kidnapped robot reached its goal in 6 of seeds 1-10 instead of 4, with no collision.
+  // opening) closes with the margin: the planner's robot with the margin is not much narrower
+  // than a door (docs/design-notes-nav.md for the figures behind the default).
   double squeeze_margin_m = 0.0;
   // The same without a reference map, the live map alone saying where the walls are (negative
   // = never). A door a little narrower in the live map than in truth (0.75 m in navigator_test)
-  // opens again. Measured on acceptance seeds 1-8 (640 goals): 606 reached with 0 m, 598 never
-  // squeezing, no collision in either (docs/mission.md).
+  // opens again (docs/design-notes-nav.md).
   double live_squeeze_margin_m = 0.0;
   double squeeze_distance_m = 2.0;
   // The last resort when no route is free (third failed plan in a row): "all" forgets every
   // obstacle more than 1.5 m away, so the robot re-discovers the room; "barrier" forgets only
   // the weakest barrier between the robot and the goal (WeakestBarrier in grid_tools.h), and an
   // obstacle seen again after being forgotten is not forgotten that way again for this goal
-  // (when no other barrier is left, "all" follows). "all" stays the default: with the
-  // tracker's recoveries on everywhere, the demo's kidnapped robot reached its goal in 9 of
-  // seeds 1-10 with it and 8 with "barrier", and the acceptance runs do not tell them apart
-  // (docs/mission.md).
+  // (when no other barrier is left, "all" follows). "all" is the default: "barrier" has not
+  // done better (docs/design-notes-nav.md).
   std::string forget = "all";
 };
 Expected<void> Validate(const ReplanOptions& o);

@@ -1,6 +1,6 @@
 // Pose tracking while mapping: each frame's obstacle feet matched against the map built so far.
 //
-// Without it the odometry's heading drift (an uncalibrated base: ~0.015 rad per metre, ~1% of
+// Without it the odometry's heading drift (an uncalibrated base drifts with every metre and
 // every turn in place) rotates each new room against the old ones and the vote grid warps. With
 // it, every frame:
 //
@@ -45,7 +45,7 @@ struct TrackingOptions {
   int min_inliers = 20;            // fewer inliers: the correction is refused
   double min_inlier_fraction = 0.4;
   double prior_xy_m = 0.003;    // the prediction's standard deviation per frame: odometry
-  double prior_yaw_rad = 0.01;  // travel is good to 0.3%, feet carry cm-size range biases
+  double prior_yaw_rad = 0.01;  // travel is good, feet carry cm-size range biases
   // The prediction's yaw standard deviation when the floor odometry measured the frame's
   // motion (FloorOdometryOptions; good to ~0.0003 rad per frame).
   double prior_yaw_measured_rad = 0.002;
@@ -54,8 +54,7 @@ struct TrackingOptions {
   // ... unless this many frames in a row propose it (each correction, in base_link, within
   // large_agree_m and large_agree_yaw_rad of the previous frame's); 0: never. Without it a
   // heading error past max_step_yaw_rad (made in a turn the tracker could not follow, a person
-  // at the bumper) is never corrected again: measured on the demo's kidnapped phase, a
-  // 0.09 rad error stayed for 7 m of corridor and the robot stopped 0.87 m from its goal.
+  // at the bumper) is never corrected again (docs/design-notes-nav.md).
   int large_correction_frames = 3;
   double large_agree_m = 0.05;
   double large_agree_yaw_rad = 0.02;
@@ -66,29 +65,25 @@ struct TrackingOptions {
   double wide_search_scale = 3.0;
   // Both recoveries (large_correction_frames, wide_search_scale) run only against a reference
   // map unless this is set: against the map being built, a wide match or a large correction
-  // more often pulls the heading onto the wrong wall. Measured on the acceptance run (fresh
-  // map per goal): 291 of 320 goals with them on everywhere, 12 of the 29 misses drift.
+  // more often pulls the heading onto the wrong wall (docs/design-notes-nav.md).
   bool recover_without_reference = false;
   int iterations = 8;
   // Frames taken while the base turns faster than this are not matched while mapping without
   // a reference map (0: all are). In a fast turn in place each frame sweeps onto walls the map
-  // has barely seen: measured on the office, the heading changed by 0.0125 rad (sd) per
-  // frame of a turn with the match, 0.007 rad with odometry alone. 0.3 raises the acceptance
-  // run from 47 to 56 of 80 goals but spoils the demo's relocalization (docs/mission.md).
+  // has barely seen, and the match can turn the heading more than odometry alone would. Off by
+  // default: skipping them helps mapping runs but spoils the demo's relocalization
+  // (docs/design-notes-nav.md).
   // Frames whose motion the floor odometry measured are matched at any rate.
   double max_turn_rate_radps = 0.0;
   // (Frames taken while an obstacle is at the bumper, or while the robot waits for one to go,
   // are never matched: most often a person, in no map, filling the view; matching its feet
-  // turned the heading 0.04 rad in one frame, and the pose error caused collisions in the
-  // office: 3 in each of two acceptance runs with them matched, none without.)
+  // turns the heading, and the pose error causes collisions (docs/design-notes-nav.md).)
   // No match either while the robot turns in place with the sonar seeing an obstacle within
   // this of the front bumper (0: off). Facing a wall that close, the floor segmentation's
-  // reference patch at the image bottom holds wall, and the feet it gives lie 0.1-0.15 m
-  // behind the wall (measured in the office corridor): turning in place there with exact
-  // odometry, matching them turned the heading 0.25 rad wrong in 3 rad; 0.6 m prevents that.
-  // Off by default: with 0.6 the acceptance run reached 67 + 68 of 2 x 80 goals against 61 +
-  // 64, but the demo's survey built a map whose south-west door is too narrow, and the
-  // kidnapped robot reached its goal in 1 of 10 seeds instead of 6 (docs/mission.md).
+  // reference patch at the image bottom holds wall, and the feet it gives lie behind the wall:
+  // turning in place there, matching them turns the heading wrong. Off by default: it helps
+  // mapping runs, but the demo's survey then maps a door too narrow and the kidnapped robot
+  // seldom reaches its goal (docs/design-notes-nav.md).
   double min_front_clearance_m = 0.0;
 };
 Expected<void> Validate(const TrackingOptions& o);

@@ -65,10 +65,9 @@ struct SafetyOptions {
   // within the last mover_window_s (a person walking into the robot, or following it as it
   // backs away; compared at the same heading, the base nearly still), the robot stands still,
   // without turn or escape move, for up to give_way_s (or until the front clears) before it marks
-  // the obstacle and backs off. A person the robot keeps edging towards never gets past it:
-  // measured on the office acceptance runs (seeds 1-8), five goals failed "stuck" with the
-  // walking person following each back-off along the corridor; with giving way none did, and
-  // the 640 goals went from 603 to 613 reached with the floor odometry's limit (docs/mission.md).
+  // the obstacle and backs off. A person the robot keeps edging towards never gets past it,
+  // and one following each back-off along a corridor leaves the robot stuck
+  // (docs/design-notes-nav.md).
   // Once a block (0 = off).
   double give_way_s = 7.0;
   double mover_shift_m = 0.08;

@@ -30,8 +30,7 @@
 namespace floornav::nav {
 
 struct WallHeadingOptions {
-  // On by default since it measured 149 of 160 acceptance goals against 142 without it, and
-  // 10 of 10 demo seeds with with_reference_map false (docs/mission.md).
+  // On by default: it reaches more goals than without (docs/design-notes-nav.md).
   bool enabled = true;
   double max_point_range_m = 3.0;  // farther foot points are too coarse for angles
   double max_gap_m = 0.2;          // consecutive feet farther apart break a run
