@@ -62,6 +62,33 @@ TEST(LocalizeCliTest, TextOutputNamesPoseStatusAndTime) {
   EXPECT_THAT(r.out, HasSubstr("match"));
 }
 
+TEST(LocalizeCliTest, PaperProfileIsSelectableAndNamedInTheOutput) {
+  FLOORNAV_REQUIRE_DATA(kIntel);
+  floornav::testing::TempDir dir;
+  const Pose2 truth{-1.0, 0.5, 0.6};
+  const std::string local = WriteWindow(dir, truth, 10.0);
+  const std::string map = floornav::testing::DataPath(kIntel).string();
+  for (const std::string profile : {"paper", "likelihood"}) {
+    auto r = RunFloornav(FLOORNAV_EXE, "localize --json --profile " + profile + " --map " + map +
+                                           " --local " + local);
+    ASSERT_EQ(r.exit_code, 0) << profile << r.err << r.out;
+    const auto j = nlohmann::json::parse(r.out);
+    EXPECT_EQ(j["profile"], profile);
+    EXPECT_EQ(j["status"], "localized") << profile;
+    EXPECT_NEAR(j["pose"]["x"].get<double>(), truth.x, 0.15) << profile;
+    EXPECT_NEAR(j["pose"]["yaw_deg"].get<double>(), RadToDeg(truth.yaw_rad), 3.0) << profile;
+  }
+}
+
+TEST(LocalizeCliTest, UnknownProfileIsAUsageError) {
+  FLOORNAV_REQUIRE_DATA(kIntel);
+  auto r = RunFloornav(FLOORNAV_EXE, "localize --profile fast --map " +
+                                         floornav::testing::DataPath(kIntel).string() +
+                                         " --local x.yaml");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.err, HasSubstr("profile"));
+}
+
 TEST(LocalizeCliTest, MissingFlagIsAUsageError) {
   auto r = RunFloornav(FLOORNAV_EXE, "localize --map x.yaml");
   EXPECT_EQ(r.exit_code, 2);

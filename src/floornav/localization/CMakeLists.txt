@@ -1,16 +1,18 @@
 floornav_add_library(localization
   SOURCES vectorize.cc map_matcher.cc angle_hypotheses.cc match_verification.cc
-          match_picture.cc correlative.cc
-  DEPS floornav_core floornav_mapping)
+          match_picture.cc correlative.cc likelihood_field.cc likelihood_match.cc
+  DEPS floornav_core floornav_mapping opencv_core opencv_imgproc)
 
 # Test-only helpers: CARMEN logs (gzip through zlib), local maps from scans, map windows.
 find_package(ZLIB REQUIRED)
-add_library(floornav_localization_testing STATIC testing/localization_testing.cc)
+add_library(floornav_localization_testing STATIC testing/localization_testing.cc
+  testing/window_trials.cc)
 target_link_libraries(floornav_localization_testing PUBLIC floornav_localization ZLIB::ZLIB)
 
 floornav_add_test(map_matcher_test DEPS floornav_localization_testing)
 floornav_add_test(localization_accuracy_test DEPS floornav_localization_testing)
 floornav_add_test(localization_log_test DEPS floornav_localization_testing)
+floornav_add_test(localization_window_test DEPS floornav_localization_testing)
 floornav_add_test(localization_sim_test DEPS floornav_localization_testing floornav_sim)
 floornav_add_benchmark(localization_bench DEPS floornav_localization_testing)
 
@@ -40,3 +42,6 @@ target_link_libraries(localization_sim_study PRIVATE floornav_localization_simte
 add_executable(localization_eval_study localization_sim_study.cc)
 target_compile_definitions(localization_eval_study PRIVATE FLOORNAV_STUDY_EVAL_ONLY)
 target_link_libraries(localization_eval_study PRIVATE floornav_localization)
+# One-off measurement (not run by ctest): windows cut from the building maps, see the source.
+add_executable(localization_window_study localization_window_study.cc)
+target_link_libraries(localization_window_study PRIVATE floornav_localization_testing yaml-cpp)

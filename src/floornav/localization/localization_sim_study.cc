@@ -43,6 +43,9 @@ struct Setter {
   void operator()(const char* name, bool& v) {
     if (key == name) v = value == "1" || value == "true", found = true;
   }
+  void operator()(const char* name, std::string& v) {
+    if (key == name) v = value, found = true;
+  }
 };
 
 bool Split(const std::string& kv, std::string& k, std::string& v) {

@@ -206,6 +206,31 @@ Expected<void> Validate(const LocalizerOptions& o) {
   if (o.correlative_keep < 2) return MakeError(ErrorCode::kConfig, "correlative_keep must be >= 2");
   if (o.correlative_levels < 1 || o.correlative_levels > 8)
     return MakeError(ErrorCode::kConfig, "correlative_levels must be in [1, 8]");
+  if (o.profile != "paper" && o.profile != "likelihood")
+    return MakeError(ErrorCode::kConfig, "profile must be \"likelihood\" or \"paper\", got \"{}\"",
+                     o.profile);
+  if (!positive(o.field_sigma_m) || !positive(o.field_search_sigma_m) ||
+      !positive(o.field_wall_spacing_m) || !positive(o.field_free_spacing_m) ||
+      !positive(o.field_search_spacing_m) || !positive(o.field_search_cell_m) ||
+      !(o.field_free_clearance_m >= 0))
+    return MakeError(ErrorCode::kConfig, "field sigmas and spacings must be > 0");
+  if (!(o.field_yaw_filter >= 0 && o.field_yaw_filter <= 1))
+    return MakeError(ErrorCode::kConfig, "field_yaw_filter must be in [0, 1]");
+  if (!(o.field_search_slack > 0 && o.field_search_slack <= 1))
+    return MakeError(ErrorCode::kConfig, "field_search_slack must be in (0, 1]");
+  if (!(o.field_free_cost >= 0 && o.field_free_cost <= 1.27))
+    return MakeError(ErrorCode::kConfig, "field_free_cost must be in [0, 1.27]");
+  if (!positive(o.field_search_yaw_step_deg) || o.field_search_yaw_step_deg > 45)
+    return MakeError(ErrorCode::kConfig, "field_search_yaw_step_deg must be in (0, 45]");
+  if (o.field_search_levels < 1 || o.field_search_levels > 10 || o.field_search_keep < 2 ||
+      o.field_angle_candidates < 0)
+    return MakeError(ErrorCode::kConfig,
+                     "field_search_levels must be in [1, 10], field_search_keep >= 2, "
+                     "field_angle_candidates >= 0");
+  if (!(o.field_min_score > 0 && o.field_min_score <= 1) ||
+      !(o.field_margin >= 0 && o.field_margin <= 1))
+    return MakeError(ErrorCode::kConfig,
+                     "field_min_score must be in (0, 1], field_margin in [0, 1]");
   if (!(o.max_resolution_ratio >= 1))
     return MakeError(ErrorCode::kConfig, "max_resolution_ratio must be >= 1");
   return {};
@@ -214,7 +239,8 @@ Expected<void> Validate(const LocalizerOptions& o) {
 MapMatcher::MapMatcher(const mapping::OccupancyGrid& global, LocalizerOptions options)
     : options_(options),
       resolution_m_(global.resolution_m()),
-      corr_(std::make_shared<CorrelativeState>()) {
+      corr_(std::make_shared<CorrelativeState>()),
+      field_(MakeFieldState()) {
   segments_ = Vectorize(global, options_);
   angles_ = ExtractAngles(segments_, options_);
   global_geometry_ = global.geometry();
@@ -291,6 +317,7 @@ Expected<LocalizationResult> MapMatcher::DoMatch(const mapping::OccupancyGrid& l
                      "than a factor {}",
                      local.resolution_m(), resolution_m_, o.max_resolution_ratio);
   }
+  if (o.profile != "paper") return MatchLikelihood(local, prior);
   LocalizationResult result;
   result.global_angles = static_cast<int>(angles_.size());
   internal::MatchQuery q;

@@ -34,6 +34,22 @@
 //      corridor); too little of the local walls explained (matched_fraction, agreement), or
 //      no corners -> kNotLocalized.
 //
+// Profiles (LocalizerOptions::profile). "paper" is steps 1-5 above, exactly. "likelihood" (the
+// default) works on any occupancy map, straight walls or not (likelihood_match.cc):
+//   a. Hypotheses: the angle votes' best maxima (steps 1-3 above; none when a map lacks
+//      corners) and a multi-resolution branch-and-bound correlative search (Olson 2009; the
+//      max-pooled grids of Cartographer's FastCorrelativeScanMatcher2D) over the whole map and
+//      every heading whose wall directions line up (gradient histograms, not segments).
+//   b. Each hypothesis is refined by a pattern search on the global map's likelihood field
+//      (Euclidean distance to the nearest occupied cell) and scored over all local wall cells,
+//      resampled as points in metres (so the two maps may have any resolutions): the mean of
+//      exp(-d^2 / 2 sigma^2) minus a cost per local free point on a global wall. Unknown space
+//      is unknown: it neither helps nor costs.
+//   c. The best pose is localized when its score reaches field_min_score and beats the next
+//      distinct pose by field_margin (relative); otherwise ambiguous, with the candidates.
+//   The field and the search grids are built once per MapMatcher (Precompute, or the first
+//   Match) and shared by its copies.
+//
 // Frames: T_global_local maps points of the local map's frame into the global map's frame
 // (p_global = T_global_local * p_local). Maps may have different resolutions (each is
 // vectorized in metres); a resolution ratio above max_resolution_ratio is refused.
@@ -53,6 +69,10 @@
 namespace floornav::localization {
 
 struct LocalizerOptions {
+  // "likelihood" (default): hypotheses from the angle votes AND a branch-and-bound
+  // correlative search over the whole map, verified, refined and ranked on a likelihood field
+  // (any occupancy map). "paper": the paper's method alone (§5, eq. 12 and 13, steps 1-5 below).
+  std::string profile = "likelihood";
   // --- Vectorization ---
   double fit_tolerance_m = 0.08;       // split-and-merge: max point-to-segment distance
   double min_segment_length_m = 0.35;  // shorter segments are dropped
@@ -103,6 +123,25 @@ struct LocalizerOptions {
   int correlative_keep = 4;             // distinct poses kept (the runner-up among them)
   int correlative_levels = 5;           // branch-and-bound levels (top block 2^(levels-1) cells)
   double max_resolution_ratio = 4.0;    // larger ratio of the two maps' cell sizes is refused
+  // --- Likelihood profile (see likelihood_match.cc) ---
+  double field_sigma_m = 0.1;              // a local wall point scores exp(-d^2 / 2 sigma^2)
+  double field_free_cost = 0.5;            // a local free point on a global wall costs this
+  double field_wall_spacing_m = 0.05;      // local wall cells resampled to one point per square
+  double field_free_spacing_m = 0.2;       // local free cells resampled likewise
+  double field_free_clearance_m = 0.2;     // local free points at least this far from walls
+  double field_search_spacing_m = 0.25;    // wall points of the branch-and-bound search
+  double field_search_cell_m = 0.1;        // its cells (a whole number of global cells)
+  double field_search_sigma_m = 0.15;      // its score width (yaw steps of the search blur)
+  double field_search_yaw_step_deg = 2.0;  // rotations tried by the search
+  int field_search_levels = 7;             // top block 2^(levels-1) search cells
+  int field_search_keep = 2;               // distinct poses the search returns
+  double field_search_slack = 0.85;        // its score floor relative to the field's
+  // Rotations whose wall-direction alignment (gradient histograms, any map) is below this
+  // fraction of the best one's are not searched (0 = every rotation).
+  double field_yaw_filter = 0.9;
+  int field_angle_candidates = 12;  // best angle-vote maxima refined
+  double field_min_score = 0.5;     // best pose's score per wall point needed for a pose
+  double field_margin = 0.05;       // (best - next distinct) / best below -> ambiguous
 };
 
 template <class V>
@@ -149,7 +188,27 @@ void VisitFields(LocalizerOptions& o, V& v) {
   v("correlative_keep", o.correlative_keep);
   v("correlative_levels", o.correlative_levels);
   v("max_resolution_ratio", o.max_resolution_ratio);
+  v("profile", o.profile);
+  v("field_sigma_m", o.field_sigma_m);
+  v("field_free_cost", o.field_free_cost);
+  v("field_wall_spacing_m", o.field_wall_spacing_m);
+  v("field_free_spacing_m", o.field_free_spacing_m);
+  v("field_free_clearance_m", o.field_free_clearance_m);
+  v("field_search_spacing_m", o.field_search_spacing_m);
+  v("field_search_cell_m", o.field_search_cell_m);
+  v("field_search_sigma_m", o.field_search_sigma_m);
+  v("field_search_yaw_step_deg", o.field_search_yaw_step_deg);
+  v("field_search_levels", o.field_search_levels);
+  v("field_search_keep", o.field_search_keep);
+  v("field_search_slack", o.field_search_slack);
+  v("field_yaw_filter", o.field_yaw_filter);
+  v("field_angle_candidates", o.field_angle_candidates);
+  v("field_min_score", o.field_min_score);
+  v("field_margin", o.field_margin);
 }
+
+// The options of the paper's method alone (profile "paper"), everything else at its default.
+LocalizerOptions PaperProfile();
 
 Expected<void> Validate(const LocalizerOptions& o);
 
@@ -241,6 +300,10 @@ class MapMatcher {
   const std::vector<Angle>& global_angles() const { return angles_; }
   const LocalizerOptions& options() const { return options_; }
 
+  // Builds the likelihood profile's precomputation (distance field, branch-and-bound max-grids)
+  // now instead of at the first Match; a no-op for the paper profile or when already built.
+  void Precompute() const;
+
  private:
   struct Prior {
     Pose2 pose;
@@ -285,6 +348,12 @@ class MapMatcher {
   std::vector<std::uint8_t> wall_distance_;
   std::vector<mapping::CellState> global_cells_;
   std::shared_ptr<CorrelativeState> corr_;  // lazily built grids (shared by copies)
+  struct FieldState;
+  static std::shared_ptr<FieldState> MakeFieldState();
+  const FieldState& Field() const;
+  Expected<LocalizationResult> MatchLikelihood(const mapping::OccupancyGrid& local,
+                                               const Prior* prior) const;
+  std::shared_ptr<FieldState> field_;  // likelihood profile, built once (shared by copies)
 };
 
 }  // namespace floornav::localization

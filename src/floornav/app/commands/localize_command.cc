@@ -1,7 +1,8 @@
-// floornav localize --map GLOBAL.yaml --local LOCAL.yaml [--near x,y,yaw --radius M
-//                   --yaw-window DEG] [--picture OUT.png] [--json]
-// Prints the pose of the local map's frame in the global map (paper §5 map matching), the
-// score, the confidence, the best candidates and the time. Exit 1 when not localized.
+// floornav localize --map GLOBAL.yaml --local LOCAL.yaml [--profile likelihood|paper]
+//                   [--near x,y,yaw --radius M --yaw-window DEG] [--picture OUT.png] [--json]
+// Prints the pose of the local map's frame in the global map, the score, the confidence, the
+// best candidates and the time. Exit 1 when not localized. --profile overrides the config's
+// localization.profile: "likelihood" (any occupancy map) or "paper" (paper §5 alone).
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -27,6 +28,7 @@ struct LocalizeArgs {
   double radius_m = 2.0;
   double yaw_window_deg = 20.0;
   std::string picture;
+  std::string profile;  // empty: the config's
   int show = 5;
 };
 
@@ -61,6 +63,12 @@ Expected<void> Run(const LocalizeArgs& args, const GlobalOptions& globals) {
   if (!(args.radius_m > 0) || !(args.yaw_window_deg > 0)) {
     return MakeError(ErrorCode::kUsage, "--radius and --yaw-window must be positive");
   }
+  if (!args.profile.empty()) {
+    config->localization.profile = args.profile;
+    if (auto ok = localization::Validate(config->localization); !ok) {
+      return MakeError(ErrorCode::kUsage, "--profile: {}", ok.error().message);
+    }
+  }
   const auto t_load = std::chrono::steady_clock::now();
   auto global = mapping::LoadRosMap(args.map);
   if (!global) return tl::unexpected(Annotate(global.error(), "--map"));
@@ -69,6 +77,7 @@ Expected<void> Run(const LocalizeArgs& args, const GlobalOptions& globals) {
   const double load_ms = MsSince(t_load);
   const auto t_pre = std::chrono::steady_clock::now();
   const localization::MapMatcher matcher(*global, config->localization);
+  matcher.Precompute();
   const double precompute_ms = MsSince(t_pre);
   const auto t_match = std::chrono::steady_clock::now();
   auto result = near
@@ -106,6 +115,7 @@ Expected<void> Run(const LocalizeArgs& args, const GlobalOptions& globals) {
   if (globals.json) {
     nlohmann::json j;
     j["status"] = localization::ToString(r.status);
+    j["profile"] = config->localization.profile;
     if (has_pose) j["pose"] = PoseJson(r.T_global_local);
     j["score"] = r.score;
     j["confidence"] = r.confidence;
@@ -133,13 +143,21 @@ Expected<void> Run(const LocalizeArgs& args, const GlobalOptions& globals) {
     std::printf("status %s  score %.1f  confidence %.2f%s%s\n", localization::ToString(r.status),
                 r.score, r.confidence, r.reason.empty() ? "" : "  - ", r.reason.c_str());
     if (!r.candidates.empty()) {
-      std::printf("candidates (x m, y m, yaw deg: score = (vote + segments) x agreement):\n");
+      const bool paper = config->localization.profile == "paper";
+      std::printf(paper
+                      ? "candidates (x m, y m, yaw deg: score = (vote + segments) x agreement):\n"
+                      : "candidates (x m, y m, yaw deg: likelihood field score per wall point):\n");
       for (int i = 0; i < static_cast<int>(r.candidates.size()) && i < args.show; ++i) {
         const auto& c = r.candidates[i];
-        std::printf("  %d  %8.3f %8.3f %8.2f  %7.1f = (%.1f + %.1f) x %.2f  walls matched %.0f%%\n",
-                    i + 1, c.T_global_local.x, c.T_global_local.y,
-                    RadToDeg(c.T_global_local.yaw_rad), c.score, c.angle_vote, c.segment_score,
-                    c.agreement, 100 * c.matched_fraction);
+        if (paper) {
+          std::printf(
+              "  %d  %8.3f %8.3f %8.2f  %7.1f = (%.1f + %.1f) x %.2f  walls matched %.0f%%\n",
+              i + 1, c.T_global_local.x, c.T_global_local.y, RadToDeg(c.T_global_local.yaw_rad),
+              c.score, c.angle_vote, c.segment_score, c.agreement, 100 * c.matched_fraction);
+        } else {
+          std::printf("  %d  %8.3f %8.3f %8.2f  %.3f\n", i + 1, c.T_global_local.x,
+                      c.T_global_local.y, RadToDeg(c.T_global_local.yaw_rad), c.score);
+        }
       }
     }
     std::printf("local map: %d segments, %d angles; global map: %d angles; %lld hypotheses\n",
@@ -155,7 +173,8 @@ Expected<void> Run(const LocalizeArgs& args, const GlobalOptions& globals) {
 }
 
 FLOORNAV_COMMAND(localize, "localize",
-                 "Find the pose of a local map in a global map (angles, votes, segments)") {
+                 "Find the pose of a local map in a global map (likelihood field and "
+                 "branch-and-bound search, or the paper's angles, votes and segments)") {
   auto args = std::make_shared<LocalizeArgs>();
   cmd.add_option("--map", args->map, "global map (ROS map_server YAML)")->required();
   cmd.add_option("--local", args->local, "local map (ROS map_server YAML)")->required();
@@ -165,6 +184,8 @@ FLOORNAV_COMMAND(localize, "localize",
   cmd.add_option("--yaw-window", args->yaw_window_deg, "with --near: yaw window in degrees (20)");
   cmd.add_option("--picture", args->picture, "write a PNG of the match (local map in red)");
   cmd.add_option("--show", args->show, "candidates to print (5)");
+  cmd.add_option("--profile", args->profile,
+                 "likelihood (default: any occupancy map) or paper (the paper's method alone)");
   return [args](const GlobalOptions& globals) { return Run(*args, globals); };
 }
 
