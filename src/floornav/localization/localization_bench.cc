@@ -3,11 +3,15 @@
 // time against the number of local angles (window sizes).
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <random>
 
 #include "floornav/core/testing/test_support.h"
+#include "floornav/localization/internal/correlative.h"
+#include "floornav/localization/internal/likelihood_field.h"
 #include "floornav/localization/internal/wall_mask.h"
 #include "floornav/localization/map_matcher.h"
 #include "floornav/localization/testing/localization_testing.h"
@@ -32,6 +36,7 @@ Fixture* GetFixture() {
     if (!map) return f;
     f->global = std::move(*map);
     f->matcher = std::make_unique<MapMatcher>(f->global, LocalizerOptions{});
+    f->matcher->Precompute();  // cached per global map, outside the timings
     f->wall_distance = internal::ChamferDistance(
         internal::WallMask(f->global, internal::WallReachCells(0.1, f->global.resolution_m())),
         f->global.width(), f->global.height());
@@ -155,6 +160,138 @@ BENCHMARK(BM_LocalizeWillow10mPeer)
     ->Name("localize_willow_10m.peer")
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1);
+
+// The paper profile alone on the same 10 m window.
+void BM_LocalizeWillow10mPaper(benchmark::State& state) {
+  Fixture* f = GetFixture();
+  if (!f->matcher) {
+    state.SkipWithError("Willow Garage map not found");
+    return;
+  }
+  const MapMatcher matcher(f->global, PaperProfile());
+  const auto local = LocalMap(*f, 10.0);
+  double err = 0;
+  int status = 0;
+  for (auto _ : state) {
+    auto r = matcher.Match(local);
+    benchmark::DoNotOptimize(r);
+    err = Distance(r->T_global_local.translation(), kTruth.translation());
+    status = r->status;
+  }
+  state.counters["error_cm"] = 100 * err;
+  state.counters["status"] = status;
+}
+BENCHMARK(BM_LocalizeWillow10mPaper)
+    ->Name("localize_willow_10m_paper")
+    ->Unit(benchmark::kMillisecond);
+
+// Branch-and-bound correlative search against an exhaustive scan of the same grids: a 6 m
+// window's wall points (0.25 m apart), every 0.1 m cell within 3 m of the truth and every
+// 2 degrees within 30 degrees of it. Both return the best pose; the exhaustive scan is the
+// peer.
+struct SearchSetup {
+  internal::FieldSearchGrids grids;
+  internal::CorrelativeQuery query;
+  Point2 centre;
+};
+SearchSetup* GetSearchSetup() {
+  static SearchSetup* setup = [] {
+    auto* s = new SearchSetup;
+    Fixture* f = GetFixture();
+    if (!f->matcher) return s;
+    const internal::LikelihoodField field = internal::BuildLikelihoodField(f->global);
+    s->grids = internal::BuildFieldSearchGrids(f->global, field, 0.1, 0.15, 0.5, 7);
+    const auto points = internal::SampleFieldPoints(LocalMap(*f, 6.0), 0.25, 0.2, 0.2);
+    for (Point2 p : points.walls) s->centre += p;
+    s->centre = s->centre / static_cast<double>(std::max<std::size_t>(1, points.walls.size()));
+    for (Point2 p : points.walls) s->query.wall_points.push_back(p - s->centre);
+    for (int d = -15; d <= 15; ++d) s->query.yaws.push_back(kTruth.yaw_rad + DegToRad(2.0 * d));
+    const Point2 landed = kTruth * s->centre;
+    const auto lo = s->grids.geometry.CellAt(landed - Point2{3, 3});
+    const auto hi = s->grids.geometry.CellAt(landed + Point2{3, 3});
+    s->query.x0 = lo.x;
+    s->query.x1 = hi.x;
+    s->query.y0 = lo.y;
+    s->query.y1 = hi.y;
+    s->query.keep = 2;
+    return s;
+  }();
+  return setup;
+}
+
+void BM_BranchAndBoundSearch6m(benchmark::State& state) {
+  SearchSetup* s = GetSearchSetup();
+  if (s->query.wall_points.empty()) {
+    state.SkipWithError("Willow Garage map not found");
+    return;
+  }
+  internal::CorrelativePose best;
+  for (auto _ : state) {
+    const auto poses =
+        internal::SearchCorrelative(s->grids.walls, s->grids.free, s->grids.geometry, s->query);
+    if (!poses.empty()) best = poses.front();
+    benchmark::DoNotOptimize(best);
+  }
+  state.counters["score"] = best.score;
+}
+BENCHMARK(BM_BranchAndBoundSearch6m)
+    ->Name("correlative_search_6m.branch_and_bound")
+    ->Unit(benchmark::kMillisecond);
+
+void BM_ExhaustiveSearch6m(benchmark::State& state) {
+  SearchSetup* s = GetSearchSetup();
+  if (s->query.wall_points.empty()) {
+    state.SkipWithError("Willow Garage map not found");
+    return;
+  }
+  const auto& g = s->grids.geometry;
+  int best = 0;
+  for (auto _ : state) {
+    best = std::numeric_limits<int>::min();
+    for (double yaw : s->query.yaws) {
+      const double c = std::cos(yaw), sn = std::sin(yaw);
+      std::vector<int> ox, oy;
+      for (Point2 p : s->query.wall_points) {
+        ox.push_back(static_cast<int>(std::lround((c * p.x - sn * p.y) / g.resolution_m)));
+        oy.push_back(static_cast<int>(std::lround((sn * p.x + c * p.y) / g.resolution_m)));
+      }
+      for (int ty = s->query.y0; ty <= s->query.y1; ++ty) {
+        for (int tx = s->query.x0; tx <= s->query.x1; ++tx) {
+          int sum = 0;
+          for (std::size_t i = 0; i < ox.size(); ++i)
+            sum += s->grids.walls.at(0, tx + ox[i], ty + oy[i]);
+          best = std::max(best, sum);
+        }
+      }
+    }
+    benchmark::DoNotOptimize(best);
+  }
+  state.counters["score"] = best;
+}
+BENCHMARK(BM_ExhaustiveSearch6m)->Name("correlative_search_6m.peer")->Unit(benchmark::kMillisecond);
+
+// The likelihood profile's precomputation (distance field, search grids, wall directions) of a
+// 100 m x 100 m map at 0.05 m: the Willow Garage map tiled.
+void BM_FieldPrecompute100m(benchmark::State& state) {
+  Fixture* f = GetFixture();
+  if (!f->matcher) {
+    state.SkipWithError("Willow Garage map not found");
+    return;
+  }
+  mapping::GridGeometry g{2000, 2000, 0.05, {0, 0}};
+  mapping::OccupancyGrid big(g);
+  for (int y = 0; y < g.height; ++y)
+    for (int x = 0; x < g.width; ++x)
+      big.set(x, y, f->global.at(x % f->global.width(), y % f->global.height()));
+  for (auto _ : state) {
+    const auto field = internal::BuildLikelihoodField(big);
+    const auto grids = internal::BuildFieldSearchGrids(big, field, 0.1, 0.15, 0.5, 7);
+    const auto dirs = internal::WallDirectionHistogram(big, 3.0);
+    benchmark::DoNotOptimize(grids);
+    benchmark::DoNotOptimize(dirs);
+  }
+}
+BENCHMARK(BM_FieldPrecompute100m)->Name("field_precompute_100m")->Unit(benchmark::kMillisecond);
 
 // Time against the number of local angles: windows of 4 to 16 m.
 void BM_MatchVsWindowSize(benchmark::State& state) {
