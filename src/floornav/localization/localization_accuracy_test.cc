@@ -32,7 +32,7 @@ Rates RunWindows(const std::string& map, int trials, std::uint32_t seed) {
   EXPECT_TRUE(global) << global.error().ToString();
   Rates rates;
   if (!global) return rates;
-  const MapMatcher matcher(*global, LocalizerOptions{});
+  const MapMatcher matcher(*global, PaperProfile());
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> ux(
       global->geometry().origin.x, global->geometry().origin.x + global->geometry().width_m());

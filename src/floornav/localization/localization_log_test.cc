@@ -38,7 +38,7 @@ LogStats RunLog(const std::string& log, const std::string& map, int scans_per_ma
   auto global = mapping::LoadRosMap(::floornav::testing::DataPath(map).string());
   EXPECT_TRUE(global) << global.error().ToString();
   if (!scans || !global) return stats;
-  const MapMatcher matcher(*global, LocalizerOptions{});
+  const MapMatcher matcher(*global, PaperProfile());
   for (std::size_t first = 0; first + scans_per_map <= scans->size(); first += step) {
     // The local map is drawn in the frame of the stretch's first laser pose, as a robot
     // starting there with no idea where it is would draw it.

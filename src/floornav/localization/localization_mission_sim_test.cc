@@ -71,11 +71,11 @@ TEST(LocalizationMissionSimTest, KidnappedRobotAfterOneTurnIsRarelyWrong) {
     ASSERT_TRUE(pose.has_value());
     trials.push_back((*harness)->BuildLocalMap(*pose));
   }
-  LocalizerOptions corr;
+  LocalizerOptions corr = PaperProfile();
   corr.correlative_below_angles = 1000;
   corr.correlative_max_wall_length_m = 1000;
   const Outcome angles =
-      MatchAll(MapMatcher((*harness)->reference(), LocalizerOptions{}), trials, "angle votes");
+      MatchAll(MapMatcher((*harness)->reference(), PaperProfile()), trials, "angle votes");
   const Outcome correlative =
       MatchAll(MapMatcher((*harness)->reference(), corr), trials, "correlative");
   // What a single turn within 3 m gives in this office (geometrically ambiguous: most places

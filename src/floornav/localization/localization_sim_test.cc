@@ -40,7 +40,7 @@ bool PathClear(const mapping::OccupancyGrid& grid, const Pose2& start, double le
 TEST(LocalizationSimTest, RobotAtAnUnknownPoseInTheOfficeLocalizesAfterAFewMetres) {
   const sim::World world = sim::MakeOfficeWorld();
   const mapping::OccupancyGrid global = sim::RasterizeWorld(world, 0.05);
-  const MapMatcher matcher(global, LocalizerOptions{});
+  const MapMatcher matcher(global, PaperProfile());
   const auto& g = global.geometry();
   std::mt19937 rng(21);
   std::uniform_real_distribution<double> ux(g.origin.x, g.origin.x + g.width_m());

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "floornav/localization/testing/localization_testing.h"
+#include "floornav/localization/testing/window_trials.h"
 
 namespace floornav::localization {
 namespace {
@@ -53,7 +54,7 @@ int CountNear(const std::vector<Angle>& angles, double amplitude_deg, double tol
 
 TEST(VectorizeTest, RoomGivesFourWallsWithFreeOnTheLeft) {
   const OccupancyGrid grid = MakeWorld(5, 4, RoomWalls(0.5, 0.5, 4, 3));
-  const LocalizerOptions options;
+  const LocalizerOptions options = PaperProfile();
   const auto segments = Vectorize(grid, options);
   // Inner faces (4) and outer faces (4).
   ASSERT_EQ(segments.size(), 8u);
@@ -69,7 +70,7 @@ TEST(VectorizeTest, RoomGivesFourWallsWithFreeOnTheLeft) {
 
 TEST(ExtractAnglesTest, InsideCornersAre90AndOutsideCorners270) {
   const OccupancyGrid grid = MakeWorld(5, 4, RoomWalls(0.5, 0.5, 4, 3));
-  const LocalizerOptions options;
+  const LocalizerOptions options = PaperProfile();
   const auto angles = ExtractAngles(Vectorize(grid, options), options);
   EXPECT_EQ(CountNear(angles, 90, 2), 4);
   EXPECT_EQ(CountNear(angles, 270, 2), 4);
@@ -87,14 +88,14 @@ TEST(ExtractAnglesTest, InsideCornersAre90AndOutsideCorners270) {
 TEST(ExtractAnglesTest, DoorGapInAStraightWallIs180) {
   // One straight wall with a 0.3 m gap.
   const OccupancyGrid grid = MakeWorld(6, 2, {{0.5, 1.0, 2.8, 1.2}, {3.1, 1.0, 5.5, 1.2}});
-  LocalizerOptions options;
+  LocalizerOptions options = PaperProfile();
   const auto angles = ExtractAngles(Vectorize(grid, options), options);
   EXPECT_GE(CountNear(angles, 180, 3), 2);  // top face and bottom face
 }
 
 TEST(ExtractAnglesTest, TipOfAThinWallIsNear360) {
   const OccupancyGrid grid = MakeWorld(6, 3, {{1.0, 1.4, 5.0, 1.55}});
-  LocalizerOptions options;
+  LocalizerOptions options = PaperProfile();
   options.min_segment_length_m = 0.3;
   const auto angles = ExtractAngles(Vectorize(grid, options), options);
   EXPECT_EQ(CountNear(angles, 360, 5), 2);
@@ -115,7 +116,7 @@ OccupancyGrid OfficeWorld() {
 
 TEST(MapMatcherTest, FindsARotatedWindowOfTheGlobalMap) {
   const OccupancyGrid global = OfficeWorld();
-  const MapMatcher matcher(global, LocalizerOptions{});
+  const MapMatcher matcher(global, PaperProfile());
   const Pose2 truth{11.0, 5.5, 0.7};
   const OccupancyGrid local = testing::CutWindow(global, truth, 9.0);
   const auto result = matcher.Match(local);
@@ -127,9 +128,54 @@ TEST(MapMatcherTest, FindsARotatedWindowOfTheGlobalMap) {
   EXPECT_GT(result->confidence, 0.12);
 }
 
-TEST(MapMatcherTest, MatchNearOnlyLooksAroundThePrior) {
+TEST(MapMatcherTest, LikelihoodProfileFindsARotatedWindowAtAnotherResolution) {
   const OccupancyGrid global = OfficeWorld();
   const MapMatcher matcher(global, LocalizerOptions{});
+  EXPECT_EQ(matcher.options().profile, "likelihood");
+  const Pose2 truth{11.0, 5.5, 0.7};
+  const OccupancyGrid local = testing::CutWindowAt(global, truth, 9.0, 0.1);
+  const auto result = matcher.Match(local);
+  ASSERT_TRUE(result) << result.error().ToString();
+  ASSERT_EQ(result->status, LocalizationResult::kLocalized) << result->reason;
+  EXPECT_NEAR(result->T_global_local.x, truth.x, 0.1);
+  EXPECT_NEAR(result->T_global_local.y, truth.y, 0.1);
+  EXPECT_NEAR(AngleDifference(result->T_global_local.yaw_rad, truth.yaw_rad), 0, DegToRad(2));
+  EXPECT_GT(result->score, 0.8);
+}
+
+TEST(MapMatcherTest, LikelihoodProfileCallsAFeaturelessCorridorAmbiguous) {
+  // A long straight corridor: every shift along it explains the walls equally well.
+  const OccupancyGrid global = MakeWorld(40, 3, {{0, 0, 40, 0.1}, {0, 2.9, 40, 3}});
+  const MapMatcher matcher(global, LocalizerOptions{});
+  const OccupancyGrid local = testing::CutWindow(global, {20.0, 1.5, 0.0}, 6.0);
+  const auto result = matcher.Match(local);
+  ASSERT_TRUE(result) << result.error().ToString();
+  EXPECT_NE(result->status, LocalizationResult::kLocalized) << result->reason;
+}
+
+TEST(MapMatcherTest, LikelihoodProfileMatchNearStaysInTheWindow) {
+  const OccupancyGrid global = OfficeWorld();
+  const MapMatcher matcher(global, LocalizerOptions{});
+  const Pose2 truth{6.0, 7.0, -0.3};
+  const OccupancyGrid local = testing::CutWindow(global, truth, 8.0);
+  const Pose2 prior{truth.x + 0.4, truth.y - 0.3, truth.yaw_rad + 0.05};
+  const auto result = matcher.MatchNear(local, prior, 1.0, DegToRad(10));
+  ASSERT_TRUE(result) << result.error().ToString();
+  ASSERT_FALSE(result->candidates.empty()) << result->reason;
+  EXPECT_NEAR(result->T_global_local.x, truth.x, 0.1);
+  EXPECT_NEAR(result->T_global_local.y, truth.y, 0.1);
+}
+
+TEST(LocalizerOptionsTest, RejectsAnUnknownProfile) {
+  LocalizerOptions o;
+  o.profile = "fast";
+  EXPECT_FALSE(Validate(o));
+  EXPECT_TRUE(Validate(PaperProfile()));
+}
+
+TEST(MapMatcherTest, MatchNearOnlyLooksAroundThePrior) {
+  const OccupancyGrid global = OfficeWorld();
+  const MapMatcher matcher(global, PaperProfile());
   const Pose2 truth{6.0, 7.0, -0.3};
   const OccupancyGrid local = testing::CutWindow(global, truth, 8.0);
   const Pose2 prior{truth.x + 0.4, truth.y - 0.3, truth.yaw_rad + 0.05};
@@ -154,7 +200,7 @@ TEST(MapMatcherTest, LongSymmetricCorridorIsNotAConfidentPose) {
       for (int cx = static_cast<int>(x / 0.05); cx < static_cast<int>((x + 0.9) / 0.05); ++cx)
         if (global.geometry().CellCenter({cx, y}).y > 2.0) global.set(cx, y, CellState::kFree);
   }
-  const MapMatcher matcher(global, LocalizerOptions{});
+  const MapMatcher matcher(global, PaperProfile());
   const Pose2 truth{17.0, 1.2, 0.4};
   const OccupancyGrid local = testing::CutWindow(global, truth, 6.0);
   const auto result = matcher.Match(local);
@@ -164,14 +210,14 @@ TEST(MapMatcherTest, LongSymmetricCorridorIsNotAConfidentPose) {
 }
 
 TEST(MapMatcherTest, EmptyLocalMapIsAnError) {
-  const MapMatcher matcher(OfficeWorld(), LocalizerOptions{});
+  const MapMatcher matcher(OfficeWorld(), PaperProfile());
   const auto result = matcher.Match(OccupancyGrid(GridGeometry{0, 0, 0.05, {}}));
   ASSERT_FALSE(result);
   EXPECT_EQ(result.error().code, ErrorCode::kInvalidArgument);
 }
 
 TEST(MapMatcherTest, LocalMapWithoutCornersIsNotLocalized) {
-  const MapMatcher matcher(OfficeWorld(), LocalizerOptions{});
+  const MapMatcher matcher(OfficeWorld(), PaperProfile());
   const auto all_free = MakeWorld(5, 5, {});
   const auto result = matcher.Match(all_free);
   ASSERT_TRUE(result);
@@ -180,7 +226,7 @@ TEST(MapMatcherTest, LocalMapWithoutCornersIsNotLocalized) {
 }
 
 TEST(MapMatcherTest, GlobalMapWithoutCornersIsNotLocalized) {
-  const MapMatcher matcher(MakeWorld(5, 5, {}), LocalizerOptions{});
+  const MapMatcher matcher(MakeWorld(5, 5, {}), PaperProfile());
   const auto result = matcher.Match(testing::CutWindow(OfficeWorld(), {10, 6, 0}, 8));
   ASSERT_TRUE(result);
   EXPECT_EQ(result->status, LocalizationResult::kNotLocalized);
@@ -188,7 +234,7 @@ TEST(MapMatcherTest, GlobalMapWithoutCornersIsNotLocalized) {
 }
 
 TEST(MapMatcherTest, VeryDifferentResolutionIsRefused) {
-  const MapMatcher matcher(OfficeWorld(), LocalizerOptions{});
+  const MapMatcher matcher(OfficeWorld(), PaperProfile());
   const auto coarse = MakeWorld(20, 12, RoomWalls(0, 0, 20, 12), 0.5);
   const auto result = matcher.Match(coarse);
   ASSERT_FALSE(result);
@@ -197,7 +243,7 @@ TEST(MapMatcherTest, VeryDifferentResolutionIsRefused) {
 
 TEST(MapMatcherTest, LocalMapAtTwiceTheResolutionStillMatches) {
   const OccupancyGrid global = OfficeWorld();
-  const MapMatcher matcher(global, LocalizerOptions{});
+  const MapMatcher matcher(global, PaperProfile());
   const Pose2 truth{11.0, 5.5, 0.7};
   // Cut at 0.1 m cells.
   GridGeometry g{90, 90, 0.1, {-4.5, -4.5}};
