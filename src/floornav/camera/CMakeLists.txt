@@ -1,5 +1,5 @@
 floornav_add_library(camera
-  SOURCES floor_camera.cc square_detector.cc target.cc calibration.cc camera_file.cc
+  SOURCES floor_camera.cc square_detector.cc target.cc calibration.cc calibration_robot.cc camera_file.cc
           floor_lookup.cc procedure.cc internal/least_squares.cc
   DEPS floornav_core opencv_core opencv_imgproc opencv_calib3d Eigen3::Eigen
        nlohmann_json::nlohmann_json

@@ -74,4 +74,24 @@ LmResult LevenbergMarquardt(const ResidualFunction& f, Eigen::VectorXd x0,
   return result;
 }
 
+Pose2 FitRigid(const std::vector<Point2>& a, const std::vector<Point2>& b) {
+  Point2 ca, cb;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    ca += a[i];
+    cb += b[i];
+  }
+  ca = ca / static_cast<double>(a.size());
+  cb = cb / static_cast<double>(b.size());
+  double sc = 0, sd = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const Point2 pa = a[i] - ca, pb = b[i] - cb;
+    sd += Dot(pa, pb);
+    sc += Cross(pa, pb);
+  }
+  const double yaw = std::atan2(sc, sd);
+  const Pose2 R{0, 0, yaw};
+  const Point2 t = cb - R * ca;
+  return {t.x, t.y, yaw};
+}
+
 }  // namespace floornav::camera::internal

@@ -4,6 +4,9 @@
 
 #include <Eigen/Core>
 #include <functional>
+#include <vector>
+
+#include "floornav/core/geometry.h"
 
 namespace floornav::camera::internal {
 
@@ -27,5 +30,8 @@ struct LmResult {
 Eigen::MatrixXd NumericJacobian(const ResidualFunction& f, const Eigen::VectorXd& x, double step);
 LmResult LevenbergMarquardt(const ResidualFunction& f, Eigen::VectorXd x0,
                             const LmOptions& options = {});
+
+// Least-squares rigid transform (rotation + translation, no reflection) with R*a + t ~ b.
+Pose2 FitRigid(const std::vector<Point2>& a, const std::vector<Point2>& b);
 
 }  // namespace floornav::camera::internal
