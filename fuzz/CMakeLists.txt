@@ -20,8 +20,8 @@ floornav_fuzz_entry(world floornav_sim)
 floornav_fuzz_entry(moving_ai floornav_planning)
 floornav_fuzz_entry(p2os floornav_robot)
 # The whole configuration: every module's options and their Validate functions.
-floornav_fuzz_entry(config floornav_mapping floornav_planning floornav_vision floornav_sim
-  floornav_camera floornav_localization floornav_nav)
+floornav_fuzz_entry(config floornav_app floornav_mapping floornav_planning floornav_vision
+  floornav_sim floornav_camera floornav_localization floornav_nav)
 floornav_fuzz_entry(web floornav_web PkgConfig::FLOORNAV_FUZZ_HTTPLIB nlohmann_json::nlohmann_json)
 
 add_library(floornav_fuzz_entries targets.cc)
@@ -77,7 +77,7 @@ endif()
 if(TARGET floornav)
   floornav_add_test(limits_cli_test
     SOURCES limits_cli_test.cc ${PROJECT_SOURCE_DIR}/src/floornav/app/testing_cli.cc
-    DEPS floornav_core nlohmann_json::nlohmann_json)
+    DEPS floornav_app floornav_core_io nlohmann_json::nlohmann_json)
   target_compile_definitions(limits_cli_test PRIVATE FLOORNAV_EXE="$<TARGET_FILE:floornav>")
   add_dependencies(limits_cli_test floornav)
 endif()
