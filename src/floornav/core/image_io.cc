@@ -126,6 +126,9 @@ Expected<ImageHeader> ReadImageHeader(std::string_view b, const std::string& sou
   }
   if (b.size() >= 2 && b[0] == 'B' && b[1] == 'M') return BmpHeader(b, source);
   if (b.size() >= 2 && b[0] == 'P' && b[1] >= '1' && b[1] <= '6') return PnmHeader(b, source);
+  if (b.substr(0, 4) == std::string_view("\x89PNG", 4)) {
+    return MakeError(ErrorCode::kParse, "{}: corrupt PNG (bad signature)", source);
+  }
   return MakeError(ErrorCode::kUnsupported,
                    "{}: not a PNG, JPEG, BMP or PNM image (unknown or corrupt format)", source);
 }
