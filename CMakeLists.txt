@@ -34,7 +34,7 @@ endif()
 # OpenCV from Debian's per-module -dev packages (libopencv-dev would pull in 40 more packages,
 # VTK among them, for its CMake config alone): imported targets opencv_<module>.
 include(cmake/opencv_modules.cmake)
-floornav_find_opencv_modules(core imgproc imgcodecs videoio calib3d)
+floornav_find_opencv_modules(core imgproc imgcodecs videoio calib3d dnn)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)

@@ -5,7 +5,7 @@ JOBS ?= $(shell nproc)
 OUT ?= out/demo
 CMAKE_FLAGS ?=
 
-.PHONY: all deps configure build demo test bench sanitize format format-check clean
+.PHONY: all deps configure build demo test bench sanitize format format-check clean train
 
 all: build
 
@@ -50,3 +50,9 @@ clean:
 .PHONY: acceptance
 acceptance: build
 	$(BUILD)/bin/floornav acceptance --out out/acceptance
+
+# Trains the learned floor segmenter (docs/vision.md) on the CPU and writes the shipped model
+# and its training record into src/floornav/vision/models/. Never part of `make test`.
+train: configure
+	@bash scripts/install-deps --train
+	bash train/floor_segmenter/run.sh $(BUILD)

@@ -2,9 +2,11 @@
 
 #include <algorithm>
 #include <opencv2/imgproc.hpp>
+#include <optional>
 
 #include "floornav/core/check.h"
 #include "floornav/vision/internal/fast_segmenter.h"
+#include "floornav/vision/internal/learned_segmenter.h"
 #include "floornav/vision/internal/stages.h"
 
 namespace floornav::vision {
@@ -42,6 +44,9 @@ constexpr Profile kProfiles[] = {
 };
 // clang-format on
 
+// The network profile (docs/vision.md); its statistics switches stay as given.
+constexpr const char* kLearnedProfile = "learned";
+
 template <class... Args>
 Expected<void> Invalid(fmt::format_string<Args...> format, Args&&... args) {
   return MakeError(ErrorCode::kConfig, format, std::forward<Args>(args)...);
@@ -52,6 +57,7 @@ Expected<void> Invalid(fmt::format_string<Args...> format, Args&&... args) {
 std::vector<std::string> ProfileNames() {
   std::vector<std::string> names;
   for (const auto& p : kProfiles) names.emplace_back(p.name);
+  names.emplace_back(kLearnedProfile);
   names.emplace_back("custom");
   return names;
 }
@@ -67,9 +73,15 @@ Expected<double> FloorReferenceTopRow(cv::Size size, const SegmentationOptions& 
 
 Expected<SegmentationOptions> ResolveProfile(const SegmentationOptions& options) {
   if (options.profile == "custom") return options;
+  if (options.profile == kLearnedProfile) {
+    SegmentationOptions o = options;
+    o.network = true;
+    return o;
+  }
   for (const auto& p : kProfiles) {
     if (options.profile != p.name) continue;
     SegmentationOptions o = options;
+    o.network = false;
     o.downsample = p.downsample;
     o.connect_to_reference = p.connect_to_reference;
     o.column_gap_frac = p.column_gap_frac;
@@ -154,15 +166,28 @@ Expected<void> Validate(const SegmentationOptions& o) {
   if (o.column_extend_px < 0 || o.column_extend_px > 1000) {
     return Invalid("column_extend_px must be in [0, 1000], got {}", o.column_extend_px);
   }
+  if (o.network_width_px < 16 || o.network_width_px > 4096 || o.network_width_px % 16 != 0 ||
+      o.network_height_px < 16 || o.network_height_px > 4096 || o.network_height_px % 16 != 0) {
+    return Invalid(
+        "network_width_px and network_height_px must be multiples of 16 in [16, 4096], "
+        "got {} and {}",
+        o.network_width_px, o.network_height_px);
+  }
+  if (!(o.network_threshold > 0.0 && o.network_threshold < 1.0)) {
+    return Invalid("network_threshold must be in (0, 1), got {}", o.network_threshold);
+  }
   if (o.threads < 1 || o.threads > 64)
     return Invalid("threads must be in [1, 64], got {}", o.threads);
   return {};
 }
 
 struct FloorSegmenter::Impl {
-  explicit Impl(const SegmentationOptions& o) : options(o), fast(o) {}
+  explicit Impl(const SegmentationOptions& o) : options(o), fast(o) {
+    if (o.network) learned.emplace(o);
+  }
   SegmentationOptions options;
   internal::FastSegmenter fast;
+  std::optional<internal::LearnedSegmenter> learned;  // the learned profile only
   DebugImages debug;
 };
 
@@ -180,7 +205,9 @@ FloorSegmenter::FloorSegmenter(FloorSegmenter&&) noexcept = default;
 FloorSegmenter& FloorSegmenter::operator=(FloorSegmenter&&) noexcept = default;
 
 Expected<cv::Mat> FloorSegmenter::Segment(const cv::Mat& bgr) {
-  return impl_->fast.Segment(bgr, impl_->options.keep_debug ? &impl_->debug : nullptr);
+  DebugImages* debug = impl_->options.keep_debug ? &impl_->debug : nullptr;
+  if (impl_->learned) return impl_->learned->Segment(bgr, debug);
+  return impl_->fast.Segment(bgr, debug);
 }
 void FloorSegmenter::Reset() { impl_->fast.Reset(); }
 const SegmentationOptions& FloorSegmenter::options() const { return impl_->options; }

@@ -13,6 +13,9 @@
 //      (hue counts as matching where the saturation is below `min_saturation`);
 //   8. morphological opening and closing; 255 floor, 0 not floor.
 // Other profiles add measured improvements (see ProfileNames() and docs/vision.md).
+// The `learned` profile replaces steps 1-8 by a small encoder-decoder network (trained by
+// train/floor_segmenter, shipped in vision/models/) run by OpenCV's DNN module: the frame is
+// resized to the network input, the floor logits are scaled back to the frame and thresholded.
 //
 // FloorSegmenter is the fast implementation (box sums on the stride grid, one fused
 // per-pixel pass, reusable buffers); SegmentReference is the straightforward OpenCV version
@@ -109,9 +112,21 @@ struct SegmentationOptions {
   // this are never floor (1 = off, the paper); they stop the connectivity and the column scan.
   double edge_moment = 1.0;
 
+  // [profile] The learned segmenter instead of the statistics (steps 1-8 and the stages above
+  // are not used; the reference patch still defines FloorReferenceTopRow).
+  bool network = false;
+  // The network's ONNX file; empty = the shipped model (DefaultFloorModelPath()).
+  std::string model_path;
+  // The network input the frame is resized to (the model's training size; multiples of 16).
+  int network_width_px = 192;
+  int network_height_px = 128;
+  // Floor where the network's floor probability exceeds this.
+  double network_threshold = 0.5;
+
   // Fill LastDebug() on every Segment call (costs time; for docs and the web page).
   bool keep_debug = false;
-  // Worker threads for the per-pixel pass (1 = the calling thread only).
+  // Worker threads for the per-pixel pass and OpenCV's threads during the network's forward
+  // pass (1 = the calling thread only).
   int threads = 1;
 };
 
@@ -150,6 +165,11 @@ void VisitFields(SegmentationOptions& o, V& v) {
   v("model_floor_filter_scale", o.model_floor_filter_scale);
   v("model_top_filter", o.model_top_filter);
   v("edge_moment", o.edge_moment);
+  v("network", o.network);
+  v("model_path", o.model_path);
+  v("network_width_px", o.network_width_px);
+  v("network_height_px", o.network_height_px);
+  v("network_threshold", o.network_threshold);
   v("keep_debug", o.keep_debug);
   v("threads", o.threads);
 }
@@ -157,6 +177,11 @@ void VisitFields(SegmentationOptions& o, V& v) {
 // Checks ranges (window odd >= 3, stride >= 1, fractions in [0, 1], thresholds >= 0, a known
 // profile, ...); kConfig-style message naming the field.
 Expected<void> Validate(const SegmentationOptions& options);
+
+// The shipped model of the learned profile: $FLOORNAV_FLOOR_MODEL when set, else
+// share/floornav/floor_segmenter.onnx beside the executable's bin/ when present, else the
+// source tree's src/floornav/vision/models/floor_segmenter.onnx (compiled in).
+std::string DefaultFloorModelPath();
 
 // Every profile name SegmentationOptions::profile accepts ("paper", "default", ...).
 std::vector<std::string> ProfileNames();
@@ -171,6 +196,8 @@ Expected<SegmentationOptions> ResolveProfile(const SegmentationOptions& options)
 Expected<double> FloorReferenceTopRow(cv::Size size, const SegmentationOptions& options);
 
 // Intermediate images of the last frame, at the input's size, for docs and the web page.
+// The learned profile fills `moment` with the floor probability (0..255), `contrast` with the
+// frame, the thresholds with zeros.
 struct DebugImages {
   cv::Mat moment;       // CV_8UC1: sum_c mn_c / 3 scaled to 0..255 (bright = texture/edges)
   cv::Mat contrast;     // CV_8UC3: the contrast image `new` of eq. 10 (BGR)
@@ -194,7 +221,8 @@ class FloorSegmenter {
 
   // `bgr`: CV_8UC3 (CV_8UC1 and CV_8UC4 are converted). Returns CV_8UC1 of the same size,
   // 255 floor, 0 not floor. Errors: kInvalidArgument for an empty image, another depth, or
-  // an image smaller than the window or whose reference patch is empty.
+  // an image smaller than the window or whose reference patch is empty; learned profile:
+  // kNotFound or kParse naming the model file when it is missing or not a loadable model.
   // The returned Mat owns its data (safe to keep).
   Expected<cv::Mat> Segment(const cv::Mat& bgr);
 

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "floornav/vision/floor_segmenter.h"
+#include "floornav/vision/internal/learned_segmenter.h"
 #include "floornav/vision/internal/stages.h"
 
 namespace floornav::vision {
@@ -14,6 +15,7 @@ Expected<cv::Mat> SegmentReference(const cv::Mat& image, const SegmentationOptio
   auto resolved = ResolveProfile(raw);
   if (!resolved) return tl::unexpected(resolved.error());
   const SegmentationOptions& o = *resolved;
+  if (o.network) return internal::LearnedSegmenter(o).Segment(image, nullptr);
   auto input = internal::PrepareInput(image);
   if (!input) return input;
   cv::Mat work = *input;

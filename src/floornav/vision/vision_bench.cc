@@ -53,6 +53,29 @@ void BM_Reference(benchmark::State& state, const char* profile, int width, int h
   }
 }
 
+// The learned profile (one thread): resize to the network input, forward pass, logits scaled
+// back and thresholded; its peer runs the same network on the full frame (no resizing).
+void BM_Learned(benchmark::State& state, int network_width, int network_height) {
+  cv::setNumThreads(1);
+  const cv::Mat frame = Frame({768, 512});
+  SegmentationOptions o;
+  o.profile = "learned";
+  o.network_width_px = network_width;
+  o.network_height_px = network_height;
+  FloorSegmenter segmenter(o);
+  for (auto _ : state) {
+    auto mask = segmenter.Segment(frame);
+    if (!mask) state.SkipWithError(mask.error().message.c_str());
+    benchmark::DoNotOptimize(mask);
+  }
+}
+
+BENCHMARK_CAPTURE(BM_Learned, l768, 192, 128)
+    ->Name("segment_learned_768x512_network_at_192x128")
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Learned, l768full, 768, 512)
+    ->Name("segment_learned_768x512_network_at_768x512")
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Fast, d768, "default", 768, 512)
     ->Name("segment_default_768x512")
     ->Unit(benchmark::kMillisecond);

@@ -1,5 +1,5 @@
 // floornav segment IMAGE... --out-dir DIR [--profile NAME] [--overlay] [--debug]
-//                           [--score-masks MASKDIR] [--reference]
+//                           [--score-masks MASKDIR] [--reference] [--model FILE.onnx]
 // Writes DIR/<stem>.png floor masks (255 floor, 0 not floor, the input's size) and, with
 // --score-masks, prints per-image and mean floor IoU, precision and recall.
 #include <chrono>
@@ -24,6 +24,7 @@ struct SegmentArgs {
   std::string out_dir;
   std::string profile;
   std::string score_masks;
+  std::string model;
   bool overlay = false;
   bool debug = false;
   bool reference = false;
@@ -47,6 +48,7 @@ Expected<void> Run(const SegmentArgs& args, const GlobalOptions& globals) {
   if (!config) return tl::unexpected(config.error());
   vision::SegmentationOptions options = config->vision;
   if (!args.profile.empty()) options.profile = args.profile;
+  if (!args.model.empty()) options.model_path = args.model;
   options.keep_debug = options.keep_debug || args.debug || args.overlay;
   if (auto ok = vision::Validate(options); !ok) {
     return MakeError(ErrorCode::kUsage, "{}", ok.error().message);
@@ -155,9 +157,13 @@ FLOORNAV_COMMAND(segment, "segment",
       ->required()
       ->check(CLI::ExistingFile);
   cmd.add_option("--out-dir", args->out_dir, "write DIR/<stem>.png masks (255 floor, 0 not)");
+  std::string profiles;
+  for (const auto& name : vision::ProfileNames()) profiles += (profiles.empty() ? "" : ", ") + name;
   cmd.add_option("--profile", args->profile,
-                 "segmentation profile: paper, default, connected, column, shadow, temporal, "
-                 "fast or custom (overrides vision.profile)");
+                 "segmentation profile: " + profiles + " (overrides vision.profile)");
+  cmd.add_option("--model", args->model,
+                 "the learned profile's ONNX model (overrides vision.model_path; default: " +
+                     vision::DefaultFloorModelPath() + ")");
   cmd.add_flag("--overlay", args->overlay, "also write DIR/<stem>.overlay.png");
   cmd.add_flag("--debug", args->debug,
                "also write the moment, contrast, threshold and raw-mask images");
