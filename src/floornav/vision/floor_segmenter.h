@@ -116,7 +116,7 @@ struct SegmentationOptions {
   // are not used; the reference patch still defines FloorReferenceTopRow).
   bool network = false;
   // The network's ONNX file; empty = the shipped model (DefaultFloorModelPath()).
-  std::string model_path;
+  std::string model_path = "";
   // The network input the frame is resized to (the model's training size; multiples of 16).
   int network_width_px = 192;
   int network_height_px = 128;
