@@ -268,10 +268,13 @@ TEST(FloorSegmenterTest, EmptyFloatAndTinyImagesAreClearErrors) {
   EXPECT_FALSE(tiny_reference.has_value());
 }
 
+// A property of the statistical profiles (a uniform frame matches its reference patch); the
+// learned profile has no reference patch and is scored on photos (learned_segmenter_test).
 TEST(FloorSegmenterTest, UniformBlackAndSaturatedFramesAreAllFloor) {
   for (const double level : {0.0, 255.0, 128.0}) {
     const cv::Mat flat(120, 160, CV_8UC3, cv::Scalar::all(level));
     for (const auto& name : ProfileNames()) {
+      if (name == "learned") continue;
       FloorSegmenter segmenter(Profile(name));
       auto mask = segmenter.Segment(flat);
       ASSERT_TRUE(mask.has_value()) << name;
