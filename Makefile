@@ -7,7 +7,7 @@ JOBS ?= $(shell nproc)
 OUT ?= out/demo
 CMAKE_FLAGS ?=
 
-.PHONY: all deps configure build demo test bench sanitize fuzz format format-check clean
+.PHONY: all deps configure build demo test bench sanitize fuzz format format-check clean train
 
 all: build
 
@@ -75,10 +75,4 @@ clean:
 acceptance: build
 	$(BUILD)/bin/floornav acceptance --out out/acceptance
 
-# The full evaluation suite (docs/eval.md): every study on tune and validation, written to
-# out/eval/, and docs/results.md regenerated from it (naming the commit and the data).
-.PHONY: eval
-eval: build
-	$(BUILD)/bin/floornav eval --suite full --out out/eval --splits eval/splits.yaml \
-	  --commit "$$(git rev-parse --short HEAD)$$(git diff --quiet HEAD || echo -dirty)"
-	cp out/eval/results.md docs/results.md
+.PHONY: all deps configure build demo test bench sanitize fuzz format format-check clean train

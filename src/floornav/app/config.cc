@@ -31,10 +31,17 @@ const std::vector<DerivedKey>& RobotDerivedKeys() {
 
 // The switches of vision::ResolveProfile: a named profile overwrites each of them.
 const std::vector<std::string>& VisionProfileKeys() {
-  static const std::vector<std::string> keys = {
-      "downsample",       "connect_to_reference", "column_gap_frac",      "column_smooth_frac",
-      "column_extend_px", "shadow_tolerance",     "reflection_tolerance", "temporal_weight",
-      "colour_model",     "edge_moment"};
+  static const std::vector<std::string> keys = {"downsample",
+                                                "connect_to_reference",
+                                                "column_gap_frac",
+                                                "column_smooth_frac",
+                                                "column_extend_px",
+                                                "shadow_tolerance",
+                                                "reflection_tolerance",
+                                                "temporal_weight",
+                                                "colour_model",
+                                                "edge_moment",
+                                                "network"};
   return keys;
 }
 
