@@ -51,6 +51,10 @@ class ApiHandlers {
 
 // The event stream's "event: state" chunk for one snapshot.
 std::string StateEventChunk(const SessionSnapshot& snapshot);
+// A JSON error response {"error": {"code", "message"}} with `status`.
+void SendJsonError(httplib::Response& res, int status, std::string_view code,
+                   std::string_view message);
+
 // The nesting depth of a JSON text (brackets outside strings), without parsing it.
 std::size_t JsonNestingDepth(std::string_view text);
 
