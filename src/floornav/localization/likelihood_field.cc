@@ -13,22 +13,6 @@ namespace {
 
 constexpr double kFar = 1e6;  // distance outside the global grid
 
-// One point per square of `spacing` (the first in row-major cell order).
-void Thin(std::vector<Point2>& pts, double spacing) {
-  std::vector<std::pair<std::int64_t, Point2>> keyed;
-  keyed.reserve(pts.size());
-  for (Point2 p : pts) {
-    const auto kx = static_cast<std::int64_t>(std::floor(p.x / spacing));
-    const auto ky = static_cast<std::int64_t>(std::floor(p.y / spacing));
-    keyed.push_back({(kx << 32) ^ (ky & 0xffffffff), p});
-  }
-  std::stable_sort(keyed.begin(), keyed.end(),
-                   [](const auto& a, const auto& b) { return a.first < b.first; });
-  pts.clear();
-  for (std::size_t i = 0; i < keyed.size(); ++i)
-    if (i == 0 || keyed[i].first != keyed[i - 1].first) pts.push_back(keyed[i].second);
-}
-
 // Euclidean distance (cells) of every cell to the nearest occupied one; no occupied cell at
 // all gives a large distance everywhere.
 cv::Mat DistanceCells(const mapping::OccupancyGrid& grid) {
@@ -50,6 +34,21 @@ cv::Mat DistanceCells(const mapping::OccupancyGrid& grid) {
 }
 
 }  // namespace
+
+void Thin(std::vector<Point2>& pts, double spacing) {
+  std::vector<std::pair<std::int64_t, Point2>> keyed;
+  keyed.reserve(pts.size());
+  for (Point2 p : pts) {
+    const auto kx = static_cast<std::int64_t>(std::floor(p.x / spacing));
+    const auto ky = static_cast<std::int64_t>(std::floor(p.y / spacing));
+    keyed.push_back({(kx << 32) ^ (ky & 0xffffffff), p});
+  }
+  std::stable_sort(keyed.begin(), keyed.end(),
+                   [](const auto& a, const auto& b) { return a.first < b.first; });
+  pts.clear();
+  for (std::size_t i = 0; i < keyed.size(); ++i)
+    if (i == 0 || keyed[i].first != keyed[i - 1].first) pts.push_back(keyed[i].second);
+}
 
 double LikelihoodField::DistanceAt(Point2 p) const {
   const double fx = (p.x - geometry.origin.x) / geometry.resolution_m - 0.5;

@@ -46,7 +46,8 @@ Tally RunMaps(const std::vector<std::string>& maps, int windows) {
   return t;
 }
 
-// Measured: 34 of 36 right, none wrong; losing two windows (5.6 points) fails.
+// One window below the count the study measures (docs/localization.md), and no wrong answer:
+// losing two windows (more than 5 points) fails.
 constexpr int kRightValidation = 33;
 
 const std::vector<std::string> kValidation = {

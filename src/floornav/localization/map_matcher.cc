@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "floornav/localization/internal/correlative.h"
+#include "floornav/localization/internal/likelihood_field.h"
 #include "floornav/localization/internal/match_steps.h"
 #include "floornav/localization/internal/wall_mask.h"
 
@@ -28,20 +29,6 @@ MapMatcher::CorrelativePoints MapMatcher::CorrelativeLocalPoints(
   for (std::size_t i = 0; i < cells.size(); ++i)
     occupied[i] = cells[i] == mapping::CellState::kOccupied;
   const std::vector<std::uint8_t> dist = internal::ChamferDistance(occupied, w, h);
-  auto thin = [](std::vector<Point2>& pts, double spacing) {
-    std::vector<std::pair<std::int64_t, Point2>> keyed;
-    keyed.reserve(pts.size());
-    for (Point2 p : pts) {
-      const auto kx = static_cast<std::int64_t>(std::floor(p.x / spacing));
-      const auto ky = static_cast<std::int64_t>(std::floor(p.y / spacing));
-      keyed.push_back({(kx << 32) ^ (ky & 0xffffffff), p});
-    }
-    std::stable_sort(keyed.begin(), keyed.end(),
-                     [](const auto& a, const auto& b) { return a.first < b.first; });
-    pts.clear();
-    for (std::size_t i = 0; i < keyed.size(); ++i)
-      if (i == 0 || keyed[i].first != keyed[i - 1].first) pts.push_back(keyed[i].second);
-  };
   const double free_clear = o.correlative_free_clearance_m / local.resolution_m() * 3.0;
   for (int y = 0; y < h; ++y) {
     for (int x = 0; x < w; ++x) {
@@ -67,8 +54,8 @@ MapMatcher::CorrelativePoints MapMatcher::CorrelativeLocalPoints(
         out.walls.push_back(sg.start + (static_cast<double>(k) / n) * (sg.end - sg.start));
     }
   }
-  thin(out.walls, o.correlative_point_spacing_m);
-  thin(out.free, o.correlative_free_spacing_m);
+  internal::Thin(out.walls, o.correlative_point_spacing_m);
+  internal::Thin(out.free, o.correlative_free_spacing_m);
   for (Point2 p : out.walls) out.centre += p;
   if (!out.walls.empty()) out.centre = out.centre / static_cast<double>(out.walls.size());
   for (Point2& p : out.walls) p = p - out.centre;

@@ -19,6 +19,9 @@ struct LikelihoodField {
   // Distance at a point (bilinear between cell centres); outside the grid: a large value.
   double DistanceAt(Point2 p) const;
 };
+// Keeps one point per square of `spacing` (the first in row-major cell order).
+void Thin(std::vector<Point2>& pts, double spacing);
+
 LikelihoodField BuildLikelihoodField(const mapping::OccupancyGrid& global);
 
 // Local map points in the local frame (metres). walls: occupied cells, one per square of
