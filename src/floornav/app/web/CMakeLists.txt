@@ -6,7 +6,7 @@ pkg_check_modules(CPPHTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 
 set(FLOORNAV_WEB_DIR "${CMAKE_BINARY_DIR}/web")
 floornav_add_library(web
-  SOURCES server.cc api_handlers.cc fake_session.cc live_session.cc web_dir.cc
+  SOURCES server.cc api_handlers.cc json_views.cc fake_session.cc live_session.cc web_dir.cc
   DEPS floornav_core floornav_mapping floornav_sim floornav_nav
   PRIVATE_DEPS floornav_core_io PkgConfig::CPPHTTPLIB nlohmann_json::nlohmann_json opencv_imgcodecs)
 target_compile_definitions(floornav_web PRIVATE FLOORNAV_DEFAULT_WEB_DIR="${FLOORNAV_WEB_DIR}")

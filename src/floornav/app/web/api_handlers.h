@@ -55,7 +55,4 @@ std::string StateEventChunk(const SessionSnapshot& snapshot);
 void SendJsonError(httplib::Response& res, int status, std::string_view code,
                    std::string_view message);
 
-// The nesting depth of a JSON text (brackets outside strings), without parsing it.
-std::size_t JsonNestingDepth(std::string_view text);
-
 }  // namespace floornav::app::web

@@ -12,6 +12,7 @@
 
 #include "floornav/app/web/api_handlers.h"
 #include "floornav/app/web/fake_session.h"
+#include "floornav/app/web/json_views.h"
 #include "floornav/app/web/server.h"
 #include "floornav/core/testing/test_support.h"
 
