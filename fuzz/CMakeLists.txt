@@ -19,6 +19,7 @@ floornav_fuzz_entry(views_csv floornav_camera)
 floornav_fuzz_entry(world floornav_sim)
 floornav_fuzz_entry(moving_ai floornav_planning)
 floornav_fuzz_entry(p2os floornav_robot)
+floornav_fuzz_entry(recording floornav_robot)
 # The whole configuration: every module's options and their Validate functions.
 floornav_fuzz_entry(config floornav_app floornav_mapping floornav_planning floornav_vision
   floornav_sim floornav_camera floornav_localization floornav_nav)
@@ -28,7 +29,7 @@ add_library(floornav_fuzz_entries targets.cc)
 target_link_libraries(floornav_fuzz_entries PUBLIC
   floornav_fuzz_map floornav_fuzz_votes floornav_fuzz_camera floornav_fuzz_views_csv
   floornav_fuzz_world floornav_fuzz_moving_ai floornav_fuzz_p2os floornav_fuzz_config
-  floornav_fuzz_web)
+  floornav_fuzz_web floornav_fuzz_recording)
 
 floornav_add_test(fuzz_corpus_test DEPS floornav_fuzz_entries)
 target_compile_definitions(fuzz_corpus_test PRIVATE
@@ -56,7 +57,8 @@ if(FLOORNAV_FUZZ)
       intrinsics FuzzIntrinsics camera  world_yaml FuzzWorldYaml world
       views_csv FuzzViewsCsv views_csv  moving_ai_map FuzzMovingAiMap moving_ai
       moving_ai_scen FuzzMovingAiScen moving_ai  votes FuzzVotes votes  config FuzzConfig config
-      p2os_stream FuzzP2osStream p2os  web_request FuzzWebRequest web)
+      p2os_stream FuzzP2osStream p2os  web_request FuzzWebRequest web
+      recording FuzzRecording recording)
   set(FLOORNAV_FUZZ_TARGETS "")
   while(FLOORNAV_FUZZ_TABLE)
     list(POP_FRONT FLOORNAV_FUZZ_TABLE target entry library)

@@ -27,6 +27,7 @@ int FuzzVotes(const std::uint8_t* data, std::size_t size);
 int FuzzConfig(const std::uint8_t* data, std::size_t size);  // config YAML + "--set " lines
 int FuzzP2osStream(const std::uint8_t* data, std::size_t size);
 int FuzzWebRequest(const std::uint8_t* data, std::size_t size);
+int FuzzRecording(const std::uint8_t* data, std::size_t size);  // header and frame lines
 
 struct Target {
   const char* name;  // the folder name under fuzz/corpus and fuzz/crashes

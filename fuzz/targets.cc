@@ -16,6 +16,7 @@ std::span<const Target> Targets() {
       {"config", FuzzConfig},
       {"p2os_stream", FuzzP2osStream},
       {"web_request", FuzzWebRequest},
+      {"recording", FuzzRecording},
   };
   return kTargets;
 }

@@ -28,6 +28,13 @@ inline constexpr double kMaxCoordinateM = 100000.0;
 inline constexpr double kMaxWorldExtentM = 500.0;           // width or height of the floor's bounds
 inline constexpr std::size_t kMaxWorldPrimitives = 100000;  // walls + vertices + objects + ...
 
+// Recordings (robot/recording.h).
+inline constexpr int kMaxRecordingFrames = 10'000'000;  // about 11 days at 10 Hz
+inline constexpr std::size_t kMaxSonarCount = 64;       // transducers, and readings per frame
+inline constexpr double kMaxTimeS = 1e9;                // any time stamp in seconds (~31 years)
+inline constexpr double kMaxYawRad = 1000.0;            // an unnormalised heading, radians
+inline constexpr double kMaxRangeM = 1000.0;            // a sonar or laser range, metres
+
 // Web requests.
 inline constexpr std::size_t kMaxJsonDepth = 32;
 

@@ -11,8 +11,10 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "floornav/core/checked.h"
 #include "floornav/core/file_util.h"
 #include "floornav/core/json_text.h"
+#include "floornav/core/limits.h"
 
 namespace floornav::robot {
 namespace {
@@ -49,12 +51,43 @@ struct Reader {
     }
     return v->get<double>();
   }
-  std::vector<double> Numbers(const json& j, const char* key, std::size_t n = 0) {
+  // A finite number with |value| <= limit.
+  double Bounded(const json& j, const char* key, double limit) {
+    const double v = Number(j, key);
+    if (!status) return 0;
+    if (auto ok = CheckedMagnitude(v, key, limit); !ok) {
+      status = MakeError(ErrorCode::kParse, "{}: {}", where, ok.error().message);
+      return 0;
+    }
+    return v;
+  }
+  // An integer-valued field in 0..limit.
+  int Count(const json& j, const char* key, int limit) {
+    const double v = Number(j, key);
+    if (!status) return 0;
+    auto n = CheckedToInt(v, key, limit);
+    if (!n) {
+      status = MakeError(ErrorCode::kParse, "{}: {}", where, n.error().message);
+      return 0;
+    }
+    if (*n < 0) {
+      status = MakeError(ErrorCode::kParse, "{}: '{}' must not be negative, got {}", where, key, v);
+      return 0;
+    }
+    return *n;
+  }
+  std::vector<double> Numbers(const json& j, const char* key, std::size_t n = 0,
+                              std::size_t max_count = limits::kMaxSonarCount) {
     const json* v = Get(j, key);
     std::vector<double> out;
     if (!v) return out;
     if (!v->is_array()) {
       status = MakeError(ErrorCode::kParse, "{}: '{}' must be a list of numbers", where, key);
+      return out;
+    }
+    if (v->size() > max_count) {
+      status = MakeError(ErrorCode::kParse, "{}: '{}' has {} numbers, more than the limit of {}",
+                         where, key, v->size(), max_count);
       return out;
     }
     for (const auto& e : *v) {
@@ -70,10 +103,33 @@ struct Reader {
     }
     return out;
   }
+  // [x, y, yaw]: coordinates within limits::kMaxCoordinateM, the heading within kMaxYawRad.
   Pose2 PoseOf(const json& j, const char* key) {
     auto v = Numbers(j, key, 3);
     if (v.size() != 3) return {};
+    if (std::abs(v[0]) > limits::kMaxCoordinateM || std::abs(v[1]) > limits::kMaxCoordinateM ||
+        std::abs(v[2]) > limits::kMaxYawRad) {
+      status = MakeError(ErrorCode::kParse,
+                         "{}: '{}' = [{}, {}, {}] is outside the limits of +-{} m and +-{} rad",
+                         where, key, v[0], v[1], v[2], limits::kMaxCoordinateM, limits::kMaxYawRad);
+      return {};
+    }
     return {v[0], v[1], v[2]};
+  }
+  // A path relative to the recording folder that stays inside it: not absolute, no "..".
+  std::string RelativePath(const json& j, const char* key, bool required = true) {
+    std::string path = String(j, key, required);
+    if (!status || path.empty()) return path;
+    const std::filesystem::path p(path);
+    bool escapes = p.is_absolute() || path.find('\0') != std::string::npos;
+    for (const auto& part : p) escapes = escapes || part == "..";
+    if (escapes) {
+      status =
+          MakeError(ErrorCode::kParse, "{}: '{}' = '{}' must be a path inside the recording folder",
+                    where, key, path);
+      return {};
+    }
+    return path;
   }
   std::string String(const json& j, const char* key, bool required = true) {
     const json* v = Get(j, key, required);
@@ -132,14 +188,22 @@ Expected<RecordedFrame> FrameFromJson(const std::string& line, const std::string
     return MakeError(ErrorCode::kParse, "{}: not a JSON object", where);
   Reader r{where};
   RecordedFrame f;
-  f.index = static_cast<int>(r.Number(j, "index"));
-  f.time_s = r.Number(j, "time_s");
+  f.index = r.Count(j, "index", limits::kMaxRecordingFrames);
+  f.time_s = r.Bounded(j, "time_s", limits::kMaxTimeS);
   if (j.contains("true_pose")) f.true_pose = r.PoseOf(j, "true_pose");
   f.odom_pose = r.PoseOf(j, "odom_pose");
   f.sonar_ranges_m = r.Numbers(j, "sonar_ranges_m");
-  f.image = r.String(j, "image");
-  f.labels = r.String(j, "labels", false);
-  if (j.contains("collisions")) f.collisions = static_cast<int>(r.Number(j, "collisions"));
+  for (const double range : f.sonar_ranges_m) {
+    if (r.status && std::abs(range) > limits::kMaxRangeM) {
+      r.status =
+          MakeError(ErrorCode::kParse, "{}: 'sonar_ranges_m' holds {} m, beyond the limit of {}",
+                    where, range, limits::kMaxRangeM);
+    }
+  }
+  f.image = r.RelativePath(j, "image");
+  f.labels = r.RelativePath(j, "labels", false);
+  if (j.contains("collisions"))
+    f.collisions = r.Count(j, "collisions", limits::kMaxRecordingFrames);
   if (j.contains("command")) {
     const std::vector<double> c = r.Numbers(j, "command", 2);  // [linear_mps, angular_radps]
     if (c.size() == 2) f.command = std::make_pair(c[0], c[1]);
@@ -177,7 +241,7 @@ Expected<RecordingHeader> HeaderFromJson(const std::string& text, const std::str
     return MakeError(ErrorCode::kParse, "{}: not a JSON object", where);
   Reader r{where};
   RecordingHeader h;
-  h.format_version = static_cast<int>(r.Number(j, "format_version"));
+  h.format_version = r.Count(j, "format_version", 1000);
   if (r.status && h.format_version > kRecordingFormatVersion)
     return MakeError(ErrorCode::kUnsupported, "{}: format_version {} is newer than {}", where,
                      h.format_version, kRecordingFormatVersion);
@@ -185,8 +249,8 @@ Expected<RecordingHeader> HeaderFromJson(const std::string& text, const std::str
   h.world = r.String(j, "world", false);
   const json* cam = r.Get(j, "camera");
   if (cam) {
-    const int w = static_cast<int>(r.Number(*cam, "width_px"));
-    const int ht = static_cast<int>(r.Number(*cam, "height_px"));
+    const int w = r.Count(*cam, "width_px", limits::kMaxImageSidePx);
+    const int ht = r.Count(*cam, "height_px", limits::kMaxImageSidePx);
     const Eigen::Matrix3d H = r.Matrix(*cam, "H_image_floor");
     const Pose2 T = r.PoseOf(*cam, "T_base_floor");
     if (r.status) {
@@ -196,7 +260,7 @@ Expected<RecordingHeader> HeaderFromJson(const std::string& text, const std::str
       if (cam->contains("K")) {
         camera::LensModel lens;
         lens.K = r.Matrix(*cam, "K");
-        lens.distortion = r.Numbers(*cam, "distortion");
+        lens.distortion = r.Numbers(*cam, "distortion", 0, 14);  // OpenCV's longest model
         h.camera.lens = lens;
       }
     }
@@ -205,13 +269,19 @@ Expected<RecordingHeader> HeaderFromJson(const std::string& text, const std::str
   if (const json* s = r.Get(j, "sonar_poses", false)) {
     if (!s->is_array())
       return MakeError(ErrorCode::kParse, "{}: 'sonar_poses' must be a list", where);
+    if (s->size() > limits::kMaxSonarCount) {
+      return MakeError(ErrorCode::kParse,
+                       "{}: 'sonar_poses' has {} entries, more than the limit of {}", where,
+                       s->size(), limits::kMaxSonarCount);
+    }
     for (const auto& p : *s) {
       json wrap;
       wrap["p"] = p;
       h.sonar_poses.push_back(r.PoseOf(wrap, "p"));
     }
   }
-  if (j.contains("sonar_max_range_m")) h.sonar_max_range_m = r.Number(j, "sonar_max_range_m");
+  if (j.contains("sonar_max_range_m"))
+    h.sonar_max_range_m = r.Bounded(j, "sonar_max_range_m", limits::kMaxRangeM);
   if (!r.status) return tl::unexpected(r.status.error());
   return h;
 }
@@ -308,6 +378,10 @@ Expected<Recording> ReadRecording(const std::string& dir) {
   while (std::getline(in, line)) {
     ++n;
     if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    if (rec.frames.size() >= static_cast<std::size_t>(limits::kMaxRecordingFrames)) {
+      return MakeError(ErrorCode::kParse, "{}: more than the limit of {} frames", frames_path,
+                       limits::kMaxRecordingFrames);
+    }
     auto f = FrameFromJson(line, fmt::format("{}:{}", frames_path, n));
     if (!f) return tl::unexpected(f.error());
     rec.frames.push_back(std::move(*f));

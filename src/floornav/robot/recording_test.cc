@@ -4,6 +4,10 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <map>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "floornav/camera/testing/synthetic_floor.h"
 #include "floornav/core/check.h"
@@ -89,6 +93,69 @@ TEST(RecordingTest, BadFrameLinesNameFileLineAndKey) {
   EXPECT_EQ(r.error().code, ErrorCode::kParse);
   EXPECT_THAT(r.error().message, HasSubstr("frames.jsonl:2"));
   EXPECT_THAT(r.error().message, HasSubstr("odom_pose"));
+}
+
+// One frame line with `field` (a JSON member text) replacing the default of that key.
+std::string FrameLineWith(const std::string& key, const std::string& value) {
+  std::map<std::string, std::string> fields = {{"index", "0"},
+                                               {"time_s", "0"},
+                                               {"odom_pose", "[0,0,0]"},
+                                               {"sonar_ranges_m", "[]"},
+                                               {"image", "\"frames/000000.png\""}};
+  fields[key] = value;
+  std::string line = "{";
+  for (const auto& [k, v] : fields) line += (line.size() > 1 ? "," : "") + ("\"" + k + "\":" + v);
+  return line + "}\n";
+}
+
+TEST(RecordingTest, ValuesOutsideTheLimitsAreParseErrorsNamingTheKey) {
+  const std::vector<std::pair<std::string, std::string>> bad = {
+      {"index", "1e300"},                    // would overflow the int cast
+      {"index", "-1"},                       // negative frame number
+      {"collisions", "3e9"},                 // would overflow the int cast
+      {"time_s", "1e30"},                    // beyond limits::kMaxTimeS
+      {"odom_pose", "[1e12,0,0]"},           // beyond limits::kMaxCoordinateM
+      {"odom_pose", "[0,0,1e9]"},            // beyond limits::kMaxYawRad
+      {"sonar_ranges_m", "[1e7]"},           // beyond limits::kMaxRangeM
+      {"image", "\"../../etc/passwd\""},     // leaves the recording folder
+      {"image", "\"/etc/passwd\""},          // absolute
+      {"labels", "\"frames/../../x.png\""},  // leaves the recording folder
+  };
+  for (const auto& [key, value] : bad) {
+    floornav::testing::TempDir dir;
+    auto r = ReadWithFrameLines(dir, FrameLineWith(key, value));
+    ASSERT_FALSE(r) << key << " = " << value;
+    EXPECT_EQ(r.error().code, ErrorCode::kParse) << key;
+    EXPECT_THAT(r.error().message, HasSubstr("frames.jsonl:1")) << key;
+    EXPECT_THAT(r.error().message, HasSubstr(key)) << r.error().message;
+  }
+  std::string many = "[";
+  for (int i = 0; i < 65; ++i) many += (i ? ",1" : "1");
+  floornav::testing::TempDir dir;
+  auto r = ReadWithFrameLines(dir, FrameLineWith("sonar_ranges_m", many + "]"));
+  ASSERT_FALSE(r);
+  EXPECT_THAT(r.error().message, HasSubstr("limit of 64"));
+}
+
+TEST(RecordingTest, AHeaderOutsideTheLimitsIsAParseError) {
+  RecordingHeader h;
+  h.camera = TestCamera();
+  const std::string good = HeaderToJson(h);
+  ASSERT_TRUE(HeaderFromJson(good, "rec.json"))
+      << HeaderFromJson(good, "rec.json").error().ToString();
+  auto with = [&](const std::string& from, const std::string& to) {
+    std::string text = good;
+    const auto at = text.find(from);
+    FLOORNAV_CHECK(at != std::string::npos);
+    return text.replace(at, from.size(), to);
+  };
+  auto wide = HeaderFromJson(with("\"width_px\": ", "\"width_px\": 1e12, \"x\": "), "rec.json");
+  ASSERT_FALSE(wide);
+  EXPECT_THAT(wide.error().message, HasSubstr("width_px"));
+  auto far = HeaderFromJson(with("\"sonar_max_range_m\": 5.0", "\"sonar_max_range_m\": 1e300"),
+                            "rec.json");
+  ASSERT_FALSE(far);
+  EXPECT_THAT(far.error().message, HasSubstr("sonar_max_range_m"));
 }
 
 TEST(RecordingTest, AppendedFramesAreReadableWhileTheWriterIsOpen) {
