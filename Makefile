@@ -7,7 +7,7 @@ JOBS ?= $(shell nproc)
 OUT ?= out/demo
 CMAKE_FLAGS ?=
 
-.PHONY: all deps configure build demo test bench sanitize fuzz format format-check clean train
+.PHONY: all deps configure build demo test bench sanitize fuzz soak format format-check clean train
 
 all: build
 
@@ -72,7 +72,22 @@ clean:
 
 # The full acceptance run (docs/mission.md): 20 random goals on the office and three real maps.
 .PHONY: acceptance
+# The long soak (docs/limits.md): SOAK_MISSIONS short missions in one process in the release
+# build, then SOAK_SAN_MISSIONS of them under the sanitizers (the sanitizer build of `make
+# sanitize`); fails on a crash, a sanitizer report, a mission error or memory growth (judged in
+# the release run: the sanitizer's quarantine holds freed memory on purpose).
+SOAK_MISSIONS ?= 1000
+SOAK_SAN_MISSIONS ?= 100
+soak: build
+	$(BUILD)/bin/floornav soak --missions $(SOAK_MISSIONS) --out out/soak
+	cmake -S . -B $(SAN_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DFLOORNAV_SANITIZE=ON \
+	  -DFLOORNAV_BUILD_BENCHMARKS=OFF $(CMAKE_FLAGS)
+	cmake --build $(SAN_BUILD) -j $(JOBS) --target floornav
+	ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+	  $(SAN_BUILD)/bin/floornav soak --missions $(SOAK_SAN_MISSIONS) --max-memory-growth 1 \
+	  --out out/soak-sanitized
+
 acceptance: build
 	$(BUILD)/bin/floornav acceptance --out out/acceptance
 
-.PHONY: all deps configure build demo test bench sanitize fuzz format format-check clean train
+.PHONY: all deps configure build demo test bench sanitize fuzz soak format format-check clean train

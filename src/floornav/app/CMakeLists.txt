@@ -31,6 +31,7 @@ add_executable(floornav main.cc
   commands/replay_command.cc
   commands/segment_command.cc
   commands/serve_command.cc
+  commands/soak_command.cc
   commands/world_image_command.cc)
 target_link_libraries(floornav PRIVATE floornav_app floornav_eval_studies nlohmann_json::nlohmann_json)
 set_target_properties(floornav PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

@@ -6,7 +6,7 @@ floornav_add_library(eval
   SOURCES ground_truth.cc run_recorder.cc rig.cc phase.cc coverage.cc kidnap.cc survey.cc
           calibration_check.cc sim_calibration.cc camera_choice.cc options.cc mission_report.cc
           mission.cc robot_mission.cc acceptance_report.cc acceptance.cc
-          splits.cc
+          splits.cc soak.cc
   DEPS floornav_core floornav_camera floornav_mapping floornav_planning floornav_robot
        floornav_sim floornav_nav floornav_core_io nlohmann_json::nlohmann_json)
 
@@ -21,5 +21,7 @@ add_subdirectory(studies)
 floornav_add_test(splits_test DEPS floornav_eval)
 # The calibration procedure in the simulator against the simulator's true camera.
 floornav_add_test(sim_calibration_test DEPS floornav_eval)
+# The soak runner on two short missions with a fake memory probe.
+floornav_add_test(soak_test DEPS floornav_eval SLOW_CASES TwoMissions)
 # Ground truth, coverage and the survey's frontier choice.
 floornav_add_test(ground_truth_test DEPS floornav_eval)
