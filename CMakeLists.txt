@@ -79,3 +79,12 @@ include(cmake/arrow_check/arrow_check.cmake)
 if(NOT FLOORNAV_ONLY)
   add_subdirectory(fuzz)
 endif()
+
+# Every make target the README and docs name exists (a dry run parses each one's recipe).
+find_program(FLOORNAV_MAKE make)
+if(FLOORNAV_MAKE)
+  add_test(NAME makefile_targets
+    COMMAND ${FLOORNAV_MAKE} -n -C ${PROJECT_SOURCE_DIR} BUILD=${CMAKE_BINARY_DIR}
+      demo test bench sanitize fuzz soak eval train acceptance format format-check clean)
+  set_tests_properties(makefile_targets PROPERTIES LABELS unit)
+endif()

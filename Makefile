@@ -72,6 +72,9 @@ clean:
 
 # The full acceptance run (docs/mission.md): 20 random goals on the office and three real maps.
 .PHONY: acceptance
+acceptance: build
+	$(BUILD)/bin/floornav acceptance --out out/acceptance
+
 # The long soak (docs/limits.md): SOAK_MISSIONS short missions in one process in the release
 # build, then SOAK_SAN_MISSIONS of them under the sanitizers (the sanitizer build of `make
 # sanitize`); fails on a crash, a sanitizer report, a mission error or memory growth (judged in
@@ -87,7 +90,18 @@ soak: build
 	  $(SAN_BUILD)/bin/floornav soak --missions $(SOAK_SAN_MISSIONS) --max-memory-growth 1 \
 	  --out out/soak-sanitized
 
-acceptance: build
-	$(BUILD)/bin/floornav acceptance --out out/acceptance
+# The full evaluation suite (docs/eval.md): every study on tune and validation, written to
+# out/eval/, and docs/results.md regenerated from it (naming the commit and the data).
+.PHONY: eval
+eval: build
+	$(BUILD)/bin/floornav eval --suite full --out out/eval --splits eval/splits.yaml \
+	  --commit "$$(git rev-parse --short HEAD)$$(git diff --quiet HEAD || echo -dirty)"
+	cp out/eval/results.md docs/results.md
+
+# Trains the learned floor segmenter (docs/vision.md) on the CPU and writes the shipped model
+# and its training record into src/floornav/vision/models/. Never part of `make test`.
+train: configure
+	@bash scripts/install-deps --train
+	bash train/floor_segmenter/run.sh $(BUILD)
 
 .PHONY: all deps configure build demo test bench sanitize fuzz soak format format-check clean train
