@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <regex>
 
 #include "floornav/core/json_text.h"
@@ -47,25 +48,43 @@ std::string WithNonFiniteAsNull(const std::string& json) {
   return std::regex_replace(json, non_finite, ": null");
 }
 
-// A benchmark's peer is named like it with ".peer" at the end ("x.peer" for "x", "a/b.peer"
-// for "a/b") or after its family name, before the arguments ("x.peer/10" for "x/10"); a fixed
-// iteration count may follow.
-bool IsPeer(const std::string& name) {
-  return name.ends_with(".peer") || name.find(".peer/") != std::string::npos;
+// A benchmark's name split at its first '/': the family ("x.peer_grid") and the arguments
+// ("/10/iterations:3", or empty).
+struct NameParts {
+  std::string family, args;
+};
+NameParts SplitName(const std::string& name) {
+  const std::size_t slash = name.find('/');
+  if (slash == std::string::npos) return {name, ""};
+  return {name.substr(0, slash), name.substr(slash)};
 }
 
-std::map<std::string, BenchRow>::const_iterator FindPeer(
-    const std::string& name, const std::map<std::string, BenchRow>& medians) {
-  if (auto it = medians.find(name + ".peer"); it != medians.end()) return it;
-  const std::size_t slash = name.find('/');
-  const std::string family = name.substr(0, slash);
-  const std::string args = slash == std::string::npos ? "" : name.substr(slash);
-  const std::string peer = family + ".peer" + args;
-  if (auto it = medians.find(peer); it != medians.end()) return it;
-  // A peer with a fixed iteration count of its own ("x.peer/10/iterations:3" for "x/10").
-  auto it = medians.lower_bound(peer + "/");
-  if (it != medians.end() && it->first.starts_with(peer + "/")) return it;
-  return medians.end();
+// A peer's family is its case's family followed by ".peer" or ".peer_<what>"; returns the
+// case's family, or nothing when `family` names no peer.
+std::optional<std::string> PeerOf(const std::string& family) {
+  const std::size_t at = family.rfind(".peer");
+  if (at == std::string::npos) return std::nullopt;
+  const std::string tail = family.substr(at + 5);
+  if (!tail.empty() && tail.front() != '_') return std::nullopt;
+  return family.substr(0, at);
+}
+
+bool IsPeer(const std::string& name) { return PeerOf(SplitName(name).family).has_value(); }
+
+// The peers of `name`: same family with a peer suffix, and the same arguments (a peer may add a
+// fixed iteration count of its own: "x.peer/10/iterations:3" for "x/10").
+std::vector<std::string> PeersOf(const std::string& name, const std::vector<std::string>& order) {
+  const NameParts ours = SplitName(name);
+  std::vector<std::string> peers;
+  for (const auto& candidate : order) {
+    const NameParts parts = SplitName(candidate);
+    const auto of = PeerOf(parts.family);
+    if (!of || *of != ours.family) continue;
+    if (parts.args == ours.args || parts.args.starts_with(ours.args + "/")) {
+      peers.push_back(candidate);
+    }
+  }
+  return peers;
 }
 
 std::string ShellQuote(const std::string& s) {
@@ -138,13 +157,13 @@ Expected<std::vector<BenchRow>> RunBenchmarks(const BenchOptions& options) {
     for (const auto& name : order) {
       if (IsPeer(name)) continue;
       BenchRow row = medians[name];
-      if (auto peer = FindPeer(name, medians); peer != medians.end()) {
-        row.has_peer = true;
-        row.peer_median = peer->second.median;
-        row.peer_label = peer->second.label;
-        if (peer->second.unit != row.unit) {
-          return MakeError(ErrorCode::kInternal, "{}: peer uses another time unit", name);
+      for (const auto& peer_name : PeersOf(name, order)) {
+        const BenchRow& peer = medians[peer_name];
+        if (peer.unit != row.unit) {
+          return MakeError(ErrorCode::kInternal, "{}: peer {} uses another time unit", name,
+                           peer_name);
         }
+        row.peers.push_back({peer_name, peer.median, peer.label});
       }
       rows.push_back(row);
     }
@@ -156,19 +175,20 @@ Expected<std::vector<BenchRow>> RunBenchmarks(const BenchOptions& options) {
 
 std::string FormatBenchTable(const std::vector<BenchRow>& rows) {
   std::size_t width = 4;
-  for (const auto& r : rows) width = std::max(width, r.name.size());
+  for (const auto& r : rows) {
+    width = std::max(width, r.name.size());
+    for (const auto& p : r.peers) width = std::max(width, p.name.size() + 2);
+  }
   std::string out = fmt::format("{:<{}}  {:>12}  {:>4}  {:>12}  {:>8}  {}\n", "name", width,
                                 "median", "unit", "peer median", "peer/us", "notes");
   for (const auto& r : rows) {
-    std::string notes = r.label;
-    if (r.has_peer && !r.peer_label.empty())
-      notes += (notes.empty() ? "" : "; ") + ("peer: " + r.peer_label);
-    if (r.has_peer) {
-      out += fmt::format("{:<{}}  {:>12.4g}  {:>4}  {:>12.4g}  {:>7.2f}x  {}\n", r.name, width,
-                         r.median, r.unit, r.peer_median, r.peer_median / r.median, notes);
-    } else {
-      out += fmt::format("{:<{}}  {:>12.4g}  {:>4}  {:>12}  {:>8}  {}\n", r.name, width, r.median,
-                         r.unit, "-", "-", notes);
+    out += fmt::format("{:<{}}  {:>12.4g}  {:>4}  {:>12}  {:>8}  {}\n", r.name, width, r.median,
+                       r.unit, "-", "-", r.label);
+    // One line per peer under its case, named by what the peer does.
+    for (const auto& p : r.peers) {
+      out += fmt::format("{:<{}}  {:>12}  {:>4}  {:>12.4g}  {:>7.2f}x  {}\n", "  " + p.name, width,
+                         "", r.unit, p.median, p.median / r.median,
+                         p.label.empty() ? "peer" : "peer: " + p.label);
     }
   }
   return out;
@@ -182,10 +202,14 @@ std::string BenchRowsToJson(const std::vector<BenchRow>& rows) {
                      {"median", r.median},
                      {"unit", r.unit},
                      {"label", r.label}};
-    if (r.has_peer) {
-      j["peer_median"] = r.peer_median;
-      j["peer_label"] = r.peer_label;
-      j["ratio_peer_over_ours"] = r.peer_median / r.median;
+    if (!r.peers.empty()) {
+      j["peers"] = nlohmann::json::array();
+      for (const auto& p : r.peers) {
+        j["peers"].push_back({{"name", p.name},
+                              {"median", p.median},
+                              {"label", p.label},
+                              {"ratio_peer_over_ours", p.median / r.median}});
+      }
     }
     out.push_back(j);
   }

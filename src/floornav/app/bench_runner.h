@@ -1,8 +1,9 @@
 // `floornav bench`: runs the project's Google Benchmark binaries and prints one table.
 //
 // Convention for a peer (a straightforward implementation of the same computation, for example
-// with OpenCV): a benchmark named "<case>.peer" is the peer of "<case>", measured in the same
-// run; the table shows both medians and the ratio peer / ours.
+// with OpenCV): a benchmark named "<case>.peer" or "<case>.peer_<what>" (a case with several
+// peers names each by what it does) is a peer of "<case>", measured in the same run; the table
+// shows the medians and the ratio peer / ours, one line per peer.
 #pragma once
 
 #include <string>
@@ -12,15 +13,19 @@
 
 namespace floornav::app {
 
+struct BenchPeer {
+  std::string name;  // the peer benchmark's own name ("<case>.peer_<what>")
+  double median = 0;
+  std::string label;
+};
+
 struct BenchRow {
   std::string binary;
   std::string name;
   double median = 0;
   std::string unit;
   std::string label;
-  bool has_peer = false;
-  double peer_median = 0;
-  std::string peer_label;
+  std::vector<BenchPeer> peers;  // in the order the binary ran them
 };
 
 struct BenchOptions {
