@@ -29,7 +29,11 @@ set_target_properties(floornav_vision_figures PROPERTIES RUNTIME_OUTPUT_DIRECTOR
 floornav_add_test(learned_segmenter_test DEPS floornav_vision_eval LABELS data)
 target_compile_definitions(learned_segmenter_test PRIVATE
   FLOORNAV_SPLITS_YAML="${PROJECT_SOURCE_DIR}/eval/splits.yaml")
-floornav_add_benchmark(vision_bench DEPS floornav_vision floornav_core_io opencv_imgcodecs)
+floornav_add_benchmark(vision_bench SOURCES vision_bench.cc internal/box_filter_peer.cc
+  DEPS floornav_vision floornav_core_io opencv_imgcodecs)
+# The benchmark's box-filter peer computes floornav's masks (so the bench compares like with like).
+floornav_add_test(box_filter_peer_test SOURCES box_filter_peer_test.cc internal/box_filter_peer.cc
+  DEPS floornav_vision floornav_core_io DATA_CASES SameMaskAsFloornavOnTheBenchmarkPhoto)
 
 
 # A few training steps and the export through `floornav segment --profile learned` (skipped

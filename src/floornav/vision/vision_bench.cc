@@ -1,5 +1,8 @@
-// Floor segmentation speed on one core (OpenCV's own threads off for both sides).
-// "<case>.peer" is the straightforward OpenCV reference with the same options.
+// Floor segmentation speed on one core (OpenCV's own threads off for every side). Each case
+// has two peers with the same options: ".peer_stride4_boxfilter_float", the same stride grid
+// with the moments from cv::boxFilter in float (internal/box_filter_peer.h, the fair one), and
+// ".peer_per_pixel_double", SegmentReference (every quantity at every pixel, doubles: the old
+// peer, doing 16x the moment work).
 #include <benchmark/benchmark.h>
 
 #include <filesystem>
@@ -10,6 +13,7 @@
 #include "floornav/core/image_io.h"
 #include "floornav/core/testing/test_support.h"
 #include "floornav/vision/floor_segmenter.h"
+#include "floornav/vision/internal/box_filter_peer.h"
 
 namespace floornav::vision {
 namespace {
@@ -42,6 +46,18 @@ void BM_Fast(benchmark::State& state, const char* profile, int width, int height
   }
 }
 
+void BM_BoxFilterPeer(benchmark::State& state, const char* profile, int width, int height) {
+  cv::setNumThreads(1);
+  const cv::Mat frame = Frame({width, height});
+  SegmentationOptions o;
+  o.profile = profile;
+  for (auto _ : state) {
+    auto mask = internal::SegmentBoxFilterPeer(frame, o);
+    benchmark::DoNotOptimize(mask);
+  }
+  state.SetLabel("stride-4 grid, cv::boxFilter moments in float");
+}
+
 void BM_Reference(benchmark::State& state, const char* profile, int width, int height) {
   cv::setNumThreads(1);
   const cv::Mat frame = Frame({width, height});
@@ -51,6 +67,7 @@ void BM_Reference(benchmark::State& state, const char* profile, int width, int h
     auto mask = SegmentReference(frame, o);
     benchmark::DoNotOptimize(mask);
   }
+  state.SetLabel("old peer: every pixel, moments in double");
 }
 
 // The learned profile (one thread): resize to the network input, forward pass, logits scaled
@@ -79,33 +96,51 @@ BENCHMARK_CAPTURE(BM_Learned, l768full, 768, 512)
 BENCHMARK_CAPTURE(BM_Fast, d768, "default", 768, 512)
     ->Name("segment_default_768x512")
     ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_BoxFilterPeer, d768, "default", 768, 512)
+    ->Name("segment_default_768x512.peer_stride4_boxfilter_float")
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Reference, d768, "default", 768, 512)
-    ->Name("segment_default_768x512.peer")
+    ->Name("segment_default_768x512.peer_per_pixel_double")
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Fast, d640, "default", 640, 480)
     ->Name("segment_default_640x480")
     ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_BoxFilterPeer, d640, "default", 640, 480)
+    ->Name("segment_default_640x480.peer_stride4_boxfilter_float")
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Reference, d640, "default", 640, 480)
-    ->Name("segment_default_640x480.peer")
+    ->Name("segment_default_640x480.peer_per_pixel_double")
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Fast, d1280, "default", 1280, 720)
     ->Name("segment_default_1280x720")
     ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_BoxFilterPeer, d1280, "default", 1280, 720)
+    ->Name("segment_default_1280x720.peer_stride4_boxfilter_float")
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Reference, d1280, "default", 1280, 720)
-    ->Name("segment_default_1280x720.peer")
+    ->Name("segment_default_1280x720.peer_per_pixel_double")
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Fast, p768, "paper", 768, 512)
     ->Name("segment_paper_768x512")
     ->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Reference, p768, "paper", 768, 512)
-    ->Name("segment_paper_768x512.peer")
+BENCHMARK_CAPTURE(BM_BoxFilterPeer, p768, "paper", 768, 512)
+    ->Name("segment_paper_768x512.peer_stride4_boxfilter_float")
     ->Unit(benchmark::kMillisecond);
-// The paper profile at the other sizes (no peer: the reference takes seconds there).
+BENCHMARK_CAPTURE(BM_Reference, p768, "paper", 768, 512)
+    ->Name("segment_paper_768x512.peer_per_pixel_double")
+    ->Unit(benchmark::kMillisecond);
+// The paper profile at the other sizes (the fair peer only: the old one takes seconds there).
 BENCHMARK_CAPTURE(BM_Fast, p640, "paper", 640, 480)
     ->Name("segment_paper_640x480")
     ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_BoxFilterPeer, p640, "paper", 640, 480)
+    ->Name("segment_paper_640x480.peer_stride4_boxfilter_float")
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Fast, p1280, "paper", 1280, 720)
     ->Name("segment_paper_1280x720")
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_BoxFilterPeer, p1280, "paper", 1280, 720)
+    ->Name("segment_paper_1280x720.peer_stride4_boxfilter_float")
     ->Unit(benchmark::kMillisecond);
 
 }  // namespace
