@@ -9,7 +9,11 @@ floornav_add_test(vote_grid_test DEPS floornav_mapping)
 floornav_add_test(frame_integrator_test DEPS floornav_mapping)
 floornav_add_test(sonar_votes_test DEPS floornav_mapping)
 floornav_add_test(frame_pipeline_test DEPS floornav_mapping)
-floornav_add_benchmark(mapping_bench DEPS floornav_mapping opencv_imgcodecs)
+floornav_add_benchmark(mapping_bench SOURCES mapping_bench.cc internal/lut_integrator_peer.cc
+  DEPS floornav_mapping opencv_imgcodecs)
+# The benchmark's lookup-table peer votes what FrameIntegrator votes (a like-for-like bench).
+floornav_add_test(lut_integrator_peer_test
+  SOURCES lut_integrator_peer_test.cc internal/lut_integrator_peer.cc DEPS floornav_mapping)
 
 # Accuracy against the simulator's ground truth (tests may link sim; mapping itself does not).
 if(EXISTS "${CMAKE_SOURCE_DIR}/src/floornav/sim/CMakeLists.txt")

@@ -1,4 +1,4 @@
-// Mapping benchmarks: one frame into the vote grid (ours vs the naive per-pixel projection),
+// Mapping benchmarks: one frame into the vote grid (ours vs a pixel-driven lookup table),
 // and ROS map files of a 100 m x 100 m map (ours vs OpenCV's PGM codec).
 #include <benchmark/benchmark.h>
 
@@ -7,6 +7,7 @@
 
 #include "floornav/core/testing/test_support.h"
 #include "floornav/mapping/frame_integrator.h"
+#include "floornav/mapping/internal/lut_integrator_peer.h"
 #include "floornav/mapping/map_io.h"
 #include "floornav/mapping/testing/synthetic_camera.h"
 #include "floornav/mapping/vote_grid.h"
@@ -44,38 +45,26 @@ void BM_IntegrateFrame(benchmark::State& state) {
 }
 BENCHMARK(BM_IntegrateFrame)->Name("IntegrateFrame")->Unit(benchmark::kMicrosecond);
 
-// Peer: the straightforward way, every pixel projected with PixelToBase and voted.
-void BM_IntegrateFrameNaive(benchmark::State& state) {
+// Peer: pixel-driven with a precomputed pixel-to-floor table (internal/lut_integrator_peer.h),
+// each cell voted once per frame, as floornav's cell-driven lattice lookup does.
+void BM_IntegrateFrameLutPeer(benchmark::State& state) {
   const auto cam = BenchCamera();
   const cv::Mat mask = BenchMask(cam);
+  FrameIntegratorOptions options;
+  options.max_range_m = 4.0;
+  const internal::LutIntegratorPeer peer(cam, options, 0.05);
   VoteGrid grid;
-  const int min_run = 3;
   double yaw = 0;
   for (auto _ : state) {
     yaw += 0.01;
-    const Pose2 T{1.0, 2.0, yaw};
-    for (int u = 0; u < mask.cols; ++u) {
-      int run = 0;
-      for (int v = mask.rows - 1; v >= 0; --v) {
-        const bool floor = mask.at<std::uint8_t>(v, u) >= 128;
-        const auto p = camera::PixelToBase(cam, {static_cast<double>(u), static_cast<double>(v)});
-        if (!p || Norm(*p) > 4.0) break;
-        if (floor) {
-          run = 0;
-          grid.VoteFree(grid.CellAt(T * *p));
-        } else if (++run >= min_run) {
-          const auto foot = camera::PixelToBase(
-              cam, {static_cast<double>(u), static_cast<double>(v + min_run - 1)});
-          if (foot) grid.VoteOccupied(grid.CellAt(T * *foot));
-          break;
-        }
-      }
-    }
+    peer.Integrate(mask, Pose2{1.0, 2.0, yaw}, grid);
     benchmark::ClobberMemory();
   }
-  state.SetLabel("per-pixel PixelToBase + vote");
+  state.SetLabel("per-pixel walk with a precomputed pixel-to-floor table, cells voted once");
 }
-BENCHMARK(BM_IntegrateFrameNaive)->Name("IntegrateFrame.peer")->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_IntegrateFrameLutPeer)
+    ->Name("IntegrateFrame.peer_pixel_lut")
+    ->Unit(benchmark::kMicrosecond);
 
 OccupancyGrid BigMap() {
   OccupancyGrid grid(GridGeometry{2000, 2000, 0.05, {-50, -50}});
