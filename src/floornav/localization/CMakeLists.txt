@@ -15,7 +15,12 @@ floornav_add_test(localization_log_test DEPS floornav_localization_testing
   DATA_CASES CarmenReaderReadsTheCorrectedIntelLog IntelStretches AcesStretches)
 floornav_add_test(localization_window_test DEPS floornav_localization_testing LABELS data)
 floornav_add_test(localization_sim_test DEPS floornav_localization_testing floornav_sim)
-floornav_add_benchmark(localization_bench DEPS floornav_localization_testing)
+floornav_add_benchmark(localization_bench SOURCES localization_bench.cc
+  internal/correlative_peer.cc testing/bench_inputs.cc DEPS floornav_localization_testing)
+# The benchmark's correlative peers find floornav's result on its inputs (a like-for-like bench).
+floornav_add_test(correlative_peer_test SOURCES correlative_peer_test.cc
+  internal/correlative_peer.cc testing/bench_inputs.cc DEPS floornav_localization_testing
+  DATA_CASES OnTheBenchmark)
 
 # The mission's kidnapped robot in the simulator (rendered frames, vision, frame integrator).
 add_library(floornav_localization_simtesting STATIC testing/sim_relocalization.cc)

@@ -1,6 +1,8 @@
 // One localization of a 10 m x 10 m local map against the Willow Garage map (target <= 100 ms
-// median), its peer (a brute-force correlation search over a coarse (x, y, yaw) grid), and the
-// time against the number of local angles (window sizes).
+// median), its peer (branch-and-bound correlative matching over the whole map and every
+// heading, internal/correlative_peer.h), the correlative search against two peers on the same
+// window and ranges, and the time against the number of local angles (window sizes). The inputs are
+// in testing/bench_inputs.h; correlative_peer_test checks each peer finds floornav's result there.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -11,45 +13,39 @@
 
 #include "floornav/core/testing/test_support.h"
 #include "floornav/localization/internal/correlative.h"
+#include "floornav/localization/internal/correlative_peer.h"
 #include "floornav/localization/internal/likelihood_field.h"
-#include "floornav/localization/internal/wall_mask.h"
 #include "floornav/localization/map_matcher.h"
-#include "floornav/localization/testing/localization_testing.h"
+#include "floornav/localization/testing/bench_inputs.h"
 #include "floornav/mapping/map_io.h"
 
 namespace floornav::localization {
 namespace {
 
-const char* kWillow = "maps/willow_garage/willow-full-0.05.yaml";
-const Pose2 kTruth{20.0, 22.0, 0.5};
+const Pose2 kTruth = testing::kBenchTruth;
 
 struct Fixture {
   mapping::OccupancyGrid global;
   std::unique_ptr<MapMatcher> matcher;
-  std::vector<std::uint8_t> wall_distance;  // for the peer
+  std::unique_ptr<internal::MapCorrelativePeer> peer;
 };
 
 Fixture* GetFixture() {
   static Fixture* fixture = [] {
     auto* f = new Fixture;
-    auto map = mapping::LoadRosMap(::floornav::testing::DataPath(kWillow).string());
+    auto map = mapping::LoadRosMap(::floornav::testing::DataPath(testing::kBenchMap).string());
     if (!map) return f;
     f->global = std::move(*map);
     f->matcher = std::make_unique<MapMatcher>(f->global, LocalizerOptions{});
     f->matcher->Precompute();  // cached per global map, outside the timings
-    f->wall_distance = internal::ChamferDistance(
-        internal::WallMask(f->global, internal::WallReachCells(0.1, f->global.resolution_m())),
-        f->global.width(), f->global.height());
+    f->peer = std::make_unique<internal::MapCorrelativePeer>(f->global);  // likewise
     return f;
   }();
   return fixture;
 }
 
 mapping::OccupancyGrid LocalMap(const Fixture& f, double size_m) {
-  auto local = testing::CutWindow(f.global, kTruth, size_m);
-  std::mt19937 rng(5);
-  testing::Degrade(local, testing::Degradation{}, rng);
-  return local;
+  return testing::BenchLocalMap(f.global, size_m);
 }
 
 void BM_LocalizeWillow10m(benchmark::State& state) {
@@ -107,8 +103,9 @@ BENCHMARK(BM_LocalizeWillow6mCorrelative)
     ->Name("localize_willow_6m_correlative")
     ->Unit(benchmark::kMillisecond);
 
-// Peer: score every pose of a 0.25 m x 0.25 m x 6 degree grid over the whole map by how many
-// local wall points land on global walls, and keep the best.
+// Peer: branch-and-bound correlative matching (max-pooled levels of 0.2 to 6.4 m) of the
+// window's wall points over every 0.1 m cell of the map and every 2 degrees, its score grids
+// built outside the timing.
 void BM_LocalizeWillow10mPeer(benchmark::State& state) {
   Fixture* f = GetFixture();
   if (!f->matcher) {
@@ -116,50 +113,18 @@ void BM_LocalizeWillow10mPeer(benchmark::State& state) {
     return;
   }
   const auto local = LocalMap(*f, 10.0);
-  // Local wall points: occupied cells, every other one.
-  std::vector<Point2> points;
-  const auto& lg = local.geometry();
-  int k = 0;
-  for (int y = 0; y < lg.height; ++y)
-    for (int x = 0; x < lg.width; ++x)
-      if (local.at(x, y) == mapping::CellState::kOccupied && (k++ % 2 == 0))
-        points.push_back(lg.CellCenter({x, y}));
-  const auto& gg = f->global.geometry();
   double err = 0;
   for (auto _ : state) {
-    int best = -1;
-    Pose2 best_pose;
-    for (int it = 0; it < 60; ++it) {
-      const double yaw = it * DegToRad(6.0) - kPi;
-      const double c = std::cos(yaw), s = std::sin(yaw);
-      std::vector<Point2> rotated(points.size());
-      for (std::size_t i = 0; i < points.size(); ++i)
-        rotated[i] = {c * points[i].x - s * points[i].y, s * points[i].x + c * points[i].y};
-      for (double ty = gg.origin.y; ty < gg.origin.y + gg.height_m(); ty += 0.25) {
-        for (double tx = gg.origin.x; tx < gg.origin.x + gg.width_m(); tx += 0.25) {
-          int score = 0;
-          for (Point2 p : rotated) {
-            const int cx = static_cast<int>((p.x + tx - gg.origin.x) / gg.resolution_m);
-            const int cy = static_cast<int>((p.y + ty - gg.origin.y) / gg.resolution_m);
-            if (cx < 0 || cy < 0 || cx >= gg.width || cy >= gg.height) continue;
-            score += f->wall_distance[static_cast<std::size_t>(cy) * gg.width + cx] <= 3;
-          }
-          if (score > best) {
-            best = score;
-            best_pose = {tx, ty, yaw};
-          }
-        }
-      }
-    }
-    benchmark::DoNotOptimize(best_pose);
-    err = Distance(best_pose.translation(), kTruth.translation());
+    const Pose2 pose = f->peer->Match(local);
+    benchmark::DoNotOptimize(pose);
+    err = Distance(pose.translation(), kTruth.translation());
   }
   state.counters["error_cm"] = 100 * err;
+  state.SetLabel("branch-and-bound correlative matching, whole map, 0.1 m x 2 degrees");
 }
 BENCHMARK(BM_LocalizeWillow10mPeer)
-    ->Name("localize_willow_10m.peer")
-    ->Unit(benchmark::kMillisecond)
-    ->Iterations(1);
+    ->Name("localize_willow_10m.peer_bnb_correlative")
+    ->Unit(benchmark::kMillisecond);
 
 // The paper profile alone on the same 10 m window.
 void BM_LocalizeWillow10mPaper(benchmark::State& state) {
@@ -185,42 +150,22 @@ BENCHMARK(BM_LocalizeWillow10mPaper)
     ->Name("localize_willow_10m_paper")
     ->Unit(benchmark::kMillisecond);
 
-// Branch-and-bound correlative search against an exhaustive scan of the same grids: a 6 m
-// window's wall points (0.25 m apart), every 0.1 m cell within 3 m of the truth and every
-// 2 degrees within 30 degrees of it. Both return the best pose; the exhaustive scan is the
-// peer.
-struct SearchSetup {
-  internal::FieldSearchGrids grids;
-  internal::CorrelativeQuery query;
-  Point2 centre;
-};
-SearchSetup* GetSearchSetup() {
-  static SearchSetup* setup = [] {
-    auto* s = new SearchSetup;
+// floornav's branch-and-bound correlative search (testing::MakeBenchSearch: a 6 m window, every
+// 0.1 m cell within 3 m of the truth, every 2 degrees within 30 degrees) against two peers on
+// the same grids and ranges: the two-level search and an exhaustive scan. All return the best
+// score; the grids are built outside the timing.
+testing::BenchSearch* GetSearchSetup() {
+  static testing::BenchSearch* setup = [] {
+    auto* s = new testing::BenchSearch;
     Fixture* f = GetFixture();
-    if (!f->matcher) return s;
-    const internal::LikelihoodField field = internal::BuildLikelihoodField(f->global);
-    s->grids = internal::BuildFieldSearchGrids(f->global, field, 0.1, 0.15, 0.5, 7);
-    const auto points = internal::SampleFieldPoints(LocalMap(*f, 6.0), 0.25, 0.2, 0.2);
-    for (Point2 p : points.walls) s->centre += p;
-    s->centre = s->centre / static_cast<double>(std::max<std::size_t>(1, points.walls.size()));
-    for (Point2 p : points.walls) s->query.wall_points.push_back(p - s->centre);
-    for (int d = -15; d <= 15; ++d) s->query.yaws.push_back(kTruth.yaw_rad + DegToRad(2.0 * d));
-    const Point2 landed = kTruth * s->centre;
-    const auto lo = s->grids.geometry.CellAt(landed - Point2{3, 3});
-    const auto hi = s->grids.geometry.CellAt(landed + Point2{3, 3});
-    s->query.x0 = lo.x;
-    s->query.x1 = hi.x;
-    s->query.y0 = lo.y;
-    s->query.y1 = hi.y;
-    s->query.keep = 2;
+    if (f->matcher) *s = testing::MakeBenchSearch(f->global);
     return s;
   }();
   return setup;
 }
 
 void BM_BranchAndBoundSearch6m(benchmark::State& state) {
-  SearchSetup* s = GetSearchSetup();
+  testing::BenchSearch* s = GetSearchSetup();
   if (s->query.wall_points.empty()) {
     state.SkipWithError("Willow Garage map not found");
     return;
@@ -233,13 +178,33 @@ void BM_BranchAndBoundSearch6m(benchmark::State& state) {
     benchmark::DoNotOptimize(best);
   }
   state.counters["score"] = best.score;
+  state.SetLabel("branch and bound, 7 max-pooled levels, best 2 distinct poses");
 }
-BENCHMARK(BM_BranchAndBoundSearch6m)
-    ->Name("correlative_search_6m.branch_and_bound")
+BENCHMARK(BM_BranchAndBoundSearch6m)->Name("correlative_search_6m")->Unit(benchmark::kMillisecond);
+
+void BM_TwoLevelSearch6m(benchmark::State& state) {
+  testing::BenchSearch* s = GetSearchSetup();
+  if (s->query.wall_points.empty()) {
+    state.SkipWithError("Willow Garage map not found");
+    return;
+  }
+  const internal::MaxPooledCorrelativeSearch search(testing::WallScores(s->grids),
+                                                    s->grids.geometry.resolution_m, {8});
+  const internal::PeerQuery query = testing::PeerQueryOf(s->query);
+  internal::PeerBest best;
+  for (auto _ : state) {
+    best = search.Search(query);
+    benchmark::DoNotOptimize(best);
+  }
+  state.counters["score"] = best.score;
+  state.SetLabel("two-level correlative search, 0.8 m blocks");
+}
+BENCHMARK(BM_TwoLevelSearch6m)
+    ->Name("correlative_search_6m.peer_two_level")
     ->Unit(benchmark::kMillisecond);
 
 void BM_ExhaustiveSearch6m(benchmark::State& state) {
-  SearchSetup* s = GetSearchSetup();
+  testing::BenchSearch* s = GetSearchSetup();
   if (s->query.wall_points.empty()) {
     state.SkipWithError("Willow Garage map not found");
     return;
@@ -267,8 +232,11 @@ void BM_ExhaustiveSearch6m(benchmark::State& state) {
     benchmark::DoNotOptimize(best);
   }
   state.counters["score"] = best;
+  state.SetLabel("exhaustive scan of every pose");
 }
-BENCHMARK(BM_ExhaustiveSearch6m)->Name("correlative_search_6m.peer")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ExhaustiveSearch6m)
+    ->Name("correlative_search_6m.peer_exhaustive")
+    ->Unit(benchmark::kMillisecond);
 
 // The likelihood profile's precomputation (distance field, search grids, wall directions) of a
 // 100 m x 100 m map at 0.05 m: the Willow Garage map tiled.
