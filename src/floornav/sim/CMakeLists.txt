@@ -15,3 +15,5 @@ floornav_add_test(world_test DEPS floornav_sim
 floornav_add_test(renderer_test DEPS floornav_sim)
 floornav_add_test(simulator_test DEPS floornav_sim)
 floornav_add_benchmark(sim_bench DEPS floornav_sim)
+# The benchmark's rendering peers render what Render() renders (a like-for-like bench).
+floornav_add_test(render_peers_test DEPS floornav_sim)

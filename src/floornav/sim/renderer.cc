@@ -359,6 +359,10 @@ RenderOutput Renderer::RenderBruteForce(const Pose2& T_world_base, double time_s
   return impl_->RenderReference(T_world_base, time_s, impl_->PeopleAt(time_s), true);
 }
 
+RenderOutput Renderer::RenderWithGridIndex(const Pose2& T_world_base, double time_s) const {
+  return impl_->RenderReference(T_world_base, time_s, impl_->PeopleAt(time_s), false);
+}
+
 const World& Renderer::world() const { return impl_->world; }
 
 }  // namespace floornav::sim

@@ -52,6 +52,10 @@ class Renderer {
   // The same image computed without the spatial index: every primitive is tested for every
   // pixel. The benchmark peer and a cross-check of the index; output identical to Render().
   RenderOutput RenderBruteForce(const Pose2& T_world_base, double time_s) const;
+  // The same straightforward renderer with the uniform grid of primitives: each pixel tests the
+  // primitives of the grid cells under its tile's view wedge (no sorting, no batching), every
+  // light. The benchmark's second peer; output identical to RenderBruteForce().
+  RenderOutput RenderWithGridIndex(const Pose2& T_world_base, double time_s) const;
 
   const SimCameraOptions& options() const;
   const World& world() const;

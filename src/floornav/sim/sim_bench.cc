@@ -1,3 +1,8 @@
+// Rendering and physics speed. Each render case has two peers, both the straightforward
+// per-pixel renderer (every candidate primitive and every light for every pixel, no sorting or
+// batching): ".peer_grid_index" takes its candidates from the uniform grid of primitives
+// (the cells under each 16x16 tile's view wedge), ".peer_brute_force" tests every primitive.
+// render_peers_test checks both render what Render() renders on these inputs.
 #include <benchmark/benchmark.h>
 
 #include <cmath>
@@ -5,35 +10,11 @@
 
 #include "floornav/sim/renderer.h"
 #include "floornav/sim/simulator.h"
+#include "floornav/sim/testing/bench_worlds.h"
 #include "floornav/sim/world.h"
 
 namespace floornav::sim {
 namespace {
-
-// A flat world of n short walls scattered on a 40 m x 40 m floor, and the robot in its centre
-// looking at them.
-World FlatWalls(int n) {
-  World w;
-  w.name = "walls";
-  w.bounds_min = {-20, -20};
-  w.bounds_max = {20, 20};
-  std::uint32_t s = 12345;
-  auto rnd = [&] {
-    s = s * 1664525u + 1013904223u;
-    return (s >> 8) / 16777216.0;
-  };
-  for (int i = 0; i < n; ++i) {
-    Point2 a{-19 + 38 * rnd(), -19 + 38 * rnd()};
-    if (Norm(a) < 2.0) a = a * (2.0 / std::max(0.1, Norm(a)));
-    const double ang = 2 * kPi * rnd();
-    Wall wall;
-    wall.points = {a, a + Point2{std::cos(ang), std::sin(ang)} * 0.8};
-    wall.height_m = 1.0;
-    w.walls.push_back(wall);
-  }
-  w.start = {0, 0, 0};
-  return w;
-}
 
 // Rendering is timed on one core: OpenCV's own threads (the optics blur) are switched off.
 void BM_RenderOffice(benchmark::State& state) {
@@ -45,8 +26,16 @@ void BM_RenderOffice(benchmark::State& state) {
     t += 0.1;
   }
 }
-BENCHMARK(BM_RenderOffice)->Name("render_office_768x512")->Unit(benchmark::kMillisecond);
-
+void BM_RenderOfficeGrid(benchmark::State& state) {
+  cv::setNumThreads(1);
+  const Renderer r(MakeOfficeWorld(), SimCameraOptions{});
+  double t = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(r.RenderWithGridIndex({1.5, 7.5, 0.0}, t));
+    t += 0.1;
+  }
+  state.SetLabel("per pixel, primitives from a uniform grid");
+}
 void BM_RenderOfficeBrute(benchmark::State& state) {
   cv::setNumThreads(1);
   const Renderer r(MakeOfficeWorld(), SimCameraOptions{});
@@ -55,32 +44,58 @@ void BM_RenderOfficeBrute(benchmark::State& state) {
     benchmark::DoNotOptimize(r.RenderBruteForce({1.5, 7.5, 0.0}, t));
     t += 0.1;
   }
+  state.SetLabel("per pixel, every primitive");
 }
-BENCHMARK(BM_RenderOfficeBrute)->Name("render_office_768x512.peer")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RenderOffice)->Name("render_office_768x512")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RenderOfficeGrid)
+    ->Name("render_office_768x512.peer_grid_index")
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RenderOfficeBrute)
+    ->Name("render_office_768x512.peer_brute_force")
+    ->Unit(benchmark::kMillisecond);
 
 void BM_RenderWalls(benchmark::State& state) {
   cv::setNumThreads(1);
-  const Renderer r(FlatWalls(static_cast<int>(state.range(0))), SimCameraOptions{});
+  const Renderer r(testing::FlatWalls(static_cast<int>(state.range(0))), SimCameraOptions{});
   for (auto _ : state) benchmark::DoNotOptimize(r.Render({0, 0, 0.3}, 0.0));
+}
+void BM_RenderWallsGrid(benchmark::State& state) {
+  cv::setNumThreads(1);
+  const Renderer r(testing::FlatWalls(static_cast<int>(state.range(0))), SimCameraOptions{});
+  for (auto _ : state) benchmark::DoNotOptimize(r.RenderWithGridIndex({0, 0, 0.3}, 0.0));
+  state.SetLabel("per pixel, primitives from a uniform grid");
 }
 void BM_RenderWallsBrute(benchmark::State& state) {
   cv::setNumThreads(1);
-  const Renderer r(FlatWalls(static_cast<int>(state.range(0))), SimCameraOptions{});
+  const Renderer r(testing::FlatWalls(static_cast<int>(state.range(0))), SimCameraOptions{});
   for (auto _ : state) benchmark::DoNotOptimize(r.RenderBruteForce({0, 0, 0.3}, 0.0));
+  state.SetLabel("per pixel, every primitive");
 }
 BENCHMARK(BM_RenderWalls)->Name("render_walls_10")->Arg(10)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RenderWallsGrid)
+    ->Name("render_walls_10.peer_grid_index")
+    ->Arg(10)
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RenderWallsBrute)
-    ->Name("render_walls_10.peer")
+    ->Name("render_walls_10.peer_brute_force")
     ->Arg(10)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RenderWalls)->Name("render_walls_100")->Arg(100)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RenderWallsGrid)
+    ->Name("render_walls_100.peer_grid_index")
+    ->Arg(100)
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RenderWallsBrute)
-    ->Name("render_walls_100.peer")
+    ->Name("render_walls_100.peer_brute_force")
     ->Arg(100)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RenderWalls)->Name("render_walls_1000")->Arg(1000)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RenderWallsGrid)
+    ->Name("render_walls_1000.peer_grid_index")
+    ->Arg(1000)
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RenderWallsBrute)
-    ->Name("render_walls_1000.peer")
+    ->Name("render_walls_1000.peer_brute_force")
     ->Arg(1000)
     ->Unit(benchmark::kMillisecond)
     ->Iterations(3);
