@@ -1,9 +1,12 @@
 # The accuracy studies of `floornav eval` on the fixed splits (vision per profile, planning
-# exactness, calibration on real photos, acceptance per world) and the suite that runs them.
+# exactness, calibration on real photos, acceptance per world, localization on map windows) and
+# the suite that runs them.
 # Reads its inputs through the modules' loaders; writes no files.
 floornav_add_library(eval_studies
-  SOURCES vision_study.cc planning_study.cc calibration_study.cc acceptance_study.cc suite.cc
+  SOURCES vision_study.cc planning_study.cc calibration_study.cc acceptance_study.cc
+          localization_study.cc suite.cc
   DEPS floornav_eval floornav_vision floornav_camera floornav_planning floornav_core_io
+       floornav_localization_testing
        opencv_calib3d opencv_imgcodecs nlohmann_json::nlohmann_json)
 
 # The vision and planning studies on validation data, within a few points of what they measure.

@@ -1,5 +1,5 @@
 // `floornav eval --suite quick` through the executable: both splits and every study appear in
-// results.json (localization as skipped until its study exists), and results.md is the table.
+// results.json, and results.md is the table.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -22,7 +22,7 @@ TEST(EvalCliTest, QuickSuiteWritesBothSplitsAndEveryStudy) {
   const auto j = testing::ReadJson((out / "results.json").string());
   EXPECT_EQ(j["suite"], "quick");
   EXPECT_EQ(j["splits"], (nlohmann::json{"tune", "validation"}));
-  for (const char* study : {"vision", "planning", "acceptance"}) {
+  for (const char* study : {"vision", "planning", "acceptance", "localization"}) {
     for (const char* split : {"tune", "validation"}) {
       ASSERT_TRUE(j["studies"].contains(study)) << study;
       ASSERT_TRUE(j["studies"][study].contains(split)) << study << " " << split;
@@ -31,8 +31,6 @@ TEST(EvalCliTest, QuickSuiteWritesBothSplitsAndEveryStudy) {
   }
   ASSERT_TRUE(j["studies"].contains("calibration"));
   EXPECT_FALSE(j["studies"]["calibration"]["once"].empty());
-  ASSERT_TRUE(j["studies"].contains("localization"));
-  EXPECT_TRUE(j["studies"]["localization"].contains("skipped"));
   const std::string md = testing::ReadTextFile((out / "results.md").string());
   EXPECT_NE(md.find("| study | metric | conditions | tune | validation |"), std::string::npos);
   EXPECT_NE(md.find("true-pose starts, fresh map per goal, exact camera"), std::string::npos);

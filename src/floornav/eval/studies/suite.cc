@@ -8,6 +8,7 @@
 
 #include "floornav/eval/studies/acceptance_study.h"
 #include "floornav/eval/studies/calibration_study.h"
+#include "floornav/eval/studies/localization_study.h"
 #include "floornav/eval/studies/planning_study.h"
 #include "floornav/eval/studies/vision_study.h"
 
@@ -20,11 +21,9 @@ constexpr int kQuickQueriesPerMap = 5;
 constexpr int kQuickCalibrationImages = 3;
 constexpr int kQuickAcceptanceGoals = 2;
 constexpr int kFullAcceptanceGoals = 20;
-
-// Localization on map windows and real logs: the hook for the study localization/ is getting.
-// Until it exists the suite lists the study as skipped with this reason.
-constexpr const char* kLocalizationPending =
-    "no study API in localization/ yet (hook: the localization entry of RunSuite)";
+// Map windows per map: the quick suite's slice (totals only) and the full study.
+constexpr int kQuickLocalizationWindows = 2;
+constexpr int kFullLocalizationWindows = 20;
 
 class Runner {
  public:
@@ -90,7 +89,19 @@ Expected<SuiteResults> RunSuite(const SuiteOptions& o, const Splits& splits,
     });
     if (!ran_acceptance) return tl::unexpected(ran_acceptance.error());
   }
-  results.skipped.push_back({"localization", kLocalizationPending});
+  for (const auto& split : o.splits) {
+    auto ran_localization = runner.Run("localization", split, [&] {
+      LocalizationStudyInputs in;
+      in.data_dir = o.data_dir;
+      in.maps = splits.maps.Get(split);
+      in.profiles = {"paper", "likelihood"};
+      in.windows_per_map = o.quick ? kQuickLocalizationWindows : kFullLocalizationWindows;
+      in.per_map = !o.quick;
+      in.validation = split == "validation";
+      return RunLocalizationStudy(in, progress);
+    });
+    if (!ran_localization) return tl::unexpected(ran_localization.error());
+  }
   return results;
 }
 
