@@ -1,5 +1,6 @@
 #include "floornav/mapping/internal/lut_integrator_peer.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -12,6 +13,7 @@ LutIntegratorPeer::LutIntegratorPeer(const camera::FloorCamera& camera,
       width_(camera.width_px),
       height_(camera.height_px) {
   const std::size_t n = static_cast<std::size_t>(width_) * height_;
+  top_row_ = height_;
   base_x_.assign(n, std::numeric_limits<float>::quiet_NaN());
   base_y_.assign(n, std::numeric_limits<float>::quiet_NaN());
   for (int v = 0; v < height_; ++v) {
@@ -22,6 +24,7 @@ LutIntegratorPeer::LutIntegratorPeer(const camera::FloorCamera& camera,
       if (r < options.min_range_m || r > options.max_range_m) continue;
       base_x_[static_cast<std::size_t>(v) * width_ + u] = static_cast<float>(p->x);
       base_y_[static_cast<std::size_t>(v) * width_ + u] = static_cast<float>(p->y);
+      top_row_ = std::min(top_row_, v);
     }
   }
 }
@@ -61,23 +64,27 @@ void LutIntegratorPeer::Integrate(const cv::Mat& mask, const Pose2& T_map_base,
     return marks[static_cast<std::size_t>(cell.y - centre.y + reach) * side +
                  (cell.x - centre.x + reach)];
   };
+  // Each column's foot, then the floor pixels below the feet row by row (the table's order).
+  std::vector<int> foot(width_);
   std::vector<CellIndex> feet;
   for (int u = 0; u < width_; ++u) {
-    const int foot = FootOf(mask, u);
-    if (foot >= 0 && foot < height_ && options_.vote_obstacles) {
-      const std::size_t i = static_cast<std::size_t>(foot) * width_ + u;
-      if (!std::isnan(base_x_[i])) {
-        const CellIndex cell = cell_of(i);
-        if (mark(cell) != 2) feet.push_back(cell);
-        mark(cell) = 2;
+    foot[u] = FootOf(mask, u);
+    if (foot[u] < 0 || foot[u] >= height_ || !options_.vote_obstacles) continue;
+    const std::size_t i = static_cast<std::size_t>(foot[u]) * width_ + u;
+    if (std::isnan(base_x_[i])) continue;
+    const CellIndex cell = cell_of(i);
+    if (mark(cell) != 2) feet.push_back(cell);
+    mark(cell) = 2;
+  }
+  if (options_.vote_free) {
+    for (int v = height_ - 1; v >= top_row_; --v) {
+      const std::uint8_t* m = mask.ptr<std::uint8_t>(v);
+      const std::size_t row = static_cast<std::size_t>(v) * width_;
+      for (int u = 0; u < width_; ++u) {
+        if (v <= foot[u] || m[u] < 128 || std::isnan(base_x_[row + u])) continue;
+        std::uint8_t& cell_mark = mark(cell_of(row + u));
+        if (cell_mark == 0) cell_mark = 1;
       }
-    }
-    if (!options_.vote_free) continue;
-    for (int v = height_ - 1; v > foot && v >= 0; --v) {
-      const std::size_t i = static_cast<std::size_t>(v) * width_ + u;
-      if (std::isnan(base_x_[i]) || mask.at<std::uint8_t>(v, u) < 128) continue;
-      std::uint8_t& m = mark(cell_of(i));
-      if (m == 0) m = 1;
     }
   }
   for (int y = 0; y < side; ++y) {

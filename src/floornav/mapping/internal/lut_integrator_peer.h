@@ -2,8 +2,9 @@
 // the straightforward pixel-driven way with a precomputed lookup table. The constructor
 // projects every pixel once (its floor point in base_link, or none beyond the range); a frame
 // then walks each image column bottom-up to its obstacle foot (the same run-length rule),
-// marks the map cell of every floor pixel below the foot in a bitmap around the robot, and
-// votes each marked cell free once and each foot cell occupied once.
+// marks the map cell of every floor pixel below its column's foot (row by row, in the table's
+// order) in a bitmap around the robot, and votes each marked cell free once and each foot cell
+// occupied once.
 #pragma once
 
 #include <opencv2/core.hpp>
@@ -32,6 +33,7 @@ class LutIntegratorPeer {
   FrameIntegratorOptions options_;
   double resolution_m_;
   int width_ = 0, height_ = 0;
+  int top_row_ = 0;  // the first row with a floor point in range
   // Floor point (base_link) of pixel (u, v) at [v * width + u]; NaN beyond the range.
   std::vector<float> base_x_, base_y_;
 };

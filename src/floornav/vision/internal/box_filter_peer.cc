@@ -63,18 +63,19 @@ PixelStatistics StrideGridStatistics(const cv::Mat& work, const SegmentationOpti
   auto expand = [&](const cv::Mat& node) {
     cv::Mat rows(ny, work.cols, CV_32FC3), out(work.size(), CV_32FC3);
     for (int j = 0; j < ny; ++j) {
+      const cv::Vec3f* n = node.ptr<cv::Vec3f>(j);
+      cv::Vec3f* r = rows.ptr<cv::Vec3f>(j);
       for (int x = 0; x < work.cols; ++x) {
-        const cv::Vec3f a = node.at<cv::Vec3f>(j, ax.left[x]);
-        const cv::Vec3f b = node.at<cv::Vec3f>(j, ax.left[x] + 1);
-        rows.at<cv::Vec3f>(j, x) = a + ax.weight[x] * (b - a);
+        const cv::Vec3f a = n[ax.left[x]], b = n[ax.left[x] + 1];
+        r[x] = a + ax.weight[x] * (b - a);
       }
     }
     for (int y = 0; y < work.rows; ++y) {
-      for (int x = 0; x < work.cols; ++x) {
-        const cv::Vec3f a = rows.at<cv::Vec3f>(ay.left[y], x);
-        const cv::Vec3f b = rows.at<cv::Vec3f>(ay.left[y] + 1, x);
-        out.at<cv::Vec3f>(y, x) = a + ay.weight[y] * (b - a);
-      }
+      const float* a = rows.ptr<float>(ay.left[y]);
+      const float* b = rows.ptr<float>(ay.left[y] + 1);
+      const float t = ay.weight[y];
+      float* o = out.ptr<float>(y);
+      for (int k = 0; k < 3 * work.cols; ++k) o[k] = a[k] + t * (b[k] - a[k]);
     }
     return out;
   };
@@ -158,10 +159,10 @@ Expected<cv::Mat> SegmentBoxFilterPeer(const cv::Mat& image, const SegmentationO
     mask.setTo(kCodeLoose, loose & (mask == kCodeNot));
     bins.create(work.size(), CV_16UC1);
     for (int y = 0; y < work.rows; ++y) {
-      for (int x = 0; x < work.cols; ++x) {
-        const cv::Vec3f c = contrast.at<cv::Vec3f>(y, x);
-        bins.at<std::uint16_t>(y, x) = ColourBin(c[0], c[1], c[2], o.model_bins);
-      }
+      const cv::Vec3f* c = contrast.ptr<cv::Vec3f>(y);
+      std::uint16_t* bin = bins.ptr<std::uint16_t>(y);
+      for (int x = 0; x < work.cols; ++x)
+        bin[x] = ColourBin(c[x][0], c[x][1], c[x][2], o.model_bins);
     }
     ClassifyWithColourModel(bins, o, mask, buffers);
   }
