@@ -9,7 +9,6 @@
 #include <cmath>
 #include <limits>
 #include <memory>
-#include <random>
 
 #include "floornav/core/testing/test_support.h"
 #include "floornav/localization/internal/correlative.h"
