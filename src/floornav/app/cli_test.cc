@@ -40,12 +40,16 @@ TEST(CliTest, BenchFilterRunsOnlyWhatMatchesAndSaysWhenNothingDoes) {
       "bench --repetitions 2 --filter '^floor_odometry.opencv_orb_peer/fast_threshold:20'" + dir);
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_THAT(r.out, HasSubstr("floor_odometry.opencv_orb_peer/fast_threshold:20"));
-  // A peer named before the benchmark's arguments is paired with it, not listed on its own.
-  r = RunFloornav(FLOORNAV_EXE,
-                  "bench --repetitions 1 --filter '^render_walls_10(\\.peer)?/10$'" + dir);
+  // A peer named before the benchmark's arguments is paired with it: listed on its own line
+  // under its case with the ratio, never as a case of its own.
+  r = RunFloornav(
+      FLOORNAV_EXE,
+      "bench --repetitions 1 --filter '^render_walls_10(\\.peer_grid_index)?/10$'" + dir);
   EXPECT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_THAT(r.out, ::testing::ContainsRegex("render_walls_10/10 .* [0-9.]+x"));
-  EXPECT_THAT(r.out, ::testing::Not(HasSubstr("render_walls_10.peer")));
+  EXPECT_THAT(r.out, ::testing::ContainsRegex("\nrender_walls_10/10 "));
+  EXPECT_THAT(r.out,
+              ::testing::ContainsRegex("\n  render_walls_10\\.peer_grid_index/10 .* [0-9.]+x"));
+  EXPECT_THAT(r.out, ::testing::Not(HasSubstr("\nrender_walls_10.peer")));
   r = RunFloornav(FLOORNAV_EXE, "bench --filter no_such_benchmark" + dir);
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_THAT(r.err, HasSubstr("no benchmark matches --filter 'no_such_benchmark'"));
