@@ -206,7 +206,7 @@ void FinishRun(Mission& m) {
 }  // namespace
 
 Expected<MissionRun> RunMission(const MissionOptions& options, const RunConfig& config,
-                                bool show_progress) {
+                                bool show_progress, CycleHooks hooks) {
   const auto wall0 = std::chrono::steady_clock::now();
   MissionRun run;
   run.report.robot = options.robot;
@@ -233,6 +233,7 @@ Expected<MissionRun> RunMission(const MissionOptions& options, const RunConfig& 
   auto rig = Rig::Create(*world, config.sim, config.nav, *camera, options.robot,
                          options.control_period_s, options.frame_every);
   if (!rig) return tl::unexpected(rig.error());
+  (*rig)->SetHooks(std::move(hooks));
   if (!options.record_dir.empty()) {
     if (auto ok = (*rig)->StartRecording(options.record_dir, config.sim); !ok)
       return tl::unexpected(Annotate(ok.error(), "--record"));

@@ -35,7 +35,8 @@ struct MissionRun {
 // Runs the mission; a progress display on stderr when show_progress. Errors: bad world or
 // camera file (kNotFound, kParse, kConfig), a named goal the world lacks (kUsage), a goal that
 // is blocked or cannot be reached (kGoalBlocked, kNoPath), the recording cannot start (kIo).
+// `hooks` watch and steer the driving phases' cycles (a live view, a recording).
 Expected<MissionRun> RunMission(const MissionOptions& options, const RunConfig& config,
-                                bool show_progress);
+                                bool show_progress, CycleHooks hooks = {});
 
 }  // namespace floornav::eval

@@ -62,6 +62,9 @@ void Rig::Cycle(const std::string& phase, std::optional<double> turn_radps) {
   if (cycle_ % frame_every_ == 0) {
     if (auto frame = sim_->Capture()) in.frame = std::move(*frame);
   }
+  if (hooks_.next_goal) {
+    if (auto goal = hooks_.next_goal()) (void)nav_->SetGoal(*goal);  // a failure is its status
+  }
   const auto t0 = std::chrono::steady_clock::now();
   nav::VelocityCommand cmd = nav_->Update(in);
   cycle_ms_.push_back(
@@ -69,6 +72,7 @@ void Rig::Cycle(const std::string& phase, std::optional<double> turn_radps) {
   if (turn_radps) cmd = {0.0, *turn_radps};
   (void)base_->SetVelocity(cmd.linear_mps, cmd.angular_radps);
   if (recorder_ && in.frame) Record(in, cmd);
+  if (hooks_.after_cycle) hooks_.after_cycle(*this, in, cmd);
   sim_->Step(period_);
   clock_.Set(sim_->Now());
   if (p2os_) (void)p2os_->Pump();

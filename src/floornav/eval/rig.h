@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cmath>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -53,6 +54,18 @@ struct RunPicture {
 // robot model's) footprint.
 double PictureRadiusM(const sim::Simulator& sim);
 
+class Rig;
+
+// What watches or steers a run from outside (a live view, a recording), called on the control
+// loop's thread: `next_goal` before each cycle (a goal set from outside, in the map frame: the
+// navigator drives there), `after_cycle` after each cycle's command, before the world steps (the
+// simulator's true pose is still the sensing instant's). Both may be empty.
+struct CycleHooks {
+  std::function<std::optional<Point2>()> next_goal;
+  std::function<void(Rig& rig, const nav::SensorInputs& inputs, nav::VelocityCommand command)>
+      after_cycle;
+};
+
 class Rig {
  public:
   // robot_kind: "sim" or "p2os-sim" (kUnsupported otherwise); invalid sim options: kConfig.
@@ -76,6 +89,8 @@ class Rig {
 
   // A fresh navigator (empty map) that knows the robot's true pose.
   void ResetNavigator(const camera::FloorCamera& camera, const nav::NavigatorOptions& options);
+
+  void SetHooks(CycleHooks hooks) { hooks_ = std::move(hooks); }
 
   // Records every camera frame of the cycles to come in DIR (RunRecorder).
   Expected<void> StartRecording(const std::string& dir, const sim::SimulatorOptions& sim_options);
@@ -115,6 +130,7 @@ class Rig {
   std::vector<double> cycle_ms_;
   std::unique_ptr<RunRecorder> recorder_;
   Expected<void> record_status_{};
+  CycleHooks hooks_;
 };
 
 }  // namespace floornav::eval

@@ -9,7 +9,8 @@ pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
 
 floornav_add_library(foxglove
   SOURCES internal/mcap_bytes.cc mcap_writer.cc mcap_reader.cc schemas.cc encoders.cc
-          ws_server.cc bridge.cc
+          ws_server.cc bridge.cc recording_channels.cc recording_source.cc
+          run_streams.cc
   DEPS floornav_core floornav_core_io floornav_camera floornav_mapping floornav_planning
        floornav_robot floornav_nav nlohmann_json::nlohmann_json opencv_imgcodecs
   PRIVATE_DEPS ZLIB::ZLIB PkgConfig::ZSTD PkgConfig::LZ4)
@@ -29,6 +30,14 @@ floornav_add_test(encoders_test DEPS floornav_foxglove floornav_sim)
 floornav_add_test(bridge_test DEPS floornav_foxglove floornav_sim
   PROPERTIES FIXTURES_SETUP foxglove_mcap_files)
 target_compile_definitions(bridge_test PRIVATE FLOORNAV_MCAP_TEST_DIR="${FLOORNAV_MCAP_TEST_DIR}")
+
+# `mission --mcap`, `record --mcap`, and replay and map on MCAP, through the executable (its
+# files are checked by @mcap/core too).
+floornav_add_cli_test(recording_cli_test SOURCES recording_cli_test.cc ../app/testing_cli.cc
+  DEPS floornav_app floornav_foxglove floornav_core_io nlohmann_json::nlohmann_json
+  PROPERTIES FIXTURES_SETUP foxglove_mcap_files)
+target_compile_definitions(recording_cli_test PRIVATE
+  FLOORNAV_MCAP_TEST_DIR="${FLOORNAV_MCAP_TEST_DIR}")
 
 # The node tests with the official clients (@foxglove/ws-protocol, @mcap/core), installed at
 # build time from node/package-lock.json; not in the sanitizer build.

@@ -1,9 +1,12 @@
 #include "floornav/foxglove/bridge.h"
 
+#include <fmt/format.h>
+
 #include <condition_variable>
 #include <opencv2/imgproc.hpp>
 #include <thread>
 
+#include "floornav/foxglove/recording_channels.h"
 #include "floornav/foxglove/schemas.h"
 
 namespace floornav::foxglove {
@@ -299,7 +302,7 @@ McapRecorder::~McapRecorder() { (void)Finish(); }
 
 Expected<std::unique_ptr<McapRecorder>> McapRecorder::Open(
     const std::string& path, McapWriterOptions mcap, BridgeOptions options, CameraInfo camera,
-    std::vector<robot::SonarTransducer> sonar_layout) {
+    std::vector<robot::SonarTransducer> sonar_layout, bool with_inputs) {
   if (auto ok = Validate(options); !ok) return tl::unexpected(ok.error());
   auto writer = McapWriter::Open(path, std::move(mcap));
   if (!writer) return tl::unexpected(writer.error());
@@ -314,8 +317,70 @@ Expected<std::unique_ptr<McapRecorder>> McapRecorder::Open(
     if (!channel) return tl::unexpected(channel.error());
     FLOORNAV_CHECK(*channel == t.id);  // channel ids follow Topics()
   }
-  return std::unique_ptr<McapRecorder>(new McapRecorder(
+  std::map<std::string_view, std::uint16_t> inputs;
+  for (const InputTopic& t : with_inputs ? InputTopics() : std::vector<InputTopic>{}) {
+    if (!schema_ids.contains(t.schema_name)) {
+      auto id = (*writer)->AddSchema(t.schema_name, "jsonschema", InputSchema(t.schema_name));
+      if (!id) return tl::unexpected(id.error());
+      schema_ids[t.schema_name] = *id;
+    }
+    auto channel = (*writer)->AddChannel(schema_ids[t.schema_name], t.topic, "json");
+    if (!channel) return tl::unexpected(channel.error());
+    inputs[t.topic] = *channel;
+  }
+  auto recorder = std::unique_ptr<McapRecorder>(new McapRecorder(
       std::move(*writer), FrameEncoder(options, std::move(camera), std::move(sonar_layout))));
+  recorder->input_channels_ = std::move(inputs);
+  return recorder;
+}
+
+Expected<void> McapRecorder::WriteInput(std::string_view topic, double time_s,
+                                        std::string_view payload) {
+  const auto it = input_channels_.find(topic);
+  if (it == input_channels_.end()) {
+    return MakeError(ErrorCode::kInvalidArgument,
+                     "{}: the recorder was opened without its input channels", writer_->path());
+  }
+  return writer_->Write(it->second, ToNanoseconds(time_s), payload);
+}
+
+Expected<void> McapRecorder::RecordHeader(const robot::RecordingHeader& header) {
+  std::lock_guard lock(mutex_);
+  if (header_written_) {
+    return MakeError(ErrorCode::kInvalidArgument, "{}: the header is already recorded",
+                     writer_->path());
+  }
+  if (auto ok = WriteInput(kRecordingTopic, 0.0, robot::HeaderToJson(header)); !ok) return ok;
+  header_written_ = true;
+  return {};
+}
+
+Expected<void> McapRecorder::RecordInputs(robot::RecordedFrame frame, const cv::Mat& image,
+                                          const cv::Mat& labels) {
+  std::lock_guard lock(mutex_);
+  if (!header_written_) {
+    return MakeError(ErrorCode::kInvalidArgument, "{}: a frame before the recording's header",
+                     writer_->path());
+  }
+  auto png = EncodePng(image);
+  if (!png) return tl::unexpected(Annotate(png.error(), fmt::format("frame {}", frame.index)));
+  if (auto ok = WriteInput(kRawImageTopic, frame.time_s,
+                           EncodeCompressedImage(*png, "camera", frame.time_s, "png"));
+      !ok)
+    return ok;
+  frame.image = std::string(kRawImageTopic);
+  frame.labels.clear();
+  if (!labels.empty()) {
+    auto labels_png = EncodePng(labels);
+    if (!labels_png)
+      return tl::unexpected(Annotate(labels_png.error(), fmt::format("frame {}", frame.index)));
+    if (auto ok = WriteInput(kLabelsTopic, frame.time_s,
+                             EncodeCompressedImage(*labels_png, "camera", frame.time_s, "png"));
+        !ok)
+      return ok;
+    frame.labels = std::string(kLabelsTopic);
+  }
+  return WriteInput(kFrameTopic, frame.time_s, robot::FrameToJson(frame));
 }
 
 Expected<void> McapRecorder::Record(const RobotFrame& frame) {

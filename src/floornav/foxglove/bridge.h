@@ -26,6 +26,7 @@
 #include "floornav/foxglove/mcap_writer.h"
 #include "floornav/foxglove/ws_server.h"
 #include "floornav/nav/navigator.h"
+#include "floornav/robot/recording.h"
 
 namespace floornav::foxglove {
 
@@ -150,23 +151,35 @@ class FoxgloveBridge {
 
 class McapRecorder {
  public:
-  // Creates the file (PATH.part until Finish) with every channel of Topics().
+  // Creates the file (PATH.part until Finish) with every channel of Topics(), and with
+  // `with_inputs` the raw-input channels of recording_channels.h after them (a replay reads
+  // those).
   static Expected<std::unique_ptr<McapRecorder>> Open(
       const std::string& path, McapWriterOptions mcap, BridgeOptions options, CameraInfo camera,
-      std::vector<robot::SonarTransducer> sonar_layout);
+      std::vector<robot::SonarTransducer> sonar_layout, bool with_inputs = false);
   ~McapRecorder();  // Finish()
 
   // Encodes and writes one frame on the calling thread (thread-safe).
   Expected<void> Record(const RobotFrame& frame);
+  // The raw inputs (opened `with_inputs`): the recording's header, once, before any frame; then
+  // per camera frame its line with its image (PNG, lossless) and, when not empty, its labels
+  // (the label image as a recording folder stores it). The line's `image` and `labels` are set
+  // to the topics that hold them. kInvalidArgument out of that order or without the channels.
+  Expected<void> RecordHeader(const robot::RecordingHeader& header);
+  Expected<void> RecordInputs(robot::RecordedFrame frame, const cv::Mat& image,
+                              const cv::Mat& labels);
   Expected<void> Finish();
   std::uint64_t bytes_written() const;
   std::uint64_t message_count() const;
 
  private:
   McapRecorder(std::unique_ptr<McapWriter> writer, FrameEncoder encoder);
+  Expected<void> WriteInput(std::string_view topic, double time_s, std::string_view payload);
   mutable std::mutex mutex_;
   std::unique_ptr<McapWriter> writer_;
   FrameEncoder encoder_;
+  std::map<std::string_view, std::uint16_t> input_channels_;  // topic -> id (with_inputs)
+  bool header_written_ = false;
 };
 
 }  // namespace floornav::foxglove

@@ -183,7 +183,12 @@ struct McapReader::Impl {
     return std::make_pair(op, std::move(*content));
   }
 
+  // The magic and the header record; the offset after it.
+  Expected<std::uint64_t> ReadHeader();
   Expected<void> ReadHeaderAndFooter();
+  // An unfinished file: the data section ends before the first record cut short (or at DataEnd);
+  // the schemas and channels are taken from the data section.
+  Expected<void> FindDataEnd(std::uint64_t offset);
   Expected<void> ReadSummary(std::uint64_t start, std::uint64_t offsets_start, std::uint32_t crc);
   // Walks the data section: every record outside chunks, then each chunk's records.
   Expected<void> Scan(
@@ -191,10 +196,9 @@ struct McapReader::Impl {
           on_record) const;
 };
 
-Expected<void> McapReader::Impl::ReadHeaderAndFooter() {
-  const std::uint64_t min_size =
-      2 * mcap::kMagic.size() + 2 * mcap::kRecordPrefixBytes + mcap::kFooterContentBytes;
-  if (size < min_size) return MakeError(ErrorCode::kParse, "{}: too short for MCAP", path);
+Expected<std::uint64_t> McapReader::Impl::ReadHeader() {
+  if (size < mcap::kMagic.size() + mcap::kRecordPrefixBytes)
+    return MakeError(ErrorCode::kParse, "{}: too short for MCAP", path);
   auto head = ReadAt(0, mcap::kMagic.size(), 64);
   if (!head) return tl::unexpected(head.error());
   if (*head != mcap::kMagic) return MakeError(ErrorCode::kParse, "{}: not an MCAP file", path);
@@ -209,7 +213,14 @@ Expected<void> McapReader::Impl::ReadHeaderAndFooter() {
   if (!library) return tl::unexpected(Annotate(library.error(), path + ": header"));
   summary.profile = std::string(*profile);
   summary.library = std::string(*library);
+  return mcap::kMagic.size() + mcap::kRecordPrefixBytes + header->second.size();
+}
 
+Expected<void> McapReader::Impl::ReadHeaderAndFooter() {
+  const std::uint64_t min_size =
+      2 * mcap::kMagic.size() + 2 * mcap::kRecordPrefixBytes + mcap::kFooterContentBytes;
+  if (size < min_size) return MakeError(ErrorCode::kParse, "{}: too short for MCAP", path);
+  if (auto header = ReadHeader(); !header) return tl::unexpected(header.error());
   footer_offset = size - mcap::kMagic.size() - mcap::kRecordPrefixBytes - mcap::kFooterContentBytes;
   auto tail = ReadAt(footer_offset, size - footer_offset, 64);
   if (!tail) return tl::unexpected(tail.error());
@@ -348,6 +359,49 @@ Expected<std::unique_ptr<McapReader>> McapReader::Open(const std::string& path,
   impl->file.seekg(0, std::ios::end);
   impl->size = static_cast<std::uint64_t>(impl->file.tellg());
   if (auto ok = impl->ReadHeaderAndFooter(); !ok) return tl::unexpected(ok.error());
+  return std::unique_ptr<McapReader>(new McapReader(std::move(impl)));
+}
+
+Expected<void> McapReader::Impl::FindDataEnd(std::uint64_t offset) {
+  while (size - offset >= mcap::kRecordPrefixBytes) {
+    auto prefix = ReadAt(offset, mcap::kRecordPrefixBytes, mcap::kRecordPrefixBytes);
+    if (!prefix) return tl::unexpected(prefix.error());
+    ByteReader r(*prefix);
+    const auto op = static_cast<Op>(*r.U8());
+    const std::uint64_t length = *r.U64();
+    if (length > size - offset - mcap::kRecordPrefixBytes) break;  // cut short
+    if (op == Op::kDataEnd || op == Op::kFooter) break;
+    if (op == Op::kSchema || op == Op::kChannel) {
+      auto content = ReadAt(offset + mcap::kRecordPrefixBytes, length, limits.max_record_bytes);
+      if (!content) return tl::unexpected(content.error());
+      if (op == Op::kSchema) {
+        auto schema = ParseSchema(*content);
+        if (!schema) return tl::unexpected(Annotate(schema.error(), path + ": schema"));
+        summary.schemas[schema->id] = std::move(*schema);
+      } else {
+        auto channel = ParseChannel(*content);
+        if (!channel) return tl::unexpected(Annotate(channel.error(), path + ": channel"));
+        summary.channels[channel->id] = std::move(*channel);
+      }
+    }
+    offset += mcap::kRecordPrefixBytes + length;
+  }
+  footer_offset = offset;
+  return {};
+}
+
+Expected<std::unique_ptr<McapReader>> McapReader::OpenUnfinished(const std::string& path,
+                                                                 McapReaderLimits limits) {
+  auto impl = std::make_unique<Impl>();
+  impl->path = path;
+  impl->limits = limits;
+  impl->file.open(path, std::ios::binary);
+  if (!impl->file) return MakeError(ErrorCode::kNotFound, "{}: cannot open", path);
+  impl->file.seekg(0, std::ios::end);
+  impl->size = static_cast<std::uint64_t>(impl->file.tellg());
+  auto data_start = impl->ReadHeader();
+  if (!data_start) return tl::unexpected(data_start.error());
+  if (auto ok = impl->FindDataEnd(*data_start); !ok) return tl::unexpected(ok.error());
   return std::unique_ptr<McapReader>(new McapReader(std::move(impl)));
 }
 

@@ -74,6 +74,11 @@ class McapReader {
   // kNotFound, kIo, kParse (not MCAP, truncated, CRC mismatch, lengths out of bounds).
   static Expected<std::unique_ptr<McapReader>> Open(const std::string& path,
                                                     McapReaderLimits limits = {});
+  // A file without its summary and footer (a recording whose process was killed: PATH.part):
+  // the header, then every record that is whole, up to the first one cut short. summary() holds
+  // the schemas and channels found there (no indexes, no statistics); Verify() does not apply.
+  static Expected<std::unique_ptr<McapReader>> OpenUnfinished(const std::string& path,
+                                                              McapReaderLimits limits = {});
   ~McapReader();
 
   const McapSummary& summary() const;

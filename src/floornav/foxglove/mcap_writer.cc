@@ -146,6 +146,12 @@ Expected<void> McapWriter::Impl::FlushChunk() {
   }
   entry.index_length = bytes.size() - entry.chunk_length;
   if (auto ok = Emit(bytes); !ok) return ok;
+  // Handed to the kernel at once: a killed process leaves every closed chunk in PATH.part, which
+  // McapReader::OpenUnfinished reads.
+  if (std::fflush(file) != 0) {
+    failed = true;
+    return MakeError(ErrorCode::kIo, "{}: write failed", part_path);
+  }
   chunk_indexes.push_back(std::move(entry));
   chunk.clear();
   chunk_index.clear();

@@ -9,7 +9,9 @@
 //   (*writer)->Finish();   // or let the destructor finish it
 //
 // Atomic: the file is written as PATH.part and renamed to PATH by Finish(), so PATH only ever
-// holds a complete, indexed file. Not thread-safe: one writer per thread (McapRecorder in
+// holds a complete, indexed file. Each chunk is flushed to the file when it closes, so a process
+// killed before Finish() leaves PATH.part with every closed chunk (no summary):
+// McapReader::OpenUnfinished reads it. Not thread-safe: one writer per thread (McapRecorder in
 // bridge.h adds a lock).
 #pragma once
 

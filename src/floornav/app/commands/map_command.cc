@@ -1,7 +1,8 @@
-// floornav map --recording DIR [--camera camera.yaml] [--use-truth-pose] [--use-labels]
+// floornav map --recording DIR|FILE.mcap [--camera camera.yaml] [--use-truth-pose] [--use-labels]
 //              -o map.yaml [--png map.png] [--votes map.votes] [--resume map.votes]
 //              [--every N] [--max-frames N] [--json]
-// Replays a recording folder (robot/recording.h) into the vote grid (paper §4) through the
+// Replays a recording (a folder, robot/recording.h, or an MCAP file recorded with its inputs,
+// foxglove/recording_source.h) into the vote grid (paper §4) through the
 // frames-to-map pipeline (mapping/frame_pipeline.h): each frame is segmented (or the
 // recording's ground-truth labels are used with --use-labels), placed with the odometry pose
 // (aligned to the first true pose when there is one) or the true pose, and integrated with its
@@ -21,6 +22,7 @@
 #include "floornav/core/image_io.h"
 #include "floornav/core/json_text.h"
 #include "floornav/core/progress.h"
+#include "floornav/foxglove/recording_source.h"
 #include "floornav/mapping/frame_pipeline.h"
 #include "floornav/mapping/map_image.h"
 #include "floornav/mapping/map_io.h"
@@ -74,12 +76,10 @@ Expected<void> CheckOutputPath(const std::string& path, const char* flag, const 
   return {};
 }
 
-Expected<cv::Mat> LabelsToMask(const std::string& path) {
-  auto labels = ReadGrayImage(path);
-  if (!labels) return tl::unexpected(labels.error());
+cv::Mat LabelsToMask(const cv::Mat& labels) {
   // Recordings store labels for display (0, 100, 200); raw 0/1/2 is accepted too.
   cv::Mat mask;
-  cv::compare(sim::LabelsFromDisplay(*labels), cv::Scalar(sim::kLabelFloor), mask, cv::CMP_EQ);
+  cv::compare(sim::LabelsFromDisplay(labels), cv::Scalar(sim::kLabelFloor), mask, cv::CMP_EQ);
   return mask;
 }
 
@@ -121,6 +121,7 @@ Expected<Pose2> FramePose(const MapArgs& args, const robot::RecordedFrame& frame
 // The frame's camera image, or its ground-truth floor mask with --use-labels.
 Expected<mapping::PipelineFrame> ReadFrameImage(const MapArgs& args,
                                                 const robot::RecordedFrame& frame,
+                                                const foxglove::FrameImages& images,
                                                 const std::string& where) {
   mapping::PipelineFrame in;
   if (args.use_labels) {
@@ -129,11 +130,11 @@ Expected<mapping::PipelineFrame> ReadFrameImage(const MapArgs& args,
                        "{} has no label image (not a simulator recording?): drop --use-labels",
                        where);
     }
-    auto m = LabelsToMask((fs::path(args.recording) / frame.labels).string());
-    if (!m) return tl::unexpected(Annotate(m.error(), where));
-    in.floor_mask = *m;
+    auto labels = images.Labels();
+    if (!labels) return tl::unexpected(Annotate(labels.error(), where));
+    in.floor_mask = LabelsToMask(*labels);
   } else {
-    auto image = ReadColorImage((fs::path(args.recording) / frame.image).string());
+    auto image = images.Camera();
     if (!image) return tl::unexpected(Annotate(image.error(), where));
     in.bgr = *image;
   }
@@ -150,13 +151,14 @@ Expected<void> Run(const MapArgs& args, const GlobalOptions& globals) {
   if (!config) return tl::unexpected(config.error());
   const mapping::MappingOptions& options = config->mapping;
 
-  auto recording = robot::ReadRecording(args.recording);
+  auto recording = foxglove::RecordingSource::Open(args.recording);
   if (!recording) return tl::unexpected(recording.error());
-  if (recording->frames.empty()) {
+  const std::vector<robot::RecordedFrame>& frames = (*recording)->frames();
+  if (frames.empty()) {
     return MakeError(ErrorCode::kInvalidArgument, "{}: the recording has no frames",
                      args.recording);
   }
-  camera::FloorCamera cam = recording->header.camera;
+  camera::FloorCamera cam = (*recording)->header().camera;
   if (!args.camera.empty()) {
     auto file = camera::LoadCameraFile(args.camera);
     if (!file) return tl::unexpected(file.error());
@@ -165,10 +167,10 @@ Expected<void> Run(const MapArgs& args, const GlobalOptions& globals) {
   // Odometry is in its own frame; put its start on the first true pose when the recording has
   // one, so odometry and truth maps are comparable (and drift shows).
   Pose2 T_map_odom;
-  const auto& first = recording->frames.front();
+  const auto& first = frames.front();
   if (first.true_pose) T_map_odom = *first.true_pose * Inverse(first.odom_pose);
 
-  auto setup = PipelineSetup(args, *config, recording->header, cam);
+  auto setup = PipelineSetup(args, *config, (*recording)->header(), cam);
   if (!setup) return tl::unexpected(setup.error());
   auto pipeline = mapping::FramePipeline::Make(std::move(*setup));
   if (!pipeline) return tl::unexpected(Annotate(pipeline.error(), "camera"));
@@ -188,34 +190,40 @@ Expected<void> Run(const MapArgs& args, const GlobalOptions& globals) {
   std::vector<double> integrate_ms, segment_ms;
   std::vector<Pose2> true_traj, est_traj;
   long frames_used = 0;
-  const long total = static_cast<long>(recording->frames.size());
+  const long total = static_cast<long>(frames.size());
   Progress progress("map", total, stderr, !globals.json);
   const auto t_start = std::chrono::steady_clock::now();
-  for (long k = 0; k < total; ++k) {
-    const robot::RecordedFrame& frame = recording->frames[k];
-    progress.Update(k);
-    if (k % std::max(1, args.every) != 0) continue;
-    if (args.max_frames > 0 && frames_used >= args.max_frames) break;
-    const std::string where = fmt::format("{}: frame {}", args.recording, frame.index);
-    auto T_map_base = FramePose(args, frame, T_map_odom, where);
-    if (!T_map_base) return tl::unexpected(T_map_base.error());
-    if (frame.true_pose) true_traj.push_back(*frame.true_pose);
-    est_traj.push_back(*T_map_base);
+  auto mapped = (*recording)
+                    ->ForEachFrame([&](std::size_t k, const robot::RecordedFrame& frame,
+                                       const foxglove::FrameImages& images) -> Expected<bool> {
+                      progress.Update(static_cast<long>(k));
+                      if (k % static_cast<std::size_t>(std::max(1, args.every)) != 0) return true;
+                      if (args.max_frames > 0 && frames_used >= args.max_frames) return false;
+                      const std::string where =
+                          fmt::format("{}: frame {}", args.recording, frame.index);
+                      auto T_map_base = FramePose(args, frame, T_map_odom, where);
+                      if (!T_map_base) return tl::unexpected(T_map_base.error());
+                      if (frame.true_pose) true_traj.push_back(*frame.true_pose);
+                      est_traj.push_back(*T_map_base);
 
-    const auto t_read = std::chrono::steady_clock::now();
-    auto in = ReadFrameImage(args, frame, where);
-    if (!in) return tl::unexpected(in.error());
-    const double read_ms = Ms(std::chrono::steady_clock::now() - t_read);
-    in->T_map_base = *T_map_base;
-    // A frame whose ranges do not match the header's transducers gives no sonar votes.
-    if (pipeline->votes_sonar() && frame.sonar_ranges_m.size() == pipeline->sonar_poses().size())
-      in->sonar_ranges_m = frame.sonar_ranges_m;
-    auto votes = pipeline->AddFrame(*in, grid);
-    if (!votes) return tl::unexpected(Annotate(votes.error(), where));
-    segment_ms.push_back(read_ms + votes->segment_ms);
-    integrate_ms.push_back(votes->integrate_ms);
-    ++frames_used;
-  }
+                      const auto t_read = std::chrono::steady_clock::now();
+                      auto in = ReadFrameImage(args, frame, images, where);
+                      if (!in) return tl::unexpected(in.error());
+                      const double read_ms = Ms(std::chrono::steady_clock::now() - t_read);
+                      in->T_map_base = *T_map_base;
+                      // A frame whose ranges do not match the header's transducers gives no sonar
+                      // votes.
+                      if (pipeline->votes_sonar() &&
+                          frame.sonar_ranges_m.size() == pipeline->sonar_poses().size())
+                        in->sonar_ranges_m = frame.sonar_ranges_m;
+                      auto votes = pipeline->AddFrame(*in, grid);
+                      if (!votes) return tl::unexpected(Annotate(votes.error(), where));
+                      segment_ms.push_back(read_ms + votes->segment_ms);
+                      integrate_ms.push_back(votes->integrate_ms);
+                      ++frames_used;
+                      return true;
+                    });
+  if (!mapped) return tl::unexpected(mapped.error());
   progress.Finish();
   const double total_ms = Ms(std::chrono::steady_clock::now() - t_start);
 
@@ -280,7 +288,10 @@ Expected<void> Run(const MapArgs& args, const GlobalOptions& globals) {
 
 FLOORNAV_COMMAND(map, "map", "Build a vote-grid map from a recording (ROS map_server output)") {
   auto args = std::make_shared<MapArgs>();
-  cmd.add_option("--recording", args->recording, "recording folder (floornav record)")->required();
+  cmd.add_option("--recording", args->recording,
+                 "recording folder, or MCAP file recorded with its inputs (floornav record "
+                 "[--mcap])")
+      ->required();
   cmd.add_option("--camera", args->camera,
                  "camera file (default: the camera stored in the recording)");
   cmd.add_flag("--use-truth-pose", args->use_truth_pose,

@@ -1,3 +1,5 @@
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cctype>
 #include <cstdio>
@@ -7,9 +9,14 @@
 #include "floornav/app/command.h"
 #include "floornav/app/config.h"
 #include "floornav/app/mission_files.h"
+#include "floornav/core/config.h"
 #include "floornav/core/json_text.h"
+#include "floornav/core/log.h"
 #include "floornav/eval/mission.h"
 #include "floornav/eval/robot_mission.h"
+#include "floornav/foxglove/run_streams.h"
+#include "floornav/sim/camera_model.h"
+#include "floornav/sim/simulator.h"
 
 namespace floornav::app {
 namespace {
@@ -69,6 +76,11 @@ struct MissionArgs {
   std::string camera_device = "0";
   int baud = 9600;
   std::string out_dir = "out/mission";
+  foxglove::RunStreamsOptions streams = [] {
+    foxglove::RunStreamsOptions o;
+    o.time_scale = 1.0;  // a live view in real time
+    return o;
+  }();  // --mcap, --foxglove-port and their options
   // The flags that were given override the config.
   CLI::Option* world = nullptr;
   CLI::Option* explore = nullptr;
@@ -137,6 +149,26 @@ void AddMissionFlags(CLI::App& cmd, MissionArgs& a) {
                   ->check(CLI::PositiveNumber)
                   ->capture_default_str();
   cmd.add_flag("--no-kidnap", a.no_kidnap, "skip phase 3 (kidnapping and relocalization)");
+  cmd.add_option("--mcap", a.streams.mcap_path,
+                 "also record the run to this MCAP file (Foxglove's channels and the raw inputs "
+                 "`floornav replay` reads; docs/foxglove.md)");
+  cmd.add_option("--foxglove-port", a.streams.foxglove_port,
+                 "serve the run live to Foxglove (foxglove.websocket.v1) on this port (0: any "
+                 "free port); a goal published on /goal is driven to");
+  cmd.add_option("--bind", a.streams.server.bind_address,
+                 "the Foxglove server's address; anything but the loopback requires --token")
+      ->capture_default_str();
+  cmd.add_option("--token", a.streams.server.token,
+                 "secret a Foxglove client must pass as ?token= (at least 8 characters)");
+  cmd.add_option("--foxglove-jpeg-quality", a.streams.bridge.jpeg_quality,
+                 "JPEG quality of the camera channels (live and MCAP)")
+      ->check(CLI::Range(1, 100))
+      ->capture_default_str();
+  cmd.add_option("--foxglove-time-scale", a.streams.time_scale,
+                 "with --foxglove-port: simulated seconds per real second at most (0: as fast "
+                 "as it runs)")
+      ->check(CLI::Range(0.0, 1000.0))
+      ->capture_default_str();
   cmd.add_flag("--no-progress", a.no_progress, "no progress display on stderr");
 }
 
@@ -175,13 +207,90 @@ Expected<void> RunOnRobot(const MissionArgs& a, const eval::MissionOptions& o,
   return {};
 }
 
+// The simulated run's Foxglove outputs (--mcap, --foxglove-port): the simulator's exact camera
+// and sonar, and the recording header a replay needs (as --record writes it).
+Expected<std::unique_ptr<foxglove::RunStreams>> OpenStreams(const MissionArgs& a,
+                                                            const eval::MissionOptions& o,
+                                                            const eval::RunConfig& run) {
+  const sim::SimCameraOptions& cam = run.sim.camera;
+  robot::RecordingHeader header;
+  header.source = o.robot == "p2os-sim" ? "sim (p2os-sim robot)" : "sim";
+  header.world = o.world;
+  header.camera = sim::TrueFloorCamera(cam);
+  header.camera_options_yaml = config::DumpYaml(cam);
+  header.sonar_poses = run.sim.sonar.poses.empty() ? sim::PioneerP3dxSonarPoses()  // the sim's
+                                                   : run.sim.sonar.poses;
+  header.sonar_max_range_m = run.sim.sonar.max_range_m;
+  auto info = foxglove::MakeCameraInfo(header.camera, sim::CameraMatrix(cam.intrinsics));
+  if (!info) return tl::unexpected(info.error());
+  info->distortion = cam.distortion;
+  foxglove::RunStreamsOptions options = a.streams;
+  if (options.foxglove_port < 0) options.time_scale = 0;  // nobody watches: full speed
+  auto streams = foxglove::RunStreams::Open(options, std::move(*info), std::move(header));
+  if (!streams) {
+    return tl::unexpected(
+        Annotate(streams.error(), a.streams.mcap_path.empty() ? "--foxglove-port" : "--mcap"));
+  }
+  if ((*streams)->LivePort() >= 0) {
+    std::fprintf(stderr, "floornav mission: Foxglove at %s\n", (*streams)->LiveUrl().c_str());
+    std::fflush(stderr);
+  }
+  return streams;
+}
+
+// The hooks that feed the streams every cycle and drive to the goals Foxglove publishes (taken
+// here, on the mission's thread, never on the server's).
+eval::CycleHooks StreamHooks(foxglove::RunStreams& streams) {
+  eval::CycleHooks hooks;
+  hooks.next_goal = [&streams]() -> std::optional<Point2> {
+    auto goal = streams.TakeGoal();
+    if (!goal) return std::nullopt;
+    spdlog::info("goal from Foxglove: ({:.2f}, {:.2f})", goal->x, goal->y);
+    return goal->translation();
+  };
+  hooks.after_cycle = [&streams](eval::Rig& rig, const nav::SensorInputs& in,
+                                 nav::VelocityCommand command) {
+    streams.OnCycle({rig.nav(), in, command, rig.sim().TruePose(), rig.sim().CollisionCount()});
+  };
+  return hooks;
+}
+
+// The streams' figures as report notes (the run is worth more than its recording: a recording
+// that stopped early is said, not fatal).
+void AddStreamNotes(const MissionArgs& a, foxglove::RunStreams& streams,
+                    eval::MissionReport& report) {
+  const auto finished = streams.Finish();
+  const foxglove::RunStreamsStats s = streams.Stats();
+  if (!a.streams.mcap_path.empty()) {
+    report.notes.push_back(
+        finished ? fmt::format("recorded {} frames in {}", s.frames_recorded, a.streams.mcap_path)
+                 : "the MCAP recording failed: " + finished.error().ToString());
+  }
+  if (a.streams.foxglove_port >= 0) {
+    report.notes.push_back(fmt::format(
+        "Foxglove: {} frames encoded, {} merged, {} messages sent, {} dropped; {} goals received, "
+        "{} applied",
+        s.live.frames, s.live.frames_replaced, s.live.server.sent, s.live.server.dropped,
+        s.goals_received, s.goals_applied));
+  }
+}
+
 Expected<void> RunInSimulator(const MissionArgs& a, const eval::MissionOptions& o,
                               const FloornavConfig& config, const GlobalOptions& globals) {
   if (o.robot != "sim" && o.robot != "p2os-sim")
     return MakeError(ErrorCode::kUsage, "--robot {}: expected sim, p2os-sim or p2os:DEVICE",
                      o.robot);
-  auto run = eval::RunMission(o, MakeRunConfig(config), !a.no_progress && !globals.json);
+  const eval::RunConfig run_config = MakeRunConfig(config);
+  std::unique_ptr<foxglove::RunStreams> streams;
+  if (!a.streams.mcap_path.empty() || a.streams.foxglove_port >= 0) {
+    auto opened = OpenStreams(a, o, run_config);
+    if (!opened) return tl::unexpected(opened.error());
+    streams = std::move(*opened);
+  }
+  auto run = eval::RunMission(o, run_config, !a.no_progress && !globals.json,
+                              streams ? StreamHooks(*streams) : eval::CycleHooks{});
   if (!run) return tl::unexpected(run.error());
+  if (streams) AddStreamNotes(a, *streams, run->report);
   if (auto ok = WriteMissionFiles(a.out_dir, *run); !ok) return ok;
   if (globals.json) {
     std::fputs((JsonText(eval::ToJson(run->report), 2) + "\n").c_str(), stdout);
@@ -207,7 +316,13 @@ FLOORNAV_COMMAND(mission, "mission",
     if (!config) return tl::unexpected(config.error());
     auto options = ApplyFlags(*args, config->mission);
     if (!options) return tl::unexpected(options.error());
-    if (options->robot.starts_with("p2os:")) return RunOnRobot(*args, *options, *config, globals);
+    if (options->robot.starts_with("p2os:")) {
+      if (!args->streams.mcap_path.empty() || args->streams.foxglove_port >= 0)
+        return MakeError(ErrorCode::kUsage,
+                         "--mcap and --foxglove-port run in the simulator only (a real robot "
+                         "records with --record)");
+      return RunOnRobot(*args, *options, *config, globals);
+    }
     return RunInSimulator(*args, *options, *config, globals);
   };
 }
