@@ -31,6 +31,12 @@ floornav_add_test(bridge_test DEPS floornav_foxglove floornav_sim
   PROPERTIES FIXTURES_SETUP foxglove_mcap_files)
 target_compile_definitions(bridge_test PRIVATE FLOORNAV_MCAP_TEST_DIR="${FLOORNAV_MCAP_TEST_DIR}")
 
+# The goal queue between the server's thread and a control loop, and the run streams' recording.
+floornav_add_test(run_streams_test DEPS floornav_foxglove floornav_sim
+  PROPERTIES FIXTURES_SETUP foxglove_mcap_files)
+target_compile_definitions(run_streams_test PRIVATE
+  FLOORNAV_MCAP_TEST_DIR="${FLOORNAV_MCAP_TEST_DIR}")
+
 # `mission --mcap`, `record --mcap`, and replay and map on MCAP, through the executable (its
 # files are checked by @mcap/core too).
 floornav_add_cli_test(recording_cli_test SOURCES recording_cli_test.cc ../app/testing_cli.cc
@@ -71,6 +77,12 @@ if(FLOORNAV_NODE AND FLOORNAV_NPM AND NOT FLOORNAV_SANITIZE)
   set_tests_properties(foxglove_ws_node_test PROPERTIES
     ENVIRONMENT "FLOORNAV_EXE=$<TARGET_FILE:floornav>;FLOORNAV_WEB_DIR=${CMAKE_BINARY_DIR}/web"
     TIMEOUT 300)
+  # `floornav mission --foxglove-port 0` with the official client: live channels, a /goal.
+  add_test(NAME foxglove_mission_node_test
+    COMMAND ${FLOORNAV_NODE} --test ${FLOORNAV_FOXGLOVE_NODE_DIR}/mission_ws.test.mjs
+    WORKING_DIRECTORY ${FLOORNAV_FOXGLOVE_NODE_DIR})
+  set_tests_properties(foxglove_mission_node_test PROPERTIES
+    ENVIRONMENT "FLOORNAV_EXE=$<TARGET_FILE:floornav>" TIMEOUT 300)
 elseif(NOT FLOORNAV_SANITIZE)
   message(WARNING "node/npm not found: the Foxglove node tests are not run")
 endif()
