@@ -6,6 +6,8 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "floornav/core/check.h"
+
 namespace floornav::foxglove {
 namespace {
 
@@ -157,11 +159,22 @@ Expected<std::string> EncodeJpeg(const cv::Mat& image, int quality) {
 
 std::string EncodeCompressedImage(std::string_view jpeg, std::string_view frame_id, double time_s,
                                   std::string_view format) {
-  return json{{"timestamp", Time(time_s)},
-              {"frame_id", frame_id},
-              {"data", Base64(jpeg)},
-              {"format", format}}
-      .dump();
+  // The image's base64 needs no JSON escaping: it is spliced into the dump of the other fields
+  // instead of being copied and scanned by the JSON library (a PNG frame is ~0.7 MB of it).
+  // Keys dump in sorted order, so "data" comes first.
+  const std::string rest = json{
+      {"timestamp", Time(time_s)},
+      {"frame_id", frame_id},
+      {"data", ""},
+      {"format", format}}.dump();
+  constexpr std::string_view kDataKey = "{\"data\":\"";
+  FLOORNAV_CHECK(std::string_view(rest).starts_with(kDataKey));
+  std::string out;
+  out.reserve(rest.size() + (jpeg.size() + 2) / 3 * 4);
+  out.append(kDataKey);
+  out.append(Base64(jpeg));
+  out.append(rest, kDataKey.size());
+  return out;
 }
 
 std::string EncodeCameraCalibration(int width_px, int height_px, const Eigen::Matrix3d& K,
@@ -307,17 +320,18 @@ Expected<Pose2> DecodeGoal(std::string_view pose_in_frame_json) {
 std::string Base64(std::string_view bytes) {
   static constexpr char kAlphabet[] =
       "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-  std::string out;
+  std::string out((bytes.size() / 3) * 4, '\0');  // the whole triplets, written in place
   out.reserve((bytes.size() + 2) / 3 * 4);
   std::size_t i = 0;
-  for (; i + 2 < bytes.size(); i += 3) {
+  char* o = out.data();
+  for (; i + 2 < bytes.size(); i += 3, o += 4) {
     const std::uint32_t v = (static_cast<std::uint8_t>(bytes[i]) << 16) |
                             (static_cast<std::uint8_t>(bytes[i + 1]) << 8) |
                             static_cast<std::uint8_t>(bytes[i + 2]);
-    out += kAlphabet[v >> 18];
-    out += kAlphabet[(v >> 12) & 63];
-    out += kAlphabet[(v >> 6) & 63];
-    out += kAlphabet[v & 63];
+    o[0] = kAlphabet[v >> 18];
+    o[1] = kAlphabet[(v >> 12) & 63];
+    o[2] = kAlphabet[(v >> 6) & 63];
+    o[3] = kAlphabet[v & 63];
   }
   if (i < bytes.size()) {
     std::uint32_t v = static_cast<std::uint8_t>(bytes[i]) << 16;

@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "floornav/core/file_util.h"
 #include "floornav/core/image_io.h"
@@ -100,6 +101,57 @@ void BM_PngFolderFrame(benchmark::State& state) {
   state.counters["bytes_per_frame"] = bytes / static_cast<double>(state.iterations());
 }
 BENCHMARK(BM_PngFolderFrame)->Name("record_frame_768x512.peer")->Unit(benchmark::kMillisecond);
+
+// What `mission --mcap` writes per camera frame on the loop's thread: the view channels (the
+// camera and its floor mask as JPEG, the map every other frame, the pose, plan and status) and
+// the raw inputs (the frame as PNG, its line); against the folder recording's frame (its peer).
+void BM_McapReplayableFrame(benchmark::State& state) {
+  cv::setNumThreads(1);
+  auto world = sim::LoadWorld("office");
+  FLOORNAV_CHECK(world.has_value());
+  sim::Simulator simulator(std::move(*world), sim::SimulatorOptions{});
+  auto info = MakeCameraInfo(simulator.TrueCamera(),
+                             sim::CameraMatrix(simulator.options().camera.intrinsics));
+  FLOORNAV_CHECK(info.has_value());
+  testing::TempDir dir;
+  auto recorder = McapRecorder::Open(dir.File("bench.mcap"), {}, {}, *info, simulator.SonarLayout(),
+                                     /*with_inputs=*/true);
+  FLOORNAV_CHECK(recorder.has_value());
+  FLOORNAV_CHECK((*recorder)->RecordHeader({}).has_value());
+  const mapping::OccupancyGrid map = OfficeSizedMap();
+  double t = 0;
+  int i = 0;
+  for (auto _ : state) {
+    t += 0.2;
+    const cv::Mat& image = OfficeFrame(i);
+    RobotFrame view;
+    view.time_s = t;
+    view.camera = image;
+    cv::Mat gray;
+    cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
+    cv::compare(gray, 100, view.floor_mask, cv::CMP_GT);  // a stand-in floor mask
+    if (i % 2 == 0) view.map = map;
+    view.path = {{0, 0}, {1, 1}, {2, 1}};
+    view.mode = "goto";
+    view.status_text = "driving";
+    FLOORNAV_CHECK((*recorder)->Record(view).has_value());
+    robot::RecordedFrame line;
+    line.index = i++;
+    line.time_s = t;
+    line.sonar_ranges_m.assign(16, 2.5);
+    line.command = std::make_pair(0.3, 0.1);
+    FLOORNAV_CHECK((*recorder)->RecordInputs(line, image, {}).has_value());
+  }
+  FLOORNAV_CHECK((*recorder)->Finish().has_value());
+  const double bytes = static_cast<double>(std::filesystem::file_size(dir.File("bench.mcap")));
+  state.counters["bytes_per_frame"] = bytes / static_cast<double>(state.iterations());
+}
+BENCHMARK(BM_McapReplayableFrame)
+    ->Name("record_replayable_frame_768x512")
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PngFolderFrame)
+    ->Name("record_replayable_frame_768x512.peer")
+    ->Unit(benchmark::kMillisecond);
 
 // The JPEG alone (the live server's cost per camera frame and channel).
 void BM_JpegFrame(benchmark::State& state) {
