@@ -99,6 +99,8 @@ class Rig {
 
   sim::Simulator& sim() { return *sim_; }
   nav::Navigator& nav() { return *nav_; }
+  // The robot base's sonar transducers (the P2OS driver's behind p2os-sim), in reading order.
+  const std::vector<robot::SonarTransducer>& SonarLayout() const { return base_->SonarLayout(); }
   const std::vector<TrajectoryRow>& rows() const { return rows_; }
   // The true pose at the instant the navigator's current estimate is of (the last cycle's
   // sensing; the world has moved one step since): what estimate errors are measured against.

@@ -58,7 +58,9 @@ void CopyPrefix(const std::string& from, const std::string& to, double fraction)
       .write(bytes.data(), static_cast<std::streamsize>(bytes.size() * fraction));
 }
 
-// One short mission (a few seconds), recorded as a folder and as MCAP, for all tests below.
+// One short mission (a few seconds), recorded as a folder and as MCAP, for all tests below. Its
+// robot is p2os-sim: the P2OS driver's sonar layout, not the configuration's, is the
+// recording's.
 // (The checks are grouped in two cases: each case runs in its own process, with its own mission.)
 class McapMission : public ::testing::Test {
  public:
@@ -68,7 +70,8 @@ class McapMission : public ::testing::Test {
     fs::remove(Mcap());
     result_ = new app::testing::CliResult(
         RunFloornav(FLOORNAV_EXE,
-                    "mission --world office --goal 6,7.5 --no-kidnap --no-progress --timeout 60 "
+                    "mission --robot p2os-sim --world office --goal 6,7.5 --no-kidnap "
+                    "--no-progress --timeout 60 "
                     "--out " +
                         dir_->File("out") + " --record " + Folder() + " --mcap " + Mcap()));
   }

@@ -49,7 +49,6 @@ Expected<std::unique_ptr<RunStreams>> RunStreams::Open(RunStreamsOptions options
     auto recorder = McapRecorder::Open(options.mcap_path, options.mcap, options.bridge, camera,
                                        layout, /*with_inputs=*/true);
     if (!recorder) return tl::unexpected(recorder.error());
-    if (auto ok = (*recorder)->RecordHeader(header); !ok) return tl::unexpected(ok.error());
     streams->recorder_ = std::move(*recorder);
   }
   streams->goals_ = std::make_shared<GoalQueue>();
@@ -87,7 +86,16 @@ void RunStreams::OnCycle(const CycleView& c) {
 }
 
 void RunStreams::Record(const CycleView& c, const RobotFrame& view) {
-  auto ok = recorder_->Record(view);
+  Expected<void> ok;
+  if (!header_recorded_) {
+    if (c.sonar_layout) {
+      header_.sonar_poses.clear();
+      for (const auto& t : *c.sonar_layout) header_.sonar_poses.push_back(t.T_base_sonar);
+    }
+    ok = recorder_->RecordHeader(header_);
+    header_recorded_ = true;
+  }
+  if (ok) ok = recorder_->Record(view);
   if (ok && c.inputs.frame) {
     robot::RecordedFrame rec;
     rec.index = frame_index_;

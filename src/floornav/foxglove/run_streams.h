@@ -61,6 +61,9 @@ struct CycleView {
   nav::VelocityCommand command;
   std::optional<Pose2> true_pose;  // simulator: at the sensing instant
   int collisions = 0;              // simulator: so far
+  // The robot base's transducers, in the order of the sonar ranges: the recording's header
+  // takes them from the first cycle (a driver may place them otherwise than the configuration).
+  const std::vector<robot::SonarTransducer>* sonar_layout = nullptr;
 };
 
 struct RunStreamsStats {
@@ -75,8 +78,8 @@ struct RunStreamsStats {
 class RunStreams {
  public:
   // Opens the MCAP file (PATH.part until Finish) and/or starts the server. `header` is the
-  // recording's header (its inputs: camera, sonar layout). Errors: kInvalidArgument (options),
-  // kIo (cannot create the file, cannot bind).
+  // recording's header (its inputs: camera, sonar layout), recorded with the first cycle.
+  // Errors: kInvalidArgument (options), kIo (cannot create the file, cannot bind).
   static Expected<std::unique_ptr<RunStreams>> Open(RunStreamsOptions options, CameraInfo camera,
                                                     robot::RecordingHeader header);
   ~RunStreams();  // Finish()
@@ -109,6 +112,7 @@ class RunStreams {
   std::optional<double> start_time_s_;
   std::chrono::steady_clock::time_point start_wall_;
   int frame_index_ = 0;
+  bool header_recorded_ = false;
   std::uint64_t cycles_ = 0, goals_applied_ = 0;
   std::optional<Expected<void>> finished_;
   Expected<void> record_status_;

@@ -250,7 +250,8 @@ eval::CycleHooks StreamHooks(foxglove::RunStreams& streams) {
   };
   hooks.after_cycle = [&streams](eval::Rig& rig, const nav::SensorInputs& in,
                                  nav::VelocityCommand command) {
-    streams.OnCycle({rig.nav(), in, command, rig.sim().TruePose(), rig.sim().CollisionCount()});
+    streams.OnCycle({rig.nav(), in, command, rig.sim().TruePose(), rig.sim().CollisionCount(),
+                     &rig.SonarLayout()});
   };
   return hooks;
 }
