@@ -66,8 +66,6 @@ class McapMission : public ::testing::Test {
  public:
   static void SetUpTestSuite() {
     dir_ = new floornav::testing::TempDir();
-    fs::create_directories(FLOORNAV_MCAP_TEST_DIR);
-    fs::remove(Mcap());
     result_ = new app::testing::CliResult(
         RunFloornav(FLOORNAV_EXE,
                     "mission --robot p2os-sim --world office --goal 6,7.5 --no-kidnap "
@@ -79,9 +77,8 @@ class McapMission : public ::testing::Test {
     delete result_;
     delete dir_;
   }
-  static std::string Mcap() {
-    return (fs::path(FLOORNAV_MCAP_TEST_DIR) / "mission_cli.mcap").string();
-  }
+  // In the test's own folder: the cases run in parallel processes, each with its mission.
+  static std::string Mcap() { return dir_->File("mission.mcap"); }
   static std::string Folder() { return dir_->File("rec"); }
   static floornav::testing::TempDir* dir_;
   static app::testing::CliResult* result_;
@@ -113,6 +110,11 @@ TEST_F(McapMission, WritesEveryChannelAndReplaysLikeTheFolderRecording) {
               HasSubstr("recorded " + std::to_string(frames) + " frames in " + Mcap()));
   TheMcapRecordingHoldsTheFolderRecordingsLines();
   ReplayAndMapFromMcapGiveTheFolderRecordingsMap();
+  // For @mcap/core (mcap_node_test), put in place whole.
+  fs::create_directories(FLOORNAV_MCAP_TEST_DIR);
+  const fs::path kept = fs::path(FLOORNAV_MCAP_TEST_DIR) / "mission_cli.mcap";
+  fs::copy_file(Mcap(), kept.string() + ".copying", fs::copy_options::overwrite_existing);
+  fs::rename(kept.string() + ".copying", kept);
 }
 
 void TheMcapRecordingHoldsTheFolderRecordingsLines() {
