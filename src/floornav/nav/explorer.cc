@@ -17,9 +17,17 @@ Expected<void> Validate(const ExploreOptions& o) {
                      o.strategy);
   if (o.min_frontier_cells < 1)
     return MakeError(ErrorCode::kConfig, "min_frontier_cells must be >= 1");
-  FLOORNAV_NAV_TRY(Positive(o.frontier_reached_m, "frontier_reached_m"));
   FLOORNAV_NAV_TRY(Positive(o.target_check_period_s, "target_check_period_s"));
-  FLOORNAV_NAV_TRY(NonNegative(o.size_weight_m, "size_weight_m"));
+  if (o.headings < 1) return MakeError(ErrorCode::kConfig, "headings must be >= 1");
+  FLOORNAV_NAV_TRY(Positive(o.viewpoint_spacing_m, "viewpoint_spacing_m"));
+  FLOORNAV_NAV_TRY(Positive(o.min_gain_m2, "min_gain_m2"));
+  FLOORNAV_NAV_TRY(Positive(o.view_cost_m, "view_cost_m"));
+  FLOORNAV_NAV_TRY(NonNegative(o.turn_cost_m_per_rad, "turn_cost_m_per_rad"));
+  if (!(o.stale_fraction >= 0 && o.stale_fraction < 1))
+    return MakeError(ErrorCode::kConfig, "stale_fraction must be in [0, 1)");
+  FLOORNAV_NAV_TRY(NonNegative(o.look_dwell_s, "look_dwell_s"));
+  if (o.view_tries < 1) return MakeError(ErrorCode::kConfig, "view_tries must be >= 1");
+  FLOORNAV_NAV_TRY(NonNegative(o.tried_radius_m, "tried_radius_m"));
   FLOORNAV_NAV_TRY(Positive(o.paper_goal_distance_m, "paper_goal_distance_m"));
   FLOORNAV_NAV_TRY(NonNegative(o.max_time_s, "max_time_s"));
   return {};
@@ -62,39 +70,13 @@ bool NextToUnknown(const mapping::OccupancyGrid& map, int x, int y) {
 void Explorer::Start(bool paper, Timestamp now) {
   paper_ = paper;
   visited_.clear();
+  tried_.clear();
+  unreachable_.clear();
+  failed_looks_.clear();
+  current_.reset();
+  look_until_.reset();
   start_ = now;
   looked_around_ = false;
-}
-
-std::vector<FrontierTarget> Explorer::RankFrontiers(const mapping::OccupancyGrid& map,
-                                                    const planning::CSpaceGrid& cspace,
-                                                    Point2 robot) const {
-  const std::vector<Frontier> frontiers = FindFrontiers(map, options_.min_frontier_cells);
-  std::vector<FrontierTarget> scored;
-  for (const Frontier& f : frontiers) {
-    double best = std::numeric_limits<double>::infinity();
-    std::optional<Point2> target;
-    for (Point2 c : f.cells) {
-      if (cspace.IsBlocked(c)) continue;
-      const double d = SquaredNorm(c - f.centroid);
-      if (d < best) {
-        best = d;
-        target = c;
-      }
-    }
-    if (!target || Visited(*target)) continue;
-    scored.push_back({Distance(robot, *target) - options_.size_weight_m * f.size_cells, *target});
-  }
-  std::sort(scored.begin(), scored.end(),
-            [](const FrontierTarget& a, const FrontierTarget& b) { return a.cost < b.cost; });
-  return scored;
-}
-
-bool Explorer::Visited(Point2 target) const {
-  bool visited = false;
-  for (Point2 v : visited_)
-    if (Distance(v, target) < 2.0 * options_.frontier_reached_m) visited = true;
-  return visited;
 }
 
 // The survey's frontier cells, in row-major order: free, next to unknown space, within
@@ -140,17 +122,6 @@ bool Explorer::TimeUp(Timestamp now) const {
 
 bool Explorer::CheckDue(Timestamp now) const {
   return ToSeconds(now - last_check_) >= options_.target_check_period_s;
-}
-
-bool Explorer::TargetStale(const mapping::VoteGrid& live, Point2 target, double resolution_m) {
-  const mapping::CellState s = live.StateAt(target);
-  bool unknown_near = false;
-  const double r = resolution_m;
-  for (int dy = -1; dy <= 1 && !unknown_near; ++dy)
-    for (int dx = -1; dx <= 1 && !unknown_near; ++dx)
-      if (live.StateAt(target + Point2{dx * r, dy * r}) == mapping::CellState::kUnknown)
-        unknown_near = true;
-  return s != mapping::CellState::kFree || !unknown_near;
 }
 
 Point2 Explorer::PaperGoal(const Pose2& T_map_base, std::optional<Point2> given) const {

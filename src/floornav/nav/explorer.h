@@ -1,12 +1,18 @@
-// The explorer (DESIGN §5, kExplore): which frontier between free and unknown space to drive to
-// next, which targets are done, and when an exploration ends. It plans nothing itself: the
-// navigator plans to the ranked targets in order and reports the ones it could not reach with
-// MarkVisited. A survey of one room (a mission's, before the kidnapping) chooses its targets
-// with NextSurveyTarget instead.
+// The explorer (DESIGN §5, kExplore): which view of the frontiers between known free floor and
+// unknown space to drive to next, which frontiers are given up, and when an exploration ends.
+// A frontier is reached through a viewpoint from which it lies in the camera's footprint (not
+// by driving onto it): the views are ranked by the unknown floor they map per metre of path
+// (view_choice.h). A frontier cell the camera did not map from one view is tried from another
+// before it is dropped. It plans nothing itself: the navigator plans to the ranked views in
+// order and reports those it could not reach (ViewUnreachable) or looked from (ViewLooked). A
+// survey of one room (a mission's, before the kidnapping) chooses its targets with NextSurveyTarget
+// instead.
 #pragma once
 
+#include <cstdint>
 #include <optional>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "floornav/core/clock.h"
@@ -14,16 +20,35 @@
 #include "floornav/core/geometry.h"
 #include "floornav/mapping/occupancy_grid.h"
 #include "floornav/mapping/vote_grid.h"
+#include "floornav/nav/view_choice.h"
 #include "floornav/planning/planner.h"
 
 namespace floornav::nav {
 
 struct ExploreOptions {
   std::string strategy = "frontier";   // "frontier" or "paper" (an unreachable goal)
-  int min_frontier_cells = 6;          // smaller frontier clusters are ignored
-  double frontier_reached_m = 0.5;     // a frontier target counts as visited this close
-  double target_check_period_s = 2.0;  // how often the frontier target is re-evaluated
-  double size_weight_m = 0.02;         // cost = distance - size_weight_m * cluster cells
+  int min_frontier_cells = 6;          // smaller clusters of frontier cells are not frontiers
+  double target_check_period_s = 2.0;  // how often the chosen view is re-evaluated
+  // "frontier": the views weighed at each viewpoint (headings evenly spaced), the viewpoints'
+  // lattice spacing (the robot's own place is one too), and the least unknown floor a view
+  // must map to be worth driving to.
+  int headings = 16;
+  double viewpoint_spacing_m = 0.3;
+  double min_gain_m2 = 0.3;
+  // A view's score: the unknown floor it maps over its cost, the path length plus view_cost_m
+  // (stopping and looking) plus turn_cost_m_per_rad per radian turned on arrival.
+  double view_cost_m = 1.0;
+  double turn_cost_m_per_rad = 0.3;
+  // The chosen view is given up (and another chosen) once what it would map fell below this
+  // fraction of what it promised (seen on the way).
+  double stale_fraction = 0.3;
+  // At a view the robot stands still look_dwell_s; the unknown cells it covered that are still
+  // unknown then count one failed look; a cell after view_tries failed looks (from different
+  // views) is dropped. A view reached or unreachable is not chosen again, nor any within
+  // tried_radius_m and one heading step of it.
+  double look_dwell_s = 1.0;
+  int view_tries = 2;
+  double tried_radius_m = 0.5;
   // "paper": the unreachable goal when Explore() is given none, this far ahead of the robot.
   double paper_goal_distance_m = 40.0;
   double max_time_s = 0.0;  // 0 = unlimited; then the exploration ends as reached
@@ -34,9 +59,16 @@ template <class V>
 void VisitFields(ExploreOptions& o, V& v) {
   v("strategy", o.strategy);
   v("min_frontier_cells", o.min_frontier_cells);
-  v("frontier_reached_m", o.frontier_reached_m);
   v("target_check_period_s", o.target_check_period_s);
-  v("size_weight_m", o.size_weight_m);
+  v("headings", o.headings);
+  v("viewpoint_spacing_m", o.viewpoint_spacing_m);
+  v("min_gain_m2", o.min_gain_m2);
+  v("view_cost_m", o.view_cost_m);
+  v("turn_cost_m_per_rad", o.turn_cost_m_per_rad);
+  v("stale_fraction", o.stale_fraction);
+  v("look_dwell_s", o.look_dwell_s);
+  v("view_tries", o.view_tries);
+  v("tried_radius_m", o.tried_radius_m);
   v("paper_goal_distance_m", o.paper_goal_distance_m);
   v("max_time_s", o.max_time_s);
 }
@@ -62,30 +94,79 @@ void VisitFields(SurveyOptions& o, V& v) {
   v("cells_per_m", o.cells_per_m);
 }
 
-// A frontier worth driving to: the cell nearest its centroid the robot can stand on.
-struct FrontierTarget {
-  double cost = 0.0;  // distance from the robot - size_weight_m * the cluster's cells
-  Point2 target;
+// A place to look from and the way to look: the robot stands at pose (a free cell of the map it
+// can reach through known floor) facing pose.yaw_rad.
+struct ExploreView {
+  Pose2 pose;
+  double gain_m2 = 0.0;  // unknown floor inside the camera's footprint from there
+  double path_m = 0.0;   // path length from the robot through known free C-space
+  double score = 0.0;    // gain over cost (ExploreOptions::view_cost_m)
+};
+
+// The room a view needs: its viewpoint stand_m from every obstacle of the map (the planner's
+// robot with its safety margin), the way there pass_m (a door the planner squeezes through).
+struct ViewReach {
+  double stand_m = 0.33;
+  double pass_m = 0.25;
+};
+
+// Why an exploration found no view worth driving to: the frontier clusters still in the map,
+// each for its first reason.
+struct ExploreEnd {
+  int frontiers = 0;    // clusters of min_frontier_cells or more left
+  int dropped = 0;      // ... whose unknown cells all failed view_tries looks
+  int out_of_view = 0;  // ... no reachable viewpoint within the camera's range
+  int too_little = 0;   // ... no view maps min_gain_m2 of them (behind obstacles, or tried)
+  int view_tries = 0;   // ExploreOptions::view_tries
+  std::string Describe() const;  // "no frontier left ..." with the counts
 };
 
 class Explorer {
  public:
   explicit Explorer(const ExploreOptions& options) : options_(options) {}
 
-  // A new exploration at `now`: no frontier visited yet, no look-around done. `paper`: head for
-  // an unreachable goal instead of frontiers.
+  // What the camera maps from a pose ("frontier" views are weighed with it).
+  void SetFootprint(ViewFootprint footprint) { footprint_ = std::move(footprint); }
+  const ViewFootprint& footprint() const { return footprint_; }
+
+  // A new exploration at `now`: no view tried, no cell dropped, no look-around done. `paper`:
+  // head for an unreachable goal instead of frontiers.
   void Start(bool paper, Timestamp now);
   // A goal that is not an exploration (frontier choice off).
   void StopPaper() { paper_ = false; }
   bool paper() const { return paper_; }
 
-  // The frontier clusters of `map` (min_frontier_cells or more) the robot can stand in
-  // (`cspace` not blocked), away from every visited target, cheapest first. Deterministic: ties
-  // keep no particular order but the same input gives the same order.
-  std::vector<FrontierTarget> RankFrontiers(const mapping::OccupancyGrid& map,
-                                            const planning::CSpaceGrid& cspace, Point2 robot) const;
-  // A target reached, found stale or unreachable: it and its surroundings are not chosen again
-  // in this exploration.
+  // The best views of `map` (at most max_views, best score first, their places at least
+  // tried_radius_m apart): viewpoints on free cells the robot can stand on (`clearance`) and
+  // reach over free cells (and the unknown ones within 0.6 m of it), near a
+  // frontier (a cluster of min_frontier_cells free cells next to unknown ones), at every
+  // heading, not tried yet, mapping at least min_gain_m2 of unknown floor that is not dropped.
+  // Deterministic for the same inputs.
+  std::vector<ExploreView> RankViews(const mapping::OccupancyGrid& map, const ViewReach& clearance,
+                                     const Pose2& robot, int max_views) const;
+  // The unknown floor (not dropped) the footprint covers from `view` in `map` now.
+  double ViewGain(const mapping::OccupancyGrid& map, const Pose2& view) const;
+  // Why RankViews finds nothing (or what is left when it does).
+  ExploreEnd Remaining(const mapping::OccupancyGrid& map, const ViewReach& clearance,
+                       const Pose2& robot) const;
+
+  // A view the robot could not reach: not chosen again.
+  void ViewUnreachable(const Pose2& view) { unreachable_.push_back(view.translation()); }
+  // The robot looked from `view`: not chosen again, and every unknown cell of `map` in its
+  // footprint counts a failed look.
+  void ViewLooked(const mapping::OccupancyGrid& map, const Pose2& view);
+  // Cells dropped so far (view_tries failed looks).
+  int DroppedCells() const;
+
+  // The view being driven to (or looked from) and when its look ends.
+  const std::optional<ExploreView>& current() const { return current_; }
+  void SetCurrent(std::optional<ExploreView> view) { current_ = std::move(view); }
+  void StartLook(Timestamp now) { look_until_ = now + FromSeconds(options_.look_dwell_s); }
+  bool Looking(Timestamp now) const { return look_until_ && now < *look_until_; }
+  bool LookDone(Timestamp now) const { return look_until_ && now >= *look_until_; }
+  void EndLook() { look_until_.reset(); }
+
+  // Survey targets driven to (the survey's "done" places).
   void MarkVisited(Point2 target) { visited_.push_back(target); }
   const std::vector<Point2>& visited() const { return visited_; }
 
@@ -101,9 +182,6 @@ class Explorer {
   // Whether target_check_period_s has passed since the last NoteCheck.
   bool CheckDue(Timestamp now) const;
   void NoteCheck(Timestamp now) { last_check_ = now; }
-  // A target no longer free or no longer next to unknown space (`resolution_m` around it).
-  static bool TargetStale(const mapping::VoteGrid& live, Point2 target, double resolution_m);
-
   // The look-around done before an exploration may end with no frontier in view.
   bool looked_around() const { return looked_around_; }
   void set_looked_around(bool done) { looked_around_ = done; }
@@ -112,7 +190,11 @@ class Explorer {
   Point2 PaperGoal(const Pose2& T_map_base, std::optional<Point2> given) const;
 
  private:
-  bool Visited(Point2 target) const;
+  // Whether a view from `place` facing `heading` was looked from or found unreachable.
+  bool Tried(Point2 place, double heading) const;
+  // The world cell at p dropped (view_tries failed looks); the dropped cells of `map`.
+  bool DroppedAt(Point2 p, double resolution_m) const;
+  std::vector<std::uint8_t> DroppedMask(const mapping::OccupancyGrid& map) const;
   std::vector<Point2> SurveyFrontier(const mapping::OccupancyGrid& map, Point2 centre,
                                      const SurveyOptions& survey) const;
 
@@ -120,6 +202,12 @@ class Explorer {
   bool paper_ = false;
   bool looked_around_ = false;
   std::vector<Point2> visited_;
+  ViewFootprint footprint_;
+  std::vector<Pose2> tried_;                            // views looked from
+  std::vector<Point2> unreachable_;                     // viewpoints no plan reached
+  std::unordered_map<std::int64_t, int> failed_looks_;  // by world cell (CellKey)
+  std::optional<ExploreView> current_;
+  std::optional<Timestamp> look_until_;
   Timestamp start_{0};
   Timestamp last_check_{0};
 };

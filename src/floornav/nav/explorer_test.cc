@@ -20,45 +20,113 @@ mapping::OccupancyGrid Room() {
   return grid;
 }
 
-planning::CSpaceGrid NothingBlocked(const mapping::OccupancyGrid& grid) {
-  planning::CSpaceGrid c;
-  c.geometry = grid.geometry();
-  c.blocked = cv::Mat::zeros(c.geometry.height, c.geometry.width, CV_8UC1);
-  return c;
+// The room a 0.5 m robot needs, with a 0.08 m margin where it stands.
+constexpr ViewReach kRobot{0.33, 0.25};
+
+// A camera looking ahead: floor from 0.6 to 3 m within +-0.5 rad.
+ViewFootprint Wedge() {
+  ViewFootprint fp;
+  fp.ray_step_rad = 0.03;
+  for (int k = -16; k <= 16; ++k) fp.rays.push_back({k * 0.03, 0.6, 3.0});
+  fp.far_m = 3.0;
+  return fp;
 }
 
-TEST(ExplorerTest, RanksFrontiersCheapestFirstAndSkipsVisitedOnes) {
-  ExploreOptions o;
+Explorer Started(const ExploreOptions& o = {}) {
   Explorer e(o);
+  e.SetFootprint(Wedge());
   e.Start(false, At(0));
-  const mapping::OccupancyGrid grid = Room();
-  const Point2 robot{3.5, 1.0};  // near the right edge
-  const std::vector<FrontierTarget> ranked = e.RankFrontiers(grid, NothingBlocked(grid), robot);
-  ASSERT_FALSE(ranked.empty());
-  for (std::size_t i = 1; i < ranked.size(); ++i) EXPECT_LE(ranked[i - 1].cost, ranked[i].cost);
-  EXPECT_GT(ranked.front().target.x, 3.9);  // on the right edge
-  e.MarkVisited(ranked.front().target);
-  const std::vector<FrontierTarget> again = e.RankFrontiers(grid, NothingBlocked(grid), robot);
-  EXPECT_EQ(again.size() + 1, ranked.size());
+  return e;
 }
 
-TEST(ExplorerTest, AFrontierTheRobotCannotStandInIsNotATarget) {
-  Explorer e{ExploreOptions{}};
+TEST(ExplorerTest, TheBestViewFacesTheFrontierFromKnownFloor) {
+  const Explorer e = Started();
   const mapping::OccupancyGrid grid = Room();
-  planning::CSpaceGrid all = NothingBlocked(grid);
-  all.blocked.setTo(1);
-  EXPECT_TRUE(e.RankFrontiers(grid, all, {1.0, 1.0}).empty());
+  const std::vector<ExploreView> views = e.RankViews(grid, kRobot, Pose2{1.0, 1.0, kPi}, 6);
+  ASSERT_FALSE(views.empty());
+  for (std::size_t i = 1; i < views.size(); ++i) EXPECT_GE(views[i - 1].score, views[i].score);
+  const ExploreView& best = views.front();
+  EXPECT_EQ(grid.StateAt(best.pose.translation()), CellState::kFree);
+  EXPECT_LT(std::abs(AngleDifference(best.pose.yaw_rad, 0.0)), 0.5);  // towards the open side
+  EXPECT_GT(best.gain_m2, 1.0);
+  // Seen from there, behind it is nothing unknown (the room's mapped wall stops the rays).
+  EXPECT_LT(e.ViewGain(grid, Pose2{1.0, 1.0, kPi}), 0.05);
 }
 
-TEST(ExplorerTest, ATargetIsStaleOnceNoUnknownCellIsNextToIt) {
-  mapping::VoteGrid live;
-  const Point2 p{0.0, 0.0};
-  for (int i = 0; i < 5; ++i) live.VoteFree(live.CellAt(p));
-  EXPECT_FALSE(Explorer::TargetStale(live, p, 0.05));  // unknown all around
-  for (int dy = -1; dy <= 1; ++dy)
-    for (int dx = -1; dx <= 1; ++dx)
-      for (int i = 0; i < 5; ++i) live.VoteFree(live.CellAt(p + Point2{dx * 0.05, dy * 0.05}));
-  EXPECT_TRUE(Explorer::TargetStale(live, p, 0.05));
+TEST(ExplorerTest, AViewpointTheRobotCannotStandOnIsNotChosen) {
+  const Explorer e = Started();
+  const mapping::OccupancyGrid grid = Room();
+  // A robot wider than the room stands nowhere but where it is, and sees nothing new there.
+  EXPECT_TRUE(e.RankViews(grid, ViewReach{1.5, 1.5}, Pose2{1.0, 1.0, kPi}, 6).empty());
+}
+
+TEST(ExplorerTest, AnUnreachableViewIsNotChosenAgain) {
+  Explorer e = Started();
+  const mapping::OccupancyGrid grid = Room();
+  const Pose2 robot{1.0, 1.0, 0.0};
+  const ExploreView first = e.RankViews(grid, kRobot, robot, 1).at(0);
+  e.ViewUnreachable(first.pose);
+  const ExploreView second = e.RankViews(grid, kRobot, robot, 1).at(0);
+  EXPECT_GE(Distance(first.pose.translation(), second.pose.translation()), 0.5);
+}
+
+TEST(ExplorerTest, AFrontierNotMappedFromTwoViewsIsDroppedAndSaidSo) {
+  ExploreOptions o;
+  o.view_tries = 2;
+  Explorer e = Started(o);
+  const mapping::OccupancyGrid grid = Room();
+  const ViewReach free = kRobot;
+  // The camera maps nothing: every look fails, until no view is left worth driving to.
+  int looks = 0;
+  for (; looks < 200; ++looks) {
+    const std::vector<ExploreView> views = e.RankViews(grid, free, Pose2{3.0, 1.0, 0.0}, 1);
+    if (views.empty()) break;
+    e.ViewLooked(grid, views.front().pose);
+  }
+  EXPECT_GE(looks, 2);
+  EXPECT_LT(looks, 200);
+  EXPECT_GT(e.DroppedCells(), 0);
+  const ExploreEnd end = e.Remaining(grid, free, Pose2{3.0, 1.0, 0.0});
+  EXPECT_EQ(end.frontiers, 1);
+  EXPECT_EQ(end.frontiers, end.dropped + end.out_of_view + end.too_little);
+  EXPECT_NE(end.Describe().find("reachable viewpoint"), std::string::npos);
+  // A new exploration forgets what was dropped.
+  e.Start(false, At(1));
+  EXPECT_EQ(e.DroppedCells(), 0);
+  EXPECT_FALSE(e.RankViews(grid, free, Pose2{3.0, 1.0, 0.0}, 1).empty());
+}
+
+TEST(ExplorerTest, AFrontierWithNoReachableViewpointInRangeIsOutOfView) {
+  const Explorer e = Started();
+  mapping::OccupancyGrid grid = Room();
+  // A wall 0.5 m from the left one shuts the robot into a slot too narrow to stand in; the
+  // open right edge lies 3.5 m away behind it.
+  for (int y = 10; y < 50; ++y) grid.set(20, y, CellState::kOccupied);
+  const Pose2 robot{0.25, 1.0, 0.0};
+  EXPECT_TRUE(e.RankViews(grid, kRobot, robot, 6).empty());
+  const ExploreEnd end = e.Remaining(grid, kRobot, robot);
+  EXPECT_EQ(end.frontiers, 1);
+  EXPECT_EQ(end.out_of_view, 1);
+}
+
+TEST(ExplorerTest, TheCameraFootprintCountsUnknownFloorUpToTheFirstObstacle) {
+  // Unknown all round a free cell, a wall 1 m ahead: only the floor before it counts.
+  mapping::GridGeometry g{200, 200, 0.05, {-5.0, -5.0}};
+  mapping::OccupancyGrid grid(g);
+  grid.set(grid.geometry().CellAt({0.0, 0.0}), CellState::kFree);
+  const ViewFootprint fp = Wedge();
+  const std::vector<std::uint8_t> none;
+  const ViewCounter open(grid, fp, none, {});
+  const double all = open.UnknownArea(Pose2{0.0, 0.0, 0.0});
+  EXPECT_NEAR(all, 0.5 * (3.0 * 3.0 - 0.6 * 0.6) * 33 * 0.03, 0.1);
+  for (int y = 0; y < 200; ++y)
+    grid.set(grid.geometry().CellAt({1.0, -5.0 + 0.05 * y}).x, y, CellState::kOccupied);
+  const ViewCounter walled(grid, fp, none, {});
+  // Only the floor from 0.6 m to the wall: 0.5 (1.0^2 - 0.6^2) rad, a little more at the sides.
+  EXPECT_LT(walled.UnknownArea(Pose2{0.0, 0.0, 0.0}), 0.45);
+  const std::vector<double> round = walled.UnknownAreaAllRound({0.0, 0.0}, 4);
+  EXPECT_LT(round[0], 0.45);         // facing the wall
+  EXPECT_NEAR(round[2], all, 0.15);  // facing away
 }
 
 TEST(ExplorerTest, TheTimeLimitAndTheRecheckPeriodCountFromTheStart) {

@@ -83,7 +83,10 @@ Navigator::Impl::Impl(camera::FloorCamera cam, NavigatorOptions opts,
       relocalizer(options.relocalization, options.localization, options.mapping.grid,
                   options.safety, options.robot_width_m, options.safety_margin_m),
       reference_clearance_m(
-          ReferenceClearanceM(camera, pipeline.segmentation(), options.safety.robot_front_m)) {}
+          ReferenceClearanceM(camera, pipeline.segmentation(), options.safety.robot_front_m)) {
+  explorer.SetFootprint(CameraFootprint(camera, options.mapping.frame.min_range_m,
+                                        options.mapping.frame.max_range_m));
+}
 
 NavigatorState Navigator::Impl::Published() const {
   NavigatorState s = st;

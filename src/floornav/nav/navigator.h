@@ -27,10 +27,12 @@
 //                it (replanning.off_path_m); a clearly shorter path (improvement_ratio) replaces
 //                the current one. Reached = within follower.goal_tolerance_m, then the goal
 //                heading if one was given.
-//   kExplore     Explore(): "frontier" (default) drives to the nearest frontier between free and
-//                unknown space until none is left; "paper" heads for an unreachable goal with
-//                unknown space planned as free until every route is ruled out (kNoPath), which
-//                maps everything reachable on the way.
+//   kExplore     Explore(): "frontier" (default) drives to the view (a place on known floor and
+//                a heading) whose camera footprint holds the most unknown floor per metre of
+//                path, turns to it and looks, until no frontier is left that a reachable view
+//                can see (status_text gives the reasons the last ones were dropped); "paper"
+//                heads for an unreachable goal with unknown space planned as free until every
+//                route is ruled out (kNoPath), which maps everything reachable on the way.
 //   kReturnHome  ReturnHome(): go to the home position (first pose, or the last SetPose()).
 //   kLocalizing  with a reference map and an unknown start (LocalizeGlobally()): turn in place
 //                and move a little to build a local map, match it (MapMatcher::Match) until a

@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "floornav/core/check.h"
+#include "floornav/nav/grid_tools.h"
 #include "floornav/nav/internal/navigator_impl.h"
 
 namespace floornav::nav {
@@ -16,7 +17,7 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // No path to the goal: obstacles forgotten beyond these distances from the robot (weakly seen
 // ones at the second failed plan, all at the third; see OnPlanFailure).
 constexpr double kForgetWeakBeyondM = 1.0;
-// The frontiers planned to, cheapest first, before the choice gives up for this cycle.
+// The views planned to, best first, before the choice gives up for this cycle.
 constexpr int kFrontierTries = 6;
 
 double MsSince(std::chrono::steady_clock::time_point t0) {
@@ -78,11 +79,13 @@ Expected<void> Navigator::Impl::RefreshPlannerMap() {
 }
 
 // A plan to st.goal; when none exists with the safety margin, one with the squeeze margin
-// (not while exploring).
+// (not while exploring "paper").
 Expected<planning::PlanResult> Navigator::Impl::PlanToGoal() {
   auto result = PlanOnce();
-  if (!result && result.error().code == ErrorCode::kNoPath && st.mode != Mode::kExplore &&
-      route.MaySqueeze()) {
+  // Not while exploring toward the unreachable goal ("paper": its routes are ruled out one by
+  // one); a frontier view behind a narrow door is reached as a goal is.
+  const bool paper = st.mode == Mode::kExplore && explorer.paper();
+  if (!result && result.error().code == ErrorCode::kNoPath && !paper && route.MaySqueeze()) {
     SetSqueeze(true);
     auto squeezed = PlanToGoal();
     if (squeezed) return squeezed;
@@ -115,8 +118,8 @@ void Navigator::Impl::AdoptPath(const planning::PlanResult& result) {
   planning::Path path{waypoints, PolylineLength(waypoints)};
   if (!first_plan_of_goal) ++st.timings.replans;
   first_plan_of_goal = false;
-  const bool final_goal = st.mode != Mode::kExplore || explorer.paper();
-  follower.SetPath(waypoints, final_goal ? st.goal_yaw_rad : std::nullopt);
+  // A frontier view's heading is its goal heading, as a goal's (none while exploring "paper").
+  follower.SetPath(waypoints, st.goal_yaw_rad);
   st.path = path;
   // Progress is measured along the new path, but a new path is no progress by itself: the
   // stuck clock keeps running unless the robot moved since it was last reset (a robot that
@@ -166,25 +169,44 @@ VelocityCommand Navigator::Impl::NavigateStep(double dt) {
   return cmd;
 }
 
-// Exploration by frontiers: picks or re-checks the target. False when the cycle stops here
-// (the exploration ended, a look-around started, or a failed plan waits for its retry).
+// Exploration by views of the frontiers: re-checks the view driven to, looks from a view
+// reached, picks the next one. False when the cycle stops here (the exploration ended, the robot
+// looks from a view, a look-around started, or a failed plan waits for its retry).
 bool Navigator::Impl::ExploreStep() {
   if (explorer.TimeUp(now)) {
     EndExploration("exploration time limit reached");
     return false;
   }
-  bool target_stale = false;
-  if (st.goal && explorer.CheckDue(now)) {
-    target_stale = Explorer::TargetStale(live.votes(), *st.goal, options.mapping.grid.resolution_m);
-    explorer.NoteCheck(now);
+  if (explorer.Looking(now)) return false;
+  if (explorer.LookDone(now)) {
+    explorer.EndLook();
+    if (explorer.current())
+      explorer.ViewLooked(live.votes().ToOccupancyGrid(), explorer.current()->pose);
+    explorer.SetCurrent(std::nullopt);
+    st.goal.reset();
   }
-  if (st.goal && !target_stale && !(replan_requested && !follower.HasPath())) return true;
-  if (st.goal && target_stale) explorer.MarkVisited(*st.goal);
+  if (st.goal && explorer.current()) {
+    bool stale = false;
+    if (explorer.CheckDue(now)) {
+      explorer.NoteCheck(now);
+      const double gain =
+          explorer.ViewGain(live.votes().ToOccupancyGrid(), explorer.current()->pose);
+      // Mapped on the way: what is left of it is not worth the drive any more.
+      stale = gain < options.explore.min_gain_m2 ||
+              gain < options.explore.stale_fraction * explorer.current()->gain_m2;
+    }
+    // A recovery (no progress, a failed plan) cleared the path: this view is not reached.
+    const bool lost = replan_requested && !follower.HasPath();
+    if (!stale && !lost) return true;
+    if (lost) explorer.ViewUnreachable(explorer.current()->pose);
+  }
   st.goal.reset();
+  st.goal_yaw_rad.reset();
+  explorer.SetCurrent(std::nullopt);
   replan_requested = false;
   if (plan_failures > 0 && ToSeconds(now - last_failure) < options.replanning.failure_retry_s)
     return false;
-  if (!SelectFrontier()) {
+  if (!SelectView()) {
     if (!explorer.looked_around() && options.recovery.look_around_rad > 0) {
       // Nothing left in view: look around once before calling it complete.
       explorer.set_looked_around(true);
@@ -192,7 +214,9 @@ bool Navigator::Impl::ExploreStep() {
       SetStatus("exploring: no frontier in view, looking around");
       return false;
     }
-    EndExploration("exploration complete: no reachable frontier left");
+    const ExploreEnd end =
+        explorer.Remaining(live.votes().ToOccupancyGrid(), ViewClearance(), pose.T_map_base);
+    EndExploration("exploration complete: " + end.Describe());
     return false;
   }
   explorer.set_looked_around(false);
@@ -200,36 +224,53 @@ bool Navigator::Impl::ExploreStep() {
   return true;
 }
 
-// Plans to the cheapest reachable frontiers (at most kFrontierTries); the first reached by a
-// plan becomes the goal. Unreachable ones are not tried again in this exploration.
-bool Navigator::Impl::SelectFrontier() {
+// The room a view needs: the planner's robot with its margin where it stands, and with the
+// squeeze margin (replanning.live_squeeze_margin_m, when squeezing is on) on the way.
+ViewReach Navigator::Impl::ViewClearance() const {
+  const double half = options.robot_width_m / 2;
+  const double squeeze = options.replanning.live_squeeze_margin_m;
+  return {half + options.safety_margin_m,
+          half + (squeeze >= 0 ? squeeze : options.safety_margin_m)};
+}
+
+// Plans to the best views (at most kFrontierTries); the first a plan reaches becomes the goal,
+// with its heading. Views no plan reaches are not chosen again in this exploration.
+bool Navigator::Impl::SelectView() {
   if (auto ok = RefreshPlannerMap(); !ok) return false;
   const mapping::OccupancyGrid grid = live.votes().ToOccupancyGrid();
-  const std::vector<FrontierTarget> ranked =
-      explorer.RankFrontiers(grid, route.planner().CSpace(), position());
-  st.frontiers = static_cast<int>(ranked.size());
+  const std::vector<ExploreView> views =
+      explorer.RankViews(grid, ViewClearance(), pose.T_map_base, kFrontierTries);
+  st.frontiers = static_cast<int>(FindFrontiers(grid, options.explore.min_frontier_cells).size());
   const Point2 robot = position();
-  int tries = 0;
-  for (const FrontierTarget& s : ranked) {
-    if (++tries > kFrontierTries) break;
-    const auto t0 = std::chrono::steady_clock::now();
-    auto result = route.Plan(robot, s.target);
-    st.timings.plan_ms += MsSince(t0);
-    ++st.timings.plans;
-    if (!result) {
-      explorer.MarkVisited(s.target);
-      continue;
+  for (const ExploreView& v : views) {
+    const Point2 place = v.pose.translation();
+    planning::PlanResult result;
+    if (Distance(place, robot) < 2 * options.follower.goal_tolerance_m) {
+      result.path = {{robot, place}, Distance(robot, place)};  // turn to look from here
+    } else {
+      st.goal = place;
+      auto planned = PlanToGoal();
+      if (!planned) {
+        st.goal.reset();
+        explorer.ViewUnreachable(v.pose);
+        continue;
+      }
+      result = std::move(*planned);
     }
-    st.goal = s.target;
-    AdoptPath(*result);
-    SetStatus(fmt::format("exploring: frontier at ({:.1f}, {:.1f}), {} left", s.target.x,
-                          s.target.y, ranked.size()));
+    st.goal = place;
+    st.goal_yaw_rad = v.pose.yaw_rad;
+    explorer.SetCurrent(v);
+    AdoptPath(result);
+    SetStatus(
+        fmt::format("exploring: view from ({:.1f}, {:.1f}) at {:.0f} deg, {:.1f} m2 unknown "
+                    "in view, {:.1f} m away; {} frontiers",
+                    place.x, place.y, RadToDeg(v.pose.yaw_rad), v.gain_m2, v.path_m, st.frontiers));
     return true;
   }
   return false;
 }
 
-void Navigator::Impl::EndExploration(const char* why) {
+void Navigator::Impl::EndExploration(const std::string& why) {
   st.mode = Mode::kReached;
   follower.Clear();
   st.path = {};
@@ -289,8 +330,7 @@ void Navigator::Impl::OnPathDone() {
   follower.Clear();
   st.path = {};
   if (st.mode == Mode::kExplore && !explorer.paper()) {
-    if (st.goal) explorer.MarkVisited(*st.goal);
-    st.goal.reset();
+    explorer.StartLook(now);  // at the view, facing its way: ExploreStep waits, then weighs it
     replan_requested = true;
     return;
   }

@@ -94,8 +94,9 @@ struct Navigator::Impl {
   VelocityCommand NavigateStep(double dt);
   // Frontier exploration's part of a cycle: false when the cycle ends with a stop.
   bool ExploreStep();
-  bool SelectFrontier();
-  void EndExploration(const char* why);
+  bool SelectView();
+  ViewReach ViewClearance() const;
+  void EndExploration(const std::string& why);
   void CheckPath();
   void LookForBetterPath();
   VelocityCommand FollowPath(double dt);
