@@ -95,11 +95,48 @@ std::string TrajectoryCsv(const std::vector<eval::TrajectoryRow>& rows) {
   return out;
 }
 
+cv::Mat DrawCoverageCurve(const eval::ExplorationReport& e) {
+  constexpr int kW = 640, kH = 400, kLeft = 60, kRight = 20, kTop = 40, kBottom = 50;
+  cv::Mat image(kH, kW, CV_8UC3, cv::Scalar(255, 255, 255));
+  const double t_max = std::max(60.0, e.series.empty() ? 0.0 : e.series.back().time_s);
+  const auto px = [&](double t, double c) {
+    return cv::Point(kLeft + static_cast<int>(std::lround((kW - kLeft - kRight) * t / t_max)),
+                     kH - kBottom - static_cast<int>(std::lround((kH - kTop - kBottom) * c)));
+  };
+  const cv::Scalar grey(200, 200, 200), black(0, 0, 0);
+  const auto text = [&](const std::string& s, cv::Point p, double scale = 0.45) {
+    cv::putText(image, s, p, cv::FONT_HERSHEY_SIMPLEX, scale, black, 1, cv::LINE_AA);
+  };
+  for (int k = 0; k <= 10; k += 2) {
+    cv::line(image, px(0, k / 10.0), px(t_max, k / 10.0), grey, 1);
+    text(fmt::format("{}%", 10 * k), px(0, k / 10.0) + cv::Point(-45, 5));
+  }
+  const double tick = t_max > 1200 ? 300 : t_max > 300 ? 120 : 30;
+  for (double t = 0; t <= t_max + 1e-9; t += tick) {
+    cv::line(image, px(t, 0), px(t, 1), grey, 1);
+    text(fmt::format("{:.0f}", t), px(t, 0) + cv::Point(-10, 20));
+  }
+  text("simulated time (s)", {kW / 2 - 60, kH - 10});
+  cv::line(image, px(0, 0.95), px(t_max, 0.95), cv::Scalar(120, 200, 120), 1, cv::LINE_AA);
+  std::vector<cv::Point> curve;
+  for (const auto& c : e.series) curve.push_back(px(c.time_s, c.coverage));
+  if (curve.size() >= 2)
+    cv::polylines(image, curve, false, cv::Scalar(200, 90, 30), 2, cv::LINE_AA);
+  text(fmt::format("reachable floor mapped ({}): {:.1f}% of {:.0f} m2, {:.1f} m driven", e.strategy,
+                   100.0 * e.coverage, e.reachable_m2, e.distance_m),
+       {kLeft, 25}, 0.5);
+  return image;
+}
+
 Expected<void> WriteMissionFiles(const std::string& out_dir, const eval::MissionRun& run) {
   if (auto ok = EnsureDirectory(out_dir); !ok) return ok;
   const std::string dir = out_dir + "/";
   if (auto ok = mapping::SaveRosMap(run.picture.map, dir + "map.yaml"); !ok) return ok;
   if (auto ok = mapping::SaveMapImage(DrawMissionMap(run.picture), dir + "map.png"); !ok) return ok;
+  if (run.report.exploration) {
+    const cv::Mat curve = DrawCoverageCurve(*run.report.exploration);
+    if (auto ok = mapping::SaveMapImage(curve, dir + "coverage.png"); !ok) return ok;
+  }
   if (auto ok = WriteFileAtomic(dir + "trajectory.csv", TrajectoryCsv(run.picture.rows)); !ok)
     return ok;
   return WriteFileAtomic(dir + "report.json", JsonText(eval::ToJson(run.report), 2) + "\n");

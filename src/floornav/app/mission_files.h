@@ -18,10 +18,14 @@ namespace floornav::app {
 // the planned paths (earlier ones lighter), the goals and the robot.
 cv::Mat DrawMissionMap(const eval::RunPicture& picture);
 
+// An exploration's coverage of the reachable floor against simulated time (coverage.png).
+cv::Mat DrawCoverageCurve(const eval::ExplorationReport& exploration);
+
 // One line per cycle (docs/mission.md, trajectory.csv).
 std::string TrajectoryCsv(const std::vector<eval::TrajectoryRow>& rows);
 
-// DIR/map.yaml + map.pgm, map.png, trajectory.csv and report.json; kIo on failure.
+// DIR/map.yaml + map.pgm, map.png, trajectory.csv and report.json (and, for an exploration,
+// coverage.png); kIo on failure.
 Expected<void> WriteMissionFiles(const std::string& dir, const eval::MissionRun& run);
 
 // The same files for a real robot's run (estimated poses only).

@@ -90,5 +90,33 @@ TEST(SurveyTest, TheNextTargetIsOnTheFrontierAndNoneWhenTheClusterIsTooSmall) {
   EXPECT_FALSE(NextSurveyTarget(grid, centre, centre, 5.0, {}, 1000).has_value());
 }
 
+TEST(GroundTruthTest, ReachableFloorCoverageCountsTheFreeFloorTheBuiltMapKnows) {
+  const GroundTruth& truth = OfficeTruth();
+  const Point2 start = sim::MakeOfficeWorld().start.translation();
+  const ReachableFloor floor(truth, start, 0.25);
+  // The office is 20 m x 15 m; walls, furniture and the 0.25 m clearance take a share.
+  EXPECT_GT(floor.area_m2(), 180.0);
+  EXPECT_LT(floor.area_m2(), 300.0);
+  // The true map itself: all the floor mapped, every obstacle a true one.
+  const ExploredCoverage all = floor.Measure(truth.grid);
+  EXPECT_NEAR(all.coverage, 1.0, 1e-9);
+  EXPECT_NEAR(all.obstacle_precision, 1.0, 1e-9);
+  EXPECT_GT(all.obstacle_cells, 0);
+  // An empty map: nothing; a map with one phantom obstacle in the corridor: precision below 1.
+  mapping::OccupancyGrid built(truth.grid.geometry());
+  EXPECT_EQ(floor.Measure(built).coverage, 0.0);
+  for (int y = 0; y < built.height(); ++y)
+    for (int x = 0; x < built.width(); ++x)
+      if (built.geometry().CellCenter({x, y}).x < 10.0) built.set(x, y, truth.grid.at(x, y));
+  built.set(built.geometry().CellAt({5.0, 7.5}), CellState::kOccupied);
+  const ExploredCoverage half = floor.Measure(built);
+  EXPECT_GT(half.coverage, 0.35);
+  EXPECT_LT(half.coverage, 0.65);
+  EXPECT_LT(half.obstacle_precision, 1.0);
+  EXPECT_GT(half.obstacle_precision, 0.99);
+  // A start outside the world has no reachable floor.
+  EXPECT_EQ(ReachableFloor(truth, {500.0, 500.0}, 0.25).area_m2(), 0.0);
+}
+
 }  // namespace
 }  // namespace floornav::eval

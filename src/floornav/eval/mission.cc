@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <memory>
 #include <optional>
@@ -13,6 +14,7 @@
 
 #include "floornav/core/progress.h"
 #include "floornav/eval/camera_choice.h"
+#include "floornav/eval/coverage.h"
 #include "floornav/eval/ground_truth.h"
 #include "floornav/eval/internal/report_json.h"
 #include "floornav/eval/kidnap.h"
@@ -87,20 +89,68 @@ Expected<MissionGoals> ChooseGoals(Mission& m, const MissionOptions& named, cons
   return goals;
 }
 
+// The simulated seconds between two coverage samples of an exploration.
+constexpr double kCoverageSampleS = 5.0;
+
+// Phase 2 as an exploration: the coverage of the floor the robot can reach (half its width of
+// clearance) sampled against the truth as it goes; a phase stopped by its time limit keeps
+// the map (and says so), the robot stopped.
+void Explore(Mission& m, PhaseReport& phase2) {
+  sim::Simulator& sim = m.rig.sim();
+  const ReachableFloor floor(m.truth, sim.TruePose().translation(), m.config.nav.robot_width_m / 2);
+  ExplorationReport e;
+  e.strategy = m.config.nav.explore.strategy;
+  e.reachable_m2 = floor.area_m2();
+  const double t0 = sim.TimeS(), d0 = sim.DistanceTravelledM();
+  double next_sample = 0.0;
+  const auto sample = [&](bool last) {
+    const double t = sim.TimeS() - t0;
+    if (!last && t + 1e-9 < next_sample) return;
+    next_sample += kCoverageSampleS;
+    const ExploredCoverage c = floor.Measure(m.rig.nav().Map().ToOccupancyGrid());
+    e.series.push_back(
+        {std::round(t * 10) / 10, sim.DistanceTravelledM() - d0, c.coverage, c.mapped_m2});
+    if (!e.time_to_90_s && c.coverage >= 0.90) e.time_to_90_s = t;
+    if (!e.time_to_95_s && c.coverage >= 0.95) e.time_to_95_s = t;
+  };
+  m.rig.nav().Explore();
+  RunPhase(m.rig, "explore", m.options.phase_timeout_s, m.progress, phase2, m.truth,
+           [&] { sample(false); });
+  sample(true);
+  const ExploredCoverage c = floor.Measure(m.rig.nav().Map().ToOccupancyGrid());
+  e.mapped_m2 = c.mapped_m2;
+  e.coverage = c.coverage;
+  e.obstacle_precision = c.obstacle_precision;
+  e.obstacle_precision_03 = c.obstacle_precision_03;
+  e.obstacle_cells = c.obstacle_cells;
+  e.time_s = phase2.time_s;
+  e.distance_m = phase2.distance_m;
+  if (c.mapped_m2 > 0) e.distance_per_m2 = phase2.distance_m / c.mapped_m2;
+  e.timed_out = !Finished(m.rig.nav().State().mode);
+  if (e.timed_out) {
+    m.rig.nav().Cancel();
+    for (int i = 0; i < 10; ++i) m.rig.Cycle("explore");  // stop
+    m.run.report.notes.push_back(fmt::format(
+        "the exploration stopped at its time limit ({:.0f} s) with {:.1f}% of the reachable "
+        "floor mapped; the map is kept",
+        m.options.phase_timeout_s, 100.0 * e.coverage));
+  }
+  m.run.report.exploration = std::move(e);
+}
+
 // Phase 2: to the first goal (or exploring) from the known start.
 PhaseReport GoToFirstGoal(Mission& m, const MissionGoals& goals) {
   m.rig.StartNavigatorOnTheTruth();
   PhaseReport phase2;
   if (m.options.explore) {
-    m.rig.nav().Explore();
+    Explore(m, phase2);
   } else {
     m.run.picture.goals.push_back(*goals.first);
     phase2.goal = goals.first;
     auto plan = m.rig.nav().SetGoal(*goals.first);
     if (plan) m.run.picture.paths.push_back(plan->path.waypoints);
+    RunPhase(m.rig, "goto", m.options.phase_timeout_s, m.progress, phase2, m.truth);
   }
-  RunPhase(m.rig, m.options.explore ? "explore" : "goto", m.options.phase_timeout_s, m.progress,
-           phase2, m.truth);
   m.run.report.phases.push_back(phase2);
   return phase2;
 }

@@ -43,6 +43,30 @@ json ToJson(const PhaseReport& p) {
   return j;
 }
 
+json ToJson(const ExplorationReport& e) {
+  json j;
+  j["strategy"] = e.strategy;
+  j["reachable_m2"] = e.reachable_m2;
+  j["mapped_m2"] = e.mapped_m2;
+  j["coverage"] = e.coverage;
+  j["obstacle_precision"] = e.obstacle_precision;
+  j["obstacle_precision_within_0_3m"] = e.obstacle_precision_03;
+  j["obstacle_cells"] = e.obstacle_cells;
+  j["time_s"] = e.time_s;
+  j["distance_m"] = e.distance_m;
+  j["distance_per_m2"] = OptionalJson(e.distance_per_m2);
+  j["time_to_90_s"] = OptionalJson(e.time_to_90_s);
+  j["time_to_95_s"] = OptionalJson(e.time_to_95_s);
+  j["timed_out"] = e.timed_out;
+  j["series"] = json::array();
+  for (const CoverageSample& c : e.series)
+    j["series"].push_back({{"time_s", c.time_s},
+                           {"distance_m", c.distance_m},
+                           {"coverage", c.coverage},
+                           {"mapped_m2", c.mapped_m2}});
+  return j;
+}
+
 json ToJson(const MissionReport& r) {
   json j;
   j["world"] = r.world;
@@ -59,6 +83,7 @@ json ToJson(const MissionReport& r) {
                          ? json::array({r.kidnap_pose->x, r.kidnap_pose->y, r.kidnap_pose->yaw_rad})
                          : json(nullptr);
   j["notes"] = r.notes;
+  if (r.exploration) j["exploration"] = ToJson(*r.exploration);
   return j;
 }
 
@@ -79,6 +104,13 @@ std::string Summary(const MissionReport& r) {
                      100.0 * p.map.agreement);
     if (!p.reached && !survey) s += "             " + p.status + "\n";
   }
+  if (const auto& e = r.exploration)
+    s += fmt::format(
+        "  explored ({}): {:.1f}% of {:.0f} m2 reachable floor mapped in {:.0f} s, {:.1f} m "
+        "driven ({:.2f} m per m2), obstacle precision {:.3f} ({:.3f} within 0.3 m){}\n",
+        e->strategy, 100.0 * e->coverage, e->reachable_m2, e->time_s, e->distance_m,
+        e->distance_per_m2.value_or(0.0), e->obstacle_precision, e->obstacle_precision_03,
+        e->timed_out ? " (stopped at the time limit)" : "");
   s += fmt::format("  {:.0f} s simulated in {:.1f} s; median navigator cycle {:.2f} ms\n",
                    r.sim_time_s, r.wall_time_s, r.median_cycle_ms);
   for (const auto& n : r.notes) s += "  note: " + n + "\n";

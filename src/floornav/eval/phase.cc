@@ -63,7 +63,8 @@ void JudgeOutcome(Rig& rig, double timeout_s, const GroundTruth& truth, PhaseRep
 }  // namespace
 
 void RunPhase(Rig& rig, const std::string& name, double timeout_s, PhaseProgress progress,
-              PhaseReport& report, const GroundTruth& truth) {
+              PhaseReport& report, const GroundTruth& truth,
+              const std::function<void()>& after_cycle) {
   sim::Simulator& sim = rig.sim();
   const PhaseStart begin = PhaseStart::Begin(rig, name, report);
   const double t0 = begin.time_s;
@@ -79,6 +80,7 @@ void RunPhase(Rig& rig, const std::string& name, double timeout_s, PhaseProgress
           std::abs(AngleDifference(s.T_map_base.yaw_rad, truth_pose.yaw_rad));
     }
     was_localized = s.localized;
+    if (after_cycle) after_cycle();
     if (progress.progress) {
       ++*progress.done;
       if (*progress.done % 10 == 0)

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 
@@ -69,8 +70,10 @@ struct PhaseProgress {
 
 // Drives until the navigator finishes or the timeout; fills the common phase figures, the
 // localization time and error (when the navigator localizes during the phase) and, for a phase
-// with a goal, whether it was truly reached and the path ratio.
+// with a goal, whether it was truly reached and the path ratio. `after_cycle` (optional) runs
+// after every cycle (an exploration's coverage samples).
 void RunPhase(Rig& rig, const std::string& name, double timeout_s, PhaseProgress progress,
-              PhaseReport& report, const GroundTruth& truth);
+              PhaseReport& report, const GroundTruth& truth,
+              const std::function<void()>& after_cycle = {});
 
 }  // namespace floornav::eval
