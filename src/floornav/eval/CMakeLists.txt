@@ -23,3 +23,5 @@ floornav_add_test(splits_test DEPS floornav_eval)
 floornav_add_test(sim_calibration_test DEPS floornav_eval)
 # Ground truth, coverage and the survey's frontier choice.
 floornav_add_test(ground_truth_test DEPS floornav_eval)
+# The real robot's mission against the P2OS emulator: link dropouts ridden through or ending it.
+floornav_add_test(robot_mission_test DEPS floornav_eval)

@@ -217,6 +217,134 @@ std::vector<std::uint8_t> EncodeSipPayload(const Sip& sip) {
   return p;
 }
 
+bool IsConfigPacket(std::span<const std::uint8_t> payload) {
+  return !payload.empty() && payload[0] == kConfigPacketType;
+}
+
+namespace {
+
+// Reads a config packet's fields in order; a field past the end marks the packet short.
+class FieldReader {
+ public:
+  explicit FieldReader(std::span<const std::uint8_t> p) : p_(p), at_(1) {}
+  bool short_read() const { return short_; }
+  bool at_end() const { return at_ >= p_.size(); }
+  std::uint8_t U8() {
+    if (at_ + 1 > p_.size()) return Short<std::uint8_t>();
+    return p_[at_++];
+  }
+  std::uint16_t U16() {
+    if (at_ + 2 > p_.size()) return Short<std::uint16_t>();
+    const std::uint16_t v = U16At(at_);
+    at_ += 2;
+    return v;
+  }
+  std::string Str() {
+    std::string s;
+    while (at_ < p_.size() && p_[at_] != 0) s.push_back(static_cast<char>(p_[at_++]));
+    if (at_ >= p_.size()) return Short<std::string>();
+    ++at_;  // the terminating zero
+    return s;
+  }
+
+ private:
+  template <class T>
+  T Short() {
+    short_ = true;
+    at_ = p_.size();
+    return T{};
+  }
+  std::uint16_t U16At(std::size_t i) const {
+    return static_cast<std::uint16_t>(p_[i] | (p_[i + 1] << 8));
+  }
+  std::span<const std::uint8_t> p_;
+  std::size_t at_;
+  bool short_ = false;
+};
+
+// The fields of a config packet in ARCOS order, read or written by `io` (FieldReader or
+// FieldWriter); the firmware version is handled by the callers.
+template <class Io>
+void ConfigFields(RobotConfig& c, Io& io) {
+  io.Str(c.type);
+  io.Str(c.subtype);
+  io.Str(c.serial_number);
+  io.U8(c.four_motors);
+  for (auto* f :
+       {&c.rot_vel_top, &c.trans_vel_top, &c.rot_accel_top, &c.trans_accel_top, &c.pwm_max})
+    io.U16(*f);
+  io.Str(c.name);
+  for (auto* f : {&c.sip_cycle_ms, &c.host_baud, &c.aux1_baud}) io.U8(*f);
+  io.U16(c.has_gripper);
+  io.U16(c.front_sonar);
+  io.U8(c.rear_sonar);
+  for (auto* f : {&c.low_battery_decivolts, &c.rev_count, &c.watchdog_ms}) io.U16(*f);
+  io.U8(c.normal_motor_packets);
+  for (auto* f :
+       {&c.stall_val, &c.stall_count, &c.joy_vel, &c.joy_rot_vel, &c.rot_vel_max, &c.trans_vel_max})
+    io.U16(*f);
+  for (auto& f : c.pid) io.U16(f);
+  for (auto* f : {&c.front_bumps, &c.rear_bumps, &c.has_charger, &c.sonar_cycle_ms, &c.reset_baud,
+                  &c.gyro_type})
+    io.U8(*f);
+  io.U16(c.drift_factor);
+  io.U8(c.aux2_baud);
+  io.U8(c.aux3_baud);
+  io.U16(c.ticks_mm);
+  io.U16(c.shutdown_decivolts);
+}
+
+struct ReadInto {
+  FieldReader& r;
+  void Str(std::string& s) { s = r.Str(); }
+  void U8(std::uint8_t& v) { v = r.U8(); }
+  void U16(std::uint16_t& v) { v = r.U16(); }
+};
+
+struct WriteFrom {
+  std::vector<std::uint8_t>& p;
+  void Str(const std::string& s) {
+    p.insert(p.end(), s.begin(), s.end());
+    p.push_back(0);
+  }
+  void U8(std::uint8_t v) { p.push_back(v); }
+  void U16(std::uint16_t v) {
+    p.push_back(static_cast<std::uint8_t>(v & 0xFF));
+    p.push_back(static_cast<std::uint8_t>(v >> 8));
+  }
+};
+
+}  // namespace
+
+Expected<RobotConfig> DecodeConfigPacket(std::span<const std::uint8_t> payload) {
+  if (!IsConfigPacket(payload)) return MakeError(ErrorCode::kProtocol, "not a config packet");
+  RobotConfig config;
+  FieldReader reader(payload);
+  ReadInto in{reader};
+  ConfigFields(config, in);
+  if (reader.short_read())
+    return MakeError(ErrorCode::kProtocol, "config packet too short ({} bytes)", payload.size());
+  if (!reader.at_end()) {
+    std::string version = reader.Str();
+    if (!reader.short_read()) config.firmware_version = version;
+  }
+  return config;
+}
+
+std::vector<std::uint8_t> EncodeConfigPacket(const RobotConfig& config) {
+  std::vector<std::uint8_t> payload{kConfigPacketType};
+  WriteFrom out{payload};
+  RobotConfig copy = config;
+  ConfigFields(copy, out);
+  if (config.firmware_version) out.Str(*config.firmware_version);
+  return EncodePacket(payload);
+}
+
+int HostBaudRate(int index) {
+  constexpr int kRates[] = {9600, 19200, 38400, 57600, 115200};
+  return index >= 0 && index < 5 ? kRates[index] : 0;
+}
+
 std::vector<Pose2> PioneerP3dxSonarPoses() {
   // x mm, y mm, heading deg (p2os robot parameters of the P3-DX).
   constexpr double kTable[16][3] = {

@@ -117,6 +117,59 @@ Expected<Sip> DecodeSip(std::span<const std::uint8_t> payload);
 // A standard SIP payload (for the emulator), with the trailing fields ARCOS sends zeroed.
 std::vector<std::uint8_t> EncodeSipPayload(const Sip& sip);
 
+// The configuration packet (type 0x20) ARCOS sends in answer to CONFIG: what the robot's
+// firmware is set to, as its configuration tool shows it. Fields in ARCOS order; only those
+// floornav reads or reports are named, the rest are carried so that encoding round-trips.
+// Firmware older than ARCOS 1.x ends after shutdown_decivolts (no version string).
+struct RobotConfig {
+  std::string type;     // "Pioneer"
+  std::string subtype;  // "p3dx", "p3dx-sh"
+  std::string serial_number;
+  std::uint8_t four_motors = 0;
+  std::uint16_t rot_vel_top = 0;    // deg/s
+  std::uint16_t trans_vel_top = 0;  // mm/s
+  std::uint16_t rot_accel_top = 0;
+  std::uint16_t trans_accel_top = 0;
+  std::uint16_t pwm_max = 0;
+  std::string name;
+  std::uint8_t sip_cycle_ms = 100;
+  std::uint8_t host_baud = 0;  // index: 0 9600, 1 19200, 2 38400, 3 57600, 4 115200
+  std::uint8_t aux1_baud = 0;
+  std::uint16_t has_gripper = 0;
+  std::uint16_t front_sonar = 1;
+  std::uint8_t rear_sonar = 1;
+  std::uint16_t low_battery_decivolts = 0;
+  std::uint16_t rev_count = 0;
+  std::uint16_t watchdog_ms = 2000;  // 0: the firmware's command watchdog is disabled
+  std::uint8_t normal_motor_packets = 0;
+  std::uint16_t stall_val = 0;
+  std::uint16_t stall_count = 0;
+  std::uint16_t joy_vel = 0;
+  std::uint16_t joy_rot_vel = 0;
+  std::uint16_t rot_vel_max = 0;
+  std::uint16_t trans_vel_max = 0;
+  // rot accel, decel, kp, kv, ki, then trans accel, decel, kp, kv, ki
+  std::uint16_t pid[10] = {};
+  std::uint8_t front_bumps = 0;
+  std::uint8_t rear_bumps = 0;
+  std::uint8_t has_charger = 0;
+  std::uint8_t sonar_cycle_ms = 40;
+  std::uint8_t reset_baud = 0;
+  std::uint8_t gyro_type = 0;
+  std::uint16_t drift_factor = 0;
+  std::uint8_t aux2_baud = 0;
+  std::uint8_t aux3_baud = 0;
+  std::uint16_t ticks_mm = 0;
+  std::uint16_t shutdown_decivolts = 0;
+  std::optional<std::string> firmware_version;  // newer firmware only
+};
+inline constexpr std::uint8_t kConfigPacketType = 0x20;
+bool IsConfigPacket(std::span<const std::uint8_t> payload);
+Expected<RobotConfig> DecodeConfigPacket(std::span<const std::uint8_t> payload);
+std::vector<std::uint8_t> EncodeConfigPacket(const RobotConfig& config);
+// The baud rate a HostBaud index stands for (0 for an unknown index).
+int HostBaudRate(int index);
+
 // Conversion factors of one robot model (the ARCOS robot parameter files).
 struct RobotProfile {
   std::string subclass = "p3dx";
@@ -140,6 +193,7 @@ class OdometryUnwrapper {
   explicit OdometryUnwrapper(const RobotProfile& profile) : profile_(profile) {}
   Pose2 Update(const Sip& sip);
   void Reset() { initialised_ = false; }
+  bool initialised() const { return initialised_; }
 
  private:
   RobotProfile profile_;

@@ -208,5 +208,35 @@ TEST(ProfileTest, UnknownProfileIsNotFound) {
   EXPECT_EQ(PioneerP3dxSonarPoses().size(), 16u);
 }
 
+TEST(ConfigPacketTest, RoundTripsEveryFieldAndTheOptionalFirmwareVersion) {
+  RobotConfig c;
+  c.type = "Pioneer";
+  c.subtype = "p3dx-sh";
+  c.name = "lab";
+  c.host_baud = 2;
+  c.watchdog_ms = 1500;
+  c.pid[9] = 7;
+  c.shutdown_decivolts = 110;
+  for (const auto& version : {std::optional<std::string>(), std::optional<std::string>("1.9")}) {
+    c.firmware_version = version;
+    const auto packet = EncodeConfigPacket(c);
+    PacketParser parser;
+    const auto payloads = parser.Feed(packet);
+    ASSERT_EQ(payloads.size(), 1u);
+    auto decoded = DecodeConfigPacket(payloads[0]);
+    ASSERT_TRUE(decoded) << decoded.error().message;
+    EXPECT_EQ(decoded->subtype, "p3dx-sh");
+    EXPECT_EQ(decoded->name, "lab");
+    EXPECT_EQ(HostBaudRate(decoded->host_baud), 38400);
+    EXPECT_EQ(decoded->watchdog_ms, 1500);
+    EXPECT_EQ(decoded->pid[9], 7);
+    EXPECT_EQ(decoded->shutdown_decivolts, 110);
+    EXPECT_EQ(decoded->firmware_version, version);
+    // A packet cut short is refused, not read past its end.
+    const std::vector<std::uint8_t> cut(payloads[0].begin(), payloads[0].begin() + 30);
+    EXPECT_FALSE(DecodeConfigPacket(cut));
+  }
+}
+
 }  // namespace
 }  // namespace floornav::robot::p2os

@@ -1,5 +1,7 @@
 #include "floornav/robot/p2os_robot.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 
@@ -39,6 +41,7 @@ void P2osRobot::SetProfile(const p2os::RobotProfile& profile) {
 
 Expected<void> P2osRobot::Send(const std::vector<std::uint8_t>& packet) {
   last_sent_ = clock_.Now();
+  stats_.bytes_sent += static_cast<long long>(packet.size());
   return link_->Write(packet);
 }
 
@@ -56,7 +59,11 @@ Expected<void> P2osRobot::Service() {
     auto n = link_->Read(buffer, Duration{0});
     if (!n) return tl::unexpected(n.error());
     if (*n == 0) break;
+    stats_.bytes_received += static_cast<long long>(*n);
     for (const auto& payload : parser_.Feed({buffer, *n})) {
+      ++stats_.packets;
+      bytes_at_last_packet_ = stats_.bytes_received;
+      bad_checksums_at_last_packet_ = parser_.bad_checksums();
       if (auto ok = HandlePacket(payload); !ok) return ok;
     }
   }
@@ -76,10 +83,7 @@ Expected<void> P2osRobot::Service() {
     case State::kConnected: {
       const Timestamp reference = sips_this_connection_ > 0 ? last_sip_ : state_since_;
       if (ToSeconds(now - reference) > options_.link_timeout_s) {
-        spdlog::warn("p2os: no data for {:.1f} s, reconnecting", ToSeconds(now - reference));
-        T_odom_connection_ = T_odom_connection_ * T_connection_base_;
-        T_connection_base_ = Pose2{};
-        unwrapper_.Reset();
+        NoteSilence(reference);
         return StartSync();
       }
       if (ToSeconds(now - last_sent_) > options_.keepalive_s) {
@@ -91,9 +95,62 @@ Expected<void> P2osRobot::Service() {
   return {};
 }
 
+void P2osRobot::NoteSilence(Timestamp last_heard) {
+  spdlog::warn("p2os: no data for {:.1f} s ({}); resynchronising",
+               ToSeconds(clock_.Now() - last_heard), DiagnoseSilence());
+  if (!lost_since_) lost_since_ = last_heard;
+  reconnecting_ = unwrapper_.initialised();
+  ++stats_.resyncs;
+}
+
+std::string P2osRobot::DiagnoseSilence() const {
+  const long long bytes = stats_.bytes_received - bytes_at_last_packet_;
+  const int bad = parser_.bad_checksums() - bad_checksums_at_last_packet_;
+  if (bad >= 3)
+    return fmt::format(
+        "checksum storm: {} packets with bad checksums and no good one since (check for "
+        "electrical noise on the cable, a second program reading the same port, or a baud rate "
+        "that is not the robot's)",
+        bad);
+  if (bytes > 0)
+    return fmt::format(
+        "{} bytes arrived but no P2OS packet: the baud rate is probably not the robot's (its "
+        "HostBaud setting; try --baud 9600 or 38400)",
+        bytes);
+  if (stats_.sips > 0)
+    return "nothing arrived from the robot since: check the cable and its connectors (a loose "
+           "plug, the USB-serial adapter) and the robot's power (its battery, the main switch)";
+  return "nothing arrived from the robot: check that it is switched on, the cable and its "
+         "connectors (a loose plug, the USB-serial adapter), that the cable is on the robot's "
+         "host serial port, and the baud rate";
+}
+
+Expected<void> P2osRobot::RequestConfig() {
+  if (state_ != State::kConnected)
+    return MakeError(ErrorCode::kProtocol, "not connected to the robot");
+  return Send(p2os::EncodeCommand(Command::kConfig, 1));
+}
+
 Expected<void> P2osRobot::HandlePacket(const std::vector<std::uint8_t>& payload) {
+  if (state_ == State::kConnected && p2os::IsConfigPacket(payload)) {
+    auto config = p2os::DecodeConfigPacket(payload);
+    if (config) {
+      config_ = std::move(*config);
+    } else {
+      spdlog::warn("p2os: dropping config packet: {}", config.error().message);
+    }
+    return {};
+  }
   if (p2os::IsSip(payload)) {
     if (state_ == State::kConnected) return HandleSip(payload);
+    if (state_ == State::kSync0 && lost_since_) {
+      // The robot kept this driver's session open through the outage (a loose connector, not a
+      // power cycle): take it up again, its counters went on counting.
+      spdlog::info("p2os: the robot kept the session open; resuming it");
+      state_ = State::kConnected;
+      state_since_ = clock_.Now();
+      return HandleSip(payload);
+    }
     if (state_ == State::kSync0) {
       // The robot is still open from an earlier session: close it, then synchronise again.
       ++stats_.closes_of_stale_session;
@@ -163,7 +220,10 @@ Expected<void> P2osRobot::HandleSip(const std::vector<std::uint8_t>& payload) {
   ++stats_.sips;
   ++sips_this_connection_;
   last_sip_ = clock_.Now();
-  T_connection_base_ = unwrapper_.Update(*sip);
+  lost_since_.reset();
+  stats_.sonar_readings += static_cast<long long>(sip->sonar.size());
+  UpdateOdometry(*sip);
+  last_sip_decoded_ = *sip;
   linear_mps_ = 0.5 * (sip->left_vel + sip->right_vel) * profile_.vel_conv_mps_per_unit;
   angular_radps_ =
       (sip->right_vel - sip->left_vel) * profile_.vel_conv_mps_per_unit / profile_.wheel_base_m;
@@ -175,6 +235,40 @@ Expected<void> P2osRobot::HandleSip(const std::vector<std::uint8_t>& payload) {
   return {};
 }
 
+namespace {
+// How far apart two poses are, a radian counting as 0.3 m (the turn a robot makes in the time
+// it drives that far).
+double PoseGap(const Pose2& a, const Pose2& b) {
+  return Distance(a.translation(), b.translation()) +
+         0.3 * std::abs(AngleDifference(a.yaw_rad, b.yaw_rad));
+}
+}  // namespace
+
+void P2osRobot::UpdateOdometry(const p2os::Sip& sip) {
+  if (!reconnecting_) {
+    T_connection_base_ = unwrapper_.Update(sip);
+    return;
+  }
+  reconnecting_ = false;
+  // The first SIP after a reconnect: counters restarted from zero (power cycle, or firmware
+  // that resets them on OPEN) or kept. Whichever explains the reading with the smaller jump
+  // wins; the robot barely moves while the link is down (its watchdog stops it).
+  p2os::OdometryUnwrapper restarted(profile_);
+  const Pose2 from_zero = restarted.Update(sip);
+  p2os::OdometryUnwrapper continued = unwrapper_;
+  const Pose2 kept = continued.Update(sip);
+  if (PoseGap(from_zero, Pose2{}) < PoseGap(kept, T_connection_base_)) {
+    T_odom_connection_ = T_odom_connection_ * T_connection_base_;
+    unwrapper_ = restarted;
+    T_connection_base_ = from_zero;
+    ++stats_.odometry_rebases;
+    spdlog::info("p2os: the robot restarted its odometry on reconnect; rebased");
+    return;
+  }
+  unwrapper_ = continued;
+  T_connection_base_ = kept;
+}
+
 Expected<void> P2osRobot::Connect(Duration timeout, const std::function<void()>& between) {
   const Timestamp start = clock_.Now();
   if (state_ != State::kConnected) {
@@ -184,10 +278,8 @@ Expected<void> P2osRobot::Connect(Duration timeout, const std::function<void()>&
     if (auto ok = Service(); !ok) return ok;
     if (connected()) break;
     if (clock_.Now() - start > timeout) {
-      return MakeError(ErrorCode::kTimeout,
-                       "no P2OS robot answered within {:.1f} s (check the port, the baud rate "
-                       "and that the robot is switched on)",
-                       ToSeconds(timeout));
+      return MakeError(ErrorCode::kTimeout, "no P2OS robot answered within {:.1f} s: {}",
+                       ToSeconds(timeout), DiagnoseSilence());
     }
     if (between) between();
   }
@@ -211,7 +303,9 @@ Expected<void> P2osRobot::SetVelocity(double linear_mps, double angular_radps) {
 }
 
 Expected<void> P2osRobot::Stop() {
-  if (state_ != State::kConnected) return {};
+  // While a lost link resynchronises the robot may still be open and listening: a STOP costs
+  // nothing, and a robot in its sync state ignores it.
+  if (state_ != State::kConnected && !lost_since_) return {};
   return Send(p2os::EncodeCommand(Command::kStop));
 }
 

@@ -4,14 +4,18 @@
 //
 // The driver never blocks: Service() reads whatever arrived, advances the handshake
 // (SYNC0, SYNC1, SYNC2, OPEN, ENABLE, SONAR), decodes SIPs into odometry and sonar, sends a
-// PULSE keep-alive well inside the robot's 2 s watchdog, and reconnects after a silent link
-// (odometry stays continuous across the reconnect although the robot restarts its counters).
-// A robot still open from an earlier session (it streams SIPs instead of echoing SYNC0) is
-// closed and synchronised again.
+// PULSE keep-alive well inside the robot's 2 s watchdog, and reconnects after a silent link.
+// Odometry stays continuous across a reconnect: the first SIP of the new connection tells
+// whether the robot restarted its counters on OPEN (a power-cycled or reset robot: the pose
+// is rebased onto the last one) or kept them (the counters continue). A robot still open from
+// an earlier session (it streams SIPs instead of echoing SYNC0) is closed and synchronised
+// again. While the link is lost (LostSince()), odometry and sonar reads fail with kTimeout and
+// velocity commands with kProtocol; the caller decides how long to wait.
 #pragma once
 
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -51,6 +55,12 @@ struct P2osStats {
   int bad_checksums = 0;
   int skipped_bytes = 0;
   int closes_of_stale_session = 0;
+  long long bytes_received = 0;
+  long long bytes_sent = 0;
+  long long packets = 0;         // packets with a good checksum, of any type
+  long long sonar_readings = 0;  // sonar ranges received in SIPs
+  int resyncs = 0;               // handshakes restarted after the link went silent
+  int odometry_rebases = 0;      // reconnects after which the robot had restarted its counters
 };
 
 class P2osRobot final : public RobotBase {
@@ -65,8 +75,19 @@ class P2osRobot final : public RobotBase {
   // hardware; advance the emulator and the manual clock in simulation).
   Expected<void> Connect(Duration timeout, const std::function<void()>& between);
   bool connected() const { return state_ == State::kConnected && sips_this_connection_ > 0; }
+  // While a link that was up is lost and the driver resynchronises: the time of the last SIP.
+  std::optional<Timestamp> LostSince() const { return lost_since_; }
+  // Why no SIP arrives (for error messages): nothing at all, bytes that are no packets (a wrong
+  // baud rate), or a storm of bad checksums; each with what to check.
+  std::string DiagnoseSilence() const;
   const p2os::RobotIdentity& identity() const { return identity_; }
   const P2osStats& stats() const;
+  // Asks the robot for its configuration packet (CONFIG); config() holds the answer once one
+  // arrived (while connected).
+  Expected<void> RequestConfig();
+  const std::optional<p2os::RobotConfig>& config() const { return config_; }
+  // The last SIP decoded (battery, flags), none before the first.
+  const std::optional<p2os::Sip>& last_sip() const { return last_sip_decoded_; }
 
   Expected<void> SetVelocity(double linear_mps, double angular_radps) override;
   Expected<void> Stop() override;
@@ -82,6 +103,8 @@ class P2osRobot final : public RobotBase {
   Expected<void> HandleSip(const std::vector<std::uint8_t>& payload);
   Expected<void> FinishHandshake(const std::vector<std::uint8_t>& payload);
   void SetProfile(const p2os::RobotProfile& profile);
+  void UpdateOdometry(const p2os::Sip& sip);
+  void NoteSilence(Timestamp last_heard);
 
   std::unique_ptr<ByteLink> link_;
   const Clock& clock_;
@@ -103,6 +126,13 @@ class P2osRobot final : public RobotBase {
   double linear_mps_ = 0;
   double angular_radps_ = 0;
   std::vector<double> ranges_m_;
+  std::optional<Timestamp> lost_since_;
+  bool reconnecting_ = false;  // the next SIP is the first after a reconnect
+  std::optional<p2os::RobotConfig> config_;
+  std::optional<p2os::Sip> last_sip_decoded_;
+  // Counters at the last good packet: what arrived since tells why the link is silent.
+  long long bytes_at_last_packet_ = 0;
+  int bad_checksums_at_last_packet_ = 0;
 };
 
 }  // namespace floornav::robot

@@ -7,10 +7,30 @@ namespace floornav::sim {
 namespace p2os = robot::p2os;
 using p2os::Command;
 
+p2os::RobotConfig DefaultEmulatorConfig(const P2osEmulatorOptions& options) {
+  p2os::RobotConfig c;
+  c.type = options.identity.robot_class;
+  c.subtype = options.identity.subclass;
+  c.serial_number = "EMU0001";
+  c.name = options.identity.name;
+  c.rot_vel_top = 300;
+  c.trans_vel_top = 1500;
+  c.rot_vel_max = 100;
+  c.trans_vel_max = 750;
+  c.sip_cycle_ms = static_cast<std::uint8_t>(std::lround(options.sip_period_s * 1000));
+  c.watchdog_ms = static_cast<std::uint16_t>(std::lround(options.watchdog_s * 1000));
+  c.low_battery_decivolts = 115;
+  c.shutdown_decivolts = 110;
+  c.firmware_version = "floornav-emulator 1.0";
+  return c;
+}
+
 P2osEmulator::P2osEmulator(robot::RobotBase& base, P2osEmulatorOptions options)
     : base_(base), options_(std::move(options)), rng_(options_.seed) {
   auto profile = p2os::ProfileFor(options_.identity.subclass);
   profile_ = profile ? *profile : p2os::RobotProfile{};
+  config_ = options_.config ? *options_.config : DefaultEmulatorConfig(options_);
+  if (options_.config) options_.watchdog_s = options_.config->watchdog_ms / 1000.0;
   if (options_.start_open) {
     state_ = State::kOpen;
     ++stats_.sessions_opened;
@@ -43,7 +63,9 @@ Expected<void> P2osEmulator::Open(Timestamp now) {
   last_command_ = now;
   auto odometry = base_.ReadOdometry();
   if (!odometry) return tl::unexpected(odometry.error());
-  T_odom_session_ = odometry->T_odom_base;  // odometry restarts from zero on a new session
+  // Odometry restarts from zero on a new session (unless configured to keep counting).
+  if (options_.reset_odometry_on_open || !ever_opened_) T_odom_session_ = odometry->T_odom_base;
+  ever_opened_ = true;
   return ApplyVelocity();
 }
 
@@ -101,6 +123,9 @@ Expected<void> P2osEmulator::Handle(const std::vector<std::uint8_t>& payload, Ti
       angular_radps_ = (right - left) / profile_.wheel_base_m;
       return ApplyVelocity();
     }
+    case Command::kConfig:
+      Queue(p2os::EncodeConfigPacket(config_));
+      return {};
     case Command::kStop:
     case Command::kEStop:
       linear_mps_ = angular_radps_ = 0;
@@ -148,6 +173,20 @@ Expected<void> P2osEmulator::SendSip(Timestamp now) {
   return {};
 }
 
+Expected<void> P2osEmulator::RunWatchdog(Timestamp now) {
+  if (state_ != State::kOpen || options_.watchdog_s <= 0 || !motors_enabled_) return {};
+  if (ToSeconds(now - last_command_) <= options_.watchdog_s) return {};
+  if (linear_mps_ == 0 && angular_radps_ == 0) return {};
+  ++stats_.watchdog_stops;
+  linear_mps_ = angular_radps_ = 0;
+  return ApplyVelocity();
+}
+
+void P2osEmulator::DropLink(Timestamp from, double seconds) {
+  options_.silent_from_s = ToSeconds(from);
+  options_.silent_for_s = seconds;
+}
+
 Expected<void> P2osEmulator::Service(Timestamp now, robot::ByteLink& link) {
   const double t = ToSeconds(now);
   const bool silent = options_.silent_from_s >= 0 && t >= options_.silent_from_s &&
@@ -166,7 +205,7 @@ Expected<void> P2osEmulator::Service(Timestamp now, robot::ByteLink& link) {
   }
   if (silent) {
     was_silent_ = true;
-    return {};
+    return RunWatchdog(now);
   }
   if (was_silent_) {
     was_silent_ = false;
@@ -179,12 +218,7 @@ Expected<void> P2osEmulator::Service(Timestamp now, robot::ByteLink& link) {
     }
   }
   if (state_ == State::kOpen) {
-    if (motors_enabled_ && ToSeconds(now - last_command_) > options_.watchdog_s &&
-        (linear_mps_ != 0 || angular_radps_ != 0)) {
-      ++stats_.watchdog_stops;
-      linear_mps_ = angular_radps_ = 0;
-      if (auto ok = ApplyVelocity(); !ok) return ok;
-    }
+    if (auto ok = RunWatchdog(now); !ok) return ok;
     if (now >= next_sip_) {
       if (auto ok = SendSip(now); !ok) return ok;
       next_sip_ = now + FromSeconds(options_.sip_period_s);

@@ -5,11 +5,13 @@
 // It answers SYNC0/1/2 with the robot's identity, OPEN starts the SIP stream (every 100 ms of
 // the time given to Service) with odometry counted from zero in robot units (wrapping 15-bit
 // position counters) and the sonar ring, ENABLE gates the motors, VEL/RVEL/VEL2/STOP drive
-// them, a 2 s command watchdog stops them, CLOSE ends the session.
+// them, a 2 s command watchdog stops them (it keeps running while the link is down, as the
+// robot's firmware does), CONFIG answers with the configuration packet, CLOSE ends the session.
 #pragma once
 
 #include <cstdint>
 #include <deque>
+#include <optional>
 #include <random>
 
 #include "floornav/core/clock.h"
@@ -31,8 +33,17 @@ struct P2osEmulatorOptions {
   double silent_from_s = -1;         // the link goes silent (nothing read or sent) from here...
   double silent_for_s = 0;           // ...for this long
   bool reset_after_silence = false;  // after the silence the robot behaves as power-cycled
+  // Odometry counters restart from zero on every OPEN (as ARCOS does); false: they keep
+  // counting from the first session's origin.
+  bool reset_odometry_on_open = true;
+  // The configuration packet CONFIG is answered with; none: one made from the identity, the
+  // SIP period and the watchdog. A given one also sets the watchdog (watchdog_ms, 0: off).
+  std::optional<robot::p2os::RobotConfig> config;
   std::uint64_t seed = 1;
 };
+
+// The configuration packet of an emulated robot with these options (when none is given).
+robot::p2os::RobotConfig DefaultEmulatorConfig(const P2osEmulatorOptions& options);
 
 struct P2osEmulatorStats {
   int commands = 0;
@@ -50,6 +61,9 @@ class P2osEmulator {
 
   // Reads what the driver sent on `link`, answers, and sends a SIP when one is due at `now`.
   Expected<void> Service(Timestamp now, robot::ByteLink& link);
+  // The link goes silent (nothing read or sent) from `from` for `seconds`, as a loose
+  // connector does; the robot's watchdog goes on.
+  void DropLink(Timestamp from, double seconds);
   const P2osEmulatorStats& stats() const { return stats_; }
   bool is_open() const { return state_ == State::kOpen; }
   bool motors_enabled() const { return motors_enabled_; }
@@ -61,10 +75,12 @@ class P2osEmulator {
   void Queue(std::vector<std::uint8_t> packet);
   Expected<void> SendSip(Timestamp now);
   Expected<void> ApplyVelocity();
+  Expected<void> RunWatchdog(Timestamp now);
 
   robot::RobotBase& base_;
   P2osEmulatorOptions options_;
   robot::p2os::RobotProfile profile_;
+  robot::p2os::RobotConfig config_;
   State state_ = State::kWaitSync0;
   robot::p2os::PacketParser parser_;
   std::deque<std::uint8_t> outgoing_;
@@ -78,7 +94,8 @@ class P2osEmulator {
   double angular_radps_ = 0;
   Timestamp next_sip_{0};
   Timestamp last_command_{0};
-  Pose2 T_odom_session_;  // the base's odometry pose when the session opened
+  Pose2 T_odom_session_;  // the base's odometry pose the counters count from
+  bool ever_opened_ = false;
 };
 
 }  // namespace floornav::sim

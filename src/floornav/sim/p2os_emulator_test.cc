@@ -176,6 +176,127 @@ TEST(P2osDriverTest, ReconnectsAfterASilentLinkWithContinuousOdometry) {
   EXPECT_GT(after->T_odom_base.x, before);
 }
 
+// Drives 1 s at 0.2 m/s, stops, lets the link drop for 3 s and come back; returns the
+// driver's odometry x before the drop (the robot is at rest through the outage).
+double DriveThenDropTheLink(Rig& rig) {
+  EXPECT_TRUE(rig.Connect());
+  EXPECT_TRUE(rig.driver->SetVelocity(0.2, 0.0));
+  rig.Run(1.0);
+  EXPECT_TRUE(rig.driver->SetVelocity(0.0, 0.0));
+  rig.Run(0.5);
+  const double before = rig.driver->ReadOdometry()->T_odom_base.x;
+  rig.emulator->DropLink(rig.clock.Now(), 3.0);
+  rig.Run(2.0);
+  EXPECT_TRUE(rig.driver->LostSince().has_value());
+  EXPECT_FALSE(rig.driver->ReadOdometry());
+  rig.Run(3.0);
+  EXPECT_TRUE(rig.driver->connected());
+  EXPECT_FALSE(rig.driver->LostSince().has_value());
+  return before;
+}
+
+TEST(P2osDriverTest, ARobotThatKeptTheSessionOpenIsTakenUpWithItsCounters) {
+  Rig rig;  // the robot stays open through the outage (a loose connector)
+  const double before = DriveThenDropTheLink(rig);
+  EXPECT_EQ(rig.driver->stats().connections, 1);
+  EXPECT_EQ(rig.driver->stats().resyncs, 1);
+  EXPECT_EQ(rig.driver->stats().closes_of_stale_session, 0);
+  EXPECT_EQ(rig.driver->stats().odometry_rebases, 0);
+  EXPECT_NEAR(rig.driver->ReadOdometry()->T_odom_base.x, before, 1e-3);
+  ASSERT_TRUE(rig.driver->SetVelocity(0.2, 0.0));
+  rig.Run(1.0);
+  EXPECT_NEAR(rig.driver->ReadOdometry()->T_odom_base.x, rig.base.pose().x, 0.03);
+}
+
+TEST(P2osDriverTest, OdometryIsRebasedWhenTheRobotRestartsItsCountersOnReconnect) {
+  P2osEmulatorOptions robot;
+  robot.reset_after_silence = true;  // power-cycled: a new handshake and OPEN
+  robot.reset_odometry_on_open = true;
+  Rig rig(robot);
+  const double before = DriveThenDropTheLink(rig);
+  EXPECT_NEAR(before, 0.2, 0.03);
+  EXPECT_EQ(rig.driver->stats().odometry_rebases, 1);
+  EXPECT_EQ(rig.driver->stats().resyncs, 1);
+  EXPECT_EQ(rig.driver->stats().connections, 2);
+  EXPECT_NEAR(rig.driver->ReadOdometry()->T_odom_base.x, before, 1e-3);
+  ASSERT_TRUE(rig.driver->SetVelocity(0.2, 0.0));
+  rig.Run(1.0);
+  EXPECT_NEAR(rig.driver->ReadOdometry()->T_odom_base.x, rig.base.pose().x, 0.03);
+}
+
+TEST(P2osDriverTest, OdometryContinuesWhenTheRobotKeepsItsCountersOnReconnect) {
+  P2osEmulatorOptions robot;
+  robot.reset_after_silence = true;
+  robot.reset_odometry_on_open = false;
+  Rig rig(robot);
+  const double before = DriveThenDropTheLink(rig);
+  EXPECT_EQ(rig.driver->stats().odometry_rebases, 0);
+  EXPECT_NEAR(rig.driver->ReadOdometry()->T_odom_base.x, before, 1e-3);
+  ASSERT_TRUE(rig.driver->SetVelocity(0.2, 0.0));
+  rig.Run(1.0);
+  EXPECT_NEAR(rig.driver->ReadOdometry()->T_odom_base.x, rig.base.pose().x, 0.03);
+}
+
+TEST(P2osDriverTest, RobotWatchdogActsWhileTheLinkIsDown) {
+  Rig rig;
+  ASSERT_TRUE(rig.Connect());
+  ASSERT_TRUE(rig.driver->SetVelocity(0.2, 0.0));
+  rig.Run(0.5);
+  ASSERT_EQ(rig.base.v(), 0.2);
+  rig.emulator->DropLink(rig.clock.Now(), 5.0);
+  rig.Run(3.0);
+  EXPECT_EQ(rig.base.v(), 0.0);
+  EXPECT_EQ(rig.emulator->stats().watchdog_stops, 1);
+}
+
+TEST(P2osDriverTest, TheRobotAnswersConfigWithTheChosenPacket) {
+  P2osEmulatorOptions robot;
+  robot::p2os::RobotConfig config = DefaultEmulatorConfig(robot);
+  config.name = "lab-pioneer";
+  config.watchdog_ms = 0;
+  config.firmware_version = "ARCOS 1.9";
+  robot.config = config;
+  Rig rig(robot);
+  ASSERT_TRUE(rig.Connect());
+  EXPECT_FALSE(rig.driver->config());
+  ASSERT_TRUE(rig.driver->RequestConfig());
+  rig.Run(0.2);
+  ASSERT_TRUE(rig.driver->config());
+  EXPECT_EQ(rig.driver->config()->name, "lab-pioneer");
+  EXPECT_EQ(rig.driver->config()->watchdog_ms, 0);
+  EXPECT_EQ(rig.driver->config()->firmware_version, "ARCOS 1.9");
+  // The watchdog it reports off is off: a silent driver leaves the robot driving.
+  ASSERT_TRUE(rig.driver->SetVelocity(0.1, 0.0));
+  for (int i = 0; i < 300; ++i) rig.Tick();
+  EXPECT_EQ(rig.base.v(), 0.1);
+}
+
+TEST(P2osDriverTest, SilenceIsExplainedByWhatArrived) {
+  {
+    P2osEmulatorOptions storm;
+    storm.corrupt_every_nth_packet = 1;
+    Rig rig(storm);
+    auto result = rig.Connect();
+    ASSERT_FALSE(result);
+    EXPECT_NE(result.error().message.find("checksum storm"), std::string::npos)
+        << result.error().message;
+  }
+  {
+    auto pair = robot::MakeLinkPair();
+    ASSERT_TRUE(pair);
+    ManualClock clock;
+    robot::P2osRobot driver(std::move(pair->first), clock);
+    const std::uint8_t noise[] = {0x13, 0x99, 0x42, 0x07, 0x55, 0x81};
+    auto result = driver.Connect(FromSeconds(1), [&] {
+      clock.Advance(FromSeconds(0.05));
+      ASSERT_TRUE(pair->second->Write(noise));
+    });
+    ASSERT_FALSE(result);
+    EXPECT_NE(result.error().message.find("baud rate"), std::string::npos)
+        << result.error().message;
+  }
+}
+
 TEST(P2osDriverTest, CommandsBeforeTheConnectionAreRefusedClearly) {
   Rig rig;
   auto result = rig.driver->SetVelocity(0.1, 0);
@@ -193,6 +314,7 @@ TEST(P2osDriverTest, NobodyAnsweringTimesOut) {
   auto result = driver.Connect(FromSeconds(2), [&] { clock.Advance(FromSeconds(0.05)); });
   ASSERT_FALSE(result);
   EXPECT_EQ(result.error().code, ErrorCode::kTimeout);
+  EXPECT_NE(result.error().message.find("switched on"), std::string::npos);
 }
 
 TEST(P2osDriverTest, ConnectsThroughAPseudoTerminalLikeASerialPort) {

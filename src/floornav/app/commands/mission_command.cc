@@ -68,6 +68,7 @@ struct MissionArgs {
   std::string camera;
   std::string camera_device = "0";
   int baud = 9600;
+  double max_outage_s = eval::RobotMissionOptions{}.max_outage_s;
   std::string out_dir = "out/mission";
   // The flags that were given override the config.
   CLI::Option* world = nullptr;
@@ -126,6 +127,11 @@ void AddMissionFlags(CLI::App& cmd, MissionArgs& a) {
                  "real robot: OpenCV capture (V4L2 index, /dev/videoN or a video file)")
       ->capture_default_str();
   cmd.add_option("--baud", a.baud, "real robot: serial baud rate")->capture_default_str();
+  cmd.add_option("--max-outage", a.max_outage_s,
+                 "real robot: seconds a lost link is waited for (the robot holds) before the "
+                 "mission ends")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   cmd.add_option("--out", a.out_dir, "output folder")->capture_default_str();
   a.record = cmd.add_option("--record", a.flags.record_dir,
                             "also record the run in this folder: camera frames with odometry, "
@@ -146,6 +152,7 @@ Expected<void> RunOnRobot(const MissionArgs& a, const eval::MissionOptions& o,
   eval::RobotMissionOptions r;
   r.device = o.robot.substr(5);
   r.baud = a.baud;
+  r.max_outage_s = a.max_outage_s;
   r.camera_file = o.camera_file.value_or("");
   r.camera_device = a.camera_device;
   r.goal = o.goal;
