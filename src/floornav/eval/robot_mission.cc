@@ -253,6 +253,7 @@ RobotLinkReport LinkReport(const robot::P2osRobot& base, int baud, double second
   r.bytes_received = st.bytes_received;
   r.bytes_sent = st.bytes_sent;
   r.checksum_errors = st.bad_checksums;
+  r.checksum_storms = st.checksum_storms;
   r.skipped_bytes = st.skipped_bytes;
   r.resyncs = st.resyncs;
   r.odometry_rebases = st.odometry_rebases;
@@ -280,6 +281,7 @@ nlohmann::json ToJson(const RobotLinkReport& l) {
           {"bytes_received", l.bytes_received},
           {"bytes_sent", l.bytes_sent},
           {"checksum_errors", l.checksum_errors},
+          {"checksum_storms", l.checksum_storms},
           {"skipped_bytes", l.skipped_bytes},
           {"resyncs", l.resyncs},
           {"odometry_rebases", l.odometry_rebases},

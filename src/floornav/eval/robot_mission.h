@@ -54,6 +54,7 @@ struct RobotLinkReport {
   long long bytes_received = 0;
   long long bytes_sent = 0;
   int checksum_errors = 0;
+  int checksum_storms = 0;  // seconds with as many bad checksums as good packets, or more
   int skipped_bytes = 0;
   int resyncs = 0;
   int odometry_rebases = 0;

@@ -1,6 +1,7 @@
 #include "floornav/robot/byte_link.h"
 
 #include <fcntl.h>
+#include <fmt/format.h>
 #include <poll.h>
 #include <sys/socket.h>
 #include <termios.h>
@@ -15,7 +16,54 @@
 
 namespace floornav::robot {
 
-FdByteLink::FdByteLink(int fd, std::string name) : fd_(fd), name_(std::move(name)) {}
+FdByteLink::FdByteLink(int fd, std::string name, std::string device)
+    : fd_(fd), name_(std::move(name)), device_(std::move(device)) {}
+
+Error SerialOpenError(const std::string& device, int err) {
+  switch (err) {
+    case ENOENT:
+    case ENODEV:
+    case ENXIO:
+      return Error{ErrorCode::kNotFound,
+                   fmt::format("{}: no such serial device: is the robot's USB-serial adapter "
+                               "plugged in? (`ls /dev/ttyUSB* /dev/ttyACM*` lists those present)",
+                               device)};
+    case EACCES:
+    case EPERM:
+      return Error{ErrorCode::kIo,
+                   fmt::format("{}: permission denied: add yourself to the group that owns it "
+                               "(`ls -l {}`, usually dialout: `sudo usermod -aG dialout $USER`, "
+                               "then log out and in again)",
+                               device, device)};
+    case EBUSY:
+      return Error{ErrorCode::kIo,
+                   fmt::format("{}: busy: another program holds the port (`fuser -v {}` names "
+                               "it; stop it, or ModemManager)",
+                               device, device)};
+    default:
+      return Error{ErrorCode::kIo, fmt::format("{}: cannot open: {}", device, std::strerror(err))};
+  }
+}
+
+Error LinkBrokenError(const std::string& name, const std::string& device, int err) {
+  std::error_code ec;
+  if (!device.empty() && !std::filesystem::exists(device, ec))
+    return Error{ErrorCode::kIo,
+                 fmt::format("{}: the device vanished (the USB-serial adapter was unplugged or "
+                             "lost power): plug it back in and check its name, it may come back "
+                             "as another /dev/ttyUSB*",
+                             name)};
+  const std::string why = err != 0 ? fmt::format(" ({})", std::strerror(err)) : "";
+  return Error{ErrorCode::kIo,
+               fmt::format("{}: the other end closed the link{}: the adapter or the robot's "
+                           "serial port went away, or the program on the other end (a robot "
+                           "simulator) exited; check the cable and the adapter",
+                           name, why)};
+}
+
+Expected<std::size_t> FdByteLink::Gone(int err) const {
+  return tl::unexpected(LinkBrokenError(name_, device_, err));
+}
 
 FdByteLink::~FdByteLink() {
   if (fd_ >= 0) ::close(fd_);
@@ -33,6 +81,8 @@ Expected<void> FdByteLink::Write(std::span<const std::uint8_t> bytes) {
       continue;
     }
     if (errno == EINTR) continue;
+    if (errno == EIO || errno == ENXIO || errno == EPIPE || errno == ENODEV)
+      return tl::unexpected(LinkBrokenError(name_, device_, errno));
     if (errno != EAGAIN && errno != EWOULDBLOCK) {
       return MakeError(ErrorCode::kIo, "{}: write failed: {}", name_, std::strerror(errno));
     }
@@ -66,17 +116,13 @@ Expected<std::size_t> FdByteLink::Read(std::span<std::uint8_t> buffer, Duration 
     return MakeError(ErrorCode::kIo, "{}: poll failed: {}", name_, std::strerror(errno));
   }
   if (ready == 0) return std::size_t{0};
-  if (p.revents & (POLLERR | POLLNVAL)) {
-    return MakeError(ErrorCode::kIo, "{}: link error", name_);
-  }
+  if (p.revents & POLLNVAL) return MakeError(ErrorCode::kInternal, "{}: link closed", name_);
   const ssize_t n = ::read(fd_, buffer.data(), buffer.size());
   if (n < 0) {
     if (errno == EAGAIN || errno == EINTR) return std::size_t{0};
-    return MakeError(ErrorCode::kIo, "{}: read failed: {}", name_, std::strerror(errno));
+    return Gone(errno);  // EIO, ENXIO: a tty whose adapter or other end went away
   }
-  if (n == 0 && (p.revents & POLLHUP)) {
-    return MakeError(ErrorCode::kIo, "{}: the other end closed the link", name_);
-  }
+  if (n == 0 && (p.revents & (POLLHUP | POLLERR))) return Gone(0);
   return static_cast<std::size_t>(n);
 }
 
@@ -103,17 +149,16 @@ Expected<std::unique_ptr<FdByteLink>> OpenSerialPort(const std::string& device, 
   auto speed = BaudConstant(baud);
   if (!speed) return tl::unexpected(speed.error());
   std::error_code ec;
-  if (!std::filesystem::exists(device, ec)) {
-    return MakeError(ErrorCode::kNotFound, "{}: no such serial device", device);
-  }
+  if (!std::filesystem::exists(device, ec)) return tl::unexpected(SerialOpenError(device, ENOENT));
   const int fd = ::open(device.c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK);
-  if (fd < 0) {
-    return MakeError(ErrorCode::kIo, "{}: cannot open: {}", device, std::strerror(errno));
-  }
-  auto link = std::make_unique<FdByteLink>(fd, device);
+  if (fd < 0) return tl::unexpected(SerialOpenError(device, errno));
+  auto link = std::make_unique<FdByteLink>(fd, device, device);
   termios tio{};
   if (::tcgetattr(fd, &tio) != 0) {
-    return MakeError(ErrorCode::kIo, "{}: not a serial device: {}", device, std::strerror(errno));
+    return MakeError(ErrorCode::kIo,
+                     "{}: not a serial device ({}): give the robot's serial port, e.g. "
+                     "/dev/ttyUSB0",
+                     device, std::strerror(errno));
   }
   ::cfmakeraw(&tio);
   tio.c_cflag |= CLOCAL | CREAD;

@@ -22,10 +22,12 @@ class ByteLink {
   virtual Expected<std::size_t> Read(std::span<std::uint8_t> buffer, Duration timeout) = 0;
 };
 
-// A link over a file descriptor it owns (closed on destruction).
+// A link over a file descriptor it owns (closed on destruction). Failures name what happened
+// and what to check: the device vanished, the other end closed, a write that does not drain.
 class FdByteLink final : public ByteLink {
  public:
-  explicit FdByteLink(int fd, std::string name);
+  // `device`: the path the descriptor was opened from (a serial device), "" for a socket.
+  explicit FdByteLink(int fd, std::string name, std::string device = {});
   ~FdByteLink() override;
   FdByteLink(const FdByteLink&) = delete;
   FdByteLink& operator=(const FdByteLink&) = delete;
@@ -39,13 +41,22 @@ class FdByteLink final : public ByteLink {
 
  private:
   int fd_;
+  Expected<std::size_t> Gone(int err) const;
   std::string name_;
+  std::string device_;
   Duration write_deadline_ = std::chrono::milliseconds(200);
 };
 
 // Opens a serial device raw, 8N1, no flow control, at `baud` (9600, 19200, 38400, 57600,
-// 115200). Errors: kNotFound (no such device), kIo (not a tty / cannot configure).
+// 115200). Errors: kNotFound (no such device), kIo (permission denied, busy, not a tty, cannot
+// configure), each saying what to check.
 Expected<std::unique_ptr<FdByteLink>> OpenSerialPort(const std::string& device, int baud);
+// The error for an open(2) of `device` that failed with `err`: what happened, what to do.
+Error SerialOpenError(const std::string& device, int err);
+// The error for a link that broke (read or poll failure `err`, 0 for a hang-up): whether the
+// device node is still there tells a vanished adapter from a closed other end.
+Error LinkBrokenError(const std::string& name, const std::string& device, int err);
+
 // Two connected in-process ends (a UNIX socket pair): what the simulator uses to put its P2OS
 // emulator behind the real driver deterministically.
 Expected<std::pair<std::unique_ptr<FdByteLink>, std::unique_ptr<FdByteLink>>> MakeLinkPair();

@@ -3,6 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cerrno>
 #include <chrono>
 #include <vector>
 
@@ -45,6 +46,48 @@ TEST(ByteLinkTest, AWriteThePeerDrainsCompletes) {
   auto n = reader->Read(got, std::chrono::milliseconds(100));
   ASSERT_TRUE(n);
   EXPECT_EQ(*n, packet.size());
+}
+
+TEST(ByteLinkTest, OpenFailuresSayWhatToCheck) {
+  EXPECT_THAT(SerialOpenError("/dev/ttyUSB0", EACCES).message, HasSubstr("dialout"));
+  EXPECT_THAT(SerialOpenError("/dev/ttyUSB0", EBUSY).message, HasSubstr("another program"));
+  const Error missing = SerialOpenError("/dev/ttyUSB0", ENOENT);
+  EXPECT_EQ(missing.code, ErrorCode::kNotFound);
+  EXPECT_THAT(missing.message, HasSubstr("plugged in"));
+  auto port = OpenSerialPort("/dev/floornav-no-such-tty", 9600);
+  ASSERT_FALSE(port);
+  EXPECT_THAT(port.error().message, HasSubstr("plugged in"));
+}
+
+TEST(ByteLinkTest, APeerThatWentAwayIsNamedAsSuch) {
+  auto pair = MakeLinkPair();
+  ASSERT_TRUE(pair);
+  pair->second.reset();
+  std::vector<std::uint8_t> got(16);
+  auto n = pair->first->Read(got, std::chrono::milliseconds(100));
+  ASSERT_FALSE(n);
+  EXPECT_THAT(n.error().message, HasSubstr("the other end closed the link"));
+}
+
+TEST(ByteLinkTest, APseudoTerminalWhoseMasterClosedIsAClosedLink) {
+  auto pty = OpenPseudoTerminal();
+  ASSERT_TRUE(pty) << pty.error().message;
+  auto port = OpenSerialPort(pty->slave_path, 9600);
+  ASSERT_TRUE(port) << port.error().message;
+  pty->master.reset();
+  std::vector<std::uint8_t> got(16);
+  auto n = (*port)->Read(got, std::chrono::milliseconds(200));
+  ASSERT_FALSE(n);
+  // The slave node goes with its master: to the driver it is a device that vanished.
+  EXPECT_THAT(n.error().message, ::testing::AnyOf(HasSubstr("the other end closed the link"),
+                                                  HasSubstr("the device vanished")));
+}
+
+TEST(ByteLinkTest, ADeviceNodeThatDisappearedIsAVanishedDevice) {
+  EXPECT_THAT(LinkBrokenError("/dev/ttyUSB7", "/dev/floornav-gone", EIO).message,
+              HasSubstr("the device vanished"));
+  EXPECT_THAT(LinkBrokenError("/dev/null", "/dev/null", EIO).message,
+              HasSubstr("the other end closed"));
 }
 
 }  // namespace

@@ -67,6 +67,7 @@ Expected<void> P2osRobot::Service() {
       if (auto ok = HandlePacket(payload); !ok) return ok;
     }
   }
+  WatchChecksums(now);
   const double since_sync = ToSeconds(now - last_sync_sent_);
   switch (state_) {
     case State::kSync0:
@@ -101,6 +102,24 @@ void P2osRobot::NoteSilence(Timestamp last_heard) {
   if (!lost_since_) lost_since_ = last_heard;
   reconnecting_ = unwrapper_.initialised();
   ++stats_.resyncs;
+}
+
+void P2osRobot::WatchChecksums(Timestamp now) {
+  const double window_s = ToSeconds(now - window_start_);
+  if (window_s < 1.0) return;
+  const int bad = parser_.bad_checksums() - window_bad_checksums_;
+  const long long good = stats_.packets - window_packets_;
+  if (bad >= 5 && bad >= good) {
+    ++stats_.checksum_storms;
+    spdlog::warn(
+        "p2os: checksum storm: {} bad packets and {} good in the last {:.1f} s (check for "
+        "electrical noise on the cable, a second program reading the port, or a baud rate that "
+        "is not the robot's)",
+        bad, good, window_s);
+  }
+  window_start_ = now;
+  window_bad_checksums_ = parser_.bad_checksums();
+  window_packets_ = stats_.packets;
 }
 
 std::string P2osRobot::DiagnoseSilence() const {

@@ -61,6 +61,7 @@ struct P2osStats {
   long long sonar_readings = 0;  // sonar ranges received in SIPs
   int resyncs = 0;               // handshakes restarted after the link went silent
   int odometry_rebases = 0;      // reconnects after which the robot had restarted its counters
+  int checksum_storms = 0;       // seconds with at least as many bad checksums as good packets
 };
 
 class P2osRobot final : public RobotBase {
@@ -105,6 +106,7 @@ class P2osRobot final : public RobotBase {
   void SetProfile(const p2os::RobotProfile& profile);
   void UpdateOdometry(const p2os::Sip& sip);
   void NoteSilence(Timestamp last_heard);
+  void WatchChecksums(Timestamp now);
 
   std::unique_ptr<ByteLink> link_;
   const Clock& clock_;
@@ -133,6 +135,10 @@ class P2osRobot final : public RobotBase {
   // Counters at the last good packet: what arrived since tells why the link is silent.
   long long bytes_at_last_packet_ = 0;
   int bad_checksums_at_last_packet_ = 0;
+  // The checksum watch's window: its start and the counters then.
+  Timestamp window_start_{0};
+  int window_bad_checksums_ = 0;
+  long long window_packets_ = 0;
 };
 
 }  // namespace floornav::robot

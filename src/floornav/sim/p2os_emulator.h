@@ -64,6 +64,8 @@ class P2osEmulator {
   // The link goes silent (nothing read or sent) from `from` for `seconds`, as a loose
   // connector does; the robot's watchdog goes on.
   void DropLink(Timestamp from, double seconds);
+  // From now on every Nth packet sent has a bad checksum (0: none), as on a noisy cable.
+  void SetCorruption(int every_nth_packet) { options_.corrupt_every_nth_packet = every_nth_packet; }
   const P2osEmulatorStats& stats() const { return stats_; }
   bool is_open() const { return state_ == State::kOpen; }
   bool motors_enabled() const { return motors_enabled_; }

@@ -271,6 +271,15 @@ TEST(P2osDriverTest, TheRobotAnswersConfigWithTheChosenPacket) {
   EXPECT_EQ(rig.base.v(), 0.1);
 }
 
+TEST(P2osDriverTest, AChecksumStormOnALiveLinkIsCounted) {
+  Rig rig;
+  ASSERT_TRUE(rig.Connect());
+  rig.emulator->SetCorruption(2);
+  rig.Run(3.0);
+  EXPECT_TRUE(rig.driver->connected());  // half the SIPs still arrive
+  EXPECT_GE(rig.driver->stats().checksum_storms, 2);
+}
+
 TEST(P2osDriverTest, SilenceIsExplainedByWhatArrived) {
   {
     P2osEmulatorOptions storm;
