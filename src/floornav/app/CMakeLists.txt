@@ -29,6 +29,7 @@ add_executable(floornav main.cc
   commands/record_command.cc
   commands/render_command.cc
   commands/replay_command.cc
+  commands/robot_command.cc
   commands/segment_command.cc
   commands/serve_command.cc
   commands/world_image_command.cc)
@@ -76,3 +77,7 @@ floornav_add_test(robot_config_test DEPS floornav_app)
 # `floornav eval --suite quick` (every study on both splits) through the executable.
 floornav_add_cli_test(eval_cli_test SOURCES ../eval/studies/eval_cli_test.cc testing_cli.cc
   DEPS floornav_core_io nlohmann_json::nlohmann_json LABELS data)
+
+# `floornav robot check` against the P2OS emulator through a pseudo-terminal.
+floornav_add_cli_test(robot_check_cli_test SOURCES robot_check_cli_test.cc testing_cli.cc
+  DEPS floornav_sim nlohmann_json::nlohmann_json)

@@ -13,6 +13,12 @@ std::vector<CommandInfo>& CommandRegistry() {
   return registry;
 }
 
+namespace {
+int g_exit_status = 0;
+}  // namespace
+
+void SetExitStatus(int status) { g_exit_status = status; }
+
 int RunCli(int argc, char** argv) {
   InitLogging();
   CLI::App app{
@@ -65,7 +71,7 @@ int RunCli(int argc, char** argv) {
       // Exceptions never cross a module line by design; this is the last line of defence.
       result = MakeError(ErrorCode::kInternal, "unexpected exception: {}", e.what());
     }
-    if (result) return 0;
+    if (result) return g_exit_status;
     std::cerr << "floornav " << cmd->get_name() << ": error: " << result.error().message << "\n";
     return result.error().code == ErrorCode::kUsage ? 2 : 1;
   }

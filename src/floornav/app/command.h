@@ -7,7 +7,8 @@
 //     return [args](const GlobalOptions& g) -> Expected<void> { ... };
 //   }
 //
-// A command returns an Error for runtime failures (exit 1) or an Error with kUsage (exit 2).
+// A command returns an Error for runtime failures (exit 1) or an Error with kUsage (exit 2);
+// SetExitStatus gives another status to a run that succeeded.
 #pragma once
 
 #include <CLI/CLI.hpp>
@@ -45,7 +46,12 @@ struct CommandRegistrar {
   }
 };
 
-// Runs the CLI: parses, dispatches, maps errors to exit codes (0 ok, 1 failure, 2 usage).
+// A command that did its work but has a verdict for scripts (`robot check`: the robot
+// answered, a check failed) sets the exit status RunCli returns for it (default 0).
+void SetExitStatus(int status);
+
+// Runs the CLI: parses, dispatches, maps errors to exit codes (0 ok, 1 failure, 2 usage, or
+// the command's SetExitStatus).
 int RunCli(int argc, char** argv);
 
 }  // namespace floornav::app

@@ -1,5 +1,5 @@
 floornav_add_library(robot
-  SOURCES p2os_protocol.cc byte_link.cc p2os_robot.cc camera_sources.cc
+  SOURCES p2os_protocol.cc byte_link.cc p2os_robot.cc p2os_check.cc camera_sources.cc
           recording.cc robot_model.cc
   DEPS floornav_core floornav_camera opencv_core
   PRIVATE_DEPS floornav_core_io opencv_imgcodecs opencv_videoio nlohmann_json::nlohmann_json)

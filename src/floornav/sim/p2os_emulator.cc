@@ -221,7 +221,9 @@ Expected<void> P2osEmulator::Service(Timestamp now, robot::ByteLink& link) {
     if (auto ok = RunWatchdog(now); !ok) return ok;
     if (now >= next_sip_) {
       if (auto ok = SendSip(now); !ok) return ok;
-      next_sip_ = now + FromSeconds(options_.sip_period_s);
+      // A fixed cycle, as the firmware keeps; a service later than a whole period restarts it.
+      const Duration period = FromSeconds(options_.sip_period_s);
+      next_sip_ = now - next_sip_ < period ? next_sip_ + period : now + period;
     }
   }
   std::size_t budget = options_.max_bytes_per_service > 0
