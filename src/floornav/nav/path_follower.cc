@@ -45,6 +45,8 @@ Expected<void> Validate(const FollowerOptions& o) {
       !(o.approach_decel_mps2 > 0))
     return MakeError(ErrorCode::kConfig,
                      "turn_gain, goal tolerances and approach_decel_mps2 must be > 0");
+  if (!(o.reached_speed_mps > 0) || o.reached_speed_mps > o.max_linear_mps)
+    return MakeError(ErrorCode::kConfig, "reached_speed_mps must lie in (0, max_linear_mps]");
   return {};
 }
 
@@ -112,6 +114,22 @@ double ApproachOneAxis(double wanted, double last, double max_step) {
 
 }  // namespace
 
+double ApproachSpeedLimit(const FollowerOptions& o, double to_end_m, double dt_s) {
+  // v^2 = vr^2 + 2 a (d - tol - v dt), solved for v >= 0.
+  const double braking_m = std::max(0.0, to_end_m - o.goal_tolerance_m);
+  const double a_dt = o.approach_decel_mps2 * std::max(dt_s, 0.0);
+  return -a_dt + std::sqrt(a_dt * a_dt + o.reached_speed_mps * o.reached_speed_mps +
+                           2.0 * o.approach_decel_mps2 * braking_m);
+}
+
+namespace {
+// One step of braking toward a standstill at `rate` per second (never past zero).
+double BrakeToward0(double value, double rate, double dt_s) {
+  const double step = rate * std::max(dt_s, 0.0);
+  return std::abs(value) <= step ? 0.0 : value - std::copysign(step, value);
+}
+}  // namespace
+
 VelocityCommand LimitAcceleration(const VelocityCommand& wanted, const VelocityCommand& last,
                                   double dt_s, double max_linear_accel_mps2,
                                   double max_angular_accel_radps2) {
@@ -152,6 +170,14 @@ FollowerOutput PathFollower::Step(const Pose2& T_map_base, double dt_s, const Ve
   out.remaining_m = RemainingLength(path_, projection);
   const double to_end_m = Distance(position, path_.back());
 
+  if (!position_reached_ && to_end_m <= options_.goal_tolerance_m &&
+      std::abs(last.linear_mps) > options_.reached_speed_mps) {
+    // Inside the tolerance but still fast: brake straight at the approach rate.
+    out.lookahead_point = path_.back();
+    out.command = {BrakeToward0(last.linear_mps, options_.approach_decel_mps2, dt_s),
+                   BrakeToward0(last.angular_radps, options_.max_angular_accel_radps2, dt_s)};
+    return out;
+  }
   if (position_reached_ || to_end_m <= options_.goal_tolerance_m) {
     position_reached_ = true;
     out.position_reached = true;
@@ -193,7 +219,7 @@ FollowerOutput PathFollower::Step(const Pose2& T_map_base, double dt_s, const Ve
   } else {
     double v = options_.max_linear_mps;
     // Slow for the end of the path and for the heading error (sharper turns, slower).
-    v = std::min(v, std::sqrt(2.0 * options_.approach_decel_mps2 * to_end_m));
+    v = std::min(v, ApproachSpeedLimit(options_, to_end_m, dt_s));
     v *= std::max(0.0, std::cos(heading_error));
     v = std::max(v, options_.min_linear_mps);
     v = std::min(v, std::max(0.0, speed_limit_mps));

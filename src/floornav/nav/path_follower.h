@@ -2,6 +2,12 @@
 // is large, otherwise drive and steer toward a look-ahead point on the polyline (pure pursuit),
 // within speed and acceleration limits, slowing down for the goal and for near obstacles.
 //
+// The end of the path: the speed follows a braking profile at approach_decel_mps2 that reaches
+// reached_speed_mps on the goal tolerance circle; inside it the robot brakes at the same rate
+// (straight) until it is no faster than reached_speed_mps, and only then is the position
+// reached (the stop that follows is a step of at most reached_speed_mps: with the defaults,
+// within approach_decel_mps2 at a 0.1 s cycle).
+//
 // Pure computation: the caller passes the pose, the time step and the last command; no state is
 // hidden except the follower's progress along the path and the turn-in-place hysteresis.
 #pragma once
@@ -27,7 +33,9 @@ struct FollowerOptions {
   double turn_gain = 2.0;                // yaw rate per rad of heading error when turning
   double goal_tolerance_m = 0.15;        // position reached within this distance
   double goal_yaw_tolerance_rad = 0.12;  // then the goal heading (when one is given)
-  double approach_decel_mps2 = 0.5;      // speed <= sqrt(2 a d) for d = distance to the end
+  double approach_decel_mps2 = 0.5;      // braking limit into the goal (the speed profile's a)
+  // Reached is declared within goal_tolerance_m at this forward speed or slower.
+  double reached_speed_mps = 0.05;
 };
 Expected<void> Validate(const FollowerOptions& o);
 
@@ -45,12 +53,13 @@ void VisitFields(FollowerOptions& o, V& v) {
   v("goal_tolerance_m", o.goal_tolerance_m);
   v("goal_yaw_tolerance_rad", o.goal_yaw_tolerance_rad);
   v("approach_decel_mps2", o.approach_decel_mps2);
+  v("reached_speed_mps", o.reached_speed_mps);
 }
 
 struct FollowerOutput {
   VelocityCommand command;
   bool turning_in_place = false;
-  bool position_reached = false;  // within goal_tolerance_m of the last waypoint
+  bool position_reached = false;  // within goal_tolerance_m of the last waypoint, slow enough
   bool done = false;              // position reached and (if given) heading aligned
   double cross_track_m = 0.0;     // distance from the robot to the path
   double remaining_m = 0.0;       // path length left from the robot's projection
@@ -97,6 +106,12 @@ class PathFollower {
   bool turning_ = false;
   bool position_reached_ = false;
 };
+
+// The fastest forward speed `to_end_m` from the end of a path for a controller stepping every
+// dt_s: the braking profile at approach_decel_mps2 that ends at reached_speed_mps on the goal
+// tolerance circle, taken at the distance left after this step's travel, so that following it
+// slows by at most approach_decel_mps2 * dt_s a step (dt_s = 0: the continuous profile).
+double ApproachSpeedLimit(const FollowerOptions& o, double to_end_m, double dt_s);
 
 // Limits a change of command to the acceleration limits over dt; decelerations toward zero are
 // always allowed in full (safety stops must not be delayed).

@@ -69,6 +69,59 @@ TEST(PathFollowerTest, RespectsSpeedAndAccelerationLimits) {
   EXPECT_LE(r.max_linear_step, o.max_linear_accel_mps2 * dt + 1e-9);
 }
 
+// The approach to the goal at a 10 Hz cycle: the speed follows the braking profile, no step
+// slows down by more than approach_decel_mps2 allows (the stop after "reached" included), and
+// reached comes within the tolerance at low speed.
+TEST(PathFollowerTest, DeceleratesIntoTheGoalWithinTheBrakingLimit) {
+  FollowerOptions o;
+  PathFollower f(o);
+  f.SetPath({{0, 0}, {4, 0}});
+  const double dt = 0.1;
+  Pose2 pose{0, 0, 0};
+  VelocityCommand last;
+  double max_braking_mps2 = 0.0;
+  bool done = false;
+  double speed_at_reached = -1;
+  for (int i = 0; i < 400 && !done; ++i) {
+    const FollowerOutput out = f.Step(pose, dt, last, 1e9);
+    const double to_end = Distance(pose.translation(), {4, 0});
+    if (out.done) {
+      done = true;
+      speed_at_reached = last.linear_mps;
+      EXPECT_LE(to_end, o.goal_tolerance_m);
+      break;
+    }
+    max_braking_mps2 = std::max(max_braking_mps2, (last.linear_mps - out.command.linear_mps) / dt);
+    EXPECT_LE(out.command.linear_mps,
+              std::max(ApproachSpeedLimit(o, to_end, dt), o.min_linear_mps) + 1e-9)
+        << "at " << to_end;
+    pose = Drive(pose, out.command, dt);
+    last = out.command;
+  }
+  ASSERT_TRUE(done);
+  EXPECT_LE(speed_at_reached, o.reached_speed_mps + 1e-9);
+  EXPECT_LE(max_braking_mps2, o.approach_decel_mps2 + 1e-9);
+  // The stop the navigator commands once reached (one step to zero) is within the limit too.
+  EXPECT_LE(speed_at_reached / dt, o.approach_decel_mps2 + 1e-9);
+  EXPECT_NEAR(ApproachSpeedLimit(o, o.goal_tolerance_m, 0.0), o.reached_speed_mps, 1e-12);
+  EXPECT_NEAR(ApproachSpeedLimit(o, o.goal_tolerance_m + 0.5, 0.0),
+              std::sqrt(o.reached_speed_mps * o.reached_speed_mps + o.approach_decel_mps2), 1e-12);
+}
+
+TEST(PathFollowerTest, ArrivingFastInsideTheToleranceBrakesBeforeReached) {
+  FollowerOptions o;
+  PathFollower f(o);
+  f.SetPath({{0, 0}, {1, 0}});
+  // 5 cm short of the end at 0.4 m/s (a path that was shortened under the robot).
+  FollowerOutput out = f.Step({0.95, 0, 0}, 0.1, {0.4, 0.1}, 1e9);
+  EXPECT_FALSE(out.done);
+  EXPECT_FALSE(out.position_reached);
+  EXPECT_NEAR(out.command.linear_mps, 0.4 - o.approach_decel_mps2 * 0.1, 1e-9);
+  EXPECT_NEAR(out.command.angular_radps, 0.0, 1e-9);
+  out = f.Step({0.96, 0, 0}, 0.1, {0.04, 0.0}, 1e9);
+  EXPECT_TRUE(out.done);
+}
+
 TEST(PathFollowerTest, TurnsInPlaceWhenTheTargetIsBehind) {
   PathFollower f;
   f.SetPath({{0, 0}, {-2, 0}});
