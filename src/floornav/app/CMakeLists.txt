@@ -73,6 +73,8 @@ floornav_add_cli_test(serve_cli_test SOURCES serve_cli_test.cc testing_cli.cc DE
 
 # The robot section: one robot model that every module takes its robot from.
 floornav_add_test(robot_config_test DEPS floornav_app)
+# The real robot's raw readings file (robot_sensors.csv).
+floornav_add_test(mission_files_test DEPS floornav_app)
 
 # `floornav eval --suite quick` (every study on both splits) through the executable.
 floornav_add_cli_test(eval_cli_test SOURCES ../eval/studies/eval_cli_test.cc testing_cli.cc

@@ -95,6 +95,23 @@ std::string TrajectoryCsv(const std::vector<eval::TrajectoryRow>& rows) {
   return out;
 }
 
+std::string RobotSensorsCsv(const std::vector<eval::RobotSensorRow>& rows) {
+  std::size_t sonars = 0;
+  for (const auto& r : rows) sonars = std::max(sonars, r.sonar_m.size());
+  std::string out = "time_s,link_up,odom_x,odom_y,odom_yaw,odom_linear_mps,odom_angular_radps";
+  for (std::size_t i = 0; i < sonars; ++i) out += fmt::format(",sonar_{}", i);
+  out += "\n";
+  for (const auto& r : rows) {
+    const Pose2& p = r.odometry.T_odom_base;
+    out += fmt::format("{:.2f},{},{:.4f},{:.4f},{:.4f},{:.3f},{:.3f}", r.time_s, r.link_up ? 1 : 0,
+                       p.x, p.y, p.yaw_rad, r.odometry.linear_mps, r.odometry.angular_radps);
+    for (std::size_t i = 0; i < sonars; ++i)
+      out += i < r.sonar_m.size() ? fmt::format(",{:.3f}", r.sonar_m[i]) : ",";
+    out += "\n";
+  }
+  return out;
+}
+
 Expected<void> WriteMissionFiles(const std::string& out_dir, const eval::MissionRun& run) {
   if (auto ok = EnsureDirectory(out_dir); !ok) return ok;
   const std::string dir = out_dir + "/";
@@ -119,6 +136,8 @@ Expected<void> WriteRobotMissionFiles(const std::string& out_dir,
   if (auto ok = mapping::SaveMapImage(mapping::RenderMapImage(run.map, d), dir + "map.png"); !ok)
     return ok;
   if (auto ok = WriteFileAtomic(dir + "trajectory.csv", TrajectoryCsv(run.rows)); !ok) return ok;
+  if (auto ok = WriteFileAtomic(dir + "robot_sensors.csv", RobotSensorsCsv(run.sensors)); !ok)
+    return ok;
   return WriteFileAtomic(dir + "report.json", JsonText(eval::ToJson(run.report), 2) + "\n");
 }
 

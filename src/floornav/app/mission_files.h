@@ -21,10 +21,14 @@ cv::Mat DrawMissionMap(const eval::RunPicture& picture);
 // One line per cycle (docs/mission.md, trajectory.csv).
 std::string TrajectoryCsv(const std::vector<eval::TrajectoryRow>& rows);
 
+// A real robot's raw readings, one line per cycle (robot_sensors.csv): the driver's odometry
+// and speeds, whether the link was up, and the sonar ranges (sonar_0 .. sonar_N-1, metres).
+std::string RobotSensorsCsv(const std::vector<eval::RobotSensorRow>& rows);
+
 // DIR/map.yaml + map.pgm, map.png, trajectory.csv and report.json; kIo on failure.
 Expected<void> WriteMissionFiles(const std::string& dir, const eval::MissionRun& run);
 
-// The same files for a real robot's run (estimated poses only).
+// The same files for a real robot's run (estimated poses only), and robot_sensors.csv.
 Expected<void> WriteRobotMissionFiles(const std::string& dir, const eval::RobotMissionRun& run);
 
 // Writers into DIR (which must exist): missed-WORLD-goalN.png per missed goal, and per world
