@@ -118,7 +118,6 @@ Expected<void> Hold(RobotSession& s, OutageLog& outages, const robot::Odometry& 
   s.navigator.Update({now, last_odometry, std::nullopt, std::nullopt});
   const double lost_s = ToSeconds(now - *outages.since);
   if (lost_s <= s.options.max_outage_s) return {};
-  outages.done.push_back({RunSeconds(s, *outages.since), lost_s, false});
   return MakeError(ErrorCode::kTimeout,
                    "link lost: the robot did not answer for {:.1f} s, longer than the {:.0f} s "
                    "a mission waits (--max-outage); {}. The mission ended; the robot's own "
@@ -228,12 +227,9 @@ Expected<void> Drive(RobotSession& s, bool show_progress, DriveLog& log) {
     if (finished) break;
     s.io.wait_until(cycle_start + FromSeconds(options.control_period_s));
   }
-  if (log.outages.since) {  // ended while the link was down (timeout, Ctrl-C)
-    if (failure) {
-      const Timestamp now = s.io.clock.Now();
-      log.outages.done.push_back(
-          {RunSeconds(s, *log.outages.since), ToSeconds(now - *log.outages.since), false});
-    }
+  if (log.outages.since) {  // ended while the link was down: too long, the timeout, Ctrl-C
+    const Timestamp since = *log.outages.since;
+    log.outages.done.push_back({RunSeconds(s, since), ToSeconds(s.io.clock.Now() - since), false});
   }
   (void)s.io.base.Stop();
   (void)s.io.base.Service();
