@@ -30,3 +30,5 @@ floornav_add_cli_test(exploration_cli_test SOURCES exploration_cli_test.cc ../ap
   DEPS floornav_app floornav_core_io nlohmann_json::nlohmann_json
   DATA_CASES TheFrontierStrategyMapsAValidationBuilding
   SLOW_CASES TheFrontierStrategyMapsAValidationBuilding)
+# The real robot's mission against the P2OS emulator: link dropouts ridden through or ending it.
+floornav_add_test(robot_mission_test DEPS floornav_eval)
