@@ -1,5 +1,5 @@
 floornav_add_library(sim
-  SOURCES world.cc scene.cc camera_model.cc renderer.cc render/reference_renderer.cc
+  SOURCES world.cc crowd.cc scene.cc camera_model.cc renderer.cc render/reference_renderer.cc
           render/fast_renderer.cc render/floor_shading.cc render/shading_kernels.cc
           sim_cli.cc simulator.cc world_image.cc
   DEPS floornav_core floornav_core_io floornav_camera floornav_mapping floornav_robot opencv_imgproc
@@ -14,4 +14,5 @@ floornav_add_test(world_test DEPS floornav_sim
   DATA_CASES RosMapBecomesWallsHonouringOriginAndResolution WillowGarageMapLoadsAsWorld)
 floornav_add_test(renderer_test DEPS floornav_sim)
 floornav_add_test(simulator_test DEPS floornav_sim)
+floornav_add_test(crowd_test DEPS floornav_sim)
 floornav_add_benchmark(sim_bench DEPS floornav_sim)

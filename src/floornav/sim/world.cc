@@ -10,6 +10,7 @@
 #include "floornav/core/file_util.h"
 #include "floornav/core/limits.h"
 #include "floornav/mapping/map_io.h"
+#include "floornav/sim/crowd.h"
 #include "floornav/sim/internal/scene.h"
 
 namespace floornav::sim {
@@ -435,6 +436,18 @@ World WorldFromGrid(mapping::OccupancyGrid grid, const RosMapWorldOptions& optio
   return w;
 }
 
+namespace {
+
+// The world's `crowd` added to its people (and cleared: the world then holds them).
+Expected<void> ExpandCrowd(World& w) {
+  if (!w.crowd) return {};
+  const CrowdOptions crowd = *w.crowd;
+  w.crowd.reset();
+  return AddCrowd(w, crowd);
+}
+
+}  // namespace
+
 Expected<World> ParseWorldYaml(const std::string& text, const std::string& source) {
   auto node = config::ParseYaml(text, source);
   if (!node) return tl::unexpected(node.error());
@@ -443,6 +456,7 @@ Expected<World> ParseWorldYaml(const std::string& text, const std::string& sourc
   if (auto ok = config::DecodeYaml(*node, w, source); !ok) return tl::unexpected(ok.error());
   FillDefaultBounds(w);
   if (auto ok = CheckWorldExtent(w); !ok) return tl::unexpected(Annotate(ok.error(), source));
+  if (auto ok = ExpandCrowd(w); !ok) return tl::unexpected(Annotate(ok.error(), source));
   return w;
 }
 
@@ -478,6 +492,7 @@ Expected<World> LoadWorld(const std::string& name_or_path, const RosMapWorldOpti
     return tl::unexpected(Annotate(ok.error(), name_or_path));
   }
   if (map_options.start) w.start = *map_options.start;
+  if (auto ok = ExpandCrowd(w); !ok) return tl::unexpected(Annotate(ok.error(), name_or_path));
   return w;
 }
 

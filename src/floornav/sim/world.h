@@ -90,6 +90,25 @@ struct Person {
 };
 Expected<void> Validate(const Person& p);
 
+// People added to the world on random closed loops (sim/crowd.h, AddCrowd).
+struct CrowdOptions {
+  int count = 0;
+  double min_speed_mps = 0.5;  // each person walks at a speed drawn uniformly in [min, max]
+  double max_speed_mps = 1.2;
+  std::uint64_t seed = 1;
+  double radius_m = 0.22;
+  double clearance_m = 0.15;  // between a person's body and any static obstacle
+  int anchors = 3;            // points a loop passes through (>= 2)
+  // The anchors after the first lie this far (straight line) from the first.
+  double min_leg_m = 3.0;
+  double max_leg_m = 12.0;
+  double start_clearance_m = 2.0;  // nobody stands this close to world.start at time 0
+  double resolution_m = 0.1;       // the grid the loops are planned on
+};
+// kConfig naming the field: count 0..1000, 0 < min <= max speed, radius and resolution positive,
+// clearance >= 0, anchors >= 2, 0 <= min_leg <= max_leg (max positive).
+Expected<void> Validate(const CrowdOptions& o);
+
 // A point light at (position, height_m). Brightness at a surface point falls off as
 // intensity / (1 + (d / falloff_m)^2) times the cosine of the incidence angle.
 struct PointLight {
@@ -143,6 +162,8 @@ struct World {
   std::vector<Cylinder> cylinders;
   std::vector<Table> tables;
   std::vector<Person> people;
+  // People to add on random loops (AddCrowd); LoadWorld adds them to `people` and clears this.
+  std::optional<CrowdOptions> crowd;
   Lighting lighting;
   std::vector<FloorSquare> floor_squares;
   Pose2 start;  // robot start pose (base_link in world)
@@ -212,6 +233,20 @@ void VisitFields(Person& p, V& v) {
   v("material", p.material);
 }
 template <class V>
+void VisitFields(CrowdOptions& o, V& v) {
+  v("count", o.count);
+  v("min_speed_mps", o.min_speed_mps);
+  v("max_speed_mps", o.max_speed_mps);
+  v("seed", o.seed);
+  v("radius_m", o.radius_m);
+  v("clearance_m", o.clearance_m);
+  v("anchors", o.anchors);
+  v("min_leg_m", o.min_leg_m);
+  v("max_leg_m", o.max_leg_m);
+  v("start_clearance_m", o.start_clearance_m);
+  v("resolution_m", o.resolution_m);
+}
+template <class V>
 void VisitFields(PointLight& l, V& v) {
   v("position", l.position);
   v("height_m", l.height_m);
@@ -247,6 +282,7 @@ void VisitFields(World& w, V& v) {
   v("cylinders", w.cylinders);
   v("tables", w.tables);
   v("people", w.people);
+  v("crowd", w.crowd);
   v("lighting", w.lighting);
   v("floor_squares", w.floor_squares);
   v("start", w.start);
