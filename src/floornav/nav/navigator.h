@@ -87,6 +87,7 @@
 #include "floornav/nav/explorer.h"
 #include "floornav/nav/floor_odometry.h"
 #include "floornav/nav/path_follower.h"
+#include "floornav/nav/pose_corrector.h"
 #include "floornav/nav/recovery.h"
 #include "floornav/nav/relocalizer.h"
 #include "floornav/nav/replan_options.h"
@@ -119,6 +120,7 @@ struct NavigatorTuning {
   TrackingOptions tracking;             // per-frame pose tracking against the map being built
   WallHeadingOptions wall_heading;      // per-frame heading from the walls' directions
   FloorOdometryOptions floor_odometry;  // frame-to-frame motion from the floor texture
+  GyroFusionOptions gyro;               // a yaw-rate gyro with the wheels, when the robot has one
   double frame_min_period_s = 0.0;      // frames closer than this to the last one are skipped
   // A frame whose floor reference (vision.patch_*, and with the colour model its floor strip:
   // the image bottom) the sonar finds an obstacle in (front clearance below the reference's far
@@ -152,6 +154,7 @@ void VisitFields(NavigatorTuning& o, V& v) {
   v("tracking", o.tracking);
   v("wall_heading", o.wall_heading);
   v("floor_odometry", o.floor_odometry);
+  v("gyro", o.gyro);
   v("frame_min_period_s", o.frame_min_period_s);
   v("skip_frames_facing_obstacle", o.skip_frames_facing_obstacle);
   v("sonar_clearing", o.sonar_clearing);

@@ -26,7 +26,7 @@ VelocityCommand Navigator::Impl::Update(const SensorInputs& in) {
   last_time = now;
   ++st.timings.cycles;
 
-  if (!TakeOdometry(in.odometry)) {
+  if (!TakeOdometry(corrector.FuseGyro(in.odometry))) {
     SetStatus("odometry is not finite: stopped");
     st.command = {};
     return {};

@@ -43,6 +43,7 @@ Expected<void> Validate(const NavigatorTuning& o) {
   FLOORNAV_NAV_TRY_SECTION(Validate(o.recovery), "recovery");
   FLOORNAV_NAV_TRY_SECTION(Validate(o.relocalization), "relocalization");
   FLOORNAV_NAV_TRY_SECTION(Validate(o.explore), "explore");
+  FLOORNAV_NAV_TRY_SECTION(Validate(o.gyro), "gyro");
   FLOORNAV_NAV_TRY(Validate(o.tracking));
   FLOORNAV_NAV_TRY(Validate(o.wall_heading));
   FLOORNAV_NAV_TRY(Validate(o.floor_odometry));

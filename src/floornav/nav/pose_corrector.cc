@@ -15,6 +15,53 @@ double MsSince(std::chrono::steady_clock::time_point t0) {
 
 }  // namespace
 
+Expected<void> Validate(const GyroFusionOptions& o) {
+  if (!(o.wheel_weight >= 0 && o.wheel_weight <= 1))
+    return MakeError(ErrorCode::kConfig, "wheel_weight must be within [0, 1]");
+  if (!(o.bias_time_constant_s > 0) || !std::isfinite(o.bias_time_constant_s))
+    return MakeError(ErrorCode::kConfig, "bias_time_constant_s must be positive");
+  if (!(o.still_linear_mps >= 0) || !(o.still_angular_radps >= 0))
+    return MakeError(ErrorCode::kConfig, "still_linear_mps and still_angular_radps must be >= 0");
+  return {};
+}
+
+robot::Odometry GyroFusion::Fuse(const robot::Odometry& wheels) {
+  if (!IsFinite(wheels.T_odom_base)) return wheels;
+  const bool gyro = options_.enabled && wheels.gyro_yaw_rad && std::isfinite(*wheels.gyro_yaw_rad);
+  // Until a gyro reading is used the wheels' odometry passes bit for bit.
+  if (!have_prev_ || (!gyro && !fusing_)) {
+    fused_ = wheels.T_odom_base;
+    prev_ = wheels;
+    have_prev_ = true;
+    return wheels;
+  }
+  const Pose2 step = Inverse(prev_.T_odom_base) * wheels.T_odom_base;  // the wheels', base frame
+  double dyaw = step.yaw_rad;
+  double rate = wheels.angular_radps;
+  if (gyro && prev_.gyro_yaw_rad) {
+    const double dt = std::max(0.0, ToSeconds(wheels.stamp - prev_.stamp));
+    const double dg = *wheels.gyro_yaw_rad - *prev_.gyro_yaw_rad;
+    const bool still = std::abs(wheels.linear_mps) <= options_.still_linear_mps &&
+                       std::abs(wheels.angular_radps) <= options_.still_angular_radps &&
+                       step.translation() == Point2{} && step.yaw_rad == 0.0;
+    if (still && dt > 0) {
+      bias_ += (dg / dt - bias_) * std::min(1.0, dt / options_.bias_time_constant_s);
+    } else if (dt > 0) {
+      const double w = options_.wheel_weight;
+      dyaw = (1 - w) * (dg - bias_ * dt) + w * step.yaw_rad;
+      fusing_ = true;
+      rate = (1 - w) * (dg / dt - bias_) + w * wheels.angular_radps;
+    }
+  }
+  fused_ = fused_ * Pose2{step.x, step.y, dyaw};
+  fused_.yaw_rad = NormalizeAngle(fused_.yaw_rad);
+  prev_ = wheels;
+  robot::Odometry out = wheels;
+  out.T_odom_base = fused_;
+  out.angular_radps = rate;
+  return out;
+}
+
 void PoseFrames::MoveBase(const Pose2& T_map_base_new) {
   const Pose2 T_map_odom_new = T_map_base_new * Inverse(T_odom_base);
   T_local_odom = T_local_odom * Inverse(T_map_odom) * T_map_odom_new;
@@ -24,13 +71,15 @@ void PoseFrames::MoveBase(const Pose2& T_map_base_new) {
 
 PoseCorrector::PoseCorrector(const camera::FloorCamera& camera, const TrackingOptions& tracking,
                              const WallHeadingOptions& wall_heading,
-                             const FloorOdometryOptions& floor_odometry)
+                             const FloorOdometryOptions& floor_odometry,
+                             const GyroFusionOptions& gyro)
     : tracking_options_(tracking),
       wall_options_(wall_heading),
       floor_options_(floor_odometry),
       tracker_(camera, tracking),
       wall_heading_(wall_heading),
-      floor_odometry_(camera, floor_odometry) {}
+      floor_odometry_(camera, floor_odometry),
+      gyro_(gyro) {}
 
 // Applied as a correction on the right of the current pose, so that a relocalization or
 // SetPose between the frames stays as it is.

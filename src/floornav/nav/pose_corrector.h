@@ -2,8 +2,9 @@
 // is integrated. Floor odometry replaces the odometry's motion since the previous frame when the
 // floor texture measures it; the scan tracker matches the frame's obstacle feet against the
 // obstacles mapped so far (live map plus reference); the wall-heading reference corrects the
-// heading from the walls' directions. While the robot is not localized, the tracker and the
-// floor odometry correct the local map's frame (T_local_odom) instead. Gate() says why a frame
+// heading from the walls' directions; a yaw-rate gyro, when the robot has one, is fused with the
+// wheel odometry before all of them (GyroFusion). While the robot is not localized, the tracker and
+// the floor odometry correct the local map's frame (T_local_odom) instead. Gate() says why a frame
 // is not matched; the tracker's own result says why a match was refused.
 #pragma once
 
@@ -12,6 +13,7 @@
 #include <vector>
 
 #include "floornav/camera/floor_camera.h"
+#include "floornav/core/error.h"
 #include "floornav/core/geometry.h"
 #include "floornav/mapping/frame_integrator.h"
 #include "floornav/mapping/occupancy_grid.h"
@@ -19,10 +21,54 @@
 #include "floornav/nav/floor_odometry.h"
 #include "floornav/nav/scan_tracker.h"
 #include "floornav/nav/wall_heading.h"
+#include "floornav/robot/robot_base.h"
 
 namespace floornav::nav {
 
 struct NavigatorTimings;
+
+// A yaw-rate gyro fused with the wheel odometry (robot::Odometry::gyro_yaw_rad), before
+// anything else sees the odometry: the heading change of each cycle is the gyro's, less its
+// bias (blended with the wheels' by wheel_weight), the translation the wheels'. The bias is
+// learnt while the wheels stand still (a zero-rate update, time constant bias_time_constant_s).
+// The floor odometry, the tracker and the wall axis then correct the fused odometry as they
+// correct the wheels' alone. Without a gyro reading the odometry passes unchanged.
+struct GyroFusionOptions {
+  bool enabled = true;        // use a gyro when the odometry carries one
+  double wheel_weight = 0.0;  // the wheels' share of the heading change while moving
+  double bias_time_constant_s = 5.0;
+  // The wheels stand still: speed and turn rate below these.
+  double still_linear_mps = 0.002;
+  double still_angular_radps = 0.002;
+};
+Expected<void> Validate(const GyroFusionOptions& o);
+
+template <class V>
+void VisitFields(GyroFusionOptions& o, V& v) {
+  v("enabled", o.enabled);
+  v("wheel_weight", o.wheel_weight);
+  v("bias_time_constant_s", o.bias_time_constant_s);
+  v("still_linear_mps", o.still_linear_mps);
+  v("still_angular_radps", o.still_angular_radps);
+}
+
+class GyroFusion {
+ public:
+  explicit GyroFusion(const GyroFusionOptions& options) : options_(options) {}
+  // This cycle's odometry with the fused heading (the fused pose keeps its own frame, equal to
+  // the wheels' until the first gyro reading is used; after that, a reading without a gyro
+  // adds the wheels' motion to it). A reading that is not finite passes as it is.
+  robot::Odometry Fuse(const robot::Odometry& wheels);
+  double bias_radps() const { return bias_; }
+
+ private:
+  GyroFusionOptions options_;
+  bool have_prev_ = false;
+  bool fusing_ = false;  // a gyro reading was used: the fused pose has its own history
+  robot::Odometry prev_;
+  Pose2 fused_;
+  double bias_ = 0.0;
+};
 
 // The navigator's pose frames: odometry, the map->odom correction, and the local map's frame
 // against odometry (identity until the tracker corrects it while localizing, then kept rigid to
@@ -61,7 +107,11 @@ struct CorrectionGate {
 class PoseCorrector {
  public:
   PoseCorrector(const camera::FloorCamera& camera, const TrackingOptions& tracking,
-                const WallHeadingOptions& wall_heading, const FloorOdometryOptions& floor_odometry);
+                const WallHeadingOptions& wall_heading, const FloorOdometryOptions& floor_odometry,
+                const GyroFusionOptions& gyro = {});
+
+  // The cycle's odometry with the gyro fused in (GyroFusion), before the navigator takes it.
+  robot::Odometry FuseGyro(const robot::Odometry& wheels) { return gyro_.Fuse(wheels); }
 
   // Floor odometry of a frame (`image`, its floor `mask`) taken at pose.T_odom_base, applied to
   // `pose` (map frame when localized, else the local map's). `facing_obstacle`: the patch may
@@ -94,6 +144,7 @@ class PoseCorrector {
   ScanTracker tracker_;
   WallHeading wall_heading_;
   FloorOdometry floor_odometry_;
+  GyroFusion gyro_;
   Pose2 floor_prev_odom_;        // T_odom_base at the floor odometry's previous frame
   int large_corrections_ = 0;    // AgreeingLargeCorrection's count of agreeing refused matches
   Pose2 last_large_correction_;  // ... and the last one's correction (base_link)

@@ -108,3 +108,71 @@ TEST(PoseCorrectorTest, AnEmptyMaskCorrectsNothing) {
 
 }  // namespace
 }  // namespace floornav::nav
+
+namespace floornav::nav {
+namespace {
+
+robot::Odometry Reading(double t_s, const Pose2& wheels, double v, double w,
+                        std::optional<double> gyro) {
+  robot::Odometry o;
+  o.stamp = FromSeconds(t_s);
+  o.T_odom_base = wheels;
+  o.linear_mps = v;
+  o.angular_radps = w;
+  o.gyro_yaw_rad = gyro;
+  return o;
+}
+
+TEST(GyroFusionTest, WithoutAGyroTheWheelsPassBitForBit) {
+  GyroFusion fusion({});
+  for (int i = 0; i < 20; ++i) {
+    const Pose2 p{0.1 * i, 0.01 * i * i, 0.07 * i};
+    const robot::Odometry out = fusion.Fuse(Reading(0.1 * i, p, 1.0, 0.7, std::nullopt));
+    EXPECT_EQ(out.T_odom_base.x, p.x);
+    EXPECT_EQ(out.T_odom_base.y, p.y);
+    EXPECT_EQ(out.T_odom_base.yaw_rad, p.yaw_rad);
+  }
+}
+
+// The wheels overstate every turn by 10 %; the gyro has a bias it shows while standing still.
+// After a rest and a drive with turns, the fused heading is the true one, the wheels' is not.
+TEST(GyroFusionTest, TheHeadingIsTheGyrosLessTheBiasLearntStandingStill) {
+  GyroFusion fusion({});
+  const double bias = 0.01, dt = 0.1;
+  double t = 0, gyro = 0, true_yaw = 0;
+  Pose2 wheels;
+  for (int i = 0; i < 400; ++i, t += dt) {  // 40 s still: the bias is learnt
+    fusion.Fuse(Reading(t, wheels, 0, 0, gyro));
+    gyro += bias * dt;
+  }
+  EXPECT_NEAR(fusion.bias_radps(), bias, 1e-4);
+  robot::Odometry out;
+  for (int i = 0; i < 300; ++i, t += dt) {  // 30 s of an arc: 0.4 m/s, 0.3 rad/s
+    const double w = i < 150 ? 0.3 : -0.2;
+    wheels = wheels * Pose2{0.04, 0.0, 1.1 * w * dt};
+    true_yaw += w * dt;
+    gyro += (w + bias) * dt;
+    out = fusion.Fuse(Reading(t, wheels, 0.4, 1.1 * w, gyro));
+  }
+  EXPECT_NEAR(AngleDifference(out.T_odom_base.yaw_rad, true_yaw), 0.0, 0.01);
+  EXPECT_GT(std::abs(AngleDifference(wheels.yaw_rad, true_yaw)), 0.1);
+  // The distance driven is the wheels'.
+  EXPECT_NEAR(Distance(out.T_odom_base.translation(), Point2{}),
+              Distance(wheels.translation(), Point2{}), 2.0);
+}
+
+TEST(GyroFusionTest, DisabledOrInvalidOptions) {
+  GyroFusionOptions off;
+  off.enabled = false;
+  GyroFusion fusion(off);
+  fusion.Fuse(Reading(0.0, {}, 0, 0, 0.0));
+  const robot::Odometry out = fusion.Fuse(Reading(0.1, {0, 0, 0.05}, 0, 0.5, 1.0));
+  EXPECT_EQ(out.T_odom_base.yaw_rad, 0.05);
+  GyroFusionOptions bad;
+  bad.wheel_weight = 1.5;
+  EXPECT_FALSE(Validate(bad));
+  EXPECT_TRUE(Validate(GyroFusionOptions{}));
+}
+
+}  // namespace
+}  // namespace floornav::nav

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <opencv2/core.hpp>
+#include <optional>
 #include <vector>
 
 #include "floornav/core/clock.h"
@@ -20,6 +21,10 @@ struct Odometry {
   Pose2 T_odom_base;           // dead-reckoned pose; drifts, never corrected by floornav
   double linear_mps = 0.0;     // measured forward speed
   double angular_radps = 0.0;  // measured yaw rate
+  // A yaw-rate gyro, when the base has one: its integrated heading (arbitrary zero, bias and
+  // scale error uncorrected) and its last rate reading.
+  std::optional<double> gyro_yaw_rad = std::nullopt;
+  std::optional<double> gyro_yaw_rate_radps = std::nullopt;
 };
 
 struct SonarTransducer {

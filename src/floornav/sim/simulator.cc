@@ -49,7 +49,18 @@ Expected<void> Validate(const SimulatorOptions& o) {
   if (auto ok = Validate(o.drive); !ok) return tl::unexpected(Annotate(ok.error(), "drive"));
   if (auto ok = Validate(o.odometry); !ok) return tl::unexpected(Annotate(ok.error(), "odometry"));
   if (auto ok = Validate(o.sonar); !ok) return tl::unexpected(Annotate(ok.error(), "sonar"));
+  if (auto ok = Validate(o.gyro); !ok) return tl::unexpected(Annotate(ok.error(), "gyro"));
   if (auto ok = Validate(o.camera); !ok) return tl::unexpected(Annotate(ok.error(), "camera"));
+  return {};
+}
+
+Expected<void> Validate(const GyroOptions& o) {
+  for (const double v :
+       {o.turn_on_bias_sd_radps, o.bias_walk_radps_per_sqrt_s, o.noise_density_radps_per_sqrt_hz})
+    if (!(v >= 0) || !std::isfinite(v))
+      return MakeError(ErrorCode::kConfig, "the bias and noise figures must be >= 0 and finite");
+  if (!(std::abs(o.scale_error) < 0.5))
+    return MakeError(ErrorCode::kConfig, "scale_error must be within (-0.5, 0.5)");
   return {};
 }
 
@@ -152,7 +163,10 @@ struct Simulator::Geometry {
 };
 
 Simulator::Simulator(World world, SimulatorOptions options)
-    : world_(std::move(world)), options_(std::move(options)), rng_(options_.seed) {
+    : world_(std::move(world)),
+      options_(std::move(options)),
+      rng_(options_.seed),
+      gyro_rng_(options_.seed + 1) {
   FLOORNAV_CHECK_MSG(Validate(options_).has_value(), "invalid SimulatorOptions");
   FillDefaultBounds(world_);
   if (options_.sonar.poses.empty()) options_.sonar.poses = PioneerP3dxSonarPoses();
@@ -161,6 +175,9 @@ Simulator::Simulator(World world, SimulatorOptions options)
   geometry_->scene = internal::BuildScene(world_);
   geometry_->index = internal::GridIndex(geometry_->scene, 0.5);
   true_pose_ = options_.start ? *options_.start : world_.start;
+  if (options_.gyro.enabled)
+    gyro_bias_ =
+        options_.gyro.turn_on_bias_sd_radps * std::normal_distribution<double>(0.0, 1.0)(gyro_rng_);
   for (const auto& p : world_.people) {
     person_s_.push_back(0.0);
     person_direction_.push_back(1.0);
@@ -243,6 +260,7 @@ void Simulator::StepOnce(double dt) {
   v_ = approach(v_, cmd_v_, d.max_linear_accel_mps2 * dt);
   w_ = approach(w_, cmd_w_, d.max_angular_accel_radps2 * dt);
   const double ds = v_ * dt, dth = w_ * dt;
+  double turned = 0.0;  // the true heading change of this step
   if (ds != 0 || dth != 0) {
     const Pose2 next = ArcStep(true_pose_, ds, dth);
     if (FootprintCollides(next)) {
@@ -253,6 +271,7 @@ void Simulator::StepOnce(double dt) {
     } else {
       in_contact_ = false;
       true_pose_ = next;
+      turned = dth;
       distance_m_ += std::abs(ds);
       // Odometry: the encoders' view of the same wheel travels.
       const auto& e = options_.odometry;
@@ -275,7 +294,18 @@ void Simulator::StepOnce(double dt) {
   } else {
     odom_v_ = odom_w_ = 0;
   }
+  if (options_.gyro.enabled) StepGyro(dt, turned);
   time_s_ += dt;
+}
+
+void Simulator::StepGyro(double dt, double true_turn_rad) {
+  const GyroOptions& g = options_.gyro;
+  std::normal_distribution<double> n01(0.0, 1.0);
+  gyro_bias_ += g.bias_walk_radps_per_sqrt_s * std::sqrt(dt) * n01(gyro_rng_);
+  const double dyaw = (1 + g.scale_error) * true_turn_rad + gyro_bias_ * dt +
+                      g.noise_density_radps_per_sqrt_hz * std::sqrt(dt) * n01(gyro_rng_);
+  gyro_yaw_ += dyaw;
+  gyro_rate_ = dyaw / dt;
 }
 
 void Simulator::Step(Duration dt) {
@@ -312,6 +342,10 @@ Expected<robot::Odometry> Simulator::ReadOdometry() {
   o.T_odom_base = odom_pose_;
   o.linear_mps = odom_v_;
   o.angular_radps = odom_w_;
+  if (options_.gyro.enabled) {
+    o.gyro_yaw_rad = gyro_yaw_;
+    o.gyro_yaw_rate_radps = gyro_rate_;
+  }
   return o;
 }
 

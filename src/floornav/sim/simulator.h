@@ -60,6 +60,22 @@ Expected<void> Validate(const OdometryErrorOptions& o);
 // SimulatorOptions. Tests that need exact odometry set `odometry = {}`.
 OdometryErrorOptions TypicalOdometryError();
 
+// A yaw-rate gyro (off by default). Over a step of dt in which the robot truly turns dth, the
+// gyro's integrated heading grows by (1 + scale_error) * dth + bias * dt + noise with sd
+// noise_density * sqrt(dt); the bias starts at a draw of sd turn_on_bias_sd_radps and walks
+// with sd bias_walk * sqrt(dt). The defaults are those of a cheap MEMS yaw-rate gyro
+// (docs/mission.md): 0.5 % scale error, 0.2 deg/s turn-on bias, 0.01 deg/s/sqrt(s) bias walk,
+// 0.03 deg/s/sqrt(Hz) noise. Its draws come from their own generator (seed + 1): turning it on
+// changes no other noise.
+struct GyroOptions {
+  bool enabled = false;
+  double scale_error = 0.005;
+  double turn_on_bias_sd_radps = 0.0035;
+  double bias_walk_radps_per_sqrt_s = 1.7e-4;
+  double noise_density_radps_per_sqrt_hz = 5.2e-4;
+};
+Expected<void> Validate(const GyroOptions& o);
+
 struct SonarOptions {
   // Transducer mount poses in base_link. Empty: the 16-sonar ring of a Pioneer P3-DX. In
   // floornav's configuration the poses, beam and ranges come from robot.sonar (app/config.h).
@@ -80,6 +96,7 @@ struct SimulatorOptions {
   DiffDriveOptions drive;
   OdometryErrorOptions odometry = TypicalOdometryError();
   SonarOptions sonar;
+  GyroOptions gyro;
   SimCameraOptions camera;
   double step_s = 0.01;               // physics step; Step(dt) runs ceil(dt / step_s) of them
   std::uint64_t seed = 1;             // odometry and sonar noise (camera noise: camera.seed)
@@ -114,6 +131,14 @@ void VisitFields(OdometryErrorOptions& o, V& v) {
   v("heading_noise_rad_per_sqrt_m", o.heading_noise_rad_per_sqrt_m);
 }
 template <class V>
+void VisitFields(GyroOptions& o, V& v) {
+  v("enabled", o.enabled);
+  v("scale_error", o.scale_error);
+  v("turn_on_bias_sd_radps", o.turn_on_bias_sd_radps);
+  v("bias_walk_radps_per_sqrt_s", o.bias_walk_radps_per_sqrt_s);
+  v("noise_density_radps_per_sqrt_hz", o.noise_density_radps_per_sqrt_hz);
+}
+template <class V>
 void VisitFields(SonarOptions& o, V& v) {
   v("poses", o.poses);
   v("beam_width_rad", o.beam_width_rad);
@@ -127,6 +152,7 @@ void VisitFields(SimulatorOptions& o, V& v) {
   v("drive", o.drive);
   v("odometry", o.odometry);
   v("sonar", o.sonar);
+  v("gyro", o.gyro);
   v("camera", o.camera);
   v("step_s", o.step_s);
   v("seed", o.seed);
@@ -185,6 +211,7 @@ class Simulator : public robot::RobotBase, public robot::CameraSource {
  private:
   void StepOnce(double dt);
   void StepPeople(double dt);
+  void StepGyro(double dt, double true_turn_rad);
 
   World world_;
   SimulatorOptions options_;
@@ -193,6 +220,10 @@ class Simulator : public robot::RobotBase, public robot::CameraSource {
   std::unique_ptr<Geometry> geometry_;
   std::vector<robot::SonarTransducer> sonars_;
   std::mt19937_64 rng_;
+  std::mt19937_64 gyro_rng_;  // the gyro's draws only
+  double gyro_yaw_ = 0.0;     // the gyro's integrated heading
+  double gyro_bias_ = 0.0;    // rad/s
+  double gyro_rate_ = 0.0;    // the last step's reading, rad/s
 
   double time_s_ = 0.0;
   Pose2 true_pose_;

@@ -262,3 +262,46 @@ TEST(SimulatorTest, CaptureRendersAtTheTruePose) {
 
 }  // namespace
 }  // namespace floornav::sim
+
+namespace floornav::sim {
+namespace {
+
+TEST(SimulatorGyroTest, OffByDefaultAndOnItFollowsTheTrueTurnWithItsErrors) {
+  {
+    Simulator sim(Room(), Exact());
+    auto o = sim.ReadOdometry();
+    ASSERT_TRUE(o);
+    EXPECT_FALSE(o->gyro_yaw_rad.has_value());
+  }
+  SimulatorOptions opt = Exact();
+  opt.gyro.enabled = true;
+  Simulator sim(Room(), opt);
+  ASSERT_TRUE(sim.SetVelocity(0.0, 0.5));
+  sim.Step(FromSeconds(4.0));
+  auto o = sim.ReadOdometry();
+  ASSERT_TRUE(o && o->gyro_yaw_rad);
+  // 2 rad truly turned: scale error 0.5 % (0.01 rad) plus a bias of a few mrad/s for 4 s.
+  EXPECT_NEAR(*o->gyro_yaw_rad, 2.0, 0.06);
+  EXPECT_NE(*o->gyro_yaw_rad, 2.0);
+  // Standing still it drifts by its bias alone.
+  ASSERT_TRUE(sim.SetVelocity(0.0, 0.0));
+  sim.Step(FromSeconds(1.0));
+  const double before = *sim.ReadOdometry()->gyro_yaw_rad;
+  sim.Step(FromSeconds(10.0));
+  EXPECT_LT(std::abs(*sim.ReadOdometry()->gyro_yaw_rad - before), 0.2);
+  // Turning the gyro on changes no other draw: the wheel odometry is the same.
+  SimulatorOptions noisy, noisy_gyro;
+  noisy_gyro.gyro.enabled = true;
+  Simulator a(Room(), noisy), b(Room(), noisy_gyro);
+  for (Simulator* s : {&a, &b}) {
+    ASSERT_TRUE(s->SetVelocity(0.3, 0.2));
+    s->Step(FromSeconds(5.0));
+  }
+  EXPECT_EQ(a.ReadOdometry()->T_odom_base.x, b.ReadOdometry()->T_odom_base.x);
+  EXPECT_EQ(a.ReadOdometry()->T_odom_base.yaw_rad, b.ReadOdometry()->T_odom_base.yaw_rad);
+  opt.gyro.scale_error = 0.7;
+  EXPECT_FALSE(Validate(opt));
+}
+
+}  // namespace
+}  // namespace floornav::sim
