@@ -62,7 +62,7 @@ floornav_add_cli_test(mission_cli_test SOURCES mission_cli_test.cc testing_cli.c
   DEPS floornav_core_io nlohmann_json::nlohmann_json
   DATA_CASES AcceptanceSubsetOnOfficeAndARealMap AcceptanceOnTheAcesBuildingMap
   SLOW_CASES OfficeMissionWritesItsFiles AcceptanceSubsetOnOffice AcceptanceStartsEveryGoal
-             AcceptanceOnTheAcesBuildingMap)
+             AcceptanceOnTheAcesBuildingMap AcceptanceContinuousKeepsOneEstimate)
 floornav_add_cli_test(mission_relocalization_cli_test SOURCES mission_relocalization_cli_test.cc
   testing_cli.cc DEPS floornav_core_io nlohmann_json::nlohmann_json LABELS slow)
 # A mission through the P2OS driver and emulator, recorded, then replayed and mapped.

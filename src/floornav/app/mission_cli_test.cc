@@ -215,6 +215,51 @@ TEST(MissionCliTest, AcceptanceStartsEveryGoalOnTheTruePoseEvenWhileTheRobotMove
   EXPECT_GE(moving_starts, 1);  // the case this test is about did happen
 }
 
+// Continuous mode with a crowd: one robot, its calibrated camera, people added, and one pose
+// estimate for the whole run: where a goal begins, the estimate goes on from the last row
+// (no reset to the truth, no carrying), and the true pose does too.
+TEST(MissionCliTest, AcceptanceContinuousKeepsOneEstimateWithItsCalibratedCameraAndPeople) {
+  floornav::testing::TempDir dir;
+  const std::string out = dir.File("office");
+  auto r = RunFloornav(FLOORNAV_EXE,
+                       "acceptance --no-progress --continuous --people 3 --world office --goals 2 "
+                       "--goal-timeout 60 --out " +
+                           out);
+  ASSERT_TRUE(r.exit_code == 0 || r.exit_code == 1) << r.err;
+  const nlohmann::json a = ReadJson(out + "/acceptance.json");
+  EXPECT_TRUE(a["continuous"].get<bool>());
+  EXPECT_EQ(a["worlds"][0]["people"].get<int>(), 4);  // the office's own and three added
+  EXPECT_THAT(a["worlds"][0]["camera"].get<std::string>(), HasSubstr("calibrated"));
+  int false_reached = 0;
+  for (const auto& g : a["goals"]) {
+    false_reached += g["false_reached"].get<bool>();
+    EXPECT_EQ(g["carried_m"].get<double>(), 0.0);
+  }
+  EXPECT_EQ(a["total_false_reached"].get<int>(), false_reached);
+  std::string phase;
+  std::vector<double> last;
+  int starts = 0;
+  for (const std::vector<std::string>& cells : TrajectoryRows(out + "/trajectory-office.csv")) {
+    ASSERT_GE(cells.size(), 8u);
+    std::vector<double> row;
+    for (int i = 2; i < 8; ++i) row.push_back(std::stod(cells[i]));
+    if (cells[1] != phase && !last.empty()) {
+      ++starts;
+      // true x y, estimated x y: one cycle's motion at most (a relocalization after a failed
+      // goal forgets the estimate on purpose)
+      const bool relocalizes = cells[1].starts_with("relocalize");
+      for (int i : {0, 1, 3, 4}) {
+        if (i < 2 || !relocalizes) {
+          EXPECT_NEAR(row[i], last[i], 0.15) << cells[1];
+        }
+      }
+    }
+    phase = cells[1];
+    last = row;
+  }
+  EXPECT_GE(starts, 1);
+}
+
 // The acceptance criteria (every goal reached within 0.5 m of the truth, no collision) on a
 // real building map, ACES (a SLAM map of a university building), with random goals 2-12 m
 // apart. `make acceptance` runs the full 4 x 20; its figures are in CHANGELOG.md.

@@ -10,16 +10,19 @@
 #include <random>
 
 #include "floornav/core/progress.h"
+#include "floornav/eval/camera_choice.h"
 #include "floornav/eval/ground_truth.h"
 #include "floornav/eval/phase.h"
 #include "floornav/sim/camera_model.h"
+#include "floornav/sim/crowd.h"
 #include "floornav/sim/world.h"
 
 namespace floornav::eval {
 
 namespace {
 
-// One world's run: its truth, its rig and the camera (the exact simulated one).
+// One world's run: its truth, its rig and the camera (the exact simulated one, or in
+// continuous mode the world's own calibration).
 struct WorldRun {
   const AcceptanceOptions& options;
   const RunConfig& config;
@@ -28,7 +31,42 @@ struct WorldRun {
   const camera::FloorCamera& camera;
   Rig& rig;
   std::mt19937_64& rng;
+  const std::string& camera_source;
 };
+
+constexpr double kGyroStillS = 3.0;
+
+// The people added to a world: options.people, or by default kDefaultMapPeople in a ROS map
+// world and none in a world with people of its own.
+int CrowdSize(const AcceptanceOptions& o, const sim::World& world) {
+  if (o.people >= 0) return o.people;
+  return world.grid_walls ? kDefaultMapPeople : 0;
+}
+
+// The camera of a world's run: the exact simulated camera, or in continuous mode the
+// calibration procedure's result in that world (the exact camera only when the procedure
+// fails, and `source` says so).
+Expected<camera::FloorCamera> WorldCamera(const AcceptanceOptions& o, const RunConfig& config,
+                                          const sim::World& world, std::string& source) {
+  if (!o.continuous) {
+    source = "exact simulated camera";
+    return sim::TrueFloorCamera(config.sim.camera);
+  }
+  CameraChoiceReport report;
+  // No limit against the truth: a real robot has only its calibration.
+  const CameraChoiceLimits any{1e9, 1e9};
+  auto camera = ChooseCamera(std::nullopt, any, world, config.sim, config.camera, report);
+  source = report.source;
+  return camera;
+}
+
+// The crowd of world number wi: its own draw of the run's seed.
+sim::CrowdOptions CrowdFor(const AcceptanceOptions& o, std::size_t wi, int count) {
+  sim::CrowdOptions crowd;
+  crowd.count = count;
+  crowd.seed = o.seed * 104729 + wi;
+  return crowd;
+}
 
 // The navigator's current path, as a picture's list of paths (empty: none).
 std::vector<std::vector<Point2>> CurrentPaths(Rig& r) {
@@ -40,14 +78,25 @@ std::vector<std::vector<Point2>> CurrentPaths(Rig& r) {
 // A random goal between the distances from o.start, else at any distance. When there is none
 // (the last goal left the robot where the planner's robot cannot stand: pressed into a corner,
 // or in a pocket of free space too small for a goal), the robot is carried to the nearest open
-// spot connected to the world's start, as an operator would, and o says so. kNoPath when even
-// then there is no goal.
+// spot connected to the world's start, as an operator would, and o says so; in continuous mode
+// nobody carries it and the goal is drawn from that spot. kNoPath when even then there is no
+// goal.
 Expected<Point2> ChooseGoal(WorldRun& w, GoalOutcome& o) {
   const AcceptanceOptions& options = w.options;
   auto goal = w.truth.RandomReachable(w.rng, o.start, options.min_goal_distance_m,
                                       options.max_goal_distance_m);
   if (!goal) goal = w.truth.RandomReachable(w.rng, o.start, 0.5, 1e9);
-  if (!goal) {
+  if (!goal && options.continuous) {
+    // Nobody carries the robot: the goal is drawn from the nearest open spot, and the
+    // navigator has to get out of where it stands by itself.
+    const Point2 world_start = w.world.start.translation();
+    const auto open = w.truth.NearestOpen(
+        o.start, 5.0, [&](Point2 p) { return w.truth.Shortest(p, world_start).has_value(); });
+    if (open)
+      goal = w.truth.RandomReachable(w.rng, *open, options.min_goal_distance_m,
+                                     options.max_goal_distance_m);
+  }
+  if (!goal && !options.continuous) {
     const Point2 world_start = w.world.start.translation();
     const auto open = w.truth.NearestOpen(
         o.start, 5.0, [&](Point2 p) { return w.truth.Shortest(p, world_start).has_value(); });
@@ -67,12 +116,34 @@ Expected<Point2> ChooseGoal(WorldRun& w, GoalOutcome& o) {
   return *goal;
 }
 
+// Continuous mode, after a goal the navigator gave up on or ran out of time for: it may be
+// lost (or stuck). It says so, takes the map it built as its reference and relocalizes
+// against it (the kidnapped robot's procedure, paper §5) before the next goal.
+void RelocalizeAgainstBuiltMap(WorldRun& w, int gi, GoalOutcome& o) {
+  nav::Navigator& nav = w.rig.nav();
+  nav.Cancel();
+  nav.SetReferenceMap(nav.MapSnapshot());
+  const Pose2 T_map_odom_before = nav.State().T_map_odom;
+  if (!nav.LocalizeGlobally()) return;
+  o.relocalization_tried = true;
+  PhaseReport p;
+  RunPhase(w.rig, fmt::format("relocalize{}", gi + 1),
+           w.config.nav.relocalization.global_timeout_s + 10.0, {}, p, w.truth);
+  o.collisions += p.collisions;
+  o.relocalized = p.localization_time_s.has_value() && nav.State().localized;
+  if (p.localization_error_m) o.relocalization_error_m = *p.localization_error_m;
+  // No pose found: the navigator goes on with its dead-reckoned estimate (its map->odom
+  // correction from before), as a robot does that cannot do better.
+  if (!nav.State().localized) nav.SetPose(T_map_odom_before * nav.State().T_odom_base);
+}
+
 // Goal number gi + 1 from where the robot stands: chosen, driven to, judged.
 Expected<GoalOutcome> RunGoal(WorldRun& w, int gi) {
   GoalOutcome o;
   o.world = w.world.name;
   o.start = w.rig.sim().TruePose().translation();
-  if (!w.options.keep_map && gi > 0) w.rig.ResetNavigator(w.camera, w.config.nav);
+  const bool reset = !w.options.keep_map && !w.options.continuous;
+  if (reset && gi > 0) w.rig.ResetNavigator(w.camera, w.config.nav);
   auto goal = ChooseGoal(w, o);
   if (!goal) return tl::unexpected(goal.error());
   o.goal = *goal;
@@ -90,6 +161,8 @@ Expected<GoalOutcome> RunGoal(WorldRun& w, int gi) {
   o.goal_error_m = p.goal_error_m;
   o.final_position_error_m = p.final_position_error_m;
   o.final_yaw_error_rad = p.final_yaw_error_rad;
+  o.false_reached = p.claimed_reached && !p.reached;
+  if (w.options.continuous && !p.claimed_reached) RelocalizeAgainstBuiltMap(w, gi, o);
   return o;
 }
 
@@ -121,12 +194,17 @@ Expected<void> RunWorld(WorldRun& w, const AcceptanceOutputs& outputs, Progress&
                         long& done, AcceptanceReport& report, ReachedSums& sums) {
   AcceptanceReport::WorldSummary ws;
   ws.world = w.world.name;
+  ws.people = static_cast<int>(w.world.people.size());
+  ws.camera = w.camera_source;
   ReachedSums world_sums;
   for (int gi = 0; gi < w.options.goals_per_world; ++gi) {
     auto o = RunGoal(w, gi);
     if (!o) return tl::unexpected(o.error());
     ++ws.goals;
     ws.collisions += o->collisions;
+    ws.false_reached += o->false_reached;
+    ws.lost += o->relocalization_tried;
+    ws.relocalized += o->relocalized;
     if (o->reached) {
       ++ws.reached;
       world_sums.time_s += o->time_s;
@@ -165,6 +243,7 @@ Expected<void> RunWorld(WorldRun& w, const AcceptanceOutputs& outputs, Progress&
   report.total_goals += ws.goals;
   report.total_reached += ws.reached;
   report.total_collisions += ws.collisions;
+  report.total_false_reached += ws.false_reached;
   report.worlds.push_back(ws);
   return {};
 }
@@ -175,7 +254,8 @@ Expected<AcceptanceReport> RunAcceptance(const AcceptanceOptions& options, const
                                          bool show_progress, const AcceptanceOutputs& outputs) {
   const auto wall0 = std::chrono::steady_clock::now();
   AcceptanceReport report;
-  report.keep_map = options.keep_map;
+  report.keep_map = options.keep_map || options.continuous;
+  report.continuous = options.continuous;
   if (auto ok = nav::Validate(config.nav); !ok) return tl::unexpected(ok.error());
   const long total = static_cast<long>(options.worlds.size()) * options.goals_per_world;
   Progress progress("acceptance", total, stderr, show_progress);
@@ -184,16 +264,26 @@ Expected<AcceptanceReport> RunAcceptance(const AcceptanceOptions& options, const
   for (std::size_t wi = 0; wi < options.worlds.size(); ++wi) {
     auto world = sim::LoadWorld(options.worlds[wi]);
     if (!world) return tl::unexpected(world.error());
-    // People walking the corridor stay: they are part of the test.
+    // Calibrated before the crowd comes in (nobody walks across the square).
+    std::string camera_source;
+    auto camera = WorldCamera(options, config, *world, camera_source);
+    if (!camera) return tl::unexpected(camera.error());
+    // The world's own people stay (they are part of the test); a crowd joins them.
+    const int people = CrowdSize(options, *world);
+    if (auto ok = sim::AddCrowd(*world, CrowdFor(options, wi, people)); !ok)
+      return tl::unexpected(ok.error());
     auto truth = GroundTruth::Make(*world, config.nav, config.nav.mapping.grid.resolution_m);
     if (!truth) return tl::unexpected(Annotate(truth.error(), "true map"));
-    const camera::FloorCamera camera = sim::TrueFloorCamera(config.sim.camera);
-    auto rig = Rig::Create(*world, config.sim, config.nav, camera, options.robot,
+    auto rig = Rig::Create(*world, config.sim, config.nav, *camera, options.robot,
                            options.control_period_s, options.frame_every);
     if (!rig) return tl::unexpected(rig.error());
+    // The operator gives the start pose once (continuous mode), or every goal starts on it.
     (*rig)->StartNavigatorOnTheTruth();
+    // A robot with a gyro stands still a moment after power-up: the navigator learns its bias.
+    if (config.sim.gyro.enabled)
+      for (double t = 0; t < kGyroStillS; t += options.control_period_s) (*rig)->Cycle("still");
     std::mt19937_64 rng(options.seed * 7919 + wi);
-    WorldRun w{options, config, *world, *truth, camera, **rig, rng};
+    WorldRun w{options, config, *world, *truth, *camera, **rig, rng, camera_source};
     if (auto ok = RunWorld(w, outputs, progress, done, report, sums); !ok)
       return tl::unexpected(ok.error());
   }

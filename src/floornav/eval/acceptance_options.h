@@ -26,7 +26,20 @@ struct AcceptanceOptions {
   // empty map); true: one run per world, the map and the pose estimate carry over from goal
   // to goal (odometry drift and map errors accumulate, one bad map fails the goals after it).
   bool keep_map = false;
+  // One robot, one map and one pose estimate for the whole run per world (keep_map implied):
+  // the camera from the simulated calibration in that world, the pose given once at the
+  // world's start, no true-pose starts, no carrying. A goal the navigator gives up on (or runs
+  // out of time for) is reported failed; the navigator then relocalizes against the map it
+  // built (its reference from then on) before the next goal.
+  bool continuous = false;
+  // People added on random loops through the free floor (sim::AddCrowd, 0.5-1.2 m/s, drawn from
+  // the seed): -1 = kDefaultMapPeople in a ROS map world (which has none of its own) and none
+  // elsewhere; otherwise this many in every world.
+  int people = -1;
 };
+
+// The people a ROS map world gets when AcceptanceOptions::people is -1.
+inline constexpr int kDefaultMapPeople = 5;
 
 template <class V>
 void VisitFields(AcceptanceOptions& o, V& v) {
@@ -40,10 +53,12 @@ void VisitFields(AcceptanceOptions& o, V& v) {
   v("seed", o.seed);
   v("robot", o.robot);
   v("keep_map", o.keep_map);
+  v("continuous", o.continuous);
+  v("people", o.people);
 }
 
 // kConfig naming the field: at least one goal, 0 <= min <= max goal distance, the timeout and
-// the period positive, frame_every >= 1.
+// the period positive, frame_every >= 1, people >= -1.
 Expected<void> Validate(const AcceptanceOptions& o);
 
 }  // namespace floornav::eval

@@ -13,7 +13,9 @@ using nlohmann::json;
 json ToJson(const AcceptanceReport& r) {
   json j;
   j["keep_map"] = r.keep_map;
+  j["continuous"] = r.continuous;
   j["total_goals"] = r.total_goals;
+  j["total_false_reached"] = r.total_false_reached;
   j["total_reached"] = r.total_reached;
   j["total_collisions"] = r.total_collisions;
   j["reached_fraction"] = r.reached_fraction;
@@ -23,9 +25,14 @@ json ToJson(const AcceptanceReport& r) {
   j["worlds"] = json::array();
   for (const auto& w : r.worlds)
     j["worlds"].push_back({{"world", w.world},
+                           {"people", w.people},
                            {"goals", w.goals},
                            {"reached", w.reached},
                            {"collisions", w.collisions},
+                           {"false_reached", w.false_reached},
+                           {"lost", w.lost},
+                           {"relocalized", w.relocalized},
+                           {"camera", w.camera},
                            {"mean_time_s", w.mean_time_s},
                            {"mean_path_ratio", w.mean_path_ratio}});
   j["goals"] = json::array();
@@ -43,6 +50,10 @@ json ToJson(const AcceptanceReport& r) {
                           {"final_position_error_m", g.final_position_error_m},
                           {"final_yaw_error_rad", g.final_yaw_error_rad},
                           {"carried_m", g.carried_m},
+                          {"false_reached", g.false_reached},
+                          {"relocalization_tried", g.relocalization_tried},
+                          {"relocalized", g.relocalized},
+                          {"relocalization_error_m", FiniteOrNull(g.relocalization_error_m)},
                           {"status", g.status}});
   return j;
 }
@@ -50,13 +61,23 @@ json ToJson(const AcceptanceReport& r) {
 std::string Summary(const AcceptanceReport& r) {
   std::string s = fmt::format(
       "acceptance: random reachable goals, {}\n",
-      r.keep_map ? "one run per world (map and pose estimate kept from goal to goal)"
-                 : "each from where the last ended with the true pose and an empty map");
+      r.continuous ? "continuous (one robot, map and pose estimate per world, calibrated "
+                     "camera, no resets, no carrying)"
+      : r.keep_map ? "one run per world (map and pose estimate kept from goal to goal)"
+                   : "each from where the last ended with the true pose and an empty map");
   for (const auto& w : r.worlds)
     s += fmt::format(
         "  {:<28} {:2d}/{:2d} reached  collisions {}  mean time {:5.1f} s  mean "
-        "path ratio {:.2f}\n",
-        w.world, w.reached, w.goals, w.collisions, w.mean_time_s, w.mean_path_ratio);
+        "path ratio {:.2f}  people {}\n",
+        w.world, w.reached, w.goals, w.collisions, w.mean_time_s, w.mean_path_ratio, w.people);
+  for (const auto& w : r.worlds) {
+    if (w.false_reached > 0)
+      s += fmt::format("  {}: {} goals called reached with the robot truly 0.5 m or more away\n",
+                       w.world, w.false_reached);
+    if (w.lost > 0)
+      s += fmt::format("  {}: relocalized against the built map {} times, found a pose {} times\n",
+                       w.world, w.lost, w.relocalized);
+  }
   // The goals that failed, with the navigator's last word: where to look first.
   int listed = 0;
   for (std::size_t i = 0; i < r.goals.size(); ++i) {
@@ -73,10 +94,10 @@ std::string Summary(const AcceptanceReport& r) {
         g.carried_m > 0 ? fmt::format(" (carried {:.2f} m to start)", g.carried_m) : "");
   }
   s += fmt::format(
-      "  total {}/{} reached ({:.0f}%), {} collisions, mean time {:.1f} s, mean path "
-      "ratio {:.2f}, {:.0f} s wall\n",
-      r.total_reached, r.total_goals, 100.0 * r.reached_fraction, r.total_collisions, r.mean_time_s,
-      r.mean_path_ratio, r.wall_time_s);
+      "  total {}/{} reached ({:.0f}%), {} collisions, {} falsely called reached, mean time "
+      "{:.1f} s, mean path ratio {:.2f}, {:.0f} s wall\n",
+      r.total_reached, r.total_goals, 100.0 * r.reached_fraction, r.total_collisions,
+      r.total_false_reached, r.mean_time_s, r.mean_path_ratio, r.wall_time_s);
   return s;
 }
 

@@ -48,6 +48,9 @@ Expected<void> Validate(const AcceptanceOptions& o) {
     return MakeError(ErrorCode::kConfig,
                      "max_goal_distance_m ({}) must not be less than min_goal_distance_m ({})",
                      o.max_goal_distance_m, o.min_goal_distance_m);
+  if (o.people < -1)
+    return MakeError(ErrorCode::kConfig, "people must be -1 (the default) or >= 0, got {}",
+                     o.people);
   return {};
 }
 

@@ -45,6 +45,7 @@ void JudgeOutcome(Rig& rig, double timeout_s, const GroundTruth& truth, PhaseRep
   const nav::NavigatorState s = rig.nav().State();
   report.status = s.status_text;
   report.reached = s.mode == nav::Mode::kReached;
+  report.claimed_reached = report.reached;
   if (!Finished(s.mode))
     report.status = fmt::format("timed out after {:.0f} s: {}", timeout_s, s.status_text);
   if (!report.goal) return;

@@ -21,6 +21,10 @@ inline constexpr double kReachedToleranceM = 0.5;
 struct PhaseReport {
   std::string name;
   bool reached = false;
+  // The navigator said reached, whatever the truth (reached && !claimed_reached never holds;
+  // claimed_reached && !reached is a goal called reached while the robot truly stood at least
+  // kReachedToleranceM away).
+  bool claimed_reached = false;
   std::string status;  // the navigator's last status line
   std::string mode;    // its final mode
   int collisions = 0;

@@ -22,11 +22,14 @@ struct AcceptanceArgs {
   std::string out_dir = "out/acceptance";
   double min_reached = 0.95;
   bool no_progress = false;
+  bool gyro = false;
   CLI::Option* goals = nullptr;
   CLI::Option* seed = nullptr;
   CLI::Option* goal_timeout = nullptr;
   CLI::Option* robot = nullptr;
   CLI::Option* keep_map = nullptr;
+  CLI::Option* people = nullptr;
+  CLI::Option* continuous = nullptr;
 };
 
 // The office and three real building maps (SLAM maps of real buildings).
@@ -43,6 +46,8 @@ Expected<eval::AcceptanceOptions> ApplyFlags(const AcceptanceArgs& a, eval::Acce
   if (a.goal_timeout->count()) o.goal_timeout_s = a.flags.goal_timeout_s;
   if (a.robot->count()) o.robot = a.flags.robot;
   if (a.keep_map->count()) o.keep_map = true;
+  if (a.people->count()) o.people = a.flags.people;
+  if (a.continuous->count()) o.continuous = true;
   if (!a.worlds.empty()) o.worlds = a.worlds;
   if (o.worlds.empty()) {
     std::string data = a.data_dir;
@@ -86,6 +91,18 @@ void AddAcceptanceFlags(CLI::App& cmd, AcceptanceArgs& a) {
   a.keep_map = cmd.add_flag("--keep-map", a.flags.keep_map,
                             "one run per world: map and pose estimate carry over from goal to "
                             "goal (default: each goal starts with the true pose and an empty map)");
+  a.continuous = cmd.add_flag(
+      "--continuous", a.flags.continuous,
+      "one robot, map and pose estimate per world for the whole run: the camera from its "
+      "calibration, no true-pose starts, no carrying; after a failed goal the robot "
+      "relocalizes against the map it built");
+  a.people = cmd.add_option("--people", a.flags.people,
+                            "people walking random loops through each world's free floor at "
+                            "0.5-1.2 m/s (default -1: 5 in a ROS map world, none added elsewhere)")
+                 ->check(CLI::Range(-1, 1000));
+  cmd.add_flag("--gyro", a.gyro,
+               "the simulated robot has a yaw-rate gyro (sim.gyro, a cheap MEMS one), fused with "
+               "its odometry");
   cmd.add_flag("--no-progress", a.no_progress, "no progress display on stderr");
 }
 
@@ -100,8 +117,10 @@ FLOORNAV_COMMAND(acceptance, "acceptance",
     auto o = ApplyFlags(*args, config->acceptance);
     if (!o) return tl::unexpected(o.error());
     if (auto ok = EnsureDirectory(args->out_dir); !ok) return ok;
+    eval::RunConfig run = MakeRunConfig(*config);
+    if (args->gyro) run.sim.gyro.enabled = true;
     auto report = eval::RunAcceptance(
-        *o, MakeRunConfig(*config), !args->no_progress && !globals.json,
+        *o, run, !args->no_progress && !globals.json,
         args->out_dir.empty() ? eval::AcceptanceOutputs{} : AcceptanceFiles(args->out_dir));
     if (!report) return tl::unexpected(report.error());
     const std::string text = JsonText(eval::ToJson(*report), 2) + "\n";

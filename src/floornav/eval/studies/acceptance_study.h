@@ -1,7 +1,8 @@
-// Acceptance per world on the split's seeds (eval::RunAcceptance in its reset mode): the
-// fraction of random reachable goals reached, collisions per goal and the path ratio. The
-// conditions are those of the reset mode and are named in every row: each goal starts from the
-// true pose, with a fresh map, and the simulator's exact camera.
+// Acceptance per world on the split's seeds (eval::RunAcceptance): the fraction of random
+// reachable goals reached, collisions per goal, goals falsely called reached and the path
+// ratio. The conditions are named in every row: in the reset mode each goal starts from the
+// true pose, with a fresh map, and the simulator's exact camera; in the continuous mode one
+// robot drives the whole run with its calibrated camera and one map and pose estimate.
 #pragma once
 
 #include <cstdint>
@@ -15,13 +16,17 @@
 namespace floornav::eval::studies {
 
 inline constexpr const char* kAcceptanceConditions =
-    "true-pose starts, fresh map per goal, exact camera";
+    "true-pose starts, fresh map per goal, exact camera, default people (5 added in map worlds)";
+inline constexpr const char* kContinuousConditions =
+    "continuous: one run per world, pose given once, calibrated camera, no carrying, "
+    "relocalization after a failed goal, default people (5 added in map worlds)";
 
 struct AcceptanceStudyInputs {
   std::string data_dir;
   std::vector<std::string> worlds;  // "office" or folders under maps/ (their first *.yaml)
   int goals_per_world = 20;
   std::uint64_t seed = 1;
+  bool continuous = false;
 };
 
 // The world's file: "office" as is, a map folder as the first map YAML in it (by name).

@@ -89,6 +89,17 @@ Expected<SuiteResults> RunSuite(const SuiteOptions& o, const Splits& splits,
       return RunAcceptanceStudy(in, o.run, progress);
     });
     if (!ran_acceptance) return tl::unexpected(ran_acceptance.error());
+    if (o.quick) continue;  // the continuous run is the full suite's only
+    auto ran_continuous = runner.Run("acceptance (continuous)", split, [&] {
+      AcceptanceStudyInputs in;
+      in.data_dir = o.data_dir;
+      in.worlds = splits.worlds.Get(split);
+      in.goals_per_world = kFullAcceptanceGoals;
+      in.seed = splits.Seeds(split).first;
+      in.continuous = true;
+      return RunAcceptanceStudy(in, o.run, progress);
+    });
+    if (!ran_continuous) return tl::unexpected(ran_continuous.error());
   }
   results.skipped.push_back({"localization", kLocalizationPending});
   return results;
