@@ -45,7 +45,10 @@ robot::Odometry GyroFusion::Fuse(const robot::Odometry& wheels) {
                        std::abs(wheels.angular_radps) <= options_.still_angular_radps &&
                        step.translation() == Point2{} && step.yaw_rad == 0.0;
     if (still && dt > 0) {
-      bias_ += (dg / dt - bias_) * std::min(1.0, dt / options_.bias_time_constant_s);
+      // The mean of the still readings until bias_time_constant_s of them, then a running one.
+      still_s_ += dt;
+      bias_ +=
+          (dg / dt - bias_) * std::min(1.0, dt / std::min(options_.bias_time_constant_s, still_s_));
     } else if (dt > 0) {
       const double w = options_.wheel_weight;
       dyaw = (1 - w) * (dg - bias_ * dt) + w * step.yaw_rad;

@@ -30,7 +30,9 @@ struct NavigatorTimings;
 // A yaw-rate gyro fused with the wheel odometry (robot::Odometry::gyro_yaw_rad), before
 // anything else sees the odometry: the heading change of each cycle is the gyro's, less its
 // bias (blended with the wheels' by wheel_weight), the translation the wheels'. The bias is
-// learnt while the wheels stand still (a zero-rate update, time constant bias_time_constant_s).
+// learnt while the wheels stand still (a zero-rate update: the mean of the first
+// bias_time_constant_s of still readings, then a running mean of that time constant), so a
+// robot that stands still for a few seconds after power-up starts with its bias known.
 // The floor odometry, the tracker and the wall axis then correct the fused odometry as they
 // correct the wheels' alone. Without a gyro reading the odometry passes unchanged.
 struct GyroFusionOptions {
@@ -68,6 +70,7 @@ class GyroFusion {
   robot::Odometry prev_;
   Pose2 fused_;
   double bias_ = 0.0;
+  double still_s_ = 0.0;  // time the wheels stood still with a gyro reading
 };
 
 // The navigator's pose frames: odometry, the map->odom correction, and the local map's frame

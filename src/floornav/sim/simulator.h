@@ -64,14 +64,14 @@ OdometryErrorOptions TypicalOdometryError();
 // gyro's integrated heading grows by (1 + scale_error) * dth + bias * dt + noise with sd
 // noise_density * sqrt(dt); the bias starts at a draw of sd turn_on_bias_sd_radps and walks
 // with sd bias_walk * sqrt(dt). The defaults are those of a cheap MEMS yaw-rate gyro
-// (docs/mission.md): 0.5 % scale error, 0.2 deg/s turn-on bias, 0.01 deg/s/sqrt(s) bias walk,
+// (docs/mission.md): 0.5 % scale error, 0.5 deg/s turn-on bias, 0.002 deg/s/sqrt(s) bias walk,
 // 0.03 deg/s/sqrt(Hz) noise. Its draws come from their own generator (seed + 1): turning it on
 // changes no other noise.
 struct GyroOptions {
   bool enabled = false;
   double scale_error = 0.005;
-  double turn_on_bias_sd_radps = 0.0035;
-  double bias_walk_radps_per_sqrt_s = 1.7e-4;
+  double turn_on_bias_sd_radps = 0.0087;
+  double bias_walk_radps_per_sqrt_s = 3.5e-5;
   double noise_density_radps_per_sqrt_hz = 5.2e-4;
 };
 Expected<void> Validate(const GyroOptions& o);
