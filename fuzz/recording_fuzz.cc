@@ -17,15 +17,16 @@ void CheckFrame(const robot::RecordedFrame& f) {
   FLOORNAV_CHECK(std::abs(f.odom_pose.x) <= limits::kMaxCoordinateM);
   FLOORNAV_CHECK(std::abs(f.odom_pose.y) <= limits::kMaxCoordinateM);
   FLOORNAV_CHECK(f.sonar_ranges_m.size() <= limits::kMaxSonarCount);
+  auto again = robot::FrameFromJson(robot::FrameToJson(f), "again");
+  FLOORNAV_CHECK(again.has_value());
+  FLOORNAV_CHECK(again->index == f.index && again->odom_pose == f.odom_pose);
+  FLOORNAV_CHECK(again->sonar_ranges_m == f.sonar_ranges_m && again->image == f.image);
+  if (!robot::CheckInsideRecording(f, "frames.jsonl:1")) return;
   for (const std::string& path : {f.image, f.labels}) {
     const std::filesystem::path p(path);
     FLOORNAV_CHECK(!p.is_absolute());
     for (const auto& part : p) FLOORNAV_CHECK(part != "..");
   }
-  auto again = robot::FrameFromJson(robot::FrameToJson(f), "again");
-  FLOORNAV_CHECK(again.has_value());
-  FLOORNAV_CHECK(again->index == f.index && again->odom_pose == f.odom_pose);
-  FLOORNAV_CHECK(again->sonar_ranges_m == f.sonar_ranges_m && again->image == f.image);
 }
 
 }  // namespace

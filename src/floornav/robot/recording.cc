@@ -116,21 +116,6 @@ struct Reader {
     }
     return {v[0], v[1], v[2]};
   }
-  // A path relative to the recording folder that stays inside it: not absolute, no "..".
-  std::string RelativePath(const json& j, const char* key, bool required = true) {
-    std::string path = String(j, key, required);
-    if (!status || path.empty()) return path;
-    const std::filesystem::path p(path);
-    bool escapes = p.is_absolute() || path.find('\0') != std::string::npos;
-    for (const auto& part : p) escapes = escapes || part == "..";
-    if (escapes) {
-      status =
-          MakeError(ErrorCode::kParse, "{}: '{}' = '{}' must be a path inside the recording folder",
-                    where, key, path);
-      return {};
-    }
-    return path;
-  }
   std::string String(const json& j, const char* key, bool required = true) {
     const json* v = Get(j, key, required);
     if (!v) return {};
@@ -200,8 +185,8 @@ Expected<RecordedFrame> FrameFromJson(const std::string& line, const std::string
                     where, range, limits::kMaxRangeM);
     }
   }
-  f.image = r.RelativePath(j, "image");
-  f.labels = r.RelativePath(j, "labels", false);
+  f.image = r.String(j, "image");
+  f.labels = r.String(j, "labels", false);
   if (j.contains("collisions"))
     f.collisions = r.Count(j, "collisions", limits::kMaxRecordingFrames);
   if (j.contains("command")) {
@@ -210,6 +195,21 @@ Expected<RecordedFrame> FrameFromJson(const std::string& line, const std::string
   }
   if (!r.status) return tl::unexpected(r.status.error());
   return f;
+}
+
+Expected<void> CheckInsideRecording(const RecordedFrame& frame, const std::string& where) {
+  for (const auto& [key, path] : {std::pair<const char*, const std::string&>{"image", frame.image},
+                                  {"labels", frame.labels}}) {
+    const std::filesystem::path p(path);
+    bool escapes = p.is_absolute() || path.find('\0') != std::string::npos;
+    for (const auto& part : p) escapes = escapes || part == "..";
+    if (escapes) {
+      return MakeError(ErrorCode::kParse,
+                       "{}: '{}' = '{}' must be a path inside the recording folder", where, key,
+                       path);
+    }
+  }
+  return {};
 }
 
 std::string HeaderToJson(const RecordingHeader& h) {
@@ -382,8 +382,11 @@ Expected<Recording> ReadRecording(const std::string& dir) {
       return MakeError(ErrorCode::kParse, "{}: more than the limit of {} frames", frames_path,
                        limits::kMaxRecordingFrames);
     }
-    auto f = FrameFromJson(line, fmt::format("{}:{}", frames_path, n));
+    const std::string where = fmt::format("{}:{}", frames_path, n);
+    auto f = FrameFromJson(line, where);
     if (!f) return tl::unexpected(f.error());
+    if (auto inside = CheckInsideRecording(*f, where); !inside)
+      return tl::unexpected(inside.error());
     rec.frames.push_back(std::move(*f));
   }
   return rec;

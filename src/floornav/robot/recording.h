@@ -85,6 +85,10 @@ struct Recording {
 // A last line without its newline (a write cut short by a crash) is ignored.
 Expected<Recording> ReadRecording(const std::string& dir);
 
+// kParse unless the frame's image and label paths stay inside a recording folder (relative, no
+// ".."); ReadRecording checks every frame. Other containers (MCAP) name images otherwise.
+Expected<void> CheckInsideRecording(const RecordedFrame& frame, const std::string& where);
+
 // JSON text of one frame line / the header (for tools and tests).
 std::string FrameToJson(const RecordedFrame& frame);
 Expected<RecordedFrame> FrameFromJson(const std::string& line, const std::string& where);
