@@ -47,9 +47,8 @@ TEST(ExplorationCliTest, TheFrontierStrategyMapsAValidationBuildingWithoutCollis
   EXPECT_GT(reachable, 100.0);
   EXPECT_NEAR(e["coverage"].get<double>(), mapped / reachable, 1e-6);
   if (Sanitized()) return;
-  // The robot maps the floor on its way instead of calling a metre of it complete (the old
-  // frontier choice: 1.4 % of a building's floor): a quarter of this one within 3 minutes, at
-  // less than 1.2 m driven per m2 mapped.
+  // The robot maps the floor on its way instead of calling a metre of it complete: a quarter
+  // of this building within 3 minutes, at less than 1.2 m driven per m2 mapped.
   EXPECT_GT(e["coverage"].get<double>(), 0.25);
   EXPECT_GT(e["distance_m"].get<double>(), 20.0);
   EXPECT_LT(e["distance_per_m2"].get<double>(), 1.2);
