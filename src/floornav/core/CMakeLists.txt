@@ -7,8 +7,8 @@ floornav_add_library(core
 # core_io: files, images, YAML configuration, logging and progress lines. Modules that read or
 # write files link it themselves (usually PRIVATE); algorithms never need it.
 floornav_add_library(core_io
-  SOURCES config.cc file_util.cc image_io.cc log.cc progress.cc
-  HEADERS config.h file_util.h image_io.h json_text.h log.h progress.h
+  SOURCES config.cc file_util.cc image_io.cc log.cc progress.cc stop_signals.cc
+  HEADERS config.h file_util.h image_io.h json_text.h log.h progress.h stop_signals.h
   DEPS floornav_core yaml-cpp opencv_core spdlog::spdlog nlohmann_json::nlohmann_json
   PRIVATE_DEPS opencv_imgproc opencv_imgcodecs)
 
@@ -22,3 +22,4 @@ target_compile_definitions(floornav_testing PRIVATE
 floornav_add_test(geometry_test DEPS floornav_core)
 floornav_add_test(config_test DEPS floornav_core_io)
 floornav_add_test(file_util_test DEPS floornav_core_io)
+floornav_add_test(stop_signals_test DEPS floornav_core_io)

@@ -3,9 +3,7 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
-#include <atomic>
 #include <chrono>
-#include <csignal>
 #include <cstdio>
 #include <memory>
 #include <thread>
@@ -13,6 +11,7 @@
 #include "floornav/camera/camera_file.h"
 #include "floornav/core/clock.h"
 #include "floornav/core/progress.h"
+#include "floornav/core/stop_signals.h"
 #include "floornav/eval/internal/report_json.h"
 #include "floornav/eval/phase.h"
 #include "floornav/eval/run_recorder.h"
@@ -25,9 +24,6 @@
 namespace floornav::eval {
 
 namespace {
-
-std::atomic<bool> g_interrupted{false};
-void OnInterrupt(int) { g_interrupted = true; }
 
 // The camera file; kConfig when it lacks the floor-to-robot calibration (phase 2).
 Expected<camera::CameraFile> LoadRobotCamera(const std::string& path,
@@ -196,9 +192,10 @@ Expected<void> Drive(RobotSession& s, bool show_progress, DriveLog& log) {
   long cycle = 0;
   robot::Odometry last_odometry;
   Expected<void> failure{};
-  g_interrupted = false;
-  auto previous_handler = std::signal(SIGINT, OnInterrupt);
-  while (RunSeconds(s, s.io.clock.Now()) < options.timeout_s && !g_interrupted) {
+  // Ctrl-C or SIGTERM end the loop at the next cycle; a second one too (never at once: the
+  // robot must be stopped below).
+  const StopSignals stop(StopSignals::SecondSignal::kSameAsFirst);
+  while (RunSeconds(s, s.io.clock.Now()) < options.timeout_s && !StopSignals::Requested()) {
     const Timestamp cycle_start = s.io.clock.Now();
     if (auto ok = s.io.base.Service(); !ok) {
       failure = ok;
@@ -233,7 +230,6 @@ Expected<void> Drive(RobotSession& s, bool show_progress, DriveLog& log) {
   }
   (void)s.io.base.Stop();
   (void)s.io.base.Service();
-  std::signal(SIGINT, previous_handler);
   if (s.recorder) (void)s.recorder->Close();
   progress.Finish(s.navigator.State().status_text);
   return failure;

@@ -114,18 +114,18 @@ struct RobotMissionIo {
 };
 
 // The mission proper on a connected robot: drives to the goal (or explores) until reached,
-// failed, the timeout, an outage over max_outage_s or Ctrl-C; stops the robot on every exit
-// path. Errors before driving (the recorder) are returned; an error while driving is the run's
-// outcome.
+// failed, the timeout, an outage over max_outage_s or Ctrl-C / SIGTERM (core/stop_signals.h);
+// stops the robot on every exit path. Errors before driving (the recorder) are returned; an
+// error while driving is the run's outcome.
 Expected<RobotMissionRun> DriveRobotMission(const RobotMissionOptions& options,
                                             const RunConfig& config,
                                             const camera::FloorCamera& camera, RobotMissionIo& io,
                                             bool show_progress);
 
 // Connects to the robot, drives to the goal (or explores) until reached, failed, the timeout or
-// Ctrl-C; stops the robot on every exit path. Errors before driving (the camera file, the
-// serial port, the camera) are returned; an error while driving ends the run and is its
-// outcome, the run's figures kept.
+// Ctrl-C / SIGTERM; stops the robot on every exit path. Errors before driving (the camera
+// file, the serial port, the camera) are returned; an error while driving ends the run and is
+// its outcome, the run's figures kept.
 Expected<RobotMissionRun> RunRobotMission(const RobotMissionOptions& options,
                                           const RunConfig& config, bool show_progress);
 
