@@ -65,6 +65,13 @@ floornav_add_cli_test(mission_cli_test SOURCES mission_cli_test.cc testing_cli.c
   DATA_CASES AcceptanceSubsetOnOfficeAndARealMap AcceptanceOnTheAcesBuildingMap
   SLOW_CASES OfficeMissionWritesItsFiles AcceptanceSubsetOnOffice AcceptanceStartsEveryGoal
              AcceptanceOnTheAcesBuildingMap AcceptanceContinuousKeepsOneEstimate)
+# `floornav mission` killed (SIGKILL) or stopped (SIGINT, SIGTERM) as a child process: the
+# autosave, the final files and the MCAP file (also read by @mcap/core in mcap_node_test).
+floornav_add_cli_test(mission_signals_cli_test SOURCES mission_signals_cli_test.cc testing_cli.cc
+  DEPS floornav_core_io floornav_mapping floornav_foxglove nlohmann_json::nlohmann_json
+  PROPERTIES FIXTURES_SETUP foxglove_mcap_files)
+target_compile_definitions(mission_signals_cli_test PRIVATE
+  FLOORNAV_MCAP_TEST_DIR="${CMAKE_BINARY_DIR}/foxglove-mcap")
 floornav_add_cli_test(mission_relocalization_cli_test SOURCES mission_relocalization_cli_test.cc
   testing_cli.cc DEPS floornav_core_io nlohmann_json::nlohmann_json LABELS slow)
 # A mission through the P2OS driver and emulator, recorded, then replayed and mapped.

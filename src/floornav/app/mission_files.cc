@@ -148,12 +148,18 @@ std::string RobotSensorsCsv(const std::vector<eval::RobotSensorRow>& rows) {
 Expected<void> WriteMissionFiles(const std::string& out_dir, const eval::MissionRun& run) {
   if (auto ok = EnsureDirectory(out_dir); !ok) return ok;
   const std::string dir = out_dir + "/";
-  if (auto ok = mapping::SaveRosMap(run.picture.map, dir + "map.yaml"); !ok) return ok;
   if (auto ok = mapping::SaveMapImage(DrawMissionMap(run.picture), dir + "map.png"); !ok) return ok;
   if (run.report.exploration) {
     const cv::Mat curve = DrawCoverageCurve(*run.report.exploration);
     if (auto ok = mapping::SaveMapImage(curve, dir + "coverage.png"); !ok) return ok;
   }
+  return WriteMissionState(out_dir, run);
+}
+
+Expected<void> WriteMissionState(const std::string& out_dir, const eval::MissionRun& run) {
+  if (auto ok = EnsureDirectory(out_dir); !ok) return ok;
+  const std::string dir = out_dir + "/";
+  if (auto ok = mapping::SaveRosMap(run.picture.map, dir + "map.yaml"); !ok) return ok;
   if (auto ok = WriteFileAtomic(dir + "trajectory.csv", TrajectoryCsv(run.picture.rows)); !ok)
     return ok;
   return WriteFileAtomic(dir + "report.json", JsonText(eval::ToJson(run.report), 2) + "\n");

@@ -29,8 +29,14 @@ std::string TrajectoryCsv(const std::vector<eval::TrajectoryRow>& rows);
 std::string RobotSensorsCsv(const std::vector<eval::RobotSensorRow>& rows);
 
 // DIR/map.yaml + map.pgm, map.png, trajectory.csv and report.json (and, for an exploration,
-// coverage.png); kIo on failure.
+// coverage.png); kIo on failure. The pictures first, then WriteMissionState's files.
 Expected<void> WriteMissionFiles(const std::string& dir, const eval::MissionRun& run);
+
+// What an autosave keeps (no pictures: they cost more than the rest together): DIR/map.yaml +
+// map.pgm (one pair), trajectory.csv, then report.json, each replaced atomically, so a process
+// killed at any instant leaves the files of one save or another, never a torn one. kIo on
+// failure.
+Expected<void> WriteMissionState(const std::string& dir, const eval::MissionRun& run);
 
 // The same files for a real robot's run (estimated poses only), and robot_sensors.csv.
 Expected<void> WriteRobotMissionFiles(const std::string& dir, const eval::RobotMissionRun& run);

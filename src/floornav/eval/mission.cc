@@ -35,6 +35,9 @@ struct Mission {
   std::mt19937_64& rng;
   PhaseProgress progress;
   MissionRun& run;
+  const MissionHooks& hooks;
+  std::chrono::steady_clock::time_point wall0;
+  double next_autosave_s = 0.0;  // simulated time of the next autosave
 };
 
 // The options with the goals given by name (goal_name, second_goal_name) looked up in the
@@ -126,7 +129,7 @@ void Explore(Mission& m, PhaseReport& phase2) {
   e.time_s = phase2.time_s;
   e.distance_m = phase2.distance_m;
   if (c.mapped_m2 > 0) e.distance_per_m2 = phase2.distance_m / c.mapped_m2;
-  e.timed_out = !Finished(m.rig.nav().State().mode);
+  e.timed_out = !Finished(m.rig.nav().State().mode) && !m.rig.StopRequested();
   if (e.timed_out) {
     m.rig.nav().Cancel();
     for (int i = 0; i < 10; ++i) m.rig.Cycle("explore");  // stop
@@ -160,8 +163,10 @@ PhaseReport GoToFirstGoal(Mission& m, const MissionGoals& goals) {
 void LookAround(Mission& m) {
   const double rate = m.config.nav.recovery.look_around_radps;
   const double t_turn = m.options.look_around_rad / rate;
-  for (double t = 0; t < t_turn; t += m.options.control_period_s) m.rig.Cycle("look-around", rate);
-  for (int i = 0; i < 10; ++i) m.rig.Cycle("look-around");  // settle
+  for (double t = 0; t < t_turn && !m.rig.StopRequested(); t += m.options.control_period_s)
+    m.rig.Cycle("look-around", rate);
+  for (int i = 0; i < 10 && !m.rig.StopRequested(); ++i) m.rig.Cycle("look-around");  // settle
+  if (m.rig.StopRequested()) return;
   m.run.report.notes.push_back(fmt::format(
       "after the first goal the robot turned {:.0f} deg in place to map its surroundings",
       RadToDeg(m.options.look_around_rad)));
@@ -215,7 +220,8 @@ void CarryAndRelocalize(Mission& m, const KidnapChoice& choice, const mapping::O
 // kidnapping to a place the built map knows (skipped, and said, when there is none).
 void Kidnap(Mission& m, const PhaseReport& phase2, Point2 start, std::optional<Point2> goal2) {
   if (phase2.reached && m.options.look_around_rad > 0) LookAround(m);
-  if (phase2.reached && m.options.survey_s > 0) Survey(m);
+  if (phase2.reached && m.options.survey_s > 0 && !m.rig.StopRequested()) Survey(m);
+  if (m.rig.StopRequested()) return;
   const mapping::OccupancyGrid built = m.rig.nav().MapSnapshot();
   auto choice = PickKidnapPose(m.rng, m.truth, built, m.rig.sim().TruePose().translation(),
                                m.rig.sim(), m.config.nav.mapping.frame.max_range_m);
@@ -228,14 +234,80 @@ void Kidnap(Mission& m, const PhaseReport& phase2, Point2 start, std::optional<P
   CarryAndRelocalize(m, *choice, built, start, goal2);
 }
 
-// The run's totals, the notes on phases not reached and on the recording, and what the output
-// files show.
-void FinishRun(Mission& m) {
-  MissionReport& report = m.run.report;
+// The run's totals up to now.
+void FillTotals(Mission& m, MissionReport& report) {
   Rig& r = m.rig;
   report.sim_time_s = r.sim().TimeS();
   report.total_collisions = r.sim().CollisionCount();
   report.median_cycle_ms = internal::Median(r.cycle_ms());
+}
+
+// What the map picture shows now: the navigator's map, every cycle's row, the robot.
+void FillPicture(Rig& r, RunPicture& picture) {
+  picture.map = r.nav().MapSnapshot();
+  picture.rows = r.rows();
+  picture.robot = r.sim().TruePose();
+  picture.robot_radius_m = PictureRadiusM(r.sim());
+}
+
+// The run so far, as an autosave keeps it: the phases finished, the notes and totals of this
+// moment, the path being followed as the last path.
+MissionRun SoFar(Mission& m) {
+  MissionRun so_far;
+  so_far.report = m.run.report;
+  so_far.report.complete = false;
+  FillTotals(m, so_far.report);
+  so_far.report.wall_time_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - m.wall0).count();
+  so_far.picture.paths = m.run.picture.paths;
+  so_far.picture.goals = m.run.picture.goals;
+  const nav::NavigatorState state = m.rig.nav().State();
+  if (!state.path.waypoints.empty()) so_far.picture.paths.push_back(state.path.waypoints);
+  FillPicture(m.rig, so_far.picture);
+  return so_far;
+}
+
+// After every driving cycle: a stop request ends the run; else the autosave, when its time has
+// come. Reads the run's state only, so the run is the same with or without it.
+void WatchCycle(Mission& m) {
+  if (m.rig.StopRequested()) return;
+  if (m.hooks.stop) {
+    if (auto why = m.hooks.stop()) {
+      m.run.report.interrupted_by = *why;
+      m.rig.RequestStop();
+      return;
+    }
+  }
+  const double period = m.options.autosave_period_s;
+  if (!m.hooks.autosave || period <= 0) return;
+  const double t = m.rig.sim().TimeS();
+  if (t + 1e-9 < m.next_autosave_s) return;
+  m.next_autosave_s = t + period;
+  m.hooks.autosave(SoFar(m));
+}
+
+// The caller's cycle hooks with WatchCycle after its own after_cycle.
+CycleHooks WatchedHooks(Mission& m, CycleHooks caller) {
+  CycleHooks hooks = std::move(caller);
+  hooks.after_cycle = [&m, after = std::move(hooks.after_cycle)](
+                          Rig& rig, const nav::SensorInputs& in, nav::VelocityCommand command) {
+    if (after) after(rig, in, command);
+    WatchCycle(m);
+  };
+  return hooks;
+}
+
+// The run's totals, the notes on phases not reached, on a stop and on the recording, and what
+// the output files show.
+void FinishRun(Mission& m) {
+  MissionReport& report = m.run.report;
+  Rig& r = m.rig;
+  FillTotals(m, report);
+  if (!report.interrupted_by.empty())
+    report.notes.push_back(fmt::format(
+        "stopped by {} after {:.1f} s simulated: the phase in progress is reported as it stood, "
+        "the later phases were not run",
+        report.interrupted_by, report.sim_time_s));
   for (const auto& p : report.phases)
     if (!p.reached && p.name != "survey")  // a survey has no goal: it ends on time
       report.notes.push_back(fmt::format("phase {} not reached: {}", p.name, p.status));
@@ -247,16 +319,13 @@ void FinishRun(Mission& m) {
         frames ? fmt::format("recorded {} frames in {}", *frames, m.options.record_dir)
                : "the recording stopped early: " + frames.error().ToString());
   }
-  m.run.picture.map = r.nav().MapSnapshot();
-  m.run.picture.rows = r.rows();
-  m.run.picture.robot = r.sim().TruePose();
-  m.run.picture.robot_radius_m = PictureRadiusM(r.sim());
+  FillPicture(r, m.run.picture);
 }
 
 }  // namespace
 
 Expected<MissionRun> RunMission(const MissionOptions& options, const RunConfig& config,
-                                bool show_progress, CycleHooks hooks) {
+                                bool show_progress, MissionHooks hooks) {
   const auto wall0 = std::chrono::steady_clock::now();
   MissionRun run;
   run.report.robot = options.robot;
@@ -283,13 +352,14 @@ Expected<MissionRun> RunMission(const MissionOptions& options, const RunConfig& 
   auto rig = Rig::Create(*world, config.sim, config.nav, *camera, options.robot,
                          options.control_period_s, options.frame_every);
   if (!rig) return tl::unexpected(rig.error());
-  (*rig)->SetHooks(std::move(hooks));
   if (!options.record_dir.empty()) {
     if (auto ok = (*rig)->StartRecording(options.record_dir, config.sim); !ok)
       return tl::unexpected(Annotate(ok.error(), "--record"));
   }
   std::mt19937_64 rng(options.seed ^ config.random_seed);
-  Mission m{options, config, *truth, **rig, rng, {}, run};
+  Mission m{options, config, *truth, **rig, rng, {}, run, hooks, wall0};
+  m.next_autosave_s = m.rig.sim().TimeS() + options.autosave_period_s;
+  m.rig.SetHooks(WatchedHooks(m, std::move(hooks.cycle)));
 
   // Goals: given, the world's, or random reachable ones.
   const Pose2 start = m.rig.sim().TruePose();
@@ -303,7 +373,8 @@ Expected<MissionRun> RunMission(const MissionOptions& options, const RunConfig& 
   // 2. Go to the goal (or explore) from a known start.
   const PhaseReport phase2 = GoToFirstGoal(m, *goals);
   // 3. Kidnapped: carried to an unknown pose, localize against the map built so far.
-  if (options.kidnap) Kidnap(m, phase2, start.translation(), goals->second);
+  if (options.kidnap && !m.rig.StopRequested())
+    Kidnap(m, phase2, start.translation(), goals->second);
   const nav::NavigatorState final_state = m.rig.nav().State();
   if (!final_state.path.waypoints.empty()) run.picture.paths.push_back(final_state.path.waypoints);
   progress.Finish(final_state.status_text);

@@ -10,9 +10,13 @@
 // The report's figures are measured against the simulator's ground truth: the true pose, the
 // collision counter and the true map (sim::RasterizeWorld) with the same planner for the
 // shortest path. The run returns what the output files show; it writes none (except the
-// recording, MissionOptions::record_dir, which is written as the run goes).
+// recording, MissionOptions::record_dir, which is written as the run goes): the caller keeps
+// the autosaves it is handed and writes the final files.
 #pragma once
 
+#include <functional>
+#include <optional>
+#include <string>
 #include <vector>
 
 #include "floornav/core/error.h"
@@ -32,11 +36,23 @@ struct MissionRun {
   RunPicture picture;
 };
 
+// What the caller hooks into a run; every member may be empty. All are called on the run's
+// thread, after a driving cycle's command (CycleHooks::after_cycle's instant).
+struct MissionHooks {
+  CycleHooks cycle;  // watch and steer the driving phases' cycles (a live view, a recording)
+  // Every MissionOptions::autosave_period_s simulated seconds of driving: the run so far (the
+  // phases finished, the totals, the map, the trajectory, the report's `complete` false).
+  std::function<void(const MissionRun& so_far)> autosave;
+  // Polled every cycle; a reason ("SIGINT") ends the run at that cycle: the phase in progress is
+  // reported as it stands, the later ones are not run, report.interrupted_by says why.
+  std::function<std::optional<std::string>()> stop;
+};
+
 // Runs the mission; a progress display on stderr when show_progress. Errors: bad world or
 // camera file (kNotFound, kParse, kConfig), a named goal the world lacks (kUsage), a goal that
 // is blocked or cannot be reached (kGoalBlocked, kNoPath), the recording cannot start (kIo).
-// `hooks` watch and steer the driving phases' cycles (a live view, a recording).
+// A run stopped through hooks.stop is no error: it returns the run so far.
 Expected<MissionRun> RunMission(const MissionOptions& options, const RunConfig& config,
-                                bool show_progress, CycleHooks hooks = {});
+                                bool show_progress, MissionHooks hooks = {});
 
 }  // namespace floornav::eval

@@ -36,7 +36,12 @@ struct MissionOptions {
   double control_period_s = 0.1;   // one navigator cycle and simulator step
   int frame_every = 2;             // a camera frame every this many cycles
   double phase_timeout_s = 300.0;  // simulated seconds per driving phase
-  std::uint64_t seed = 1;          // random goals and the kidnapping pose
+  // Every this many simulated seconds of driving, the run so far is handed to the caller to keep
+  // (`floornav mission` writes map, trajectory and report, the report marked "complete":
+  // false), so a killed process loses at most this much; 0 = never. It only reads the run's
+  // state: the run is the same with or without it.
+  double autosave_period_s = 5.0;
+  std::uint64_t seed = 1;  // random goals and the kidnapping pose
   // A simulated calibration worse than this against the true camera is reported and replaced
   // by the exact camera (a wrong camera warps the map and the phases would test nothing else).
   double max_calibration_error_m = 0.05;
@@ -60,13 +65,14 @@ void VisitFields(MissionOptions& o, V& v) {
   v("control_period_s", o.control_period_s);
   v("frame_every", o.frame_every);
   v("phase_timeout_s", o.phase_timeout_s);
+  v("autosave_period_s", o.autosave_period_s);
   v("seed", o.seed);
   v("max_calibration_error_m", o.max_calibration_error_m);
   v("max_calibration_alpha_error_deg", o.max_calibration_alpha_error_deg);
 }
 
-// kConfig naming the field: periods and timeouts positive, frame_every >= 1, the look-around
-// and survey not negative, the calibration limits positive.
+// kConfig naming the field: periods and timeouts positive, frame_every >= 1, the look-around,
+// the survey and the autosave period not negative, the calibration limits positive.
 Expected<void> Validate(const MissionOptions& o);
 
 }  // namespace floornav::eval

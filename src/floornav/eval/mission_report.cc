@@ -69,6 +69,8 @@ json ToJson(const ExplorationReport& e) {
 
 json ToJson(const MissionReport& r) {
   json j;
+  j["complete"] = r.complete;
+  j["interrupted_by"] = r.interrupted_by.empty() ? json(nullptr) : json(r.interrupted_by);
   j["world"] = r.world;
   j["robot"] = r.robot;
   j["camera_source"] = r.camera_source;
@@ -90,6 +92,8 @@ json ToJson(const MissionReport& r) {
 std::string Summary(const MissionReport& r) {
   std::string s =
       fmt::format("mission on {} ({} robot), camera: {}\n", r.world, r.robot, r.camera_source);
+  if (!r.interrupted_by.empty())
+    s += fmt::format("  stopped by {} after {:.0f} s simulated\n", r.interrupted_by, r.sim_time_s);
   for (const auto& p : r.phases) {
     const bool survey = p.name == "survey";  // no goal: it ends on time
     s += fmt::format("  {:<10} {:<8} {:5.1f} s  {:5.1f} m", p.name,

@@ -52,6 +52,11 @@ struct MissionReport {
   std::optional<Pose2> kidnap_pose;              // where the robot was carried (true pose)
   std::vector<std::string> notes;                // honest remarks (fallbacks, weak phases)
   std::optional<ExplorationReport> exploration;  // with --explore
+  // false in an autosave (the run was still going: the phases so far, the totals at that
+  // moment); true in the report of a run that ended, on its own or stopped.
+  bool complete = true;
+  // What stopped the run before its end ("SIGINT", "SIGTERM"); empty when it ended on its own.
+  std::string interrupted_by;
 };
 
 nlohmann::json ToJson(const PhaseReport& phase);

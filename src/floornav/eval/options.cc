@@ -31,6 +31,7 @@ Expected<void> Validate(const MissionOptions& o) {
        {Positive(o.control_period_s, "control_period_s"),
         Positive(o.phase_timeout_s, "phase_timeout_s"), AtLeastOne(o.frame_every, "frame_every"),
         NotNegative(o.look_around_rad, "look_around_rad"), NotNegative(o.survey_s, "survey_s"),
+        NotNegative(o.autosave_period_s, "autosave_period_s"),
         Positive(o.max_calibration_error_m, "max_calibration_error_m"),
         Positive(o.max_calibration_alpha_error_deg, "max_calibration_alpha_error_deg")})
     if (!ok) return ok;

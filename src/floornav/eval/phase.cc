@@ -46,7 +46,9 @@ void JudgeOutcome(Rig& rig, double timeout_s, const GroundTruth& truth, PhaseRep
   report.status = s.status_text;
   report.reached = s.mode == nav::Mode::kReached;
   report.claimed_reached = report.reached;
-  if (!Finished(s.mode))
+  if (!Finished(s.mode) && rig.StopRequested())
+    report.status = fmt::format("stopped on request: {}", s.status_text);
+  else if (!Finished(s.mode))
     report.status = fmt::format("timed out after {:.0f} s: {}", timeout_s, s.status_text);
   if (!report.goal) return;
   report.goal_error_m = Distance(rig.sim().TruePose().translation(), *report.goal);
@@ -87,7 +89,7 @@ void RunPhase(Rig& rig, const std::string& name, double timeout_s, PhaseProgress
       if (*progress.done % 10 == 0)
         progress.progress->Update(*progress.done, fmt::format("{}: {}", name, s.status_text));
     }
-    if (Finished(s.mode)) break;
+    if (Finished(s.mode) || rig.StopRequested()) break;
   }
   begin.Finish(rig, truth, report);
   JudgeOutcome(rig, timeout_s, truth, report);

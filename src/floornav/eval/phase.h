@@ -72,10 +72,10 @@ struct PhaseProgress {
   long* done = nullptr;
 };
 
-// Drives until the navigator finishes or the timeout; fills the common phase figures, the
-// localization time and error (when the navigator localizes during the phase) and, for a phase
-// with a goal, whether it was truly reached and the path ratio. `after_cycle` (optional) runs
-// after every cycle (an exploration's coverage samples).
+// Drives until the navigator finishes, the timeout or Rig::StopRequested; fills the common phase
+// figures, the localization time and error (when the navigator localizes during the phase) and, for
+// a phase with a goal, whether it was truly reached and the path ratio. `after_cycle` (optional)
+// runs after every cycle (an exploration's coverage samples).
 void RunPhase(Rig& rig, const std::string& name, double timeout_s, PhaseProgress progress,
               PhaseReport& report, const GroundTruth& truth,
               const std::function<void()>& after_cycle = {});

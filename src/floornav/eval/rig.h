@@ -92,6 +92,11 @@ class Rig {
 
   void SetHooks(CycleHooks hooks) { hooks_ = std::move(hooks); }
 
+  // Asks the run to end (a signal): the phase loops stop after the cycle in progress, and the
+  // run reports what it has. Stays set.
+  void RequestStop() { stop_requested_ = true; }
+  bool StopRequested() const { return stop_requested_; }
+
   // Records every camera frame of the cycles to come in DIR (RunRecorder).
   Expected<void> StartRecording(const std::string& dir, const sim::SimulatorOptions& sim_options);
   // Closes the recording; the first write error of the run, if any. Returns the frame count.
@@ -133,6 +138,7 @@ class Rig {
   std::unique_ptr<RunRecorder> recorder_;
   Expected<void> record_status_{};
   CycleHooks hooks_;
+  bool stop_requested_ = false;
 };
 
 }  // namespace floornav::eval

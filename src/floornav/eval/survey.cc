@@ -31,7 +31,7 @@ int SurveyRoom(Rig& r, double survey_s, const GroundTruth& truth, PhaseProgress 
   };
   const nav::SurveyOptions survey;
   nav::Explorer explorer{nav::ExploreOptions{}};
-  while (left() > 3.0) {
+  while (left() > 3.0 && !r.StopRequested()) {
     const Point2 robot = r.nav().State().T_map_base.translation();
     const auto target = explorer.NextSurveyTarget(r.nav().MapSnapshot(), centre, robot, survey);
     if (!target) break;
@@ -39,7 +39,7 @@ int SurveyRoom(Rig& r, double survey_s, const GroundTruth& truth, PhaseProgress 
     if (!r.nav().SetGoal(*target)) continue;
     const double start = sim.TimeS();
     while (left() > 0 && sim.TimeS() - start < 25.0 && !Finished(r.nav().State().mode) &&
-           Distance(r.nav().State().T_map_base.translation(), *target) > 1.2)
+           !r.StopRequested() && Distance(r.nav().State().T_map_base.translation(), *target) > 1.2)
       cycle();
     r.nav().Cancel();
   }

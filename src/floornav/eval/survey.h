@@ -25,8 +25,9 @@ std::optional<Point2> NextSurveyTarget(const mapping::OccupancyGrid& map, Point2
 // From where the robot stands, it drives (the navigator plans and follows on its own map)
 // towards the explorer's next survey target (nav::SurveyOptions' defaults) until it is within 1.2 m
 // of it (the camera looks at the unmapped walls behind it on the way), then towards the next one,
-// within survey_s simulated seconds. No turning in place (the pose tracker drifts in heading while
-// the robot turns on the spot). Fills the phase "survey"; returns the number of targets driven to.
+// within survey_s simulated seconds (or until Rig::StopRequested). No turning in place (the pose
+// tracker drifts in heading while the robot turns on the spot). Fills the phase "survey"; returns
+// the number of targets driven to.
 int SurveyRoom(Rig& r, double survey_s, const GroundTruth& truth, PhaseProgress progress,
                PhaseReport& report);
 

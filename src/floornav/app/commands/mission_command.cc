@@ -12,6 +12,7 @@
 #include "floornav/core/config.h"
 #include "floornav/core/json_text.h"
 #include "floornav/core/log.h"
+#include "floornav/core/stop_signals.h"
 #include "floornav/eval/mission.h"
 #include "floornav/eval/robot_mission.h"
 #include "floornav/foxglove/run_streams.h"
@@ -89,6 +90,7 @@ struct MissionArgs {
   CLI::Option* record = nullptr;
   CLI::Option* seed = nullptr;
   CLI::Option* timeout = nullptr;
+  CLI::Option* autosave = nullptr;
 };
 
 // The config's mission options with the given flags applied over them.
@@ -112,6 +114,7 @@ Expected<eval::MissionOptions> ApplyFlags(const MissionArgs& a, eval::MissionOpt
   if (a.record->count()) o.record_dir = a.flags.record_dir;
   if (a.seed->count()) o.seed = a.flags.seed;
   if (a.timeout->count()) o.phase_timeout_s = a.flags.phase_timeout_s;
+  if (a.autosave->count()) o.autosave_period_s = a.flags.autosave_period_s;
   if (!a.camera.empty()) o.camera_file = a.camera;
   if (a.no_kidnap) o.kidnap = false;
   return o;
@@ -155,6 +158,12 @@ void AddMissionFlags(CLI::App& cmd, MissionArgs& a) {
                   ->check(CLI::PositiveNumber)
                   ->capture_default_str();
   cmd.add_flag("--no-kidnap", a.no_kidnap, "skip phase 3 (kidnapping and relocalization)");
+  a.autosave = cmd.add_option("--autosave", a.flags.autosave_period_s,
+                              "write map, trajectory and report (\"complete\": false) into --out "
+                              "every this many simulated seconds while driving (0: only at the "
+                              "end)")
+                   ->check(CLI::NonNegativeNumber)
+                   ->capture_default_str();
   cmd.add_option("--mcap", a.streams.mcap_path,
                  "also record the run to this MCAP file (Foxglove's channels and the raw inputs "
                  "`floornav replay` reads; docs/foxglove.md)");
@@ -283,6 +292,23 @@ void AddStreamNotes(const MissionArgs& a, foxglove::RunStreams& streams,
   }
 }
 
+// The autosave hook: the run so far into DIR (WriteMissionState). A failed save is said once
+// and the run goes on: the next save may succeed, and the final write reports its own error.
+std::function<void(const eval::MissionRun&)> AutosaveTo(const std::string& dir) {
+  return [dir, warned = false](const eval::MissionRun& so_far) mutable {
+    if (auto ok = WriteMissionState(dir, so_far); !ok && !warned) {
+      spdlog::warn("autosave into {} failed (the run goes on): {}", dir, ok.error().ToString());
+      warned = true;
+    }
+  };
+}
+
+// The stop hook: the name of the signal StopSignals caught, once one did.
+std::optional<std::string> SignalStop() {
+  if (!StopSignals::Requested()) return std::nullopt;
+  return StopSignals::Name(StopSignals::Signal());
+}
+
 Expected<void> RunInSimulator(const MissionArgs& a, const eval::MissionOptions& o,
                               const FloornavConfig& config, const GlobalOptions& globals) {
   if (o.robot != "sim" && o.robot != "p2os-sim")
@@ -295,9 +321,17 @@ Expected<void> RunInSimulator(const MissionArgs& a, const eval::MissionOptions& 
     if (!opened) return tl::unexpected(opened.error());
     streams = std::move(*opened);
   }
-  auto run = eval::RunMission(o, run_config, !a.no_progress && !globals.json,
-                              streams ? StreamHooks(*streams) : eval::CycleHooks{});
+  // Ctrl-C or SIGTERM: the run ends at the next cycle and writes its files as at the end (the
+  // MCAP file finished), then exits with StopSignals::ExitCode; a second one exits at once.
+  const StopSignals stop;
+  eval::MissionHooks hooks;
+  if (streams) hooks.cycle = StreamHooks(*streams);
+  hooks.autosave = AutosaveTo(a.out_dir);
+  hooks.stop = SignalStop;
+  auto run = eval::RunMission(o, run_config, !a.no_progress && !globals.json, std::move(hooks));
   if (!run) return tl::unexpected(run.error());
+  if (!run->report.interrupted_by.empty())
+    SetExitStatus(StopSignals::ExitCode(StopSignals::Signal()));
   if (streams) AddStreamNotes(a, *streams, run->report);
   if (auto ok = WriteMissionFiles(a.out_dir, *run); !ok) return ok;
   if (globals.json) {

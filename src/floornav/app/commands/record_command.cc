@@ -10,6 +10,7 @@
 #include "floornav/app/config.h"
 #include "floornav/core/image_io.h"
 #include "floornav/core/progress.h"
+#include "floornav/core/stop_signals.h"
 #include "floornav/foxglove/bridge.h"
 #include "floornav/robot/recording.h"
 #include "floornav/sim/camera_model.h"
@@ -186,30 +187,43 @@ FLOORNAV_COMMAND(record, "record",
       ++index;
       return true;
     };
+    // Ctrl-C or SIGTERM end the drive at the next tick; the recording is closed as at the end
+    // (the MCAP file's summary written) and the exit status says which signal stopped it.
+    const StopSignals stop;
     if (!record_frame(simulator)) return status;
     sim::WaypointDriveOptions drive;
     drive.linear_mps = args->speed_mps;
     drive.control_period_s = args->period_s;
     auto driven = sim::DriveWaypoints(simulator, *path, drive, [&](sim::Simulator& s) {
+      if (StopSignals::Requested()) return false;
       ++tick;
       if (tick % args->every != 0) return true;
       return record_frame(s);
     });
     if (!status) return status;
     if (!driven) return tl::unexpected(driven.error());
+    if (writer) {
+      if (auto ok = writer->Close(); !ok) return ok;
+    }
     if (mcap) {
       if (auto ok = mcap->Finish(); !ok) return tl::unexpected(Annotate(ok.error(), "--mcap"));
     }
     const std::string where = args->out.empty()    ? args->mcap
                               : args->mcap.empty() ? args->out
                                                    : args->out + " and " + args->mcap;
+    const int signal = StopSignals::Signal();
     if (globals.json) {
-      std::printf("{\"frames\": %d, \"time_s\": %.3f, \"collisions\": %d}\n", index,
-                  simulator.TimeS(), simulator.CollisionCount());
+      std::printf(
+          "{\"frames\": %d, \"time_s\": %.3f, \"collisions\": %d%s}\n", index, simulator.TimeS(),
+          simulator.CollisionCount(),
+          signal ? fmt::format(", \"interrupted_by\": \"{}\"", StopSignals::Name(signal)).c_str()
+                 : "");
     } else {
-      std::printf("recorded %d frames, %.1f s simulated, %d collisions -> %s\n", index,
-                  simulator.TimeS(), simulator.CollisionCount(), where.c_str());
+      std::printf("recorded %d frames, %.1f s simulated, %d collisions -> %s%s\n", index,
+                  simulator.TimeS(), simulator.CollisionCount(), where.c_str(),
+                  signal ? (" (stopped by " + StopSignals::Name(signal) + ")").c_str() : "");
     }
+    if (signal) SetExitStatus(StopSignals::ExitCode(signal));
     return {};
   };
 }
