@@ -218,6 +218,28 @@ TEST(MissionSignalsCliTest, SigtermWritesTheFinalFilesAndFinishesTheMcapFile) {
   ExpectACleanStop(SIGTERM, "SIGTERM");
 }
 
+// `floornav record` stopped by SIGINT: the frames so far, a whole MCAP file, exit 130.
+TEST(MissionSignalsCliTest, RecordStoppedBySigintClosesItsRecordings) {
+  floornav::testing::TempDir dir;
+  Child child(dir.path(), {"record", "--world", "office", "--path", "3,7.5;18,7.5;18,2", "--out",
+                           dir.File("rec"), "--mcap", dir.File("rec.mcap")});
+  ASSERT_TRUE(child.started());
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::minutes(3);
+  while (child.Running() && std::chrono::steady_clock::now() < deadline &&
+         ReadTextFile(dir.File("rec/frames.jsonl")).size() < 2000)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  ASSERT_TRUE(child.Running()) << child.Stderr();
+  child.Signal(SIGINT);
+  const int status = child.Wait();
+  ASSERT_TRUE(WIFEXITED(status)) << status;
+  EXPECT_EQ(WEXITSTATUS(status), 130) << child.Stderr();
+  EXPECT_NE(ReadTextFile(dir.File("stdout.txt")).find("stopped by SIGINT"), std::string::npos);
+  auto reader = foxglove::McapReader::Open(dir.File("rec.mcap"));
+  ASSERT_TRUE(reader) << reader.error().ToString();
+  auto verified = (*reader)->Verify();
+  EXPECT_TRUE(verified) << verified.error().ToString();
+}
+
 // The same short run with and without autosaves: the same trajectory and report (but for
 // the wall-clock fields).
 TEST(MissionSignalsCliTest, TheAutosaveDoesNotChangeTheRun) {
