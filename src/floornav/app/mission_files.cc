@@ -6,9 +6,11 @@
 #include <cctype>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
+#include <utility>
 
 #include "floornav/core/file_util.h"
 #include "floornav/core/json_text.h"
+#include "floornav/core/log.h"
 #include "floornav/mapping/map_image.h"
 #include "floornav/mapping/map_io.h"
 
@@ -163,6 +165,53 @@ Expected<void> WriteMissionState(const std::string& out_dir, const eval::Mission
   if (auto ok = WriteFileAtomic(dir + "trajectory.csv", TrajectoryCsv(run.picture.rows)); !ok)
     return ok;
   return WriteFileAtomic(dir + "report.json", JsonText(eval::ToJson(run.report), 2) + "\n");
+}
+
+AutosaveWriter::AutosaveWriter(std::string dir)
+    : dir_(std::move(dir)), thread_([this] { Loop(); }) {}
+
+AutosaveWriter::~AutosaveWriter() { Finish(); }
+
+void AutosaveWriter::Save(eval::MissionRun so_far) {
+  {
+    const std::lock_guard lock(mutex_);
+    if (finishing_) return;
+    pending_ = std::move(so_far);
+  }
+  wake_.notify_one();
+}
+
+void AutosaveWriter::Finish() {
+  {
+    const std::lock_guard lock(mutex_);
+    finishing_ = true;
+  }
+  wake_.notify_one();
+  if (thread_.joinable()) thread_.join();
+}
+
+int AutosaveWriter::saves_written() const {
+  const std::lock_guard lock(mutex_);
+  return written_;
+}
+
+void AutosaveWriter::Loop() {
+  std::unique_lock lock(mutex_);
+  for (;;) {
+    wake_.wait(lock, [this] { return pending_ || finishing_; });
+    if (!pending_) return;  // finishing, nothing left to write
+    const eval::MissionRun run = std::move(*pending_);
+    pending_.reset();
+    lock.unlock();
+    const auto ok = WriteMissionState(dir_, run);
+    lock.lock();
+    if (ok) {
+      ++written_;
+    } else if (!warned_) {
+      spdlog::warn("autosave into {} failed (the run goes on): {}", dir_, ok.error().ToString());
+      warned_ = true;
+    }
+  }
 }
 
 Expected<void> WriteRobotMissionFiles(const std::string& out_dir,

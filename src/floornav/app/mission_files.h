@@ -2,8 +2,12 @@
 // trajectories (CSV) and reports (JSON), written from what the eval runners return.
 #pragma once
 
+#include <condition_variable>
+#include <mutex>
 #include <opencv2/core.hpp>
+#include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "floornav/core/error.h"
@@ -37,6 +41,36 @@ Expected<void> WriteMissionFiles(const std::string& dir, const eval::MissionRun&
 // killed at any instant leaves the files of one save or another, never a torn one. kIo on
 // failure.
 Expected<void> WriteMissionState(const std::string& dir, const eval::MissionRun& run);
+
+// Writes a run's autosaves (WriteMissionState) on a thread of its own, so the run does not wait
+// for the disk (every file is flushed to disk before its rename). A save handed over while the
+// last one is still being written waits as the pending one; a newer one replaces it (only the
+// newest state matters). A failed save is said once (a warning) and the next one is tried.
+// Finish() (and the destructor) returns once the pending save is written: after it, nothing
+// more is written into DIR, so the final files that follow are never overwritten by a save.
+class AutosaveWriter {
+ public:
+  explicit AutosaveWriter(std::string dir);
+  ~AutosaveWriter();
+  AutosaveWriter(const AutosaveWriter&) = delete;
+  AutosaveWriter& operator=(const AutosaveWriter&) = delete;
+
+  void Save(eval::MissionRun so_far);
+  void Finish();
+  int saves_written() const;
+
+ private:
+  void Loop();
+
+  const std::string dir_;
+  mutable std::mutex mutex_;
+  std::condition_variable wake_;
+  std::optional<eval::MissionRun> pending_;
+  bool finishing_ = false;
+  bool warned_ = false;
+  int written_ = 0;
+  std::thread thread_;  // last: started once the members above exist
+};
 
 // The same files for a real robot's run (estimated poses only), and robot_sensors.csv.
 Expected<void> WriteRobotMissionFiles(const std::string& dir, const eval::RobotMissionRun& run);

@@ -61,6 +61,25 @@ TEST(MissionStateTest, AnAutosaveWritesTheMapPairTrajectoryAndReportButNoPicture
   EXPECT_TRUE(report.at("interrupted_by").is_null());
 }
 
+// Saves handed over faster than the disk takes them: the newest is on disk once Finish returns,
+// and nothing is written after it.
+TEST(MissionStateTest, TheAutosaveWriterLeavesTheNewestSaveAndNothingAfterFinish) {
+  floornav::testing::TempDir dir;
+  AutosaveWriter writer(dir.File("out"));
+  for (int i = 1; i <= 20; ++i) {
+    eval::MissionRun run = SmallRun();
+    run.report.complete = false;
+    run.report.sim_time_s = i;
+    writer.Save(std::move(run));
+  }
+  writer.Finish();
+  EXPECT_GE(writer.saves_written(), 1);
+  const auto report = nlohmann::json::parse(*ReadFile(dir.File("out/report.json")));
+  EXPECT_EQ(report.at("sim_time_s"), 20.0);
+  writer.Save(SmallRun());  // ignored: finished
+  EXPECT_EQ(nlohmann::json::parse(*ReadFile(dir.File("out/report.json"))).at("complete"), false);
+}
+
 // A note naming a path that is not UTF-8 (a recording folder's name): the report is written,
 // the bad byte replaced by U+FFFD, never an exception that loses the report.
 TEST(MissionStateTest, TheFinalReportIsWrittenWhenAFieldIsNotUtf8) {

@@ -42,7 +42,7 @@ struct MissionHooks {
   CycleHooks cycle;  // watch and steer the driving phases' cycles (a live view, a recording)
   // Every MissionOptions::autosave_period_s simulated seconds of driving: the run so far (the
   // phases finished, the totals, the map, the trajectory, the report's `complete` false).
-  std::function<void(const MissionRun& so_far)> autosave;
+  std::function<void(MissionRun so_far)> autosave;
   // Polled every cycle; a reason ("SIGINT") ends the run at that cycle: the phase in progress is
   // reported as it stands, the later ones are not run, report.interrupted_by says why.
   std::function<std::optional<std::string>()> stop;

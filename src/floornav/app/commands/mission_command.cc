@@ -292,17 +292,6 @@ void AddStreamNotes(const MissionArgs& a, foxglove::RunStreams& streams,
   }
 }
 
-// The autosave hook: the run so far into DIR (WriteMissionState). A failed save is said once
-// and the run goes on: the next save may succeed, and the final write reports its own error.
-std::function<void(const eval::MissionRun&)> AutosaveTo(const std::string& dir) {
-  return [dir, warned = false](const eval::MissionRun& so_far) mutable {
-    if (auto ok = WriteMissionState(dir, so_far); !ok && !warned) {
-      spdlog::warn("autosave into {} failed (the run goes on): {}", dir, ok.error().ToString());
-      warned = true;
-    }
-  };
-}
-
 // The stop hook: the name of the signal StopSignals caught, once one did.
 std::optional<std::string> SignalStop() {
   if (!StopSignals::Requested()) return std::nullopt;
@@ -324,11 +313,13 @@ Expected<void> RunInSimulator(const MissionArgs& a, const eval::MissionOptions& 
   // Ctrl-C or SIGTERM: the run ends at the next cycle and writes its files as at the end (the
   // MCAP file finished), then exits with StopSignals::ExitCode; a second one exits at once.
   const StopSignals stop;
+  AutosaveWriter autosave(a.out_dir);
   eval::MissionHooks hooks;
   if (streams) hooks.cycle = StreamHooks(*streams);
-  hooks.autosave = AutosaveTo(a.out_dir);
+  hooks.autosave = [&autosave](eval::MissionRun so_far) { autosave.Save(std::move(so_far)); };
   hooks.stop = SignalStop;
   auto run = eval::RunMission(o, run_config, !a.no_progress && !globals.json, std::move(hooks));
+  autosave.Finish();  // no save after this: the final files follow
   if (!run) return tl::unexpected(run.error());
   if (!run->report.interrupted_by.empty())
     SetExitStatus(StopSignals::ExitCode(StopSignals::Signal()));
