@@ -235,8 +235,7 @@ void Kidnap(Mission& m, const PhaseReport& phase2, Point2 start, std::optional<P
 }
 
 // The run's totals up to now.
-void FillTotals(Mission& m, MissionReport& report) {
-  Rig& r = m.rig;
+void FillTotals(Rig& r, MissionReport& report) {
   report.sim_time_s = r.sim().TimeS();
   report.total_collisions = r.sim().CollisionCount();
   report.median_cycle_ms = internal::Median(r.cycle_ms());
@@ -256,7 +255,7 @@ MissionRun SoFar(Mission& m) {
   MissionRun so_far;
   so_far.report = m.run.report;
   so_far.report.complete = false;
-  FillTotals(m, so_far.report);
+  FillTotals(m.rig, so_far.report);
   so_far.report.wall_time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - m.wall0).count();
   so_far.picture.paths = m.run.picture.paths;
@@ -302,7 +301,7 @@ CycleHooks WatchedHooks(Mission& m, CycleHooks caller) {
 void FinishRun(Mission& m) {
   MissionReport& report = m.run.report;
   Rig& r = m.rig;
-  FillTotals(m, report);
+  FillTotals(r, report);
   if (!report.interrupted_by.empty())
     report.notes.push_back(fmt::format(
         "stopped by {} after {:.1f} s simulated: the phase in progress is reported as it stood, "
