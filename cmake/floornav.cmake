@@ -98,9 +98,10 @@ endforeach()
   set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${script})
 endfunction()
 
-# A test that runs the floornav executable (FLOORNAV_EXE names it).
+# A test that runs the floornav executable (FLOORNAV_EXE names it) with app/testing_cli.h.
 function(floornav_add_cli_test name)
   floornav_add_test(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE floornav_testing_cli)
   target_compile_definitions(${name} PRIVATE FLOORNAV_EXE="$<TARGET_FILE:floornav>")
   add_dependencies(${name} floornav)
 endfunction()

@@ -77,9 +77,7 @@ endif()
 
 # The damaged inputs of docs/limits.md through the floornav CLI (exit 1, one line, no output).
 if(TARGET floornav)
-  floornav_add_test(limits_cli_test
-    SOURCES limits_cli_test.cc ${PROJECT_SOURCE_DIR}/src/floornav/app/testing_cli.cc
+  floornav_add_cli_test(limits_cli_test
+    SOURCES limits_cli_test.cc
     DEPS floornav_app floornav_core_io nlohmann_json::nlohmann_json)
-  target_compile_definitions(limits_cli_test PRIVATE FLOORNAV_EXE="$<TARGET_FILE:floornav>")
-  add_dependencies(limits_cli_test floornav)
 endif()

@@ -36,41 +36,49 @@ add_executable(floornav main.cc
   commands/world_image_command.cc)
 target_link_libraries(floornav PRIVATE floornav_app floornav_eval_studies nlohmann_json::nlohmann_json)
 set_target_properties(floornav PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+# Each command file spends most of its compile time parsing CLI11 and the configuration headers;
+# compiled a batch at a time (a unity build) they are parsed once per batch. Commands keep their
+# helpers in distinct names (a batch is one translation unit).
+set_target_properties(floornav PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 8)
 
-# The commands end to end, through the floornav executable (testing_cli.h runs it).
-floornav_add_cli_test(cli_test SOURCES cli_test.cc testing_cli.cc DEPS floornav_core_io)
-floornav_add_cli_test(calibration_cli_test SOURCES calibration_cli_test.cc testing_cli.cc
+# The commands end to end, through the floornav executable (testing_cli.h runs it). Every CLI
+# test links this one library (floornav_add_cli_test) rather than compiling its own copy.
+add_library(floornav_testing_cli STATIC testing_cli.cc)
+target_link_libraries(floornav_testing_cli PUBLIC floornav_testing)
+floornav_declare_headers(floornav_testing_cli app testing_cli.h)
+floornav_add_cli_test(cli_test SOURCES cli_test.cc DEPS floornav_core_io)
+floornav_add_cli_test(calibration_cli_test SOURCES calibration_cli_test.cc
   DEPS floornav_camera floornav_camera_testing opencv_imgcodecs nlohmann_json::nlohmann_json
   DATA_CASES ^CalibrationCliRealTest[.])
-floornav_add_cli_test(segment_cli_test SOURCES segment_cli_test.cc testing_cli.cc
+floornav_add_cli_test(segment_cli_test SOURCES segment_cli_test.cc
   DEPS floornav_core_io opencv_imgcodecs
   DATA_CASES WritesMasksOfTheInputSizeAndOverlays ScoresMasksAsTextAndJson
              ProfileAndConfigFileChooseTheOptions MissingGroundTruthMaskIsARuntimeFailure)
-floornav_add_cli_test(map_cli_test SOURCES map_cli_test.cc testing_cli.cc
+floornav_add_cli_test(map_cli_test SOURCES map_cli_test.cc
   DEPS floornav_core_io floornav_mapping floornav_camera nlohmann_json::nlohmann_json)
-floornav_add_cli_test(plan_cli_test SOURCES plan_cli_test.cc testing_cli.cc
+floornav_add_cli_test(plan_cli_test SOURCES plan_cli_test.cc
   DEPS floornav_core_io
   DATA_CASES PlansOnARosMap JsonOnAMovingAiMap ScenarioPrintsOneJsonObjectPerQuery PngDrawsThePlan
              OutsideTheMapAndNanAreRejected)
-floornav_add_cli_test(localize_cli_test SOURCES localize_cli_test.cc testing_cli.cc
+floornav_add_cli_test(localize_cli_test SOURCES localize_cli_test.cc
   DEPS floornav_core_io floornav_localization_testing nlohmann_json::nlohmann_json
   DATA_CASES PrintsThePoseOfAWindow TextOutputNamesPoseStatusAndTime MalformedLocalMap
              LocalMapWithoutCornersIsNotLocalized VeryDifferentResolutionIsRefusedClearly)
-floornav_add_cli_test(sim_cli_test SOURCES sim_cli_test.cc testing_cli.cc
+floornav_add_cli_test(sim_cli_test SOURCES sim_cli_test.cc
   DEPS floornav_sim opencv_imgcodecs
   DATA_CASES RosMapRendersAsWorld)
 # `floornav mission` / `floornav acceptance`, and the demo's kidnapping.
-floornav_add_cli_test(mission_cli_test SOURCES mission_cli_test.cc testing_cli.cc
+floornav_add_cli_test(mission_cli_test SOURCES mission_cli_test.cc
   DEPS floornav_core_io nlohmann_json::nlohmann_json
   DATA_CASES AcceptanceSubsetOnOfficeAndARealMap AcceptanceOnTheAcesBuildingMap
   SLOW_CASES OfficeMissionWritesItsFiles AcceptanceSubsetOnOffice AcceptanceStartsEveryGoal
              AcceptanceOnTheAcesBuildingMap AcceptanceContinuousKeepsOneEstimate)
 floornav_add_cli_test(mission_relocalization_cli_test SOURCES mission_relocalization_cli_test.cc
-  testing_cli.cc DEPS floornav_core_io nlohmann_json::nlohmann_json LABELS slow)
+  DEPS floornav_core_io nlohmann_json::nlohmann_json LABELS slow)
 # A mission through the P2OS driver and emulator, recorded, then replayed and mapped.
-floornav_add_cli_test(recorded_mission_cli_test SOURCES recorded_mission_cli_test.cc testing_cli.cc
+floornav_add_cli_test(recorded_mission_cli_test SOURCES recorded_mission_cli_test.cc
   DEPS floornav_core_io nlohmann_json::nlohmann_json SLOW_CASES ^RecordedP2osMission[.])
-floornav_add_cli_test(serve_cli_test SOURCES serve_cli_test.cc testing_cli.cc DEPS floornav_core_io)
+floornav_add_cli_test(serve_cli_test SOURCES serve_cli_test.cc DEPS floornav_core_io)
 
 # The robot section: one robot model that every module takes its robot from.
 floornav_add_test(robot_config_test DEPS floornav_app)
@@ -78,9 +86,9 @@ floornav_add_test(robot_config_test DEPS floornav_app)
 floornav_add_test(mission_files_test DEPS floornav_app)
 
 # `floornav eval --suite quick` (every study on both splits) through the executable.
-floornav_add_cli_test(eval_cli_test SOURCES ../eval/studies/eval_cli_test.cc testing_cli.cc
+floornav_add_cli_test(eval_cli_test SOURCES ../eval/studies/eval_cli_test.cc
   DEPS floornav_core_io nlohmann_json::nlohmann_json LABELS data)
 
 # `floornav robot check` against the P2OS emulator through a pseudo-terminal.
-floornav_add_cli_test(robot_check_cli_test SOURCES robot_check_cli_test.cc testing_cli.cc
+floornav_add_cli_test(robot_check_cli_test SOURCES robot_check_cli_test.cc
   DEPS floornav_sim nlohmann_json::nlohmann_json)

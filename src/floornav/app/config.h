@@ -22,7 +22,7 @@
 #include "floornav/eval/run_config.h"
 #include "floornav/localization/map_matcher.h"
 #include "floornav/mapping/mapping_options.h"
-#include "floornav/nav/navigator.h"
+#include "floornav/nav/navigator_options.h"
 #include "floornav/planning/planner.h"
 #include "floornav/robot/robot_model.h"
 #include "floornav/sim/simulator.h"

@@ -26,7 +26,7 @@ floornav_add_test(soak_test DEPS floornav_eval SLOW_CASES TwoMissions)
 # Ground truth, coverage and the survey's frontier choice.
 floornav_add_test(ground_truth_test DEPS floornav_eval)
 # `floornav mission --explore` end to end on a validation building: coverage against the truth.
-floornav_add_cli_test(exploration_cli_test SOURCES exploration_cli_test.cc ../app/testing_cli.cc
+floornav_add_cli_test(exploration_cli_test SOURCES exploration_cli_test.cc
   DEPS floornav_app floornav_core_io nlohmann_json::nlohmann_json
   DATA_CASES TheFrontierStrategyMapsAValidationBuilding
   SLOW_CASES TheFrontierStrategyMapsAValidationBuilding)

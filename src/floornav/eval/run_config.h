@@ -5,7 +5,7 @@
 #include <cstdint>
 
 #include "floornav/camera/options.h"
-#include "floornav/nav/navigator.h"
+#include "floornav/nav/navigator_options.h"
 #include "floornav/robot/robot_model.h"
 #include "floornav/sim/simulator.h"
 

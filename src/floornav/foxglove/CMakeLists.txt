@@ -39,7 +39,7 @@ target_compile_definitions(run_streams_test PRIVATE
 
 # `mission --mcap`, `record --mcap`, and replay and map on MCAP, through the executable (its
 # files are checked by @mcap/core too).
-floornav_add_cli_test(recording_cli_test SOURCES recording_cli_test.cc ../app/testing_cli.cc
+floornav_add_cli_test(recording_cli_test SOURCES recording_cli_test.cc
   DEPS floornav_app floornav_foxglove floornav_core_io nlohmann_json::nlohmann_json
   PROPERTIES FIXTURES_SETUP foxglove_mcap_files)
 target_compile_definitions(recording_cli_test PRIVATE

@@ -8,6 +8,7 @@
 
 #include "floornav/foxglove/recording_channels.h"
 #include "floornav/foxglove/schemas.h"
+#include "floornav/nav/navigator.h"
 
 namespace floornav::foxglove {
 namespace {

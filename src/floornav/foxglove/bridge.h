@@ -25,8 +25,11 @@
 #include "floornav/foxglove/encoders.h"
 #include "floornav/foxglove/mcap_writer.h"
 #include "floornav/foxglove/ws_server.h"
-#include "floornav/nav/navigator.h"
 #include "floornav/robot/recording.h"
+
+namespace floornav::nav {
+class Navigator;
+}  // namespace floornav::nav
 
 namespace floornav::foxglove {
 

@@ -2,7 +2,7 @@
 #include <cmath>
 
 #include "floornav/nav/internal/options_check.h"
-#include "floornav/nav/navigator.h"
+#include "floornav/nav/navigator_options.h"
 
 namespace floornav::nav {
 
