@@ -75,7 +75,7 @@ floornav_add_cli_test(mission_cli_test SOURCES mission_cli_test.cc
              AcceptanceOnTheAcesBuildingMap AcceptanceContinuousKeepsOneEstimate)
 # `floornav mission` killed (SIGKILL) or stopped (SIGINT, SIGTERM) as a child process: the
 # autosave, the final files and the MCAP file (also read by @mcap/core in mcap_node_test).
-floornav_add_cli_test(mission_signals_cli_test SOURCES mission_signals_cli_test.cc testing_cli.cc
+floornav_add_cli_test(mission_signals_cli_test SOURCES mission_signals_cli_test.cc
   DEPS floornav_core_io floornav_mapping floornav_foxglove nlohmann_json::nlohmann_json
   PROPERTIES FIXTURES_SETUP foxglove_mcap_files)
 target_compile_definitions(mission_signals_cli_test PRIVATE
