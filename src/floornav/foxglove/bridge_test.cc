@@ -12,6 +12,7 @@
 #include <thread>
 
 #include "floornav/foxglove/mcap_reader.h"
+#include "floornav/nav/navigator.h"
 #include "floornav/sim/camera_model.h"
 #include "floornav/sim/simulator.h"
 #include "floornav/sim/world.h"
