@@ -11,6 +11,7 @@
 
 #include "floornav/app/testing_cli.h"
 #include "floornav/robot/byte_link.h"
+#include "floornav/robot/testing/exact_base.h"
 #include "floornav/sim/p2os_emulator.h"
 
 namespace floornav::app {
@@ -19,30 +20,12 @@ namespace {
 using ::testing::HasSubstr;
 using testing::RunFloornav;
 
-class ExactBase final : public robot::RobotBase {
- public:
-  Expected<void> SetVelocity(double v, double w) override {
-    v_ = v;
-    w_ = w;
-    return {};
-  }
-  Expected<void> Stop() override { return SetVelocity(0, 0); }
-  Expected<robot::Odometry> ReadOdometry() override {
-    return robot::Odometry{Timestamp{0}, pose_, v_, w_};
-  }
-  Expected<robot::SonarScan> ReadSonar() override {
-    robot::SonarScan scan;
-    for (int i = 0; i < 16; ++i) scan.ranges_m.push_back(0.5 + 0.25 * i);
-    return scan;
-  }
-  const std::vector<robot::SonarTransducer>& SonarLayout() const override { return layout_; }
-  void Step(double dt) { pose_ = pose_ * Pose2{v_ * dt, 0, w_ * dt}; }
-
- private:
-  double v_ = 0, w_ = 0;
-  Pose2 pose_;
-  std::vector<robot::SonarTransducer> layout_;
-};
+// The robot: an exact differential drive whose 16 sonars see 0.5 m to 4.25 m.
+std::vector<double> SonarRanges() {
+  std::vector<double> ranges;
+  for (int i = 0; i < 16; ++i) ranges.push_back(0.5 + 0.25 * i);
+  return ranges;
+}
 
 // The emulated robot on a pseudo-terminal's master end, serviced in real time by a thread.
 class EmulatedRobot {
@@ -74,7 +57,7 @@ class EmulatedRobot {
     }
   }
 
-  ExactBase base_;
+  robot::testing::ExactBase base_{SonarRanges()};
   robot::PseudoTerminal pty_;
   std::unique_ptr<sim::P2osEmulator> emulator_;
   std::atomic<bool> stop_{false};

@@ -6,38 +6,14 @@
 
 #include <gtest/gtest.h>
 
+#include "floornav/robot/testing/exact_base.h"
 #include "floornav/sim/camera_model.h"
 #include "floornav/sim/p2os_emulator.h"
 
 namespace floornav::eval {
 namespace {
 
-class ExactBase final : public robot::RobotBase {
- public:
-  Expected<void> SetVelocity(double v, double w) override {
-    v_ = v;
-    w_ = w;
-    return {};
-  }
-  Expected<void> Stop() override { return SetVelocity(0, 0); }
-  Expected<robot::Odometry> ReadOdometry() override {
-    return robot::Odometry{Timestamp{0}, pose_, v_, w_};
-  }
-  Expected<robot::SonarScan> ReadSonar() override {
-    robot::SonarScan scan;
-    scan.ranges_m.assign(16, scan.max_range_m);
-    return scan;
-  }
-  const std::vector<robot::SonarTransducer>& SonarLayout() const override { return layout_; }
-  void Step(double dt) { pose_ = pose_ * Pose2{v_ * dt, 0, w_ * dt}; }
-  double v() const { return v_; }
-  const Pose2& pose() const { return pose_; }
-
- private:
-  double v_ = 0, w_ = 0;
-  Pose2 pose_;
-  std::vector<robot::SonarTransducer> layout_;
-};
+using robot::testing::ExactBase;
 
 class NoCamera final : public robot::CameraSource {
  public:

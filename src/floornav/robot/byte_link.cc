@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 #include <poll.h>
 #include <sys/socket.h>
+#include <sys/stat.h>
 #include <termios.h>
 #include <unistd.h>
 
@@ -16,8 +17,11 @@
 
 namespace floornav::robot {
 
-FdByteLink::FdByteLink(int fd, std::string name, std::string device)
-    : fd_(fd), name_(std::move(name)), device_(std::move(device)) {}
+FdByteLink::FdByteLink(int fd, std::string name, std::string device, int baud)
+    : fd_(fd), name_(std::move(name)), device_(std::move(device)), baud_(baud) {
+  struct stat st {};
+  is_socket_ = ::fstat(fd_, &st) == 0 && S_ISSOCK(st.st_mode);
+}
 
 Error SerialOpenError(const std::string& device, int err) {
   switch (err) {
@@ -70,12 +74,16 @@ FdByteLink::~FdByteLink() {
 }
 
 Expected<void> FdByteLink::Write(std::span<const std::uint8_t> bytes) {
+  if (fd_ < 0) return tl::unexpected(LinkBrokenError(name_, device_, 0));
   using Clock = std::chrono::steady_clock;
   const Clock::time_point deadline =
       Clock::now() + std::chrono::duration_cast<Clock::duration>(write_deadline_);
   std::size_t done = 0;
   while (done < bytes.size()) {
-    const ssize_t n = ::write(fd_, bytes.data() + done, bytes.size() - done);
+    // A socket whose peer closed fails with EPIPE instead of raising SIGPIPE.
+    const ssize_t n = is_socket_
+                          ? ::send(fd_, bytes.data() + done, bytes.size() - done, MSG_NOSIGNAL)
+                          : ::write(fd_, bytes.data() + done, bytes.size() - done);
     if (n >= 0) {
       done += static_cast<std::size_t>(n);
       continue;
@@ -107,6 +115,7 @@ Expected<void> FdByteLink::Write(std::span<const std::uint8_t> bytes) {
 }
 
 Expected<std::size_t> FdByteLink::Read(std::span<std::uint8_t> buffer, Duration timeout) {
+  if (fd_ < 0) return Gone(0);
   pollfd p{fd_, POLLIN, 0};
   const int ms =
       static_cast<int>(std::chrono::duration_cast<std::chrono::milliseconds>(timeout).count());
@@ -145,20 +154,23 @@ Expected<speed_t> BaudConstant(int baud) {
 }
 }  // namespace
 
-Expected<std::unique_ptr<FdByteLink>> OpenSerialPort(const std::string& device, int baud) {
+namespace {
+// The descriptor of `device` opened raw at `baud` (see OpenSerialPort).
+Expected<int> OpenSerialFd(const std::string& device, int baud) {
   auto speed = BaudConstant(baud);
   if (!speed) return tl::unexpected(speed.error());
   std::error_code ec;
   if (!std::filesystem::exists(device, ec)) return tl::unexpected(SerialOpenError(device, ENOENT));
   const int fd = ::open(device.c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK);
   if (fd < 0) return tl::unexpected(SerialOpenError(device, errno));
-  auto link = std::make_unique<FdByteLink>(fd, device, device);
   termios tio{};
   if (::tcgetattr(fd, &tio) != 0) {
+    const int err = errno;
+    ::close(fd);
     return MakeError(ErrorCode::kIo,
                      "{}: not a serial device ({}): give the robot's serial port, e.g. "
                      "/dev/ttyUSB0",
-                     device, std::strerror(errno));
+                     device, std::strerror(err));
   }
   ::cfmakeraw(&tio);
   tio.c_cflag |= CLOCAL | CREAD;
@@ -168,10 +180,30 @@ Expected<std::unique_ptr<FdByteLink>> OpenSerialPort(const std::string& device, 
   ::cfsetispeed(&tio, *speed);
   ::cfsetospeed(&tio, *speed);
   if (::tcsetattr(fd, TCSANOW, &tio) != 0) {
-    return MakeError(ErrorCode::kIo, "{}: cannot configure: {}", device, std::strerror(errno));
+    const int err = errno;
+    ::close(fd);
+    return MakeError(ErrorCode::kIo, "{}: cannot configure: {}", device, std::strerror(err));
   }
   ::tcflush(fd, TCIOFLUSH);
-  return link;
+  return fd;
+}
+}  // namespace
+
+Expected<std::unique_ptr<FdByteLink>> OpenSerialPort(const std::string& device, int baud) {
+  auto fd = OpenSerialFd(device, baud);
+  if (!fd) return tl::unexpected(fd.error());
+  return std::make_unique<FdByteLink>(*fd, device, device, baud);
+}
+
+Expected<void> FdByteLink::Reopen() {
+  if (baud_ <= 0 || device_.empty())
+    return MakeError(ErrorCode::kUnsupported, "{}: not a serial port; cannot reopen it", name_);
+  if (fd_ >= 0) ::close(fd_);
+  fd_ = -1;
+  auto fd = OpenSerialFd(device_, baud_);
+  if (!fd) return tl::unexpected(fd.error());
+  fd_ = *fd;
+  return {};
 }
 
 Expected<std::pair<std::unique_ptr<FdByteLink>, std::unique_ptr<FdByteLink>>> MakeLinkPair() {

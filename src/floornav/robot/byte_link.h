@@ -16,35 +16,51 @@ namespace floornav::robot {
 class ByteLink {
  public:
   virtual ~ByteLink() = default;
-  // Writes all of `bytes` or fails; never blocks past the link's write deadline (kTimeout).
+  // Writes all of `bytes` or fails; never blocks past the link's write deadline: kTimeout when
+  // the device does not take the bytes in time (some may have been sent), kIo when it broke.
   virtual Expected<void> Write(std::span<const std::uint8_t> bytes) = 0;
   // Reads what is available, waiting at most `timeout` for the first byte; 0 bytes on timeout.
+  // kIo when the device broke (vanished, the other end closed).
   virtual Expected<std::size_t> Read(std::span<std::uint8_t> buffer, Duration timeout) = 0;
+  // How long one Write may wait for the device to take its bytes. Links whose writes never
+  // wait ignore it.
+  virtual void SetWriteDeadline(Duration /*deadline*/) {}
+  // Opens the device again after it broke (a USB-serial adapter unplugged and plugged back in).
+  // kUnsupported for a link that cannot (a socket, a pipe); kNotFound while the device is away.
+  virtual Expected<void> Reopen() {
+    return MakeError(ErrorCode::kUnsupported, "this link cannot be reopened");
+  }
 };
 
 // A link over a file descriptor it owns (closed on destruction). Failures name what happened
 // and what to check: the device vanished, the other end closed, a write that does not drain.
 class FdByteLink final : public ByteLink {
  public:
-  // `device`: the path the descriptor was opened from (a serial device), "" for a socket.
-  explicit FdByteLink(int fd, std::string name, std::string device = {});
+  // `device`: the path the descriptor was opened from (a serial device), "" for a socket;
+  // `baud` > 0: the device is a serial port at that rate, which Reopen() opens again.
+  explicit FdByteLink(int fd, std::string name, std::string device = {}, int baud = 0);
   ~FdByteLink() override;
   FdByteLink(const FdByteLink&) = delete;
   FdByteLink& operator=(const FdByteLink&) = delete;
   Expected<void> Write(std::span<const std::uint8_t> bytes) override;
   Expected<std::size_t> Read(std::span<std::uint8_t> buffer, Duration timeout) override;
+  // A serial port opened by OpenSerialPort reopens its device; others are kUnsupported. On
+  // failure the link stays closed (reads and writes fail) until a Reopen succeeds.
+  Expected<void> Reopen() override;
   int fd() const { return fd_; }
-  // How long one Write may wait for the device to take its bytes (default 200 ms: a P2OS
-  // packet is 10 ms at 9600 baud, and the control loop runs at 10 Hz).
-  void set_write_deadline(Duration deadline) { write_deadline_ = deadline; }
+  // How long one Write may wait for the device to take its bytes (default 50 ms: a P2OS
+  // command is about 10 ms at 9600 baud, and the control loop runs at 10 Hz).
+  void SetWriteDeadline(Duration deadline) override { write_deadline_ = deadline; }
   Duration write_deadline() const { return write_deadline_; }
 
  private:
-  int fd_;
   Expected<std::size_t> Gone(int err) const;
+  int fd_;
   std::string name_;
   std::string device_;
-  Duration write_deadline_ = std::chrono::milliseconds(200);
+  int baud_;
+  bool is_socket_ = false;
+  Duration write_deadline_ = std::chrono::milliseconds(50);
 };
 
 // Opens a serial device raw, 8N1, no flow control, at `baud` (9600, 19200, 38400, 57600,

@@ -16,7 +16,7 @@ TEST(ByteLinkTest, AWedgedWriterReturnsATimeoutWithinTheDeadline) {
   auto pair = MakeLinkPair();
   ASSERT_TRUE(pair) << pair.error().message;
   auto& [writer, reader] = *pair;
-  writer->set_write_deadline(std::chrono::milliseconds(150));
+  writer->SetWriteDeadline(std::chrono::milliseconds(150));
   // The reader never reads: once the socket buffers are full the writer is wedged.
   const std::vector<std::uint8_t> chunk(64 * 1024, 0x55);
   const auto start = std::chrono::steady_clock::now();
@@ -34,6 +34,53 @@ TEST(ByteLinkTest, AWedgedWriterReturnsATimeoutWithinTheDeadline) {
   EXPECT_FALSE(writer->Write(chunk));
   EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - again).count(),
             0.15 + 0.5);
+}
+
+TEST(ByteLinkTest, ASerialPortNobodyReadsTimesOutWithinItsDeadline) {
+  auto pty = OpenPseudoTerminal();
+  ASSERT_TRUE(pty) << pty.error().message;
+  auto port = OpenSerialPort(pty->slave_path, 9600);
+  ASSERT_TRUE(port) << port.error().message;
+  (*port)->SetWriteDeadline(std::chrono::milliseconds(30));
+  // The master end never reads: the terminal's buffer fills, then the port is wedged.
+  const std::vector<std::uint8_t> chunk(4096, 0x55);
+  Expected<void> written;
+  int writes = 0;
+  for (; writes < 1000 && written; ++writes) written = (*port)->Write(chunk);
+  ASSERT_FALSE(written) << "4 MB were accepted by a terminal nobody reads";
+  EXPECT_EQ(written.error().code, ErrorCode::kTimeout);
+  EXPECT_THAT(written.error().message, HasSubstr("within 30 ms"));
+  const auto start = std::chrono::steady_clock::now();
+  EXPECT_FALSE((*port)->Write(chunk));
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(),
+            0.03 + 0.5);
+}
+
+TEST(ByteLinkTest, ASerialPortReopensItsDeviceAndASocketCannot) {
+  auto pty = OpenPseudoTerminal();
+  ASSERT_TRUE(pty) << pty.error().message;
+  auto port = OpenSerialPort(pty->slave_path, 9600);
+  ASSERT_TRUE(port) << port.error().message;
+  ASSERT_TRUE((*port)->Reopen());
+  const std::vector<std::uint8_t> packet = {0xFA, 0xFB, 0x03, 0x00, 0x00, 0x00};
+  ASSERT_TRUE((*port)->Write(packet));
+  std::vector<std::uint8_t> got(16);
+  auto n = pty->master->Read(got, std::chrono::milliseconds(200));
+  ASSERT_TRUE(n);
+  EXPECT_EQ(*n, packet.size());
+  // The device goes away: reopening fails as a missing device, and the closed link says so.
+  pty->master.reset();
+  auto again = (*port)->Reopen();
+  ASSERT_FALSE(again);
+  EXPECT_EQ(again.error().code, ErrorCode::kNotFound);
+  EXPECT_FALSE((*port)->Write(packet));
+  EXPECT_FALSE((*port)->Read(got, std::chrono::milliseconds(0)));
+
+  auto pair = MakeLinkPair();
+  ASSERT_TRUE(pair);
+  auto socket = pair->first->Reopen();
+  ASSERT_FALSE(socket);
+  EXPECT_EQ(socket.error().code, ErrorCode::kUnsupported);
 }
 
 TEST(ByteLinkTest, AWriteThePeerDrainsCompletes) {

@@ -15,6 +15,7 @@ P2osRobot::P2osRobot(std::unique_ptr<ByteLink> link, const Clock& clock, P2osOpt
     : link_(std::move(link)), clock_(clock), options_(std::move(options)) {
   auto profile = p2os::ProfileFor(options_.profile.empty() ? "p3dx" : options_.profile);
   SetProfile(profile ? *profile : p2os::RobotProfile{});
+  link_->SetWriteDeadline(FromSeconds(options_.write_deadline_s));
   state_since_ = clock_.Now();
 }
 
@@ -40,9 +41,51 @@ void P2osRobot::SetProfile(const p2os::RobotProfile& profile) {
 }
 
 Expected<void> P2osRobot::Send(const std::vector<std::uint8_t>& packet) {
+  if (broken_) return {};  // lost with the device; TryReopen() brings the link back
   last_sent_ = clock_.Now();
+  if (auto ok = link_->Write(packet); !ok) return LinkFailed(ok.error());
+  writes_failing_ = false;
   stats_.bytes_sent += static_cast<long long>(packet.size());
-  return link_->Write(packet);
+  return {};
+}
+
+Expected<void> P2osRobot::LinkFailed(const Error& error) {
+  const Timestamp now = clock_.Now();
+  if (error.code == ErrorCode::kTimeout) {
+    ++stats_.write_timeouts;
+    writes_failing_ = true;
+  } else if (error.code == ErrorCode::kIo) {
+    // A device that broke may be back at once (a glitch) or after a while (replugged); a link
+    // that cannot be reopened is gone for good, and that is the caller's to report.
+    auto reopened = link_->Reopen();
+    if (!reopened && reopened.error().code == ErrorCode::kUnsupported) return tl::unexpected(error);
+    ++stats_.link_breaks;
+    last_reopen_ = now;
+    broken_ = !reopened;
+    if (reopened) ++stats_.reopens;
+  } else {
+    return tl::unexpected(error);
+  }
+  if (state_ == State::kConnected || error.message != last_failure_)
+    spdlog::warn("p2os: {}; resynchronising", error.message);
+  last_failure_ = error.message;
+  if (state_ == State::kConnected) MarkLost(sips_this_connection_ > 0 ? last_sip_ : state_since_);
+  // Resynchronise from SYNC0 at the next retry: writing again now would wait out another
+  // deadline in this same call.
+  state_ = State::kSync0;
+  state_since_ = last_sync_sent_ = now;
+  sips_this_connection_ = 0;
+  return {};
+}
+
+Expected<void> P2osRobot::TryReopen(Timestamp now) {
+  if (ToSeconds(now - last_reopen_) < options_.sync_retry_s) return {};
+  last_reopen_ = now;
+  if (!link_->Reopen()) return {};
+  broken_ = false;
+  ++stats_.reopens;
+  spdlog::info("p2os: the serial device is back; synchronising");
+  return StartSync();
 }
 
 Expected<void> P2osRobot::StartSync() {
@@ -54,16 +97,18 @@ Expected<void> P2osRobot::StartSync() {
 
 Expected<void> P2osRobot::Service() {
   const Timestamp now = clock_.Now();
+  if (broken_) return TryReopen(now);
   std::uint8_t buffer[512];
   while (true) {
     auto n = link_->Read(buffer, Duration{0});
-    if (!n) return tl::unexpected(n.error());
+    if (!n) return LinkFailed(n.error());
     if (*n == 0) break;
     stats_.bytes_received += static_cast<long long>(*n);
     for (const auto& payload : parser_.Feed({buffer, *n})) {
       ++stats_.packets;
       bytes_at_last_packet_ = stats_.bytes_received;
       bad_checksums_at_last_packet_ = parser_.bad_checksums();
+      link_failures_at_last_packet_ = stats_.write_timeouts + stats_.link_breaks;
       if (auto ok = HandlePacket(payload); !ok) return ok;
     }
   }
@@ -87,6 +132,16 @@ Expected<void> P2osRobot::Service() {
         NoteSilence(reference);
         return StartSync();
       }
+      if (sips_this_connection_ > 0 && !lost_since_ &&
+          ToSeconds(now - last_sip_) > options_.hold_after_s) {
+        // Odometry is stale and commands may not arrive: stop now rather than at the link
+        // timeout or the robot's watchdog; SIPs arriving again end the hold.
+        lost_since_ = last_sip_;
+        ++stats_.holds;
+        spdlog::warn("p2os: no SIP for {:.2f} s: holding the robot (STOP) until the link answers",
+                     ToSeconds(now - last_sip_));
+        return Send(p2os::EncodeCommand(Command::kStop));
+      }
       if (ToSeconds(now - last_sent_) > options_.keepalive_s) {
         return Send(p2os::EncodeCommand(Command::kPulse));
       }
@@ -99,6 +154,10 @@ Expected<void> P2osRobot::Service() {
 void P2osRobot::NoteSilence(Timestamp last_heard) {
   spdlog::warn("p2os: no data for {:.1f} s ({}); resynchronising",
                ToSeconds(clock_.Now() - last_heard), DiagnoseSilence());
+  MarkLost(last_heard);
+}
+
+void P2osRobot::MarkLost(Timestamp last_heard) {
   if (!lost_since_) lost_since_ = last_heard;
   reconnecting_ = unwrapper_.initialised();
   ++stats_.resyncs;
@@ -123,6 +182,14 @@ void P2osRobot::WatchChecksums(Timestamp now) {
 }
 
 std::string P2osRobot::DiagnoseSilence() const {
+  if (broken_) return last_failure_;
+  if (writes_failing_)
+    return fmt::format(
+        "{}: the robot's packets arrive but the adapter takes no bytes to send (unplug the "
+        "USB-serial adapter and plug it back in)",
+        last_failure_);
+  if (stats_.write_timeouts + stats_.link_breaks > link_failures_at_last_packet_)
+    return last_failure_;
   const long long bytes = stats_.bytes_received - bytes_at_last_packet_;
   const int bad = parser_.bad_checksums() - bad_checksums_at_last_packet_;
   if (bad >= 3)
@@ -163,6 +230,8 @@ Expected<void> P2osRobot::HandlePacket(const std::vector<std::uint8_t>& payload)
   if (p2os::IsSip(payload)) {
     if (state_ == State::kConnected) return HandleSip(payload);
     if (state_ == State::kSync0 && lost_since_) {
+      // SIPs still arrive but the robot does not hear the driver: lost until a write goes out.
+      if (writes_failing_) return {};
       // The robot kept this driver's session open through the outage (a loose connector, not a
       // power cycle): take it up again, its counters went on counting.
       spdlog::info("p2os: the robot kept the session open; resuming it");
@@ -309,7 +378,10 @@ Expected<void> P2osRobot::SetVelocity(double linear_mps, double angular_radps) {
   if (!std::isfinite(linear_mps) || !std::isfinite(angular_radps)) {
     return MakeError(ErrorCode::kInvalidArgument, "velocity command is not finite");
   }
-  if (state_ != State::kConnected) {
+  if (!connected()) {
+    if (lost_since_)
+      return MakeError(ErrorCode::kProtocol,
+                       "the link to the robot is lost: no motion until it answers again");
     return MakeError(ErrorCode::kProtocol, "not connected to the robot");
   }
   const double v = std::clamp(linear_mps, -options_.max_linear_mps, options_.max_linear_mps);
@@ -318,6 +390,8 @@ Expected<void> P2osRobot::SetVelocity(double linear_mps, double angular_radps) {
   if (auto ok = Send(p2os::EncodeCommand(Command::kVel, static_cast<int>(std::lround(v * 1000))));
       !ok)
     return ok;
+  // The write found the link lost: the command is lost as on a dead wire, the driver holds.
+  if (!connected()) return {};
   return Send(p2os::EncodeCommand(Command::kRvel, static_cast<int>(std::lround(RadToDeg(w)))));
 }
 
@@ -330,7 +404,11 @@ Expected<void> P2osRobot::Stop() {
 
 Expected<Odometry> P2osRobot::ReadOdometry() {
   if (auto ok = Service(); !ok) return tl::unexpected(ok.error());
-  if (!connected()) return MakeError(ErrorCode::kTimeout, "no odometry from the robot yet");
+  if (!connected()) {
+    if (lost_since_)
+      return MakeError(ErrorCode::kTimeout, "no odometry: the link to the robot is lost");
+    return MakeError(ErrorCode::kTimeout, "no odometry from the robot yet");
+  }
   Odometry odometry;
   odometry.stamp = last_sip_;
   odometry.T_odom_base = T_odom_connection_ * T_connection_base_;

@@ -9,8 +9,16 @@
 // whether the robot restarted its counters on OPEN (a power-cycled or reset robot: the pose
 // is rebased onto the last one) or kept them (the counters continue). A robot still open from
 // an earlier session (it streams SIPs instead of echoing SYNC0) is closed and synchronised
-// again. While the link is lost (LostSince()), odometry and sonar reads fail with kTimeout and
-// velocity commands with kProtocol; the caller decides how long to wait.
+// again.
+//
+// Faults: when no SIP arrived for hold_after_s the driver holds the robot (sends STOP, refuses
+// motion: connected() is false) until SIPs resume; after link_timeout_s it resynchronises. A
+// write the device does not take within write_deadline_s (a wedged USB adapter) and a device
+// that broke (unplugged) are the same link loss, not errors of the call that wrote: the driver
+// resynchronises, reopening a broken device every sync_retry_s until it is back. Only a broken
+// link that cannot be reopened (a socket) is returned as an error. While the link is lost
+// (LostSince()), odometry and sonar reads fail with kTimeout and velocity commands with
+// kProtocol; the caller decides how long to wait.
 #pragma once
 
 #include <functional>
@@ -27,11 +35,13 @@
 namespace floornav::robot {
 
 struct P2osOptions {
-  std::string profile;           // empty: use the subclass the robot announces in SYNC2
-  double sync_retry_s = 0.3;     // resend a SYNC packet when unanswered this long
-  double keepalive_s = 0.5;      // PULSE when no command was sent this long
-  double link_timeout_s = 1.0;   // no SIP this long while connected: the link is lost
-  double max_linear_mps = 0.75;  // commands are clamped to these
+  std::string profile;             // empty: use the subclass the robot announces in SYNC2
+  double sync_retry_s = 0.3;       // resend a SYNC packet when unanswered this long
+  double keepalive_s = 0.5;        // PULSE when no command was sent this long
+  double hold_after_s = 0.3;       // no SIP this long: STOP, and no motion until SIPs resume
+  double link_timeout_s = 1.0;     // no SIP this long while connected: resynchronise
+  double write_deadline_s = 0.05;  // a write not taken this long is a lost link
+  double max_linear_mps = 0.75;    // commands are clamped to these
   double max_angular_radps = 1.75;
   double sonar_max_range_m = 5.0;
   bool enable_sonar = true;
@@ -42,7 +52,9 @@ void VisitFields(P2osOptions& o, V& v) {
   v("profile", o.profile);
   v("sync_retry_s", o.sync_retry_s);
   v("keepalive_s", o.keepalive_s);
+  v("hold_after_s", o.hold_after_s);
   v("link_timeout_s", o.link_timeout_s);
+  v("write_deadline_s", o.write_deadline_s);
   v("max_linear_mps", o.max_linear_mps);
   v("max_angular_radps", o.max_angular_radps);
   v("sonar_max_range_m", o.sonar_max_range_m);
@@ -62,6 +74,10 @@ struct P2osStats {
   int resyncs = 0;               // handshakes restarted after the link went silent
   int odometry_rebases = 0;      // reconnects after which the robot had restarted its counters
   int checksum_storms = 0;       // seconds with at least as many bad checksums as good packets
+  int holds = 0;                 // SIP gaps longer than hold_after_s on a live link (STOP sent)
+  int write_timeouts = 0;        // writes the device did not take within write_deadline_s
+  int link_breaks = 0;           // reads or writes that found the device broken
+  int reopens = 0;               // broken devices opened again
 };
 
 class P2osRobot final : public RobotBase {
@@ -75,8 +91,12 @@ class P2osRobot final : public RobotBase {
   // Services until connected or `timeout` passes; `between` runs after each service (sleep on
   // hardware; advance the emulator and the manual clock in simulation).
   Expected<void> Connect(Duration timeout, const std::function<void()>& between);
-  bool connected() const { return state_ == State::kConnected && sips_this_connection_ > 0; }
-  // While a link that was up is lost and the driver resynchronises: the time of the last SIP.
+  // SIPs arrive and motion may be commanded (false while holding or resynchronising).
+  bool connected() const {
+    return state_ == State::kConnected && sips_this_connection_ > 0 && !lost_since_;
+  }
+  // While a link that was up is held or lost and the driver resynchronises: the time of the
+  // last SIP.
   std::optional<Timestamp> LostSince() const { return lost_since_; }
   // Why no SIP arrives (for error messages): nothing at all, bytes that are no packets (a wrong
   // baud rate), or a storm of bad checksums; each with what to check.
@@ -98,7 +118,14 @@ class P2osRobot final : public RobotBase {
 
  private:
   enum class State { kSync0, kSync1, kSync2, kClosingStale, kConnected };
+  // Writes one packet. A link loss (write deadline, broken device) is handled here and not
+  // returned; only a failure the driver cannot ride through is.
   Expected<void> Send(const std::vector<std::uint8_t>& packet);
+  // The link failed with `error`: a lost link to resynchronise, or (returned) one that is gone.
+  Expected<void> LinkFailed(const Error& error);
+  // A link that was up is lost since `last_heard`: odometry continuity is kept for the next SIP.
+  void MarkLost(Timestamp last_heard);
+  Expected<void> TryReopen(Timestamp now);
   Expected<void> StartSync();
   Expected<void> HandlePacket(const std::vector<std::uint8_t>& payload);
   Expected<void> HandleSip(const std::vector<std::uint8_t>& payload);
@@ -132,6 +159,11 @@ class P2osRobot final : public RobotBase {
   bool reconnecting_ = false;  // the next SIP is the first after a reconnect
   std::optional<p2os::RobotConfig> config_;
   std::optional<p2os::Sip> last_sip_decoded_;
+  bool broken_ = false;          // the device broke; Service() reopens it every sync_retry_s
+  bool writes_failing_ = false;  // the last write missed its deadline
+  Timestamp last_reopen_{0};     // the last reopen attempt
+  std::string last_failure_;     // the last link failure, for DiagnoseSilence()
+  int link_failures_at_last_packet_ = 0;
   // Counters at the last good packet: what arrived since tells why the link is silent.
   long long bytes_at_last_packet_ = 0;
   int bad_checksums_at_last_packet_ = 0;

@@ -3,44 +3,25 @@
 // a silent link, and the robot's watchdog.
 #include "floornav/sim/p2os_emulator.h"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <thread>
 
 #include "floornav/robot/p2os_robot.h"
+#include "floornav/robot/testing/exact_base.h"
+#include "floornav/robot/testing/memory_link.h"
 #include "floornav/sim/p2os_sim_robot.h"
 
 namespace floornav::sim {
 namespace {
 
-// A minimal exact differential drive behind RobotBase (the emulator only needs the interface).
-class FakeBase final : public robot::RobotBase {
- public:
-  Expected<void> SetVelocity(double v, double w) override {
-    v_ = v;
-    w_ = w;
-    return {};
-  }
-  Expected<void> Stop() override { return SetVelocity(0, 0); }
-  Expected<robot::Odometry> ReadOdometry() override {
-    return robot::Odometry{Timestamp{0}, pose_, v_, w_};
-  }
-  Expected<robot::SonarScan> ReadSonar() override {
-    robot::SonarScan scan;
-    scan.ranges_m.assign(16, 2.5);
-    scan.ranges_m[3] = 0.42;
-    return scan;
-  }
-  const std::vector<robot::SonarTransducer>& SonarLayout() const override { return layout_; }
-  void Step(double dt) { pose_ = pose_ * Pose2{v_ * dt, 0, w_ * dt}; }
-  double v() const { return v_; }
-  Pose2 pose() const { return pose_; }
-
- private:
-  double v_ = 0, w_ = 0;
-  Pose2 pose_;
-  std::vector<robot::SonarTransducer> layout_;
-};
+// The fake robot: an exact differential drive whose sonar 3 sees an obstacle at 0.42 m.
+robot::testing::ExactBase FakeBase() {
+  std::vector<double> ranges(16, 2.5);
+  ranges[3] = 0.42;
+  return robot::testing::ExactBase(ranges);
+}
 
 // Driver + emulator over a socket pair, stepped on one manual clock.
 struct Rig {
@@ -68,7 +49,7 @@ struct Rig {
   }
 
   ManualClock clock;
-  FakeBase base;
+  robot::testing::ExactBase base = FakeBase();
   std::unique_ptr<robot::FdByteLink> robot_end;
   std::unique_ptr<P2osEmulator> emulator;
   std::unique_ptr<robot::P2osRobot> driver;
@@ -332,7 +313,7 @@ TEST(P2osDriverTest, ConnectsThroughAPseudoTerminalLikeASerialPort) {
   auto port = robot::OpenSerialPort(pty->slave_path, 9600);
   ASSERT_TRUE(port) << port.error().message;
   ManualClock clock;
-  FakeBase base;
+  robot::testing::ExactBase base = FakeBase();
   P2osEmulator emulator(base, {});
   robot::P2osRobot driver(std::move(*port), clock);
   // A pseudo-terminal delivers bytes asynchronously: give it real time between services.
@@ -343,6 +324,116 @@ TEST(P2osDriverTest, ConnectsThroughAPseudoTerminalLikeASerialPort) {
   });
   ASSERT_TRUE(result) << result.error().message;
   EXPECT_EQ(driver.identity().name, "floornav-sim");
+}
+
+// Driver + emulator over in-memory links whose faults the test sets.
+struct MemoryRig {
+  MemoryRig() {
+    auto [driver_link, robot_link] = robot::testing::MakeMemoryLinkPair();
+    driver_end = driver_link.get();
+    robot_end = std::move(robot_link);
+    emulator = std::make_unique<P2osEmulator>(base, P2osEmulatorOptions{});
+    driver = std::make_unique<robot::P2osRobot>(std::move(driver_link), clock);
+  }
+  void Tick() {
+    clock.Advance(FromSeconds(0.01));
+    base.Step(0.01);
+    ASSERT_TRUE(emulator->Service(clock.Now(), *robot_end));
+  }
+  void Run(double seconds) {
+    for (double t = 0; t < seconds; t += 0.01) {
+      Tick();
+      ASSERT_TRUE(driver->Service());
+    }
+  }
+
+  ManualClock clock;
+  robot::testing::ExactBase base = FakeBase();
+  robot::testing::MemoryLink* driver_end = nullptr;
+  std::unique_ptr<robot::testing::MemoryLink> robot_end;
+  std::unique_ptr<P2osEmulator> emulator;
+  std::unique_ptr<robot::P2osRobot> driver;
+};
+
+TEST(P2osDriverTest, TheWriteDeadlineIsSetOnTheLink) {
+  MemoryRig rig;
+  EXPECT_EQ(rig.driver_end->write_deadline(), FromSeconds(robot::P2osOptions{}.write_deadline_s));
+}
+
+TEST(P2osDriverTest, AWedgedAdapterIsALostLinkNotAnError) {
+  MemoryRig rig;
+  ASSERT_TRUE(rig.driver->Connect(FromSeconds(10), [&] { rig.Tick(); }));
+  ASSERT_TRUE(rig.driver->SetVelocity(0.2, 0.0));
+  rig.Run(0.5);
+  rig.driver_end->set_wedged(true);  // SIPs still arrive; nothing the driver writes goes out
+  EXPECT_TRUE(rig.driver->SetVelocity(0.3, 0.0)) << "a write timeout is a lost link, not an error";
+  EXPECT_FALSE(rig.driver->connected());
+  EXPECT_TRUE(rig.driver->LostSince().has_value());
+  EXPECT_EQ(rig.driver->stats().write_timeouts, 1);
+  rig.Run(3.0);  // SIPs arriving do not end the outage while writes fail
+  EXPECT_FALSE(rig.driver->connected());
+  EXPECT_FALSE(rig.driver->ReadOdometry());
+  EXPECT_EQ(rig.base.v(), 0.0);  // the robot's watchdog stopped it: no command reached it
+  EXPECT_EQ(rig.emulator->stats().watchdog_stops, 1);
+  EXPECT_THAT(rig.driver->DiagnoseSilence(), ::testing::HasSubstr("did not complete within"));
+  rig.driver_end->set_wedged(false);
+  rig.Run(1.0);
+  EXPECT_TRUE(rig.driver->connected());
+  EXPECT_EQ(rig.driver->stats().connections, 1);  // the robot kept the session open
+  ASSERT_TRUE(rig.driver->SetVelocity(0.2, 0.0));
+  rig.Run(0.2);
+  EXPECT_EQ(rig.base.v(), 0.2);
+}
+
+TEST(P2osDriverTest, AVanishedDeviceIsReopenedWhenItComesBack) {
+  MemoryRig rig;
+  ASSERT_TRUE(rig.driver->Connect(FromSeconds(10), [&] { rig.Tick(); }));
+  ASSERT_TRUE(rig.driver->SetVelocity(0.2, 0.0));
+  rig.Run(0.5);
+  const double before = rig.driver->ReadOdometry()->T_odom_base.x;
+  rig.driver_end->set_vanished(true);
+  rig.Run(2.0);
+  EXPECT_FALSE(rig.driver->connected());
+  EXPECT_TRUE(rig.driver->LostSince().has_value());
+  EXPECT_EQ(rig.driver->stats().link_breaks, 1);
+  EXPECT_THAT(rig.driver->DiagnoseSilence(), ::testing::HasSubstr("the device vanished"));
+  rig.driver_end->set_vanished(false);  // plugged back in
+  rig.Run(1.5);
+  EXPECT_TRUE(rig.driver->connected());
+  EXPECT_EQ(rig.driver->stats().reopens, 1);
+  EXPECT_FALSE(rig.driver->LostSince().has_value());
+  // The robot drove on at 0.2 m/s until its watchdog stopped it; odometry did not jump back.
+  EXPECT_GT(rig.driver->ReadOdometry()->T_odom_base.x, before);
+  EXPECT_NEAR(rig.driver->ReadOdometry()->T_odom_base.x, rig.base.pose().x, 0.03);
+}
+
+TEST(P2osDriverTest, ASocketWhoseOtherEndClosedIsAnError) {
+  Rig rig;
+  ASSERT_TRUE(rig.Connect());
+  rig.robot_end.reset();
+  auto result = rig.driver->Service();
+  ASSERT_FALSE(result);
+  EXPECT_THAT(result.error().message, ::testing::HasSubstr("the other end closed the link"));
+}
+
+TEST(P2osDriverTest, AGapInTheSipsStopsTheRobotWithinHalfASecond) {
+  MemoryRig rig;
+  ASSERT_TRUE(rig.driver->Connect(FromSeconds(10), [&] { rig.Tick(); }));
+  ASSERT_TRUE(rig.driver->SetVelocity(0.2, 0.0));
+  rig.Run(0.5);
+  // SIPs stop arriving; commands still reach the robot.
+  rig.driver_end->set_filter([](std::span<const std::uint8_t>, std::deque<std::uint8_t>&) {});
+  const Timestamp lost = rig.clock.Now();
+  while (rig.base.v() != 0.0 && ToSeconds(rig.clock.Now() - lost) < 2.0) rig.Run(0.01);
+  EXPECT_LE(ToSeconds(rig.clock.Now() - lost), 0.5);
+  EXPECT_EQ(rig.driver->stats().holds, 1);
+  EXPECT_FALSE(rig.driver->connected());
+  EXPECT_FALSE(rig.driver->SetVelocity(0.2, 0.0));  // no motion on stale odometry
+  rig.driver_end->set_filter(nullptr);
+  rig.Run(0.3);
+  EXPECT_TRUE(rig.driver->connected());  // the same session: SIPs resumed within the timeout
+  EXPECT_EQ(rig.driver->stats().resyncs, 0);
+  EXPECT_TRUE(rig.driver->SetVelocity(0.2, 0.0));
 }
 
 TEST(SerialPortTest, MissingDeviceIsNotFound) {
@@ -360,7 +451,7 @@ namespace {
 
 TEST(P2osSimRobotTest, ASimulatedBaseIsDrivenThroughTheWireProtocol) {
   ManualClock clock;
-  FakeBase base;
+  robot::testing::ExactBase base = FakeBase();
   auto robot = P2osSimRobot::Create(base, clock, [&] {
     clock.Advance(FromSeconds(0.01));
     base.Step(0.01);
