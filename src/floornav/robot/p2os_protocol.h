@@ -71,6 +71,8 @@ class PacketParser {
   std::vector<std::vector<std::uint8_t>> Feed(std::span<const std::uint8_t> bytes);
   int bad_checksums() const { return bad_checksums_; }
   int skipped_bytes() const { return skipped_bytes_; }
+  // Bytes held for a packet not yet complete (at most 4096 plus one read).
+  std::size_t buffered() const { return buffer_.size(); }
 
  private:
   std::vector<std::uint8_t> buffer_;

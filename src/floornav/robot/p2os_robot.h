@@ -103,6 +103,8 @@ class P2osRobot final : public RobotBase {
   std::string DiagnoseSilence() const;
   const p2os::RobotIdentity& identity() const { return identity_; }
   const P2osStats& stats() const;
+  // Received bytes held for an incomplete packet (bounded by the packet parser).
+  std::size_t buffered_bytes() const { return parser_.buffered(); }
   // Asks the robot for its configuration packet (CONFIG); config() holds the answer once one
   // arrived (while connected).
   Expected<void> RequestConfig();

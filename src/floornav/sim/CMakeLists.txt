@@ -9,6 +9,7 @@ floornav_add_library(sim
 # P2OS/ARCOS emulator in front of the simulator (the real driver runs against it).
 target_sources(floornav_sim PRIVATE p2os_emulator.cc p2os_sim_robot.cc)
 floornav_add_test(p2os_emulator_test DEPS floornav_sim floornav_robot_testing)
+floornav_add_test(p2os_emulator_soak_test DEPS floornav_sim floornav_robot_testing)
 
 floornav_add_test(world_test DEPS floornav_sim
   DATA_CASES RosMapBecomesWallsHonouringOriginAndResolution WillowGarageMapLoadsAsWorld)

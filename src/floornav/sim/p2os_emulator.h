@@ -67,6 +67,8 @@ class P2osEmulator {
   // From now on every Nth packet sent has a bad checksum (0: none), as on a noisy cable.
   void SetCorruption(int every_nth_packet) { options_.corrupt_every_nth_packet = every_nth_packet; }
   const P2osEmulatorStats& stats() const { return stats_; }
+  // Bytes queued for the driver and not yet written.
+  std::size_t queued_bytes() const { return outgoing_.size(); }
   bool is_open() const { return state_ == State::kOpen; }
   bool motors_enabled() const { return motors_enabled_; }
 

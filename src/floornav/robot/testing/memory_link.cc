@@ -41,7 +41,7 @@ void MemoryLink::Deliver(std::span<const std::uint8_t> bytes) {
 Expected<std::size_t> MemoryLink::Read(std::span<std::uint8_t> buffer, Duration) {
   if (closed_) return tl::unexpected(LinkBrokenError("memory-link", "/dev/floornav-gone", 0));
   std::size_t n = std::min(buffer.size(), inbox_.size());
-  if (read_size_ && n > 0) n = std::clamp<std::size_t>(read_size_(n), 1, n);
+  if (read_size_ && n > 0) n = std::min(read_size_(n), n);
   std::copy_n(inbox_.begin(), n, buffer.begin());
   inbox_.erase(inbox_.begin(), inbox_.begin() + static_cast<std::ptrdiff_t>(n));
   return n;

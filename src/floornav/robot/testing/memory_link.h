@@ -19,7 +19,8 @@ class MemoryLink final : public ByteLink {
   // injector may drop, duplicate or damage them). Default: appended unchanged.
   using Filter =
       std::function<void(std::span<const std::uint8_t> bytes, std::deque<std::uint8_t>& inbox)>;
-  // How many of `available` inbox bytes one Read returns (split reads); default all of them.
+  // How many of `available` inbox bytes one Read returns (split reads; 0: none yet, the rest
+  // arrives later); default all of them.
   using ReadSize = std::function<std::size_t(std::size_t available)>;
 
   Expected<void> Write(std::span<const std::uint8_t> bytes) override;
