@@ -48,14 +48,27 @@ void DecodePayload(std::span<const std::uint8_t> payload, robot::p2os::OdometryU
                  again->sonar.size() == sip->sonar.size());
 }
 
-// A link that delivers the fuzz bytes in chunks and swallows whatever the driver writes.
+// A link that delivers the fuzz bytes in chunks and swallows whatever the driver writes. Its
+// faults are taken from the bytes too: writes that miss their deadline, reads that find the
+// device broken, reopens that fail while it is away.
 class ReplayLink final : public robot::ByteLink {
  public:
-  explicit ReplayLink(std::vector<std::span<const std::uint8_t>> chunks)
-      : chunks_(chunks.begin(), chunks.end()) {}
-  Expected<void> Write(std::span<const std::uint8_t>) override { return {}; }
+  ReplayLink(std::vector<std::span<const std::uint8_t>> chunks, std::span<const std::uint8_t> all)
+      : chunks_(chunks.begin(), chunks.end()), all_(all) {}
+  Expected<void> Write(std::span<const std::uint8_t>) override {
+    if (Fault(13, 11)) return MakeError(ErrorCode::kTimeout, "write did not complete");
+    return {};
+  }
+  Expected<void> Reopen() override {
+    if (Fault(7, 2)) return MakeError(ErrorCode::kNotFound, "no such serial device");
+    return {};
+  }
   Expected<std::size_t> Read(std::span<std::uint8_t> buffer, Duration) override {
     if (chunks_.empty()) return std::size_t{0};
+    if (Fault(31, 29)) {
+      chunks_.pop_front();  // what the broken device held is lost
+      return MakeError(ErrorCode::kIo, "the device vanished");
+    }
     const auto chunk = chunks_.front();
     const std::size_t n = std::min(chunk.size(), buffer.size());
     std::copy(chunk.begin(), chunk.begin() + static_cast<std::ptrdiff_t>(n), buffer.begin());
@@ -69,7 +82,15 @@ class ReplayLink final : public robot::ByteLink {
   bool done() const { return chunks_.empty(); }
 
  private:
+  // Whether this call (the next of a counter) fails: one in `one_in` bytes, picked by stride.
+  bool Fault(std::size_t stride, int one_in) {
+    if (all_.empty()) return false;
+    return all_[(calls_++ * stride) % all_.size()] % one_in == 0;
+  }
+
   std::deque<std::span<const std::uint8_t>> chunks_;
+  std::span<const std::uint8_t> all_;
+  std::size_t calls_ = 0;
 };
 
 }  // namespace
@@ -93,12 +114,15 @@ int FuzzP2osStream(const std::uint8_t* data, std::size_t size) {
   }
   {
     ManualClock clock;
-    auto link = std::make_unique<ReplayLink>(chunks);
+    auto link = std::make_unique<ReplayLink>(chunks, bytes);
     const ReplayLink* replay = link.get();
     robot::P2osRobot driver(std::move(link), clock);
     for (int cycle = 0; cycle < 4096 && !replay->done(); ++cycle) {
       clock.Advance(std::chrono::milliseconds(50));
       if (!driver.Service()) continue;
+      // A held or lost link is never connected, and the parser's buffer stays bounded.
+      FLOORNAV_CHECK(!(driver.connected() && driver.LostSince()));
+      FLOORNAV_CHECK(driver.buffered_bytes() <= 4096 + 512);
       (void)driver.SetVelocity(0.3, 0.2);
       if (auto odometry = driver.ReadOdometry()) FLOORNAV_CHECK(IsFinite(odometry->T_odom_base));
       if (auto sonar = driver.ReadSonar()) {
