@@ -33,6 +33,11 @@ std::vector<std::span<const std::uint8_t>> Chunks(std::span<const std::uint8_t> 
 void DecodePayload(std::span<const std::uint8_t> payload, robot::p2os::OdometryUnwrapper& odom) {
   namespace p2os = robot::p2os;
   (void)p2os::DecodeCommand(payload);
+  if (auto gyro = p2os::DecodeGyroPacket(payload)) {
+    FLOORNAV_CHECK(payload.size() >= 2 + 3 * gyro->size());
+    for (const auto& reading : *gyro)
+      FLOORNAV_CHECK(std::isfinite(p2os::GyroRateRadps(reading, 1.0)));
+  }
   if (auto id = p2os::DecodeSync2Reply(payload)) {
     FLOORNAV_CHECK(payload.size() >= 4);
   }

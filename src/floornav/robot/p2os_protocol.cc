@@ -1,6 +1,7 @@
 #include "floornav/robot/p2os_protocol.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
 
 namespace floornav::robot::p2os {
@@ -215,6 +216,50 @@ std::vector<std::uint8_t> EncodeSipPayload(const Sip& sip) {
   PutU16(p, sip.battery_decivolts);
   p.insert(p.end(), 9, 0);
   return p;
+}
+
+bool IsGyroPacket(std::span<const std::uint8_t> payload) {
+  return !payload.empty() && payload[0] == kGyroPacketType;
+}
+
+Expected<std::vector<GyroReading>> DecodeGyroPacket(std::span<const std::uint8_t> payload) {
+  if (!IsGyroPacket(payload)) return MakeError(ErrorCode::kProtocol, "not a gyro packet");
+  if (payload.size() < 2) return MakeError(ErrorCode::kProtocol, "gyro packet without a count");
+  const std::size_t count = payload[1];
+  if (payload.size() < 2 + 3 * count)
+    return MakeError(ErrorCode::kProtocol, "gyro packet announces {} readings but is too short",
+                     count);
+  std::vector<GyroReading> readings;
+  readings.reserve(count);
+  for (std::size_t i = 0; i < count; ++i) {
+    const std::size_t at = 2 + 3 * i;
+    readings.push_back({U16(payload, at), payload[at + 2]});
+  }
+  return readings;
+}
+
+std::vector<std::uint8_t> EncodeGyroPayload(std::span<const GyroReading> readings) {
+  const std::size_t count = std::min(readings.size(), (kMaxPayload - 2) / 3);
+  std::vector<std::uint8_t> p = {kGyroPacketType, static_cast<std::uint8_t>(count)};
+  for (std::size_t i = 0; i < count; ++i) {
+    PutU16(p, readings[i].rate_raw);
+    p.push_back(readings[i].temperature);
+  }
+  return p;
+}
+
+namespace {
+constexpr double kGyroDegPerSecPerCount = 5.0 / 1023.0 * 300.0 / 2.5;
+}  // namespace
+
+double GyroRateRadps(const GyroReading& reading, double scaler) {
+  return -DegToRad((reading.rate_raw - kGyroZeroRaw) * kGyroDegPerSecPerCount * scaler);
+}
+
+GyroReading GyroReadingFor(double rate_radps, double scaler, std::uint8_t temperature) {
+  const double counts = -RadToDeg(rate_radps) / (kGyroDegPerSecPerCount * scaler);
+  const long raw = std::clamp<long>(kGyroZeroRaw + std::lround(counts), 0, 1023);
+  return {static_cast<std::uint16_t>(raw), temperature};
 }
 
 bool IsConfigPacket(std::span<const std::uint8_t> payload) {

@@ -52,6 +52,7 @@ enum class Command : std::uint8_t {
   kStop = 29,
   kVel2 = 32,
   kEStop = 55,
+  kGyro = 58,  // 1: stream GYROpac packets (an analog gyro, GyroType 1), 0: stop
 };
 
 std::uint16_t Checksum(std::span<const std::uint8_t> payload);
@@ -172,6 +173,27 @@ std::vector<std::uint8_t> EncodeConfigPacket(const RobotConfig& config);
 // The baud rate a HostBaud index stands for (0 for an unknown index).
 int HostBaudRate(int index);
 
+// The gyro packet (type 0x98, GYROpac) of a Pioneer with ARCOS's analog gyro (GyroType 1),
+// sent after each SIP once GYRO 1 was commanded: the readings sampled since the last one, every
+// 25 ms, each a 10-bit ADC value of the yaw rate (about 512 at rest, rising for clockwise
+// turns) and a temperature byte. Payload: type, count, then count x (u16 little-endian, u8).
+inline constexpr std::uint8_t kGyroPacketType = 0x98;
+inline constexpr double kGyroSamplePeriodS = 0.025;
+inline constexpr int kGyroZeroRaw = 512;  // the ADC value at rest (2.5 V of 5 V)
+struct GyroReading {
+  std::uint16_t rate_raw = kGyroZeroRaw;
+  std::uint8_t temperature = 0;
+};
+bool IsGyroPacket(std::span<const std::uint8_t> payload);
+Expected<std::vector<GyroReading>> DecodeGyroPacket(std::span<const std::uint8_t> payload);
+// At most (kMaxPayload - 2) / 3 readings.
+std::vector<std::uint8_t> EncodeGyroPayload(std::span<const GyroReading> readings);
+// A reading's yaw rate, counter-clockwise positive: (raw - zero) x 5 V / 1023 x 300 deg/s per
+// 2.5 V, negated, times the robot's GyroScaler (its parameter file; 1 nominal).
+double GyroRateRadps(const GyroReading& reading, double scaler);
+// The raw reading of a yaw rate (the emulator's side), clamped to the ADC's 0..1023.
+GyroReading GyroReadingFor(double rate_radps, double scaler, std::uint8_t temperature);
+
 // Conversion factors of one robot model (the ARCOS robot parameter files).
 struct RobotProfile {
   std::string subclass = "p3dx";
@@ -182,6 +204,7 @@ struct RobotProfile {
   double vel2_m_per_unit = 0.020;        // VEL2 increments
   double wheel_base_m = 0.330;           // for VEL2 and wheel-speed odometry
   int sonar_count = 16;
+  double gyro_scaler = 1.0;        // GyroScaler: the analog gyro's correction of its nominal scale
   std::vector<Pose2> sonar_poses;  // T_base_sonar, in the profile's order
 };
 // Known profiles: "p3dx" and "p3dx-sh" (1 mm per position unit). kNotFound otherwise.

@@ -203,6 +203,33 @@ TEST(OdometryUnwrapperTest, PositionCountersUnwrapAcross15Bits) {
   EXPECT_NEAR(last_x, -3.0, 1e-9);
 }
 
+TEST(GyroPacketTest, ReadingsRoundTripAndConvertToRadiansCounterClockwise) {
+  const std::vector<GyroReading> readings = {
+      GyroReadingFor(0.5, 1.0, 31), GyroReadingFor(-1.0, 1.0, 32), {kGyroZeroRaw, 33}};
+  const auto payload = EncodeGyroPayload(readings);
+  ASSERT_TRUE(IsGyroPacket(payload));
+  EXPECT_EQ(payload.size(), 2u + 3u * readings.size());
+  auto decoded = DecodeGyroPacket(payload);
+  ASSERT_TRUE(decoded) << decoded.error().message;
+  ASSERT_EQ(decoded->size(), 3u);
+  // One ADC count is 0.59 deg/s: the rate comes back within half a count.
+  EXPECT_NEAR(GyroRateRadps((*decoded)[0], 1.0), 0.5, DegToRad(0.3));
+  EXPECT_NEAR(GyroRateRadps((*decoded)[1], 1.0), -1.0, DegToRad(0.3));
+  EXPECT_EQ(GyroRateRadps((*decoded)[2], 1.0), 0.0);
+  EXPECT_EQ((*decoded)[1].temperature, 32);
+  // A left (counter-clockwise) turn reads below the rest value, as ARCOS's gyro does.
+  EXPECT_LT((*decoded)[0].rate_raw, kGyroZeroRaw);
+  EXPECT_EQ(GyroReadingFor(100.0, 1.0, 0).rate_raw, 0);  // clamped to the ADC's range
+}
+
+TEST(GyroPacketTest, AShortPacketIsRefused) {
+  auto payload = EncodeGyroPayload(std::vector<GyroReading>(4));
+  payload.pop_back();
+  EXPECT_FALSE(DecodeGyroPacket(payload));
+  const std::vector<std::uint8_t> no_count = {kGyroPacketType};
+  EXPECT_FALSE(DecodeGyroPacket(no_count));
+}
+
 TEST(ProfileTest, UnknownProfileIsNotFound) {
   EXPECT_EQ(ProfileFor("robuter").error().code, ErrorCode::kNotFound);
   EXPECT_EQ(PioneerP3dxSonarPoses().size(), 16u);

@@ -227,6 +227,10 @@ Expected<void> P2osRobot::HandlePacket(const std::vector<std::uint8_t>& payload)
     }
     return {};
   }
+  if (state_ == State::kConnected && p2os::IsGyroPacket(payload)) {
+    HandleGyro(payload);
+    return {};
+  }
   if (p2os::IsSip(payload)) {
     if (state_ == State::kConnected) return HandleSip(payload);
     if (state_ == State::kSync0 && lost_since_) {
@@ -296,7 +300,22 @@ Expected<void> P2osRobot::FinishHandshake(const std::vector<std::uint8_t>& paylo
         p2os::EncodeCommand(Command::kSonar, options_.enable_sonar ? 1 : 0)}) {
     if (auto ok = Send(packet); !ok) return ok;
   }
+  if (options_.enable_gyro) return Send(p2os::EncodeCommand(Command::kGyro, 1));
   return {};
+}
+
+void P2osRobot::HandleGyro(const std::vector<std::uint8_t>& payload) {
+  auto readings = p2os::DecodeGyroPacket(payload);
+  if (!readings) {
+    spdlog::debug("p2os: dropping gyro packet: {}", readings.error().message);
+    return;
+  }
+  // Each reading is the rate over one 25 ms sample: integrate them in order.
+  for (const auto& reading : *readings) {
+    gyro_rate_radps_ = p2os::GyroRateRadps(reading, profile_.gyro_scaler);
+    gyro_yaw_rad_ = gyro_yaw_rad_.value_or(0.0) + gyro_rate_radps_ * p2os::kGyroSamplePeriodS;
+  }
+  stats_.gyro_readings += static_cast<long long>(readings->size());
 }
 
 Expected<void> P2osRobot::HandleSip(const std::vector<std::uint8_t>& payload) {
@@ -414,6 +433,10 @@ Expected<Odometry> P2osRobot::ReadOdometry() {
   odometry.T_odom_base = T_odom_connection_ * T_connection_base_;
   odometry.linear_mps = linear_mps_;
   odometry.angular_radps = angular_radps_;
+  if (gyro_yaw_rad_) {
+    odometry.gyro_yaw_rad = gyro_yaw_rad_;
+    odometry.gyro_yaw_rate_radps = gyro_rate_radps_;
+  }
   return odometry;
 }
 

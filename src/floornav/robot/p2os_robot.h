@@ -45,6 +45,7 @@ struct P2osOptions {
   double max_angular_radps = 1.75;
   double sonar_max_range_m = 5.0;
   bool enable_sonar = true;
+  bool enable_gyro = true;  // ask for GYROpac packets (a robot without the gyro ignores it)
 };
 
 template <class V>
@@ -59,6 +60,7 @@ void VisitFields(P2osOptions& o, V& v) {
   v("max_angular_radps", o.max_angular_radps);
   v("sonar_max_range_m", o.sonar_max_range_m);
   v("enable_sonar", o.enable_sonar);
+  v("enable_gyro", o.enable_gyro);
 }
 
 struct P2osStats {
@@ -78,6 +80,7 @@ struct P2osStats {
   int write_timeouts = 0;        // writes the device did not take within write_deadline_s
   int link_breaks = 0;           // reads or writes that found the device broken
   int reopens = 0;               // broken devices opened again
+  long long gyro_readings = 0;   // yaw-rate readings received in GYROpac packets
 };
 
 class P2osRobot final : public RobotBase {
@@ -131,6 +134,7 @@ class P2osRobot final : public RobotBase {
   Expected<void> StartSync();
   Expected<void> HandlePacket(const std::vector<std::uint8_t>& payload);
   Expected<void> HandleSip(const std::vector<std::uint8_t>& payload);
+  void HandleGyro(const std::vector<std::uint8_t>& payload);
   Expected<void> FinishHandshake(const std::vector<std::uint8_t>& payload);
   void SetProfile(const p2os::RobotProfile& profile);
   void UpdateOdometry(const p2os::Sip& sip);
@@ -161,6 +165,9 @@ class P2osRobot final : public RobotBase {
   bool reconnecting_ = false;  // the next SIP is the first after a reconnect
   std::optional<p2os::RobotConfig> config_;
   std::optional<p2os::Sip> last_sip_decoded_;
+  // The gyro, once a GYROpac arrived: its integrated heading and last rate.
+  std::optional<double> gyro_yaw_rad_;
+  double gyro_rate_radps_ = 0;
   bool broken_ = false;          // the device broke; Service() reopens it every sync_retry_s
   bool writes_failing_ = false;  // the last write missed its deadline
   Timestamp last_reopen_{0};     // the last reopen attempt

@@ -22,6 +22,7 @@ p2os::RobotConfig DefaultEmulatorConfig(const P2osEmulatorOptions& options) {
   c.low_battery_decivolts = 115;
   c.shutdown_decivolts = 110;
   c.firmware_version = "floornav-emulator 1.0";
+  c.gyro_type = options.has_gyro ? 1 : 0;
   return c;
 }
 
@@ -58,6 +59,7 @@ Expected<void> P2osEmulator::Open(Timestamp now) {
   state_ = State::kOpen;
   ++stats_.sessions_opened;
   motors_enabled_ = false;
+  gyro_streaming_ = false;
   linear_mps_ = angular_radps_ = 0;
   next_sip_ = now;
   last_command_ = now;
@@ -108,6 +110,10 @@ Expected<void> P2osEmulator::Handle(const std::vector<std::uint8_t>& payload, Ti
       return ApplyVelocity();
     case Command::kSonar:
       sonar_enabled_ = arg != 0;
+      return {};
+    case Command::kGyro:
+      gyro_streaming_ = options_.has_gyro && arg != 0;
+      last_gyro_ = now;
       return {};
     case Command::kVel:
       linear_mps_ = arg / 1000.0;
@@ -169,8 +175,19 @@ Expected<void> P2osEmulator::SendSip(Timestamp now) {
   }
   Queue(p2os::EncodePacket(p2os::EncodeSipPayload(sip)));
   ++stats_.sips_sent;
-  (void)now;
+  if (gyro_streaming_) SendGyro(now, odometry->angular_radps);
   return {};
+}
+
+void P2osEmulator::SendGyro(Timestamp now, double angular_radps) {
+  const Duration sample = FromSeconds(p2os::kGyroSamplePeriodS);
+  std::vector<p2os::GyroReading> readings;
+  while (last_gyro_ + sample <= now && readings.size() < 40) {
+    readings.push_back(p2os::GyroReadingFor(angular_radps, profile_.gyro_scaler, 30));
+    last_gyro_ += sample;
+  }
+  if (last_gyro_ + sample <= now) last_gyro_ = now;  // a long gap: the samples are lost
+  if (!readings.empty()) Queue(p2os::EncodePacket(p2os::EncodeGyroPayload(readings)));
 }
 
 Expected<void> P2osEmulator::RunWatchdog(Timestamp now) {

@@ -7,6 +7,8 @@
 // position counters) and the sonar ring, ENABLE gates the motors, VEL/RVEL/VEL2/STOP drive
 // them, a 2 s command watchdog stops them (it keeps running while the link is down, as the
 // robot's firmware does), CONFIG answers with the configuration packet, CLOSE ends the session.
+// With a gyro (has_gyro), GYRO 1 makes every SIP followed by a GYROpac of the base's yaw rate,
+// one reading per 25 ms since the last.
 #pragma once
 
 #include <cstdint>
@@ -36,6 +38,7 @@ struct P2osEmulatorOptions {
   // Odometry counters restart from zero on every OPEN (as ARCOS does); false: they keep
   // counting from the first session's origin.
   bool reset_odometry_on_open = true;
+  bool has_gyro = false;  // an analog gyro (GyroType 1 in the configuration packet)
   // The configuration packet CONFIG is answered with; none: one made from the identity, the
   // SIP period and the watchdog. A given one also sets the watchdog (watchdog_ms, 0: off).
   std::optional<robot::p2os::RobotConfig> config;
@@ -78,6 +81,7 @@ class P2osEmulator {
   Expected<void> Open(Timestamp now);
   void Queue(std::vector<std::uint8_t> packet);
   Expected<void> SendSip(Timestamp now);
+  void SendGyro(Timestamp now, double angular_radps);
   Expected<void> ApplyVelocity();
   Expected<void> RunWatchdog(Timestamp now);
 
@@ -100,6 +104,8 @@ class P2osEmulator {
   Timestamp last_command_{0};
   Pose2 T_odom_session_;  // the base's odometry pose the counters count from
   bool ever_opened_ = false;
+  bool gyro_streaming_ = false;
+  Timestamp last_gyro_{0};  // the time up to which gyro readings were sent
 };
 
 }  // namespace floornav::sim

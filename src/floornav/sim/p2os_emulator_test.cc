@@ -230,6 +230,38 @@ TEST(P2osDriverTest, RobotWatchdogActsWhileTheLinkIsDown) {
   EXPECT_EQ(rig.emulator->stats().watchdog_stops, 1);
 }
 
+TEST(P2osDriverTest, GyroPacketsFillTheOdometrysGyroFields) {
+  P2osEmulatorOptions robot;
+  robot.has_gyro = true;
+  Rig rig(robot);
+  ASSERT_TRUE(rig.Connect());
+  ASSERT_TRUE(rig.driver->SetVelocity(0.1, 0.5));
+  rig.Run(4.0);
+  auto odometry = rig.driver->ReadOdometry();
+  ASSERT_TRUE(odometry);
+  ASSERT_TRUE(odometry->gyro_yaw_rad.has_value());
+  ASSERT_TRUE(odometry->gyro_yaw_rate_radps.has_value());
+  // Readings quantised to 0.59 deg/s (1 % of this rate); the last SIP's readings are at most
+  // 100 ms behind the base.
+  EXPECT_NEAR(*odometry->gyro_yaw_rate_radps, 0.5, 0.01);
+  EXPECT_NEAR(*odometry->gyro_yaw_rad, odometry->T_odom_base.yaw_rad, 0.03);
+  EXPECT_NEAR(*odometry->gyro_yaw_rad, 2.0, 0.08);
+  EXPECT_GE(rig.driver->stats().gyro_readings, 150);  // 40 a second
+  EXPECT_EQ(DefaultEmulatorConfig(robot).gyro_type, 1);
+}
+
+TEST(P2osDriverTest, ARobotWithoutAGyroLeavesTheGyroFieldsEmpty) {
+  Rig rig;
+  ASSERT_TRUE(rig.Connect());
+  ASSERT_TRUE(rig.driver->SetVelocity(0.1, 0.5));
+  rig.Run(1.0);
+  auto odometry = rig.driver->ReadOdometry();
+  ASSERT_TRUE(odometry);
+  EXPECT_FALSE(odometry->gyro_yaw_rad.has_value());
+  EXPECT_FALSE(odometry->gyro_yaw_rate_radps.has_value());
+  EXPECT_EQ(rig.driver->stats().gyro_readings, 0);
+}
+
 TEST(P2osDriverTest, TheRobotAnswersConfigWithTheChosenPacket) {
   P2osEmulatorOptions robot;
   robot::p2os::RobotConfig config = DefaultEmulatorConfig(robot);
