@@ -45,7 +45,9 @@ struct P2osOptions {
   double max_angular_radps = 1.75;
   double sonar_max_range_m = 5.0;
   bool enable_sonar = true;
-  bool enable_gyro = true;  // ask for GYROpac packets (a robot without the gyro ignores it)
+  // Ask for GYROpac packets (a robot without the gyro ignores it). Off by default: they add
+  // about 20 % to the load of a 9600-baud link that SIPs with 16 sonars already fill to 93 %.
+  bool enable_gyro = false;
 };
 
 template <class V>

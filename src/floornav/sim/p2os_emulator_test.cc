@@ -233,7 +233,9 @@ TEST(P2osDriverTest, RobotWatchdogActsWhileTheLinkIsDown) {
 TEST(P2osDriverTest, GyroPacketsFillTheOdometrysGyroFields) {
   P2osEmulatorOptions robot;
   robot.has_gyro = true;
-  Rig rig(robot);
+  robot::P2osOptions driver;
+  driver.enable_gyro = true;
+  Rig rig(robot, driver);
   ASSERT_TRUE(rig.Connect());
   ASSERT_TRUE(rig.driver->SetVelocity(0.1, 0.5));
   rig.Run(4.0);
@@ -251,7 +253,9 @@ TEST(P2osDriverTest, GyroPacketsFillTheOdometrysGyroFields) {
 }
 
 TEST(P2osDriverTest, ARobotWithoutAGyroLeavesTheGyroFieldsEmpty) {
-  Rig rig;
+  robot::P2osOptions driver;
+  driver.enable_gyro = true;
+  Rig rig({}, driver);
   ASSERT_TRUE(rig.Connect());
   ASSERT_TRUE(rig.driver->SetVelocity(0.1, 0.5));
   rig.Run(1.0);
