@@ -12,6 +12,7 @@
 #include "floornav/foxglove/bridge.h"
 #include "floornav/foxglove/encoders.h"
 #include "floornav/foxglove/mcap_writer.h"
+#include "floornav/nav/navigator.h"
 #include "floornav/foxglove/schemas.h"
 #include "floornav/sim/camera_model.h"
 #include "floornav/sim/simulator.h"
