@@ -19,8 +19,9 @@ namespace floornav::eval {
 struct GroundTruth {
   mapping::OccupancyGrid grid;
   planning::VisibilityPlanner planner;
-  // ROS map worlds: the map itself; goals must be free there (not in its unknown parts, which
-  // the simulator renders as floor).
+  // ROS map worlds: the map itself; goals must be free there. Its unknown parts are already
+  // obstacles of `grid` when the world makes them solid (GridWalls::solid_unknown, the default);
+  // when it renders them as floor, this keeps them out of the reachable floor all the same.
   std::optional<mapping::OccupancyGrid> source_map;
 
   // The true map at resolution_m and the planner with the navigator's robot width and margin

@@ -92,6 +92,51 @@ Prism MakePrism(std::vector<Point2> poly, double zmin, double zmax, int shade) {
   return p;
 }
 
+namespace {
+
+// Runs of cells in `state` along each row of the grid, each one box of the given shade.
+void AddCellRuns(const mapping::OccupancyGrid& grid, mapping::CellState state, double height_m,
+                 int shade, Scene& s) {
+  const auto& geo = grid.geometry();
+  for (int y = 0; y < geo.height; ++y) {
+    int x = 0;
+    while (x < geo.width) {
+      if (grid.at(x, y) != state) {
+        ++x;
+        continue;
+      }
+      int x1 = x;
+      while (x1 < geo.width && grid.at(x1, y) == state) ++x1;
+      const Point2 lo = geo.origin + Point2{x * geo.resolution_m, y * geo.resolution_m};
+      const Point2 hi = geo.origin + Point2{x1 * geo.resolution_m, (y + 1) * geo.resolution_m};
+      s.prisms.push_back(MakePrism({lo, {hi.x, lo.y}, hi, {lo.x, hi.y}}, 0.0, height_m, shade));
+      x = x1;
+    }
+  }
+}
+
+// A ROS map's occupied cells as walls; with solid_unknown also its unknown cells and a ring one
+// cell wide around the image as void, so nothing outside the map's free cells is floor.
+template <class ShadeOf>
+void AddGridWalls(const GridWalls& gw, ShadeOf&& shade, Scene& s) {
+  AddCellRuns(gw.grid, mapping::CellState::kOccupied, gw.height_m, shade(gw.material), s);
+  if (!gw.solid_unknown) return;
+  const int void_shade = shade(gw.void_material);
+  AddCellRuns(gw.grid, mapping::CellState::kUnknown, gw.height_m, void_shade, s);
+  const auto& geo = gw.grid.geometry();
+  const double r = geo.resolution_m;
+  const Point2 lo = geo.origin, hi = geo.origin + Point2{geo.width_m(), geo.height_m()};
+  const auto ring = [&](Point2 a, Point2 b) {
+    s.prisms.push_back(MakePrism({a, {b.x, a.y}, b, {a.x, b.y}}, 0.0, gw.height_m, void_shade));
+  };
+  ring({lo.x - r, lo.y - r}, {hi.x + r, lo.y});  // south, with the corners
+  ring({lo.x - r, hi.y}, {hi.x + r, hi.y + r});  // north, with the corners
+  ring({lo.x - r, lo.y}, {lo.x, hi.y});          // west
+  ring({hi.x, lo.y}, {hi.x + r, hi.y});          // east
+}
+
+}  // namespace
+
 Scene BuildScene(const World& world) {
   Scene s;
   s.bounds_min = world.bounds_min;
@@ -131,27 +176,7 @@ Scene BuildScene(const World& world) {
       s.circles.push_back({c, t.leg_radius_m, 0.0, t.height_m - t.top_thickness_m, sh});
     }
   }
-  if (world.grid_walls) {
-    const auto& gw = *world.grid_walls;
-    const auto& geo = gw.grid.geometry();
-    const int sh = shade(gw.material);
-    // Runs of occupied cells along each row become one box.
-    for (int y = 0; y < geo.height; ++y) {
-      int x = 0;
-      while (x < geo.width) {
-        if (gw.grid.at(x, y) != mapping::CellState::kOccupied) {
-          ++x;
-          continue;
-        }
-        int x1 = x;
-        while (x1 < geo.width && gw.grid.at(x1, y) == mapping::CellState::kOccupied) ++x1;
-        const Point2 lo = geo.origin + Point2{x * geo.resolution_m, y * geo.resolution_m};
-        const Point2 hi = geo.origin + Point2{x1 * geo.resolution_m, (y + 1) * geo.resolution_m};
-        s.prisms.push_back(MakePrism({lo, {hi.x, lo.y}, hi, {lo.x, hi.y}}, 0.0, gw.height_m, sh));
-        x = x1;
-      }
-    }
-  }
+  if (world.grid_walls) AddGridWalls(*world.grid_walls, shade, s);
   return s;
 }
 

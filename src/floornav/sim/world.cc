@@ -431,6 +431,7 @@ World WorldFromGrid(mapping::OccupancyGrid grid, const RosMapWorldOptions& optio
   walls.grid = std::move(grid);
   walls.height_m = options.wall_height_m;
   walls.material = Mat({215, 212, 200}, "plain", 0.3, 0.03);
+  walls.solid_unknown = options.solid_unknown;
   w.grid_walls = std::move(walls);
   w.lighting.ambient = 0.8;
   return w;

@@ -148,6 +148,11 @@ struct GridWalls {
   mapping::OccupancyGrid grid;
   double height_m = 2.0;
   Material material;
+  // When set, the map's unknown cells and a one-cell ring around the image are solid too (the
+  // void: prisms of void_material the camera, the sonar and the collision check all meet), so
+  // the floor is only what the map calls free. When clear, unknown cells are floor.
+  bool solid_unknown = false;
+  Material void_material{.color_rgb = {28, 28, 32}, .texture = "plain", .texture_contrast = 0.0};
 };
 
 struct World {
@@ -292,11 +297,16 @@ void VisitFields(World& w, V& v) {
 // Options for using a ROS map_server YAML as a world.
 struct RosMapWorldOptions {
   double wall_height_m = 2.0;
+  // The building is what the map shows: unknown space and the space outside the image are
+  // solid void, not floor (GridWalls::solid_unknown). False renders them as floor the robot
+  // can drive on (space the map does not say exists).
+  bool solid_unknown = true;
   std::optional<Pose2> start;  // default: the free cell farthest from any occupied cell
 };
 
 // "office" (or "builtin:office"): the built-in default world. A path ending in .yaml/.yml is
-// read: a file with an `image:` key is a ROS map_server map (occupied cells -> walls, honouring
+// read: a file with an `image:` key is a ROS map_server map (occupied cells -> walls, unknown
+// cells and the outside -> void unless map_options.solid_unknown is false, honouring
 // origin, resolution, negate and the thresholds; non-zero origin yaw refused), anything else a
 // world YAML (docs/world-format.md). Errors name the file and the key: kNotFound, kParse,
 // kConfig, kUnsupported.
@@ -318,9 +328,9 @@ World MakeOfficeWorld();
 void FillDefaultBounds(World& world);
 
 // Ground-truth occupancy of the static obstacles that stand on the floor (walls, boxes,
-// cylinders, table legs, grid walls): a cell is occupied when its centre lies inside an
-// obstacle footprint or the footprint crosses the cell; free elsewhere inside the bounds.
-// People and table tops are not included. Grid origin = bounds_min.
+// cylinders, table legs, grid walls and their void): a cell is occupied when its centre lies inside
+// an obstacle footprint or the footprint crosses the cell; free elsewhere inside the bounds. People
+// and table tops are not included. Grid origin = bounds_min.
 mapping::OccupancyGrid RasterizeWorld(const World& world, double resolution_m);
 
 }  // namespace floornav::sim

@@ -3,10 +3,12 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
 
 #include "floornav/core/testing/test_support.h"
 #include "floornav/mapping/map_io.h"
+#include "floornav/sim/simulator.h"
 
 namespace floornav::sim {
 namespace {
@@ -160,6 +162,47 @@ TEST(WorldTest, WillowGarageMapLoadsAsWorld) {
   ASSERT_TRUE(w.has_value()) << w.error().ToString();
   EXPECT_DOUBLE_EQ(w->grid_walls->height_m, 1.5);
   EXPECT_GT(w->bounds_max.x - w->bounds_min.x, 20.0);
+}
+
+// A 6 m x 3 m map: its west half free (touching the image's edge), its east half unknown.
+mapping::OccupancyGrid HalfUnknownMap() {
+  mapping::GridGeometry geo{.width = 60, .height = 30, .resolution_m = 0.1, .origin = {0, 0}};
+  mapping::OccupancyGrid grid(geo, CellState::kUnknown);
+  for (int y = 0; y < geo.height; ++y)
+    for (int x = 0; x < geo.width / 2; ++x) grid.set(x, y, CellState::kFree);
+  return grid;
+}
+
+TEST(WorldTest, RosMapUnknownSpaceAndTheOutsideAreSolidByDefault) {
+  const World w = WorldFromGrid(HalfUnknownMap(), RosMapWorldOptions{}, "half");
+  ASSERT_TRUE(w.grid_walls->solid_unknown);
+  // The truth: unknown cells are obstacles, free cells floor.
+  const mapping::OccupancyGrid truth = RasterizeWorld(w, 0.1);
+  EXPECT_EQ(truth.StateAt({1.5, 1.5}), CellState::kFree);
+  EXPECT_EQ(truth.StateAt({2.95, 1.5}), CellState::kFree);
+  EXPECT_EQ(truth.StateAt({3.05, 1.5}), CellState::kOccupied);
+  EXPECT_EQ(truth.StateAt({5.5, 2.5}), CellState::kOccupied);
+  // The simulator: the robot cannot stand in the void nor across the image's edge, and the
+  // sonar meets it.
+  Simulator sim(w, SimulatorOptions{});
+  EXPECT_FALSE(sim.FootprintCollides({1.5, 1.5, 0}));
+  EXPECT_TRUE(sim.FootprintCollides({3.1, 1.5, 0}));
+  EXPECT_TRUE(sim.FootprintCollides({0.1, 1.5, 0}));
+  EXPECT_TRUE(sim.FootprintCollides({1.5, 2.95, 0}));
+  const std::vector<double> ranges = sim.TrueSonarRanges({2.0, 1.5, 0});
+  EXPECT_LT(*std::min_element(ranges.begin(), ranges.end()), 1.5);
+}
+
+TEST(WorldTest, RosMapUnknownSpaceIsFloorWhenAsked) {
+  RosMapWorldOptions options;
+  options.solid_unknown = false;
+  const World w = WorldFromGrid(HalfUnknownMap(), options, "half");
+  const mapping::OccupancyGrid truth = RasterizeWorld(w, 0.1);
+  EXPECT_EQ(truth.StateAt({3.05, 1.5}), CellState::kFree);
+  Simulator sim(w, SimulatorOptions{});
+  EXPECT_FALSE(sim.FootprintCollides({3.1, 1.5, 0}));
+  EXPECT_FALSE(sim.FootprintCollides({0.1, 1.5, 0}));
+  for (double r : sim.TrueSonarRanges({2.0, 1.5, 0})) EXPECT_GT(r, 1.5);
 }
 
 }  // namespace
