@@ -1,6 +1,7 @@
 // `floornav mission --explore` end to end on a validation building (eval/splits.yaml): the
 // frontier strategy maps the reachable floor against the truth, without a collision, and the
-// report's coverage series and picture say so.
+// report's coverage series and picture say so. The world is bounded to its map (its unknown
+// space is solid), so the reachable floor is the building's.
 #include <gtest/gtest.h>
 
 #include <cstdlib>
@@ -17,41 +18,64 @@ namespace {
 using app::testing::ReadJson;
 using app::testing::RunFloornav;
 
+constexpr const char* kMap = "maps/strands_g4s/g4s_y2.yaml";  // a validation world
+
 bool Sanitized() { return std::getenv("FLOORNAV_SANITIZED") != nullptr; }
 
-TEST(ExplorationCliTest, TheFrontierStrategyMapsAValidationBuildingWithoutCollisions) {
-  constexpr const char* kMap = "maps/strands_g4s/g4s_y2.yaml";  // a validation world
-  FLOORNAV_REQUIRE_DATA(kMap);
+// Explores the validation building for timeout_s simulated seconds (seed 1000, a validation
+// seed) and returns the report's exploration section after checking what every run must hold.
+nlohmann::json Explore(double timeout_s) {
   floornav::testing::TempDir dir;
   const std::string out = dir.File("explore");
-  const double timeout_s = Sanitized() ? 30 : 180;
   auto r = RunFloornav(FLOORNAV_EXE,
                        "mission --no-progress --explore --no-kidnap --seed 1000 " +
                            std::string("--world ") + floornav::testing::DataPath(kMap).string() +
                            " --timeout " + std::to_string(timeout_s) + " --out " + out);
-  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(std::filesystem::exists(out + "/coverage.png"));
   const nlohmann::json report = ReadJson(out + "/report.json");
-  ASSERT_TRUE(report.contains("exploration")) << report.dump(2);
+  EXPECT_TRUE(report.contains("exploration")) << report.dump(2);
+  if (!report.contains("exploration")) return {};
   const nlohmann::json& e = report["exploration"];
   EXPECT_EQ(e["strategy"], "frontier");
   EXPECT_EQ(report["total_collisions"].get<int>(), 0);
   // The series grows with time and ends with the final figures.
   const auto& series = e["series"];
-  ASSERT_GE(series.size(), 2u);
+  EXPECT_GE(series.size(), 2u);
   for (std::size_t i = 1; i < series.size(); ++i)
     EXPECT_GE(series[i]["time_s"].get<double>(), series[i - 1]["time_s"].get<double>());
   EXPECT_NEAR(series.back()["coverage"].get<double>(), e["coverage"].get<double>(), 1e-9);
   const double reachable = e["reachable_m2"].get<double>();
   const double mapped = e["mapped_m2"].get<double>();
-  EXPECT_GT(reachable, 100.0);
+  // The building's reachable floor (about 230 m2), not the space outside its map.
+  EXPECT_GT(reachable, 200.0);
+  EXPECT_LT(reachable, 260.0);
   EXPECT_NEAR(e["coverage"].get<double>(), mapped / reachable, 1e-6);
-  if (Sanitized()) return;
-  // The robot maps the floor on its way instead of calling a metre of it complete: a quarter
-  // of this building within 3 minutes, at less than 1.2 m driven per m2 mapped.
-  EXPECT_GT(e["coverage"].get<double>(), 0.25);
-  EXPECT_GT(e["distance_m"].get<double>(), 20.0);
-  EXPECT_LT(e["distance_per_m2"].get<double>(), 1.2);
+  return e;
+}
+
+// The default suite's case: the first simulated minute.
+TEST(ExplorationCliTest, TheFrontierStrategyStartsMappingAValidationBuilding) {
+  FLOORNAV_REQUIRE_DATA(kMap);
+  const nlohmann::json e = Explore(Sanitized() ? 20 : 60);
+  if (Sanitized() || e.is_null()) return;
+  // 4 points under the coverage this run reproduces (docs/mission.md), so that a regression
+  // of 5 points fails.
+  EXPECT_GT(e["coverage"].get<double>(), 0.15);
+  EXPECT_GT(e["distance_m"].get<double>(), 5.0);
+}
+
+// The budget (15 simulated minutes per 500 m2 of reachable floor: 414 s here), the
+// figure docs/mission.md reports for this world.
+TEST(ExplorationCliTest, TheFrontierStrategyMapsAValidationBuilding) {
+  FLOORNAV_REQUIRE_DATA(kMap);
+  const nlohmann::json e = Explore(Sanitized() ? 30 : 414);
+  if (Sanitized() || e.is_null()) return;
+  // 4 points under the coverage docs/mission.md reports for this world, so that a regression
+  // of 5 points fails.
+  EXPECT_GT(e["coverage"].get<double>(), 0.39);
+  EXPECT_GT(e["distance_m"].get<double>(), 50.0);
+  EXPECT_LT(e["distance_per_m2"].get<double>(), 1.5);
 }
 
 }  // namespace
