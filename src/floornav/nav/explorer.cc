@@ -27,6 +27,7 @@ Expected<void> Validate(const ExploreOptions& o) {
     return MakeError(ErrorCode::kConfig, "stale_fraction must be in [0, 1)");
   FLOORNAV_NAV_TRY(NonNegative(o.look_dwell_s, "look_dwell_s"));
   if (o.view_tries < 1) return MakeError(ErrorCode::kConfig, "view_tries must be >= 1");
+  if (o.stuck_views < 0) return MakeError(ErrorCode::kConfig, "stuck_views must be >= 0");
   FLOORNAV_NAV_TRY(NonNegative(o.tried_radius_m, "tried_radius_m"));
   FLOORNAV_NAV_TRY(Positive(o.paper_goal_distance_m, "paper_goal_distance_m"));
   FLOORNAV_NAV_TRY(NonNegative(o.max_time_s, "max_time_s"));
@@ -75,6 +76,7 @@ void Explorer::Start(bool paper, Timestamp now) {
   failed_looks_.clear();
   current_.reset();
   look_until_.reset();
+  stuck_views_ = 0;
   start_ = now;
   looked_around_ = false;
 }

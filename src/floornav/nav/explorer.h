@@ -49,6 +49,10 @@ struct ExploreOptions {
   double look_dwell_s = 1.0;
   int view_tries = 2;
   double tried_radius_m = 0.5;
+  // Recoveries that ran out on the way to a view (a door the robot could not pass) give that
+  // view up and the exploration goes on with another, at most this many times; then the
+  // exploration fails as any goal does.
+  int stuck_views = 3;
   // "paper": the unreachable goal when Explore() is given none, this far ahead of the robot.
   double paper_goal_distance_m = 40.0;
   double max_time_s = 0.0;  // 0 = unlimited; then the exploration ends as reached
@@ -69,6 +73,7 @@ void VisitFields(ExploreOptions& o, V& v) {
   v("look_dwell_s", o.look_dwell_s);
   v("view_tries", o.view_tries);
   v("tried_radius_m", o.tried_radius_m);
+  v("stuck_views", o.stuck_views);
   v("paper_goal_distance_m", o.paper_goal_distance_m);
   v("max_time_s", o.max_time_s);
 }
@@ -157,6 +162,9 @@ class Explorer {
   void ViewLooked(const mapping::OccupancyGrid& map, const Pose2& view);
   // Cells dropped so far (view_tries failed looks).
   int DroppedCells() const;
+  // The robot got stuck on the way to the current view: true when the exploration may give it
+  // up and go on (stuck_views not used up; the view is then unreachable and none is current).
+  bool GiveUpStuckView();
 
   // The view being driven to (or looked from) and when its look ends.
   const std::optional<ExploreView>& current() const { return current_; }
@@ -208,6 +216,7 @@ class Explorer {
   std::unordered_map<std::int64_t, int> failed_looks_;  // by world cell (CellKey)
   std::optional<ExploreView> current_;
   std::optional<Timestamp> look_until_;
+  int stuck_views_ = 0;  // views given up by GiveUpStuckView in this exploration
   Timestamp start_{0};
   Timestamp last_check_{0};
 };

@@ -70,6 +70,28 @@ TEST(ExplorerTest, AnUnreachableViewIsNotChosenAgain) {
   EXPECT_GE(Distance(first.pose.translation(), second.pose.translation()), 0.5);
 }
 
+TEST(ExplorerTest, AViewTheRobotGotStuckOnIsGivenUpAFewTimesThenTheExplorationFails) {
+  ExploreOptions o;
+  o.stuck_views = 2;
+  Explorer e = Started(o);
+  const auto views = e.RankViews(Room(), kRobot, Pose2{1.0, 1.0, 0.0}, 1);
+  ASSERT_EQ(views.size(), 1u);
+  e.SetCurrent(views[0]);
+  EXPECT_TRUE(e.GiveUpStuckView());
+  EXPECT_FALSE(e.current().has_value());
+  // The view given up is not chosen again.
+  const auto next = e.RankViews(Room(), kRobot, Pose2{1.0, 1.0, 0.0}, 1);
+  ASSERT_EQ(next.size(), 1u);
+  EXPECT_GE(Distance(next[0].pose.translation(), views[0].pose.translation()), o.tried_radius_m);
+  EXPECT_TRUE(e.GiveUpStuckView());
+  EXPECT_FALSE(e.GiveUpStuckView());  // used up: the navigator fails the exploration
+  // A new exploration may give views up again; the paper strategy never does.
+  e.Start(false, At(10));
+  EXPECT_TRUE(e.GiveUpStuckView());
+  e.Start(true, At(20));
+  EXPECT_FALSE(e.GiveUpStuckView());
+}
+
 TEST(ExplorerTest, AFrontierNotMappedFromTwoViewsIsDroppedAndSaidSo) {
   ExploreOptions o;
   o.view_tries = 2;

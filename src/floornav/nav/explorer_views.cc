@@ -112,6 +112,15 @@ int Explorer::DroppedCells() const {
                                         [&](auto& e) { return e.second >= options_.view_tries; }));
 }
 
+bool Explorer::GiveUpStuckView() {
+  if (paper_ || stuck_views_ >= options_.stuck_views) return false;
+  ++stuck_views_;
+  if (current_) ViewUnreachable(current_->pose);
+  current_.reset();
+  look_until_.reset();
+  return true;
+}
+
 bool Explorer::Tried(Point2 place, double heading) const {
   const double heading_step = 2 * kPi / options_.headings;
   for (Point2 u : unreachable_)

@@ -402,6 +402,18 @@ void Navigator::Impl::StartRecovery(RecoveryStep step) {
   ++st.timings.recoveries;
   if (!recovery.Start(step, now, pose.T_odom_base)) {
     st.mode = st.resume_mode;
+    if (st.mode == Mode::kExplore && explorer.GiveUpStuckView()) {
+      // A view the robot cannot get to is no reason to end the exploration: another one.
+      recovery.ResetCount();
+      st.goal.reset();
+      st.goal_yaw_rad.reset();
+      follower.Clear();
+      st.path = {};
+      replan_requested = false;
+      SetStatus(fmt::format("exploring: stuck after {} recoveries, the view given up",
+                            options.recovery.max_consecutive));
+      return;
+    }
     Fail(fmt::format("stuck after {} recoveries", options.recovery.max_consecutive));
     return;
   }
