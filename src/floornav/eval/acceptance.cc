@@ -118,23 +118,24 @@ Expected<Point2> ChooseGoal(WorldRun& w, GoalOutcome& o) {
 
 // Continuous mode, after a goal the navigator gave up on or ran out of time for: it may be
 // lost (or stuck). It says so, takes the map it built as its reference and relocalizes
-// against it (the kidnapped robot's procedure, paper §5) before the next goal.
+// against it from its own estimate (the kidnapped robot's procedure, paper §5, with the
+// navigator's estimate check) before the next goal; when no pose is accepted it goes on with
+// its dead-reckoned estimate, as a robot does that cannot do better.
 void RelocalizeAgainstBuiltMap(WorldRun& w, int gi, GoalOutcome& o) {
   nav::Navigator& nav = w.rig.nav();
   nav.Cancel();
   nav.SetReferenceMap(nav.MapSnapshot());
   const Pose2 T_map_odom_before = nav.State().T_map_odom;
-  if (!nav.LocalizeGlobally()) return;
+  if (!nav.RelocalizeFromEstimate()) return;
   o.relocalization_tried = true;
   PhaseReport p;
   RunPhase(w.rig, fmt::format("relocalize{}", gi + 1),
            w.config.nav.relocalization.global_timeout_s + 10.0, {}, p, w.truth);
   o.collisions += p.collisions;
-  o.relocalized = p.localization_time_s.has_value() && nav.State().localized;
-  if (p.localization_error_m) o.relocalization_error_m = *p.localization_error_m;
-  // No pose found: the navigator goes on with its dead-reckoned estimate (its map->odom
-  // correction from before), as a robot does that cannot do better.
-  if (!nav.State().localized) nav.SetPose(T_map_odom_before * nav.State().T_odom_base);
+  const nav::NavigatorState s = nav.State();
+  o.relocalized = p.localization_time_s.has_value() && s.localized && s.mode != nav::Mode::kFailed;
+  if (o.relocalized && p.localization_error_m) o.relocalization_error_m = *p.localization_error_m;
+  if (!s.localized) nav.SetPose(T_map_odom_before * s.T_odom_base);
 }
 
 // Goal number gi + 1 from where the robot stands: chosen, driven to, judged.
@@ -162,7 +163,10 @@ Expected<GoalOutcome> RunGoal(WorldRun& w, int gi) {
   o.final_position_error_m = p.final_position_error_m;
   o.final_yaw_error_rad = p.final_yaw_error_rad;
   o.false_reached = p.claimed_reached && !p.reached;
-  if (w.options.continuous && !p.claimed_reached) RelocalizeAgainstBuiltMap(w, gi, o);
+  if (w.options.continuous && !p.claimed_reached)
+    RelocalizeAgainstBuiltMap(w, gi, o);
+  else if (w.options.continuous && w.options.reference_every_goal)
+    w.rig.nav().SetReferenceMap(w.rig.nav().MapSnapshot());
   return o;
 }
 

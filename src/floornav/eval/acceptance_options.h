@@ -32,6 +32,10 @@ struct AcceptanceOptions {
   // out of time for) is reported failed; the navigator then relocalizes against the map it
   // built (its reference from then on) before the next goal.
   bool continuous = false;
+  // Continuous mode: after every goal reached (not only after a failure) the map built so far
+  // becomes the navigator's reference, so its tracking match corrects the drift against the
+  // places it mapped before.
+  bool reference_every_goal = false;
   // People added on random loops through the free floor (sim::AddCrowd, 0.5-1.2 m/s, drawn from
   // the seed): -1 = kDefaultMapPeople in a ROS map world (which has none of its own) and none
   // elsewhere; otherwise this many in every world.
@@ -54,6 +58,7 @@ void VisitFields(AcceptanceOptions& o, V& v) {
   v("robot", o.robot);
   v("keep_map", o.keep_map);
   v("continuous", o.continuous);
+  v("reference_every_goal", o.reference_every_goal);
   v("people", o.people);
 }
 

@@ -82,7 +82,7 @@ Navigator::Impl::Impl(camera::FloorCamera cam, NavigatorOptions opts,
       explorer(options.explore),
       recovery(options.recovery),
       relocalizer(options.relocalization, options.localization, options.mapping.grid,
-                  options.safety, options.robot_width_m, options.safety_margin_m),
+                  options.safety, options.robot_width_m, options.safety_margin_m, sonar_layout),
       reference_clearance_m(
           ReferenceClearanceM(camera, pipeline.segmentation(), options.safety.robot_front_m)) {
   explorer.SetFootprint(CameraFootprint(camera, options.mapping.frame.min_range_m,
@@ -220,27 +220,39 @@ Expected<localization::LocalizationResult> Navigator::Relocalize() {
 bool Navigator::LocalizeGlobally() {
   Impl& m = *impl_;
   if (!m.reference()) return false;
-  if (m.st.mode != Mode::kLocalizing) {
-    m.st.resume_mode =
-        (m.st.mode == Mode::kPaused || m.st.mode == Mode::kRecovering) ? Mode::kIdle : m.st.mode;
-    if (m.st.resume_mode == Mode::kReached || m.st.resume_mode == Mode::kFailed)
-      m.st.resume_mode = Mode::kIdle;
-  }
-  m.st.mode = Mode::kLocalizing;
-  m.st.localized = false;
-  m.st.localization_confidence = 0.0;
-  m.live.Clear();
-  m.pose.T_local_odom = {};
-  m.follower.Clear();
-  m.st.path = {};
-  m.governor.ForgetEchoes();  // the robot was carried: odometry no longer knows where they are
-  m.relocalizer.StartGlobal(m.now);
-  // Odometry keeps its frame: the local map is built in odom, T_map_odom is unknown.
-  m.pose.T_map_odom = {};
-  m.pose.T_map_base = m.pose.T_odom_base;
-  ++m.st.map_version;
-  m.SetStatus("localizing: building a local map");
+  m.StartLocalizing(std::nullopt);
   return true;
+}
+
+bool Navigator::RelocalizeFromEstimate() {
+  Impl& m = *impl_;
+  if (!m.reference()) return false;
+  m.StartLocalizing(EstimatePrior{m.pose.T_map_odom, m.st.distance_driven_m - m.fix_distance_m});
+  return true;
+}
+
+void Navigator::Impl::StartLocalizing(std::optional<EstimatePrior> prior) {
+  if (st.mode != Mode::kLocalizing) {
+    st.resume_mode =
+        (st.mode == Mode::kPaused || st.mode == Mode::kRecovering) ? Mode::kIdle : st.mode;
+    if (st.resume_mode == Mode::kReached || st.resume_mode == Mode::kFailed)
+      st.resume_mode = Mode::kIdle;
+  }
+  st.mode = Mode::kLocalizing;
+  st.localized = false;
+  st.localization_confidence = 0.0;
+  live.Clear();
+  pose.T_local_odom = {};
+  follower.Clear();
+  st.path = {};
+  governor.ForgetEchoes();  // the robot was carried: odometry no longer knows where they are
+  relocalizer.StartGlobal(now, prior);
+  estimate_prior = prior;
+  // Odometry keeps its frame: the local map is built in odom, T_map_odom is unknown.
+  pose.T_map_odom = {};
+  pose.T_map_base = pose.T_odom_base;
+  ++st.map_version;
+  SetStatus("localizing: building a local map");
 }
 
 void Navigator::SetPose(const Pose2& T_map_base) {
@@ -254,6 +266,7 @@ void Navigator::SetPose(const Pose2& T_map_base) {
   }
   m.st.home = T_map_base.translation();
   m.home_set = true;
+  m.fix_distance_m = m.st.distance_driven_m;
   m.governor.ForgetEchoes();  // a pose set from outside may follow a carry
   m.st.localized = true;
   m.replan_requested = m.follower.HasPath();

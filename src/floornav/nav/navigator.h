@@ -284,6 +284,12 @@ class Navigator {
   // kLocalizing; the current or next goal waits until the robot is localized. Needs a
   // reference map (else nothing happens and false is returned).
   bool LocalizeGlobally();
+  // The robot believes it is lost but not carried (a failed goal): the same procedure, but
+  // with relocalization.estimate_check a candidate must agree with the current estimate
+  // within the drift allowed since the last trusted fix and with the sonar against the
+  // reference map; when none is accepted in time the estimate is kept (mode kFailed,
+  // localized). Needs a reference map (else false).
+  bool RelocalizeFromEstimate();
   // The operator sets the pose: changes map->odom (never odometry); also the home position.
   void SetPose(const Pose2& T_map_base);
 

@@ -74,6 +74,7 @@ bool Navigator::Impl::TakeOdometry(const robot::Odometry& odometry) {
 
 void Navigator::Impl::ProcessSonar(const robot::SonarScan& scan) {
   governor.OnScan(scan, pose.T_odom_base, now);
+  relocalizer.OnSonar(scan);
   if (st.localized && live.IntegrateSonar(pipeline, scan.ranges_m, pose.T_map_base))
     ++st.map_version;
 }
@@ -187,13 +188,23 @@ VelocityCommand Navigator::Impl::LocalizeStep() {
   if (tick.outcome == LocalizeTick::Outcome::kTimedOut) {
     const std::string& last = relocalizer.last_reason();
     st.mode = st.resume_mode;
-    Fail(fmt::format("not localized within {:.0f} s (last match: {})",
-                     options.relocalization.global_timeout_s, last.empty() ? "none" : last));
+    // A robot that started from its estimate goes on with it (the map is where it put it).
+    if (estimate_prior) {
+      pose.T_map_odom = estimate_prior->T_map_odom;
+      pose.T_map_base = pose.T_map_odom * pose.T_odom_base;
+      st.localized = true;
+      estimate_prior.reset();
+    }
+    Fail(fmt::format("not localized within {:.0f} s (last match: {}){}",
+                     options.relocalization.global_timeout_s, last.empty() ? "none" : last,
+                     st.localized ? "; kept the dead-reckoned estimate" : ""));
     return {};
   }
   if (tick.outcome == LocalizeTick::Outcome::kLocalized) {
     ApplyCorrection(tick.correction);
     st.localized = true;
+    estimate_prior.reset();
+    fix_distance_m = st.distance_driven_m;
     st.mode = st.resume_mode;
     if (Moving(st.mode)) {
       StartGoal(st.mode);

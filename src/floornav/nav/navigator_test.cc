@@ -560,6 +560,38 @@ TEST(NavigatorTest, KidnappedRobotTurnsAFullCircleInPlaceThenFailsAfterTheTimeou
   EXPECT_FALSE(nav.State().localized);
 }
 
+TEST(NavigatorTest, ARobotRelocalizingFromItsEstimateKeepsItWhenNoPoseIsAccepted) {
+  // No camera: no match can succeed. The robot lost after a failed goal turns, gives up after
+  // the timeout and goes on with the estimate it had (localized, the map where it put it).
+  NavigatorOptions o = TestOptions();
+  o.relocalization.global_timeout_s = 20.0;
+  Navigator nav = MakeNavigator(o);
+  FakeWorld world;
+  nav.Update(world.Inputs(Ring(), 0.0));
+  nav.SetPose({1.0, 0.5, 0.3});
+  EXPECT_FALSE(nav.RelocalizeFromEstimate());  // no reference map yet
+  nav.SetReferenceMap(
+      mapping::OccupancyGrid(mapping::GridGeometry{40, 40, 0.05, {-1, -1}}, CellState::kFree));
+  const Pose2 T_map_odom_before = nav.State().T_map_odom;
+  ASSERT_TRUE(nav.RelocalizeFromEstimate());
+  EXPECT_EQ(nav.State().mode, Mode::kLocalizing);
+  EXPECT_FALSE(nav.State().localized);
+  const auto ring = Ring();
+  double t = 0.1;
+  for (; t < 40.0 && nav.State().mode == Mode::kLocalizing; t += 0.1) {
+    const VelocityCommand c = nav.Update(world.Inputs(ring, t));
+    world.Step(c, 0.1);
+  }
+  const NavigatorState s = nav.State();
+  EXPECT_EQ(s.mode, Mode::kFailed);
+  EXPECT_NE(s.status_text.find("kept the dead-reckoned estimate"), std::string::npos)
+      << s.status_text;
+  EXPECT_TRUE(s.localized);
+  EXPECT_NEAR(s.T_map_odom.x, T_map_odom_before.x, 1e-9);
+  EXPECT_NEAR(s.T_map_odom.y, T_map_odom_before.y, 1e-9);
+  EXPECT_NEAR(s.T_map_odom.yaw_rad, T_map_odom_before.yaw_rad, 1e-9);
+}
+
 // A post just inside the circle the rear corners sweep when the robot turns in place (its
 // round fake body never touches it, the real rectangular one would): the robot must not turn
 // its corner into it. The goal behind-left asks for a left turn that swings the rear right

@@ -6,6 +6,8 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <optional>
+#include <utility>
 
 #include "floornav/nav/internal/options_check.h"
 
@@ -38,7 +40,49 @@ Expected<void> Validate(const RelocalizationOptions& o) {
     return MakeError(ErrorCode::kConfig, "global_spot_attempts must be >= 1");
   FLOORNAV_NAV_TRY(NonNegative(o.global_move_m, "global_move_m"));
   FLOORNAV_NAV_TRY(Positive(o.global_timeout_s, "global_timeout_s"));
+  FLOORNAV_NAV_TRY(NonNegative(o.estimate_base_m, "estimate_base_m"));
+  FLOORNAV_NAV_TRY(NonNegative(o.estimate_drift_per_m, "estimate_drift_per_m"));
+  FLOORNAV_NAV_TRY(NonNegative(o.estimate_yaw_rad, "estimate_yaw_rad"));
+  FLOORNAV_NAV_TRY(NonNegative(o.estimate_yaw_drift_per_m, "estimate_yaw_drift_per_m"));
+  FLOORNAV_NAV_TRY(NonNegative(o.sonar_tolerance_m, "sonar_tolerance_m"));
+  if (!(o.sonar_max_contradicted >= 0.0 && o.sonar_max_contradicted <= 1.0))
+    return MakeError(ErrorCode::kConfig, "sonar_max_contradicted must be in [0, 1]");
   return {};
+}
+
+bool AgreesWithEstimate(const RelocalizationOptions& o, const Pose2& candidate,
+                        const Pose2& estimate, double travel_m) {
+  const double travel = std::max(0.0, travel_m);
+  const double radius = o.estimate_base_m + o.estimate_drift_per_m * travel;
+  const double yaw = o.estimate_yaw_rad + o.estimate_yaw_drift_per_m * travel;
+  return Distance(candidate.translation(), estimate.translation()) <= radius &&
+         std::abs(AngleDifference(candidate.yaw_rad, estimate.yaw_rad)) <= yaw;
+}
+
+SonarCheck CheckSonar(const mapping::OccupancyGrid& map,
+                      const std::vector<robot::SonarTransducer>& layout,
+                      const robot::SonarScan& scan, const Pose2& T_map_base, double tolerance_m) {
+  SonarCheck check;
+  const std::size_t n = std::min(layout.size(), scan.ranges_m.size());
+  const double step = map.resolution_m() / 2;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double range = scan.ranges_m[i];
+    if (!std::isfinite(range) || range < scan.min_range_m) continue;
+    const Pose2 T_map_sonar = T_map_base * layout[i].T_base_sonar;
+    const Point2 origin = T_map_sonar.translation();
+    const Point2 dir{std::cos(T_map_sonar.yaw_rad), std::sin(T_map_sonar.yaw_rad)};
+    // The first mapped obstacle on the beam's axis within the sonar's range.
+    std::optional<double> wall;
+    for (double r = scan.min_range_m; r < scan.max_range_m; r += step)
+      if (map.StateAt(origin + r * dir) == mapping::CellState::kOccupied) {
+        wall = r;
+        break;
+      }
+    if (!wall) continue;
+    ++check.rays;
+    check.contradicted += range > *wall + tolerance_m;
+  }
+  return check;
 }
 
 Consistency CheckConsistency(const mapping::OccupancyGrid& ref,
@@ -80,13 +124,15 @@ Consistency CheckConsistency(const mapping::OccupancyGrid& ref,
 Relocalizer::Relocalizer(const RelocalizationOptions& options,
                          const localization::LocalizerOptions& matcher,
                          const mapping::VoteGridOptions& grid, const SafetyOptions& safety,
-                         double robot_width_m, double safety_margin_m)
+                         double robot_width_m, double safety_margin_m,
+                         std::vector<robot::SonarTransducer> sonar_layout)
     : options_(options),
       matcher_options_(matcher),
       grid_options_(grid),
       safety_(safety),
       robot_width_m_(robot_width_m),
       safety_margin_m_(safety_margin_m),
+      sonar_layout_(std::move(sonar_layout)),
       local_(grid) {}
 
 void Relocalizer::SetReference(mapping::OccupancyGrid reference, Timestamp now) {
@@ -105,6 +151,7 @@ void Relocalizer::IntegrateFrame(const mapping::FramePipeline& pipeline, const c
 
 void Relocalizer::AddMotion(double distance_m, double turn_rad) {
   local_travel_ += distance_m;
+  global_travel_ += distance_m;
   turned_ += turn_rad;
   moved_ += distance_m;
 }
@@ -149,7 +196,9 @@ std::optional<MapCorrection> Relocalizer::Track(Timestamp now, const PoseFrames&
   return correction;
 }
 
-void Relocalizer::StartGlobal(Timestamp now) {
+void Relocalizer::StartGlobal(Timestamp now, std::optional<EstimatePrior> prior) {
+  prior_ = options_.estimate_check ? prior : std::nullopt;
+  global_travel_ = 0.0;
   local_ = mapping::VoteGrid(grid_options_);
   local_travel_ = 0.0;
   phase_ = Phase::kTurn;
@@ -265,7 +314,7 @@ LocalizeTick Relocalizer::TryMatch(Timestamp now, const PoseFrames& pose, double
     if (!result)
       attempt.why = result.error().message;
     else
-      attempt = RankCandidates(*result);
+      attempt = RankCandidates(*result, pose);
   }
   last_reason_ = attempt.why;
   if (!attempt.pose) {
@@ -294,23 +343,58 @@ LocalizeTick Relocalizer::TryMatch(Timestamp now, const PoseFrames& pose, double
 // opinion on the point-based score). The best of those that pass the cell check with at least
 // global_min_overlap must beat every other candidate the cell check does not rule out (floor,
 // walls) by global_min_confidence.
-Relocalizer::Attempt Relocalizer::RankCandidates(
-    const localization::LocalizationResult& result) const {
+std::string Relocalizer::RuledOutByEstimate(const Pose2& T_map_local,
+                                            const PoseFrames& pose) const {
+  if (!prior_) return {};
+  const RelocalizationOptions& o = options_;
+  const Pose2 candidate = T_map_local * pose.T_local_odom * pose.T_odom_base;
+  const Pose2 estimate = prior_->T_map_odom * pose.T_odom_base;
+  const double travel = prior_->travel_since_fix_m + global_travel_;
+  if (!AgreesWithEstimate(o, candidate, estimate, travel))
+    return fmt::format("{:.1f} m, {:.0f} deg from the estimate after {:.0f} m",
+                       Distance(candidate.translation(), estimate.translation()),
+                       RadToDeg(std::abs(AngleDifference(candidate.yaw_rad, estimate.yaw_rad))),
+                       travel);
+  if (last_scan_) {
+    const SonarCheck sonar =
+        CheckSonar(*reference_, sonar_layout_, *last_scan_, candidate, o.sonar_tolerance_m);
+    if (sonar.ContradictedFraction() > o.sonar_max_contradicted)
+      return fmt::format("sonar sees through {} of {} mapped obstacles", sonar.contradicted,
+                         sonar.rays);
+  }
+  return {};
+}
+
+Relocalizer::Attempt Relocalizer::RankCandidates(const localization::LocalizationResult& result,
+                                                 const PoseFrames& pose) const {
   const RelocalizationOptions& o = options_;
   Attempt attempt;
   const mapping::OccupancyGrid local_grid = local_.ToOccupancyGrid();
   const std::size_t n = std::min<std::size_t>(result.candidates.size(), 8);
   std::vector<Consistency> checks(n);
   std::vector<double> key(n);
+  std::vector<char> ruled_out(n, 0);
   std::optional<std::size_t> best;
   int passing = 0;
+  std::string estimate_why;
   for (std::size_t i = 0; i < n; ++i) {
     const auto& cand = result.candidates[i];
+    const std::string why = RuledOutByEstimate(cand.T_global_local, pose);
+    if (!why.empty()) {
+      ruled_out[i] = 1;
+      if (estimate_why.empty()) estimate_why = why;
+      continue;
+    }
     checks[i] = CheckConsistency(*reference_, local_grid, cand.T_global_local);
     key[i] = std::max(0.0, cand.score) * checks[i].overlap * (0.5 + cand.matched_fraction);
     const bool ok = checks[i].Passes() && checks[i].overlap >= o.global_min_overlap;
     passing += ok;
     if (ok && (!best || key[i] > key[*best])) best = i;
+  }
+  if (!best && !estimate_why.empty()) {
+    attempt.why = fmt::format("{} ({}); no candidate agrees with the estimate (first: {})",
+                              localization::ToString(result.status), result.reason, estimate_why);
+    return attempt;
   }
   if (!best) {
     const Consistency c = n > 0 ? checks[0] : Consistency{};
@@ -323,7 +407,7 @@ Relocalizer::Attempt Relocalizer::RankCandidates(
   }
   double runner_up = 0.0;
   for (std::size_t i = 0; i < n; ++i)
-    if (i != *best && checks[i].free >= 0.95 && checks[i].walls >= 0.65)
+    if (i != *best && !ruled_out[i] && checks[i].free >= 0.95 && checks[i].walls >= 0.65)
       runner_up = std::max(runner_up, key[i]);
   const double margin = key[*best] > 0 ? 1.0 - runner_up / key[*best] : 0.0;
   if (margin >= o.global_min_confidence) {

@@ -20,6 +20,7 @@
 #include "floornav/nav/pose_corrector.h"
 #include "floornav/nav/sonar_safety.h"
 #include "floornav/nav/types.h"
+#include "floornav/robot/robot_base.h"
 
 namespace floornav::nav {
 
@@ -51,6 +52,22 @@ struct RelocalizationOptions {
   // building rank lower).
   double global_unknown_wall_score = -0.3;
   double global_unknown_free_score = -0.1;
+  // A robot that relocalizes from its own estimate (Navigator::RelocalizeFromEstimate: lost
+  // after a failed goal, not carried) accepts a candidate only when it agrees with that
+  // estimate within the drift the travel since the last trusted fix allows (estimate_base_m +
+  // estimate_drift_per_m per metre, and as much in heading, estimate_yaw_rad +
+  // estimate_yaw_drift_per_m per metre) and its sonar: at most sonar_max_contradicted of the
+  // echoes may reach more than sonar_tolerance_m past an obstacle the reference map holds on
+  // the beam's axis (shorter echoes are people or clutter the map lacks, not evidence). A
+  // candidate ruled out this way competes with no other (the margin is over the rest). Off:
+  // the global procedure as for a kidnapped robot.
+  bool estimate_check = true;
+  double estimate_base_m = 1.0;
+  double estimate_drift_per_m = 0.05;
+  double estimate_yaw_rad = 0.35;
+  double estimate_yaw_drift_per_m = 0.01;
+  double sonar_tolerance_m = 0.3;
+  double sonar_max_contradicted = 0.25;
 };
 Expected<void> Validate(const RelocalizationOptions& o);
 
@@ -75,6 +92,13 @@ void VisitFields(RelocalizationOptions& o, V& v) {
   v("global_correlative_max_wall_length_m", o.global_correlative_max_wall_length_m);
   v("global_unknown_wall_score", o.global_unknown_wall_score);
   v("global_unknown_free_score", o.global_unknown_free_score);
+  v("estimate_check", o.estimate_check);
+  v("estimate_base_m", o.estimate_base_m);
+  v("estimate_drift_per_m", o.estimate_drift_per_m);
+  v("estimate_yaw_rad", o.estimate_yaw_rad);
+  v("estimate_yaw_drift_per_m", o.estimate_yaw_drift_per_m);
+  v("sonar_tolerance_m", o.sonar_tolerance_m);
+  v("sonar_max_contradicted", o.sonar_max_contradicted);
 }
 
 // A correction of T_map_odom the relocalizer proposes.
@@ -105,12 +129,39 @@ struct Consistency {
 Consistency CheckConsistency(const mapping::OccupancyGrid& reference,
                              const mapping::OccupancyGrid& local_grid, const Pose2& T_map_local);
 
+// What a robot that relocalizes from its own estimate believed: its map->odom correction, and
+// how far it drove since the last fix it trusts (the operator's pose, an accepted
+// relocalization).
+struct EstimatePrior {
+  Pose2 T_map_odom;
+  double travel_since_fix_m = 0.0;
+};
+
+// Whether `candidate` (map frame) lies within the drift the options allow after `travel_m` of
+// driving from `estimate` (RelocalizationOptions::estimate_*).
+bool AgreesWithEstimate(const RelocalizationOptions& o, const Pose2& candidate,
+                        const Pose2& estimate, double travel_m);
+
+// The sonar scan against a map at a pose: of the echoes whose beam axis meets an obstacle of
+// `map` within the sonar's range (`rays`), those that reach more than tolerance_m past it
+// (`contradicted`: the sonar sees through a mapped wall). Unknown cells are looked through.
+struct SonarCheck {
+  int rays = 0;
+  int contradicted = 0;
+  double ContradictedFraction() const { return rays > 0 ? double(contradicted) / rays : 0.0; }
+};
+SonarCheck CheckSonar(const mapping::OccupancyGrid& map,
+                      const std::vector<robot::SonarTransducer>& layout,
+                      const robot::SonarScan& scan, const Pose2& T_map_base, double tolerance_m);
+
 class Relocalizer {
  public:
   // `robot_width_m`, `safety_margin_m`: the room the robot needs to move to another spot.
+  // `sonar_layout`: the transducers of the scans OnSonar() gets (the estimate check's).
   Relocalizer(const RelocalizationOptions& options, const localization::LocalizerOptions& matcher,
               const mapping::VoteGridOptions& grid, const SafetyOptions& safety,
-              double robot_width_m, double safety_margin_m);
+              double robot_width_m, double safety_margin_m,
+              std::vector<robot::SonarTransducer> sonar_layout = {});
 
   // The map to localize against; the local map restarts, the next tracking match is due a
   // period after `now`.
@@ -122,6 +173,8 @@ class Relocalizer {
                       const Pose2& T_local_base);
   // The odometry moved `distance_m` and turned `turn_rad` (absolute) this cycle.
   void AddMotion(double distance_m, double turn_rad);
+  // The latest sonar scan (the estimate check compares it with the reference map).
+  void OnSonar(const robot::SonarScan& scan) { last_scan_ = scan; }
 
   // One global match of the local map against the reference (kNotLocalized without one, or
   // with an empty local map). `ms`: how long the match took.
@@ -130,8 +183,9 @@ class Relocalizer {
   // confident match near `pose` within max_correction_m and search_yaw_rad.
   std::optional<MapCorrection> Track(Timestamp now, const PoseFrames& pose, double& ms);
 
-  // The kidnapped robot: forgets the local map and starts turning at `now`.
-  void StartGlobal(Timestamp now);
+  // The kidnapped robot: forgets the local map and starts turning at `now`. With `prior` (and
+  // options.estimate_check), a candidate must also agree with that estimate and the sonar.
+  void StartGlobal(Timestamp now, std::optional<EstimatePrior> prior = std::nullopt);
   // One cycle of the procedure: turn a full circle in place (the local map then holds
   // everything in view), then match every global_attempt_period_s while it keeps turning; after
   // global_spot_attempts failed matches turn toward free space of the local map, drive there (at
@@ -152,7 +206,11 @@ class Relocalizer {
 
   LocalizeTick TurnStep(Timestamp now, const PoseFrames& pose, double& ms);
   LocalizeTick TryMatch(Timestamp now, const PoseFrames& pose, double& ms);
-  Attempt RankCandidates(const localization::LocalizationResult& result) const;
+  Attempt RankCandidates(const localization::LocalizationResult& result,
+                         const PoseFrames& pose) const;
+  // Why the estimate check rules out a candidate placing the local map at T_map_local (empty:
+  // it does not, or there is no prior).
+  std::string RuledOutByEstimate(const Pose2& T_map_local, const PoseFrames& pose) const;
   void BuildGlobalMatcher();
   std::optional<std::pair<double, double>> ChooseMove(const PoseFrames& pose) const;
 
@@ -162,6 +220,8 @@ class Relocalizer {
   SafetyOptions safety_;
   double robot_width_m_;
   double safety_margin_m_;
+  std::vector<robot::SonarTransducer> sonar_layout_;
+  std::optional<robot::SonarScan> last_scan_;
   std::optional<mapping::OccupancyGrid> reference_;
   std::unique_ptr<localization::MapMatcher> matcher_;
   // The kidnapped robot's matcher (global_correlative_*), built at the first match after
@@ -176,9 +236,11 @@ class Relocalizer {
   Timestamp last_attempt_{0};
   double turned_ = 0.0;
   double moved_ = 0.0;
-  int attempts_here_ = 0;      // matches since the last full turn began
-  std::vector<Point2> spots_;  // where it turned (local map frame)
-  double move_yaw_ = 0.0;      // odom frame
+  std::optional<EstimatePrior> prior_;
+  double global_travel_ = 0.0;  // since StartGlobal
+  int attempts_here_ = 0;       // matches since the last full turn began
+  std::vector<Point2> spots_;   // where it turned (local map frame)
+  double move_yaw_ = 0.0;       // odom frame
   double move_m_ = 0.0;
   int confirmations_ = 0;
   std::string last_reason_;

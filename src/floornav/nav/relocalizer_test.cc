@@ -72,11 +72,58 @@ TEST(RelocalizerTest, TheKidnappedRobotTurnsAFullCircleFirstAndTimesOut) {
   EXPECT_EQ(tick.outcome, LocalizeTick::Outcome::kTimedOut);
 }
 
+TEST(RelocalizerTest, TheEstimateAllowsMoreDriftAfterMoreTravel) {
+  RelocalizationOptions o;
+  o.estimate_base_m = 1.0;
+  o.estimate_drift_per_m = 0.05;
+  o.estimate_yaw_rad = 0.3;
+  o.estimate_yaw_drift_per_m = 0.01;
+  const Pose2 estimate{2.0, 1.0, 0.5};
+  EXPECT_TRUE(AgreesWithEstimate(o, Pose2{2.9, 1.0, 0.5}, estimate, 0.0));
+  EXPECT_FALSE(AgreesWithEstimate(o, Pose2{3.5, 1.0, 0.5}, estimate, 0.0));
+  EXPECT_TRUE(AgreesWithEstimate(o, Pose2{3.5, 1.0, 0.5}, estimate, 20.0));  // 2 m allowed
+  // A hall's self-similar twin 30 m away is never within reach of dead-reckoning.
+  EXPECT_FALSE(AgreesWithEstimate(o, Pose2{32.0, 1.0, 0.5}, estimate, 100.0));
+  EXPECT_FALSE(AgreesWithEstimate(o, Pose2{2.0, 1.0, 0.9}, estimate, 0.0));
+  EXPECT_TRUE(AgreesWithEstimate(o, Pose2{2.0, 1.0, 0.9}, estimate, 20.0));  // 0.5 rad allowed
+}
+
+// One sonar looking along +x from the base.
+std::vector<robot::SonarTransducer> OneSonarAhead() { return {robot::SonarTransducer{Pose2{}}}; }
+
+robot::SonarScan Echo(double range_m) {
+  robot::SonarScan scan;
+  scan.ranges_m = {range_m};
+  return scan;
+}
+
+TEST(RelocalizerTest, TheSonarContradictsAPoseWhoseMappedWallItSeesThrough) {
+  const mapping::OccupancyGrid room = Room();  // walls at x = 0 and x = 2.95 m
+  const Pose2 middle{1.5, 1.0, 0.0};           // 1.45 m from the east wall
+  SonarCheck c = CheckSonar(room, OneSonarAhead(), Echo(1.45), middle, 0.3);
+  EXPECT_EQ(c.rays, 1);
+  EXPECT_EQ(c.contradicted, 0);
+  // A person in front: a shorter echo is no evidence against the pose.
+  c = CheckSonar(room, OneSonarAhead(), Echo(0.6), middle, 0.3);
+  EXPECT_EQ(c.contradicted, 0);
+  // The echo comes from 3 m away: the robot is not where a wall stands 1.45 m ahead.
+  c = CheckSonar(room, OneSonarAhead(), Echo(3.0), middle, 0.3);
+  EXPECT_EQ(c.contradicted, 1);
+  EXPECT_DOUBLE_EQ(c.ContradictedFraction(), 1.0);
+  // Looking into unknown space (outside the map): nothing to compare.
+  c = CheckSonar(room, OneSonarAhead(), Echo(5.0), Pose2{3.5, 1.0, 0.0}, 0.3);
+  EXPECT_EQ(c.rays, 0);
+  EXPECT_EQ(c.contradicted, 0);
+}
+
 TEST(RelocalizerTest, OptionsValidate) {
   EXPECT_TRUE(Validate(RelocalizationOptions{}).has_value());
   RelocalizationOptions bad;
   bad.global_confirmations = 0;
   EXPECT_FALSE(Validate(bad).has_value());
+  RelocalizationOptions bad_sonar;
+  bad_sonar.sonar_max_contradicted = 1.5;
+  EXPECT_FALSE(Validate(bad_sonar).has_value());
 }
 
 }  // namespace

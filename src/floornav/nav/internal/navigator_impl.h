@@ -59,6 +59,11 @@ struct Navigator::Impl {
   cv::Mat last_mask;
   cv::Mat last_frame;
   double trajectory_last_yaw = 0.0;
+  // Localization: the distance driven at the last trusted fix (SetPose, an accepted global
+  // localization), and the estimate a RelocalizeFromEstimate() started from (kept when the
+  // procedure times out).
+  double fix_distance_m = 0.0;
+  std::optional<EstimatePrior> estimate_prior;
   // Goal, plan and progress.
   std::uint64_t checked_map_version = 0;
   Timestamp last_path_check{0};
@@ -118,6 +123,9 @@ struct Navigator::Impl {
   bool FacingObstacle() const;
   void TrackStep();
   VelocityCommand ModeCommand(double dt);
+  // Enters kLocalizing (LocalizeGlobally, RelocalizeFromEstimate): the live and local maps
+  // restart, map->odom is unknown until a candidate is accepted.
+  void StartLocalizing(std::optional<EstimatePrior> prior);
   VelocityCommand LocalizeStep();
   void ApplyCorrection(const MapCorrection& correction);
   // The safety governor's part of a cycle: giving way, the sweep guard, the sonar filter, the
