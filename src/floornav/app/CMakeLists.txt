@@ -63,8 +63,10 @@ floornav_add_cli_test(sim_cli_test SOURCES sim_cli_test.cc testing_cli.cc
 floornav_add_cli_test(mission_cli_test SOURCES mission_cli_test.cc testing_cli.cc
   DEPS floornav_core_io nlohmann_json::nlohmann_json
   DATA_CASES AcceptanceSubsetOnOfficeAndARealMap AcceptanceOnTheAcesBuildingMap
+             AcceptanceContinuousInAValidationBuilding
   SLOW_CASES OfficeMissionWritesItsFiles AcceptanceSubsetOnOffice AcceptanceStartsEveryGoal
-             AcceptanceOnTheAcesBuildingMap AcceptanceContinuousKeepsOneEstimate)
+             AcceptanceOnTheAcesBuildingMap AcceptanceContinuousKeepsOneEstimate
+             AcceptanceContinuousInAValidationBuilding)
 floornav_add_cli_test(mission_relocalization_cli_test SOURCES mission_relocalization_cli_test.cc
   testing_cli.cc DEPS floornav_core_io nlohmann_json::nlohmann_json LABELS slow)
 # A mission through the P2OS driver and emulator, recorded, then replayed and mapped.

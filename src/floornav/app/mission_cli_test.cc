@@ -260,6 +260,28 @@ TEST(MissionCliTest, AcceptanceContinuousKeepsOneEstimateWithItsCalibratedCamera
   EXPECT_GE(starts, 1);
 }
 
+// Continuous mode in a validation building (jsk_eng6_3f, validation seed 1000, 5 people
+// added): one robot, its calibrated camera, no resets. Every goal is truly reached, none is
+// called reached from elsewhere, no collision (docs/mission.md, continuous mode: one goal
+// missed is a 20-point regression).
+TEST(MissionCliTest, AcceptanceContinuousInAValidationBuildingReachesEveryGoal) {
+  FLOORNAV_REQUIRE_DATA("maps/jsk_eng6_3f/eng6-3f-0.05.yaml");
+  floornav::testing::TempDir dir;
+  const std::string jsk =
+      floornav::testing::DataPath("maps/jsk_eng6_3f/eng6-3f-0.05.yaml").string();
+  const int goals = Sanitized() ? 1 : 5;
+  auto r = RunFloornav(FLOORNAV_EXE, "acceptance --no-progress --continuous --seed 1000 --world " +
+                                         jsk + " --goals " + std::to_string(goals) + " --out " +
+                                         dir.File("jsk"));
+  EXPECT_EQ(r.exit_code, 0) << r.out << r.err;
+  const nlohmann::json a = ReadJson(dir.File("jsk/acceptance.json"));
+  EXPECT_TRUE(a["continuous"].get<bool>());
+  EXPECT_EQ(a["worlds"][0]["people"].get<int>(), 5);
+  EXPECT_EQ(a["total_reached"].get<int>(), goals);
+  EXPECT_EQ(a["total_false_reached"].get<int>(), 0);
+  EXPECT_EQ(a["total_collisions"].get<int>(), 0);
+}
+
 // The acceptance criteria (every goal reached within 0.5 m of the truth, no collision) on a
 // real building map, ACES (a SLAM map of a university building), with random goals 2-12 m
 // apart. `make acceptance` runs the full 4 x 20; its figures are in CHANGELOG.md.

@@ -52,7 +52,8 @@ void AddTrajectories(const std::vector<eval::TrajectoryRow>& rows, mapping::MapD
 
 }  // namespace
 
-cv::Mat DrawMissionMap(const eval::RunPicture& picture) {
+cv::Mat DrawMissionMap(const eval::RunPicture& picture,
+                       const std::vector<std::vector<Point2>>& people) {
   const mapping::OccupancyGrid& grid = picture.map;
   const auto& paths = picture.paths;
   mapping::MapDrawing d;
@@ -64,6 +65,15 @@ cv::Mat DrawMissionMap(const eval::RunPicture& picture) {
   d.scale = std::clamp(1600 / std::max(1, cells), 1, 4);
   if (!paths.empty()) d.path = paths.back();
   cv::Mat image = mapping::RenderMapImage(grid, d);
+  // The people's closed loops in teal.
+  for (const std::vector<Point2>& loop : people) {
+    std::vector<cv::Point> pts;
+    for (Point2 p : loop) {
+      const Point2 q = mapping::MapToImagePixel(grid.geometry(), d.scale, p);
+      pts.emplace_back(static_cast<int>(std::lround(q.x)), static_cast<int>(std::lround(q.y)));
+    }
+    if (pts.size() >= 2) cv::polylines(image, pts, true, cv::Scalar(160, 160, 0), 1, cv::LINE_AA);
+  }
   // Earlier phases' planned paths in a lighter blue.
   for (std::size_t i = 0; i + 1 < paths.size(); ++i) {
     std::vector<cv::Point> pts;
@@ -186,10 +196,11 @@ eval::AcceptanceOutputs AcceptanceFiles(const std::string& dir) {
         DrawMissionMap(picture),
         fmt::format("{}/missed-{}-goal{}.png", dir, FileNamePart(world), goal_number));
   };
-  outputs.world_done = [dir](const std::string& world,
-                             const eval::RunPicture& picture) -> Expected<void> {
+  outputs.world_done = [dir](const std::string& world, const eval::RunPicture& picture,
+                             const std::vector<std::vector<Point2>>& people) -> Expected<void> {
     const std::string file = FileNamePart(world);
-    if (auto ok = mapping::SaveMapImage(DrawMissionMap(picture), dir + "/map-" + file + ".png");
+    if (auto ok =
+            mapping::SaveMapImage(DrawMissionMap(picture, people), dir + "/map-" + file + ".png");
         !ok)
       return ok;
     return WriteFileAtomic(dir + "/trajectory-" + file + ".csv", TrajectoryCsv(picture.rows));

@@ -15,8 +15,9 @@
 namespace floornav::app {
 
 // The map with the true trajectory, the estimated one (broken where the robot was kidnapped),
-// the planned paths (earlier ones lighter), the goals and the robot.
-cv::Mat DrawMissionMap(const eval::RunPicture& picture);
+// the planned paths (earlier ones lighter), the goals, the robot and `people`'s loops (teal).
+cv::Mat DrawMissionMap(const eval::RunPicture& picture,
+                       const std::vector<std::vector<Point2>>& people = {});
 
 // An exploration's coverage of the reachable floor against simulated time (coverage.png).
 cv::Mat DrawCoverageCurve(const eval::ExplorationReport& exploration);

@@ -235,7 +235,9 @@ Expected<void> RunWorld(WorldRun& w, const AcceptanceOutputs& outputs, Progress&
                        .robot_radius_m = PictureRadiusM(w.rig.sim())};
     for (const auto& g : report.goals)
       if (g.world == w.world.name) picture.goals.push_back(g.goal);
-    if (auto ok = outputs.world_done(w.world.name, picture); !ok) return ok;
+    std::vector<std::vector<Point2>> people;
+    for (const sim::Person& person : w.world.people) people.push_back(person.waypoints);
+    if (auto ok = outputs.world_done(w.world.name, picture, people); !ok) return ok;
   }
   ws.mean_time_s = ws.reached > 0 ? world_sums.time_s / ws.reached : 0.0;
   ws.mean_path_ratio =

@@ -19,8 +19,11 @@ struct AcceptanceOutputs {
   // own rows (phase goalN), the navigator's last path, the start and the goal.
   std::function<Expected<void>(const std::string& world, int goal_number, const RunPicture&)>
       missed_goal;
-  // A world done: its final map, every row of the world, the last path and all its goals.
-  std::function<Expected<void>(const std::string& world, const RunPicture&)> world_done;
+  // A world done: its final map, every row of the world, the last path and all its goals, and
+  // the walking people's loops.
+  std::function<Expected<void>(const std::string& world, const RunPicture&,
+                               const std::vector<std::vector<Point2>>& people)>
+      world_done;
 };
 
 // Each world: the robot starts at the world's start (pose known), then drives to one random
