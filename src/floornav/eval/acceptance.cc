@@ -146,6 +146,12 @@ Expected<GoalOutcome> RunGoal(WorldRun& w, int gi) {
   const bool reset = !w.options.keep_map && !w.options.continuous;
   if (reset && gi > 0) w.rig.ResetNavigator(w.camera, w.config.nav);
   auto goal = ChooseGoal(w, o);
+  if (!goal && w.options.continuous) {
+    // Nobody carries the robot: the goal fails where it stands and the run goes on.
+    o.goal = o.start;
+    o.status = goal.error().message;
+    return o;
+  }
   if (!goal) return tl::unexpected(goal.error());
   o.goal = *goal;
   o.shortest_path_m = w.truth.Shortest(o.start, o.goal).value_or(0.0);
