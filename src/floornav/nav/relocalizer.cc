@@ -337,12 +337,7 @@ LocalizeTick Relocalizer::TryMatch(Timestamp now, const PoseFrames& pose, double
   return tick;
 }
 
-// The candidates re-ranked by the prior that the robot stands where the reference map knows
-// the world: score times the fraction of the local map on known reference cells, times (0.5 +
-// the fraction of its walls that match reference wall segments: a second, segment-based
-// opinion on the point-based score). The best of those that pass the cell check with at least
-// global_min_overlap must beat every other candidate the cell check does not rule out (floor,
-// walls) by global_min_confidence.
+// The estimate check (RelocalizationOptions::estimate_*, sonar_*) of one candidate.
 std::string Relocalizer::RuledOutByEstimate(const Pose2& T_map_local,
                                             const PoseFrames& pose) const {
   if (!prior_) return {};
@@ -365,6 +360,12 @@ std::string Relocalizer::RuledOutByEstimate(const Pose2& T_map_local,
   return {};
 }
 
+// The candidates re-ranked by the prior that the robot stands where the reference map knows
+// the world: score times the fraction of the local map on known reference cells, times (0.5 +
+// the fraction of its walls that match reference wall segments: a second, segment-based
+// opinion on the point-based score). The best of those that pass the cell check with at least
+// global_min_overlap must beat every other candidate the cell check does not rule out (floor,
+// walls) by global_min_confidence. Candidates the estimate check rules out take no part.
 Relocalizer::Attempt Relocalizer::RankCandidates(const localization::LocalizationResult& result,
                                                  const PoseFrames& pose) const {
   const RelocalizationOptions& o = options_;
