@@ -71,8 +71,10 @@ floornav_add_cli_test(sim_cli_test SOURCES sim_cli_test.cc
 floornav_add_cli_test(mission_cli_test SOURCES mission_cli_test.cc
   DEPS floornav_core_io nlohmann_json::nlohmann_json
   DATA_CASES AcceptanceSubsetOnOfficeAndARealMap AcceptanceOnTheAcesBuildingMap
+             AcceptanceContinuousInAValidationBuilding
   SLOW_CASES OfficeMissionWritesItsFiles AcceptanceSubsetOnOffice AcceptanceStartsEveryGoal
-             AcceptanceOnTheAcesBuildingMap AcceptanceContinuousKeepsOneEstimate)
+             AcceptanceOnTheAcesBuildingMap AcceptanceContinuousKeepsOneEstimate
+             AcceptanceContinuousInAValidationBuilding)
 # `floornav mission` killed (SIGKILL) or stopped (SIGINT, SIGTERM) as a child process: the
 # autosave, the final files and the MCAP file (also read by @mcap/core in mcap_node_test).
 floornav_add_cli_test(mission_signals_cli_test SOURCES mission_signals_cli_test.cc
