@@ -10,7 +10,7 @@
 #include "floornav/core/error.h"
 #include "floornav/core/geometry.h"
 #include "floornav/mapping/occupancy_grid.h"
-#include "floornav/nav/navigator.h"
+#include "floornav/nav/navigator_options.h"
 #include "floornav/planning/planner.h"
 #include "floornav/sim/world.h"
 

@@ -1,8 +1,9 @@
 // The navigator's options: the checks of its own sections and the whole configuration.
+#include "floornav/nav/navigator_options.h"
+
 #include <cmath>
 
 #include "floornav/nav/internal/options_check.h"
-#include "floornav/nav/navigator_options.h"
 
 namespace floornav::nav {
 
