@@ -129,6 +129,7 @@ eval::RunConfig MakeRunConfig(const FloornavConfig& config) {
   run.sim = config.sim;
   run.camera = config.camera;
   run.robot = config.robot;
+  run.p2os = config.p2os;
   return run;
 }
 

@@ -24,6 +24,7 @@
 #include "floornav/mapping/mapping_options.h"
 #include "floornav/nav/navigator_options.h"
 #include "floornav/planning/planner.h"
+#include "floornav/robot/p2os_robot.h"
 #include "floornav/robot/robot_model.h"
 #include "floornav/sim/simulator.h"
 #include "floornav/vision/floor_segmenter.h"
@@ -42,6 +43,7 @@ struct FloornavConfig {
   nav::NavigatorTuning nav;
   eval::MissionOptions mission;        // `floornav mission` (its flags override these)
   eval::AcceptanceOptions acceptance;  // `floornav acceptance` (its flags override these)
+  robot::P2osOptions p2os;  // the Pioneer's driver (`mission --robot p2os:`, `robot check`)
 };
 
 template <class V>
@@ -57,6 +59,7 @@ void VisitFields(FloornavConfig& c, V& v) {
   v("nav", c.nav);
   v("mission", c.mission);
   v("acceptance", c.acceptance);
+  v("p2os", c.p2os);
 }
 
 // A module key whose value comes from the robot model, and the robot key it comes from.

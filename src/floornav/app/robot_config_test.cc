@@ -22,6 +22,27 @@ Expected<FloornavConfig> Load(const std::vector<std::string>& sets) {
   return LoadFloornavConfig(std::nullopt, sets);
 }
 
+// The Pioneer driver's options are the `p2os` section: --set reaches them, they reach the run
+// configuration the robot mission drives with, print-config lists them, and unknown keys fail.
+TEST(RobotConfigTest, P2osSectionReachesTheDriverOptions) {
+  auto c = Load({"p2os.write_deadline_s=0.12", "p2os.enable_gyro=true", "p2os.hold_after_s=0.4"});
+  ASSERT_TRUE(c) << c.error().ToString();
+  EXPECT_EQ(c->p2os.write_deadline_s, 0.12);
+  EXPECT_TRUE(c->p2os.enable_gyro);
+  EXPECT_EQ(c->p2os.hold_after_s, 0.4);
+  const eval::RunConfig run = MakeRunConfig(*c);
+  EXPECT_EQ(run.p2os.write_deadline_s, 0.12);
+  EXPECT_TRUE(run.p2os.enable_gyro);
+  EXPECT_THAT(DumpFloornavConfig(*c), HasSubstr("write_deadline_s: 0.12"));
+  auto defaults = Load({});
+  ASSERT_TRUE(defaults);
+  EXPECT_EQ(defaults->p2os.write_deadline_s, robot::P2osOptions{}.write_deadline_s);
+  EXPECT_FALSE(defaults->p2os.enable_gyro);
+  auto unknown = Load({"p2os.no_such_key=1"});
+  ASSERT_FALSE(unknown);
+  EXPECT_THAT(unknown.error().ToString(), HasSubstr("no_such_key"));
+}
+
 TEST(RobotConfigTest, DefaultsKeepEveryModulesOwnValue) {
   auto c = Load({});
   ASSERT_TRUE(c) << c.error().ToString();

@@ -42,14 +42,15 @@ Expected<camera::CameraFile> LoadRobotCamera(const std::string& path,
 Expected<std::optional<RunRecorder>> StartRecorder(const RobotMissionOptions& options,
                                                    const std::string& robot_name,
                                                    const camera::FloorCamera& camera,
-                                                   const robot::P2osRobot& base) {
+                                                   const robot::P2osRobot& base,
+                                                   double sonar_max_range_m) {
   if (options.record_dir.empty()) return std::optional<RunRecorder>();
   robot::RecordingHeader header;
   header.source = "robot";
   header.world = robot_name;
   header.camera = camera;
   for (const auto& t : base.SonarLayout()) header.sonar_poses.push_back(t.T_base_sonar);
-  header.sonar_max_range_m = robot::P2osOptions{}.sonar_max_range_m;
+  header.sonar_max_range_m = sonar_max_range_m;
   auto created = RunRecorder::Create(options.record_dir, header);
   if (!created) return tl::unexpected(Annotate(created.error(), "--record"));
   return std::optional<RunRecorder>(std::move(*created));
@@ -301,7 +302,8 @@ Expected<RobotMissionRun> DriveRobotMission(const RobotMissionOptions& options,
   if (auto ok = nav::Validate(config.nav); !ok) return tl::unexpected(ok.error());
   report.robot_name = io.base.identity().name;
   nav::Navigator navigator(camera, config.nav, io.base.SonarLayout());
-  auto recorder = StartRecorder(options, report.robot_name, camera, io.base);
+  auto recorder =
+      StartRecorder(options, report.robot_name, camera, io.base, config.p2os.sonar_max_range_m);
   if (!recorder) {
     (void)io.base.Stop();
     return tl::unexpected(recorder.error());
@@ -337,7 +339,7 @@ Expected<RobotMissionRun> RunRobotMission(const RobotMissionOptions& options,
   SteadyClock clock;
   auto link = robot::OpenSerialPort(options.device, options.baud);
   if (!link) return tl::unexpected(link.error());
-  robot::P2osRobot base(std::move(*link), clock, robot::P2osOptions{});
+  robot::P2osRobot base(std::move(*link), clock, config.p2os);
   auto sleep_a_bit = [] { std::this_thread::sleep_for(std::chrono::milliseconds(20)); };
   if (auto ok = base.Connect(FromSeconds(10.0), sleep_a_bit); !ok)
     return tl::unexpected(Annotate(

@@ -6,6 +6,7 @@
 
 #include "floornav/camera/options.h"
 #include "floornav/nav/navigator_options.h"
+#include "floornav/robot/p2os_robot.h"
 #include "floornav/robot/robot_model.h"
 #include "floornav/sim/simulator.h"
 
@@ -17,6 +18,7 @@ struct RunConfig {
   sim::SimulatorOptions sim;
   camera::CameraOptions camera;
   robot::RobotModel robot;  // the model the sections above were derived from (ApplyRobotModel)
+  robot::P2osOptions p2os;  // the real robot's driver (RunRobotMission)
 };
 
 }  // namespace floornav::eval

@@ -12,6 +12,7 @@
 #include <thread>
 
 #include "floornav/app/command.h"
+#include "floornav/app/config.h"
 #include "floornav/core/clock.h"
 #include "floornav/core/json_text.h"
 #include "floornav/robot/byte_link.h"
@@ -113,10 +114,12 @@ Expected<void> RunCheck(const CheckArgs& a, const GlobalOptions& globals) {
     return MakeError(ErrorCode::kUsage, "--robot {}: expected p2os:DEVICE (e.g. p2os:/dev/ttyUSB0)",
                      a.robot);
   const std::string device = a.robot.substr(5);
+  auto config = LoadFloornavConfig(globals);  // the p2os section: the driver's options
+  if (!config) return tl::unexpected(config.error());
   SteadyClock clock;
   auto link = robot::OpenSerialPort(device, a.check.baud);
   if (!link) return tl::unexpected(link.error());
-  robot::P2osRobot base(std::move(*link), clock);
+  robot::P2osRobot base(std::move(*link), clock, config->p2os);
   auto pause = [] { std::this_thread::sleep_for(std::chrono::milliseconds(5)); };
   if (auto ok = base.Connect(FromSeconds(a.connect_timeout_s), pause); !ok)
     return tl::unexpected(Annotate(
