@@ -45,8 +45,9 @@ struct P2osOptions {
   double max_angular_radps = 1.75;
   double sonar_max_range_m = 5.0;
   bool enable_sonar = true;
-  // Ask for GYROpac packets (a robot without the gyro ignores it). Off by default: they add
-  // about 20 % to the load of a 9600-baud link that SIPs with 16 sonars already fill to 93 %.
+  // Ask for GYROpac packets (a robot without the gyro ignores it). Off by default: they come
+  // after every SIP, and SIPs with 16 sonars already nearly fill a 9600-baud link
+  // (docs/real-robot.md gives the load).
   bool enable_gyro = false;
 };
 
