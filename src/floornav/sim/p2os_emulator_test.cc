@@ -23,14 +23,22 @@ robot::testing::ExactBase FakeBase() {
   return robot::testing::ExactBase(ranges);
 }
 
-// Driver + emulator over a socket pair, stepped on one manual clock.
+// Driver + emulator over a pair of links (a socket pair unless one is given), stepped on one
+// manual clock.
 struct Rig {
-  explicit Rig(P2osEmulatorOptions emulator_options = {}, robot::P2osOptions driver_options = {}) {
+  using LinkPair = std::pair<std::unique_ptr<robot::ByteLink>, std::unique_ptr<robot::ByteLink>>;
+  explicit Rig(P2osEmulatorOptions emulator_options = {}, robot::P2osOptions driver_options = {})
+      : Rig(SocketPair(), emulator_options, driver_options) {}
+  Rig(LinkPair links, P2osEmulatorOptions emulator_options, robot::P2osOptions driver_options) {
+    robot_end = std::move(links.second);
+    emulator = std::make_unique<P2osEmulator>(base, emulator_options);
+    driver = std::make_unique<robot::P2osRobot>(std::move(links.first), clock, driver_options);
+  }
+  static LinkPair SocketPair() {
     auto pair = robot::MakeLinkPair();
     EXPECT_TRUE(pair);
-    robot_end = std::move(pair->second);
-    emulator = std::make_unique<P2osEmulator>(base, emulator_options);
-    driver = std::make_unique<robot::P2osRobot>(std::move(pair->first), clock, driver_options);
+    if (!pair) return {};
+    return {std::move(pair->first), std::move(pair->second)};
   }
   void Tick(double dt = 0.01) {
     clock.Advance(FromSeconds(dt));
@@ -50,7 +58,7 @@ struct Rig {
 
   ManualClock clock;
   robot::testing::ExactBase base = FakeBase();
-  std::unique_ptr<robot::FdByteLink> robot_end;
+  std::unique_ptr<robot::ByteLink> robot_end;
   std::unique_ptr<P2osEmulator> emulator;
   std::unique_ptr<robot::P2osRobot> driver;
 };
@@ -243,8 +251,8 @@ TEST(P2osDriverTest, GyroPacketsFillTheOdometrysGyroFields) {
   ASSERT_TRUE(odometry);
   ASSERT_TRUE(odometry->gyro_yaw_rad.has_value());
   ASSERT_TRUE(odometry->gyro_yaw_rate_radps.has_value());
-  // Readings quantised to 0.59 deg/s (1 % of this rate); the last SIP's readings are at most
-  // 100 ms behind the base.
+  // Readings are quantised to one ADC count (p2os_protocol.h), and the last SIP's readings lag
+  // the base by up to one SIP period.
   EXPECT_NEAR(*odometry->gyro_yaw_rate_radps, 0.5, 0.01);
   EXPECT_NEAR(*odometry->gyro_yaw_rad, odometry->T_odom_base.yaw_rad, 0.03);
   EXPECT_NEAR(*odometry->gyro_yaw_rad, 2.0, 0.08);
@@ -362,33 +370,19 @@ TEST(P2osDriverTest, ConnectsThroughAPseudoTerminalLikeASerialPort) {
   EXPECT_EQ(driver.identity().name, "floornav-sim");
 }
 
-// Driver + emulator over in-memory links whose faults the test sets.
-struct MemoryRig {
-  MemoryRig() {
-    auto [driver_link, robot_link] = robot::testing::MakeMemoryLinkPair();
-    driver_end = driver_link.get();
-    robot_end = std::move(robot_link);
-    emulator = std::make_unique<P2osEmulator>(base, P2osEmulatorOptions{});
-    driver = std::make_unique<robot::P2osRobot>(std::move(driver_link), clock);
-  }
-  void Tick() {
-    clock.Advance(FromSeconds(0.01));
-    base.Step(0.01);
-    ASSERT_TRUE(emulator->Service(clock.Now(), *robot_end));
-  }
-  void Run(double seconds) {
-    for (double t = 0; t < seconds; t += 0.01) {
-      Tick();
-      ASSERT_TRUE(driver->Service());
-    }
-  }
-
-  ManualClock clock;
-  robot::testing::ExactBase base = FakeBase();
+// Driver + emulator over in-memory links whose faults the test sets on the driver's end.
+struct MemoryRig : Rig {
+  MemoryRig() : MemoryRig(robot::testing::MakeMemoryLinkPair()) {}
   robot::testing::MemoryLink* driver_end = nullptr;
-  std::unique_ptr<robot::testing::MemoryLink> robot_end;
-  std::unique_ptr<P2osEmulator> emulator;
-  std::unique_ptr<robot::P2osRobot> driver;
+
+ private:
+  using MemoryLinks = std::pair<std::unique_ptr<robot::testing::MemoryLink>,
+                                std::unique_ptr<robot::testing::MemoryLink>>;
+  explicit MemoryRig(MemoryLinks links) : MemoryRig(links.first.get(), std::move(links)) {}
+  MemoryRig(robot::testing::MemoryLink* driver_link, MemoryLinks&& links)
+      : Rig({std::move(links.first), std::move(links.second)}, {}, {}) {
+    driver_end = driver_link;
+  }
 };
 
 TEST(P2osDriverTest, TheWriteDeadlineIsSetOnTheLink) {
