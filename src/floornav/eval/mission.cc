@@ -48,8 +48,9 @@ Expected<MissionOptions> ResolveNamedGoals(const MissionOptions& options, const 
        {std::tuple{&options.goal_name, &named.goal, "--goal"},
         std::tuple{&options.second_goal_name, &named.second_goal, "--second-goal"}}) {
     if (!*name) continue;
+    const std::string& wanted = **name;  // lambdas cannot capture structured bindings in clang 14
     auto it = std::find_if(world.goals.begin(), world.goals.end(),
-                           [&](const auto& g) { return g.name == **name; });
+                           [&](const auto& g) { return g.name == wanted; });
     if (it == world.goals.end()) {
       std::string known;
       for (const auto& g : world.goals) known += (known.empty() ? "" : ", ") + g.name;

@@ -209,8 +209,10 @@ FLOORNAV_SIM_SIMD void AddHighlight(const SpecLight& L, const float* __restrict 
     pw *= pw;
     pw *= pw;
     const float add = gain / (1.0f + d2 * inv_falloff2) * pw;
-    // dot > 0 and dot2 >= 0.81 qd2.
-    const std::int32_t keep = (Bits(dot) > 0) & (Bits(dot2) >= Bits(0.81f * qd2)) ? -1 : 0;
+    // All ones when dot > 0 and dot2 >= 0.81 qd2, else zero (integer masks keep it branchless).
+    const std::int32_t positive = static_cast<std::int32_t>(Bits(dot) > 0);
+    const std::int32_t inside_cone = static_cast<std::int32_t>(Bits(dot2) >= Bits(0.81f * qd2));
+    const std::int32_t keep = -(positive & inside_cone);
     spec[i] += std::bit_cast<float>(Bits(add) & keep);
   }
 }
