@@ -31,6 +31,9 @@ floornav_add_test(bridge_test DEPS floornav_foxglove floornav_sim
   PROPERTIES FIXTURES_SETUP foxglove_mcap_files)
 target_compile_definitions(bridge_test PRIVATE FLOORNAV_MCAP_TEST_DIR="${FLOORNAV_MCAP_TEST_DIR}")
 
+# RecordingSource on MCAP files of both layouts, written in the test.
+floornav_add_test(recording_source_test DEPS floornav_foxglove floornav_sim)
+
 # The goal queue between the server's thread and a control loop, and the run streams' recording.
 floornav_add_test(run_streams_test DEPS floornav_foxglove floornav_sim
   PROPERTIES FIXTURES_SETUP foxglove_mcap_files)

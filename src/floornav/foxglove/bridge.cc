@@ -44,7 +44,7 @@ const std::vector<Topic>& Topics() {
   static const std::vector<Topic> topics = {
       {kMapChannel, "/map", kGrid},
       {kTfChannel, "/tf", kFrameTransform},
-      {kImageChannel, "/camera/image", kCompressedImage},
+      {kImageChannel, std::string(kCameraImageTopic), kCompressedImage},
       {kMaskChannel, "/camera/floor_mask", kCompressedImage},
       {kCalibrationChannel, "/camera/calibration", kCameraCalibration},
       {kSonarChannel, "/sonar", kLaserScan},
@@ -152,11 +152,10 @@ std::vector<EncodedMessage> FrameEncoder::Encode(const RobotFrame& f,
     }
   }
   if (!f.floor_mask.empty() && wanted(kMaskChannel)) {
-    cv::Mat gray = f.floor_mask, binary;
+    cv::Mat gray = f.floor_mask;
     if (gray.channels() != 1) cv::cvtColor(f.floor_mask, gray, cv::COLOR_BGR2GRAY);
-    cv::compare(gray, 0, binary, cv::CMP_GT);  // any non-zero value is floor: 255
-    if (auto jpeg = EncodeJpeg(binary, options_.jpeg_quality)) {
-      add(kMaskChannel, EncodeCompressedImage(*jpeg, "camera", f.time_s));
+    if (auto png = EncodeMaskPng(gray)) {
+      add(kMaskChannel, EncodeCompressedImage(*png, "camera", f.time_s, "png"));
     }
   }
   if (wanted(kCalibrationChannel) &&
@@ -365,11 +364,11 @@ Expected<void> McapRecorder::RecordInputs(robot::RecordedFrame frame, const cv::
   }
   auto png = EncodePng(image);
   if (!png) return tl::unexpected(Annotate(png.error(), fmt::format("frame {}", frame.index)));
-  if (auto ok = WriteInput(kRawImageTopic, frame.time_s,
-                           EncodeCompressedImage(*png, "camera", frame.time_s, "png"));
+  if (auto ok = writer_->Write(kImageChannel, ToNanoseconds(frame.time_s),
+                               EncodeCompressedImage(*png, "camera", frame.time_s, "png"));
       !ok)
     return ok;
-  frame.image = std::string(kRawImageTopic);
+  frame.image = std::string(kCameraImageTopic);
   frame.labels.clear();
   if (!labels.empty()) {
     auto labels_png = EncodePng(labels);
@@ -386,7 +385,10 @@ Expected<void> McapRecorder::RecordInputs(robot::RecordedFrame frame, const cv::
 
 Expected<void> McapRecorder::Record(const RobotFrame& frame) {
   std::lock_guard lock(mutex_);
-  for (const auto& m : encoder_.Encode(frame, [](std::uint32_t) { return true; })) {
+  // With the inputs, RecordInputs writes the camera view: the frame's PNG, once.
+  const bool with_inputs = !input_channels_.empty();
+  const auto wanted = [&](std::uint32_t c) { return !(with_inputs && c == kImageChannel); };
+  for (const auto& m : encoder_.Encode(frame, wanted)) {
     if (auto ok = writer_->Write(static_cast<std::uint16_t>(m.channel), m.time_ns, m.payload);
         !ok) {
       return ok;

@@ -2,8 +2,11 @@
 
 #include <Eigen/SVD>
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstring>
 #include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
 #include "floornav/core/check.h"
@@ -56,6 +59,58 @@ json Line(int type, json points, Rgba color, double thickness_m) {
           {"color", Color(color)},
           {"colors", json::array()},
           {"indices", json::array()}};
+}
+
+// Standard base64 (RFC 4648) of `bytes` appended to `out`. Two characters per table lookup:
+// 12 bits index a table of character pairs (an image's base64 is megabytes a second).
+void AppendBase64(std::string_view bytes, std::string& out) {
+  static constexpr char kAlphabet[] =
+      "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  static const std::array<char, 2 * 4096> kPairs = [] {
+    std::array<char, 2 * 4096> pairs{};
+    for (int v = 0; v < 4096; ++v) {
+      pairs[2 * v] = kAlphabet[v >> 6];
+      pairs[2 * v + 1] = kAlphabet[v & 63];
+    }
+    return pairs;
+  }();
+  const std::size_t whole = bytes.size() / 3;
+  const std::size_t start = out.size();
+  out.resize(start + whole * 4);  // the whole triplets, written in place
+  const auto* in = reinterpret_cast<const std::uint8_t*>(bytes.data());
+  char* o = out.data() + start;
+  for (std::size_t k = 0; k < whole; ++k, in += 3, o += 4) {
+    const std::uint32_t v = (std::uint32_t{in[0]} << 16) | (std::uint32_t{in[1]} << 8) | in[2];
+    std::memcpy(o, &kPairs[2 * (v >> 12)], 2);
+    std::memcpy(o + 2, &kPairs[2 * (v & 0xFFF)], 2);
+  }
+  const std::size_t rest = bytes.size() - whole * 3;
+  if (rest > 0) {
+    std::uint32_t v = std::uint32_t{in[0]} << 16;
+    if (rest == 2) v |= std::uint32_t{in[1]} << 8;
+    out += kAlphabet[v >> 18];
+    out += kAlphabet[(v >> 12) & 63];
+    out += rest == 2 ? kAlphabet[(v >> 6) & 63] : '=';
+    out += '=';
+  }
+}
+
+// `fields` dumped with the base64 of `bytes` as its "data" (which `fields` holds as ""). The
+// base64 needs no JSON escaping: it is spliced into the dump instead of being copied and scanned
+// by the JSON library (a PNG frame is ~0.7 MB of it). The pattern cannot occur inside a dumped
+// string value, whose quotes are escaped.
+std::string DumpWithBase64Data(const json& fields, std::string_view bytes) {
+  const std::string rest = fields.dump();
+  constexpr std::string_view kEmptyData = "\"data\":\"\"";
+  const std::size_t at = rest.find(kEmptyData);
+  FLOORNAV_CHECK(at != std::string::npos);
+  const std::size_t split = at + kEmptyData.size() - 1;  // before the closing quote
+  std::string out;
+  out.reserve(rest.size() + (bytes.size() + 2) / 3 * 4);
+  out.append(rest, 0, split);
+  AppendBase64(bytes, out);
+  out.append(rest, split);
+  return out;
 }
 
 std::string SceneUpdate(json entity) {
@@ -119,18 +174,18 @@ std::string EncodeGrid(const mapping::OccupancyGrid& grid, double time_s,
     }
   }
   const auto& g = grid.geometry();
-  return json{{"timestamp", Time(time_s)},
-              {"frame_id", frame_id},
-              {"pose",
-               {{"position", Vec3({g.origin.x, g.origin.y, 0.0})},
-                {"orientation", Quat(Eigen::Quaterniond::Identity())}}},
-              {"column_count", g.width},
-              {"cell_size", {{"x", g.resolution_m}, {"y", g.resolution_m}}},
-              {"row_stride", g.width},
-              {"cell_stride", 1},
-              {"fields", json::array({{{"name", "occupancy"}, {"offset", 0}, {"type", 1}}})},
-              {"data", Base64(data)}}
-      .dump();
+  const json fields{{"timestamp", Time(time_s)},
+                    {"frame_id", frame_id},
+                    {"pose",
+                     {{"position", Vec3({g.origin.x, g.origin.y, 0.0})},
+                      {"orientation", Quat(Eigen::Quaterniond::Identity())}}},
+                    {"column_count", g.width},
+                    {"cell_size", {{"x", g.resolution_m}, {"y", g.resolution_m}}},
+                    {"row_stride", g.width},
+                    {"cell_stride", 1},
+                    {"fields", json::array({{{"name", "occupancy"}, {"offset", 0}, {"type", 1}}})},
+                    {"data", ""}};
+  return DumpWithBase64Data(fields, data);
 }
 
 std::string EncodeFrameTransform(std::string_view parent, std::string_view child,
@@ -157,24 +212,27 @@ Expected<std::string> EncodeJpeg(const cv::Mat& image, int quality) {
   return std::string(bytes.begin(), bytes.end());
 }
 
-std::string EncodeCompressedImage(std::string_view jpeg, std::string_view frame_id, double time_s,
+std::string EncodeCompressedImage(std::string_view bytes, std::string_view frame_id, double time_s,
                                   std::string_view format) {
-  // The image's base64 needs no JSON escaping: it is spliced into the dump of the other fields
-  // instead of being copied and scanned by the JSON library (a PNG frame is ~0.7 MB of it).
-  // Keys dump in sorted order, so "data" comes first.
-  const std::string rest = json{
-      {"timestamp", Time(time_s)},
-      {"frame_id", frame_id},
-      {"data", ""},
-      {"format", format}}.dump();
-  constexpr std::string_view kDataKey = "{\"data\":\"";
-  FLOORNAV_CHECK(std::string_view(rest).starts_with(kDataKey));
-  std::string out;
-  out.reserve(rest.size() + (jpeg.size() + 2) / 3 * 4);
-  out.append(kDataKey);
-  out.append(Base64(jpeg));
-  out.append(rest, kDataKey.size());
-  return out;
+  return DumpWithBase64Data(
+      json{{"timestamp", Time(time_s)}, {"frame_id", frame_id}, {"data", ""}, {"format", format}},
+      bytes);
+}
+
+Expected<std::string> EncodeMaskPng(const cv::Mat& mask) {
+  if (mask.empty() || mask.type() != CV_8UC1) {
+    return MakeError(ErrorCode::kInvalidArgument, "a mask PNG needs an 8-bit, 1-channel image");
+  }
+  cv::Mat binary;
+  cv::compare(mask, 0, binary, cv::CMP_GT);  // any non-zero value is floor: 255
+  std::vector<uchar> bytes;
+  // One bit per pixel, run-length deflate: a mask's long runs make this small and fast.
+  if (!cv::imencode(
+          ".png", binary, bytes,
+          {cv::IMWRITE_PNG_BILEVEL, 1, cv::IMWRITE_PNG_STRATEGY, cv::IMWRITE_PNG_STRATEGY_RLE})) {
+    return MakeError(ErrorCode::kInternal, "mask PNG encoding failed");
+  }
+  return std::string(bytes.begin(), bytes.end());
 }
 
 std::string EncodeCameraCalibration(int width_px, int height_px, const Eigen::Matrix3d& K,
@@ -318,29 +376,8 @@ Expected<Pose2> DecodeGoal(std::string_view pose_in_frame_json) {
 }
 
 std::string Base64(std::string_view bytes) {
-  static constexpr char kAlphabet[] =
-      "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-  std::string out((bytes.size() / 3) * 4, '\0');  // the whole triplets, written in place
-  out.reserve((bytes.size() + 2) / 3 * 4);
-  std::size_t i = 0;
-  char* o = out.data();
-  for (; i + 2 < bytes.size(); i += 3, o += 4) {
-    const std::uint32_t v = (static_cast<std::uint8_t>(bytes[i]) << 16) |
-                            (static_cast<std::uint8_t>(bytes[i + 1]) << 8) |
-                            static_cast<std::uint8_t>(bytes[i + 2]);
-    o[0] = kAlphabet[v >> 18];
-    o[1] = kAlphabet[(v >> 12) & 63];
-    o[2] = kAlphabet[(v >> 6) & 63];
-    o[3] = kAlphabet[v & 63];
-  }
-  if (i < bytes.size()) {
-    std::uint32_t v = static_cast<std::uint8_t>(bytes[i]) << 16;
-    if (i + 1 < bytes.size()) v |= static_cast<std::uint8_t>(bytes[i + 1]) << 8;
-    out += kAlphabet[v >> 18];
-    out += kAlphabet[(v >> 12) & 63];
-    out += i + 1 < bytes.size() ? kAlphabet[(v >> 6) & 63] : '=';
-    out += '=';
-  }
+  std::string out;
+  AppendBase64(bytes, out);
   return out;
 }
 

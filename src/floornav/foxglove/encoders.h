@@ -48,8 +48,11 @@ std::string EncodeFrameTransform(std::string_view parent, std::string_view child
 // non-8-bit image; quality in [1, 100].
 Expected<std::string> EncodeJpeg(const cv::Mat& image, int quality);
 // foxglove.CompressedImage around already-compressed bytes.
-std::string EncodeCompressedImage(std::string_view jpeg, std::string_view frame_id, double time_s,
+std::string EncodeCompressedImage(std::string_view bytes, std::string_view frame_id, double time_s,
                                   std::string_view format = "jpeg");
+// PNG bytes of a mask (8-bit, 1 channel; non-zero = set) as a 1-bit image, white where set:
+// lossless, and smaller and faster than a JPEG of it. kInvalidArgument for another image.
+Expected<std::string> EncodeMaskPng(const cv::Mat& mask);
 
 // foxglove.CameraCalibration: plumb_bob with `distortion` (k1, k2, p1, p2[, k3]; empty: none),
 // R = I and P = [K | 0] (a monocular camera).

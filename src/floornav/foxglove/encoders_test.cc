@@ -4,6 +4,7 @@
 
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "floornav/foxglove/schemas.h"
 #include "floornav/sim/camera_model.h"
@@ -71,6 +72,40 @@ TEST(Base64, MatchesRfc4648Vectors) {
   EXPECT_EQ(Base64("fo"), "Zm8=");
   EXPECT_EQ(Base64("foo"), "Zm9v");
   EXPECT_EQ(Base64("foobar"), "Zm9vYmFy");
+  // Every byte value, at every length's remainder, decodes back.
+  std::string all;
+  for (int i = 0; i < 256 * 3 + 2; ++i) all.push_back(static_cast<char>((i * 97 + 13) % 256));
+  for (std::size_t n : {all.size() - 2, all.size() - 1, all.size()}) {
+    const std::string bytes = all.substr(0, n);
+    EXPECT_EQ(DecodeBase64(Base64(bytes)), bytes) << n;
+    EXPECT_EQ(Base64(bytes).size(), (n + 2) / 3 * 4);
+  }
+}
+
+TEST(EncodeCompressedImage, SplicesTheDataWhateverTheFrameIdHolds) {
+  const std::string bytes("\x00\xff\x10png", 6);
+  const std::string tricky = "cam\"data\":\"\"era";  // the splice's pattern inside a string
+  const json j = json::parse(EncodeCompressedImage(bytes, tricky, 2.5, "png"));
+  EXPECT_EQ(j["frame_id"], tricky);
+  EXPECT_EQ(j["format"], "png");
+  EXPECT_EQ(DecodeBase64(j["data"]), bytes);
+  EXPECT_EQ(j["timestamp"]["sec"], 2);
+}
+
+TEST(EncodeMaskPng, IsLosslessOneBitWhiteWhereSet) {
+  cv::Mat mask(40, 60, CV_8UC1, cv::Scalar(0));
+  cv::circle(mask, {30, 20}, 12, cv::Scalar(1), -1);  // any non-zero value is set
+  mask.at<std::uint8_t>(0, 0) = 200;
+  auto png = EncodeMaskPng(mask);
+  ASSERT_TRUE(png) << png.error().ToString();
+  const cv::Mat decoded =
+      cv::imdecode(std::vector<uchar>(png->begin(), png->end()), cv::IMREAD_GRAYSCALE);
+  ASSERT_EQ(decoded.size(), mask.size());
+  cv::Mat expected;
+  cv::compare(mask, 0, expected, cv::CMP_GT);
+  EXPECT_EQ(cv::norm(decoded, expected, cv::NORM_INF), 0);
+  EXPECT_FALSE(EncodeMaskPng(cv::Mat()));
+  EXPECT_FALSE(EncodeMaskPng(cv::Mat(4, 4, CV_8UC3)));
 }
 
 TEST(EncodeGrid, CellsInRowOrderFromTheOrigin) {

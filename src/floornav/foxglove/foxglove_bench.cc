@@ -103,9 +103,10 @@ void BM_PngFolderFrame(benchmark::State& state) {
 }
 BENCHMARK(BM_PngFolderFrame)->Name("record_frame_768x512.peer")->Unit(benchmark::kMillisecond);
 
-// What `mission --mcap` writes per camera frame on the loop's thread: the view channels (the
-// camera and its floor mask as JPEG, the map every other frame, the pose, plan and status) and
-// the raw inputs (the frame as PNG, its line); against the folder recording's frame (its peer).
+// What `mission --mcap` writes per camera frame on the loop's thread: the frame as PNG (the
+// camera view and the replay's input at once) and its line, the view channels (the floor mask
+// as a 1-bit PNG, the map every other frame, the pose, plan and status); against the folder
+// recording's frame (its peer).
 void BM_McapReplayableFrame(benchmark::State& state) {
   cv::setNumThreads(1);
   auto world = sim::LoadWorld("office");

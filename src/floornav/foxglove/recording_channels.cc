@@ -93,7 +93,6 @@ bool DecodeBase64(std::string_view text, std::string& out) {
 const std::vector<InputTopic>& InputTopics() {
   static const std::vector<InputTopic> topics = {
       {kRecordingTopic, kRecordingHeaderSchema},
-      {kRawImageTopic, kCompressedImage},
       {kLabelsTopic, kCompressedImage},
       {kFrameTopic, kRecordedFrameSchema},
   };

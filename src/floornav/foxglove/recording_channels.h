@@ -3,12 +3,16 @@
 // (docs/recording-format.md), on floornav's own channels (JSON with a JSON Schema):
 //
 //   /floornav/recording   the header (recording.json's object), once, before any frame
-//   /floornav/camera_raw  a camera image, lossless: foxglove.CompressedImage, format "png"
+//   /camera/image         a camera image, lossless: foxglove.CompressedImage, format "png"
+//                         (the view channel of bridge.h: one image serves the viewer and the
+//                         replay; it carries JPEG only in files recorded without the inputs)
 //   /floornav/labels      its ground-truth labels (simulator, optional), the same way
 //   /floornav/frame       the frame's line (frames.jsonl's object), after its images
 //
 // A frame line's "image" and "labels" name the topic of its images, which are the last messages
 // on those topics before the line (the writer writes them in that order, in one chunk stream).
+// The reader also takes files whose lossless images are on /floornav/camera_raw (beside a JPEG
+// /camera/image), the layout of the first MCAP recordings.
 #pragma once
 
 #include <opencv2/core.hpp>
@@ -21,7 +25,8 @@
 namespace floornav::foxglove {
 
 inline constexpr std::string_view kRecordingTopic = "/floornav/recording";
-inline constexpr std::string_view kRawImageTopic = "/floornav/camera_raw";
+inline constexpr std::string_view kCameraImageTopic = "/camera/image";
+inline constexpr std::string_view kLegacyRawImageTopic = "/floornav/camera_raw";  // read only
 inline constexpr std::string_view kLabelsTopic = "/floornav/labels";
 inline constexpr std::string_view kFrameTopic = "/floornav/frame";
 
@@ -32,7 +37,8 @@ struct InputTopic {
   std::string_view topic;
   std::string_view schema_name;
 };
-// The input channels in the order a recorder declares them (after Topics()).
+// The input channels in the order a recorder declares them (after Topics(); the camera image
+// is Topics()' /camera/image).
 const std::vector<InputTopic>& InputTopics();
 
 // The JSON Schema of an input channel's schema name (the Foxglove one for the images).

@@ -97,7 +97,7 @@ TEST_F(McapMission, WritesEveryChannelAndReplaysLikeTheFolderRecording) {
   const std::size_t frames = LineCount(Folder() + "/frames.jsonl");
   ASSERT_GT(frames, 20u);
   EXPECT_EQ(counts.at(std::string(kFrameTopic)), frames);
-  EXPECT_EQ(counts.at(std::string(kRawImageTopic)), frames);
+  EXPECT_FALSE(counts.contains(std::string(kLegacyRawImageTopic)));  // the view carries the PNG
   EXPECT_EQ(counts.at(std::string(kRecordingTopic)), 1u);
   EXPECT_FALSE(counts.contains(std::string(kLabelsTopic)));  // a mission has no labels
   EXPECT_EQ(counts.at("/camera/image"), frames);
@@ -129,7 +129,7 @@ void TheMcapRecordingHoldsTheFolderRecordingsLines() {
   ASSERT_EQ((*mcap)->frames().size(), (*folder)->frames().size());
   for (std::size_t i = 0; i < (*mcap)->frames().size(); ++i) {
     robot::RecordedFrame a = (*mcap)->frames()[i], b = (*folder)->frames()[i];
-    EXPECT_EQ(a.image, kRawImageTopic);
+    EXPECT_EQ(a.image, kCameraImageTopic);
     a.image = b.image;
     EXPECT_EQ(robot::FrameToJson(a), robot::FrameToJson(b)) << i;
   }

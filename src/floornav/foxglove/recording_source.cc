@@ -156,11 +156,17 @@ class McapSource final : public RecordingSource {
   McapSource() = default;
 
   Expected<void> FindChannels() {
+    std::uint16_t legacy_image_channel = 0;
     for (const auto& [id, channel] : reader_->summary().channels) {
       if (channel.topic == kRecordingTopic) header_channel_ = id;
-      if (channel.topic == kRawImageTopic) image_channel_ = id;
+      if (channel.topic == kLegacyRawImageTopic) legacy_image_channel = id;
+      if (channel.topic == kCameraImageTopic) image_channel_ = id;
       if (channel.topic == kLabelsTopic) labels_channel_ = id;
       if (channel.topic == kFrameTopic) frame_channel_ = id;
+    }
+    if (legacy_image_channel != 0) {
+      image_channel_ = legacy_image_channel;
+      image_topic_ = kLegacyRawImageTopic;
     }
     if (header_channel_ == 0 || frame_channel_ == 0) {
       return MakeError(ErrorCode::kParse,
@@ -214,9 +220,9 @@ class McapSource final : public RecordingSource {
       }
       auto frame = robot::FrameFromJson(std::string(m.data), where);
       if (!frame) return fail(tl::unexpected(frame.error()));
-      if (!frame->image.empty() && (frame->image != kRawImageTopic || images == 0)) {
+      if (!frame->image.empty() && (frame->image != image_topic_ || images == 0)) {
         return fail(MakeError(ErrorCode::kParse, "{}: frame {} has no {} image before it", where,
-                              frame->index, kRawImageTopic));
+                              frame->index, image_topic_));
       }
       if (!frame->labels.empty() && (frame->labels != kLabelsTopic || labels == 0)) {
         return fail(MakeError(ErrorCode::kParse, "{}: frame {} has no {} image before it", where,
@@ -238,6 +244,7 @@ class McapSource final : public RecordingSource {
   bool unfinished_ = false;
   std::unique_ptr<McapReader> reader_;
   std::uint16_t header_channel_ = 0, image_channel_ = 0, labels_channel_ = 0, frame_channel_ = 0;
+  std::string_view image_topic_ = kCameraImageTopic;  // the lossless frames' topic
 };
 
 }  // namespace
