@@ -46,6 +46,14 @@ TEST(ImageIoTest, CorruptAndMissingImagesGiveSpecificErrors) {
   EXPECT_EQ(ReadColorImage(dir.File("none.png")).error().code, ErrorCode::kNotFound);
   ASSERT_TRUE(WriteFileAtomic(dir.File("bad.png"), "\x89PNG garbage"));
   EXPECT_EQ(ReadColorImage(dir.File("bad.png")).error().code, ErrorCode::kParse);
+  // A PNM magic number glued to a comment, with a DICOM signature at byte 128: refused before
+  // OpenCV would hand it to its DICOM decoder (which aborts on it).
+  std::string dicom_like = "P1#" + std::string(125, 'E') + "DICM" + std::string(16, '\0');
+  auto refused = DecodeImage(dicom_like, "map.pgm", -1);
+  ASSERT_FALSE(refused);
+  EXPECT_EQ(refused.error().code, ErrorCode::kParse);
+  EXPECT_NE(refused.error().message.find("map.pgm: PNM header"), std::string::npos);
+  EXPECT_TRUE(DecodeImage("P1\n2 1\n0 1\n", "ok.pbm", -1));
 }
 
 TEST(ImageIoTest, GraySixteenBitAndAlphaImagesBecomeBgr8) {

@@ -125,7 +125,16 @@ Expected<ImageHeader> ReadImageHeader(std::string_view b, const std::string& sou
     return JpegHeader(b, source);
   }
   if (b.size() >= 2 && b[0] == 'B' && b[1] == 'M') return BmpHeader(b, source);
-  if (b.size() >= 2 && b[0] == 'P' && b[1] >= '1' && b[1] <= '6') return PnmHeader(b, source);
+  if (b.size() >= 2 && b[0] == 'P' && b[1] >= '1' && b[1] <= '6') {
+    // OpenCV picks its decoder from the bytes, not from this check: a PNM magic number without
+    // the whitespace its PNM decoder requires would go to whichever other decoder claims the
+    // bytes (its DICOM decoder aborts the process on malformed input).
+    if (b.size() < 3 || !std::isspace(static_cast<unsigned char>(b[2]))) {
+      return MakeError(ErrorCode::kParse, "{}: PNM header: no whitespace after the magic number",
+                       source);
+    }
+    return PnmHeader(b, source);
+  }
   if (b.substr(0, 4) == std::string_view("\x89PNG", 4)) {
     return MakeError(ErrorCode::kParse, "{}: corrupt PNG (bad signature)", source);
   }
