@@ -7,7 +7,8 @@ JOBS ?= $(shell nproc)
 OUT ?= out/demo
 CMAKE_FLAGS ?=
 
-.PHONY: all deps configure build demo test bench sanitize fuzz soak format format-check clean train
+.PHONY: all deps configure build demo test bench sanitize fuzz fuzz-build fuzz-smoke soak format \
+  format-check clean train
 
 all: build
 
@@ -45,12 +46,24 @@ sanitize: deps
 # fix, so make test replays it). docs/limits.md.
 FUZZ_TARGETS = map_yaml map_image camera_file intrinsics world_yaml views_csv moving_ai_map \
   moving_ai_scen votes config p2os_stream web_request recording
-fuzz: deps
+fuzz-build: deps
 	cmake -S . -B $(FUZZ_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
 	  -DCMAKE_CXX_COMPILER=clang++-14 -DFLOORNAV_FUZZ=ON -DFLOORNAV_BUILD_BENCHMARKS=OFF \
 	  -DCMAKE_CXX_FLAGS="-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer" \
 	  -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" $(CMAKE_FLAGS)
 	cmake --build $(FUZZ_BUILD) -j $(JOBS) --target fuzz_targets
+
+# CI's short check: the clang build of every target, and each replaying its corpus and past
+# crashes once under ASan + UBSan (no random inputs: the same result every run).
+fuzz-smoke: fuzz-build
+	@for t in $(FUZZ_TARGETS); do \
+	  echo "fuzz-smoke: $$t"; \
+	  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
+	  $(FUZZ_BUILD)/bin/fuzz_$$t -runs=0 -rss_limit_mb=3000 -timeout=10 \
+	    fuzz/corpus/$$t $$(test -d fuzz/crashes/$$t && echo fuzz/crashes/$$t) || exit 1; \
+	done
+
+fuzz: fuzz-build
 	@for t in $(FUZZ_TARGETS); do \
 	  mkdir -p $(FUZZ_BUILD)/corpus/$$t fuzz/crashes/$$t; \
 	  echo "fuzz: $$t for $(FUZZ_SECONDS) s"; \
@@ -103,5 +116,3 @@ eval: build
 train: configure
 	@bash scripts/install-deps --train
 	bash train/floor_segmenter/run.sh $(BUILD)
-
-.PHONY: all deps configure build demo test bench sanitize fuzz soak format format-check clean train
