@@ -3,9 +3,11 @@
 #include <yaml-cpp/yaml.h>
 
 #include <Eigen/LU>
+#include <cctype>
 #include <cmath>
 #include <opencv2/core.hpp>
 #include <set>
+#include <string_view>
 #include <tuple>
 #include <type_traits>
 #include <vector>
@@ -551,11 +553,38 @@ Expected<void> CheckSmallMatrix(const cv::FileNode& node, const std::string& pat
   return {};
 }
 
+// `<?xml version="1.0"?>` or `<?xml version="1.0" encoding="NAME"?>` at the start, NAME of
+// letters, digits, '-' and '_'.
+bool HasOpenCvXmlProlog(std::string_view text) {
+  constexpr std::string_view kStart = "<?xml version=\"1.0\"";
+  if (!text.starts_with(kStart)) return false;
+  text.remove_prefix(kStart.size());
+  constexpr std::string_view kEncoding = " encoding=\"";
+  if (text.starts_with(kEncoding)) {
+    text.remove_prefix(kEncoding.size());
+    std::size_t n = 0;
+    while (n < text.size() && n < 64 &&
+           (std::isalnum(static_cast<unsigned char>(text[n])) || text[n] == '-' || text[n] == '_'))
+      ++n;
+    if (n == 0 || n >= text.size() || text[n] != '"') return false;
+    text.remove_prefix(n + 1);
+  }
+  return text.starts_with("?>");
+}
+
 Expected<Intrinsics> IntrinsicsFromFileStorage(const std::string& text, const std::string& path) {
   // OpenCV's in-memory parser reads past a NUL byte (a crash, found by fuzzing); a YAML or XML
   // text never holds one.
   if (text.find('\0') != std::string::npos) {
     return MakeError(ErrorCode::kParse, "{}: not a text file (holds a NUL byte)", path);
+  }
+  // Its XML parser also reads through a null pointer on a malformed prolog (found by fuzzing):
+  // an XML file must open with the prolog OpenCV writes.
+  if (text.rfind("<?xml", 0) == 0 && !HasOpenCvXmlProlog(text)) {
+    return MakeError(ErrorCode::kParse,
+                     "{}: an OpenCV XML file must begin with <?xml version=\"1.0\"?> (optionally "
+                     "with an encoding=\"...\" attribute)",
+                     path);
   }
   try {
     cv::FileStorage fs(text, cv::FileStorage::READ | cv::FileStorage::MEMORY);

@@ -177,6 +177,24 @@ TEST(IntrinsicsTest, ReadsOpenCvFileStorageFromTheSharedData) {
   EXPECT_NEAR(xml->lens.distortion[4], 4.23, 0.01);
 }
 
+TEST(IntrinsicsTest, AnXmlFileMustOpenWithOpenCvsProlog) {
+  const std::string body =
+      "\n<opencv_storage>\n<camera_matrix type_id=\"opencv-matrix\"><rows>3</rows><cols>3</cols>"
+      "<dt>d</dt><data>500 0 320 0 500 240 0 0 1</data></camera_matrix>\n</opencv_storage>\n";
+  for (const char* prolog :
+       {"<?xml version=\"1.0\"?>", "<?xml version=\"1.0\" encoding=\"UTF-8\"?>"}) {
+    auto in = ParseIntrinsics(prolog + body, "cam.xml");
+    ASSERT_TRUE(in.has_value()) << prolog << ": " << in.error().message;
+    EXPECT_NEAR(in->lens.K(0, 2), 320.0, 1e-12);
+  }
+  // A malformed prolog (OpenCV's parser reads through a null pointer on this one).
+  for (const char* prolog : {"<?xml vem=", "<?xml version=\"1.0\" encoding=\"\"?>", "<?xml"}) {
+    auto in = ParseIntrinsics(prolog + body, "cam.xml");
+    ASSERT_FALSE(in.has_value()) << prolog;
+    EXPECT_THAT(in.error().message, HasSubstr("cam.xml: an OpenCV XML file must begin with"));
+  }
+}
+
 TEST(IntrinsicsTest, MissingCameraMatrixIsAParseError) {
   floornav::testing::TempDir dir;
   std::ofstream(dir.File("bad.yaml")) << "image_width: 640\n";
