@@ -20,6 +20,7 @@
 #include "floornav/eval/kidnap.h"
 #include "floornav/eval/phase.h"
 #include "floornav/eval/survey.h"
+#include "floornav/mapping/map_io.h"
 #include "floornav/sim/world.h"
 
 namespace floornav::eval {
@@ -37,8 +38,17 @@ struct Mission {
   MissionRun& run;
   const MissionHooks& hooks;
   std::chrono::steady_clock::time_point wall0;
-  double next_autosave_s = 0.0;  // simulated time of the next autosave
+  double next_autosave_s = 0.0;                     // simulated time of the next autosave
+  std::optional<mapping::OccupancyGrid> reference;  // MissionOptions::reference_map, loaded
 };
+
+// MissionOptions::reference_map, loaded (none when empty); errors name the flag and the file.
+Expected<std::optional<mapping::OccupancyGrid>> LoadReferenceMap(const std::string& path) {
+  if (path.empty()) return std::optional<mapping::OccupancyGrid>();
+  auto map = mapping::LoadRosMap(path);
+  if (!map) return tl::unexpected(Annotate(map.error(), "--map"));
+  return std::optional<mapping::OccupancyGrid>(std::move(*map));
+}
 
 // The options with the goals given by name (goal_name, second_goal_name) looked up in the
 // world; kUsage naming the world's goals when it has no such goal.
@@ -145,6 +155,13 @@ void Explore(Mission& m, PhaseReport& phase2) {
 // Phase 2: to the first goal (or exploring) from the known start.
 PhaseReport GoToFirstGoal(Mission& m, const MissionGoals& goals) {
   m.rig.StartNavigatorOnTheTruth();
+  if (m.reference) {
+    m.rig.nav().SetReferenceMap(*m.reference);
+    const auto& g = m.reference->geometry();
+    m.run.report.notes.push_back(fmt::format(
+        "the navigator had the map {} ({} x {} cells at {:.3f} m) as its reference from the start",
+        m.options.reference_map, g.width, g.height, g.resolution_m));
+  }
   PhaseReport phase2;
   if (m.options.explore) {
     Explore(m, phase2);
@@ -184,23 +201,24 @@ void Survey(Mission& m) {
       survey.time_s, visited, survey.distance_m, survey.collisions));
 }
 
-// Phase 3 proper: carried to the chosen pose, the navigator localizes against the map it built
-// and drives to the second goal (drawn at random near the pose when none was given, else the
-// start).
-void CarryAndRelocalize(Mission& m, const KidnapChoice& choice, const mapping::OccupancyGrid& built,
+// Phase 3 proper: carried to the chosen pose, the navigator localizes against `known` (the map
+// it built, or the reference map it was given) and drives to the second goal (drawn at random
+// near the pose when none was given, else the start).
+void CarryAndRelocalize(Mission& m, const KidnapChoice& choice, const mapping::OccupancyGrid& known,
                         Point2 start, std::optional<Point2> goal2) {
+  const std::string_view known_name = m.reference ? "the given map" : "the built map";
   MissionReport& report = m.run.report;
   const Pose2 pose = choice.pose;
   report.kidnap_pose = pose;
-  report.notes.push_back(fmt::format(
-      "carried to ({:.2f}, {:.2f}, {:.0f} deg): the built map knows {:.0f}% of the walls and "
-      "{:.0f}% of the floor in view there",
-      pose.x, pose.y, RadToDeg(pose.yaw_rad), 100.0 * choice.coverage.walls,
-      100.0 * choice.coverage.free));
+  report.notes.push_back(
+      fmt::format("carried to ({:.2f}, {:.2f}, {:.0f} deg): {} knows {:.0f}% of the walls and "
+                  "{:.0f}% of the floor in view there",
+                  pose.x, pose.y, RadToDeg(pose.yaw_rad), known_name, 100.0 * choice.coverage.walls,
+                  100.0 * choice.coverage.free));
   if (!goal2) goal2 = m.truth.RandomReachable(m.rng, pose.translation(), 3.0, 12.0);
   if (!goal2) goal2 = start;
   m.rig.sim().Teleport(pose);
-  m.rig.nav().SetReferenceMap(built);
+  m.rig.nav().SetReferenceMap(known);
   m.rig.nav().LocalizeGlobally();
   PhaseReport phase3;
   phase3.goal = goal2;
@@ -208,7 +226,8 @@ void CarryAndRelocalize(Mission& m, const KidnapChoice& choice, const mapping::O
   (void)m.rig.nav().SetGoal(*goal2);
   RunPhase(m.rig, "kidnapped", m.options.phase_timeout_s, m.progress, phase3, m.truth);
   if (!phase3.localization_time_s) {
-    report.notes.push_back("phase 3: the robot did not localize against the built map");
+    report.notes.push_back(
+        fmt::format("phase 3: the robot did not localize against {}", known_name));
   } else if (phase3.localization_error_m && *phase3.localization_error_m > 1.0) {
     report.notes.push_back(
         fmt::format("phase 3: the robot localized at a WRONG pose ({:.2f} m from the truth)",
@@ -223,16 +242,17 @@ void Kidnap(Mission& m, const PhaseReport& phase2, Point2 start, std::optional<P
   if (phase2.reached && m.options.look_around_rad > 0) LookAround(m);
   if (phase2.reached && m.options.survey_s > 0 && !m.rig.StopRequested()) Survey(m);
   if (m.rig.StopRequested()) return;
-  const mapping::OccupancyGrid built = m.rig.nav().MapSnapshot();
-  auto choice = PickKidnapPose(m.rng, m.truth, built, m.rig.sim().TruePose().translation(),
+  const mapping::OccupancyGrid known = m.reference ? *m.reference : m.rig.nav().MapSnapshot();
+  auto choice = PickKidnapPose(m.rng, m.truth, known, m.rig.sim().TruePose().translation(),
                                m.rig.sim(), m.config.nav.mapping.frame.max_range_m);
   if (!choice) {
-    m.run.report.notes.push_back(
-        "kidnapping skipped: no clear place that the built map knows well enough (70% of the "
-        "walls and floor in view) away from the walking people");
+    m.run.report.notes.push_back(fmt::format(
+        "kidnapping skipped: no clear place that {} knows well enough (70% of the walls and "
+        "floor in view) away from the walking people",
+        m.reference ? "the given map" : "the built map"));
     return;
   }
-  CarryAndRelocalize(m, *choice, built, start, goal2);
+  CarryAndRelocalize(m, *choice, known, start, goal2);
 }
 
 // The run's totals up to now.
@@ -335,6 +355,8 @@ Expected<MissionRun> RunMission(const MissionOptions& options, const RunConfig& 
   if (auto ok = nav::Validate(config.nav); !ok) return tl::unexpected(ok.error());
   auto named = ResolveNamedGoals(options, *world);
   if (!named) return tl::unexpected(named.error());
+  auto reference = LoadReferenceMap(options.reference_map);
+  if (!reference) return tl::unexpected(reference.error());
 
   // 1. Calibration.
   CameraChoiceReport camera_report;
@@ -357,8 +379,17 @@ Expected<MissionRun> RunMission(const MissionOptions& options, const RunConfig& 
       return tl::unexpected(Annotate(ok.error(), "--record"));
   }
   std::mt19937_64 rng(options.seed ^ config.random_seed);
-  Mission m{options, config, *truth, **rig, rng, {}, run, hooks, wall0};
-  m.next_autosave_s = m.rig.sim().TimeS() + options.autosave_period_s;
+  Mission m{options,
+            config,
+            *truth,
+            **rig,
+            rng,
+            {},
+            run,
+            hooks,
+            wall0,
+            (*rig)->sim().TimeS() + options.autosave_period_s,
+            std::move(*reference)};
   m.rig.SetHooks(WatchedHooks(m, std::move(hooks.cycle)));
 
   // Goals: given, the world's, or random reachable ones.

@@ -23,6 +23,11 @@ struct MissionOptions {
   // Non-empty: record the run here (camera frames with odometry, sonar, command, true pose;
   // docs/recording-format.md), for `floornav replay` and `floornav map --recording`.
   std::string record_dir;
+  // Non-empty: a ROS map YAML in the world's frame (an explored map: a previous mission's
+  // out/map.yaml). The navigator has it as its reference from the start (it plans with it and
+  // corrects its pose against it), and after the kidnapping it relocalizes against it instead of
+  // the map it built; the kidnapping spot is one this map knows.
+  std::string reference_map;
   bool kidnap = true;  // run phase 3
   // Before the kidnapping, the robot may turn this much in place at the first goal; 0 = none
   // (the default: the pose tracker drifts in heading while the robot turns on the spot and
@@ -59,6 +64,7 @@ void VisitFields(MissionOptions& o, V& v) {
   v("robot", o.robot);
   v("camera_file", o.camera_file);
   v("record_dir", o.record_dir);
+  v("reference_map", o.reference_map);
   v("kidnap", o.kidnap);
   v("look_around_rad", o.look_around_rad);
   v("survey_s", o.survey_s);

@@ -24,6 +24,33 @@ double MsSince(std::chrono::steady_clock::time_point t0) {
 
 }  // namespace
 
+std::optional<Point2> WeakDirection(const std::vector<localization::Segment>& segments,
+                                    double min_ratio) {
+  double a = 0, b = 0, c = 0;  // [a b; b c]
+  for (const auto& s : segments) {
+    const double l = s.length_m();
+    if (l <= 0) continue;
+    const double nx = -(s.end.y - s.start.y) / l, ny = (s.end.x - s.start.x) / l;
+    a += l * nx * nx;
+    b += l * nx * ny;
+    c += l * ny * ny;
+  }
+  const double mean = 0.5 * (a + c), spread = std::hypot(0.5 * (a - c), b);
+  const double strong = mean + spread, weak = mean - spread;
+  if (!(strong > 0) || weak >= min_ratio * strong) return std::nullopt;
+  // Eigenvector of the weak eigenvalue: (b, weak - a), or (weak - c, b).
+  Point2 v = std::abs(b) > 1e-12 ? Point2{b, weak - a} : (a < c ? Point2{1, 0} : Point2{0, 1});
+  return (1.0 / Norm(v)) * v;
+}
+
+Pose2 WithoutShiftAlong(Point2 axis, const PoseFrames& pose, const Pose2& corrected) {
+  const Pose2 base = corrected * pose.T_odom_base;
+  const Point2 shift = base.translation() - pose.T_map_base.translation();
+  const double along = shift.x * axis.x + shift.y * axis.y;
+  const Point2 kept = base.translation() - along * axis;
+  return Pose2(kept.x, kept.y, base.yaw_rad) * Inverse(pose.T_odom_base);
+}
+
 Expected<void> Validate(const RelocalizationOptions& o) {
   FLOORNAV_NAV_TRY(Positive(o.period_s, "period_s"));
   FLOORNAV_NAV_TRY(Positive(o.local_map_travel_m, "local_map_travel_m"));
@@ -31,6 +58,7 @@ Expected<void> Validate(const RelocalizationOptions& o) {
   FLOORNAV_NAV_TRY(Positive(o.search_yaw_rad, "search_yaw_rad"));
   FLOORNAV_NAV_TRY(NonNegative(o.min_confidence, "min_confidence"));
   FLOORNAV_NAV_TRY(Positive(o.max_correction_m, "max_correction_m"));
+  FLOORNAV_NAV_TRY(NonNegative(o.track_min_constraint_ratio, "track_min_constraint_ratio"));
   FLOORNAV_NAV_TRY(Positive(o.global_turn_radps, "global_turn_radps"));
   FLOORNAV_NAV_TRY(Positive(o.global_attempt_period_s, "global_attempt_period_s"));
   FLOORNAV_NAV_TRY(NonNegative(o.global_min_confidence, "global_min_confidence"));
@@ -185,8 +213,14 @@ std::optional<MapCorrection> Relocalizer::Track(Timestamp now, const PoseFrames&
       const Pose2 delta = Inverse(pose.T_map_odom) * T_map_odom;
       const Point2 moved_base =
           (T_map_odom * pose.T_odom_base).translation() - pose.T_map_base.translation();
-      if (Norm(moved_base) <= o.max_correction_m && std::abs(delta.yaw_rad) < o.search_yaw_rad)
+      if (Norm(moved_base) <= o.max_correction_m && std::abs(delta.yaw_rad) < o.search_yaw_rad) {
         correction = MapCorrection{T_map_odom, result->confidence};
+        if (o.track_min_constraint_ratio > 0) {
+          const auto weak = WeakDirection(localization::Vectorize(local_grid, matcher_->options()),
+                                          o.track_min_constraint_ratio);
+          if (weak) correction->T_map_odom = WithoutShiftAlong(*weak, pose, T_map_odom);
+        }
+      }
     }
   }
   if (local_travel_ > o.local_map_travel_m) {

@@ -32,6 +32,12 @@ struct RelocalizationOptions {
   double search_yaw_rad = 0.35;
   double min_confidence = 0.15;   // weaker matches are not applied
   double max_correction_m = 0.8;  // tracking corrections larger than this are refused
+  // Tracking in a corridor: the local map's walls constrain the position only across their
+  // directions (information sum over segments of length x normal normal^T). When its weaker
+  // eigenvalue is below this fraction of the stronger one, the correction's component along
+  // the weak direction (the corridor's axis, where any shift matches) is dropped; 0 = off
+  // (every correction applied as matched).
+  double track_min_constraint_ratio = 0.25;
   // Global localization (unknown start):
   double global_turn_radps = 0.5;        // rotation rate while building the local map
   double global_attempt_period_s = 2.5;  // time between two global matches
@@ -80,6 +86,7 @@ void VisitFields(RelocalizationOptions& o, V& v) {
   v("search_yaw_rad", o.search_yaw_rad);
   v("min_confidence", o.min_confidence);
   v("max_correction_m", o.max_correction_m);
+  v("track_min_constraint_ratio", o.track_min_constraint_ratio);
   v("global_turn_radps", o.global_turn_radps);
   v("global_attempt_period_s", o.global_attempt_period_s);
   v("global_min_confidence", o.global_min_confidence);
@@ -128,6 +135,16 @@ struct Consistency {
 };
 Consistency CheckConsistency(const mapping::OccupancyGrid& reference,
                              const mapping::OccupancyGrid& local_grid, const Pose2& T_map_local);
+
+// The unit direction along which walls `segments` do not constrain a position (a corridor's
+// axis): the weaker eigenvector of sum(length * n n^T) over the segments' unit normals n, when
+// its eigenvalue is below `min_ratio` times the stronger one; none when the walls constrain
+// both directions (or there are none).
+std::optional<Point2> WeakDirection(const std::vector<localization::Segment>& segments,
+                                    double min_ratio);
+// `corrected` (a new T_map_odom) with the robot's shift along the unit `axis` taken back out:
+// the base keeps the corrected heading and only the shift across the axis.
+Pose2 WithoutShiftAlong(Point2 axis, const PoseFrames& pose, const Pose2& corrected);
 
 // What a robot that relocalizes from its own estimate believed: its map->odom correction, and
 // how far it drove since the last fix it trusts (the operator's pose, an accepted

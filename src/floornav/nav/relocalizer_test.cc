@@ -116,6 +116,42 @@ TEST(RelocalizerTest, TheSonarContradictsAPoseWhoseMappedWallItSeesThrough) {
   EXPECT_EQ(c.contradicted, 0);
 }
 
+TEST(RelocalizerTest, ACorridorsWallsLeaveItsAxisUnconstrained) {
+  using localization::Segment;
+  // Two long walls along a corridor at 30 degrees, and a short bit of a door frame across it.
+  const Point2 axis{std::cos(0.5236), std::sin(0.5236)}, across{-axis.y, axis.x};
+  const std::vector<Segment> corridor = {{Point2{0, 0}, 6.0 * axis},
+                                         {1.6 * across, 1.6 * across + 6.0 * axis},
+                                         {2.0 * axis, 2.0 * axis + 0.2 * across}};
+  const auto weak = WeakDirection(corridor, 0.25);
+  ASSERT_TRUE(weak.has_value());
+  EXPECT_NEAR(std::abs(weak->x * axis.x + weak->y * axis.y), 1.0, 1e-9);
+  EXPECT_NEAR(Norm(*weak), 1.0, 1e-12);
+  EXPECT_FALSE(WeakDirection(corridor, 0.01).has_value());  // the door frame is enough then
+  // A room's walls constrain both directions.
+  const std::vector<Segment> room = {{Point2{0, 0}, Point2{3, 0}},
+                                     {Point2{3, 0}, Point2{3, 2}},
+                                     {Point2{3, 2}, Point2{0, 2}},
+                                     {Point2{0, 2}, Point2{0, 0}}};
+  EXPECT_FALSE(WeakDirection(room, 0.25).has_value());
+  EXPECT_FALSE(WeakDirection({}, 0.25).has_value());
+}
+
+TEST(RelocalizerTest, ACorrectionAlongTheWeakAxisIsTakenBackOut) {
+  PoseFrames pose;
+  pose.T_map_odom = Pose2{1.0, 2.0, 0.3};
+  pose.T_odom_base = Pose2{4.0, -1.0, 0.7};
+  pose.T_map_base = pose.T_map_odom * pose.T_odom_base;
+  // The matcher moves the base by (0.5, 0.2) and turns it by 0.05 rad.
+  const Pose2 base_moved{pose.T_map_base.x + 0.5, pose.T_map_base.y + 0.2,
+                         pose.T_map_base.yaw_rad + 0.05};
+  const Pose2 corrected = base_moved * Inverse(pose.T_odom_base);
+  const Pose2 kept = WithoutShiftAlong(Point2{1.0, 0.0}, pose, corrected) * pose.T_odom_base;
+  EXPECT_NEAR(kept.x, pose.T_map_base.x, 1e-9);        // the shift along the axis is gone
+  EXPECT_NEAR(kept.y, pose.T_map_base.y + 0.2, 1e-9);  // the one across it stays
+  EXPECT_NEAR(kept.yaw_rad, pose.T_map_base.yaw_rad + 0.05, 1e-9);
+}
+
 TEST(RelocalizerTest, OptionsValidate) {
   EXPECT_TRUE(Validate(RelocalizationOptions{}).has_value());
   RelocalizationOptions bad;

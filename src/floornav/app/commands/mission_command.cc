@@ -91,6 +91,7 @@ struct MissionArgs {
   CLI::Option* seed = nullptr;
   CLI::Option* timeout = nullptr;
   CLI::Option* autosave = nullptr;
+  CLI::Option* map = nullptr;
 };
 
 // The config's mission options with the given flags applied over them.
@@ -115,6 +116,7 @@ Expected<eval::MissionOptions> ApplyFlags(const MissionArgs& a, eval::MissionOpt
   if (a.seed->count()) o.seed = a.flags.seed;
   if (a.timeout->count()) o.phase_timeout_s = a.flags.phase_timeout_s;
   if (a.autosave->count()) o.autosave_period_s = a.flags.autosave_period_s;
+  if (a.map->count()) o.reference_map = a.flags.reference_map;
   if (!a.camera.empty()) o.camera_file = a.camera;
   if (a.no_kidnap) o.kidnap = false;
   return o;
@@ -157,6 +159,11 @@ void AddMissionFlags(CLI::App& cmd, MissionArgs& a) {
   a.timeout = cmd.add_option("--timeout", a.flags.phase_timeout_s, "simulated seconds per phase")
                   ->check(CLI::PositiveNumber)
                   ->capture_default_str();
+  a.map = cmd.add_option("--map", a.flags.reference_map,
+                         "a known map of the world (ROS map YAML in the world's frame, e.g. the "
+                         "map.yaml an --explore mission wrote): the navigator plans and corrects "
+                         "its pose with it from the start and relocalizes against it after the "
+                         "kidnapping");
   cmd.add_flag("--no-kidnap", a.no_kidnap, "skip phase 3 (kidnapping and relocalization)");
   a.autosave = cmd.add_option("--autosave", a.flags.autosave_period_s,
                               "write map, trajectory and report (\"complete\": false) into --out "
@@ -208,6 +215,10 @@ Expected<void> RunOnRobot(const MissionArgs& a, const eval::MissionOptions& o,
                      o.robot);
   if (!r.goal && !r.explore)
     return MakeError(ErrorCode::kUsage, "--robot {} needs --goal x,y or --explore", o.robot);
+  if (!o.reference_map.empty())
+    return MakeError(ErrorCode::kUsage,
+                     "--map works with the simulated robots (sim, p2os-sim); a real robot's "
+                     "mission starts in its own frame");
   auto run = eval::RunRobotMission(r, MakeRunConfig(config), !a.no_progress && !globals.json);
   if (!run) return tl::unexpected(run.error());
   if (auto ok = WriteRobotMissionFiles(a.out_dir, *run); !ok) return ok;
