@@ -42,6 +42,11 @@ struct Mission {
   std::optional<mapping::OccupancyGrid> reference;  // MissionOptions::reference_map, loaded
 };
 
+// What the kidnapped robot relocalizes in, for the report's notes.
+std::string_view KnownMapName(const Mission& m) {
+  return m.reference ? "the given map" : "the built map";
+}
+
 // MissionOptions::reference_map, loaded (none when empty); errors name the flag and the file.
 Expected<std::optional<mapping::OccupancyGrid>> LoadReferenceMap(const std::string& path) {
   if (path.empty()) return std::optional<mapping::OccupancyGrid>();
@@ -206,7 +211,7 @@ void Survey(Mission& m) {
 // near the pose when none was given, else the start).
 void CarryAndRelocalize(Mission& m, const KidnapChoice& choice, const mapping::OccupancyGrid& known,
                         Point2 start, std::optional<Point2> goal2) {
-  const std::string_view known_name = m.reference ? "the given map" : "the built map";
+  const std::string_view known_name = KnownMapName(m);
   MissionReport& report = m.run.report;
   const Pose2 pose = choice.pose;
   report.kidnap_pose = pose;
@@ -249,7 +254,7 @@ void Kidnap(Mission& m, const PhaseReport& phase2, Point2 start, std::optional<P
     m.run.report.notes.push_back(fmt::format(
         "kidnapping skipped: no clear place that {} knows well enough (70% of the walls and "
         "floor in view) away from the walking people",
-        m.reference ? "the given map" : "the built map"));
+        KnownMapName(m)));
     return;
   }
   CarryAndRelocalize(m, *choice, known, start, goal2);

@@ -6,6 +6,8 @@
 //   3. kidnapped: the robot surveys the room it reached, is carried to a pose the built map
 //      knows, builds a fresh local map, localizes against the map built so far and reaches a
 //      second goal.
+// With MissionOptions::reference_map the navigator has that map as its reference from phase 2
+// on, and phase 3 chooses the spot with it and relocalizes in it instead of the built map.
 //
 // The report's figures are measured against the simulator's ground truth: the true pose, the
 // collision counter and the true map (sim::RasterizeWorld) with the same planner for the
