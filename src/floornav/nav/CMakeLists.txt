@@ -3,7 +3,7 @@
 floornav_add_library(nav
   SOURCES path_follower.cc sonar_safety.cc grid_tools.cc scan_tracker.cc wall_heading.cc
           floor_odometry.cc live_map.cc route_planner.cc pose_corrector.cc safety_governor.cc
-          explorer.cc explorer_views.cc view_choice.cc recovery.cc relocalizer.cc navigator.cc navigator_options.cc
+          explorer.cc explorer_views.cc explore_picture.cc view_choice.cc recovery.cc relocalizer.cc navigator.cc navigator_options.cc
           navigator_cycle.cc navigator_drive.cc navigator_safety.cc
   DEPS floornav_core floornav_camera floornav_vision floornav_mapping floornav_planning
        floornav_localization floornav_robot)

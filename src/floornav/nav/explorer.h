@@ -9,6 +9,7 @@
 // instead.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -20,6 +21,7 @@
 #include "floornav/core/geometry.h"
 #include "floornav/mapping/occupancy_grid.h"
 #include "floornav/mapping/vote_grid.h"
+#include "floornav/nav/grid_tools.h"
 #include "floornav/nav/view_choice.h"
 #include "floornav/planning/planner.h"
 
@@ -115,6 +117,15 @@ struct ViewReach {
   double pass_m = 0.25;
 };
 
+// What became of a frontier cluster (Explorer::FrontierFates, ExplorePicture).
+enum class FrontierFate {
+  kOpen,       // still worth a view
+  kDropped,    // its unknown cells all failed view_tries looks
+  kOutOfView,  // no reachable viewpoint within the camera's range (known at the end only)
+  kTooLittle,  // no view maps min_gain_m2 of it (known at the end only)
+};
+const char* ToString(FrontierFate fate);  // "open", "dropped", "out_of_view", "too_little"
+
 // Why an exploration found no view worth driving to: the frontier clusters still in the map,
 // each for its first reason.
 struct ExploreEnd {
@@ -124,6 +135,41 @@ struct ExploreEnd {
   int too_little = 0;   // ... no view maps min_gain_m2 of them (behind obstacles, or tried)
   int view_tries = 0;   // ExploreOptions::view_tries
   std::string Describe() const;  // "no frontier left ..." with the counts
+  // The counts of `fates` (Explorer::FrontierFates); kOpen is not counted as a reason.
+  static ExploreEnd Count(const std::vector<FrontierFate>& fates, int view_tries);
+};
+
+// One frontier cluster as the operator sees it: a bounded sample of its cells.
+struct PictureFrontier {
+  Point2 centroid;
+  int size_cells = 0;
+  std::vector<Point2> cells;  // evenly strided over the cluster's cells (ExplorePicture caps)
+  FrontierFate fate = FrontierFate::kOpen;
+};
+
+// The exploration's picture for the operator (Explorer::Picture): the frontier clusters, those
+// given up with why, the viewpoints no plan reached, and the chosen view. Built when the view is
+// chosen (not every cycle) and shared read-only, so copying a NavigatorState stays cheap. Bounded
+// so the page's JSON stays small: at most kMaxFrontiers clusters (the largest), kMaxCells cells
+// over all of them (every cluster keeps at least kMinCellsPerFrontier, its centroid and size
+// always exact) and the last kMaxUnreachable unreachable viewpoints.
+struct ExplorePicture {
+  static constexpr std::size_t kMaxFrontiers = 64;
+  static constexpr std::size_t kMaxCells = 1200;
+  static constexpr std::size_t kMinCellsPerFrontier = 4;
+  static constexpr std::size_t kMaxUnreachable = 64;
+  static constexpr std::size_t kOutlineRays = 24;
+
+  std::vector<PictureFrontier> frontiers;  // largest first
+  int frontiers_total = 0;                 // clusters in the map (frontiers may hold fewer)
+  std::vector<Point2> unreachable;         // viewpoints no plan reached, oldest first
+  std::optional<ExploreView> view;         // the view chosen (none once the exploration ended)
+  // The camera's floor footprint from the view (map frame): the far ends of its rays, then their
+  // near ends back, at most 2 * kOutlineRays points; empty without a view.
+  std::vector<Point2> view_outline;
+  // The index in `frontiers` of the cluster with the most cells inside the view's footprint
+  // (range and bearing only, walls not considered); -1 without a view or when none is inside.
+  int view_frontier = -1;
 };
 
 class Explorer {
@@ -154,6 +200,16 @@ class Explorer {
   // Why RankViews finds nothing (or what is left when it does).
   ExploreEnd Remaining(const mapping::OccupancyGrid& map, const ViewReach& clearance,
                        const Pose2& robot) const;
+  // Per cluster of `frontiers` (FindFrontiers of `map`), why no view maps it: kDropped,
+  // kOutOfView or kTooLittle (the first that applies; Remaining counts them).
+  std::vector<FrontierFate> FrontierFates(const mapping::OccupancyGrid& map,
+                                          const ViewReach& clearance, const Pose2& robot,
+                                          const std::vector<Frontier>& frontiers) const;
+  // The picture of `frontiers` (FindFrontiers of `map`) with the current view: each cluster's
+  // fate from `fates` (parallel to `frontiers`), or when `fates` is empty kDropped for a cluster
+  // whose unknown cells all failed view_tries looks and kOpen for the others.
+  ExplorePicture Picture(const mapping::OccupancyGrid& map, const std::vector<Frontier>& frontiers,
+                         const std::vector<FrontierFate>& fates) const;
 
   // A view the robot could not reach: not chosen again.
   void ViewUnreachable(const Pose2& view) { unreachable_.push_back(view.translation()); }
@@ -202,6 +258,8 @@ class Explorer {
   bool Tried(Point2 place, double heading) const;
   // The world cell at p dropped (view_tries failed looks); the dropped cells of `map`.
   bool DroppedAt(Point2 p, double resolution_m) const;
+  // Whether every unknown 4-neighbour of the cluster's cells is dropped.
+  bool AllDropped(const mapping::OccupancyGrid& map, const Frontier& frontier) const;
   std::vector<std::uint8_t> DroppedMask(const mapping::OccupancyGrid& map) const;
   std::vector<Point2> SurveyFrontier(const mapping::OccupancyGrid& map, Point2 centre,
                                      const SurveyOptions& survey) const;

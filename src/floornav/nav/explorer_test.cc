@@ -2,6 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
+#include "floornav/nav/grid_tools.h"
+
 namespace floornav::nav {
 namespace {
 
@@ -171,6 +175,109 @@ TEST(ExplorerTest, ThePaperGoalLiesAheadUnlessGiven) {
   EXPECT_NEAR(ahead.y, 2.0 + o.paper_goal_distance_m, 1e-9);
   const Point2 given = e.PaperGoal(Pose2{}, Point2{7.0, 8.0});
   EXPECT_EQ(given.x, 7.0);
+}
+
+TEST(ExplorerTest, ThePictureShowsTheFrontierAndTheViewThatLooksAtIt) {
+  Explorer e = Started();
+  const mapping::OccupancyGrid grid = Room();
+  const std::vector<Frontier> frontiers = FindFrontiers(grid, ExploreOptions{}.min_frontier_cells);
+  ASSERT_EQ(frontiers.size(), 1u);
+  // Before a view is chosen: the frontier, open, and no view.
+  ExplorePicture pic = e.Picture(grid, frontiers, {});
+  ASSERT_EQ(pic.frontiers.size(), 1u);
+  EXPECT_EQ(pic.frontiers_total, 1);
+  EXPECT_EQ(pic.frontiers[0].fate, FrontierFate::kOpen);
+  EXPECT_EQ(pic.frontiers[0].size_cells, frontiers[0].size_cells);
+  EXPECT_NEAR(pic.frontiers[0].centroid.x, frontiers[0].centroid.x, 1e-9);
+  EXPECT_FALSE(pic.view);
+  EXPECT_EQ(pic.view_frontier, -1);
+  EXPECT_TRUE(pic.view_outline.empty());
+  // The chosen view looks at it; its outline is the wedge from there.
+  const std::vector<ExploreView> views = e.RankViews(grid, kRobot, Pose2{1.0, 1.0, kPi}, 1);
+  ASSERT_EQ(views.size(), 1u);
+  e.SetCurrent(views[0]);
+  pic = e.Picture(grid, frontiers, {});
+  ASSERT_TRUE(pic.view);
+  EXPECT_NEAR(pic.view->pose.x, views[0].pose.x, 1e-12);
+  EXPECT_NEAR(pic.view->pose.yaw_rad, views[0].pose.yaw_rad, 1e-12);
+  EXPECT_EQ(pic.view_frontier, 0);
+  ASSERT_EQ(pic.view_outline.size(), 2 * ExplorePicture::kOutlineRays);  // 33 rays, sampled
+  const Point2 far_middle = pic.view_outline[ExplorePicture::kOutlineRays / 2];
+  EXPECT_NEAR(Distance(far_middle, views[0].pose.translation()), 3.0, 1e-9);
+  EXPECT_NEAR(Distance(pic.view_outline.back(), views[0].pose.translation()), 0.6, 1e-9);
+  // A view facing away from the frontier looks at none.
+  e.SetCurrent(ExploreView{Pose2{1.0, 1.0, kPi}});
+  EXPECT_EQ(e.Picture(grid, frontiers, {}).view_frontier, -1);
+}
+
+TEST(ExplorerTest, ThePictureSaysWhichFrontiersWereGivenUpAndWhy) {
+  ExploreOptions o;
+  o.view_tries = 2;
+  Explorer e = Started(o);
+  // The room with its right wall mapped but for a 0.4 m doorway: a short frontier.
+  mapping::OccupancyGrid grid = Room();
+  for (int y = 11; y < 49; ++y)
+    if (y < 27 || y > 34) grid.set(89, y, CellState::kOccupied);
+  const std::vector<Frontier> frontiers = FindFrontiers(grid, o.min_frontier_cells);
+  ASSERT_EQ(frontiers.size(), 1u);
+  const Pose2 robot{3.0, 1.0, 0.0};
+  // The camera maps nothing: every look fails until the frontier is dropped.
+  for (int looks = 0; looks < 200; ++looks) {
+    const std::vector<ExploreView> views = e.RankViews(grid, kRobot, robot, 1);
+    if (views.empty()) break;
+    e.ViewLooked(grid, views.front().pose);
+  }
+  e.ViewUnreachable(Pose2{0.0, 0.0, 0.0});
+  const ExplorePicture pic = e.Picture(grid, frontiers, {});
+  ASSERT_EQ(pic.frontiers.size(), 1u);
+  EXPECT_EQ(pic.frontiers[0].fate, FrontierFate::kDropped);
+  EXPECT_FALSE(pic.unreachable.empty());
+  const std::vector<FrontierFate> fates = e.FrontierFates(grid, kRobot, robot, frontiers);
+  EXPECT_EQ(fates, std::vector<FrontierFate>{FrontierFate::kDropped});
+  EXPECT_EQ(ExploreEnd::Count(fates, 2).dropped, 1);
+  EXPECT_STREQ(ToString(FrontierFate::kDropped), "dropped");
+
+  // Shut in a slot: the frontier is out of view, as the final picture says.
+  const Explorer fresh = Started();
+  mapping::OccupancyGrid slot = Room();
+  for (int y = 10; y < 50; ++y) slot.set(20, y, CellState::kOccupied);
+  const Pose2 in_slot{0.25, 1.0, 0.0};
+  const std::vector<Frontier> slot_frontiers = FindFrontiers(slot, o.min_frontier_cells);
+  const std::vector<FrontierFate> slot_fates =
+      fresh.FrontierFates(slot, kRobot, in_slot, slot_frontiers);
+  const ExplorePicture end = fresh.Picture(slot, slot_frontiers, slot_fates);
+  ASSERT_EQ(end.frontiers.size(), 1u);
+  EXPECT_EQ(end.frontiers[0].fate, FrontierFate::kOutOfView);
+  EXPECT_FALSE(end.view);
+}
+
+TEST(ExplorerTest, ThePictureIsBoundedAndShowsTheLargestFrontiersFirst) {
+  // 12 x 12 free 3 x 3 islands in unknown space (9 frontier cells each) and one long free strip.
+  mapping::GridGeometry g{400, 400, 0.05, {0.0, 0.0}};
+  mapping::OccupancyGrid grid(g);
+  for (int i = 0; i < 12; ++i)
+    for (int j = 0; j < 12; ++j)
+      for (int y = 0; y < 3; ++y)
+        for (int x = 0; x < 3; ++x) grid.set(10 + 6 * i + x, 10 + 6 * j + y, CellState::kFree);
+  for (int x = 0; x < 390; ++x) grid.set(5 + x, 300, CellState::kFree);
+  Explorer e = Started();
+  for (int k = 0; k < 100; ++k) e.ViewUnreachable(Pose2{0.01 * k, 0.0, 0.0});
+  const std::vector<Frontier> frontiers = FindFrontiers(grid, 6);
+  ASSERT_EQ(frontiers.size(), 145u);
+  const ExplorePicture pic = e.Picture(grid, frontiers, {});
+  EXPECT_EQ(pic.frontiers_total, 145);
+  ASSERT_EQ(pic.frontiers.size(), ExplorePicture::kMaxFrontiers);
+  EXPECT_EQ(pic.frontiers[0].size_cells, 390);  // the strip first
+  std::size_t cells = 0;
+  for (const PictureFrontier& f : pic.frontiers) {
+    cells += f.cells.size();
+    EXPECT_GE(f.cells.size(), std::min<std::size_t>(ExplorePicture::kMinCellsPerFrontier,
+                                                    static_cast<std::size_t>(f.size_cells)));
+  }
+  EXPECT_LE(cells, ExplorePicture::kMaxCells);
+  EXPECT_LT(pic.frontiers[0].cells.size(), 390u);
+  ASSERT_EQ(pic.unreachable.size(), ExplorePicture::kMaxUnreachable);
+  EXPECT_NEAR(pic.unreachable.back().x, 0.99, 1e-12);  // the latest kept
 }
 
 }  // namespace

@@ -91,6 +91,18 @@ std::string ExploreEnd::Describe() const {
       frontiers, dropped, view_tries, out_of_view, too_little);
 }
 
+ExploreEnd ExploreEnd::Count(const std::vector<FrontierFate>& fates, int view_tries) {
+  ExploreEnd end;
+  end.view_tries = view_tries;
+  for (const FrontierFate fate : fates) {
+    ++end.frontiers;
+    end.dropped += fate == FrontierFate::kDropped;
+    end.out_of_view += fate == FrontierFate::kOutOfView;
+    end.too_little += fate == FrontierFate::kTooLittle;
+  }
+  return end;
+}
+
 bool Explorer::DroppedAt(Point2 p, double resolution_m) const {
   const auto it = failed_looks_.find(CellKey(p, resolution_m));
   return it != failed_looks_.end() && it->second >= options_.view_tries;
@@ -221,40 +233,55 @@ void Explorer::ViewLooked(const mapping::OccupancyGrid& map, const Pose2& view) 
   for (Point2 c : counter.UnknownCells(view)) ++failed_looks_[CellKey(c, map.resolution_m())];
 }
 
-ExploreEnd Explorer::Remaining(const mapping::OccupancyGrid& map, const ViewReach& clearance,
-                               const Pose2& robot) const {
-  ExploreEnd end;
-  end.view_tries = options_.view_tries;
+bool Explorer::AllDropped(const mapping::OccupancyGrid& map, const Frontier& frontier) const {
   const auto& g = map.geometry();
-  if (g.width <= 0 || g.height <= 0) return end;
   const double res = g.resolution_m;
-  const Reach reach = ComputeReach(map, clearance, robot.translation());
-  std::vector<std::uint8_t> viewpoint(map.cells().size(), 0);
-  for (std::size_t i = 0; i < viewpoint.size(); ++i)
-    viewpoint[i] = reach.standable[i] && std::isfinite(reach.field.metres[i]);
-  const cv::Mat to_viewpoint = DistanceToMask(map, viewpoint);
   const auto dropped_unknown = [&](int x, int y) {
     const CellIndex c{x, y};
     if (!g.Contains(c)) return DroppedAt(g.CellCenter(c), res);
     return map.at(c) != CellState::kUnknown || DroppedAt(g.CellCenter(c), res);
   };
-  for (const Frontier& f : FindFrontiers(map, options_.min_frontier_cells)) {
-    ++end.frontiers;
-    bool all_dropped = true, in_view = false;
+  bool all_dropped = true;
+  for (Point2 p : frontier.cells) {
+    const CellIndex c = g.CellAt(p);
+    all_dropped = all_dropped && dropped_unknown(c.x + 1, c.y) && dropped_unknown(c.x - 1, c.y) &&
+                  dropped_unknown(c.x, c.y + 1) && dropped_unknown(c.x, c.y - 1);
+  }
+  return all_dropped;
+}
+
+std::vector<FrontierFate> Explorer::FrontierFates(const mapping::OccupancyGrid& map,
+                                                  const ViewReach& clearance, const Pose2& robot,
+                                                  const std::vector<Frontier>& frontiers) const {
+  std::vector<FrontierFate> fates;
+  const auto& g = map.geometry();
+  if (g.width <= 0 || g.height <= 0) return fates;
+  const Reach reach = ComputeReach(map, clearance, robot.translation());
+  std::vector<std::uint8_t> viewpoint(map.cells().size(), 0);
+  for (std::size_t i = 0; i < viewpoint.size(); ++i)
+    viewpoint[i] = reach.standable[i] && std::isfinite(reach.field.metres[i]);
+  const cv::Mat to_viewpoint = DistanceToMask(map, viewpoint);
+  fates.reserve(frontiers.size());
+  for (const Frontier& f : frontiers) {
+    bool in_view = false;
     for (Point2 p : f.cells) {
       const CellIndex c = g.CellAt(p);
-      all_dropped = all_dropped && dropped_unknown(c.x + 1, c.y) && dropped_unknown(c.x - 1, c.y) &&
-                    dropped_unknown(c.x, c.y + 1) && dropped_unknown(c.x, c.y - 1);
       in_view = in_view || to_viewpoint.at<float>(c.y, c.x) <= footprint_.far_m;
     }
-    if (all_dropped)
-      ++end.dropped;
+    if (AllDropped(map, f))
+      fates.push_back(FrontierFate::kDropped);
     else if (!in_view)
-      ++end.out_of_view;
+      fates.push_back(FrontierFate::kOutOfView);
     else
-      ++end.too_little;
+      fates.push_back(FrontierFate::kTooLittle);
   }
-  return end;
+  return fates;
+}
+
+ExploreEnd Explorer::Remaining(const mapping::OccupancyGrid& map, const ViewReach& clearance,
+                               const Pose2& robot) const {
+  const std::vector<Frontier> frontiers = FindFrontiers(map, options_.min_frontier_cells);
+  return ExploreEnd::Count(FrontierFates(map, clearance, robot, frontiers), options_.view_tries);
 }
 
 }  // namespace floornav::nav

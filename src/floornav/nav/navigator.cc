@@ -119,6 +119,7 @@ Expected<planning::PlanResult> Navigator::SetGoal(Point2 goal_map,
                      goal_map.y);
   m.st.goal = goal_map;
   m.st.goal_yaw_rad = goal_yaw_rad;
+  m.st.exploration.reset();
   m.explorer.StopPaper();
   if (m.st.mode == Mode::kLocalizing) {
     m.st.resume_mode = Mode::kGoTo;
@@ -141,6 +142,7 @@ void Navigator::Explore(std::optional<Point2> paper_goal) {
   Impl& m = *impl_;
   const bool paper = m.options.explore.strategy == "paper" || paper_goal.has_value();
   m.explorer.Start(paper, m.now);
+  m.st.exploration.reset();
   m.st.goal_yaw_rad.reset();
   if (paper) {
     m.st.goal = m.explorer.PaperGoal(m.pose.T_map_base, paper_goal);
@@ -177,6 +179,7 @@ void Navigator::ReturnHome() {
   Impl& m = *impl_;
   m.st.goal = m.st.home;
   m.st.goal_yaw_rad.reset();
+  m.st.exploration.reset();
   m.explorer.StopPaper();
   if (m.st.mode == Mode::kLocalizing) {
     m.st.resume_mode = Mode::kReturnHome;

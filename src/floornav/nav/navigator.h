@@ -145,12 +145,16 @@ struct NavigatorState {
   double localization_confidence = 0.0;  // last accepted match, 0 before any
   bool localized = true;                 // false while the start is unknown
   int frontiers = 0;                     // frontier clusters left (explore mode)
-  double distance_driven_m = 0.0;        // from odometry
-  std::uint64_t map_version = 0;         // grows whenever the map changes
-  TrackResult last_track;                // the pose tracker's last frame
-  WallHeadingResult last_wall_heading;   // the wall-heading reference's last frame
-  FloorMotion last_floor_motion;         // the floor odometry's last frame
-  std::string status_text;               // one readable line for the operator
+  // The exploration's picture ("frontier" strategy): rebuilt when a view is chosen and when the
+  // exploration ends, shared (copying the state copies no cells); null before the first view,
+  // after a goal or return home, and with "paper".
+  std::shared_ptr<const ExplorePicture> exploration;
+  double distance_driven_m = 0.0;       // from odometry
+  std::uint64_t map_version = 0;        // grows whenever the map changes
+  TrackResult last_track;               // the pose tracker's last frame
+  WallHeadingResult last_wall_heading;  // the wall-heading reference's last frame
+  FloorMotion last_floor_motion;        // the floor odometry's last frame
+  std::string status_text;              // one readable line for the operator
   NavigatorTimings timings;
 };
 

@@ -214,9 +214,7 @@ bool Navigator::Impl::ExploreStep() {
       SetStatus("exploring: no frontier in view, looking around");
       return false;
     }
-    const ExploreEnd end =
-        explorer.Remaining(live.votes().ToOccupancyGrid(), ViewClearance(), pose.T_map_base);
-    EndExploration("exploration complete: " + end.Describe());
+    EndExploration("exploration complete: " + FinalExploration().Describe());
     return false;
   }
   explorer.set_looked_around(false);
@@ -234,13 +232,22 @@ ViewReach Navigator::Impl::ViewClearance() const {
 }
 
 // Plans to the best views (at most kFrontierTries); the first a plan reaches becomes the goal,
-// with its heading. Views no plan reaches are not chosen again in this exploration.
+// with its heading. Views no plan reaches are not chosen again in this exploration. Publishes
+// the exploration's picture of the map the views were ranked on.
 bool Navigator::Impl::SelectView() {
   if (auto ok = RefreshPlannerMap(); !ok) return false;
   const mapping::OccupancyGrid grid = live.votes().ToOccupancyGrid();
   const std::vector<ExploreView> views =
       explorer.RankViews(grid, ViewClearance(), pose.T_map_base, kFrontierTries);
-  st.frontiers = static_cast<int>(FindFrontiers(grid, options.explore.min_frontier_cells).size());
+  const std::vector<Frontier> frontiers = FindFrontiers(grid, options.explore.min_frontier_cells);
+  st.frontiers = static_cast<int>(frontiers.size());
+  const bool chosen = PlanToView(views);
+  st.exploration = std::make_shared<const ExplorePicture>(explorer.Picture(grid, frontiers, {}));
+  return chosen;
+}
+
+// The first of `views` a plan reaches becomes the goal, with its heading (SelectView).
+bool Navigator::Impl::PlanToView(const std::vector<ExploreView>& views) {
   const Point2 robot = position();
   for (const ExploreView& v : views) {
     const Point2 place = v.pose.translation();
@@ -268,6 +275,16 @@ bool Navigator::Impl::SelectView() {
     return true;
   }
   return false;
+}
+
+// Why no view is left, per frontier cluster: published as the exploration's last picture.
+ExploreEnd Navigator::Impl::FinalExploration() {
+  const mapping::OccupancyGrid grid = live.votes().ToOccupancyGrid();
+  const std::vector<Frontier> frontiers = FindFrontiers(grid, options.explore.min_frontier_cells);
+  const std::vector<FrontierFate> fates =
+      explorer.FrontierFates(grid, ViewClearance(), pose.T_map_base, frontiers);
+  st.exploration = std::make_shared<const ExplorePicture>(explorer.Picture(grid, frontiers, fates));
+  return ExploreEnd::Count(fates, options.explore.view_tries);
 }
 
 void Navigator::Impl::EndExploration(const std::string& why) {

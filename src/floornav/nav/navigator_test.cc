@@ -5,7 +5,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <memory>
 #include <optional>
 
 #include "floornav/nav/grid_tools.h"
@@ -638,6 +640,82 @@ TEST(NavigatorTest, ExplorationLooksAroundBeforeCallingAnEmptyMapComplete) {
   EXPECT_NE(nav.State().status_text.find("exploration complete"), std::string::npos);
   EXPECT_GT(r.t, 2 * kPi / nav.options().recovery.look_around_radps - 1.0);
   EXPECT_EQ(world.collisions, 0);
+}
+
+// Whether the free cell of `map` at p has an unknown 4-neighbour (outside the grid is unknown).
+bool OnTheFrontier(const mapping::OccupancyGrid& map, Point2 p) {
+  const auto& g = map.geometry();
+  const mapping::CellIndex c = g.CellAt(p);
+  if (!g.Contains(c) || map.at(c) != CellState::kFree) return false;
+  for (const mapping::CellIndex n :
+       {mapping::CellIndex{c.x + 1, c.y}, mapping::CellIndex{c.x - 1, c.y},
+        mapping::CellIndex{c.x, c.y + 1}, mapping::CellIndex{c.x, c.y - 1}})
+    if (!g.Contains(n) || map.at(n) == CellState::kUnknown) return true;
+  return false;
+}
+
+TEST(NavigatorTest, ExploringTheOfficePublishesItsFrontiersAndTheChosenView) {
+  sim::SimulatorOptions so;
+  const sim::World world = sim::MakeOfficeWorld();
+  sim::Simulator sim(world, so);
+  Navigator nav(sim::TrueFloorCamera(so.camera), TestOptions(), sim.SonarLayout());
+  nav.Update({sim.Now(), *sim.ReadOdometry(), std::nullopt, std::nullopt});
+  nav.SetPose(sim.TruePose());
+  nav.Explore();
+  EXPECT_EQ(nav.State().exploration, nullptr);  // nothing chosen yet
+  // Explore until the second view is chosen (the picture is rebuilt then), at most 60 s.
+  std::shared_ptr<const ExplorePicture> first, pic;
+  for (int i = 0; i < 300; ++i) {
+    SensorInputs in;
+    in.now = sim.Now();
+    in.odometry = *sim.ReadOdometry();
+    in.sonar = *sim.ReadSonar();
+    in.frame = *sim.Capture();
+    const VelocityCommand cmd = nav.Update(in);
+    const NavigatorState st = nav.State();
+    if (st.exploration && st.exploration->view) {
+      if (!first) first = st.exploration;
+      if (st.exploration != first) {
+        pic = st.exploration;
+        break;
+      }
+    }
+    (void)sim.SetVelocity(cmd.linear_mps, cmd.angular_radps);
+    sim.Step(FromSeconds(0.2));
+  }
+  ASSERT_NE(pic, nullptr) << nav.State().status_text;
+  EXPECT_EQ(nav.State().mode, Mode::kExplore);
+  // The picture of this cycle's map (frames are integrated before the view is chosen).
+  const mapping::OccupancyGrid map = nav.Map().ToOccupancyGrid();
+  const mapping::OccupancyGrid truth = sim::RasterizeWorld(world, 0.05);
+  ASSERT_TRUE(pic->view);
+  const Point2 viewpoint = pic->view->pose.translation();
+  EXPECT_EQ(map.StateAt(viewpoint), CellState::kFree);
+  EXPECT_EQ(truth.StateAt(viewpoint), CellState::kFree);
+  EXPECT_GT(pic->view->gain_m2, nav.options().explore.min_gain_m2 - 1e-9);
+  EXPECT_FALSE(pic->view_outline.empty());
+  ASSERT_FALSE(pic->frontiers.empty());
+  EXPECT_EQ(pic->frontiers_total, nav.State().frontiers);
+  int cells = 0;
+  for (const PictureFrontier& f : pic->frontiers) {
+    EXPECT_GE(f.size_cells, nav.options().explore.min_frontier_cells);
+    for (Point2 c : f.cells) {
+      EXPECT_TRUE(OnTheFrontier(map, c)) << "(" << c.x << ", " << c.y << ")";
+      ++cells;
+    }
+  }
+  EXPECT_GT(cells, 0);
+  ASSERT_GE(pic->view_frontier, 0);
+  ASSERT_LT(pic->view_frontier, static_cast<int>(pic->frontiers.size()));
+  const PictureFrontier& looked_at = pic->frontiers[pic->view_frontier];
+  EXPECT_EQ(looked_at.fate, FrontierFate::kOpen);
+  const bool some_cell_in_range =
+      std::any_of(looked_at.cells.begin(), looked_at.cells.end(),
+                  [&](Point2 c) { return Distance(c, viewpoint) < 4.0; });
+  EXPECT_TRUE(some_cell_in_range);
+  // A goal is not an exploration: the picture goes.
+  ASSERT_TRUE(nav.SetGoal(sim.TruePose().translation()));
+  EXPECT_EQ(nav.State().exploration, nullptr);
 }
 
 struct TurnResult {

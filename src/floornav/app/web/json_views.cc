@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "floornav/nav/explorer.h"
+
 namespace floornav::app::web {
 namespace {
 
@@ -28,6 +30,35 @@ json PointsJson(const std::vector<Point2>& points, std::size_t max_points) {
   for (std::size_t i = 0; i < points.size(); i += stride) out.push_back(PointJson(points[i]));
   if ((points.size() - 1) % stride != 0) out.push_back(PointJson(points.back()));
   return out;
+}
+
+json ExplorationJson(const nav::ExplorePicture* picture) {
+  if (!picture) return nullptr;
+  json frontiers = json::array();
+  for (const nav::PictureFrontier& f : picture->frontiers) {
+    json cells = json::array();
+    for (Point2 c : f.cells) cells.push_back(PointJson(c));
+    frontiers.push_back({{"centroid", PointJson(f.centroid)},
+                         {"size_cells", f.size_cells},
+                         {"fate", nav::ToString(f.fate)},
+                         {"cells", std::move(cells)}});
+  }
+  json unreachable = json::array();
+  for (Point2 p : picture->unreachable) unreachable.push_back(PointJson(p));
+  json view = nullptr;
+  if (picture->view) {
+    json outline = json::array();
+    for (Point2 p : picture->view_outline) outline.push_back(PointJson(p));
+    view = {{"pose", PoseJson(picture->view->pose)},
+            {"gain_m2", Round3(picture->view->gain_m2)},
+            {"path_m", Round3(picture->view->path_m)},
+            {"frontier", picture->view_frontier},
+            {"outline", std::move(outline)}};
+  }
+  return {{"frontiers_total", picture->frontiers_total},
+          {"frontiers", std::move(frontiers)},
+          {"unreachable", std::move(unreachable)},
+          {"view", std::move(view)}};
 }
 
 json SnapshotJson(const SessionSnapshot& s) {
@@ -60,6 +91,7 @@ json SnapshotJson(const SessionSnapshot& s) {
         {"max_range_m", Round3(s.sonar_max_range_m)},
         {"readings", sonar}}},
       {"robot_radius_m", Round3(s.robot_radius_m)},
+      {"exploration", ExplorationJson(s.exploration.get())},
       {"map_version", s.map_version},
       {"image_version", s.image_version},
   };

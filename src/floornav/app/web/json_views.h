@@ -21,6 +21,9 @@ nlohmann::json PointJson(Point2 p);
 nlohmann::json PoseJson(const Pose2& p);
 // At most about `max_points` of `points`, evenly strided, the last one always kept.
 nlohmann::json PointsJson(const std::vector<Point2>& points, std::size_t max_points);
+// The exploration's picture as the page reads it (docs/web.md, "exploration"): null without
+// one; points rounded to millimetres, the cells as sampled by the navigator (already bounded).
+nlohmann::json ExplorationJson(const nav::ExplorePicture* picture);
 // A snapshot as the page reads it: numbers rounded to millimetres, the trajectory thinned to a
 // bounded number of points (the last one always kept).
 nlohmann::json SnapshotJson(const SessionSnapshot& s);

@@ -200,6 +200,7 @@ void LiveSession::PublishLocked(bool new_frame) {
   s.angular_radps = sim_->TrueAngularRadps();
   s.localization_confidence = state.localization_confidence;
   s.localized = state.localized;
+  s.exploration = state.exploration;
   s.has_reference_map = navigator_->HasReferenceMap();
   s.sonar.clear();
   if (last_sonar_) {

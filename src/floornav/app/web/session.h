@@ -20,6 +20,10 @@
 #include "floornav/mapping/occupancy_grid.h"
 #include "floornav/robot/robot_model.h"
 
+namespace floornav::nav {
+struct ExplorePicture;  // floornav/nav/explorer.h (kept out: the server's headers stay light)
+}  // namespace floornav::nav
+
 namespace floornav::app::web {
 
 struct SonarReading {
@@ -50,6 +54,9 @@ struct SessionSnapshot {
   double sonar_max_range_m = robot::SonarRing{}.max_range_m;
   // The disc the page draws the robot as: robot::BoundingRadiusM of the robot model's footprint.
   double robot_radius_m = robot::BoundingRadiusM(robot::Footprint{});
+  // The exploration's frontiers and chosen view (nav::NavigatorState::exploration), shared with
+  // the navigator; null when the robot is not exploring frontiers.
+  std::shared_ptr<const nav::ExplorePicture> exploration;
   std::uint64_t map_version = 0;    // changes whenever the map (or its C-space) changes
   std::uint64_t image_version = 0;  // changes with every new camera frame and mask
 };

@@ -100,7 +100,9 @@ struct Navigator::Impl {
   // Frontier exploration's part of a cycle: false when the cycle ends with a stop.
   bool ExploreStep();
   bool SelectView();
+  bool PlanToView(const std::vector<ExploreView>& views);
   ViewReach ViewClearance() const;
+  ExploreEnd FinalExploration();
   void EndExploration(const std::string& why);
   void CheckPath();
   void LookForBetterPath();
