@@ -13,6 +13,7 @@ target_compile_definitions(floornav_web PRIVATE FLOORNAV_DEFAULT_WEB_DIR="${FLOO
 set(FLOORNAV_APP_DEPS ${FLOORNAV_APP_DEPS} floornav_web PARENT_SCOPE)
 
 floornav_add_test(web_server_test DEPS floornav_web PkgConfig::CPPHTTPLIB nlohmann_json::nlohmann_json)
+floornav_add_test(json_views_test DEPS floornav_web nlohmann_json::nlohmann_json)
 
 # The page: built with the project's own npm packages (web/package-lock.json); not in the
 # sanitizer build, which has no browser test.

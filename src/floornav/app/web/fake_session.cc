@@ -5,6 +5,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "floornav/mapping/map_io.h"
+#include "floornav/nav/explorer.h"
 
 namespace floornav::app::web {
 namespace {
@@ -53,6 +54,27 @@ mapping::OccupancyGrid Grow(const mapping::OccupancyGrid& grid, double radius_m)
     }
   }
   return out;
+}
+
+// The scripted exploration's picture: an open frontier 2 m ahead of `robot` that the view from
+// the robot's place looks at, and a given-up one behind it.
+std::shared_ptr<const nav::ExplorePicture> ScriptedExploration(const Pose2& robot) {
+  auto pic = std::make_shared<nav::ExplorePicture>();
+  const auto strip = [&](double ahead, nav::FrontierFate fate) {
+    nav::PictureFrontier f;
+    for (int k = -4; k <= 4; ++k) f.cells.push_back(robot * Point2{ahead, 0.05 * k});
+    f.centroid = robot * Point2{ahead, 0.0};
+    f.size_cells = static_cast<int>(f.cells.size());
+    f.fate = fate;
+    return f;
+  };
+  pic->frontiers = {strip(2.0, nav::FrontierFate::kOpen), strip(-2.0, nav::FrontierFate::kDropped)};
+  pic->frontiers_total = 2;
+  pic->view = nav::ExploreView{robot, 1.5, 0.0, 1.5};
+  pic->view_frontier = 0;
+  pic->view_outline = {robot * Point2{3.0, 1.0}, robot * Point2{3.0, -1.0},
+                       robot * Point2{0.6, -0.3}, robot * Point2{0.6, 0.3}};
+  return pic;
 }
 
 }  // namespace
@@ -174,6 +196,7 @@ Expected<GoalAnswer> FakeSession::SetGoal(Point2 goal_map) {
                      goal_map.x, goal_map.y);
   }
   snapshot_.goal = goal_map;
+  snapshot_.exploration.reset();
   snapshot_.mode = "goto";
   snapshot_.status_text = "driving to the goal";
   paused_ = false;
@@ -186,6 +209,7 @@ Expected<void> FakeSession::Explore() {
   std::lock_guard lock(mutex_);
   calls_.push_back("explore");
   snapshot_.mode = "explore";
+  snapshot_.exploration = ScriptedExploration(snapshot_.T_map_base);
   PublishLocked();
   return {};
 }

@@ -1,7 +1,8 @@
 // FakeSession: a scripted stand-in Session for the server's API tests (and for trying the page
 // without a navigator). A walled 10 m x 8 m room with one inner wall; the robot drives straight
 // at the goal at a fixed speed whenever Tick() advances time, or at real time once
-// StartRealTime() runs it in its own thread. No algorithm of floornav runs here.
+// StartRealTime() runs it in its own thread. Explore() publishes a scripted picture of two
+// frontiers and a view. No algorithm of floornav runs here.
 #pragma once
 
 #include <atomic>

@@ -123,6 +123,24 @@ TEST_F(WebServerTest, StateReportsTheSnapshot) {
   EXPECT_GT(state["map_version"].get<int>(), 0);
 }
 
+TEST_F(WebServerTest, StateCarriesTheExplorationsFrontiersAndView) {
+  EXPECT_TRUE(Json(client_->Get("/api/state"))["exploration"].is_null());
+  ASSERT_EQ(Post("/api/explore", "")->status, 200);
+  const json e = Json(client_->Get("/api/state"))["exploration"];
+  ASSERT_TRUE(e.is_object()) << e.dump();
+  ASSERT_EQ(e["frontiers"].size(), 2u);
+  EXPECT_EQ(e["frontiers"][0]["fate"], "open");
+  EXPECT_EQ(e["frontiers"][1]["fate"], "dropped");
+  EXPECT_EQ(e["frontiers"][0]["cells"].size(), 9u);
+  EXPECT_DOUBLE_EQ(e["frontiers"][0]["centroid"][0].get<double>(), 3.0);  // 2 m ahead of (1, 1)
+  EXPECT_EQ(e["view"]["frontier"], 0);
+  EXPECT_DOUBLE_EQ(e["view"]["pose"]["x"].get<double>(), 1.0);
+  EXPECT_EQ(e["view"]["outline"].size(), 4u);
+  // A goal ends the exploration and its picture.
+  ASSERT_EQ(Post("/api/goal", R"({"x": 2.0, "y": 1.0})")->status, 200);
+  EXPECT_TRUE(Json(client_->Get("/api/state"))["exploration"].is_null());
+}
+
 TEST_F(WebServerTest, InfoSaysWhetherATokenIsNeeded) {
   auto r = client_->Get("/api/info");
   ASSERT_TRUE(r);
