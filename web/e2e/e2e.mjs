@@ -1,7 +1,9 @@
 // The operator page's end-to-end test: starts `floornav serve` on a free loopback port, opens
 // the page in headless Chromium (Debian's, driven by playwright-core), waits for the map to be
 // drawn, clicks a goal on the map, and checks that the path appears and the robot drives
-// towards the goal. Also measures the page's live update rate.
+// towards the goal; then presses Explore and checks that the frontiers and the chosen viewpoint
+// reach the page and are drawn (and hidden with their toggle). Also measures the page's live
+// update rate.
 //
 //   node web/e2e/e2e.mjs --floornav build/bin/floornav --web-dir build/web --out build/web-e2e
 //        [--screenshot docs/images/web-page.png] [--world office] [--keep-open]
@@ -224,7 +226,40 @@ try {
   check('robot moves toward the goal', progress !== null,
       progress !== null ? `${startDistance.toFixed(2)} m -> ${progress.toFixed(2)} m in ${((Date.now() - t0) / 1000).toFixed(1)} s` : 'no progress in 90 s');
 
-  // 4. The page's update rate over 4 s, and the 3D view.
+  // 4. Explore: the frontiers and the chosen view reach the page's state and are drawn.
+  await page.click('#btn-explore');
+  const explored = await waitFor(page, () => {
+    const e = window.floornav.state && window.floornav.state.exploration;
+    if (!e || !e.view || !e.frontiers.some((f) => f.fate === 'open')) return false;
+    return {frontiers: e.frontiers.length, cells: e.frontiers.reduce((n, f) => n + f.cells.length, 0),
+      view: e.view.pose};
+  }, null, 30000, 'the exploration\'s frontiers and view').catch(() => null);
+  check('exploration frontiers and view reach the page', explored !== null,
+      explored ? `${explored.frontiers} frontiers, ${explored.cells} cells sent, view at (${explored.view.x.toFixed(2)}, ${explored.view.y.toFixed(2)})` : 'none in 30 s');
+  // Counted after a redraw: open-frontier cells and the viewpoint marker, in their exact colours.
+  const explorePixels = async () => page.evaluate(() => new Promise((resolve) => {
+    window.floornav.mapView.draw();
+    const c = document.getElementById('map');
+    const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+    let frontier = 0, view = 0;
+    for (let i = 0; i < d.length; i += 4) {
+      if (d[i] === 0 && d[i + 1] === 200 && d[i + 2] === 230) frontier++;
+      if (d[i] === 211 && d[i + 1] === 84 && d[i + 2] === 0) view++;
+    }
+    resolve({frontier, view});
+  }));
+  if (explored) {
+    const shown = await explorePixels();
+    check('frontiers and viewpoint drawn on the map', shown.frontier > 0 && shown.view > 0,
+        `${shown.frontier} frontier-coloured and ${shown.view} viewpoint-coloured pixels`);
+    await page.click('#chk-explore');
+    const hidden = await explorePixels();
+    check('the frontiers toggle hides them', hidden.frontier === 0 && hidden.view === 0,
+        `${hidden.frontier} frontier-coloured, ${hidden.view} viewpoint-coloured pixels left`);
+    await page.click('#chk-explore');
+  }
+
+  // 5. The page's update rate over 4 s, and the 3D view.
   const before = await page.evaluate(() => ({e: window.floornav.stats.events, d: window.floornav.mapView.draws, t: performance.now()}));
   await sleep(4000);
   const after = await page.evaluate(() => ({e: window.floornav.stats.events, d: window.floornav.mapView.draws, t: performance.now(),

@@ -117,6 +117,7 @@ function onState(s) {
   window.floornav.state = s;
   mapView.state = s;
   document.body.dataset.pathPoints = String(s.path.length);
+  document.body.dataset.frontiers = String(s.exploration ? s.exploration.frontiers.length : 0);
   showStatus(s);
   if (s.map_version !== stats.lastMapVersion) {
     mapWanted = s.map_version;
@@ -167,6 +168,10 @@ $('chk-sonar').onchange = (e) => {
 };
 $('chk-truth').onchange = (e) => {
   mapView.showTruth = e.target.checked;
+  requestDraw();
+};
+$('chk-explore').onchange = (e) => {
+  mapView.showExploration = e.target.checked;
   requestDraw();
 };
 $('chk-grown').onchange = (e) => {

@@ -1,11 +1,22 @@
-// The 2D map: occupancy grid, grown obstacles, robot, path, trajectory, goal and sonar cones on
-// a canvas with pan (drag), zoom (wheel) and clicks in map coordinates.
+// The 2D map: occupancy grid, grown obstacles, robot, path, trajectory, goal, sonar cones and the
+// exploration (frontiers, the chosen viewpoint) on a canvas with pan (drag), zoom (wheel) and
+// clicks in map coordinates.
 
 const COLORS = {
   unknown: [142, 151, 159],
   free: [245, 245, 239],
   occupied: [32, 36, 42],
   grown: [240, 160, 64],
+};
+
+// The exploration layer (the state's "exploration"): open frontier cells opaque, those given up
+// fainter, the chosen view as a marker with its heading and the camera's floor footprint.
+const EXPLORE = {
+  open: 'rgb(0, 200, 230)',
+  givenUp: 'rgba(150, 70, 200, 0.45)',
+  view: '#d35400',
+  footprint: 'rgba(211, 84, 0, 0.12)',
+  unreachable: 'rgba(150, 70, 200, 0.8)',
 };
 
 export class MapView {
@@ -17,6 +28,7 @@ export class MapView {
     this.showGrown = false;
     this.showSonar = true;
     this.showTruth = false;
+    this.showExploration = true;
     this.state = null;
     this.view = {cx: 0, cy: 0, scale: 40};  // map point at the canvas centre; px per metre
     this.image = document.createElement('canvas');
@@ -170,6 +182,84 @@ export class MapView {
     }
   }
 
+  // Frontier cells as squares of one map cell (at least 2 px), the open ones over the others.
+  frontiers(e) {
+    const ctx = this.ctx;
+    const res = this.map ? this.map.resolution_m : 0.05;
+    // Whole device pixels, so every cell shows its colour unblended.
+    const side = Math.max(2, Math.round(Math.max(2 * this.dpr, res * this.view.scale)));
+    for (const open of [false, true]) {
+      ctx.fillStyle = open ? EXPLORE.open : EXPLORE.givenUp;
+      for (const f of e.frontiers) {
+        if ((f.fate === 'open') !== open) continue;
+        for (const [x, y] of f.cells) {
+          const [px, py] = this.toCanvas(x, y);
+          ctx.fillRect(Math.round(px - side / 2), Math.round(py - side / 2), side, side);
+        }
+      }
+    }
+    // Viewpoints no plan reached: small crosses.
+    const d = 4 * this.dpr;
+    ctx.strokeStyle = EXPLORE.unreachable;
+    ctx.lineWidth = 1.5 * this.dpr;
+    ctx.beginPath();
+    for (const [x, y] of e.unreachable) {
+      const [px, py] = this.toCanvas(x, y);
+      ctx.moveTo(px - d, py - d); ctx.lineTo(px + d, py + d);
+      ctx.moveTo(px + d, py - d); ctx.lineTo(px - d, py + d);
+    }
+    ctx.stroke();
+  }
+
+  // The chosen view: its footprint, a line to the frontier it looks at, the viewpoint and heading.
+  viewpoint(e) {
+    const v = e.view;
+    if (!v) return;
+    const ctx = this.ctx;
+    if (v.outline.length >= 3) {
+      ctx.fillStyle = EXPLORE.footprint;
+      ctx.strokeStyle = EXPLORE.view;
+      ctx.lineWidth = 1 * this.dpr;
+      ctx.beginPath();
+      v.outline.forEach(([x, y], i) => {
+        const [px, py] = this.toCanvas(x, y);
+        if (i === 0) ctx.moveTo(px, py); else ctx.lineTo(px, py);
+      });
+      ctx.closePath();
+      ctx.fill();
+      ctx.stroke();
+    }
+    const [px, py] = this.toCanvas(v.pose.x, v.pose.y);
+    const target = e.frontiers[v.frontier];
+    if (target) {
+      const [tx, ty] = this.toCanvas(target.centroid[0], target.centroid[1]);
+      ctx.setLineDash([4 * this.dpr, 4 * this.dpr]);
+      ctx.strokeStyle = EXPLORE.view;
+      ctx.beginPath();
+      ctx.moveTo(px, py);
+      ctx.lineTo(tx, ty);
+      ctx.stroke();
+      ctx.setLineDash([]);
+    }
+    const r = 6 * this.dpr;
+    const yaw = v.pose.yaw_rad;
+    ctx.fillStyle = EXPLORE.view;
+    ctx.strokeStyle = EXPLORE.view;
+    ctx.lineWidth = 2.5 * this.dpr;
+    ctx.beginPath();
+    ctx.arc(px, py, r, 0, 2 * Math.PI);
+    ctx.fill();
+    const hx = px + 3.5 * r * Math.cos(yaw), hy = py - 3.5 * r * Math.sin(yaw);
+    ctx.beginPath();
+    ctx.moveTo(px, py);
+    ctx.lineTo(hx, hy);
+    ctx.moveTo(hx, hy);
+    ctx.lineTo(hx - r * Math.cos(yaw - 0.5), hy + r * Math.sin(yaw - 0.5));
+    ctx.moveTo(hx, hy);
+    ctx.lineTo(hx - r * Math.cos(yaw + 0.5), hy + r * Math.sin(yaw + 0.5));
+    ctx.stroke();
+  }
+
   draw() {
     this.resize();
     const ctx = this.ctx;
@@ -185,9 +275,12 @@ export class MapView {
     }
     const s = this.state;
     if (s) {
+      const explore = this.showExploration ? s.exploration : null;
+      if (explore) this.frontiers(explore);
       if (this.showSonar && s.sonar) this.sonar(s);
       this.polyline(s.trajectory, '#1ea35a', 2);
       this.polyline(s.path, '#1f6fd0', 3);
+      if (explore) this.viewpoint(explore);
       if (s.goal) {
         const [gx, gy] = this.toCanvas(s.goal[0], s.goal[1]);
         const d = 8 * this.dpr;
