@@ -25,6 +25,7 @@ enum Channel : std::uint32_t {
   kGrownChannel,
   kGraphChannel,
   kStatusChannel,
+  kExploreChannel,
 };
 
 // A new part replaces the old one; an absent new part keeps the old (not yet sent) one.
@@ -53,6 +54,7 @@ const std::vector<Topic>& Topics() {
       {kGrownChannel, "/planner/grown", kSceneUpdate},
       {kGraphChannel, "/planner/graph", kSceneUpdate},
       {kStatusChannel, "/status", kLog},
+      {kExploreChannel, "/explore", kSceneUpdate},
   };
   return topics;
 }
@@ -111,6 +113,7 @@ RobotFrame FrameFromNavigator(const nav::Navigator& navigator, double time_s, bo
   f.trajectory.reserve(state.trajectory.size() + 1);
   for (const Pose2& p : state.trajectory) f.trajectory.push_back(p.translation());
   f.trajectory.push_back(state.T_map_base.translation());
+  f.exploration = state.exploration;
   f.mode = std::string(nav::ToString(state.mode));
   f.status_text = state.status_text;
   return f;
@@ -178,6 +181,13 @@ std::vector<EncodedMessage> FrameEncoder::Encode(const RobotFrame& f,
       Due(kTrajectoryChannel, f.time_s, options_.trajectory_rate_hz)) {
     add(kTrajectoryChannel,
         EncodePolyline("trajectory", f.trajectory, {0.2, 0.4, 1.0, 1.0}, 0.03, f.time_s));
+  }
+  // A picture repeats for late subscribers; no picture is sent once (it clears the drawing).
+  if (wanted(kExploreChannel) &&
+      (f.exploration != last_exploration_ ||
+       (f.exploration && Due(kExploreChannel, f.time_s, options_.map_rate_hz)))) {
+    last_exploration_ = f.exploration;
+    add(kExploreChannel, EncodeExploration(f.exploration.get(), f.time_s));
   }
   const std::string status = f.mode + ": " + f.status_text;
   if (wanted(kStatusChannel) &&

@@ -29,6 +29,7 @@
 
 namespace floornav::nav {
 class Navigator;
+struct ExplorePicture;
 }  // namespace floornav::nav
 
 namespace floornav::foxglove {
@@ -47,6 +48,9 @@ struct RobotFrame {
   std::vector<Point2> trajectory;
   std::optional<planning::CSpaceGrid> grown;
   std::optional<std::vector<std::pair<Point2, Point2>>> graph;
+  // The navigator's exploration picture (shared, null when not exploring frontiers): sent on
+  // /explore when it changes, and a picture repeated at map_rate_hz for late subscribers.
+  std::shared_ptr<const nav::ExplorePicture> exploration;
   std::string mode;
   std::string status_text;
 };
@@ -118,6 +122,7 @@ class FrameEncoder {
   std::vector<robot::SonarTransducer> sonar_layout_;
   std::map<std::uint32_t, double> last_sent_s_;
   std::string last_status_;
+  std::shared_ptr<const nav::ExplorePicture> last_exploration_;  // the last sent
 };
 
 struct BridgeStats {

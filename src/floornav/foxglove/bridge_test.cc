@@ -91,6 +91,7 @@ TEST(McapRecorder, RecordsEveryChannelOfARun) {
   EXPECT_GE(per_topic["/camera/calibration"], 4u);
   EXPECT_GE(per_topic["/status"], 4u);
   EXPECT_GE(per_topic["/trajectory"], 8u);
+  EXPECT_GE(per_topic["/explore"], 1u);  // the run explores
 }
 
 // A raw WebSocket client: the handshake, one masked text frame, then nothing read.

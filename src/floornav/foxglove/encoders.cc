@@ -10,6 +10,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "floornav/core/check.h"
+#include "floornav/nav/explorer.h"
 
 namespace floornav::foxglove {
 namespace {
@@ -330,6 +331,42 @@ std::string EncodeVisibilityGraph(const std::vector<std::pair<Point2, Point2>>& 
       pts.push_back(Point(b));
     }
     entity["lines"].push_back(Line(2, std::move(pts), {0.3, 0.5, 1.0, 0.5}, 0.01));
+  }
+  return SceneUpdate(std::move(entity));
+}
+
+std::string EncodeExploration(const nav::ExplorePicture* picture, double time_s) {
+  json entity = Entity("exploration", time_s, "map");
+  if (!picture) return SceneUpdate(std::move(entity));
+  const auto flat = [](Point2 p, double side, Rgba color) {
+    return json{{"pose",
+                 {{"position", Vec3({p.x, p.y, 0.01})},
+                  {"orientation", Quat(Eigen::Quaterniond::Identity())}}},
+                {"size", Vec3({side, side, 0.01})},
+                {"color", Color(color)}};
+  };
+  const Rgba open{0.0, 0.78, 0.9, 1.0}, given_up{0.59, 0.27, 0.78, 0.45};
+  const Rgba view_color{0.83, 0.33, 0.0, 1.0};
+  for (const nav::PictureFrontier& f : picture->frontiers) {
+    const Rgba color = f.fate == nav::FrontierFate::kOpen ? open : given_up;
+    for (Point2 c : f.cells) entity["cubes"].push_back(flat(c, picture->cell_m, color));
+  }
+  for (Point2 u : picture->unreachable)
+    entity["cubes"].push_back(flat(u, 0.1, {0.59, 0.27, 0.78, 0.8}));
+  if (const auto& v = picture->view) {
+    entity["spheres"].push_back({{"pose",
+                                  {{"position", Vec3({v->pose.x, v->pose.y, 0.1})},
+                                   {"orientation", Quat(Eigen::Quaterniond::Identity())}}},
+                                 {"size", Vec3({0.2, 0.2, 0.2})},
+                                 {"color", Color(view_color)}});
+    const Point2 ahead = v->pose * Point2{0.6, 0.0};
+    entity["lines"].push_back(
+        Line(2, json::array({Point(v->pose.translation()), Point(ahead)}), view_color, 0.04));
+    if (picture->view_outline.size() >= 3) {
+      json outline = json::array();
+      for (Point2 p : picture->view_outline) outline.push_back(Point(p));
+      entity["lines"].push_back(Line(1, std::move(outline), view_color, 0.02));
+    }
   }
   return SceneUpdate(std::move(entity));
 }

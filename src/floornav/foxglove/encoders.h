@@ -20,6 +20,10 @@
 #include "floornav/planning/planner.h"
 #include "floornav/robot/robot_base.h"
 
+namespace floornav::nav {
+struct ExplorePicture;  // floornav/nav/explorer.h
+}  // namespace floornav::nav
+
 namespace floornav::foxglove {
 
 // Nanoseconds for MCAP log times and WebSocket message timestamps (negative clamps to 0).
@@ -79,6 +83,11 @@ std::string EncodeGrownObstacles(const planning::CSpaceGrid& cspace, double time
 // The visibility graph's links as one line list.
 std::string EncodeVisibilityGraph(const std::vector<std::pair<Point2, Point2>>& links,
                                   double time_s);
+// The exploration's picture as entity `exploration`: open frontier cells as opaque cyan flat
+// cubes, those given up faint violet, unreachable viewpoints as small violet cubes, the chosen
+// view as an orange sphere with a heading line and its camera footprint as a line loop. Null
+// sends the entity empty (clears the drawing).
+std::string EncodeExploration(const nav::ExplorePicture* picture, double time_s);
 
 enum class LogLevel { kDebug = 1, kInfo = 2, kWarning = 3, kError = 4 };
 // foxglove.Log from the navigator ("name" is the source, e.g. "navigator").

@@ -7,6 +7,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "floornav/foxglove/schemas.h"
+#include "floornav/nav/explorer.h"
 #include "floornav/sim/camera_model.h"
 
 namespace floornav::foxglove {
@@ -189,6 +190,36 @@ TEST(Encoders, EveryMessageMatchesItsSchema) {
   EXPECT_NEAR(cubes[0]["size"]["x"].get<double>(), 0.2, 1e-12);
   EXPECT_NEAR(cubes[0]["pose"]["position"]["x"].get<double>(), 0.2, 1e-12);
   ExpectValid(kLog, EncodeLog(LogLevel::kInfo, "goto: 3 m left", "navigator", 1.0));
+}
+
+TEST(EncodeExploration, DrawsTheFrontiersTheViewAndItsFootprint) {
+  nav::ExplorePicture pic;
+  pic.cell_m = 0.05;
+  nav::PictureFrontier open, dropped;
+  open.cells = {{1.0, 2.0}, {1.05, 2.0}};
+  dropped.cells = {{3.0, 0.0}};
+  dropped.fate = nav::FrontierFate::kDropped;
+  pic.frontiers = {open, dropped};
+  pic.unreachable = {{4.0, 4.0}};
+  pic.view = nav::ExploreView{Pose2{0.5, 2.0, 0.0}, 1.0, 1.0, 0.5};
+  pic.view_outline = {{1.1, 2.5}, {1.1, 1.5}, {3.5, 2.0}};
+  const std::string message = EncodeExploration(&pic, 1.0);
+  ExpectValid(kSceneUpdate, message);
+  const json e = json::parse(message)["entities"][0];
+  EXPECT_EQ(e["id"], "exploration");
+  ASSERT_EQ(e["cubes"].size(), 4u);  // two open cells, one given up, one unreachable viewpoint
+  EXPECT_NEAR(e["cubes"][0]["size"]["x"].get<double>(), 0.05, 1e-12);
+  EXPECT_NEAR(e["cubes"][0]["color"]["a"].get<double>(), 1.0, 1e-12);  // open: opaque
+  EXPECT_LT(e["cubes"][2]["color"]["a"].get<double>(), 0.5);           // given up: faint
+  ASSERT_EQ(e["spheres"].size(), 1u);
+  EXPECT_NEAR(e["spheres"][0]["pose"]["position"]["x"].get<double>(), 0.5, 1e-12);
+  ASSERT_EQ(e["lines"].size(), 2u);                               // the heading, the footprint
+  EXPECT_GT(e["lines"][0]["points"][1]["x"].get<double>(), 0.5);  // ahead along +x
+  EXPECT_EQ(e["lines"][1]["type"], 1);                            // a loop
+  // No picture: the entity is sent empty, which clears it.
+  const json cleared = json::parse(EncodeExploration(nullptr, 2.0))["entities"][0];
+  EXPECT_TRUE(cleared["cubes"].empty());
+  EXPECT_TRUE(cleared["spheres"].empty());
 }
 
 TEST(DecodeGoal, ReadsAPoseInTheMapFrame) {

@@ -80,6 +80,7 @@ ExplorePicture Explorer::Picture(const mapping::OccupancyGrid& map,
                                  const std::vector<FrontierFate>& fates) const {
   FLOORNAV_CHECK(fates.empty() || fates.size() == frontiers.size());
   ExplorePicture pic;
+  pic.cell_m = map.resolution_m();
   pic.frontiers_total = static_cast<int>(frontiers.size());
   // The largest clusters first (ties in the order found), within kMaxFrontiers.
   std::vector<std::size_t> order(frontiers.size());

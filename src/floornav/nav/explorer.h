@@ -160,6 +160,7 @@ struct ExplorePicture {
   static constexpr std::size_t kMaxUnreachable = 64;
   static constexpr std::size_t kOutlineRays = 24;
 
+  double cell_m = 0.05;                    // the map's cell size (a frontier cell's side)
   std::vector<PictureFrontier> frontiers;  // largest first
   int frontiers_total = 0;                 // clusters in the map (frontiers may hold fewer)
   std::vector<Point2> unreachable;         // viewpoints no plan reached, oldest first

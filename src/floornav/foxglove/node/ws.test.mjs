@@ -54,7 +54,7 @@ test("serverInfo, advertise, subscribe: every channel's messages match the offic
   assert.deepEqual(info.supportedEncodings, ["json"]);
   const topics = channels.map((c) => c.topic);
   for (const t of ["/map", "/tf", "/camera/image", "/camera/floor_mask", "/camera/calibration",
-    "/sonar", "/plan", "/trajectory", "/planner/grown", "/planner/graph", "/status"]) {
+    "/sonar", "/plan", "/trajectory", "/planner/grown", "/planner/graph", "/status", "/explore"]) {
     assert.ok(topics.includes(t), `${t} not advertised`);
   }
   // The layout floornav ships names only advertised topics.
