@@ -30,9 +30,11 @@
 //   kExplore     Explore(): "frontier" (default) drives to the view (a place on known floor and
 //                a heading) whose camera footprint holds the most unknown floor per metre of
 //                path, turns to it and looks, until no frontier is left that a reachable view
-//                can see (status_text gives the reasons the last ones were dropped); "paper"
-//                heads for an unreachable goal with unknown space planned as free until every
-//                route is ruled out (kNoPath), which maps everything reachable on the way.
+//                can see (status_text gives the reasons the last ones were dropped; the
+//                state's `exploration` pictures the frontiers, why each was given up, and the
+//                view); "paper" heads for an unreachable goal with unknown space planned as free
+//                until every route is ruled out (kNoPath), which maps everything reachable on
+//                the way.
 //   kReturnHome  ReturnHome(): go to the home position (first pose, or the last SetPose()).
 //   kLocalizing  with a reference map and an unknown start (LocalizeGlobally()): turn in place
 //                and move a little to build a local map, match it (MapMatcher::Match) until a
