@@ -30,9 +30,11 @@
 //   kExplore     Explore(): "frontier" (default) drives to the view (a place on known floor and
 //                a heading) whose camera footprint holds the most unknown floor per metre of
 //                path, turns to it and looks, until no frontier is left that a reachable view
-//                can see (status_text gives the reasons the last ones were dropped); "paper"
-//                heads for an unreachable goal with unknown space planned as free until every
-//                route is ruled out (kNoPath), which maps everything reachable on the way.
+//                can see (status_text gives the reasons the last ones were dropped; the
+//                state's `exploration` pictures the frontiers, why each was given up, and the
+//                view); "paper" heads for an unreachable goal with unknown space planned as free
+//                until every route is ruled out (kNoPath), which maps everything reachable on
+//                the way.
 //   kReturnHome  ReturnHome(): go to the home position (first pose, or the last SetPose()).
 //   kLocalizing  with a reference map and an unknown start (LocalizeGlobally()): turn in place
 //                and move a little to build a local map, match it (MapMatcher::Match) until a
@@ -145,12 +147,16 @@ struct NavigatorState {
   double localization_confidence = 0.0;  // last accepted match, 0 before any
   bool localized = true;                 // false while the start is unknown
   int frontiers = 0;                     // frontier clusters left (explore mode)
-  double distance_driven_m = 0.0;        // from odometry
-  std::uint64_t map_version = 0;         // grows whenever the map changes
-  TrackResult last_track;                // the pose tracker's last frame
-  WallHeadingResult last_wall_heading;   // the wall-heading reference's last frame
-  FloorMotion last_floor_motion;         // the floor odometry's last frame
-  std::string status_text;               // one readable line for the operator
+  // The exploration's picture ("frontier" strategy): rebuilt when a view is chosen and when the
+  // exploration ends, shared (copying the state copies no cells); null before the first view,
+  // after a goal or return home, and with "paper".
+  std::shared_ptr<const ExplorePicture> exploration;
+  double distance_driven_m = 0.0;       // from odometry
+  std::uint64_t map_version = 0;        // grows whenever the map changes
+  TrackResult last_track;               // the pose tracker's last frame
+  WallHeadingResult last_wall_heading;  // the wall-heading reference's last frame
+  FloorMotion last_floor_motion;        // the floor odometry's last frame
+  std::string status_text;              // one readable line for the operator
   NavigatorTimings timings;
 };
 
