@@ -54,6 +54,19 @@ TEST(ImageIoTest, CorruptAndMissingImagesGiveSpecificErrors) {
   EXPECT_EQ(refused.error().code, ErrorCode::kParse);
   EXPECT_NE(refused.error().message.find("map.pgm: PNM header"), std::string::npos);
   EXPECT_TRUE(DecodeImage("P1\n2 1\n0 1\n", "ok.pbm", -1));
+  EXPECT_TRUE(DecodeImage("P1\n# a comment\n2 # another\n1\n0 1\n", "ok.pbm", -1));
+  // Headers OpenCV reads as another size than a lenient reader would: a '#' glued to a number
+  // (OpenCV takes the digits after it as the next number), a comment ended by '\r'.
+  for (const char* header : {"P1\n888#888880\n102\n", "P5 8 8#\n255\n"}) {
+    auto glued = DecodeImage(header, "map.pgm", -1);
+    ASSERT_FALSE(glued) << header;
+    EXPECT_NE(glued.error().message.find("must be followed by whitespace"), std::string::npos)
+        << glued.error().message;
+  }
+  // 1,000,000 x 1,000 after the '\r' (OpenCV's reading): over the limit, refused before decoding.
+  auto cr = DecodeImage("P6\n#c\r1000000 1000\n#\n255\n", "map.ppm", -1);
+  ASSERT_FALSE(cr);
+  EXPECT_NE(cr.error().message.find("1000000 x 1000"), std::string::npos) << cr.error().message;
 }
 
 TEST(ImageIoTest, GraySixteenBitAndAlphaImagesBecomeBgr8) {

@@ -74,13 +74,18 @@ Expected<ImageHeader> BmpHeader(std::string_view b, const std::string& source) {
   return ImageHeader{"bmp", w, h < 0 ? -h : h};  // a negative height means top-down rows
 }
 
+// The width and height as OpenCV's PNM decoder reads them (which is what it allocates): a
+// comment runs from '#' to the next '\n' or '\r', and a number ends at the first non-digit,
+// which that decoder consumes whatever it is. So a number must be followed by whitespace here:
+// "888#c" would be 888 and a comment to us, but 888 followed by whatever comes after the '#'
+// to OpenCV (found by fuzzing: a small image to this check, a gigabyte to the decoder).
 Expected<ImageHeader> PnmHeader(std::string_view b, const std::string& source) {
   std::size_t pos = 2;
   long long values[2] = {0, 0};
   for (long long& v : values) {
     while (pos < b.size()) {
       if (b[pos] == '#') {
-        while (pos < b.size() && b[pos] != '\n') ++pos;
+        while (pos < b.size() && b[pos] != '\n' && b[pos] != '\r') ++pos;
       } else if (std::isspace(static_cast<unsigned char>(b[pos]))) {
         ++pos;
       } else {
@@ -95,6 +100,11 @@ Expected<ImageHeader> PnmHeader(std::string_view b, const std::string& source) {
     }
     if (digits == 0 || digits > 12) {
       return MakeError(ErrorCode::kParse, "{}: PNM header: bad size", source);
+    }
+    if (pos < b.size() && !std::isspace(static_cast<unsigned char>(b[pos]))) {
+      return MakeError(ErrorCode::kParse,
+                       "{}: PNM header: a size must be followed by whitespace, got '{}'", source,
+                       std::isprint(static_cast<unsigned char>(b[pos])) ? b[pos] : '?');
     }
   }
   return ImageHeader{"pnm", values[0], values[1]};
