@@ -34,7 +34,7 @@ robot::RecordedFrame Line(int index) {
   robot::RecordedFrame line;
   line.index = index;
   line.time_s = 0.2 * (index + 1);
-  line.odom_pose = Pose2(0.1 * index, 0.0, 0.0);
+  line.odom_pose = Pose2{0.1 * index, 0.0, 0.0};
   line.sonar_ranges_m.assign(16, 2.0);
   return line;
 }

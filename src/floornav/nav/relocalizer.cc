@@ -48,7 +48,7 @@ Pose2 WithoutShiftAlong(Point2 axis, const PoseFrames& pose, const Pose2& correc
   const Point2 shift = base.translation() - pose.T_map_base.translation();
   const double along = shift.x * axis.x + shift.y * axis.y;
   const Point2 kept = base.translation() - along * axis;
-  return Pose2(kept.x, kept.y, base.yaw_rad) * Inverse(pose.T_odom_base);
+  return Pose2{kept.x, kept.y, base.yaw_rad} * Inverse(pose.T_odom_base);
 }
 
 Expected<void> Validate(const RelocalizationOptions& o) {
