@@ -183,7 +183,8 @@ void AddMissionFlags(CLI::App& cmd, MissionArgs& a) {
   cmd.add_option("--token", a.streams.server.token,
                  "secret a Foxglove client must pass as ?token= (at least 8 characters)");
   cmd.add_option("--foxglove-jpeg-quality", a.streams.bridge.jpeg_quality,
-                 "JPEG quality of the camera channels (live and MCAP)")
+                 "JPEG quality of the live camera channel (an MCAP recording stores the frames "
+                 "as PNG)")
       ->check(CLI::Range(1, 100))
       ->capture_default_str();
   cmd.add_option("--foxglove-time-scale", a.streams.time_scale,

@@ -126,7 +126,7 @@ FLOORNAV_COMMAND(serve, "serve",
                  "also serve the run to Foxglove (foxglove.websocket.v1) on this port (0: any "
                  "free port; same --bind and --token as the page)");
   cmd.add_option("--foxglove-jpeg-quality", args->foxglove.jpeg_quality,
-                 "JPEG quality of the Foxglove camera channels")
+                 "JPEG quality of the Foxglove camera channel (the floor mask is a 1-bit PNG)")
       ->default_val(80);
   return [args](const GlobalOptions& globals) -> Expected<void> {
     auto config = LoadFloornavConfig(globals);
