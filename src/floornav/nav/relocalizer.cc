@@ -46,7 +46,7 @@ std::optional<Point2> WeakDirection(const std::vector<localization::Segment>& se
 Pose2 WithoutShiftAlong(Point2 axis, const PoseFrames& pose, const Pose2& corrected) {
   const Pose2 base = corrected * pose.T_odom_base;
   const Point2 shift = base.translation() - pose.T_map_base.translation();
-  const double along = shift.x * axis.x + shift.y * axis.y;
+  const double along = Dot(shift, axis);
   const Point2 kept = base.translation() - along * axis;
   return Pose2{kept.x, kept.y, base.yaw_rad} * Inverse(pose.T_odom_base);
 }
