@@ -1,5 +1,5 @@
-// floornav eval [--split tune|validation|both] [--suite quick|full] [--out DIR]
-//               [--splits FILE] [--data DIR] [--commit HASH]
+// floornav eval [--split tune|validation|both] [--suite quick|full] [--study NAME]...
+//               [--out DIR] [--splits FILE] [--data DIR] [--commit HASH]
 // Runs the accuracy studies (eval/studies) on the fixed splits and writes DIR/results.json and
 // DIR/results.md (the tune/validation table). Progress goes to stderr.
 #include <cstdio>
@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "floornav/app/command.h"
 #include "floornav/app/config.h"
@@ -20,6 +21,7 @@ namespace {
 struct EvalArgs {
   std::string split = "both";
   std::string suite = "full";
+  std::vector<std::string> studies;  // empty: every study
   std::string out_dir = "out/eval";
   std::string splits_file = eval::DefaultSplitsPath();
   std::string data_dir;
@@ -45,6 +47,7 @@ Expected<void> Run(const EvalArgs& args, const GlobalOptions& globals) {
     options.splits = {args.split};
   }
   options.quick = args.suite == "quick";
+  options.studies = args.studies;
   options.vision = config->vision;
   options.run = MakeRunConfig(*config);
   if (auto ok = EnsureDirectory(args.out_dir); !ok) return ok;
@@ -73,6 +76,11 @@ FLOORNAV_COMMAND(eval, "eval",
       ->check(CLI::IsMember({"tune", "validation", "both"}));
   cmd.add_option("--suite", args->suite, "quick (the tests' subset) or full")
       ->check(CLI::IsMember({"quick", "full"}));
+  cmd.add_option("--study", args->studies,
+                 "run only this study (repeatable): vision, planning, calibration, acceptance "
+                 "(with the full suite's continuous runs), localization or exploration")
+      ->check(CLI::IsMember(std::vector<std::string>(std::begin(eval::studies::kStudyNames),
+                                                     std::end(eval::studies::kStudyNames))));
   cmd.add_option("--out", args->out_dir, "write DIR/results.json and DIR/results.md");
   cmd.add_option("--splits", args->splits_file, "the splits file (default: the repository's)")
       ->check(CLI::ExistingFile);

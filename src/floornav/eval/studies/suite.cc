@@ -1,13 +1,16 @@
 #include "floornav/eval/studies/suite.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
+#include <algorithm>
 #include <chrono>
 #include <map>
 #include <tuple>
 
 #include "floornav/eval/studies/acceptance_study.h"
 #include "floornav/eval/studies/calibration_study.h"
+#include "floornav/eval/studies/exploration_study.h"
 #include "floornav/eval/studies/localization_study.h"
 #include "floornav/eval/studies/planning_study.h"
 #include "floornav/eval/studies/vision_study.h"
@@ -24,14 +27,23 @@ constexpr int kFullAcceptanceGoals = 20;
 // Map windows per map: the quick suite's slice (totals only) and the full study.
 constexpr int kQuickLocalizationWindows = 2;
 constexpr int kFullLocalizationWindows = 20;
+// The quick suite explores the split's first world for this share of its time limit.
+constexpr double kQuickExplorationLimitScale = 0.05;
 
 class Runner {
  public:
-  Runner(const ProgressFn& progress, SuiteResults& r) : progress_(progress), results_(r) {}
+  Runner(const ProgressFn& progress, const std::vector<std::string>& selected, SuiteResults& r)
+      : progress_(progress), selected_(selected), results_(r) {}
 
-  // Runs `study` and files its measurements under `split`, timing it.
+  // Runs `study` and files its measurements under `split`, timing it; nothing when the study
+  // (its name up to a parenthesis: "acceptance (continuous)" is "acceptance") is not selected.
   template <class Fn>
   Expected<void> Run(const std::string& study, const std::string& split, Fn fn) {
+    const std::string name = study.substr(0, study.find(" ("));
+    if (!selected_.empty() &&
+        std::find(selected_.begin(), selected_.end(), name) == selected_.end()) {
+      return {};
+    }
     if (progress_) progress_(fmt::format("[{}] {} ...", split, study));
     const auto start = std::chrono::steady_clock::now();
     Expected<std::vector<Measurement>> ms = fn();
@@ -46,6 +58,7 @@ class Runner {
 
  private:
   const ProgressFn& progress_;
+  const std::vector<std::string>& selected_;
   SuiteResults& results_;
 };
 
@@ -56,12 +69,17 @@ Expected<SuiteResults> RunSuite(const SuiteOptions& o, const Splits& splits,
   SuiteResults results;
   results.suite = o.quick ? "quick" : "full";
   results.splits = o.splits;
-  Runner runner(progress, results);
   for (const auto& split : o.splits) {
     if (split != "tune" && split != "validation") {
       return MakeError(ErrorCode::kUsage, "unknown split '{}' (tune or validation)", split);
     }
   }
+  for (const auto& study : o.studies) {
+    if (std::find(std::begin(kStudyNames), std::end(kStudyNames), study) == std::end(kStudyNames))
+      return MakeError(ErrorCode::kUsage, "unknown study '{}' (one of {})", study,
+                       fmt::join(kStudyNames, ", "));
+  }
+  Runner runner(progress, o.studies, results);
   for (const auto& split : o.splits) {
     auto ran_vision = runner.Run("vision", split, [&] {
       return RunVisionStudy({o.data_dir, splits.hospital_floor.Get(split), {}, o.vision}, progress);
@@ -112,6 +130,18 @@ Expected<SuiteResults> RunSuite(const SuiteOptions& o, const Splits& splits,
       return RunLocalizationStudy(in, progress);
     });
     if (!ran_localization) return tl::unexpected(ran_localization.error());
+  }
+  for (const auto& split : o.splits) {
+    auto ran_exploration = runner.Run("exploration", split, [&] {
+      const auto& worlds = splits.worlds.Get(split);
+      ExplorationStudyInputs in;
+      in.data_dir = o.data_dir;
+      in.worlds = o.quick && !worlds.empty() ? std::vector<std::string>{worlds.front()} : worlds;
+      in.seed = splits.Seeds(split).first;
+      in.limit_scale = o.quick ? kQuickExplorationLimitScale : 1.0;
+      return RunExplorationStudy(in, o.run, progress);
+    });
+    if (!ran_exploration) return tl::unexpected(ran_exploration.error());
   }
   return results;
 }

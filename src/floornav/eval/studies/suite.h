@@ -16,13 +16,14 @@
 namespace floornav::eval::studies {
 
 // Every study the suite knows, in the order it runs them.
-inline constexpr const char* kStudyNames[] = {"vision", "planning", "calibration", "acceptance",
-                                              "localization"};
+inline constexpr const char* kStudyNames[] = {"vision",     "planning",     "calibration",
+                                              "acceptance", "localization", "exploration"};
 
 struct SuiteOptions {
   std::string data_dir;                // the shared data folder
   std::vector<std::string> splits;     // "tune" and/or "validation"
   bool quick = false;                  // the small subset run by the tests
+  std::vector<std::string> studies;    // the studies to run (kStudyNames); empty: every one
   vision::SegmentationOptions vision;  // numeric parameters for the vision study
   RunConfig run;                       // the acceptance runs' module options
 };
@@ -50,6 +51,7 @@ struct SuiteResults {
   std::vector<Timing> timings;
 };
 
+// Errors: an unknown split or study name (kUsage), a study's own error naming the study.
 Expected<SuiteResults> RunSuite(const SuiteOptions& options, const Splits& splits,
                                 const ProgressFn& progress = {});
 
