@@ -7,7 +7,9 @@
 #include <random>
 
 #include "floornav/eval/coverage.h"
+#include "floornav/eval/kidnap.h"
 #include "floornav/eval/survey.h"
+#include "floornav/sim/simulator.h"
 #include "floornav/sim/world.h"
 
 namespace floornav::eval {
@@ -116,6 +118,34 @@ TEST(GroundTruthTest, ReachableFloorCoverageCountsTheFreeFloorTheBuiltMapKnows) 
   EXPECT_GT(half.obstacle_precision, 0.99);
   // A start outside the world has no reachable floor.
   EXPECT_EQ(ReachableFloor(truth, {500.0, 500.0}, 0.25).area_m2(), 0.0);
+}
+
+// A random kidnapping spot needs nothing of the built map: with an empty one the demo's choice
+// finds no place it knows, the random one finds a clear, reachable place 3 m or more away, the
+// same for the same seed, and reports that the map knows none of it.
+TEST(GroundTruthTest, ARandomKidnappingSpotIsClearReachableAndIgnoresTheBuiltMap) {
+  const GroundTruth& truth = OfficeTruth();
+  const sim::World world = sim::MakeOfficeWorld();
+  sim::Simulator sim(world, sim::SimulatorOptions{});
+  const mapping::OccupancyGrid empty(truth.grid.geometry());
+  const Point2 from = world.start.translation();
+  std::mt19937_64 rng(7);
+  EXPECT_FALSE(PickKidnapPose(rng, truth, empty, from, sim, 3.0).has_value());
+  std::mt19937_64 a(7), b(7);
+  const auto spot = PickRandomKidnapPose(a, truth, empty, from, sim, 3.0);
+  ASSERT_TRUE(spot.has_value());
+  const Point2 p = spot->pose.translation();
+  EXPECT_GE(Distance(p, from), 3.0);
+  EXPECT_TRUE(truth.Free(p));
+  EXPECT_FALSE(truth.planner.CSpace().IsBlocked(p));
+  EXPECT_FALSE(sim.FootprintCollides(spot->pose));
+  EXPECT_TRUE(truth.CheckGoal(p, "spot", from).has_value());
+  EXPECT_EQ(spot->coverage.walls, 0.0);
+  EXPECT_EQ(spot->coverage.free, 0.0);
+  const auto again = PickRandomKidnapPose(b, truth, empty, from, sim, 3.0);
+  ASSERT_TRUE(again.has_value());
+  EXPECT_EQ(again->pose.x, spot->pose.x);
+  EXPECT_EQ(again->pose.y, spot->pose.y);
 }
 
 }  // namespace

@@ -18,6 +18,40 @@ bool NearPersonLoop(const sim::World& world, Point2 p, double clearance_m) {
   return false;
 }
 
+namespace {
+
+// Free and clear for the robot at pose in the true map, away from the people's loops.
+bool ClearPlace(const GroundTruth& truth, sim::Simulator& sim, const Pose2& pose) {
+  const Point2 p = pose.translation();
+  return truth.Free(p) && !truth.planner.CSpace().IsBlocked(p) &&
+         !NearPersonLoop(sim.world(), p, 0.9) && !sim.FootprintCollides(pose);
+}
+
+}  // namespace
+
+std::optional<KidnapChoice> PickRandomKidnapPose(std::mt19937_64& rng, const GroundTruth& truth,
+                                                 const mapping::OccupancyGrid& built, Point2 from,
+                                                 sim::Simulator& sim, double range_m) {
+  const auto& g = truth.grid.geometry();
+  std::uniform_int_distribution<int> ux(0, std::max(0, g.width - 1));
+  std::uniform_int_distribution<int> uy(0, std::max(0, g.height - 1));
+  std::uniform_real_distribution<double> uyaw(-kPi, kPi);
+  constexpr int kMaxPlanned = 20;  // candidates whose reachability is checked, per tier
+  for (double min_d : {3.0, 2.0, 1.0}) {
+    int planned = 0;
+    for (int i = 0; i < 20000 && planned < kMaxPlanned; ++i) {
+      const Point2 p = g.CellCenter({ux(rng), uy(rng)});
+      if (Distance(p, from) < min_d) continue;
+      const Pose2 pose{p.x, p.y, uyaw(rng)};
+      if (!ClearPlace(truth, sim, pose)) continue;
+      ++planned;
+      if (!truth.CheckGoal(p, "kidnapping spot", from)) continue;
+      return KidnapChoice{pose, CoverageFrom(truth, built, p, range_m)};
+    }
+  }
+  return std::nullopt;
+}
+
 std::optional<KidnapChoice> PickKidnapPose(std::mt19937_64& rng, const GroundTruth& truth,
                                            const mapping::OccupancyGrid& built, Point2 from,
                                            sim::Simulator& sim, double range_m) {

@@ -1,4 +1,5 @@
-// Where the mission carries the robot for its kidnapping (phase 3): a place the built map knows.
+// Where the mission carries the robot for its kidnapping (phase 3): a place the built map knows,
+// or any clear reachable place.
 #pragma once
 
 #include <optional>
@@ -30,5 +31,13 @@ struct KidnapChoice {
 std::optional<KidnapChoice> PickKidnapPose(std::mt19937_64& rng, const GroundTruth& truth,
                                            const mapping::OccupancyGrid& built, Point2 from,
                                            sim::Simulator& sim, double range_m);
+
+// A place drawn without looking at the built map: the first random place that is free and clear
+// in the true map, away from the people's loops, at least 1-3 m from where the robot stands
+// (the farthest tier first) and reachable from there in the true map. Its coverage says how
+// much of it the built map knows. nullopt when no place qualifies.
+std::optional<KidnapChoice> PickRandomKidnapPose(std::mt19937_64& rng, const GroundTruth& truth,
+                                                 const mapping::OccupancyGrid& built, Point2 from,
+                                                 sim::Simulator& sim, double range_m);
 
 }  // namespace floornav::eval

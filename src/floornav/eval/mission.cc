@@ -248,15 +248,26 @@ void Kidnap(Mission& m, const PhaseReport& phase2, Point2 start, std::optional<P
   if (phase2.reached && m.options.survey_s > 0 && !m.rig.StopRequested()) Survey(m);
   if (m.rig.StopRequested()) return;
   const mapping::OccupancyGrid known = m.reference ? *m.reference : m.rig.nav().MapSnapshot();
-  auto choice = PickKidnapPose(m.rng, m.truth, known, m.rig.sim().TruePose().translation(),
-                               m.rig.sim(), m.config.nav.mapping.frame.max_range_m);
+  const bool random_spot = m.options.kidnap_spot == "random";
+  const Point2 here = m.rig.sim().TruePose().translation();
+  const double range_m = m.config.nav.mapping.frame.max_range_m;
+  auto choice = random_spot
+                    ? PickRandomKidnapPose(m.rng, m.truth, known, here, m.rig.sim(), range_m)
+                    : PickKidnapPose(m.rng, m.truth, known, here, m.rig.sim(), range_m);
   if (!choice) {
-    m.run.report.notes.push_back(fmt::format(
-        "kidnapping skipped: no clear place that {} knows well enough (70% of the walls and "
-        "floor in view) away from the walking people",
-        KnownMapName(m)));
+    m.run.report.notes.push_back(
+        random_spot ? std::string("kidnapping skipped: no clear reachable place away from the "
+                                  "walking people")
+                    : fmt::format("kidnapping skipped: no clear place that {} knows well enough "
+                                  "(70% of the walls and floor in view) away from the walking "
+                                  "people",
+                                  KnownMapName(m)));
     return;
   }
+  if (random_spot)
+    m.run.report.notes.push_back(
+        "the kidnapping spot was drawn at random from the clear reachable floor, without "
+        "looking at the map the robot relocalizes in (kidnap_spot random)");
   CarryAndRelocalize(m, *choice, known, start, goal2);
 }
 
@@ -357,6 +368,7 @@ Expected<MissionRun> RunMission(const MissionOptions& options, const RunConfig& 
   auto world = sim::LoadWorld(options.world);
   if (!world) return tl::unexpected(world.error());
   run.report.world = world->name;
+  if (auto ok = Validate(options); !ok) return tl::unexpected(ok.error());
   if (auto ok = nav::Validate(config.nav); !ok) return tl::unexpected(ok.error());
   auto named = ResolveNamedGoals(options, *world);
   if (!named) return tl::unexpected(named.error());

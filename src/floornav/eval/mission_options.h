@@ -29,6 +29,11 @@ struct MissionOptions {
   // the map it built; the kidnapping spot is one this map knows.
   std::string reference_map;
   bool kidnap = true;  // run phase 3
+  // Where phase 3 carries the robot: "known", a place the map it relocalizes in knows well
+  // (the best known of random clear places; the paper's experiment, and a relocalization that
+  // can succeed), or "random", any clear reachable place drawn without looking at that map (a
+  // robot's day: a place it cannot recognise counts as a failure to relocalize).
+  std::string kidnap_spot = "known";
   // Before the kidnapping, the robot may turn this much in place at the first goal; 0 = none
   // (the default: the pose tracker drifts in heading while the robot turns on the spot and
   // warps the map it is carried into).
@@ -66,6 +71,7 @@ void VisitFields(MissionOptions& o, V& v) {
   v("record_dir", o.record_dir);
   v("reference_map", o.reference_map);
   v("kidnap", o.kidnap);
+  v("kidnap_spot", o.kidnap_spot);
   v("look_around_rad", o.look_around_rad);
   v("survey_s", o.survey_s);
   v("control_period_s", o.control_period_s);
@@ -78,7 +84,8 @@ void VisitFields(MissionOptions& o, V& v) {
 }
 
 // kConfig naming the field: periods and timeouts positive, frame_every >= 1, the look-around,
-// the survey and the autosave period not negative, the calibration limits positive.
+// the survey and the autosave period not negative, the calibration limits positive, kidnap_spot
+// known or random.
 Expected<void> Validate(const MissionOptions& o);
 
 }  // namespace floornav::eval

@@ -35,6 +35,9 @@ Expected<void> Validate(const MissionOptions& o) {
         Positive(o.max_calibration_error_m, "max_calibration_error_m"),
         Positive(o.max_calibration_alpha_error_deg, "max_calibration_alpha_error_deg")})
     if (!ok) return ok;
+  if (o.kidnap_spot != "known" && o.kidnap_spot != "random")
+    return MakeError(ErrorCode::kConfig, "kidnap_spot must be known or random, got '{}'",
+                     o.kidnap_spot);
   return {};
 }
 

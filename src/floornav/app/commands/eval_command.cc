@@ -78,7 +78,7 @@ FLOORNAV_COMMAND(eval, "eval",
       ->check(CLI::IsMember({"quick", "full"}));
   cmd.add_option("--study", args->studies,
                  "run only this study (repeatable): vision, planning, calibration, acceptance "
-                 "(with the full suite's continuous runs), localization or exploration")
+                 "(with the full suite's continuous runs), localization, mission or exploration")
       ->check(CLI::IsMember(std::vector<std::string>(std::begin(eval::studies::kStudyNames),
                                                      std::end(eval::studies::kStudyNames))));
   cmd.add_option("--out", args->out_dir, "write DIR/results.json and DIR/results.md");

@@ -92,6 +92,7 @@ struct MissionArgs {
   CLI::Option* timeout = nullptr;
   CLI::Option* autosave = nullptr;
   CLI::Option* map = nullptr;
+  CLI::Option* kidnap_spot = nullptr;
 };
 
 // The config's mission options with the given flags applied over them.
@@ -117,6 +118,7 @@ Expected<eval::MissionOptions> ApplyFlags(const MissionArgs& a, eval::MissionOpt
   if (a.timeout->count()) o.phase_timeout_s = a.flags.phase_timeout_s;
   if (a.autosave->count()) o.autosave_period_s = a.flags.autosave_period_s;
   if (a.map->count()) o.reference_map = a.flags.reference_map;
+  if (a.kidnap_spot->count()) o.kidnap_spot = a.flags.kidnap_spot;
   if (!a.camera.empty()) o.camera_file = a.camera;
   if (a.no_kidnap) o.kidnap = false;
   return o;
@@ -165,6 +167,12 @@ void AddMissionFlags(CLI::App& cmd, MissionArgs& a) {
                          "its pose with it from the start and relocalizes against it after the "
                          "kidnapping");
   cmd.add_flag("--no-kidnap", a.no_kidnap, "skip phase 3 (kidnapping and relocalization)");
+  a.kidnap_spot = cmd.add_option("--kidnap-spot", a.flags.kidnap_spot,
+                                 "where phase 3 carries the robot: known (a place the map it "
+                                 "relocalizes in knows well) or random (any clear reachable "
+                                 "place; one it cannot recognise is a failed relocalization)")
+                      ->check(CLI::IsMember({"known", "random"}))
+                      ->capture_default_str();
   a.autosave = cmd.add_option("--autosave", a.flags.autosave_period_s,
                               "write map, trajectory and report (\"complete\": false) into --out "
                               "every this many simulated seconds while driving (0: only at the "

@@ -22,7 +22,8 @@ TEST(EvalCliTest, QuickSuiteWritesBothSplitsAndEveryStudy) {
   const auto j = testing::ReadJson((out / "results.json").string());
   EXPECT_EQ(j["suite"], "quick");
   EXPECT_EQ(j["splits"], (nlohmann::json{"tune", "validation"}));
-  for (const char* study : {"vision", "planning", "acceptance", "localization", "exploration"}) {
+  for (const char* study :
+       {"vision", "planning", "acceptance", "localization", "mission", "exploration"}) {
     for (const char* split : {"tune", "validation"}) {
       ASSERT_TRUE(j["studies"].contains(study)) << study;
       ASSERT_TRUE(j["studies"][study].contains(split)) << study << " " << split;

@@ -12,6 +12,7 @@
 #include "floornav/eval/studies/calibration_study.h"
 #include "floornav/eval/studies/exploration_study.h"
 #include "floornav/eval/studies/localization_study.h"
+#include "floornav/eval/studies/mission_study.h"
 #include "floornav/eval/studies/planning_study.h"
 #include "floornav/eval/studies/vision_study.h"
 
@@ -27,6 +28,10 @@ constexpr int kFullAcceptanceGoals = 20;
 // Map windows per map: the quick suite's slice (totals only) and the full study.
 constexpr int kQuickLocalizationWindows = 2;
 constexpr int kFullLocalizationWindows = 20;
+// Missions per world: the full suite's seeds (each with both kidnapping spots); the quick suite
+// runs one mission with the demo's spot in the office (the cheapest world) on the split's first
+// seed.
+constexpr int kFullMissionSeeds = 5;
 // The quick suite explores the split's first world for this share of its time limit.
 constexpr double kQuickExplorationLimitScale = 0.05;
 
@@ -130,6 +135,19 @@ Expected<SuiteResults> RunSuite(const SuiteOptions& o, const Splits& splits,
       return RunLocalizationStudy(in, progress);
     });
     if (!ran_localization) return tl::unexpected(ran_localization.error());
+  }
+  for (const auto& split : o.splits) {
+    auto ran_mission = runner.Run("mission", split, [&] {
+      const auto& worlds = splits.worlds.Get(split);
+      MissionStudyInputs in;
+      in.data_dir = o.data_dir;
+      in.worlds = o.quick ? std::vector<std::string>{"office"} : worlds;
+      in.first_seed = splits.Seeds(split).first;
+      in.seeds = o.quick ? 1 : kFullMissionSeeds;
+      if (o.quick) in.kidnap_spots = {"known"};
+      return RunMissionStudy(in, o.run, progress);
+    });
+    if (!ran_mission) return tl::unexpected(ran_mission.error());
   }
   for (const auto& split : o.splits) {
     auto ran_exploration = runner.Run("exploration", split, [&] {

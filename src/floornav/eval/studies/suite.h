@@ -16,8 +16,8 @@
 namespace floornav::eval::studies {
 
 // Every study the suite knows, in the order it runs them.
-inline constexpr const char* kStudyNames[] = {"vision",     "planning",     "calibration",
-                                              "acceptance", "localization", "exploration"};
+inline constexpr const char* kStudyNames[] = {
+    "vision", "planning", "calibration", "acceptance", "localization", "mission", "exploration"};
 
 struct SuiteOptions {
   std::string data_dir;                // the shared data folder
