@@ -106,8 +106,11 @@ soak: build
 # The full evaluation suite (docs/eval.md): every study on tune and validation, written to
 # out/eval/, and docs/results.md regenerated from it (naming the commit and the data).
 .PHONY: eval
+# EVAL_STUDIES="a b": re-run only these studies and merge them into out/eval's earlier table.
+EVAL_STUDIES ?=
 eval: build
 	$(BUILD)/bin/floornav eval --suite full --out out/eval --splits eval/splits.yaml \
+	  $(if $(EVAL_STUDIES),--merge $(foreach s,$(EVAL_STUDIES),--study $(s))) \
 	  --commit "$$(git rev-parse --short HEAD)$$(git diff --quiet HEAD || echo -dirty)"
 	cp out/eval/results.md docs/results.md
 

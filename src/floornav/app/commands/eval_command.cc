@@ -1,11 +1,14 @@
-// floornav eval [--split tune|validation|both] [--suite quick|full] [--study NAME]...
+// floornav eval [--split tune|validation|both] [--suite quick|full] [--study NAME]... [--merge]
 //               [--out DIR] [--splits FILE] [--data DIR] [--commit HASH]
 // Runs the accuracy studies (eval/studies) on the fixed splits and writes DIR/results.json and
-// DIR/results.md (the tune/validation table). Progress goes to stderr.
+// DIR/results.md (the tune/validation table); with --merge the other studies of the
+// DIR/results.json already there are kept. Progress goes to stderr.
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <memory>
+#include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -26,7 +29,19 @@ struct EvalArgs {
   std::string splits_file = eval::DefaultSplitsPath();
   std::string data_dir;
   std::string commit;
+  bool merge = false;  // keep the studies of OUT/results.json that are not run now
 };
+
+// The results already in `path`, to merge the fresh studies into.
+Expected<eval::studies::StoredResults> ReadEarlierResults(const std::string& path) {
+  auto text = ReadFile(path);
+  if (!text) return tl::unexpected(Annotate(text.error(), "--merge"));
+  const nlohmann::json j = nlohmann::json::parse(*text, nullptr, /*allow_exceptions=*/false);
+  if (j.is_discarded()) return MakeError(ErrorCode::kParse, "--merge {}: not JSON", path);
+  auto stored = eval::studies::FromJson(j);
+  if (!stored) return tl::unexpected(Annotate(stored.error(), "--merge " + path));
+  return stored;
+}
 
 std::string DataDir(const std::string& flag) {
   if (!flag.empty()) return flag;
@@ -50,14 +65,30 @@ Expected<void> Run(const EvalArgs& args, const GlobalOptions& globals) {
   options.studies = args.studies;
   options.vision = config->vision;
   options.run = MakeRunConfig(*config);
+  const std::filesystem::path out(args.out_dir);
+  std::optional<eval::studies::StoredResults> earlier;
+  if (args.merge) {  // checked before the long run, so that a bad table fails at once
+    auto read = ReadEarlierResults((out / "results.json").string());
+    if (!read) return tl::unexpected(read.error());
+    if (auto ok = eval::studies::CheckMergeable(read->results, args.suite, options.splits); !ok)
+      return tl::unexpected(Annotate(ok.error(), "--merge"));
+    earlier = std::move(*read);
+  }
   if (auto ok = EnsureDirectory(args.out_dir); !ok) return ok;
 
-  auto results = eval::studies::RunSuite(options, *splits, [](const std::string& line) {
+  auto fresh = eval::studies::RunSuite(options, *splits, [](const std::string& line) {
     std::fprintf(stderr, "eval: %s\n", line.c_str());
   });
-  if (!results) return tl::unexpected(results.error());
-  const eval::studies::Provenance provenance{args.commit, args.splits_file, options.data_dir};
-  const std::filesystem::path out(args.out_dir);
+  if (!fresh) return tl::unexpected(fresh.error());
+  eval::studies::StoredResults stored{std::move(*fresh),
+                                      {args.commit, args.splits_file, options.data_dir}};
+  if (earlier) {
+    auto merged = eval::studies::MergeResults(*earlier, stored.results, args.commit);
+    if (!merged) return tl::unexpected(Annotate(merged.error(), "--merge"));
+    stored = std::move(*merged);
+  }
+  const eval::studies::SuiteResults* results = &stored.results;
+  const eval::studies::Provenance& provenance = stored.provenance;
   if (auto ok = WriteFileAtomic((out / "results.json").string(),
                                 eval::studies::ToJson(*results, provenance).dump(2) + "\n");
       !ok) {
@@ -81,6 +112,9 @@ FLOORNAV_COMMAND(eval, "eval",
                  "(with the full suite's continuous runs), localization, mission or exploration")
       ->check(CLI::IsMember(std::vector<std::string>(std::begin(eval::studies::kStudyNames),
                                                      std::end(eval::studies::kStudyNames))));
+  cmd.add_flag("--merge", args->merge,
+               "keep the studies of OUT/results.json that are not run now (each row's commit is "
+               "recorded); the suite and splits must match");
   cmd.add_option("--out", args->out_dir, "write DIR/results.json and DIR/results.md");
   cmd.add_option("--splits", args->splits_file, "the splits file (default: the repository's)")
       ->check(CLI::ExistingFile);

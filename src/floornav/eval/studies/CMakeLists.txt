@@ -12,3 +12,5 @@ floornav_add_library(eval_studies
 
 # The vision and planning studies on validation data, within a few points of what they measure.
 floornav_add_test(studies_data_test DEPS floornav_eval_studies LABELS data)
+# The results table read back from its JSON, and a re-run study merged into an earlier table.
+floornav_add_test(suite_test DEPS floornav_eval_studies)

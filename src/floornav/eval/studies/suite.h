@@ -3,6 +3,7 @@
 // writes the files.
 #pragma once
 
+#include <map>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -49,6 +50,9 @@ struct SuiteResults {
     double wall_s = 0.0;
   };
   std::vector<Timing> timings;
+  // The commit each study was measured at, when it differs from the report's (MergeResults);
+  // a study not listed was measured at Provenance::commit.
+  std::map<std::string, std::string> measured_at;
 };
 
 // Errors: an unknown split or study name (kUsage), a study's own error naming the study.
@@ -68,5 +72,23 @@ nlohmann::json ToJson(const SuiteResults& results, const Provenance& provenance)
 // A Markdown document: provenance, then one table row per (study, metric, conditions) with the
 // tune and validation values and item counts side by side, then the skipped studies.
 std::string ToMarkdown(const SuiteResults& results, const Provenance& provenance);
+
+// Results read back from ToJson's output, with their provenance. kParse naming the field when a
+// member is missing or has the wrong type.
+struct StoredResults {
+  SuiteResults results;
+  Provenance provenance;
+};
+Expected<StoredResults> FromJson(const nlohmann::json& json);
+
+// `earlier` with the studies `fresh` ran replaced by fresh's (their measurements, timings and
+// skips), measured at `fresh_commit`; the other studies keep theirs and the commit they were
+// measured at. Rows are ordered by kStudyNames. kUsage when the suites or the splits differ (a
+// table must not mix a quick study with full ones, or rows without their other split).
+// kUsage unless a run of `suite` on `splits` may be merged into `earlier` (MergeResults).
+Expected<void> CheckMergeable(const SuiteResults& earlier, const std::string& suite,
+                              const std::vector<std::string>& splits);
+Expected<StoredResults> MergeResults(const StoredResults& earlier, const SuiteResults& fresh,
+                                     const std::string& fresh_commit);
 
 }  // namespace floornav::eval::studies
