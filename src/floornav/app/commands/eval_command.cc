@@ -1,8 +1,10 @@
-// floornav eval [--split tune|validation|both] [--suite quick|full] [--study NAME]... [--merge]
-//               [--out DIR] [--splits FILE] [--data DIR] [--commit HASH]
+// floornav eval [--split tune|validation|both] [--suite quick|full] [--study NAME]...
+//               [--merge [--from RESULTS.json]] [--out DIR] [--splits FILE] [--data DIR]
+//               [--commit HASH]
 // Runs the accuracy studies (eval/studies) on the fixed splits and writes DIR/results.json and
 // DIR/results.md (the tune/validation table); with --merge the other studies of the
-// DIR/results.json already there are kept. Progress goes to stderr.
+// DIR/results.json already there are kept (and --from takes the fresh studies from another
+// run's results.json instead of running them). Progress goes to stderr.
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -30,6 +32,7 @@ struct EvalArgs {
   std::string data_dir;
   std::string commit;
   bool merge = false;  // keep the studies of OUT/results.json that are not run now
+  std::string from;    // with merge: take the fresh studies from this results.json, not a run
 };
 
 // The results already in `path`, to merge the fresh studies into.
@@ -67,6 +70,8 @@ Expected<void> Run(const EvalArgs& args, const GlobalOptions& globals) {
   options.run = MakeRunConfig(*config);
   const std::filesystem::path out(args.out_dir);
   std::optional<eval::studies::StoredResults> earlier;
+  if (!args.from.empty() && !args.merge)
+    return MakeError(ErrorCode::kUsage, "--from needs --merge (it names the studies to merge in)");
   if (args.merge) {  // checked before the long run, so that a bad table fails at once
     auto read = ReadEarlierResults((out / "results.json").string());
     if (!read) return tl::unexpected(read.error());
@@ -76,16 +81,26 @@ Expected<void> Run(const EvalArgs& args, const GlobalOptions& globals) {
   }
   if (auto ok = EnsureDirectory(args.out_dir); !ok) return ok;
 
-  auto fresh = eval::studies::RunSuite(options, *splits, [](const std::string& line) {
-    std::fprintf(stderr, "eval: %s\n", line.c_str());
-  });
-  if (!fresh) return tl::unexpected(fresh.error());
-  eval::studies::StoredResults stored{std::move(*fresh),
-                                      {args.commit, args.splits_file, options.data_dir}};
+  const eval::studies::Provenance here{args.commit, args.splits_file, options.data_dir};
+  eval::studies::StoredResults stored;
+  if (!args.from.empty()) {
+    auto read = ReadEarlierResults(args.from);
+    if (!read) return tl::unexpected(Annotate(read.error(), "--from"));
+    stored = std::move(*read);
+  } else {
+    auto fresh = eval::studies::RunSuite(options, *splits, [](const std::string& line) {
+      std::fprintf(stderr, "eval: %s\n", line.c_str());
+    });
+    if (!fresh) return tl::unexpected(fresh.error());
+    stored = {std::move(*fresh), here};
+  }
   if (earlier) {
-    auto merged = eval::studies::MergeResults(*earlier, stored.results, args.commit);
+    auto merged = eval::studies::MergeResults(*earlier, stored.results, stored.provenance.commit);
     if (!merged) return tl::unexpected(Annotate(merged.error(), "--merge"));
     stored = std::move(*merged);
+    // The table names the splits file and data this command was given.
+    stored.provenance.splits_file = here.splits_file;
+    stored.provenance.data_dir = here.data_dir;
   }
   const eval::studies::SuiteResults* results = &stored.results;
   const eval::studies::Provenance& provenance = stored.provenance;
@@ -115,6 +130,10 @@ FLOORNAV_COMMAND(eval, "eval",
   cmd.add_flag("--merge", args->merge,
                "keep the studies of OUT/results.json that are not run now (each row's commit is "
                "recorded); the suite and splits must match");
+  cmd.add_option("--from", args->from,
+                 "with --merge: merge the studies of this results.json (another run's) instead "
+                 "of running them")
+      ->check(CLI::ExistingFile);
   cmd.add_option("--out", args->out_dir, "write DIR/results.json and DIR/results.md");
   cmd.add_option("--splits", args->splits_file, "the splits file (default: the repository's)")
       ->check(CLI::ExistingFile);

@@ -38,5 +38,33 @@ TEST(EvalCliTest, QuickSuiteWritesBothSplitsAndEveryStudy) {
   std::filesystem::remove_all(out);
 }
 
+// A study re-run with --merge replaces only its rows; --from merges another run's table.
+TEST(EvalCliTest, MergeKeepsTheOtherStudiesAndTheirCommit) {
+  FLOORNAV_REQUIRE_DATA("vision/hospital-floor");
+  const auto out = std::filesystem::temp_directory_path() / "floornav_eval_merge_test";
+  std::filesystem::remove_all(out);
+  const std::string data = " --data '" + floornav::testing::SharedDataDir().string() + "'";
+  const std::string a = (out / "a").string(), b = (out / "b").string();
+  auto run = [&](const std::string& args) {
+    return testing::RunFloornav(FLOORNAV_EXE, args + data);
+  };
+  ASSERT_EQ(run("eval --suite quick --study vision --commit aaa --out '" + a + "'").exit_code, 0);
+  ASSERT_EQ(run("eval --suite quick --study calibration --commit bbb --out '" + b + "'").exit_code,
+            0);
+  // Merging needs a table of the same suite.
+  EXPECT_EQ(run("eval --suite full --study calibration --merge --out '" + a + "'").exit_code, 2);
+  const auto r =
+      run("eval --suite quick --merge --from '" + b + "/results.json' --out '" + a + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = testing::ReadJson(a + "/results.json");
+  EXPECT_TRUE(j["studies"].contains("vision"));
+  EXPECT_TRUE(j["studies"].contains("calibration"));
+  EXPECT_EQ(j["provenance"]["commit"], "bbb");
+  EXPECT_EQ(j["provenance"]["study_commits"]["vision"], "aaa");
+  const std::string md = testing::ReadTextFile(a + "/results.md");
+  EXPECT_NE(md.find("from commit `bbb` (vision: `aaa`)"), std::string::npos) << md;
+  std::filesystem::remove_all(out);
+}
+
 }  // namespace
 }  // namespace floornav::app
