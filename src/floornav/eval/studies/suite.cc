@@ -44,8 +44,8 @@ class Runner {
   Runner(const ProgressFn& progress, const std::vector<std::string>& selected, SuiteResults& r)
       : progress_(progress), selected_(selected), results_(r) {}
 
-  // Runs `study` and files its measurements under `split`, timing it; nothing when the study
-  // (its name up to a parenthesis: "acceptance (continuous)" is "acceptance") is not selected.
+  // Runs `study` and files its measurements under `split`, timing it; nothing when its study
+  // (StudyOf) is not selected.
   template <class Fn>
   Expected<void> Run(const std::string& study, const std::string& split, Fn fn) {
     const std::string name = StudyOf(study);
