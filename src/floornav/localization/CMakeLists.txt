@@ -3,16 +3,17 @@ floornav_add_library(localization
           match_picture.cc correlative.cc likelihood_field.cc likelihood_match.cc
   DEPS floornav_core floornav_mapping opencv_core opencv_imgproc)
 
-# Test-only helpers: CARMEN logs (gzip through zlib), local maps from scans, map windows.
+# Test-only helpers: CARMEN logs (gzip through zlib), local maps from scans, map windows, raw
+# and corrected logs paired.
 find_package(ZLIB REQUIRED)
 add_library(floornav_localization_testing STATIC testing/localization_testing.cc
-  testing/window_trials.cc)
+  testing/window_trials.cc testing/log_trials.cc)
 target_link_libraries(floornav_localization_testing PUBLIC floornav_localization ZLIB::ZLIB)
 
 floornav_add_test(map_matcher_test DEPS floornav_localization_testing)
 floornav_add_test(localization_accuracy_test DEPS floornav_localization_testing LABELS data)
 floornav_add_test(localization_log_test DEPS floornav_localization_testing
-  DATA_CASES CarmenReaderReadsTheCorrectedIntelLog IntelStretches AcesStretches)
+  DATA_CASES CarmenReaderReadsTheCorrectedIntelLog IntelStretches AcesStretches RawLog)
 floornav_add_test(localization_window_test DEPS floornav_localization_testing LABELS data)
 floornav_add_test(localization_sim_test DEPS floornav_localization_testing floornav_sim)
 floornav_add_benchmark(localization_bench SOURCES localization_bench.cc

@@ -1,14 +1,22 @@
-// Real sensor data: local maps built from a stretch of laser scans of the Intel and ACES logs
-// (poses from the SLAM-corrected logs), matched against the maps built from the whole logs.
+// Real sensor data, the Intel and ACES logs against the maps built from their SLAM-corrected
+// logs. Two kinds of local maps:
+//   - from the RAW log (scans placed by the log's own odometry, as a robot that starts lost
+//     would draw them) on the validation half of each log (eval/splits.yaml), the figure
+//     `floornav eval` reports (localization/testing/log_trials.h);
+//   - from the map's own corrected log (SLAM poses, the very scans the map was built from),
+//     which says how well the matcher does when the local map is as good as it gets.
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <random>
 
 #include "floornav/core/testing/test_support.h"
 #include "floornav/localization/map_matcher.h"
 #include "floornav/localization/testing/localization_testing.h"
+#include "floornav/localization/testing/log_trials.h"
 #include "floornav/mapping/map_io.h"
 
 namespace floornav::localization {
@@ -104,7 +112,8 @@ TEST(LocalizationLogTest, MissingLogIsNotFound) {
   EXPECT_EQ(scans.error().code, ErrorCode::kNotFound);
 }
 
-TEST(LocalizationLogTest, IntelStretchesLocalizeInTheIntelMap) {
+// Local maps from the map's own corrected log (not the raw-odometry figure).
+TEST(LocalizationLogTest, IntelStretchesOfTheMapsOwnCorrectedLogLocalize) {
   FLOORNAV_REQUIRE_DATA("logs/corrected/intel-corrected.log.gz");
   FLOORNAV_REQUIRE_DATA("maps/derived_intel/intel.yaml");
   const LogStats s = RunLog("logs/corrected/intel-corrected.log.gz",
@@ -114,7 +123,8 @@ TEST(LocalizationLogTest, IntelStretchesLocalizeInTheIntelMap) {
   EXPECT_LE(s.wrong_confident, 0.03 * s.trials);
 }
 
-TEST(LocalizationLogTest, AcesStretchesLocalizeInTheAcesMap) {
+// Local maps from the map's own corrected log (not the raw-odometry figure).
+TEST(LocalizationLogTest, AcesStretchesOfTheMapsOwnCorrectedLogLocalize) {
   FLOORNAV_REQUIRE_DATA("logs/corrected/aces-corrected.log.gz");
   FLOORNAV_REQUIRE_DATA("maps/derived_aces/aces.yaml");
   const LogStats s = RunLog("logs/corrected/aces-corrected.log.gz", "maps/derived_aces/aces.yaml",
@@ -122,6 +132,148 @@ TEST(LocalizationLogTest, AcesStretchesLocalizeInTheAcesMap) {
   ASSERT_GT(s.trials, 0);
   EXPECT_GE(s.success, 0.55 * s.trials);
   EXPECT_LE(s.wrong_confident, 0.04 * s.trials);
+}
+
+// --- Raw logs paired with their corrected logs ---
+
+// A synthetic raw log (random ranges to the millimetre, 10 scans a second) and a corrected log
+// that keeps every fifth scan, its ranges rounded to the centimetre, on a clock of its own.
+struct SyntheticLogs {
+  std::vector<testing::LaserScan> raw, corrected;
+};
+SyntheticLogs MakeSyntheticLogs(int raw_scans) {
+  SyntheticLogs logs;
+  std::mt19937 rng(7);
+  std::uniform_int_distribution<int> mm(200, 9000);
+  for (int i = 0; i < raw_scans; ++i) {
+    testing::LaserScan s;
+    for (int k = 0; k < 180; ++k) s.ranges_m.push_back(mm(rng) / 1000.0);
+    s.timestamp_s = 5000.0 + 0.1 * i;
+    logs.raw.push_back(s);
+    if (i % 5 != 2) continue;
+    for (double& r : s.ranges_m) r = std::round(r * 100) / 100;
+    s.timestamp_s = 0.1 * i - 0.004;
+    logs.corrected.push_back(s);
+  }
+  return logs;
+}
+
+TEST(LocalizationLogTest, PairingFindsEachCorrectedScansRawScan) {
+  const SyntheticLogs logs = MakeSyntheticLogs(200);
+  auto p = testing::PairScans(logs.corrected, logs.raw, {});
+  ASSERT_TRUE(p) << p.error().ToString();
+  EXPECT_EQ(p->paired, 40);
+  EXPECT_NEAR(p->clock_offset_s, 5000.004, 1e-6);
+  for (int j = 0; j < 40; ++j) EXPECT_EQ(p->raw_index[j], 5 * j + 2) << j;
+}
+
+TEST(LocalizationLogTest, PairingRefusesLogsThatDoNotPairUp) {
+  SyntheticLogs logs = MakeSyntheticLogs(200);
+  // A tenth of the corrected scans changed: 36 of 40 pair, below the 95 % needed.
+  for (std::size_t j = 5; j < logs.corrected.size(); j += 10) logs.corrected[j].ranges_m[90] += 1;
+  auto p = testing::PairScans(logs.corrected, logs.raw, {});
+  ASSERT_FALSE(p);
+  EXPECT_EQ(p.error().code, ErrorCode::kInvalidArgument);
+  EXPECT_NE(p.error().message.find("only 36 of 40"), std::string::npos) << p.error().message;
+  // Scans recorded after the raw log ends: nothing aligns the clocks.
+  const SyntheticLogs other = MakeSyntheticLogs(400);
+  auto none = testing::PairScans(
+      std::vector<testing::LaserScan>(other.corrected.begin() + 40, other.corrected.end()),
+      logs.raw, {});
+  ASSERT_FALSE(none);
+  EXPECT_NE(none.error().message.find("none of the first"), std::string::npos)
+      << none.error().message;
+}
+
+Expected<testing::PairedLog> LoadLog(const std::string& name) {
+  return testing::LoadPairedLog(
+      ::floornav::testing::DataPath("logs/raw/" + name + ".frombag.log.gz").string(),
+      ::floornav::testing::DataPath("logs/corrected/" + name + "-corrected.log.gz").string());
+}
+
+// Every corrected scan of both logs has its raw scan, in the raw log's order; the halves of a
+// log do not overlap.
+TEST(LocalizationLogTest, RawLogsPairWithEveryCorrectedScan) {
+  for (const char* name : {"intel", "aces"}) {
+    SCOPED_TRACE(name);
+    FLOORNAV_REQUIRE_DATA(std::string("logs/raw/") + name + ".frombag.log.gz");
+    FLOORNAV_REQUIRE_DATA(std::string("logs/corrected/") + name + "-corrected.log.gz");
+    auto log = LoadLog(name);
+    ASSERT_TRUE(log) << log.error().ToString();
+    EXPECT_EQ(log->corrected.size(), std::string(name) == "intel" ? 910u : 440u);
+    EXPECT_EQ(log->pairing.paired, static_cast<int>(log->corrected.size()));
+    for (std::size_t j = 0; j + 1 < log->corrected.size(); ++j) {
+      ASSERT_LT(log->pairing.raw_index[j], log->pairing.raw_index[j + 1]) << j;
+    }
+    const testing::StretchOptions stretch;
+    const auto first = testing::StretchStarts(*log, stretch, testing::LogHalf::kFirst);
+    const auto second = testing::StretchStarts(*log, stretch, testing::LogHalf::kSecond);
+    ASSERT_FALSE(first.empty());
+    ASSERT_FALSE(second.empty());
+    EXPECT_LE(first.back() + stretch.corrected_scans, second.front() + 1);
+  }
+}
+
+// The default configuration on the validation half of a raw log: every step-th stretch.
+testing::LogTally RunRawValidation(const std::string& name, int step) {
+  auto log = LoadLog(name);
+  EXPECT_TRUE(log) << log.error().ToString();
+  auto global = mapping::LoadRosMap(
+      ::floornav::testing::DataPath("maps/derived_" + name + "/" + name + ".yaml").string());
+  EXPECT_TRUE(global) << global.error().ToString();
+  if (!log || !global) return {};
+  const MapMatcher matcher(*global, LocalizerOptions{});
+  const testing::StretchOptions stretch;
+  const auto starts = testing::SelectStretches(
+      testing::StretchStarts(*log, stretch, testing::LogHalf::kSecond), step, 0);
+  auto tallies = testing::RunRawLogTrials(*log, starts, stretch, {&matcher});
+  EXPECT_TRUE(tallies) << tallies.error().ToString();
+  if (!tallies) return {};
+  const testing::LogTally& t = tallies->front();
+  std::printf(
+      "%s raw log, validation half, every %d-th stretch: %d trials, right %.1f%%, "
+      "confidently wrong %.1f%%, not localized or ambiguous %.1f%%\n",
+      name.c_str(), step, t.trials, 100.0 * t.right / std::max(1, t.trials),
+      100.0 * t.wrong / std::max(1, t.trials), 100.0 * t.unsure() / std::max(1, t.trials));
+  return t;
+}
+
+// A validation figure as measured (the same stretches as `floornav eval --suite full` without
+// the sanitizers, every 10th or 5th under them): the right falling more than 3 points, or the
+// confidently wrong rising more than 3 points, fails (two trials under the sanitizers).
+struct RawLogExpectation {
+  int trials;
+  double right;
+  double wrong;
+};
+
+void ExpectRawLogFigure(const std::string& name, int step, const RawLogExpectation& e) {
+  const testing::LogTally t = RunRawValidation(name, step);
+  ASSERT_EQ(t.trials, e.trials);
+  EXPECT_GE(static_cast<double>(t.right) / t.trials, e.right - 0.03);
+  EXPECT_LE(static_cast<double>(t.wrong) / t.trials, e.wrong + 0.03);
+}
+
+TEST(LocalizationLogTest, RawLogIntelValidationHalf) {
+  FLOORNAV_REQUIRE_DATA("logs/raw/intel.frombag.log.gz");
+  FLOORNAV_REQUIRE_DATA("logs/corrected/intel-corrected.log.gz");
+  FLOORNAV_REQUIRE_DATA("maps/derived_intel/intel.yaml");
+  if (Sanitized()) {
+    ExpectRawLogFigure("intel", 10, {47, 11.0 / 47, 27.0 / 47});
+  } else {
+    ExpectRawLogFigure("intel", 2, {232, 58.0 / 232, 105.0 / 232});
+  }
+}
+
+TEST(LocalizationLogTest, RawLogAcesValidationHalf) {
+  FLOORNAV_REQUIRE_DATA("logs/raw/aces.frombag.log.gz");
+  FLOORNAV_REQUIRE_DATA("logs/corrected/aces-corrected.log.gz");
+  FLOORNAV_REQUIRE_DATA("maps/derived_aces/aces.yaml");
+  if (Sanitized()) {
+    ExpectRawLogFigure("aces", 5, {46, 14.0 / 46, 8.0 / 46});
+  } else {
+    ExpectRawLogFigure("aces", 2, {113, 42.0 / 113, 8.0 / 113});
+  }
 }
 
 }  // namespace

@@ -5,7 +5,7 @@
 # Reads its inputs through the modules' loaders; writes no files.
 floornav_add_library(eval_studies
   SOURCES vision_study.cc planning_study.cc calibration_study.cc acceptance_study.cc
-          localization_study.cc exploration_study.cc suite.cc
+          localization_study.cc log_localization_study.cc exploration_study.cc suite.cc
   DEPS floornav_eval floornav_vision floornav_camera floornav_planning floornav_core_io
        floornav_localization_testing
        opencv_calib3d opencv_imgcodecs nlohmann_json::nlohmann_json)

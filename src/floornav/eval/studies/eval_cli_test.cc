@@ -29,6 +29,17 @@ TEST(EvalCliTest, QuickSuiteWritesBothSplitsAndEveryStudy) {
       EXPECT_FALSE(j["studies"][study][split].empty()) << study << " " << split;
     }
   }
+  // The real laser logs: each log's rows on both splits, with the same conditions.
+  for (const char* split : {"tune", "validation"}) {
+    int log_rows = 0;
+    for (const auto& m : j["studies"]["localization"][split]) {
+      if (m["metric"] != "log stretches right") continue;
+      const std::string c = m["conditions"];
+      EXPECT_NE(c.find("raw odometry local maps, corrected-log map"), std::string::npos) << c;
+      ++log_rows;
+    }
+    EXPECT_EQ(log_rows, 4) << split << ": intel and aces, two profiles";
+  }
   ASSERT_TRUE(j["studies"].contains("calibration"));
   EXPECT_FALSE(j["studies"]["calibration"]["once"].empty());
   const std::string md = testing::ReadTextFile((out / "results.md").string());

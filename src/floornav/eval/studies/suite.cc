@@ -12,6 +12,7 @@
 #include "floornav/eval/studies/calibration_study.h"
 #include "floornav/eval/studies/exploration_study.h"
 #include "floornav/eval/studies/localization_study.h"
+#include "floornav/eval/studies/log_localization_study.h"
 #include "floornav/eval/studies/planning_study.h"
 #include "floornav/eval/studies/vision_study.h"
 
@@ -27,6 +28,10 @@ constexpr int kFullAcceptanceGoals = 20;
 // Map windows per map: the quick suite's slice (totals only) and the full study.
 constexpr int kQuickLocalizationWindows = 2;
 constexpr int kFullLocalizationWindows = 20;
+// Stretches of the real logs per log: the quick suite's few, and the full study's step between
+// stretch starts (in corrected scans).
+constexpr int kQuickLogStretches = 4;
+constexpr int kFullLogStretchStep = 2;
 // The quick suite explores the split's first world for this share of its time limit.
 constexpr double kQuickExplorationLimitScale = 0.05;
 
@@ -130,6 +135,18 @@ Expected<SuiteResults> RunSuite(const SuiteOptions& o, const Splits& splits,
       return RunLocalizationStudy(in, progress);
     });
     if (!ran_localization) return tl::unexpected(ran_localization.error());
+    auto ran_logs = runner.Run("localization (logs)", split, [&] {
+      LogLocalizationStudyInputs in;
+      in.data_dir = o.data_dir;
+      for (const auto& [log, halves] : splits.logs) {
+        for (const auto& half : halves.Get(split)) in.logs.push_back({log, half});
+      }
+      in.profiles = {"paper", "likelihood"};
+      in.step = o.quick ? 1 : kFullLogStretchStep;
+      in.max_stretches = o.quick ? kQuickLogStretches : 0;
+      return RunLogLocalizationStudy(in, progress);
+    });
+    if (!ran_logs) return tl::unexpected(ran_logs.error());
   }
   for (const auto& split : o.splits) {
     auto ran_exploration = runner.Run("exploration", split, [&] {
