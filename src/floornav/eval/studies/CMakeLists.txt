@@ -1,6 +1,6 @@
 # The accuracy studies of `floornav eval` on the fixed splits (vision per profile, planning
-# exactness, calibration on real photos, acceptance per world, localization on map windows,
-# exploration coverage per world) and
+# exactness, calibration on real photos, acceptance per world, localization on map windows and
+# on the real laser logs, exploration coverage per world) and
 # the suite that runs them.
 # Reads its inputs through the modules' loaders; writes no files.
 floornav_add_library(eval_studies
