@@ -185,6 +185,23 @@ TEST(LocalizationLogTest, PairingRefusesLogsThatDoNotPairUp) {
       << none.error().message;
 }
 
+TEST(LocalizationLogTest, StretchSelectionTakesEveryStepThenSpreadsEvenly) {
+  const std::vector<std::size_t> starts = {10, 11, 12, 13, 14, 15, 16, 17, 18, 19};
+  EXPECT_EQ(testing::SelectStretches(starts, 3, 0), (std::vector<std::size_t>{10, 13, 16, 19}));
+  EXPECT_EQ(testing::SelectStretches(starts, 1, 2), (std::vector<std::size_t>{12, 17}));
+  EXPECT_EQ(testing::SelectStretches(starts, 2, 10),
+            (std::vector<std::size_t>{10, 12, 14, 16, 18}));
+  EXPECT_TRUE(testing::SelectStretches({}, 1, 4).empty());
+}
+
+TEST(LocalizationLogTest, LogHalvesHaveTheSplitFilesNames) {
+  EXPECT_EQ(testing::ParseLogHalf("first_half").value(), testing::LogHalf::kFirst);
+  EXPECT_EQ(testing::ParseLogHalf("second_half").value(), testing::LogHalf::kSecond);
+  auto bad = testing::ParseLogHalf("last_half");
+  ASSERT_FALSE(bad);
+  EXPECT_EQ(bad.error().code, ErrorCode::kInvalidArgument);
+}
+
 Expected<testing::PairedLog> LoadLog(const std::string& name) {
   return testing::LoadPairedLog(
       ::floornav::testing::DataPath("logs/raw/" + name + ".frombag.log.gz").string(),

@@ -41,12 +41,23 @@ int FindNear(const LaserScan& scan, const std::vector<LaserScan>& raw,
   return best;
 }
 
-// The first raw scan identical to `scan`, searched through the whole log; -1 if none.
+// The raw scan closest to `scan` (smallest largest beam difference) among those identical to it
+// within tolerance_m, searched through the whole log; -1 if none.
 int FindAnywhere(const LaserScan& scan, const std::vector<LaserScan>& raw, double tolerance_m) {
+  int best = -1;
+  double best_difference = 0;
   for (std::size_t i = 0; i < raw.size(); ++i) {
-    if (SameRanges(scan.ranges_m, raw[i].ranges_m, tolerance_m)) return static_cast<int>(i);
+    if (!SameRanges(scan.ranges_m, raw[i].ranges_m, tolerance_m)) continue;
+    double difference = 0;
+    for (std::size_t k = 0; k < scan.ranges_m.size(); ++k) {
+      difference = std::max(difference, std::abs(scan.ranges_m[k] - raw[i].ranges_m[k]));
+    }
+    if (best < 0 || difference < best_difference) {
+      best = static_cast<int>(i);
+      best_difference = difference;
+    }
   }
-  return -1;
+  return best;
 }
 
 // Halfway between the raw log's earliest and latest timestamps.
@@ -162,8 +173,6 @@ LogTrial MakeRawLogTrial(const PairedLog& log, std::size_t first, const StretchO
   trial.T_global_local = log.corrected[first].laser_pose;
   trial.local =
       BuildLocalMap(log.raw, a, b + 1, log.raw[a].laser_pose, o.resolution_m, o.max_range_m);
-  trial.raw_scans = b - a + 1;
-  trial.duration_s = log.raw[b].timestamp_s - log.raw[a].timestamp_s;
   return trial;
 }
 

@@ -31,6 +31,14 @@ struct PairingOptions {
   double min_paired_fraction = 0.95;
 };
 
+template <class V>
+void VisitFields(PairingOptions& o, V& v) {
+  v("range_tolerance_m", o.range_tolerance_m);
+  v("search_window_s", o.search_window_s);
+  v("clock_search_scans", o.clock_search_scans);
+  v("min_paired_fraction", o.min_paired_fraction);
+}
+
 struct ScanPairing {
   std::vector<int> raw_index;  // per corrected scan: its raw scan, or -1 when none was found
   double clock_offset_s = 0;   // raw time - corrected time, from the first pair
@@ -41,11 +49,12 @@ struct ScanPairing {
 bool SameRanges(const std::vector<double>& a, const std::vector<double>& b, double tolerance_m);
 
 // Pairs every corrected scan with its raw scan: the first corrected scan (of the first
-// clock_search_scans) found anywhere in the raw log fixes the clock offset, then each corrected
-// scan is searched near its expected raw time (the nearest identical scan wins). The raw scans
-// stay in the log's order (stretches follow it); their timestamps need not be sorted.
-// kInvalidArgument when a log is empty, no scan pairs up to align the clocks,
-// or fewer than min_paired_fraction of the corrected scans pair up (the message says how many).
+// clock_search_scans) found anywhere in the raw log (its closest raw scan) fixes the clock
+// offset, then each corrected scan is searched near its expected raw time (the nearest
+// identical scan wins). The raw scans stay in the log's order (stretches follow it); their
+// timestamps need not be sorted. kInvalidArgument when a log is empty, no scan pairs up to
+// align the clocks, or fewer than min_paired_fraction of the corrected scans pair up (the
+// message says how many).
 Expected<ScanPairing> PairScans(const std::vector<LaserScan>& corrected,
                                 const std::vector<LaserScan>& raw, const PairingOptions& options);
 
@@ -70,6 +79,13 @@ struct StretchOptions {
   double max_range_m = 12.0;  // longer ranges are no return (BuildLocalMap)
 };
 
+template <class V>
+void VisitFields(StretchOptions& o, V& v) {
+  v("corrected_scans", o.corrected_scans);
+  v("resolution_m", o.resolution_m);
+  v("max_range_m", o.max_range_m);
+}
+
 // The halves of a log in time: the midpoint of the raw log's earliest and latest timestamps splits
 // it; a stretch belongs to a half when its first and last raw scans do (stretches across it to
 // neither).
@@ -86,8 +102,6 @@ std::vector<std::size_t> StretchStarts(const PairedLog& log, const StretchOption
 struct LogTrial {
   Pose2 T_global_local;  // the truth: the corrected pose of the stretch's first scan
   mapping::OccupancyGrid local;
-  int raw_scans = 0;        // raw scans integrated
-  double duration_s = 0.0;  // raw time from the stretch's first scan to its last
 };
 
 // The local map of the stretch starting at corrected scan `first` (one of StretchStarts), drawn
