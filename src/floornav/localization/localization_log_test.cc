@@ -249,19 +249,22 @@ testing::LogTally RunRawValidation(const std::string& name, int step) {
   const testing::LogTally& t = tallies->front();
   std::printf(
       "%s raw log, validation half, every %d-th stretch: %d trials, right %.1f%%, "
-      "confidently wrong %.1f%%, not localized or ambiguous %.1f%%\n",
+      "confidently wrong %.1f%% (far %.1f%%), not localized or ambiguous %.1f%%\n",
       name.c_str(), step, t.trials, 100.0 * t.right / std::max(1, t.trials),
-      100.0 * t.wrong / std::max(1, t.trials), 100.0 * t.unsure() / std::max(1, t.trials));
+      100.0 * t.wrong / std::max(1, t.trials), 100.0 * t.wrong_far / std::max(1, t.trials),
+      100.0 * t.unsure() / std::max(1, t.trials));
   return t;
 }
 
 // A validation figure as measured (the same stretches as `floornav eval --suite full` without
 // the sanitizers, every 10th or 5th under them): the right falling more than 3 points, or the
-// confidently wrong rising more than 3 points, fails (two trials under the sanitizers).
+// confidently wrong (all, or far) rising more than 3 points, fails (two trials under the
+// sanitizers).
 struct RawLogExpectation {
   int trials;
   double right;
   double wrong;
+  double wrong_far;  // of the wrong, those beyond LogTally::kFarM or kFarDeg
 };
 
 void ExpectRawLogFigure(const std::string& name, int step, const RawLogExpectation& e) {
@@ -269,6 +272,7 @@ void ExpectRawLogFigure(const std::string& name, int step, const RawLogExpectati
   ASSERT_EQ(t.trials, e.trials);
   EXPECT_GE(static_cast<double>(t.right) / t.trials, e.right - 0.03);
   EXPECT_LE(static_cast<double>(t.wrong) / t.trials, e.wrong + 0.03);
+  EXPECT_LE(static_cast<double>(t.wrong_far) / t.trials, e.wrong_far + 0.03);
 }
 
 TEST(LocalizationLogTest, RawLogIntelValidationHalf) {
@@ -276,9 +280,9 @@ TEST(LocalizationLogTest, RawLogIntelValidationHalf) {
   FLOORNAV_REQUIRE_DATA("logs/corrected/intel-corrected.log.gz");
   FLOORNAV_REQUIRE_DATA("maps/derived_intel/intel.yaml");
   if (Sanitized()) {
-    ExpectRawLogFigure("intel", 10, {47, 11.0 / 47, 27.0 / 47});
+    ExpectRawLogFigure("intel", 10, {47, 11.0 / 47, 27.0 / 47, 6.0 / 47});
   } else {
-    ExpectRawLogFigure("intel", 2, {232, 58.0 / 232, 105.0 / 232});
+    ExpectRawLogFigure("intel", 2, {232, 58.0 / 232, 105.0 / 232, 25.0 / 232});
   }
 }
 
@@ -287,9 +291,9 @@ TEST(LocalizationLogTest, RawLogAcesValidationHalf) {
   FLOORNAV_REQUIRE_DATA("logs/corrected/aces-corrected.log.gz");
   FLOORNAV_REQUIRE_DATA("maps/derived_aces/aces.yaml");
   if (Sanitized()) {
-    ExpectRawLogFigure("aces", 5, {46, 14.0 / 46, 8.0 / 46});
+    ExpectRawLogFigure("aces", 5, {46, 14.0 / 46, 8.0 / 46, 3.0 / 46});
   } else {
-    ExpectRawLogFigure("aces", 2, {113, 42.0 / 113, 8.0 / 113});
+    ExpectRawLogFigure("aces", 2, {113, 42.0 / 113, 8.0 / 113, 4.0 / 113});
   }
 }
 

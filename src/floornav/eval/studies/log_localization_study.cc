@@ -27,6 +27,10 @@ void Emit(const std::string& conditions, const loc::testing::LogTally& t,
   out.push_back({"localization", "log stretches right", conditions, t.right / n, t.trials});
   out.push_back(
       {"localization", "log stretches confidently wrong", conditions, t.wrong / n, t.trials});
+  out.push_back({"localization",
+                 fmt::format("log stretches confidently wrong by over {} m or {} deg",
+                             loc::testing::LogTally::kFarM, loc::testing::LogTally::kFarDeg),
+                 conditions, t.wrong_far / n, t.trials});
   out.push_back({"localization", "log stretches not localized or ambiguous", conditions,
                  t.unsure() / n, t.trials});
   out.push_back({"localization", "log stretches median error of the localized (m)", conditions,

@@ -2,9 +2,10 @@
 // the RAW log with its own odometry (localization/testing/log_trials.h) matched against the map
 // built from the SLAM-corrected log (maps/derived_<log>/<log>.yaml), on the half of each log
 // the split names. Per log and localization profile: the fraction of stretches right (localized
-// within 0.15 m and 3 degrees), confidently wrong (localized elsewhere), not localized or
-// ambiguous, and the median position error of the localized ones (0 over 0 items when none
-// is). The measurements are filed under study "localization", metrics "log stretches ...".
+// within 0.15 m and 3 degrees), confidently wrong (localized elsewhere; and of those, how many
+// by over 0.5 m or 10 degrees), not localized or ambiguous, and the median position error of
+// the localized ones (0 over 0 items when none is). The measurements are filed under study
+// "localization", metrics "log stretches ...".
 #pragma once
 
 #include <string>

@@ -207,6 +207,8 @@ Expected<std::vector<LogTally>> RunRawLogTrials(const PairedLog& log,
       ++t.trials;
       t.right += outcome.right;
       t.wrong += outcome.wrong;
+      t.wrong_far += outcome.wrong &&
+                     (outcome.error_m > LogTally::kFarM || outcome.error_deg > LogTally::kFarDeg);
       if (r->status == LocalizationResult::kLocalized)
         t.localized_errors_m.push_back(outcome.error_m);
     }

@@ -115,9 +115,14 @@ std::vector<std::size_t> SelectStretches(const std::vector<std::size_t>& starts,
 // What the matches of a set of stretches came to (right and wrong as Classify says; the rest
 // was not localized or ambiguous).
 struct LogTally {
+  // A confidently wrong pose farther than this from the truth (or turned more) is "far": a
+  // different place, rather than the right place missed by a local map smeared by drift.
+  static constexpr double kFarM = 0.5;
+  static constexpr double kFarDeg = 10.0;
   int trials = 0;
   int right = 0;
   int wrong = 0;
+  int wrong_far = 0;                       // of the wrong, those beyond kFarM or kFarDeg
   std::vector<double> localized_errors_m;  // position error of every localized result
   int unsure() const { return trials - right - wrong; }
 };
