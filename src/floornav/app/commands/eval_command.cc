@@ -124,7 +124,8 @@ FLOORNAV_COMMAND(eval, "eval",
       ->check(CLI::IsMember({"quick", "full"}));
   cmd.add_option("--study", args->studies,
                  "run only this study (repeatable): vision, planning, calibration, acceptance "
-                 "(with the full suite's continuous runs), localization, mission or exploration")
+                 "(with the full suite's continuous runs), localization (map windows and the real "
+                 "laser logs), mission or exploration")
       ->check(CLI::IsMember(std::vector<std::string>(std::begin(eval::studies::kStudyNames),
                                                      std::end(eval::studies::kStudyNames))));
   cmd.add_flag("--merge", args->merge,
