@@ -82,5 +82,25 @@ TEST(SuiteTest, AQuickStudyIsNotMergedIntoAFullTable) {
   EXPECT_FALSE(MergeResults(earlier, fresh, "def5678"));
 }
 
+TEST(SuiteTest, EachStudysSectionListsTheFiguresOfBothSplitsFirst) {
+  SuiteResults r;
+  r.suite = "full";
+  r.splits = {"tune", "validation"};
+  r.measurements = {
+      {"tune", {"mission", "first goal reached", "office", 0.8, 5}},
+      {"tune", {"mission", "first goal reached", "the split's worlds", 0.7, 20}},
+      {"validation", {"mission", "first goal reached", "the split's worlds", 0.6, 15}},
+      {"tune", {"vision", "floor IoU", "default", 0.6, 35}}};
+  const std::string md = ToMarkdown(r, {"abc1234", "s", "d"});
+  const auto mission = md.find("## mission");
+  const auto paired = md.find("| the split's worlds |");
+  const auto single = md.find("| office |");
+  const auto vision = md.find("## vision");
+  ASSERT_NE(mission, std::string::npos) << md;
+  EXPECT_LT(mission, paired);
+  EXPECT_LT(paired, single);
+  EXPECT_LT(single, vision);
+}
+
 }  // namespace
 }  // namespace floornav::eval::studies
