@@ -83,7 +83,7 @@ floornav_add_cli_test(mission_signals_cli_test SOURCES mission_signals_cli_test.
 target_compile_definitions(mission_signals_cli_test PRIVATE
   FLOORNAV_MCAP_TEST_DIR="${CMAKE_BINARY_DIR}/foxglove-mcap")
 floornav_add_cli_test(mission_relocalization_cli_test SOURCES mission_relocalization_cli_test.cc
-  DEPS floornav_core_io nlohmann_json::nlohmann_json LABELS slow)
+  DEPS floornav_core_io nlohmann_json::nlohmann_json LABELS slow DATA_CASES AValidationBuilding)
 # A mission through the P2OS driver and emulator, recorded, then replayed and mapped.
 floornav_add_cli_test(recorded_mission_cli_test SOURCES recorded_mission_cli_test.cc
   DEPS floornav_core_io nlohmann_json::nlohmann_json SLOW_CASES ^RecordedP2osMission[.])

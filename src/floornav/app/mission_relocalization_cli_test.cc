@@ -81,5 +81,37 @@ TEST(MissionRelocalizationCliTest, TheMapOfOneMissionIsTheReferenceOfTheNext) {
   EXPECT_FALSE(std::filesystem::exists(dir.File("third/report.json")));
 }
 
+// The whole mission in a validation building (eval/splits.yaml: uos_avz5floor, seed 1000, as
+// the mission study of `floornav eval` runs it; its random goals): the robot calibrates, reaches
+// its first goal, is carried to a place the built map knows, relocalizes within 0.5 m and reaches
+// the second goal, without a collision.
+TEST(MissionRelocalizationCliTest, AMissionInAValidationBuildingRelocalizesAndReachesBothGoals) {
+  constexpr const char* kMap = "maps/uos_avz5floor/avz5floor_open.yaml";
+  FLOORNAV_REQUIRE_DATA(kMap);
+  if (std::getenv("FLOORNAV_SANITIZED"))
+    GTEST_SKIP() << "a simulated mission in a building: too slow under the sanitizers";
+  floornav::testing::TempDir dir;
+  const std::string out = dir.File("uos");
+  auto r = testing::RunFloornav(FLOORNAV_EXE, "mission --world " +
+                                                  floornav::testing::DataPath(kMap).string() +
+                                                  " --seed 1000 --no-progress --out " + out);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json report = testing::ReadJson(out + "/report.json");
+  EXPECT_EQ(report["total_collisions"].get<int>(), 0);
+  EXPECT_EQ(report["camera_source"].get<std::string>().rfind("calibrated", 0), 0u);
+  const nlohmann::json* first = nullptr;
+  const nlohmann::json* kidnapped = nullptr;
+  for (const auto& p : report["phases"]) {
+    if (p["name"] == "goto") first = &p;
+    if (p["name"] == "kidnapped") kidnapped = &p;
+  }
+  ASSERT_NE(first, nullptr);
+  EXPECT_TRUE((*first)["reached"].get<bool>()) << (*first)["status"];
+  ASSERT_NE(kidnapped, nullptr) << report.dump(2);
+  ASSERT_FALSE((*kidnapped)["localization_error_m"].is_null()) << (*kidnapped)["status"];
+  EXPECT_LT((*kidnapped)["localization_error_m"].get<double>(), 0.5);
+  EXPECT_TRUE((*kidnapped)["reached"].get<bool>()) << (*kidnapped)["status"];
+}
+
 }  // namespace
 }  // namespace floornav::app
