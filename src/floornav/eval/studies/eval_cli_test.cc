@@ -42,7 +42,8 @@ TEST(EvalCliTest, QuickSuiteWritesBothSplitsAndEveryStudy) {
     EXPECT_EQ(log_rows, 4) << split << ": intel and aces, two profiles";
   }
   ASSERT_TRUE(j["studies"].contains("calibration"));
-  EXPECT_FALSE(j["studies"]["calibration"]["once"].empty());
+  EXPECT_FALSE(j["studies"]["calibration"]["once"].empty());        // the real photos
+  EXPECT_FALSE(j["studies"]["calibration"]["validation"].empty());  // in the simulator
   const std::string md = testing::ReadTextFile((out / "results.md").string());
   EXPECT_NE(md.find("| study | metric | conditions | tune | validation |"), std::string::npos);
   EXPECT_NE(md.find("true-pose starts, fresh map per goal, exact camera"), std::string::npos);

@@ -8,6 +8,7 @@
 #include "floornav/core/testing/test_support.h"
 #include "floornav/eval/splits.h"
 #include "floornav/eval/studies/planning_study.h"
+#include "floornav/eval/studies/sim_calibration_study.h"
 #include "floornav/eval/studies/vision_study.h"
 
 namespace floornav::eval::studies {
@@ -19,6 +20,9 @@ constexpr double kValidationIoU = 0.6415;
 // reference lengths (8 decimals), so any excess beyond that is a regression.
 constexpr int kArena2Queries = 929;
 constexpr double kArena2ExcessBound = 1e-6;
+// The simulated calibration in the validation building jsk_eng6_3f on validation seeds: every
+// one succeeds within the mission's limits, with a median floor error of about 6.5 mm.
+constexpr double kJskMedianFloorErrorM = 0.0065;
 
 const Measurement& Find(const std::vector<Measurement>& ms, const std::string& metric,
                         const std::string& conditions) {
@@ -56,6 +60,21 @@ TEST(StudiesDataTest, PlanningExactnessOnAValidationMap) {
   EXPECT_EQ(solved.items, kArena2Queries);
   EXPECT_NEAR(Find(*ms, "mean relative excess", "dao/arena2").value, 0.0, kArena2ExcessBound);
   EXPECT_LE(Find(*ms, "max relative excess", "dao/arena2").value, kArena2ExcessBound);
+}
+
+TEST(StudiesDataTest, SimulatedCalibrationInAValidationBuilding) {
+  FLOORNAV_REQUIRE_DATA("maps/jsk_eng6_3f");
+  SimCalibrationStudyInputs in;
+  in.data_dir = floornav::testing::SharedDataDir().string();
+  in.worlds = {"jsk_eng6_3f"};
+  in.first_seed = 1000;
+  in.seeds = 3;
+  auto ms = RunSimCalibrationStudy(in, RunConfig{});
+  ASSERT_TRUE(ms) << ms.error().ToString();
+  const std::string c = "jsk_eng6_3f, seeds 1000-1002, the 0.21 m square, against the exact camera";
+  EXPECT_EQ(Find(*ms, "simulated: within the mission's limits (5 cm, 2 deg)", c).value, 1.0);
+  EXPECT_NEAR(Find(*ms, "simulated: median floor error (m)", c).value, kJskMedianFloorErrorM,
+              0.0015);
 }
 
 }  // namespace

@@ -15,6 +15,7 @@
 #include "floornav/eval/studies/log_localization_study.h"
 #include "floornav/eval/studies/mission_study.h"
 #include "floornav/eval/studies/planning_study.h"
+#include "floornav/eval/studies/sim_calibration_study.h"
 #include "floornav/eval/studies/vision_study.h"
 
 namespace floornav::eval::studies {
@@ -24,6 +25,9 @@ namespace {
 // one world with two goals per split. The vision study is fast enough to run whole.
 constexpr int kQuickQueriesPerMap = 5;
 constexpr int kQuickCalibrationImages = 3;
+// Simulated calibrations per world (one per seed of the simulator's noise).
+constexpr int kQuickSimCalibrationSeeds = 2;
+constexpr int kFullSimCalibrationSeeds = 10;
 constexpr int kQuickAcceptanceGoals = 2;
 constexpr int kFullAcceptanceGoals = 20;
 // Map windows per map: the quick suite's slice (totals only) and the full study.
@@ -109,6 +113,18 @@ Expected<SuiteResults> RunSuite(const SuiteOptions& o, const Splits& splits,
     return RunCalibrationStudy({o.data_dir, o.quick ? kQuickCalibrationImages : 0}, progress);
   });
   if (!ran_calibration) return tl::unexpected(ran_calibration.error());
+  for (const auto& split : o.splits) {
+    auto ran_sim_calibration = runner.Run("calibration (simulator)", split, [&] {
+      const auto& worlds = splits.worlds.Get(split);
+      SimCalibrationStudyInputs in;
+      in.data_dir = o.data_dir;
+      in.worlds = o.quick && !worlds.empty() ? std::vector<std::string>{worlds.front()} : worlds;
+      in.first_seed = splits.Seeds(split).first;
+      in.seeds = o.quick ? kQuickSimCalibrationSeeds : kFullSimCalibrationSeeds;
+      return RunSimCalibrationStudy(in, o.run, progress);
+    });
+    if (!ran_sim_calibration) return tl::unexpected(ran_sim_calibration.error());
+  }
   for (const auto& split : o.splits) {
     auto ran_acceptance = runner.Run("acceptance", split, [&] {
       const auto& worlds = splits.worlds.Get(split);
