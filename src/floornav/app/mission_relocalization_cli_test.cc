@@ -20,10 +20,11 @@ TEST(MissionRelocalizationCliTest, DemoRobotRelocalizesInTheRoomAndReachesTheSec
     GTEST_SKIP() << "a 300 s simulated mission: too slow under the sanitizers";
   floornav::testing::TempDir dir;
   const std::string out = dir.File("demo");
-  auto r = testing::RunFloornav(FLOORNAV_EXE,
-                                "mission --world office --goal room_se --second-goal room_sw "
-                                "--seed 1 --no-progress --out " +
-                                    out);
+  auto r = testing::RunFloornav(
+      FLOORNAV_EXE,
+      "mission --world office --goal room_se --second-goal room_sw --kidnap-spot known "
+      "--seed 1 --no-progress --out " +
+          out);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const nlohmann::json report = testing::ReadJson(out + "/report.json");
   ASSERT_FALSE(report["kidnap_pose"].is_null()) << report.dump(2);
@@ -46,16 +47,18 @@ TEST(MissionRelocalizationCliTest, TheMapOfOneMissionIsTheReferenceOfTheNext) {
   if (std::getenv("FLOORNAV_SANITIZED"))
     GTEST_SKIP() << "two simulated missions: too slow under the sanitizers";
   floornav::testing::TempDir dir;
-  auto first = testing::RunFloornav(FLOORNAV_EXE,
-                                    "mission --world office --goal room_se --second-goal room_sw "
-                                    "--seed 1 --no-progress --out " +
-                                        dir.File("first"));
+  auto first = testing::RunFloornav(
+      FLOORNAV_EXE,
+      "mission --world office --goal room_se --second-goal room_sw --kidnap-spot known "
+      "--seed 1 --no-progress --out " +
+          dir.File("first"));
   ASSERT_EQ(first.exit_code, 0) << first.err;
   const std::string map = dir.File("first/map.yaml");
-  auto r = testing::RunFloornav(FLOORNAV_EXE,
-                                "mission --world office --goal room_se --second-goal room_sw "
-                                "--seed 1 --no-progress --map " +
-                                    map + " --out " + dir.File("second"));
+  auto r = testing::RunFloornav(
+      FLOORNAV_EXE,
+      "mission --world office --goal room_se --second-goal room_sw --kidnap-spot known "
+      "--seed 1 --no-progress --map " +
+          map + " --out " + dir.File("second"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const nlohmann::json report = testing::ReadJson(dir.File("second/report.json"));
   EXPECT_NE(report["notes"].dump().find("the navigator had the map " + map), std::string::npos)
@@ -92,9 +95,9 @@ TEST(MissionRelocalizationCliTest, AMissionInAValidationBuildingRelocalizesAndRe
     GTEST_SKIP() << "a simulated mission in a building: too slow under the sanitizers";
   floornav::testing::TempDir dir;
   const std::string out = dir.File("uos");
-  auto r = testing::RunFloornav(FLOORNAV_EXE, "mission --world " +
-                                                  floornav::testing::DataPath(kMap).string() +
-                                                  " --seed 1000 --no-progress --out " + out);
+  auto r = testing::RunFloornav(FLOORNAV_EXE,
+                                "mission --world " + floornav::testing::DataPath(kMap).string() +
+                                    " --seed 1000 --kidnap-spot known --no-progress --out " + out);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const nlohmann::json report = testing::ReadJson(out + "/report.json");
   EXPECT_EQ(report["total_collisions"].get<int>(), 0);

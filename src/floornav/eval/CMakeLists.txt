@@ -28,7 +28,7 @@ floornav_add_test(ground_truth_test DEPS floornav_eval)
 # `floornav mission --explore` end to end on a validation building: coverage against the truth.
 floornav_add_cli_test(exploration_cli_test SOURCES exploration_cli_test.cc
   DEPS floornav_app floornav_core_io nlohmann_json::nlohmann_json
-  DATA_CASES TheFrontierStrategy
+  DATA_CASES TheFrontierStrategy AFailedCalibration
   SLOW_CASES TheFrontierStrategyMapsAValidationBuilding)
 # The real robot's mission against the P2OS emulator: link dropouts ridden through or ending it.
 floornav_add_test(robot_mission_test DEPS floornav_eval)

@@ -51,6 +51,15 @@ Expected<camera::FloorCamera> ChooseCamera(const std::optional<std::string>& cam
     if (check.median_error_m <= limits.max_error_m &&
         std::abs(check.alpha_error_deg) <= limits.max_alpha_error_deg)
       return calibration->file.camera;
+    if (!limits.exact_fallback) {
+      report.notes.push_back(fmt::format(
+          "the simulated calibration misses its limits against the true camera (median floor "
+          "error {:.3f} m, alpha error {:.1f} deg; limits {:.3f} m, {:.1f} deg): the mission "
+          "uses it all the same (--exact-camera-fallback would use the exact camera)",
+          check.median_error_m, check.alpha_error_deg, limits.max_error_m,
+          limits.max_alpha_error_deg));
+      return calibration->file.camera;
+    }
     report.notes.push_back(fmt::format(
         "the simulated calibration was rejected against the true camera (median floor error "
         "{:.3f} m, alpha error {:.1f} deg; limits {:.3f} m, {:.1f} deg): the mission used the "
@@ -58,6 +67,11 @@ Expected<camera::FloorCamera> ChooseCamera(const std::optional<std::string>& cam
         check.median_error_m, check.alpha_error_deg, limits.max_error_m,
         limits.max_alpha_error_deg));
     report.calibration["used"] = false;
+  } else if (!limits.exact_fallback) {
+    return tl::unexpected(
+        Annotate(calibration.error(),
+                 "the calibration in the simulator failed (--exact-camera-fallback runs the "
+                 "mission on the simulator's exact camera instead)"));
   } else {
     report.notes.push_back("calibration in the simulator failed (" + calibration.error().message +
                            "): the mission used the exact simulated camera instead");

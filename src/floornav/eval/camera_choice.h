@@ -22,15 +22,19 @@ struct CameraChoiceReport {
 };
 
 struct CameraChoiceLimits {
-  // A simulated calibration worse than this against the true camera is replaced by the exact
-  // camera (a wrong camera warps the map and the phases would test nothing else).
+  // A simulated calibration worse than this against the true camera is reported as such.
   double max_error_m = 0.05;
   double max_alpha_error_deg = 2.0;
+  // When the procedure fails or misses the limits: true, the exact simulated camera is used
+  // instead (said in the report); false, a failure is an error and a calibration outside the
+  // limits is used as it is, with its error in the report (a real robot has nothing else).
+  bool exact_fallback = true;
 };
 
 // A camera file when given (kNotFound, kParse from loading it); else the calibration procedure
-// in the simulator (CalibrateInSimulator) when it succeeds within the limits; else, said in the
-// report, the exact simulated camera.
+// in the simulator (CalibrateInSimulator): within the limits its camera; otherwise as
+// CameraChoiceLimits::exact_fallback says (the failed procedure's error when there is no
+// fallback).
 Expected<camera::FloorCamera> ChooseCamera(const std::optional<std::string>& camera_file,
                                            const CameraChoiceLimits& limits,
                                            const sim::World& world,

@@ -28,7 +28,8 @@ nlohmann::json Explore(double timeout_s) {
   floornav::testing::TempDir dir;
   const std::string out = dir.File("explore");
   auto r = RunFloornav(FLOORNAV_EXE,
-                       "mission --no-progress --explore --no-kidnap --seed 1000 " +
+                       "mission --no-progress --explore --no-kidnap --seed 1000 "
+                       "--exact-camera-fallback " +
                            std::string("--world ") + floornav::testing::DataPath(kMap).string() +
                            " --timeout " + std::to_string(timeout_s) + " --out " + out);
   EXPECT_EQ(r.exit_code, 0) << r.err;
@@ -76,6 +77,22 @@ TEST(ExplorationCliTest, TheFrontierStrategyMapsAValidationBuilding) {
   EXPECT_GT(e["coverage"].get<double>(), 0.39);
   EXPECT_GT(e["distance_m"].get<double>(), 50.0);
   EXPECT_LT(e["distance_per_m2"].get<double>(), 1.5);
+}
+
+// As a real robot, a mission whose calibration fails stops with that error (this building's
+// square lacks contrast for the simulated calibration) unless it is told to use the exact camera.
+TEST(ExplorationCliTest, AFailedCalibrationEndsTheMissionWithoutTheFallback) {
+  FLOORNAV_REQUIRE_DATA(kMap);
+  floornav::testing::TempDir dir;
+  const std::string out = dir.File("explore");
+  auto r = RunFloornav(FLOORNAV_EXE,
+                       "mission --no-progress --explore --no-kidnap --seed 1000 "
+                       "--timeout 5 --world " +
+                           floornav::testing::DataPath(kMap).string() + " --out " + out);
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.err.find("calibration in the simulator failed"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--exact-camera-fallback"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(out + "/report.json"));
 }
 
 }  // namespace

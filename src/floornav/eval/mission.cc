@@ -379,7 +379,8 @@ Expected<MissionRun> RunMission(const MissionOptions& options, const RunConfig& 
   CameraChoiceReport camera_report;
   auto camera =
       ChooseCamera(options.camera_file,
-                   {options.max_calibration_error_m, options.max_calibration_alpha_error_deg},
+                   {options.max_calibration_error_m, options.max_calibration_alpha_error_deg,
+                    options.exact_camera_fallback},
                    *world, config.sim, config.camera, camera_report);
   if (!camera) return tl::unexpected(camera.error());
   run.report.camera_source = camera_report.source;

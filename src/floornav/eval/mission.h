@@ -3,9 +3,9 @@
 //   1. calibration: the camera is calibrated in the simulator with the square (phase 1 and 2),
 //      unless a camera file is given (the report says which camera was used);
 //   2. go to the goal (or explore), mapping, replanning and stopping for the walking person;
-//   3. kidnapped: the robot surveys the room it reached, is carried to a pose the built map
-//      knows, builds a fresh local map, localizes against the map built so far and reaches a
-//      second goal.
+//   3. kidnapped: the robot surveys the room it reached, is carried to another place (any
+//      reachable one, or one the built map knows: MissionOptions::kidnap_spot), builds a fresh
+//      local map, localizes against the map built so far and reaches a second goal.
 // With MissionOptions::reference_map the navigator has that map as its reference from phase 2
 // on, and phase 3 chooses the spot with it and relocalizes in it instead of the built map.
 //

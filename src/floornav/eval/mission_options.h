@@ -29,11 +29,11 @@ struct MissionOptions {
   // the map it built; the kidnapping spot is one this map knows.
   std::string reference_map;
   bool kidnap = true;  // run phase 3
-  // Where phase 3 carries the robot: "known", a place the map it relocalizes in knows well
-  // (the best known of random clear places; the paper's experiment, and a relocalization that
-  // can succeed), or "random", any clear reachable place drawn without looking at that map (a
-  // robot's day: a place it cannot recognise counts as a failure to relocalize).
-  std::string kidnap_spot = "known";
+  // Where phase 3 carries the robot: "random" (the default), any clear reachable place drawn
+  // without looking at the map it relocalizes in (a robot's day: a place it cannot recognise
+  // is a failed or wrong relocalization, reported as such), or "known", a place that map knows
+  // well (the best known of random clear places; the paper's experiment and `make demo`).
+  std::string kidnap_spot = "random";
   // Before the kidnapping, the robot may turn this much in place at the first goal; 0 = none
   // (the default: the pose tracker drifts in heading while the robot turns on the spot and
   // warps the map it is carried into).
@@ -52,10 +52,13 @@ struct MissionOptions {
   // state: the run is the same with or without it.
   double autosave_period_s = 5.0;
   std::uint64_t seed = 1;  // random goals and the kidnapping pose
-  // A simulated calibration worse than this against the true camera is reported and replaced
-  // by the exact camera (a wrong camera warps the map and the phases would test nothing else).
+  // A simulated calibration worse than this against the true camera is reported; with
+  // exact_camera_fallback it is replaced by the exact camera, as is a failed calibration.
+  // Without it (the default, as a real robot) a failed calibration ends the mission with its
+  // error and one outside the limits is used as it is.
   double max_calibration_error_m = 0.05;
   double max_calibration_alpha_error_deg = 2.0;
+  bool exact_camera_fallback = false;
 };
 
 template <class V>
@@ -81,6 +84,7 @@ void VisitFields(MissionOptions& o, V& v) {
   v("seed", o.seed);
   v("max_calibration_error_m", o.max_calibration_error_m);
   v("max_calibration_alpha_error_deg", o.max_calibration_alpha_error_deg);
+  v("exact_camera_fallback", o.exact_camera_fallback);
 }
 
 // kConfig naming the field: periods and timeouts positive, frame_every >= 1, the look-around,

@@ -93,6 +93,7 @@ struct MissionArgs {
   CLI::Option* autosave = nullptr;
   CLI::Option* map = nullptr;
   CLI::Option* kidnap_spot = nullptr;
+  CLI::Option* exact_camera_fallback = nullptr;
 };
 
 // The config's mission options with the given flags applied over them.
@@ -119,6 +120,7 @@ Expected<eval::MissionOptions> ApplyFlags(const MissionArgs& a, eval::MissionOpt
   if (a.autosave->count()) o.autosave_period_s = a.flags.autosave_period_s;
   if (a.map->count()) o.reference_map = a.flags.reference_map;
   if (a.kidnap_spot->count()) o.kidnap_spot = a.flags.kidnap_spot;
+  if (a.exact_camera_fallback->count()) o.exact_camera_fallback = true;
   if (!a.camera.empty()) o.camera_file = a.camera;
   if (a.no_kidnap) o.kidnap = false;
   return o;
@@ -167,6 +169,11 @@ void AddMissionFlags(CLI::App& cmd, MissionArgs& a) {
                          "its pose with it from the start and relocalizes against it after the "
                          "kidnapping");
   cmd.add_flag("--no-kidnap", a.no_kidnap, "skip phase 3 (kidnapping and relocalization)");
+  a.exact_camera_fallback =
+      cmd.add_flag("--exact-camera-fallback", a.flags.exact_camera_fallback,
+                   "simulated robots: when the calibration in the simulator fails or misses its "
+                   "limits, run on the simulator's exact camera instead (default: a failed "
+                   "calibration ends the mission, a poor one is used and reported)");
   a.kidnap_spot = cmd.add_option("--kidnap-spot", a.flags.kidnap_spot,
                                  "where phase 3 carries the robot: known (a place the map it "
                                  "relocalizes in knows well) or random (any clear reachable "

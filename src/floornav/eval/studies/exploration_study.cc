@@ -65,6 +65,7 @@ Expected<std::vector<Measurement>> RunExplorationStudy(const ExplorationStudyInp
       options.phase_timeout_s = limit_s;
       options.autosave_period_s = 0.0;
       options.seed = in.seed;
+      options.exact_camera_fallback = true;  // named in the conditions
       RunConfig run_config = config;
       run_config.nav.explore.strategy = strategy;
       auto run = RunMission(options, run_config, /*show_progress=*/false);

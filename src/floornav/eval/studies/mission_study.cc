@@ -96,6 +96,7 @@ Expected<std::vector<Measurement>> RunMissionStudy(const MissionStudyInputs& in,
           options.second_goal_name = "room_sw";
         }
         options.kidnap_spot = spot;
+        options.exact_camera_fallback = true;  // counted: "missions on the exact camera"
         options.seed = seed;
         options.autosave_period_s = 0.0;
         auto run = RunMission(options, config, /*show_progress=*/false);
