@@ -26,7 +26,7 @@ struct MissionOptions {
   // Non-empty: a ROS map YAML in the world's frame (an explored map: a previous mission's
   // out/map.yaml). The navigator has it as its reference from the start (it plans with it and
   // corrects its pose against it), and after the kidnapping it relocalizes against it instead of
-  // the map it built; the kidnapping spot is one this map knows.
+  // the map it built; with kidnap_spot "known" the kidnapping spot is one this map knows.
   std::string reference_map;
   bool kidnap = true;  // run phase 3
   // Where phase 3 carries the robot: "random" (the default), any clear reachable place drawn
