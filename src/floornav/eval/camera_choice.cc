@@ -25,6 +25,15 @@ nlohmann::json CalibrationJson(const SimCalibrationResult& calibration) {
             {"dy_error_mm", calibration.truth.dy_error_mm}}}};
 }
 
+// "(median floor error ... m, alpha error ... deg; limits ... m, ... deg)" of a calibration that
+// missed its limits.
+std::string MissedLimits(const TruthCheck& check, const CameraChoiceLimits& limits) {
+  return fmt::format(
+      "(median floor error {:.3f} m, alpha error {:.1f} deg; limits {:.3f} m, "
+      "{:.1f} deg)",
+      check.median_error_m, check.alpha_error_deg, limits.max_error_m, limits.max_alpha_error_deg);
+}
+
 }  // namespace
 
 Expected<camera::FloorCamera> ChooseCamera(const std::optional<std::string>& camera_file,
@@ -52,20 +61,16 @@ Expected<camera::FloorCamera> ChooseCamera(const std::optional<std::string>& cam
         std::abs(check.alpha_error_deg) <= limits.max_alpha_error_deg)
       return calibration->file.camera;
     if (!limits.exact_fallback) {
-      report.notes.push_back(fmt::format(
-          "the simulated calibration misses its limits against the true camera (median floor "
-          "error {:.3f} m, alpha error {:.1f} deg; limits {:.3f} m, {:.1f} deg): the mission "
-          "uses it all the same (--exact-camera-fallback would use the exact camera)",
-          check.median_error_m, check.alpha_error_deg, limits.max_error_m,
-          limits.max_alpha_error_deg));
+      report.notes.push_back(
+          "the simulated calibration misses its limits against the true camera " +
+          MissedLimits(check, limits) +
+          ": the mission uses it all the same (--exact-camera-fallback would "
+          "use the exact camera)");
       return calibration->file.camera;
     }
-    report.notes.push_back(fmt::format(
-        "the simulated calibration was rejected against the true camera (median floor error "
-        "{:.3f} m, alpha error {:.1f} deg; limits {:.3f} m, {:.1f} deg): the mission used the "
-        "exact simulated camera instead",
-        check.median_error_m, check.alpha_error_deg, limits.max_error_m,
-        limits.max_alpha_error_deg));
+    report.notes.push_back("the simulated calibration was rejected against the true camera " +
+                           MissedLimits(check, limits) +
+                           ": the mission used the exact simulated camera instead");
     report.calibration["used"] = false;
   } else if (!limits.exact_fallback) {
     return tl::unexpected(

@@ -20,11 +20,28 @@ bool NearPersonLoop(const sim::World& world, Point2 p, double clearance_m) {
 
 namespace {
 
-// Free and clear for the robot at pose in the true map, away from the people's loops.
-bool ClearPlace(const GroundTruth& truth, sim::Simulator& sim, const Pose2& pose) {
-  const Point2 p = pose.translation();
+// Random cell centres of the true map and random headings, as both choices draw them.
+class PlaceDraws {
+ public:
+  explicit PlaceDraws(const mapping::GridGeometry& g)
+      : g_(g),
+        ux_(0, std::max(0, g.width - 1)),
+        uy_(0, std::max(0, g.height - 1)),
+        uyaw_(-kPi, kPi) {}
+  Point2 Cell(std::mt19937_64& rng) { return g_.CellCenter({ux_(rng), uy_(rng)}); }
+  double Yaw(std::mt19937_64& rng) { return uyaw_(rng); }
+
+ private:
+  const mapping::GridGeometry& g_;
+  std::uniform_int_distribution<int> ux_, uy_;
+  std::uniform_real_distribution<double> uyaw_;
+};
+
+// The robot's centre may stand at p: free and outside the grown obstacles in the true map,
+// away from the walking people's loops.
+bool ClearPoint(const GroundTruth& truth, const sim::Simulator& sim, Point2 p) {
   return truth.Free(p) && !truth.planner.CSpace().IsBlocked(p) &&
-         !NearPersonLoop(sim.world(), p, 0.9) && !sim.FootprintCollides(pose);
+         !NearPersonLoop(sim.world(), p, 0.9);
 }
 
 }  // namespace
@@ -32,18 +49,15 @@ bool ClearPlace(const GroundTruth& truth, sim::Simulator& sim, const Pose2& pose
 std::optional<KidnapChoice> PickRandomKidnapPose(std::mt19937_64& rng, const GroundTruth& truth,
                                                  const mapping::OccupancyGrid& built, Point2 from,
                                                  sim::Simulator& sim, double range_m) {
-  const auto& g = truth.grid.geometry();
-  std::uniform_int_distribution<int> ux(0, std::max(0, g.width - 1));
-  std::uniform_int_distribution<int> uy(0, std::max(0, g.height - 1));
-  std::uniform_real_distribution<double> uyaw(-kPi, kPi);
+  PlaceDraws draw(truth.grid.geometry());
   constexpr int kMaxPlanned = 20;  // candidates whose reachability is checked, per tier
   for (double min_d : {3.0, 2.0, 1.0}) {
     int planned = 0;
     for (int i = 0; i < 20000 && planned < kMaxPlanned; ++i) {
-      const Point2 p = g.CellCenter({ux(rng), uy(rng)});
+      const Point2 p = draw.Cell(rng);
       if (Distance(p, from) < min_d) continue;
-      const Pose2 pose{p.x, p.y, uyaw(rng)};
-      if (!ClearPlace(truth, sim, pose)) continue;
+      const Pose2 pose{p.x, p.y, draw.Yaw(rng)};
+      if (!ClearPoint(truth, sim, p) || sim.FootprintCollides(pose)) continue;
       ++planned;
       if (!truth.CheckGoal(p, "kidnapping spot", from)) continue;
       return KidnapChoice{pose, CoverageFrom(truth, built, p, range_m)};
@@ -55,10 +69,7 @@ std::optional<KidnapChoice> PickRandomKidnapPose(std::mt19937_64& rng, const Gro
 std::optional<KidnapChoice> PickKidnapPose(std::mt19937_64& rng, const GroundTruth& truth,
                                            const mapping::OccupancyGrid& built, Point2 from,
                                            sim::Simulator& sim, double range_m) {
-  const auto& g = truth.grid.geometry();
-  std::uniform_int_distribution<int> ux(0, std::max(0, g.width - 1));
-  std::uniform_int_distribution<int> uy(0, std::max(0, g.height - 1));
-  std::uniform_real_distribution<double> uyaw(-kPi, kPi);
+  PlaceDraws draw(truth.grid.geometry());
   constexpr double kMinWallCoverage = 0.7, kMinFreeCoverage = 0.7;
   constexpr double kMinWallRays = 0.4;  // of the rays hit a wall within range
   for (double min_d : {3.0, 2.0, 1.0}) {
@@ -66,13 +77,10 @@ std::optional<KidnapChoice> PickKidnapPose(std::mt19937_64& rng, const GroundTru
     double best_score = -1.0;
     int examined = 0;
     for (int i = 0; i < 20000 && examined < 300; ++i) {
-      const Point2 p = g.CellCenter({ux(rng), uy(rng)});
+      const Point2 p = draw.Cell(rng);
       if (Distance(p, from) < min_d) continue;
-      if (!truth.Free(p)) continue;
-      if (truth.planner.CSpace().IsBlocked(p)) continue;
-      if (built.StateAt(p) != mapping::CellState::kFree) continue;
-      if (NearPersonLoop(sim.world(), p, 0.9)) continue;
-      const Pose2 pose{p.x, p.y, uyaw(rng)};
+      if (!ClearPoint(truth, sim, p) || built.StateAt(p) != mapping::CellState::kFree) continue;
+      const Pose2 pose{p.x, p.y, draw.Yaw(rng)};
       if (sim.FootprintCollides(pose)) continue;
       ++examined;
       const MappedCoverage c = CoverageFrom(truth, built, p, range_m);

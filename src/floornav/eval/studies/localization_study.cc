@@ -74,15 +74,23 @@ Expected<std::vector<Tally>> RunWindows(const mapping::OccupancyGrid& global,
 
 }  // namespace
 
-Expected<std::vector<Measurement>> RunLocalizationStudy(const LocalizationStudyInputs& in,
-                                                        const ProgressFn& progress) {
+Expected<std::vector<loc::LocalizerOptions>> ProfileOptions(
+    const std::vector<std::string>& profiles) {
   std::vector<loc::LocalizerOptions> options;
-  for (const auto& profile : in.profiles) {
+  for (const auto& profile : profiles) {
     loc::LocalizerOptions o;
     o.profile = profile;
     if (auto ok = loc::Validate(o); !ok) return tl::unexpected(ok.error());
     options.push_back(o);
   }
+  return options;
+}
+
+Expected<std::vector<Measurement>> RunLocalizationStudy(const LocalizationStudyInputs& in,
+                                                        const ProgressFn& progress) {
+  auto profile_options = ProfileOptions(in.profiles);
+  if (!profile_options) return tl::unexpected(profile_options.error());
+  const std::vector<loc::LocalizerOptions>& options = *profile_options;
   std::vector<Measurement> out;
   std::vector<Tally> all(in.profiles.size());
   for (std::size_t m = 0; m < in.maps.size(); ++m) {

@@ -10,6 +10,7 @@
 
 #include "floornav/core/error.h"
 #include "floornav/eval/studies/measurement.h"
+#include "floornav/localization/map_matcher.h"
 
 namespace floornav::eval::studies {
 
@@ -25,6 +26,11 @@ struct LocalizationStudyInputs {
   bool validation = false;
   bool per_map = true;  // false: the totals over all maps only
 };
+
+// The localizer's options of each named profile, everything else at its default; the error of
+// the first profile Validate refuses.
+Expected<std::vector<localization::LocalizerOptions>> ProfileOptions(
+    const std::vector<std::string>& profiles);
 
 // Errors: a map folder without a readable map, an unknown profile.
 Expected<std::vector<Measurement>> RunLocalizationStudy(const LocalizationStudyInputs& inputs,

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <filesystem>
 
+#include "floornav/eval/studies/localization_study.h"
 #include "floornav/localization/map_matcher.h"
 #include "floornav/mapping/map_io.h"
 
@@ -41,13 +42,9 @@ void Emit(const std::string& conditions, const loc::testing::LogTally& t,
 
 Expected<std::vector<Measurement>> RunLogLocalizationStudy(const LogLocalizationStudyInputs& in,
                                                            const ProgressFn& progress) {
-  std::vector<loc::LocalizerOptions> options;
-  for (const auto& profile : in.profiles) {
-    loc::LocalizerOptions o;
-    o.profile = profile;
-    if (auto ok = loc::Validate(o); !ok) return tl::unexpected(ok.error());
-    options.push_back(o);
-  }
+  auto profile_options = ProfileOptions(in.profiles);
+  if (!profile_options) return tl::unexpected(profile_options.error());
+  const std::vector<loc::LocalizerOptions>& options = *profile_options;
   std::vector<Measurement> out;
   const fs::path data(in.data_dir);
   for (const auto& item : in.logs) {

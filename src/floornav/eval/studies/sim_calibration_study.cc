@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "floornav/eval/internal/report_json.h"
 #include "floornav/eval/sim_calibration.h"
 #include "floornav/eval/studies/acceptance_study.h"
 #include "floornav/sim/world.h"
@@ -27,12 +28,6 @@ struct Outcomes {
   }
 };
 
-double Median(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
-
 double Max(const std::vector<double>& v) {
   return v.empty() ? 0.0 : *std::max_element(v.begin(), v.end());
 }
@@ -43,12 +38,12 @@ void Emit(const std::string& conditions, const Outcomes& o, std::vector<Measurem
   out.push_back({"calibration", "simulated: succeeded", conditions, o.succeeded / n, o.runs});
   out.push_back({"calibration", "simulated: within the mission's limits (5 cm, 2 deg)", conditions,
                  o.within_limits / n, o.runs});
-  out.push_back(
-      {"calibration", "simulated: median floor error (m)", conditions, Median(o.errors_m), ok});
+  out.push_back({"calibration", "simulated: median floor error (m)", conditions,
+                 internal::Median(o.errors_m), ok});
   out.push_back(
       {"calibration", "simulated: worst floor error (m)", conditions, Max(o.errors_m), ok});
   out.push_back({"calibration", "simulated: median floor-frame heading error (deg)", conditions,
-                 Median(o.alpha_errors_deg), ok});
+                 internal::Median(o.alpha_errors_deg), ok});
 }
 
 }  // namespace

@@ -21,7 +21,7 @@ constexpr double kValidationIoU = 0.6415;
 constexpr int kArena2Queries = 929;
 constexpr double kArena2ExcessBound = 1e-6;
 // The simulated calibration in the validation building jsk_eng6_3f on validation seeds: every
-// one succeeds within the mission's limits, with a median floor error of about 6.5 mm.
+// one succeeds within the mission's limits (docs/results.md has its median floor error).
 constexpr double kJskMedianFloorErrorM = 0.0065;
 
 const Measurement& Find(const std::vector<Measurement>& ms, const std::string& metric,

@@ -98,6 +98,11 @@ Expected<SuiteResults> RunSuite(const SuiteOptions& o, const Splits& splits,
                        fmt::join(kStudyNames, ", "));
   }
   Runner runner(progress, o.studies, results);
+  // The split's worlds; the quick suite's runs take its first only.
+  const auto worlds_of = [&](const std::string& split) {
+    const auto& worlds = splits.worlds.Get(split);
+    return o.quick && !worlds.empty() ? std::vector<std::string>{worlds.front()} : worlds;
+  };
   for (const auto& split : o.splits) {
     auto ran_vision = runner.Run("vision", split, [&] {
       return RunVisionStudy({o.data_dir, splits.hospital_floor.Get(split), {}, o.vision}, progress);
@@ -115,10 +120,9 @@ Expected<SuiteResults> RunSuite(const SuiteOptions& o, const Splits& splits,
   if (!ran_calibration) return tl::unexpected(ran_calibration.error());
   for (const auto& split : o.splits) {
     auto ran_sim_calibration = runner.Run("calibration (simulator)", split, [&] {
-      const auto& worlds = splits.worlds.Get(split);
       SimCalibrationStudyInputs in;
       in.data_dir = o.data_dir;
-      in.worlds = o.quick && !worlds.empty() ? std::vector<std::string>{worlds.front()} : worlds;
+      in.worlds = worlds_of(split);
       in.first_seed = splits.Seeds(split).first;
       in.seeds = o.quick ? kQuickSimCalibrationSeeds : kFullSimCalibrationSeeds;
       return RunSimCalibrationStudy(in, o.run, progress);
@@ -127,10 +131,9 @@ Expected<SuiteResults> RunSuite(const SuiteOptions& o, const Splits& splits,
   }
   for (const auto& split : o.splits) {
     auto ran_acceptance = runner.Run("acceptance", split, [&] {
-      const auto& worlds = splits.worlds.Get(split);
       AcceptanceStudyInputs in;
       in.data_dir = o.data_dir;
-      in.worlds = o.quick && !worlds.empty() ? std::vector<std::string>{worlds.front()} : worlds;
+      in.worlds = worlds_of(split);
       in.goals_per_world = o.quick ? kQuickAcceptanceGoals : kFullAcceptanceGoals;
       in.seed = splits.Seeds(split).first;
       return RunAcceptanceStudy(in, o.run, progress);
@@ -188,10 +191,9 @@ Expected<SuiteResults> RunSuite(const SuiteOptions& o, const Splits& splits,
   }
   for (const auto& split : o.splits) {
     auto ran_exploration = runner.Run("exploration", split, [&] {
-      const auto& worlds = splits.worlds.Get(split);
       ExplorationStudyInputs in;
       in.data_dir = o.data_dir;
-      in.worlds = o.quick && !worlds.empty() ? std::vector<std::string>{worlds.front()} : worlds;
+      in.worlds = worlds_of(split);
       in.seed = splits.Seeds(split).first;
       in.limit_scale = o.quick ? kQuickExplorationLimitScale : 1.0;
       return RunExplorationStudy(in, o.run, progress);
