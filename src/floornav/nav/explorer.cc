@@ -29,6 +29,9 @@ Expected<void> Validate(const ExploreOptions& o) {
   if (o.view_tries < 1) return MakeError(ErrorCode::kConfig, "view_tries must be >= 1");
   if (o.stuck_views < 0) return MakeError(ErrorCode::kConfig, "stuck_views must be >= 0");
   FLOORNAV_NAV_TRY(NonNegative(o.tried_radius_m, "tried_radius_m"));
+  FLOORNAV_NAV_TRY(Positive(o.view_timeout_s, "view_timeout_s"));
+  FLOORNAV_NAV_TRY(NonNegative(o.view_timeout_s_per_m, "view_timeout_s_per_m"));
+  FLOORNAV_NAV_TRY(NonNegative(o.stand_extra_m, "stand_extra_m"));
   FLOORNAV_NAV_TRY(Positive(o.paper_goal_distance_m, "paper_goal_distance_m"));
   FLOORNAV_NAV_TRY(NonNegative(o.max_time_s, "max_time_s"));
   return {};

@@ -55,6 +55,15 @@ struct ExploreOptions {
   // view up and the exploration goes on with another, at most this many times; then the
   // exploration fails as any goal does.
   int stuck_views = 3;
+  // A view not reached within view_timeout_s plus view_timeout_s_per_m per metre of its path
+  // over known floor is given up (not chosen again): a plan that keeps changing between a way
+  // through a narrow place and a long way round through unknown space gets nowhere.
+  double view_timeout_s = 20.0;
+  double view_timeout_s_per_m = 5.0;
+  // How much farther from mapped obstacles a viewpoint stands than the planner's robot with its
+  // safety margin: a robot that arrives facing an obstacle nearer than the sonar's stop distance
+  // is stopped short of the view.
+  double stand_extra_m = 0.25;
   // "paper": the unreachable goal when Explore() is given none, this far ahead of the robot.
   double paper_goal_distance_m = 40.0;
   double max_time_s = 0.0;  // 0 = unlimited; then the exploration ends as reached
@@ -76,6 +85,9 @@ void VisitFields(ExploreOptions& o, V& v) {
   v("view_tries", o.view_tries);
   v("tried_radius_m", o.tried_radius_m);
   v("stuck_views", o.stuck_views);
+  v("view_timeout_s", o.view_timeout_s);
+  v("view_timeout_s_per_m", o.view_timeout_s_per_m);
+  v("stand_extra_m", o.stand_extra_m);
   v("paper_goal_distance_m", o.paper_goal_distance_m);
   v("max_time_s", o.max_time_s);
 }

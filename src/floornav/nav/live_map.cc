@@ -153,6 +153,11 @@ mapping::OccupancyGrid LiveMap::ComposePlanning(const mapping::OccupancyGrid* re
                              replan_.planning_pad_m, grid_options_.resolution_m, 4.0);
 }
 
+mapping::OccupancyGrid LiveMap::WithMarks(Timestamp now) {
+  return ComposePlanningGrid(nullptr, live_.ToOccupancyGrid(), ActiveMarks(now), {}, 0.0,
+                             grid_options_.resolution_m);
+}
+
 mapping::OccupancyGrid LiveMap::Snapshot(const mapping::OccupancyGrid* reference) const {
   const mapping::OccupancyGrid live_grid = live_.ToOccupancyGrid();
   return ComposePlanningGrid(reference, live_grid, {}, {}, 0.0, grid_options_.resolution_m);

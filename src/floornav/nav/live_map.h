@@ -54,6 +54,9 @@ class LiveMap {
   // around `include` by replanning.planning_pad_m, in 4 m chunks.
   mapping::OccupancyGrid ComposePlanning(const mapping::OccupancyGrid* reference,
                                          const std::vector<Point2>& include, Timestamp now);
+  // The live map with the marks still alive at `now` as obstacles, nothing padded: the
+  // explorer weighs its views on it, so it sees what the planner avoids.
+  mapping::OccupancyGrid WithMarks(Timestamp now);
   // The live map merged with the reference map, nothing padded.
   mapping::OccupancyGrid Snapshot(const mapping::OccupancyGrid* reference) const;
 

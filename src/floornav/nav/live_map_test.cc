@@ -55,6 +55,22 @@ TEST(LiveMapTest, MarksArePlannedAsObstaclesUntilTheirLifetimeEnds) {
   EXPECT_NE(later.StateAt(Point2{3.0, 0.0}), CellState::kOccupied);
 }
 
+TEST(LiveMapTest, TheExplorersGridHoldsTheLiveMarksOnTheLiveMap) {
+  ReplanOptions replan;
+  replan.sonar_obstacle_lifetime_s = 5.0;
+  LiveMap map = SonarMap(replan);
+  SeeWall(map, Pose2{}, 4.0);  // free floor along +x, a wall at 4 m
+  map.Mark({{1.0, 0.0}}, Pose2{1.0, 0.0, 0.0}, At(0));
+  const mapping::OccupancyGrid marked = map.WithMarks(At(1));
+  EXPECT_EQ(marked.StateAt(Point2{2.0, 0.0}), CellState::kOccupied);
+  EXPECT_EQ(marked.StateAt(Point2{4.0, 0.0}), CellState::kOccupied);
+  EXPECT_EQ(map.votes().ToOccupancyGrid().StateAt(Point2{2.0, 0.0}), CellState::kFree);
+  // Nothing padded: the grid is the live map's.
+  EXPECT_EQ(marked.geometry().width, map.votes().ToOccupancyGrid().geometry().width);
+  const mapping::OccupancyGrid later = map.WithMarks(At(5));
+  EXPECT_EQ(later.StateAt(Point2{2.0, 0.0}), CellState::kFree);
+}
+
 TEST(LiveMapTest, ForgettingKeepsWhatStandsNearTheRobot) {
   LiveMap map = SonarMap();
   SeeWall(map, Pose2{}, 1.0);

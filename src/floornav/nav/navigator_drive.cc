@@ -180,8 +180,7 @@ bool Navigator::Impl::ExploreStep() {
   if (explorer.Looking(now)) return false;
   if (explorer.LookDone(now)) {
     explorer.EndLook();
-    if (explorer.current())
-      explorer.ViewLooked(live.votes().ToOccupancyGrid(), explorer.current()->pose);
+    if (explorer.current()) explorer.ViewLooked(live.WithMarks(now), explorer.current()->pose);
     explorer.SetCurrent(std::nullopt);
     st.goal.reset();
   }
@@ -189,14 +188,17 @@ bool Navigator::Impl::ExploreStep() {
     bool stale = false;
     if (explorer.CheckDue(now)) {
       explorer.NoteCheck(now);
-      const double gain =
-          explorer.ViewGain(live.votes().ToOccupancyGrid(), explorer.current()->pose);
+      const double gain = explorer.ViewGain(live.WithMarks(now), explorer.current()->pose);
       // Mapped on the way: what is left of it is not worth the drive any more.
       stale = gain < options.explore.min_gain_m2 ||
               gain < options.explore.stale_fraction * explorer.current()->gain_m2;
     }
-    // A recovery (no progress, a failed plan) cleared the path: this view is not reached.
-    const bool lost = replan_requested && !follower.HasPath();
+    // A recovery (no progress, a failed plan) cleared the path, or the view is overdue: it is
+    // not reached.
+    const auto& eo = options.explore;
+    const bool overdue = ToSeconds(now - view_start) >
+                         eo.view_timeout_s + eo.view_timeout_s_per_m * explorer.current()->path_m;
+    const bool lost = (replan_requested && !follower.HasPath()) || overdue;
     if (!stale && !lost) return true;
     if (lost) explorer.ViewUnreachable(explorer.current()->pose);
   }
@@ -227,7 +229,7 @@ bool Navigator::Impl::ExploreStep() {
 ViewReach Navigator::Impl::ViewClearance() const {
   const double half = options.robot_width_m / 2;
   const double squeeze = options.replanning.live_squeeze_margin_m;
-  return {half + options.safety_margin_m,
+  return {half + options.safety_margin_m + options.explore.stand_extra_m,
           half + (squeeze >= 0 ? squeeze : options.safety_margin_m)};
 }
 
@@ -236,7 +238,7 @@ ViewReach Navigator::Impl::ViewClearance() const {
 // the exploration's picture of the map the views were ranked on.
 bool Navigator::Impl::SelectView() {
   if (auto ok = RefreshPlannerMap(); !ok) return false;
-  const mapping::OccupancyGrid grid = live.votes().ToOccupancyGrid();
+  const mapping::OccupancyGrid grid = live.WithMarks(now);
   const std::vector<ExploreView> views =
       explorer.RankViews(grid, ViewClearance(), pose.T_map_base, kFrontierTries);
   const std::vector<Frontier> frontiers = FindFrontiers(grid, options.explore.min_frontier_cells);
@@ -267,6 +269,7 @@ bool Navigator::Impl::PlanToView(const std::vector<ExploreView>& views) {
     st.goal = place;
     st.goal_yaw_rad = v.pose.yaw_rad;
     explorer.SetCurrent(v);
+    view_start = now;
     AdoptPath(result);
     SetStatus(
         fmt::format("exploring: view from ({:.1f}, {:.1f}) at {:.0f} deg, {:.1f} m2 unknown "
@@ -279,7 +282,7 @@ bool Navigator::Impl::PlanToView(const std::vector<ExploreView>& views) {
 
 // Why no view is left, per frontier cluster: published as the exploration's last picture.
 ExploreEnd Navigator::Impl::FinalExploration() {
-  const mapping::OccupancyGrid grid = live.votes().ToOccupancyGrid();
+  const mapping::OccupancyGrid grid = live.WithMarks(now);
   const std::vector<Frontier> frontiers = FindFrontiers(grid, options.explore.min_frontier_cells);
   const std::vector<FrontierFate> fates =
       explorer.FrontierFates(grid, ViewClearance(), pose.T_map_base, frontiers);

@@ -718,6 +718,44 @@ TEST(NavigatorTest, ExploringTheOfficePublishesItsFrontiersAndTheChosenView) {
   EXPECT_EQ(nav.State().exploration, nullptr);
 }
 
+TEST(NavigatorTest, AnOverdueViewIsGivenUp) {
+  // With a half-second budget per view, the first view more than a metre away cannot be
+  // reached in time: it is given up (a viewpoint no plan reached) and another is chosen.
+  sim::SimulatorOptions so;
+  const sim::World world = sim::MakeOfficeWorld();
+  sim::Simulator sim(world, so);
+  NavigatorOptions o = TestOptions();
+  o.explore.view_timeout_s = 0.5;
+  o.explore.view_timeout_s_per_m = 0.0;
+  Navigator nav(sim::TrueFloorCamera(so.camera), o, sim.SonarLayout());
+  nav.Update({sim.Now(), *sim.ReadOdometry(), std::nullopt, std::nullopt});
+  nav.SetPose(sim.TruePose());
+  nav.Explore();
+  std::optional<Point2> far_view;
+  bool given_up = false;
+  for (int i = 0; i < 300 && !given_up; ++i) {
+    SensorInputs in;
+    in.now = sim.Now();
+    in.odometry = *sim.ReadOdometry();
+    in.sonar = *sim.ReadSonar();
+    in.frame = *sim.Capture();
+    const VelocityCommand cmd = nav.Update(in);
+    const NavigatorState st = nav.State();
+    if (st.exploration && st.exploration->view && !far_view && st.exploration->view->path_m > 1.0)
+      far_view = st.exploration->view->pose.translation();
+    if (far_view && st.exploration) {
+      const auto& u = st.exploration->unreachable;
+      given_up =
+          std::any_of(u.begin(), u.end(), [&](Point2 p) { return Distance(p, *far_view) < 1e-9; });
+    }
+    (void)sim.SetVelocity(cmd.linear_mps, cmd.angular_radps);
+    sim.Step(FromSeconds(0.2));
+  }
+  ASSERT_TRUE(far_view.has_value()) << nav.State().status_text;
+  EXPECT_TRUE(given_up) << nav.State().status_text;
+  EXPECT_EQ(nav.State().mode, Mode::kExplore) << nav.State().status_text;
+}
+
 struct TurnResult {
   NavigatorTimings timings;
   double heading_error_rad = 0.0;  // estimate - truth at the end

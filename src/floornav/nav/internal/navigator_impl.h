@@ -73,6 +73,7 @@ struct Navigator::Impl {
   bool replan_requested = false;
   bool first_plan_of_goal = true;
   int plan_failures = 0;
+  Timestamp view_start{0};  // when the frontier view driven to was chosen
   double best_remaining = std::numeric_limits<double>::infinity();
   Timestamp progress_time{0};
   Point2 progress_position;  // where the robot was at progress_time
