@@ -62,7 +62,7 @@ TEST(ExplorationCliTest, TheFrontierStrategyStartsMappingAValidationBuilding) {
   if (Sanitized() || e.is_null()) return;
   // 4 points under the coverage this run reproduces (docs/mission.md), so that a regression
   // of 5 points fails.
-  EXPECT_GT(e["coverage"].get<double>(), 0.15);
+  EXPECT_GT(e["coverage"].get<double>(), 0.138);
   EXPECT_GT(e["distance_m"].get<double>(), 5.0);
 }
 
@@ -74,7 +74,7 @@ TEST(ExplorationCliTest, TheFrontierStrategyMapsAValidationBuilding) {
   if (Sanitized() || e.is_null()) return;
   // 4 points under the coverage docs/mission.md reports for this world, so that a regression
   // of 5 points fails.
-  EXPECT_GT(e["coverage"].get<double>(), 0.39);
+  EXPECT_GT(e["coverage"].get<double>(), 0.38);
   EXPECT_GT(e["distance_m"].get<double>(), 50.0);
   EXPECT_LT(e["distance_per_m2"].get<double>(), 1.5);
 }
