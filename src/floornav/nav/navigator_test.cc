@@ -654,24 +654,36 @@ bool OnTheFrontier(const mapping::OccupancyGrid& map, Point2 p) {
   return false;
 }
 
+// Every sensor of `sim` now: odometry, sonar and a camera frame.
+SensorInputs ReadAllSensors(sim::Simulator& sim) {
+  SensorInputs in;
+  in.now = sim.Now();
+  in.odometry = *sim.ReadOdometry();
+  in.sonar = *sim.ReadSonar();
+  in.frame = *sim.Capture();
+  return in;
+}
+
+// A navigator with options `o` on `sim`'s true camera, told its true pose and exploring.
+Navigator ExploringFromTheTruePose(sim::Simulator& sim, const sim::SimulatorOptions& so,
+                                   const NavigatorOptions& o) {
+  Navigator nav(sim::TrueFloorCamera(so.camera), o, sim.SonarLayout());
+  nav.Update({sim.Now(), *sim.ReadOdometry(), std::nullopt, std::nullopt});
+  nav.SetPose(sim.TruePose());
+  nav.Explore();
+  return nav;
+}
+
 TEST(NavigatorTest, ExploringTheOfficePublishesItsFrontiersAndTheChosenView) {
   sim::SimulatorOptions so;
   const sim::World world = sim::MakeOfficeWorld();
   sim::Simulator sim(world, so);
-  Navigator nav(sim::TrueFloorCamera(so.camera), TestOptions(), sim.SonarLayout());
-  nav.Update({sim.Now(), *sim.ReadOdometry(), std::nullopt, std::nullopt});
-  nav.SetPose(sim.TruePose());
-  nav.Explore();
+  Navigator nav = ExploringFromTheTruePose(sim, so, TestOptions());
   EXPECT_EQ(nav.State().exploration, nullptr);  // nothing chosen yet
   // Explore until the second view is chosen (the picture is rebuilt then), at most 60 s.
   std::shared_ptr<const ExplorePicture> first, pic;
   for (int i = 0; i < 300; ++i) {
-    SensorInputs in;
-    in.now = sim.Now();
-    in.odometry = *sim.ReadOdometry();
-    in.sonar = *sim.ReadSonar();
-    in.frame = *sim.Capture();
-    const VelocityCommand cmd = nav.Update(in);
+    const VelocityCommand cmd = nav.Update(ReadAllSensors(sim));
     const NavigatorState st = nav.State();
     if (st.exploration && st.exploration->view) {
       if (!first) first = st.exploration;
@@ -727,19 +739,11 @@ TEST(NavigatorTest, AnOverdueViewIsGivenUp) {
   NavigatorOptions o = TestOptions();
   o.explore.view_timeout_s = 0.5;
   o.explore.view_timeout_s_per_m = 0.0;
-  Navigator nav(sim::TrueFloorCamera(so.camera), o, sim.SonarLayout());
-  nav.Update({sim.Now(), *sim.ReadOdometry(), std::nullopt, std::nullopt});
-  nav.SetPose(sim.TruePose());
-  nav.Explore();
+  Navigator nav = ExploringFromTheTruePose(sim, so, o);
   std::optional<Point2> far_view;
   bool given_up = false;
   for (int i = 0; i < 300 && !given_up; ++i) {
-    SensorInputs in;
-    in.now = sim.Now();
-    in.odometry = *sim.ReadOdometry();
-    in.sonar = *sim.ReadSonar();
-    in.frame = *sim.Capture();
-    const VelocityCommand cmd = nav.Update(in);
+    const VelocityCommand cmd = nav.Update(ReadAllSensors(sim));
     const NavigatorState st = nav.State();
     if (st.exploration && st.exploration->view && !far_view && st.exploration->view->path_m > 1.0)
       far_view = st.exploration->view->pose.translation();
@@ -784,12 +788,8 @@ TurnResult TurnInTheOffice(const NavigatorOptions& o, double rate, int frames,
   nav.SetPose(sim.TruePose());
   if (true_map_as_reference) nav.SetReferenceMap(sim::RasterizeWorld(world, 0.05));
   for (int i = 0; i < frames; ++i) {
-    SensorInputs in;
-    in.now = sim.Now();
-    in.odometry = *sim.ReadOdometry();
+    SensorInputs in = ReadAllSensors(sim);
     in.odometry.angular_radps = rate;
-    in.sonar = *sim.ReadSonar();
-    in.frame = *sim.Capture();
     nav.Update(in);
     (void)sim.SetVelocity(0.0, rate);
     sim.Step(FromSeconds(0.2));
