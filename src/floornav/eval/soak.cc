@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include "floornav/eval/acceptance.h"
@@ -34,6 +35,14 @@ void AddMission(SoakReport& r, const SoakMission& m) {
 Expected<void> Validate(const SoakOptions& o) {
   if (o.missions < 1)
     return MakeError(ErrorCode::kConfig, "missions must be at least 1, got {}", o.missions);
+  if (o.first_mission < 1) {
+    return MakeError(ErrorCode::kConfig, "first_mission must be at least 1, got {}",
+                     o.first_mission);
+  }
+  if (o.missions > std::numeric_limits<int>::max() - o.first_mission) {
+    return MakeError(ErrorCode::kConfig, "first_mission + missions must be below {}, got {} + {}",
+                     std::numeric_limits<int>::max(), o.first_mission, o.missions);
+  }
   if (o.worlds.empty()) return MakeError(ErrorCode::kConfig, "worlds must not be empty");
   if (o.goals_per_mission < 1) {
     return MakeError(ErrorCode::kConfig, "goals_per_mission must be at least 1, got {}",
@@ -61,10 +70,11 @@ Expected<SoakReport> RunSoak(const SoakOptions& options, const RunConfig& config
     return MakeError(ErrorCode::kInvalidArgument, "the soak needs a resident-memory probe");
   SoakReport report;
   std::mt19937_64 rng(options.seed);
-  for (int number = 1; number <= options.missions; ++number) {
+  for (int skipped = 1; skipped < options.first_mission; ++skipped) MissionOptionsFor(options, rng);
+  for (int run_index = 1; run_index <= options.missions; ++run_index) {
     const AcceptanceOptions a = MissionOptionsFor(options, rng);
     SoakMission m;
-    m.number = number;
+    m.number = options.first_mission + run_index - 1;
     m.world = a.worlds.front();
     m.seed = a.seed;
     m.goals = a.goals_per_world;
@@ -76,7 +86,7 @@ Expected<SoakReport> RunSoak(const SoakOptions& options, const RunConfig& config
       m.error = run.error().ToString();
     }
     m.resident_mb = hooks.resident_mb();
-    if (number == options.warmup_missions || (options.warmup_missions == 0 && number == 1))
+    if (run_index == options.warmup_missions || (options.warmup_missions == 0 && run_index == 1))
       report.baseline_resident_mb = m.resident_mb;
     AddMission(report, m);
     if (hooks.mission_done) hooks.mission_done(m);

@@ -21,6 +21,9 @@ namespace floornav::eval {
 struct SoakOptions {
   int missions = 1000;
   std::uint64_t seed = 1;  // chooses each mission's world and its goals' seed
+  // The number of this run's first mission (1-based): a run from k repeats missions k,
+  // k+1, ... of the soak with the same seed, so a long soak can be split over processes.
+  int first_mission = 1;
   // Worlds to draw from ("office", world YAMLs, ROS map YAMLs); must not be empty.
   std::vector<std::string> worlds;
   int goals_per_mission = 2;
@@ -35,6 +38,7 @@ template <class V>
 void VisitFields(SoakOptions& o, V& v) {
   v("missions", o.missions);
   v("seed", o.seed);
+  v("first_mission", o.first_mission);
   v("worlds", o.worlds);
   v("goals_per_mission", o.goals_per_mission);
   v("goal_timeout_s", o.goal_timeout_s);
@@ -42,12 +46,12 @@ void VisitFields(SoakOptions& o, V& v) {
   v("max_memory_growth", o.max_memory_growth);
 }
 
-// kConfig naming the field: at least one mission and one world, goals >= 1, a positive
-// timeout, warm-up in 0..missions-1, growth >= 0.
+// kConfig naming the field: at least one mission and one world, first_mission >= 1, goals >= 1, a
+// positive timeout, warm-up in 0..missions-1, growth >= 0.
 Expected<void> Validate(const SoakOptions& o);
 
 struct SoakMission {
-  int number = 0;  // 1-based
+  int number = 0;  // 1-based, in the whole soak (first_mission for a run's first)
   std::string world;
   std::uint64_t seed = 0;
   int goals = 0;

@@ -28,6 +28,9 @@ TEST(SoakTest, OptionsAreChecked) {
   o = TwoShortMissions();
   o.max_memory_growth = -1;
   EXPECT_THAT(Validate(o).error().message, HasSubstr("max_memory_growth"));
+  o = TwoShortMissions();
+  o.first_mission = 0;
+  EXPECT_THAT(Validate(o).error().message, HasSubstr("first_mission"));
   EXPECT_FALSE(RunSoak(TwoShortMissions(), RunConfig{}, SoakHooks{}));  // no memory probe
 }
 
@@ -57,6 +60,21 @@ TEST(SoakTest, TwoMissionsRunAndMemoryGrowthIsJudged) {
   EXPECT_FALSE(grew.passed);
   EXPECT_THAT(Summary(grew), HasSubstr("soak FAILED"));
   EXPECT_EQ(ToJson(grew)["runs"].size(), 2u);
+
+  // A run from mission 2 repeats the soak's mission 2: a long soak splits over processes.
+  SoakOptions second = TwoShortMissions();
+  second.first_mission = 2;
+  second.missions = 1;
+  second.warmup_missions = 0;
+  SoakHooks hooks;
+  hooks.resident_mb = [] { return 100.0; };
+  auto rerun = RunSoak(second, RunConfig{}, hooks);
+  ASSERT_TRUE(rerun) << rerun.error().ToString();
+  ASSERT_EQ(rerun->missions.size(), 1u);
+  EXPECT_EQ(rerun->missions[0].number, 2);
+  EXPECT_EQ(rerun->missions[0].world, grew.missions[1].world);
+  EXPECT_EQ(rerun->missions[0].seed, grew.missions[1].seed);
+  EXPECT_EQ(rerun->missions[0].reached, grew.missions[1].reached);
 }
 
 }  // namespace

@@ -1,5 +1,5 @@
-// floornav soak [--missions N] [--seed S] [--world W]... [--goals N] [--out DIR]
-// The long soak (eval/soak.h): many short missions in one process; writes DIR/soak.json and
+// floornav soak [--missions N] [--seed S] [--first-mission K] [--world W]... [--goals N] [--out
+// DIR] The long soak (eval/soak.h): many short missions in one process; writes DIR/soak.json and
 // fails (exit 1) when a mission ended in an error or resident memory grew more than allowed.
 // Progress goes to stderr, one line per mission.
 #include <unistd.h>
@@ -70,11 +70,11 @@ Expected<void> Run(SoakArgs args, const GlobalOptions& globals) {
   if (auto ok = EnsureDirectory(args.out_dir); !ok) return ok;
   eval::SoakHooks hooks;
   hooks.resident_mb = ResidentMb;
-  const int total = args.options.missions;
+  const int last = args.options.first_mission + args.options.missions - 1;
   if (!args.no_progress) {
-    hooks.mission_done = [total](const eval::SoakMission& m) {
+    hooks.mission_done = [last](const eval::SoakMission& m) {
       std::fprintf(stderr, "soak: %d/%d %s seed %llu: %d/%d reached, %d collisions, %.1f MiB%s%s\n",
-                   m.number, total, m.world.c_str(), static_cast<unsigned long long>(m.seed),
+                   m.number, last, m.world.c_str(), static_cast<unsigned long long>(m.seed),
                    m.reached, m.goals, m.collisions, m.resident_mb, m.error.empty() ? "" : ": ",
                    m.error.c_str());
     };
@@ -102,6 +102,11 @@ FLOORNAV_COMMAND(soak, "soak",
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   cmd.add_option("--seed", o.seed, "chooses each mission's world and goals")->capture_default_str();
+  cmd.add_option("--first-mission", o.first_mission,
+                 "number of the first mission to run: a run from K repeats missions K, K+1, ... "
+                 "of the soak with the same seed (to split a long soak over processes)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   cmd.add_option("--world", o.worlds,
                  "worlds to draw from (repeatable; default: every world of eval/splits.yaml)");
   cmd.add_option("--data", args->data_dir,
