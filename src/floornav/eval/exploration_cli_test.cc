@@ -19,6 +19,10 @@ using app::testing::ReadJson;
 using app::testing::RunFloornav;
 
 constexpr const char* kMap = "maps/strands_g4s/g4s_y2.yaml";  // a validation world
+// The exploration study's limit for this world (15 simulated minutes per 500 m² of its
+// 230.405 m² of reachable floor), so that the run is the study's strands_g4s row of
+// docs/results.md.
+constexpr double kStudyLimitS = 900.0 * 230.405 / 500.0;
 
 bool Sanitized() { return std::getenv("FLOORNAV_SANITIZED") != nullptr; }
 
@@ -60,21 +64,20 @@ TEST(ExplorationCliTest, TheFrontierStrategyStartsMappingAValidationBuilding) {
   FLOORNAV_REQUIRE_DATA(kMap);
   const nlohmann::json e = Explore(Sanitized() ? 20 : 60);
   if (Sanitized() || e.is_null()) return;
-  // 4 points under the coverage this run reproduces (docs/mission.md), so that a regression
-  // of 5 points fails.
-  EXPECT_GT(e["coverage"].get<double>(), 0.138);
+  // 4 points under this run's coverage on the build that set the threshold, so that a
+  // regression of 5 points fails.
+  EXPECT_GT(e["coverage"].get<double>(), 0.144);
   EXPECT_GT(e["distance_m"].get<double>(), 5.0);
 }
 
-// The budget (15 simulated minutes per 500 m2 of reachable floor: 414 s here), the
-// figure docs/mission.md reports for this world.
+// The exploration study's run of this world: its figures are docs/results.md's.
 TEST(ExplorationCliTest, TheFrontierStrategyMapsAValidationBuilding) {
   FLOORNAV_REQUIRE_DATA(kMap);
-  const nlohmann::json e = Explore(Sanitized() ? 30 : 414);
+  const nlohmann::json e = Explore(Sanitized() ? 30 : kStudyLimitS);
   if (Sanitized() || e.is_null()) return;
-  // 4 points under the coverage docs/mission.md reports for this world, so that a regression
+  // 4 points under the coverage docs/results.md reports for this world, so that a regression
   // of 5 points fails.
-  EXPECT_GT(e["coverage"].get<double>(), 0.38);
+  EXPECT_GT(e["coverage"].get<double>(), 0.406);
   EXPECT_GT(e["distance_m"].get<double>(), 50.0);
   EXPECT_LT(e["distance_per_m2"].get<double>(), 1.5);
 }

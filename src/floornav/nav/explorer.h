@@ -48,7 +48,7 @@ struct ExploreOptions {
   // unknown then count one failed look; a cell after view_tries failed looks (from different
   // views) is dropped. A view reached or unreachable is not chosen again, nor any within
   // tried_radius_m and one heading step of it.
-  double look_dwell_s = 1.0;
+  double look_dwell_s = 0.5;
   int view_tries = 2;
   double tried_radius_m = 0.5;
   // Recoveries that ran out on the way to a view (a door the robot could not pass) give that
