@@ -1,5 +1,6 @@
 #include "floornav/foxglove/mcap_reader.h"
 
+#include <algorithm>
 #include <fstream>
 #include <set>
 
@@ -141,6 +142,9 @@ struct McapReader::Impl {
   std::string path;
   McapReaderLimits limits;
   mutable std::ifstream file;
+  // The whole file when it was handed over in memory (FromBytes); `file` is unused then.
+  std::string bytes;
+  bool in_memory = false;
   std::uint64_t size = 0;
   std::uint64_t footer_offset = 0;
   McapSummary summary;
@@ -156,6 +160,7 @@ struct McapReader::Impl {
       return MakeError(ErrorCode::kParse, "{}: a record of {} bytes exceeds the limit of {}", path,
                        length, max);
     }
+    if (in_memory) return bytes.substr(offset, length);
     std::string out(length, '\0');
     file.clear();
     file.seekg(static_cast<std::streamoff>(offset));
@@ -349,15 +354,41 @@ Expected<void> McapReader::Impl::Scan(
 McapReader::McapReader(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 McapReader::~McapReader() = default;
 
+namespace {
+
+// The file at `path`, opened for reading with its size (kNotFound when it cannot be opened).
+Expected<void> OpenFile(McapReader::Impl& impl, const std::string& path) {
+  impl.path = path;
+  impl.file.open(path, std::ios::binary);
+  if (!impl.file) return MakeError(ErrorCode::kNotFound, "{}: cannot open", path);
+  impl.file.seekg(0, std::ios::end);
+  impl.size = static_cast<std::uint64_t>(impl.file.tellg());
+  return {};
+}
+
+void HoldBytes(McapReader::Impl& impl, std::string bytes, std::string name) {
+  impl.path = std::move(name);
+  impl.bytes = std::move(bytes);
+  impl.in_memory = true;
+  impl.size = impl.bytes.size();
+}
+
+}  // namespace
+
 Expected<std::unique_ptr<McapReader>> McapReader::Open(const std::string& path,
                                                        McapReaderLimits limits) {
   auto impl = std::make_unique<Impl>();
-  impl->path = path;
   impl->limits = limits;
-  impl->file.open(path, std::ios::binary);
-  if (!impl->file) return MakeError(ErrorCode::kNotFound, "{}: cannot open", path);
-  impl->file.seekg(0, std::ios::end);
-  impl->size = static_cast<std::uint64_t>(impl->file.tellg());
+  if (auto ok = OpenFile(*impl, path); !ok) return tl::unexpected(ok.error());
+  if (auto ok = impl->ReadHeaderAndFooter(); !ok) return tl::unexpected(ok.error());
+  return std::unique_ptr<McapReader>(new McapReader(std::move(impl)));
+}
+
+Expected<std::unique_ptr<McapReader>> McapReader::FromBytes(std::string bytes, std::string name,
+                                                            McapReaderLimits limits) {
+  auto impl = std::make_unique<Impl>();
+  impl->limits = limits;
+  HoldBytes(*impl, std::move(bytes), std::move(name));
   if (auto ok = impl->ReadHeaderAndFooter(); !ok) return tl::unexpected(ok.error());
   return std::unique_ptr<McapReader>(new McapReader(std::move(impl)));
 }
@@ -393,12 +424,20 @@ Expected<void> McapReader::Impl::FindDataEnd(std::uint64_t offset) {
 Expected<std::unique_ptr<McapReader>> McapReader::OpenUnfinished(const std::string& path,
                                                                  McapReaderLimits limits) {
   auto impl = std::make_unique<Impl>();
-  impl->path = path;
   impl->limits = limits;
-  impl->file.open(path, std::ios::binary);
-  if (!impl->file) return MakeError(ErrorCode::kNotFound, "{}: cannot open", path);
-  impl->file.seekg(0, std::ios::end);
-  impl->size = static_cast<std::uint64_t>(impl->file.tellg());
+  if (auto ok = OpenFile(*impl, path); !ok) return tl::unexpected(ok.error());
+  auto data_start = impl->ReadHeader();
+  if (!data_start) return tl::unexpected(data_start.error());
+  if (auto ok = impl->FindDataEnd(*data_start); !ok) return tl::unexpected(ok.error());
+  return std::unique_ptr<McapReader>(new McapReader(std::move(impl)));
+}
+
+Expected<std::unique_ptr<McapReader>> McapReader::FromBytesUnfinished(std::string bytes,
+                                                                      std::string name,
+                                                                      McapReaderLimits limits) {
+  auto impl = std::make_unique<Impl>();
+  impl->limits = limits;
+  HoldBytes(*impl, std::move(bytes), std::move(name));
   auto data_start = impl->ReadHeader();
   if (!data_start) return tl::unexpected(data_start.error());
   if (auto ok = impl->FindDataEnd(*data_start); !ok) return tl::unexpected(ok.error());
@@ -437,9 +476,17 @@ Expected<void> McapReader::Verify() const {
   std::uint32_t stored_crc = 0;
   std::uint64_t messages = 0;
   std::map<std::uint16_t, std::uint64_t> per_channel;
+  struct SeenMessage {
+    std::uint64_t at = 0;  // in the chunk's records
+    std::uint16_t channel = 0;
+    std::uint64_t log_time_ns = 0;
+  };
   struct SeenChunk {
     std::uint64_t offset, length, uncompressed, compressed, start_ns, end_ns;
-    std::map<std::uint64_t, std::pair<std::uint16_t, std::uint64_t>> messages;  // at -> ch, t
+    // Only the last chunk keeps its messages (message indexes follow their chunk): a file of
+    // many chunks of tiny messages costs the memory of one chunk's list, not of all of them.
+    std::vector<SeenMessage> messages;  // in record order, so sorted by `at`
+    std::map<std::uint16_t, std::uint64_t> per_channel;
   };
   std::vector<SeenChunk> chunks;
   std::map<std::uint16_t, std::uint64_t> index_offsets;  // of the chunk being indexed
@@ -468,9 +515,14 @@ Expected<void> McapReader::Verify() const {
       if (!chunk)
         return tl::unexpected(
             Annotate(chunk.error(), fmt::format("{}: chunk at {}", m.path, offset)));
-      SeenChunk seen{
-          offset,        length, chunk->records.size(), chunk->compressed_size, chunk->start_ns,
-          chunk->end_ns, {}};
+      SeenChunk seen{offset,
+                     length,
+                     chunk->records.size(),
+                     chunk->compressed_size,
+                     chunk->start_ns,
+                     chunk->end_ns,
+                     {},
+                     {}};
       ByteReader r(chunk->records);
       while (r.remaining() > 0) {
         const std::uint64_t at = r.position();
@@ -483,10 +535,12 @@ Expected<void> McapReader::Verify() const {
           return MakeError(ErrorCode::kParse, "{}: chunk at {}: a message outside its time range",
                            m.path, offset);
         }
-        seen.messages[at] = {msg->channel_id, msg->log_time_ns};
+        seen.messages.push_back({at, msg->channel_id, msg->log_time_ns});
+        ++seen.per_channel[msg->channel_id];
         ++messages;
         ++per_channel[msg->channel_id];
       }
+      if (!chunks.empty()) std::vector<SeenMessage>().swap(chunks.back().messages);
       chunks.push_back(std::move(seen));
     } else if (op == Op::kMessageIndex) {
       if (chunks.empty()) {
@@ -500,13 +554,17 @@ Expected<void> McapReader::Verify() const {
         return MakeError(ErrorCode::kParse, "{}: message index at {} is malformed", m.path, offset);
       }
       const auto& seen = chunks.back();
-      std::uint64_t entries = 0, expected = 0;
-      for (const auto& [at, ch_t] : seen.messages) expected += ch_t.first == *channel;
+      std::uint64_t entries = 0;
+      const auto counted = seen.per_channel.find(*channel);
+      const std::uint64_t expected = counted == seen.per_channel.end() ? 0 : counted->second;
       while (r.remaining() > 0) {
         const std::uint64_t t = *r.U64();
         const std::uint64_t at = *r.U64();
-        const auto it = seen.messages.find(at);
-        if (it == seen.messages.end() || it->second.first != *channel || it->second.second != t) {
+        const auto it =
+            std::lower_bound(seen.messages.begin(), seen.messages.end(), at,
+                             [](const SeenMessage& a, std::uint64_t b) { return a.at < b; });
+        if (it == seen.messages.end() || it->at != at || it->channel != *channel ||
+            it->log_time_ns != t) {
           return MakeError(ErrorCode::kParse,
                            "{}: message index at {} points at no message of its channel", m.path,
                            offset);

@@ -79,6 +79,13 @@ class McapReader {
   // the schemas and channels found there (no indexes, no statistics); Verify() does not apply.
   static Expected<std::unique_ptr<McapReader>> OpenUnfinished(const std::string& path,
                                                               McapReaderLimits limits = {});
+  // Open and OpenUnfinished on a file already in memory (`bytes`, held by the reader); `name`
+  // stands for the path in error messages. Same checks and errors, without kNotFound and kIo.
+  static Expected<std::unique_ptr<McapReader>> FromBytes(std::string bytes, std::string name,
+                                                         McapReaderLimits limits = {});
+  static Expected<std::unique_ptr<McapReader>> FromBytesUnfinished(std::string bytes,
+                                                                   std::string name,
+                                                                   McapReaderLimits limits = {});
   ~McapReader();
 
   const McapSummary& summary() const;

@@ -3,6 +3,8 @@
 #include <filesystem>
 #include <fstream>
 #include <random>
+#include <string>
+#include <vector>
 
 #include "floornav/core/file_util.h"
 #include "floornav/core/testing/test_support.h"
@@ -180,6 +182,50 @@ TEST_F(McapDamage, HugeLengthsAreRefusedWithoutAllocating) {
   auto verify = (*reader)->Verify();
   ASSERT_FALSE(verify);
   EXPECT_NE(verify.error().message.find("exceeds the limit"), std::string::npos);
+}
+
+// The in-memory reader (FromBytes) sees what the file reader sees: the same summary, messages
+// and verdicts, on the whole file, on a damaged copy and on an unfinished prefix.
+TEST_F(McapDamage, BytesInMemoryReadLikeTheFile) {
+  const std::string path = dir_.File("good.mcap");
+  auto file = McapReader::Open(path);
+  auto memory = McapReader::FromBytes(bytes_, "good.mcap");
+  ASSERT_TRUE(file && memory) << memory.error().ToString();
+  EXPECT_EQ((*memory)->file_size(), (*file)->file_size());
+  EXPECT_EQ((*memory)->summary().channels.size(), (*file)->summary().channels.size());
+  EXPECT_EQ((*memory)->summary().chunk_indexes.size(), (*file)->summary().chunk_indexes.size());
+  EXPECT_TRUE((*memory)->Verify());
+  std::vector<std::string> from_file, from_memory;
+  ASSERT_TRUE((*file)->ForEachMessage([&](const McapMessage& m) {
+    from_file.emplace_back(m.data);
+    return true;
+  }));
+  ASSERT_TRUE((*memory)->ForEachMessage([&](const McapMessage& m) {
+    from_memory.emplace_back(m.data);
+    return true;
+  }));
+  EXPECT_EQ(from_memory, from_file);
+
+  std::string damaged = bytes_;
+  damaged[bytes_.size() / 2] = static_cast<char>(damaged[bytes_.size() / 2] ^ 0x5A);
+  auto bad = McapReader::FromBytes(damaged, "bad.mcap");
+  EXPECT_FALSE(bad && (*bad)->Verify());
+  auto cut = McapReader::FromBytes(bytes_.substr(0, bytes_.size() - 1), "cut.mcap");
+  ASSERT_FALSE(cut);
+  EXPECT_EQ(cut.error().code, ErrorCode::kParse);
+  EXPECT_NE(cut.error().message.find("cut.mcap"), std::string::npos);
+
+  const std::string prefix = bytes_.substr(0, bytes_.size() / 2);
+  std::ofstream(dir_.File("run.mcap.part"), std::ios::binary) << prefix;
+  auto unfinished_file = McapReader::OpenUnfinished(dir_.File("run.mcap.part"));
+  auto unfinished = McapReader::FromBytesUnfinished(prefix, "run.mcap.part");
+  ASSERT_TRUE(unfinished_file && unfinished);
+  EXPECT_EQ((*unfinished)->summary().channels.size(), 2u);
+  std::uint64_t in_file = 0, in_memory = 0;
+  EXPECT_TRUE((*unfinished_file)->ForEachMessage([&](const McapMessage&) { return ++in_file; }));
+  EXPECT_TRUE((*unfinished)->ForEachMessage([&](const McapMessage&) { return ++in_memory; }));
+  EXPECT_GT(in_memory, 0u);
+  EXPECT_EQ(in_memory, in_file);
 }
 
 }  // namespace
