@@ -9,14 +9,16 @@ pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
 
 floornav_add_library(foxglove
   SOURCES internal/mcap_bytes.cc mcap_writer.cc mcap_reader.cc schemas.cc encoders.cc
-          ws_server.cc bridge.cc recording_channels.cc recording_source.cc
+          internal/ws_protocol.cc ws_server.cc bridge.cc recording_channels.cc recording_source.cc
           run_streams.cc
   DEPS floornav_core floornav_core_io floornav_camera floornav_mapping floornav_planning
        floornav_robot floornav_nav nlohmann_json::nlohmann_json opencv_imgcodecs
   PRIVATE_DEPS ZLIB::ZLIB PkgConfig::ZSTD PkgConfig::LZ4)
 # websocketpp 0.8 (Debian 12) does not compile as C++20: its one translation unit is C++17 and
-# its header uses only the standard library.
-set_source_files_properties(ws_server.cc PROPERTIES COMPILE_OPTIONS -std=c++17)
+# its header uses only the standard library (so does internal/ws_protocol.h, the decoding of
+# what a client sends, which also includes websocketpp).
+set_source_files_properties(ws_server.cc internal/ws_protocol.cc PROPERTIES COMPILE_OPTIONS
+  -std=c++17)
 
 # Where the tests leave the MCAP files that the @mcap/core test reads.
 set(FLOORNAV_MCAP_TEST_DIR "${CMAKE_BINARY_DIR}/foxglove-mcap")
@@ -30,6 +32,9 @@ floornav_add_test(encoders_test DEPS floornav_foxglove floornav_sim)
 floornav_add_test(bridge_test DEPS floornav_foxglove floornav_sim
   PROPERTIES FIXTURES_SETUP foxglove_mcap_files)
 target_compile_definitions(bridge_test PRIVATE FLOORNAV_MCAP_TEST_DIR="${FLOORNAV_MCAP_TEST_DIR}")
+
+# What the live server reads from a client (frames, client messages), without a socket.
+floornav_add_test(ws_protocol_test DEPS floornav_foxglove)
 
 # RecordingSource on MCAP files of both layouts, written in the test.
 floornav_add_test(recording_source_test DEPS floornav_foxglove floornav_sim)

@@ -387,7 +387,12 @@ Expected<Pose2> DecodeGoal(std::string_view pose_in_frame_json) {
   if (j.is_discarded() || !j.is_object()) {
     return MakeError(ErrorCode::kParse, "goal: not a JSON object");
   }
-  const std::string frame = j.value("frame_id", std::string());
+  // Not j.value("frame_id", ""): it throws when frame_id is there but not a string.
+  const auto frame_it = j.find("frame_id");
+  if (frame_it != j.end() && !frame_it->is_string()) {
+    return MakeError(ErrorCode::kParse, "goal: frame_id is not a string");
+  }
+  const std::string frame = frame_it != j.end() ? frame_it->get<std::string>() : std::string();
   if (!frame.empty() && frame != "map") {
     return MakeError(ErrorCode::kParse, "goal: frame '{}' (only 'map')", frame);
   }

@@ -241,6 +241,10 @@ TEST(DecodeGoal, ReadsAPoseInTheMapFrame) {
   EXPECT_FALSE(DecodeGoal(R"({"frame_id":"odom","pose":{"position":{"x":1,"y":2,"z":0}}})"));
   EXPECT_FALSE(DecodeGoal(R"({"frame_id":"map","pose":{"position":{"x":"a","y":2}}})"));
   EXPECT_FALSE(DecodeGoal(R"([1,2])"));
+  // A frame_id that is not a string is a parse error, not an exception.
+  const auto numeric_frame = DecodeGoal(R"({"frame_id":5,"pose":{"position":{"x":1,"y":2}}})");
+  ASSERT_FALSE(numeric_frame);
+  EXPECT_EQ(numeric_frame.error().code, ErrorCode::kParse);
 }
 
 }  // namespace

@@ -2,6 +2,8 @@
 // websocketpp and nlohmann_json only.
 #include "floornav/foxglove/ws_server.h"
 
+#include "floornav/foxglove/internal/ws_protocol.h"
+
 #define ASIO_STANDALONE
 #include <atomic>
 #include <map>
@@ -21,10 +23,7 @@ using Endpoint = websocketpp::server<websocketpp::config::asio>;
 using Handle = websocketpp::connection_hdl;
 
 constexpr const char* kSubprotocol = "foxglove.websocket.v1";
-constexpr std::uint8_t kMessageData = 0x01;        // server -> client
-constexpr std::uint8_t kClientMessageData = 0x01;  // client -> server
-
-enum StatusLevel { kInfo = 0, kWarning = 1, kError = 2 };
+constexpr std::uint8_t kMessageData = 0x01;  // server -> client
 
 void PutLe(std::string& out, std::uint64_t v, int bytes) {
   for (int i = 0; i < bytes; ++i) out.push_back(static_cast<char>((v >> (8 * i)) & 0xFF));
@@ -51,10 +50,7 @@ bool QueryHasToken(const std::string& query, const std::string& token) {
 }
 
 // Per connection: its subscriptions and the channels it advertised.
-struct Client {
-  std::map<std::uint32_t, std::uint32_t> subscription_of_channel;  // channel -> subscription
-  std::map<std::uint32_t, WsClientMessage> advertised;             // client channel -> topic
-};
+using Client = ws::ClientState;
 
 }  // namespace
 
@@ -93,12 +89,6 @@ struct WsServer::Impl {
     std::lock_guard lock(mutex);
     subscribers[channel] += delta;
   }
-  const WsChannel* FindChannel(std::uint32_t id) const {
-    for (const auto& c : channels) {
-      if (c.id == id) return &c;
-    }
-    return nullptr;
-  }
 
   bool Validate(Handle h);
   void OnOpen(Handle h);
@@ -106,6 +96,8 @@ struct WsServer::Impl {
   void OnMessage(Handle h, Endpoint::message_ptr message);
   void OnText(Handle h, Client& client, const std::string& text);
   void OnBinary(Handle h, Client& client, const std::string& bytes);
+  // Sends the statuses and counts the subscriptions a decoded message asks for.
+  void Apply(Handle h, const ws::Decoded& decoded);
   void Deliver(std::uint32_t channel, std::uint64_t timestamp_ns,
                const std::shared_ptr<const std::string>& payload);
 };
@@ -172,94 +164,21 @@ void WsServer::Impl::OnMessage(Handle h, Endpoint::message_ptr message) {
   }
 }
 
+void WsServer::Impl::Apply(Handle h, const ws::Decoded& decoded) {
+  for (const auto& [channel, delta] : decoded.subscribers) CountSubscriber(channel, delta);
+  for (const auto& status : decoded.statuses) Status(h, status.level, status.message);
+}
+
 void WsServer::Impl::OnText(Handle h, Client& client, const std::string& text) {
-  const json j = json::parse(text, nullptr, /*allow_exceptions=*/false);
-  if (j.is_discarded() || !j.is_object() || !j.contains("op") || !j["op"].is_string()) {
-    Status(h, kError, "not a JSON object with an 'op'");
-    return;
-  }
-  const std::string op = j["op"];
-  auto ids = [&](const char* key) {
-    std::vector<std::uint32_t> out;
-    if (j.contains(key) && j[key].is_array()) {
-      for (const auto& v : j[key]) {
-        if (v.is_number_unsigned()) out.push_back(v.get<std::uint32_t>());
-      }
-    }
-    return out;
-  };
-  if (op == "subscribe") {
-    if (!j.contains("subscriptions") || !j["subscriptions"].is_array()) return;
-    for (const auto& s : j["subscriptions"]) {
-      if (!s.is_object() || !s.contains("id") || !s.contains("channelId") ||
-          !s["id"].is_number_unsigned() || !s["channelId"].is_number_unsigned()) {
-        Status(h, kError, "subscribe: each subscription needs an id and a channelId");
-        continue;
-      }
-      const auto channel = s["channelId"].get<std::uint32_t>();
-      if (!FindChannel(channel)) {
-        Status(h, kWarning, "subscribe: unknown channel " + std::to_string(channel));
-        continue;
-      }
-      auto [it, added] =
-          client.subscription_of_channel.insert_or_assign(channel, s["id"].get<std::uint32_t>());
-      if (added) CountSubscriber(channel, +1);
-    }
-  } else if (op == "unsubscribe") {
-    for (std::uint32_t sub : ids("subscriptionIds")) {
-      for (auto it = client.subscription_of_channel.begin();
-           it != client.subscription_of_channel.end();) {
-        if (it->second == sub) {
-          CountSubscriber(it->first, -1);
-          it = client.subscription_of_channel.erase(it);
-        } else {
-          ++it;
-        }
-      }
-    }
-  } else if (op == "advertise") {
-    if (!j.contains("channels") || !j["channels"].is_array()) return;
-    for (const auto& c : j["channels"]) {
-      if (!c.is_object() || !c.contains("id") || !c["id"].is_number_unsigned() ||
-          !c.contains("topic") || !c["topic"].is_string()) {
-        Status(h, kError, "advertise: each channel needs an id and a topic");
-        continue;
-      }
-      const std::string topic = c["topic"];
-      if (std::find(options.client_topics.begin(), options.client_topics.end(), topic) ==
-          options.client_topics.end()) {
-        Status(h, kWarning, "clients may not publish on " + topic);
-        continue;
-      }
-      client.advertised[c["id"].get<std::uint32_t>()] =
-          WsClientMessage{topic, c.value("encoding", std::string()),
-                          c.value("schemaName", std::string()), std::string()};
-    }
-  } else if (op == "unadvertise") {
-    for (std::uint32_t id : ids("channelIds")) client.advertised.erase(id);
-  } else {
-    Status(h, kWarning, "unsupported op '" + op + "'");
-  }
+  Apply(h, ws::DecodeClientText(text, channels, options.client_topics, client));
 }
 
 void WsServer::Impl::OnBinary(Handle h, Client& client, const std::string& bytes) {
-  if (bytes.size() < 5 || static_cast<std::uint8_t>(bytes[0]) != kClientMessageData) {
-    Status(h, kError, "unsupported binary message");
-    return;
-  }
-  std::uint32_t channel = 0;
-  for (int i = 0; i < 4; ++i) {
-    channel |= static_cast<std::uint32_t>(static_cast<std::uint8_t>(bytes[1 + i])) << (8 * i);
-  }
-  const auto it = client.advertised.find(channel);
-  if (it == client.advertised.end()) {
-    Status(h, kError, "message on a channel the client did not advertise");
-    return;
-  }
-  WsClientMessage m = it->second;
-  m.payload = bytes.substr(5);
+  const ws::Decoded decoded = ws::DecodeClientBinary(bytes, client);
+  Apply(h, decoded);
+  if (!decoded.message) return;
   ++client_messages;
-  if (on_client_message) on_client_message(m);
+  if (on_client_message) on_client_message(*decoded.message);
 }
 
 void WsServer::Impl::Deliver(std::uint32_t channel, std::uint64_t timestamp_ns,
