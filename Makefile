@@ -45,7 +45,7 @@ sanitize: deps
 # and its input is left as $(FUZZ_BUILD)/crash-* (copy it to fuzz/crashes/<target>/ with the
 # fix, so make test replays it). docs/limits.md.
 FUZZ_TARGETS = map_yaml map_image camera_file intrinsics world_yaml views_csv moving_ai_map \
-  moving_ai_scen votes config p2os_stream web_request recording
+  moving_ai_scen votes config p2os_stream web_request recording mcap foxglove_ws
 fuzz-build: deps
 	cmake -S . -B $(FUZZ_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
 	  -DCMAKE_CXX_COMPILER=clang++-14 -DFLOORNAV_FUZZ=ON -DFLOORNAV_BUILD_BENCHMARKS=OFF \

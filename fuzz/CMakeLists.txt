@@ -24,12 +24,14 @@ floornav_fuzz_entry(recording floornav_robot)
 floornav_fuzz_entry(config floornav_app floornav_mapping floornav_planning floornav_vision
   floornav_sim floornav_camera floornav_localization floornav_nav)
 floornav_fuzz_entry(web floornav_web PkgConfig::FLOORNAV_FUZZ_HTTPLIB nlohmann_json::nlohmann_json)
+floornav_fuzz_entry(mcap floornav_foxglove)
+floornav_fuzz_entry(foxglove_ws floornav_foxglove nlohmann_json::nlohmann_json)
 
 add_library(floornav_fuzz_entries targets.cc)
 target_link_libraries(floornav_fuzz_entries PUBLIC
   floornav_fuzz_map floornav_fuzz_votes floornav_fuzz_camera floornav_fuzz_views_csv
   floornav_fuzz_world floornav_fuzz_moving_ai floornav_fuzz_p2os floornav_fuzz_config
-  floornav_fuzz_web floornav_fuzz_recording)
+  floornav_fuzz_web floornav_fuzz_recording floornav_fuzz_mcap floornav_fuzz_foxglove_ws)
 
 floornav_add_test(fuzz_corpus_test DEPS floornav_fuzz_entries)
 target_compile_definitions(fuzz_corpus_test PRIVATE
@@ -58,7 +60,8 @@ if(FLOORNAV_FUZZ)
       views_csv FuzzViewsCsv views_csv  moving_ai_map FuzzMovingAiMap moving_ai
       moving_ai_scen FuzzMovingAiScen moving_ai  votes FuzzVotes votes  config FuzzConfig config
       p2os_stream FuzzP2osStream p2os  web_request FuzzWebRequest web
-      recording FuzzRecording recording)
+      recording FuzzRecording recording  mcap FuzzMcap mcap
+      foxglove_ws FuzzFoxgloveWs foxglove_ws)
   set(FLOORNAV_FUZZ_TARGETS "")
   while(FLOORNAV_FUZZ_TABLE)
     list(POP_FRONT FLOORNAV_FUZZ_TABLE target entry library)

@@ -27,7 +27,9 @@ int FuzzVotes(const std::uint8_t* data, std::size_t size);
 int FuzzConfig(const std::uint8_t* data, std::size_t size);  // config YAML + "--set " lines
 int FuzzP2osStream(const std::uint8_t* data, std::size_t size);
 int FuzzWebRequest(const std::uint8_t* data, std::size_t size);
-int FuzzRecording(const std::uint8_t* data, std::size_t size);  // header and frame lines
+int FuzzRecording(const std::uint8_t* data, std::size_t size);   // header and frame lines
+int FuzzMcap(const std::uint8_t* data, std::size_t size);        // an MCAP file, in memory
+int FuzzFoxgloveWs(const std::uint8_t* data, std::size_t size);  // a Foxglove client's bytes
 
 struct Target {
   const char* name;  // the folder name under fuzz/corpus and fuzz/crashes

@@ -17,6 +17,8 @@ std::span<const Target> Targets() {
       {"p2os_stream", FuzzP2osStream},
       {"web_request", FuzzWebRequest},
       {"recording", FuzzRecording},
+      {"mcap", FuzzMcap},
+      {"foxglove_ws", FuzzFoxgloveWs},
   };
   return kTargets;
 }
