@@ -8,6 +8,7 @@
 
 #include "floornav/core/file_util.h"
 #include "floornav/core/testing/test_support.h"
+#include "floornav/foxglove/internal/mcap_bytes.h"
 #include "floornav/foxglove/mcap_reader.h"
 #include "floornav/foxglove/mcap_writer.h"
 
@@ -182,6 +183,32 @@ TEST_F(McapDamage, HugeLengthsAreRefusedWithoutAllocating) {
   auto verify = (*reader)->Verify();
   ASSERT_FALSE(verify);
   EXPECT_NE(verify.error().message.find("exceeds the limit"), std::string::npos);
+}
+
+// A chunk's frame header is read before its announced size is allocated: bytes that are no
+// frame, or a frame stating another size, are kParse even when the announced size could never
+// be allocated.
+TEST(McapDecompress, RefusesFromTheFrameHeaderBeforeAllocating) {
+  const std::uint64_t huge = 1ull << 40;
+  for (const std::string compression : {"zstd", "lz4"}) {
+    SCOPED_TRACE(compression);
+    auto garbage = mcap::Decompress(compression, "not a compressed frame", huge);
+    ASSERT_FALSE(garbage);
+    EXPECT_EQ(garbage.error().code, ErrorCode::kParse);
+    const std::string data(5000, 'x');
+    auto frame = mcap::Compress(compression, data, 1);
+    ASSERT_TRUE(frame);
+    auto lying = mcap::Decompress(compression, *frame, huge);
+    ASSERT_FALSE(lying);
+    EXPECT_EQ(lying.error().code, ErrorCode::kParse);
+    auto right = mcap::Decompress(compression, *frame, data.size());
+    ASSERT_TRUE(right) << right.error().ToString();
+    EXPECT_EQ(*right, data);
+    EXPECT_FALSE(mcap::Decompress(compression, *frame, data.size() - 1));
+    auto nothing = mcap::Decompress(compression, "", 0);  // as before: no bytes, no records
+    ASSERT_TRUE(nothing);
+    EXPECT_TRUE(nothing->empty());
+  }
 }
 
 // The in-memory reader (FromBytes) sees what the file reader sees: the same summary, messages

@@ -141,8 +141,24 @@ Expected<std::string> DecompressLz4(std::string_view data, std::uint64_t size) {
   }
   std::unique_ptr<LZ4F_dctx, decltype(&LZ4F_freeDecompressionContext)> ctx(
       raw, &LZ4F_freeDecompressionContext);
+  // The frame header first: a chunk that is no LZ4 frame, or whose frame states a size other
+  // than the one announced, is refused before the output is allocated. (No bytes at all still
+  // decompress to nothing, as they always did.)
+  std::size_t in_pos = 0;
+  if (!data.empty()) {
+    LZ4F_frameInfo_t info{};
+    in_pos = data.size();
+    const std::size_t header = LZ4F_getFrameInfo(ctx.get(), &info, data.data(), &in_pos);
+    if (LZ4F_isError(header)) {
+      return MakeError(ErrorCode::kParse, "lz4 chunk: {}", LZ4F_getErrorName(header));
+    }
+    if (info.contentSize != 0 && info.contentSize != size) {
+      return MakeError(ErrorCode::kParse, "lz4 chunk: its frame holds {} bytes, {} announced",
+                       info.contentSize, size);
+    }
+  }
   std::string out(size, '\0');
-  std::size_t in_pos = 0, out_pos = 0;
+  std::size_t out_pos = 0;
   while (in_pos < data.size()) {
     std::size_t in_n = data.size() - in_pos;
     std::size_t out_n = out.size() - out_pos;
@@ -191,6 +207,34 @@ Expected<std::string> Decompress(std::string_view compression, std::string_view 
     return std::string(data);
   }
   if (compression == "zstd") {
+    // The frames' headers first: bytes that are no sequence of zstd frames, or frames whose
+    // stated sizes add up to another size than announced, are refused before the output is
+    // allocated. A frame that does not state its size leaves the check to the decompression.
+    std::uint64_t stated = 0;
+    bool all_stated = true;
+    for (std::string_view rest = data; !rest.empty();) {
+      const unsigned long long n = ZSTD_getFrameContentSize(rest.data(), rest.size());
+      if (n == ZSTD_CONTENTSIZE_ERROR) {
+        return MakeError(ErrorCode::kParse, "zstd chunk: not a zstd frame");
+      }
+      const std::size_t frame_bytes = ZSTD_findFrameCompressedSize(rest.data(), rest.size());
+      if (ZSTD_isError(frame_bytes) || frame_bytes == 0) {
+        return MakeError(ErrorCode::kParse, "zstd chunk: a frame cut short");
+      }
+      if (n == ZSTD_CONTENTSIZE_UNKNOWN) {
+        all_stated = false;
+      } else if (n > uncompressed_size - stated) {
+        return MakeError(ErrorCode::kParse, "zstd chunk: its frames hold more than {} bytes",
+                         uncompressed_size);
+      } else {
+        stated += n;
+      }
+      rest.remove_prefix(frame_bytes);
+    }
+    if (all_stated && stated != uncompressed_size) {
+      return MakeError(ErrorCode::kParse, "zstd chunk: its frames hold {} bytes, {} announced",
+                       stated, uncompressed_size);
+    }
     std::string out(uncompressed_size, '\0');
     const std::size_t n = ZSTD_decompress(out.data(), out.size(), data.data(), data.size());
     if (ZSTD_isError(n)) {
