@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <set>
 
 #include "floornav/eval/acceptance.h"
 
@@ -63,6 +64,15 @@ Expected<void> Validate(const SoakOptions& o) {
   return {};
 }
 
+std::size_t BaselineIndex(const std::vector<SoakMission>& missions, int warmup_missions) {
+  std::size_t index = warmup_missions > 0 ? static_cast<std::size_t>(warmup_missions) - 1 : 0;
+  std::set<std::string> seen;
+  for (std::size_t i = 0; i < missions.size(); ++i) {
+    if (seen.insert(missions[i].world).second) index = std::max(index, i);
+  }
+  return missions.empty() ? 0 : std::min(index, missions.size() - 1);
+}
+
 Expected<SoakReport> RunSoak(const SoakOptions& options, const RunConfig& config,
                              const SoakHooks& hooks) {
   if (auto ok = Validate(options); !ok) return tl::unexpected(ok.error());
@@ -86,11 +96,12 @@ Expected<SoakReport> RunSoak(const SoakOptions& options, const RunConfig& config
       m.error = run.error().ToString();
     }
     m.resident_mb = hooks.resident_mb();
-    if (run_index == options.warmup_missions || (options.warmup_missions == 0 && run_index == 1))
-      report.baseline_resident_mb = m.resident_mb;
     AddMission(report, m);
     if (hooks.mission_done) hooks.mission_done(m);
   }
+  const std::size_t baseline = BaselineIndex(report.missions, options.warmup_missions);
+  report.baseline_mission = report.missions[baseline].number;
+  report.baseline_resident_mb = report.missions[baseline].resident_mb;
   report.final_resident_mb = report.missions.back().resident_mb;
   report.memory_growth =
       report.baseline_resident_mb > 0
@@ -117,6 +128,7 @@ nlohmann::json ToJson(const SoakReport& r) {
           {"reached", r.reached},
           {"collisions", r.collisions},
           {"errors", r.errors},
+          {"baseline_mission", r.baseline_mission},
           {"baseline_resident_mb", r.baseline_resident_mb},
           {"final_resident_mb", r.final_resident_mb},
           {"peak_resident_mb", r.peak_resident_mb},
@@ -128,9 +140,10 @@ nlohmann::json ToJson(const SoakReport& r) {
 std::string Summary(const SoakReport& r) {
   std::string out = fmt::format(
       "soak: {} missions, {}/{} goals reached, {} collisions, {} errors\n"
-      "memory: {:.1f} MiB after warm-up, {:.1f} MiB at the end ({:+.1f}%), peak {:.1f} MiB\n",
+      "memory: {:.1f} MiB after mission {} (the warm-up and every world once), {:.1f} MiB at "
+      "the end ({:+.1f}%), peak {:.1f} MiB\n",
       r.missions.size(), r.reached, r.goals, r.collisions, r.errors, r.baseline_resident_mb,
-      r.final_resident_mb, 100.0 * r.memory_growth, r.peak_resident_mb);
+      r.baseline_mission, r.final_resident_mb, 100.0 * r.memory_growth, r.peak_resident_mb);
   int shown = 0;
   for (const auto& m : r.missions) {
     if (m.error.empty() || shown++ >= 5) continue;

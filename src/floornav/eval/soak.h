@@ -29,7 +29,8 @@ struct SoakOptions {
   int goals_per_mission = 2;
   double goal_timeout_s = 120.0;  // simulated seconds per goal
   // Missions before the memory baseline is taken (caches, allocator arenas and lazily built
-  // tables settle first).
+  // tables settle first). The baseline also waits until every world the run drew has run once
+  // (BaselineIndex).
   int warmup_missions = 10;
   double max_memory_growth = 0.10;  // fraction of the baseline allowed by the end
 };
@@ -67,7 +68,8 @@ struct SoakReport {
   int reached = 0;
   int collisions = 0;
   int errors = 0;
-  double baseline_resident_mb = 0.0;  // after the warm-up
+  int baseline_mission = 0;           // the mission after which the baseline was taken
+  double baseline_resident_mb = 0.0;  // after the warm-up and every world once
   double final_resident_mb = 0.0;
   double peak_resident_mb = 0.0;
   double memory_growth = 0.0;  // (final - baseline) / baseline
@@ -80,6 +82,12 @@ struct SoakHooks {
   std::function<double()> resident_mb;                   // required: the process's RSS in MiB
   std::function<void(const SoakMission&)> mission_done;  // optional: progress
 };
+
+// The index in `missions` after which memory is the baseline: the warm-up's last mission, or
+// later the first run of the last world to appear. Resident memory is a high-water mark that a
+// process's largest world sets, so a baseline taken before that world first ran would count its
+// first run as growth. 0 for an empty list.
+std::size_t BaselineIndex(const std::vector<SoakMission>& missions, int warmup_missions);
 
 // Runs the soak. Errors: invalid options (kConfig), no memory probe (kInvalidArgument). A
 // mission's own error is recorded in its row and the soak goes on.

@@ -49,6 +49,24 @@ SoakReport RunWithMemory(double final_mb, double max_growth) {
   return *r;
 }
 
+SoakMission MissionIn(const std::string& world) {
+  SoakMission m;
+  m.world = world;
+  return m;
+}
+
+TEST(SoakTest, TheBaselineWaitsForTheWarmUpAndEveryWorldOnce) {
+  const std::vector<SoakMission> missions = {MissionIn("a"), MissionIn("b"), MissionIn("a"),
+                                             MissionIn("a"), MissionIn("c"), MissionIn("b")};
+  EXPECT_EQ(BaselineIndex(missions, 2), 4u);  // "c" first ran in the fifth mission
+  EXPECT_EQ(BaselineIndex(missions, 6), 5u);  // the warm-up ends later
+  EXPECT_EQ(BaselineIndex(missions, 0), 4u);
+  const std::vector<SoakMission> one_world = {MissionIn("a"), MissionIn("a"), MissionIn("a")};
+  EXPECT_EQ(BaselineIndex(one_world, 2), 1u);
+  EXPECT_EQ(BaselineIndex(one_world, 0), 0u);
+  EXPECT_EQ(BaselineIndex({}, 3), 0u);
+}
+
 TEST(SoakTest, TwoMissionsRunAndMemoryGrowthIsJudged) {
   const SoakReport grew = RunWithMemory(150.0, 0.10);
   ASSERT_EQ(grew.missions.size(), 2u);
@@ -56,6 +74,7 @@ TEST(SoakTest, TwoMissionsRunAndMemoryGrowthIsJudged) {
   EXPECT_EQ(grew.goals, 2);
   EXPECT_NE(grew.missions[0].seed, grew.missions[1].seed);
   EXPECT_DOUBLE_EQ(grew.baseline_resident_mb, 100.0);
+  EXPECT_EQ(grew.baseline_mission, 1);
   EXPECT_DOUBLE_EQ(grew.memory_growth, 0.5);
   EXPECT_FALSE(grew.passed);
   EXPECT_THAT(Summary(grew), HasSubstr("soak FAILED"));
