@@ -21,6 +21,12 @@ struct Seen {
   std::uint64_t count = 0;
   std::uint64_t payload_bytes = 0;
   std::vector<std::uint16_t> channels;  // of the first few messages
+
+  void Add(const McapMessage& m) {
+    ++count;
+    payload_bytes += m.data.size();
+    if (channels.size() < 16) channels.push_back(m.channel_id);
+  }
 };
 
 void CheckReader(const McapReader& reader, bool unfinished, std::size_t size) {
@@ -37,18 +43,14 @@ void CheckReader(const McapReader& reader, bool unfinished, std::size_t size) {
   Seen first;
   const auto all = reader.ForEachMessage([&](const McapMessage& m) {
     FLOORNAV_CHECK(m.data.size() <= limits.max_chunk_bytes);
-    ++first.count;
-    first.payload_bytes += m.data.size();
-    if (first.channels.size() < 16) first.channels.push_back(m.channel_id);
+    first.Add(m);
     return true;
   });
   if (all) {
     // A second pass reads the same messages; one stopped after the first reads only that one.
     Seen again;
     FLOORNAV_CHECK(reader.ForEachMessage([&](const McapMessage& m) {
-      ++again.count;
-      again.payload_bytes += m.data.size();
-      if (again.channels.size() < 16) again.channels.push_back(m.channel_id);
+      again.Add(m);
       return true;
     }));
     FLOORNAV_CHECK(again.count == first.count && again.payload_bytes == first.payload_bytes);

@@ -194,6 +194,14 @@ struct McapReader::Impl {
   // An unfinished file: the data section ends before the first record cut short (or at DataEnd);
   // the schemas and channels are taken from the data section.
   Expected<void> FindDataEnd(std::uint64_t offset);
+  // What every way of opening reads once the bytes are at hand: a finished file's header and
+  // footer, or an unfinished one's header and data section.
+  Expected<void> ReadStructure(bool unfinished) {
+    if (!unfinished) return ReadHeaderAndFooter();
+    auto data_start = ReadHeader();
+    if (!data_start) return tl::unexpected(data_start.error());
+    return FindDataEnd(*data_start);
+  }
   Expected<void> ReadSummary(std::uint64_t start, std::uint64_t offsets_start, std::uint32_t crc);
   // Walks the data section: every record outside chunks, then each chunk's records.
   Expected<void> Scan(
@@ -380,7 +388,7 @@ Expected<std::unique_ptr<McapReader>> McapReader::Open(const std::string& path,
   auto impl = std::make_unique<Impl>();
   impl->limits = limits;
   if (auto ok = OpenFile(*impl, path); !ok) return tl::unexpected(ok.error());
-  if (auto ok = impl->ReadHeaderAndFooter(); !ok) return tl::unexpected(ok.error());
+  if (auto ok = impl->ReadStructure(/*unfinished=*/false); !ok) return tl::unexpected(ok.error());
   return std::unique_ptr<McapReader>(new McapReader(std::move(impl)));
 }
 
@@ -389,7 +397,7 @@ Expected<std::unique_ptr<McapReader>> McapReader::FromBytes(std::string bytes, s
   auto impl = std::make_unique<Impl>();
   impl->limits = limits;
   HoldBytes(*impl, std::move(bytes), std::move(name));
-  if (auto ok = impl->ReadHeaderAndFooter(); !ok) return tl::unexpected(ok.error());
+  if (auto ok = impl->ReadStructure(/*unfinished=*/false); !ok) return tl::unexpected(ok.error());
   return std::unique_ptr<McapReader>(new McapReader(std::move(impl)));
 }
 
@@ -426,9 +434,7 @@ Expected<std::unique_ptr<McapReader>> McapReader::OpenUnfinished(const std::stri
   auto impl = std::make_unique<Impl>();
   impl->limits = limits;
   if (auto ok = OpenFile(*impl, path); !ok) return tl::unexpected(ok.error());
-  auto data_start = impl->ReadHeader();
-  if (!data_start) return tl::unexpected(data_start.error());
-  if (auto ok = impl->FindDataEnd(*data_start); !ok) return tl::unexpected(ok.error());
+  if (auto ok = impl->ReadStructure(/*unfinished=*/true); !ok) return tl::unexpected(ok.error());
   return std::unique_ptr<McapReader>(new McapReader(std::move(impl)));
 }
 
@@ -438,9 +444,7 @@ Expected<std::unique_ptr<McapReader>> McapReader::FromBytesUnfinished(std::strin
   auto impl = std::make_unique<Impl>();
   impl->limits = limits;
   HoldBytes(*impl, std::move(bytes), std::move(name));
-  auto data_start = impl->ReadHeader();
-  if (!data_start) return tl::unexpected(data_start.error());
-  if (auto ok = impl->FindDataEnd(*data_start); !ok) return tl::unexpected(ok.error());
+  if (auto ok = impl->ReadStructure(/*unfinished=*/true); !ok) return tl::unexpected(ok.error());
   return std::unique_ptr<McapReader>(new McapReader(std::move(impl)));
 }
 
