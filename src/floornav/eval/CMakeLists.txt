@@ -27,7 +27,7 @@ floornav_add_test(soak_test DEPS floornav_eval SLOW_CASES TwoMissions)
 floornav_add_test(ground_truth_test DEPS floornav_eval)
 # `floornav mission --explore` end to end on a validation building: coverage against the truth.
 floornav_add_cli_test(exploration_cli_test SOURCES exploration_cli_test.cc
-  DEPS floornav_app floornav_core_io nlohmann_json::nlohmann_json
+  DEPS floornav_app floornav_eval_studies floornav_core_io nlohmann_json::nlohmann_json
   DATA_CASES TheFrontierStrategy AFailedCalibration
   SLOW_CASES TheFrontierStrategyMapsAValidationBuilding)
 # The real robot's mission against the P2OS emulator: link dropouts ridden through or ending it.

@@ -6,11 +6,16 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <iomanip>
 #include <nlohmann/json.hpp>
+#include <optional>
+#include <sstream>
 #include <string>
 
+#include "floornav/app/config.h"
 #include "floornav/app/testing_cli.h"
 #include "floornav/core/testing/test_support.h"
+#include "floornav/eval/studies/exploration_study.h"
 
 namespace floornav::eval {
 namespace {
@@ -18,11 +23,27 @@ namespace {
 using app::testing::ReadJson;
 using app::testing::RunFloornav;
 
-constexpr const char* kMap = "maps/strands_g4s/g4s_y2.yaml";  // a validation world
-// The exploration study's limit for this world (15 simulated minutes per 500 m² of its
-// 230.405 m² of reachable floor), so that the run is the study's strands_g4s row of
-// docs/results.md.
-constexpr double kStudyLimitS = 900.0 * 230.405 / 500.0;
+constexpr const char* kWorld = "strands_g4s";                 // a validation world
+constexpr const char* kMap = "maps/strands_g4s/g4s_y2.yaml";  // its map
+
+// The exploration study's limit for this world, from its reachable floor under the default
+// configuration, so that the run is the study's strands_g4s row of docs/results.md.
+double StudyLimitS() {
+  auto config = app::LoadFloornavConfig(std::nullopt, {});
+  EXPECT_TRUE(config.has_value()) << config.error().message;
+  if (!config) return 0.0;
+  auto area = studies::ReachableAreaM2(floornav::testing::DataPath(kMap).string(),
+                                       app::MakeRunConfig(*config));
+  EXPECT_TRUE(area.has_value()) << area.error().message;
+  return area ? studies::ExplorationLimitS(kWorld, *area) : 0.0;
+}
+
+// All the digits of `x`, so that the mission's limit is the study's to the last bit.
+std::string ExactDecimal(double x) {
+  std::ostringstream s;
+  s << std::setprecision(17) << x;
+  return s.str();
+}
 
 bool Sanitized() { return std::getenv("FLOORNAV_SANITIZED") != nullptr; }
 
@@ -35,7 +56,7 @@ nlohmann::json Explore(double timeout_s) {
                        "mission --no-progress --explore --no-kidnap --seed 1000 "
                        "--exact-camera-fallback " +
                            std::string("--world ") + floornav::testing::DataPath(kMap).string() +
-                           " --timeout " + std::to_string(timeout_s) + " --out " + out);
+                           " --timeout " + ExactDecimal(timeout_s) + " --out " + out);
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(std::filesystem::exists(out + "/coverage.png"));
   const nlohmann::json report = ReadJson(out + "/report.json");
@@ -73,7 +94,7 @@ TEST(ExplorationCliTest, TheFrontierStrategyStartsMappingAValidationBuilding) {
 // The exploration study's run of this world: its figures are docs/results.md's.
 TEST(ExplorationCliTest, TheFrontierStrategyMapsAValidationBuilding) {
   FLOORNAV_REQUIRE_DATA(kMap);
-  const nlohmann::json e = Explore(Sanitized() ? 30 : kStudyLimitS);
+  const nlohmann::json e = Explore(Sanitized() ? 30 : StudyLimitS());
   if (Sanitized() || e.is_null()) return;
   // 4 points under the coverage docs/results.md reports for this world, so that a regression
   // of 5 points fails.

@@ -16,15 +16,6 @@ namespace {
 constexpr double kLimitSPer500M2 = 900.0;
 constexpr double kOfficeLimitS = 600.0;
 
-// The floor the robot can reach from the world's start, as the mission measures it.
-Expected<double> ReachableAreaM2(const std::string& file, const RunConfig& config) {
-  auto world = sim::LoadWorld(file);
-  if (!world) return tl::unexpected(world.error());
-  auto truth = GroundTruth::Make(*world, config.nav, config.nav.mapping.grid.resolution_m);
-  if (!truth) return tl::unexpected(Annotate(truth.error(), "true map"));
-  return ReachableFloor(*truth, world->start.translation(), config.nav.robot_width_m / 2).area_m2();
-}
-
 std::string CameraCondition(const std::string& camera_source) {
   return camera_source.rfind("exact", 0) == 0 ? "exact camera (the simulated calibration failed)"
                                               : "calibrated camera";
@@ -37,6 +28,14 @@ struct Totals {
 };
 
 }  // namespace
+
+Expected<double> ReachableAreaM2(const std::string& world_file, const RunConfig& config) {
+  auto world = sim::LoadWorld(world_file);
+  if (!world) return tl::unexpected(world.error());
+  auto truth = GroundTruth::Make(*world, config.nav, config.nav.mapping.grid.resolution_m);
+  if (!truth) return tl::unexpected(Annotate(truth.error(), "true map"));
+  return ReachableFloor(*truth, world->start.translation(), config.nav.robot_width_m / 2).area_m2();
+}
 
 double ExplorationLimitS(const std::string& world, double reachable_m2) {
   return world == "office" ? kOfficeLimitS : kLimitSPer500M2 * reachable_m2 / 500.0;

@@ -27,6 +27,10 @@ struct ExplorationStudyInputs {
   double limit_scale = 1.0;
 };
 
+// The floor the robot can reach from the world's start (eval::ReachableFloor, clearance of half
+// the robot's width), as the mission's report measures it. Errors from loading the world.
+Expected<double> ReachableAreaM2(const std::string& world_file, const RunConfig& config);
+
 // The simulated seconds an exploration of `reachable_m2` gets: 900 s per 500 m², and 600 s for
 // the built-in office whatever its size.
 double ExplorationLimitS(const std::string& world, double reachable_m2);
