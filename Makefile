@@ -8,7 +8,7 @@ OUT ?= out/demo
 CMAKE_FLAGS ?=
 
 .PHONY: all deps configure build demo test bench sanitize fuzz fuzz-build fuzz-smoke soak format \
-  format-check clean train
+  format-check clean train train-cv
 
 all: build
 
@@ -119,3 +119,9 @@ eval: build
 train: configure
 	@bash scripts/install-deps --train
 	bash train/floor_segmenter/run.sh $(BUILD)
+
+# The block cross-validation inside the tune photos that chose the training length and the
+# threshold (docs/vision.md); about 25 minutes on two cores. Writes only under $(BUILD).
+train-cv: configure
+	@bash scripts/install-deps --train
+	bash train/floor_segmenter/cross_validate.sh $(BUILD)

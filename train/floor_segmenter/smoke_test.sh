@@ -23,4 +23,9 @@ trap 'rm -rf "$tmp"' EXIT
 "$exe" segment "$photos/images/floor1.png" --profile learned --model "$tmp/model.onnx" \
   --out-dir "$tmp/out"
 test -s "$tmp/out/floor1.png"
-echo "smoke test passed: trained 3 steps, the export runs in OpenCV's DNN module"
+# The cross-validation's folds (each holds out one tune block) and its table, in miniature.
+"$python" "$src/train/floor_segmenter/cross_validate.py" --photos "$photos" \
+  --splits "$src/eval/splits.yaml" --work "$tmp/cv" --name smoke -- --steps 2 --batch 2 2>&1 |
+  grep -v -i warning
+"$python" -c "import json, sys; rows = json.load(open(sys.argv[1])); assert len(rows) == 9 and all(0 <= r['bottom_precision'] <= 1 for r in rows), rows" "$tmp/cv/smoke/cv.json"
+echo "smoke test passed: trained 3 steps, the export runs in OpenCV's DNN module, the cross-validation runs"

@@ -238,7 +238,7 @@ def main():
     ap.add_argument("--splits", required=True, help="eval/splits.yaml")
     ap.add_argument("--out", required=True, help="ONNX file to write")
     ap.add_argument("--record", required=True, help="JSON training record to write")
-    ap.add_argument("--steps", type=int, default=800)
+    ap.add_argument("--steps", type=int, default=1200)
     ap.add_argument("--batch", type=int, default=16)
     ap.add_argument("--lr", type=float, default=3e-3)
     ap.add_argument("--width", type=int, default=8, help="channels of the first stage")
@@ -294,7 +294,7 @@ def main():
         "model": os.path.basename(args.out),
         "onnx_sha256": sha256(args.out),
         "input_wh": [INPUT_W, INPUT_H],
-        "output": "floor logit at half the input resolution (sigmoid > 0.5 = floor)",
+        "output": "floor logit at half the input resolution (floor where sigmoid > vision.network_threshold)",
         "parameters": params,
         "width": args.width,
         "seed": args.seed,

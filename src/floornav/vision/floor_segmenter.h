@@ -120,8 +120,9 @@ struct SegmentationOptions {
   // The network input the frame is resized to (the model's training size; multiples of 16).
   int network_width_px = 192;
   int network_height_px = 128;
-  // Floor where the network's floor probability exceeds this.
-  double network_threshold = 0.5;
+  // Floor where the network's floor probability exceeds this (chosen by block cross-validation
+  // inside the tune photos: docs/vision.md, "Training").
+  double network_threshold = 0.55;
 
   // Fill LastDebug() on every Segment call (costs time; for docs and the web page).
   bool keep_debug = false;
