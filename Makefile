@@ -121,7 +121,7 @@ train: configure
 	bash train/floor_segmenter/run.sh $(BUILD)
 
 # The block cross-validation inside the tune photos that chose the training length and the
-# threshold (docs/vision.md); about 25 minutes on two cores. Writes only under $(BUILD).
+# threshold (docs/vision.md); about 40 minutes on two cores. Writes only under $(BUILD).
 train-cv: configure
 	@bash scripts/install-deps --train
 	bash train/floor_segmenter/cross_validate.sh $(BUILD)
