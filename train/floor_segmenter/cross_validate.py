@@ -14,7 +14,6 @@ WORK/NAME/cv.json. Usage:
 import argparse
 import json
 import os
-import re
 import subprocess
 import sys
 
@@ -22,17 +21,10 @@ import cv2
 import numpy as np
 import yaml
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import train  # noqa: E402  (the network input size and the split's ranges, as training reads them)
+
 THRESHOLDS = [round(0.5 + 0.05 * i, 2) for i in range(9)]
-INPUT_W, INPUT_H = 192, 128  # train.py's network input
-
-
-def blocks_of(items):
-    """The split's entries as blocks: "1-10" -> [1..10]; a single number is its own block."""
-    out = []
-    for item in items:
-        m = re.fullmatch(r"\s*(\d+)\s*-\s*(\d+)\s*", str(item))
-        out.append(list(range(int(m.group(1)), int(m.group(2)) + 1)) if m else [int(item)])
-    return out
 
 
 def score(pred, truth):
@@ -53,7 +45,7 @@ def score_fold(onnx, photos, numbers, scores):
         if img is None or mask is None:
             sys.exit("cross_validate.py: cannot read photo or mask %d in %s" % (n, photos))
         truth = mask > 127
-        x = cv2.resize(img, (INPUT_W, INPUT_H), interpolation=cv2.INTER_AREA)
+        x = cv2.resize(img, (train.INPUT_W, train.INPUT_H), interpolation=cv2.INTER_AREA)
         net.setInput(cv2.dnn.blobFromImage(x, 1.0 / 255.0))
         logit = cv2.resize(net.forward()[0, 0], (img.shape[1], img.shape[0]),
                            interpolation=cv2.INTER_LINEAR)
@@ -77,8 +69,8 @@ def main():
     train_args = args.train_args[1:] if args.train_args[:1] == ["--"] else args.train_args
     with open(args.splits) as f:
         entries = yaml.safe_load(f)["hospital_floor"]["tune"]
-    blocks = blocks_of(entries)
-    train_py = os.path.join(os.path.dirname(os.path.abspath(__file__)), "train.py")
+    blocks = [train.expand_ranges([e]) for e in entries]  # "1-10" -> [1..10]
+    train_py = os.path.abspath(train.__file__)
     scores = {t: {"all": [], "bottom": []} for t in THRESHOLDS}
     for k, held in enumerate(blocks):
         fold = os.path.join(args.work, args.name, "fold%d" % (k + 1))

@@ -2,14 +2,13 @@
 // frontier strategy maps the reachable floor against the truth, without a collision, and the
 // report's coverage series and picture say so. The world is bounded to its map (its unknown
 // space is solid), so the reachable floor is the building's.
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <cstdlib>
 #include <filesystem>
-#include <iomanip>
 #include <nlohmann/json.hpp>
 #include <optional>
-#include <sstream>
 #include <string>
 
 #include "floornav/app/config.h"
@@ -38,13 +37,6 @@ double StudyLimitS() {
   return area ? studies::ExplorationLimitS(kWorld, *area) : 0.0;
 }
 
-// All the digits of `x`, so that the mission's limit is the study's to the last bit.
-std::string ExactDecimal(double x) {
-  std::ostringstream s;
-  s << std::setprecision(17) << x;
-  return s.str();
-}
-
 bool Sanitized() { return std::getenv("FLOORNAV_SANITIZED") != nullptr; }
 
 // Explores the validation building for timeout_s simulated seconds (seed 1000, a validation
@@ -52,11 +44,12 @@ bool Sanitized() { return std::getenv("FLOORNAV_SANITIZED") != nullptr; }
 nlohmann::json Explore(double timeout_s) {
   floornav::testing::TempDir dir;
   const std::string out = dir.File("explore");
+  // fmt's "{}" is the shortest text that reads back as the same double: the study's limit.
   auto r = RunFloornav(FLOORNAV_EXE,
                        "mission --no-progress --explore --no-kidnap --seed 1000 "
                        "--exact-camera-fallback " +
                            std::string("--world ") + floornav::testing::DataPath(kMap).string() +
-                           " --timeout " + ExactDecimal(timeout_s) + " --out " + out);
+                           " --timeout " + fmt::format("{}", timeout_s) + " --out " + out);
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(std::filesystem::exists(out + "/coverage.png"));
   const nlohmann::json report = ReadJson(out + "/report.json");

@@ -84,9 +84,9 @@ struct SoakHooks {
 };
 
 // The index in `missions` after which memory is the baseline: the warm-up's last mission, or
-// later the first run of the last world to appear. Resident memory is a high-water mark that a
-// process's largest world sets, so a baseline taken before that world first ran would count its
-// first run as growth. 0 for an empty list.
+// later the first run of the last world to appear. Resident memory rises to what a process's
+// largest world needs and falls back only in part, so a baseline taken before that world first
+// ran would count its first run as growth. 0 for an empty list.
 std::size_t BaselineIndex(const std::vector<SoakMission>& missions, int warmup_missions);
 
 // Runs the soak. Errors: invalid options (kConfig), no memory probe (kInvalidArgument). A
