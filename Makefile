@@ -106,13 +106,17 @@ soak: build
 # The full evaluation suite (docs/eval.md): every study on tune and validation, written to
 # out/eval/, and docs/results.md regenerated from it (naming the commit and the data).
 .PHONY: eval
-# EVAL_STUDIES="a b": re-run only these studies and merge them into out/eval's earlier table.
+# EVAL_STUDIES="a b": re-run only these studies and merge them into out/eval's earlier table
+# (docs/results.json, the committed table's measurements, when out/eval has none).
 EVAL_STUDIES ?=
 eval: build
+	$(if $(EVAL_STUDIES),@mkdir -p out/eval && { test -f out/eval/results.json || \
+	  cp docs/results.json out/eval/results.json; })
 	$(BUILD)/bin/floornav eval --suite full --out out/eval --splits eval/splits.yaml \
 	  $(if $(EVAL_STUDIES),--merge $(foreach s,$(EVAL_STUDIES),--study $(s))) \
 	  --commit "$$(git rev-parse --short HEAD)$$(git diff --quiet HEAD || echo -dirty)"
 	cp out/eval/results.md docs/results.md
+	cp out/eval/results.json docs/results.json
 
 # Trains the learned floor segmenter (docs/vision.md) on the CPU and writes the shipped model
 # and its training record into src/floornav/vision/models/. Never part of `make test`.

@@ -156,13 +156,49 @@ def augment_sim(img, mask, rng):
     return img, np.ascontiguousarray(mask)
 
 
-def make_batch(photos, sims, batch, photo_share, rng):
+def random_polygon(rng, cx, cy, radius):
+    """A star-shaped polygon of 5-9 vertices around (cx, cy), int32 points for fillPoly."""
+    k = int(rng.integers(5, 10))
+    angles = np.sort(rng.uniform(0, 2 * np.pi, k))
+    radii = radius * rng.uniform(0.5, 1.0, k)
+    return np.stack([cx + radii * np.cos(angles), cy + radii * np.sin(angles)], 1).astype(np.int32)
+
+
+def paste_obstacle(img, mask, sources, rng):
+    """Copy-paste augmentation: a blob of not-floor pixels cut from a source photo (resized to
+    the input) is pasted where the robot's bumper is, touching the image's lower part, and
+    marked not floor: the reference patch at the bottom is not always floor."""
+    src_img, src_mask = sources[rng.integers(len(sources))]
+    radius = rng.uniform(0.08, 0.25) * INPUT_W
+    for _ in range(20):  # a source spot that is almost all not-floor
+        sx, sy = rng.uniform(radius, INPUT_W - radius), rng.uniform(radius, INPUT_H - radius)
+        blob = np.zeros((INPUT_H, INPUT_W), np.uint8)
+        cv2.fillPoly(blob, [random_polygon(rng, sx, sy, radius)], 1)
+        inside = blob.astype(bool)
+        if inside.sum() > 0 and src_mask[inside].mean() < 0.1:
+            break
+    else:
+        return img, mask
+    dx = int(rng.uniform(-sx, INPUT_W - sx))
+    dy = int(rng.uniform(INPUT_H * 0.65, INPUT_H * 0.95) - sy)  # centre in the bottom third
+    shift = np.float32([[1, 0, dx], [0, 1, dy]])
+    moved = cv2.warpAffine(blob, shift, (INPUT_W, INPUT_H), flags=cv2.INTER_NEAREST).astype(bool)
+    moved_img = cv2.warpAffine(src_img, shift, (INPUT_W, INPUT_H), flags=cv2.INTER_LINEAR)
+    img, mask = img.copy(), mask.copy()
+    img[moved] = moved_img[moved]
+    mask[moved] = 0.0
+    return img, mask
+
+
+def make_batch(photos, sims, batch, photo_share, paste_share, sources, rng):
     xs, ys = [], []
     for _ in range(batch):
         if sims and (not photos or rng.uniform() >= photo_share):
             img, mask = augment_sim(*sims[rng.integers(len(sims))], rng)
         else:
             img, mask = augment_photo(*photos[rng.integers(len(photos))], rng)
+            if sources and rng.uniform() < paste_share:
+                img, mask = paste_obstacle(img, mask, sources, rng)
         xs.append(img.transpose(2, 0, 1).astype(np.float32) / 255.0)
         ys.append(cv2.resize(mask, (INPUT_W // 2, INPUT_H // 2), interpolation=cv2.INTER_AREA))
     return torch.from_numpy(np.stack(xs)), torch.from_numpy(np.stack(ys)[:, None])
@@ -172,9 +208,13 @@ class Batches(torch.utils.data.IterableDataset):
     """`steps` augmented batches from one seeded generator. Made in one worker process, so the
     batches (and the model) do not depend on how the two processes are scheduled."""
 
-    def __init__(self, photos, sims, batch, photo_share, steps, seed):
+    def __init__(self, photos, sims, batch, photo_share, steps, seed, paste_share=0.0):
         super().__init__()
-        self.args = (photos, sims, batch, photo_share)
+        # Paste sources: the photos at the input size (their not-floor pixels are cut out).
+        sources = [(cv2.resize(img, (INPUT_W, INPUT_H), interpolation=cv2.INTER_AREA),
+                    cv2.resize(mask, (INPUT_W, INPUT_H), interpolation=cv2.INTER_AREA))
+                   for img, mask in photos] if paste_share > 0 else []
+        self.args = (photos, sims, batch, photo_share, paste_share, sources)
         self.steps, self.seed = steps, seed
 
     def __iter__(self):
@@ -243,6 +283,8 @@ def main():
     ap.add_argument("--lr", type=float, default=3e-3)
     ap.add_argument("--width", type=int, default=8, help="channels of the first stage")
     ap.add_argument("--photo-share", type=float, default=0.5, help="share of photos per batch")
+    ap.add_argument("--paste-share", type=float, default=0.0,
+                    help="share of photos that get a pasted not-floor blob near the bottom")
     ap.add_argument("--seed", type=int, default=31)
     ap.add_argument("--threads", type=int, default=1, help="torch threads (data: one process)")
     ap.add_argument("--max-photos", type=int, default=0, help="0 = every tune photo")
@@ -273,7 +315,8 @@ def main():
     losses = []
     window = []
     batches = torch.utils.data.DataLoader(
-        Batches(photos, sims, args.batch, args.photo_share, args.steps, args.seed),
+        Batches(photos, sims, args.batch, args.photo_share, args.steps, args.seed,
+                args.paste_share),
         batch_size=None, num_workers=1, prefetch_factor=4)
     for step, (x, y) in enumerate(batches, start=1):
         loss = loss_fn(model(x), y)
@@ -302,6 +345,7 @@ def main():
         "batch": args.batch,
         "lr": args.lr,
         "photo_share": args.photo_share,
+        "paste_share": args.paste_share,
         "threads": args.threads,
         "epochs_equivalent": round(args.steps * args.batch / max(1, len(photos) + len(sims)), 2),
         "tune_photos": tune,

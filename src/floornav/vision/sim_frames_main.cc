@@ -8,6 +8,9 @@
 // thin legs, standing people), some of it touching the bottom of the frame; ambient and point
 // lights; camera height 0.3-1.5 m, pitch 15-60 degrees, focal length, lens distortion,
 // exposure, blur and noise. Writes DIR/NNNNN.png (BGR) and DIR/NNNNN_mask.png (255 floor).
+// `--plain` renders the worlds as the navigator sees them instead: their own materials, people
+// and lights, no clutter, the robot's default camera (sim::SimCameraOptions) at a random free
+// pose, only the sensor noise's seed drawn.
 // What the renderer cannot do is not randomized: rugs, painted lines, cables, bags, chairs,
 // cast shadows, mirror-like reflections, textured walls beyond its five texture kinds.
 #include <cmath>
@@ -168,6 +171,7 @@ struct Args {
   int frames = 100;
   int width = 384;
   int height = 256;
+  bool plain = false;
   std::string out;
 };
 
@@ -196,9 +200,15 @@ int Run(const Args& args) {
     if (!IsClear(grids[wi], p, 0.35)) continue;
     const Pose2 pose{p.x, p.y, Uniform(rng, -M_PI, M_PI)};
     sim::World world = base;
-    RandomizeLook(world, pose, rng);
-    AddClutter(world, pose, UniformInt(rng, 0, 6), rng);
-    const sim::Renderer renderer(world, RandomCamera(args.width, args.height, rng));
+    sim::SimCameraOptions camera;
+    if (args.plain) {
+      camera.seed = rng();
+    } else {
+      RandomizeLook(world, pose, rng);
+      AddClutter(world, pose, UniformInt(rng, 0, 6), rng);
+      camera = RandomCamera(args.width, args.height, rng);
+    }
+    const sim::Renderer renderer(world, camera);
     const sim::RenderOutput frame = renderer.Render(pose, Uniform(rng, 0, 100));
     const cv::Mat mask = frame.labels == sim::kLabelFloor;
     if (cv::countNonZero(mask) < static_cast<int>(mask.total() / 30)) continue;
@@ -221,9 +231,17 @@ int Run(const Args& args) {
 
 int main(int argc, char** argv) {
   floornav::vision::Args args;
-  for (int i = 1; i + 1 < argc; i += 2) {
-    const std::string key = argv[i];
-    const std::string value = argv[i + 1];
+  std::vector<std::string> rest;
+  for (int i = 1; i < argc; ++i) {
+    if (std::string(argv[i]) == "--plain") {
+      args.plain = true;
+    } else {
+      rest.push_back(argv[i]);
+    }
+  }
+  for (std::size_t i = 0; i + 1 < rest.size(); i += 2) {
+    const std::string& key = rest[i];
+    const std::string& value = rest[i + 1];
     if (key == "--world") {
       args.worlds.push_back(value);
     } else if (key == "--seed") {
@@ -241,10 +259,10 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
-  if (args.worlds.empty() || args.out.empty() || argc % 2 == 0) {
+  if (args.worlds.empty() || args.out.empty() || rest.size() % 2 != 0) {
     std::fprintf(stderr,
                  "usage: floornav_sim_frames --world NAME [--world NAME...] --out DIR "
-                 "[--seed N] [--frames N] [--width PX] [--height PX]\n");
+                 "[--seed N] [--frames N] [--width PX] [--height PX] [--plain]\n");
     return 2;
   }
   return floornav::vision::Run(args);

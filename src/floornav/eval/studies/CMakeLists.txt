@@ -4,7 +4,7 @@
 # exploration coverage per world) and the suite that runs them.
 # Reads its inputs through the modules' loaders; writes no files.
 floornav_add_library(eval_studies
-  SOURCES vision_study.cc planning_study.cc calibration_study.cc sim_calibration_study.cc
+  SOURCES vision_study.cc sim_vision_study.cc planning_study.cc calibration_study.cc sim_calibration_study.cc
           acceptance_study.cc localization_study.cc log_localization_study.cc mission_study.cc
           exploration_study.cc suite.cc
   DEPS floornav_eval floornav_vision floornav_camera floornav_planning floornav_core_io

@@ -9,6 +9,7 @@
 #include "floornav/eval/splits.h"
 #include "floornav/eval/studies/planning_study.h"
 #include "floornav/eval/studies/sim_calibration_study.h"
+#include "floornav/eval/studies/sim_vision_study.h"
 #include "floornav/eval/studies/vision_study.h"
 
 namespace floornav::eval::studies {
@@ -23,6 +24,11 @@ constexpr double kArena2ExcessBound = 1e-6;
 // The simulated calibration in the validation building jsk_eng6_3f on validation seeds: every
 // one succeeds within the mission's limits (docs/results.md has its median floor error).
 constexpr double kJskMedianFloorErrorM = 0.0065;
+// The navigator's simulated frames in the validation buildings on the validation seed, the
+// first kSimFrames of each (the full study's 100 are in docs/results.md): mean floor IoU.
+constexpr int kSimFrames = 30;
+constexpr double kSimDefaultIoU = 0.935;
+constexpr double kSimLearnedIoU = 0.929;
 
 const Measurement& Find(const std::vector<Measurement>& ms, const std::string& metric,
                         const std::string& conditions) {
@@ -75,6 +81,25 @@ TEST(StudiesDataTest, SimulatedCalibrationInAValidationBuilding) {
   EXPECT_EQ(Find(*ms, "simulated: within the mission's limits (5 cm, 2 deg)", c).value, 1.0);
   EXPECT_NEAR(Find(*ms, "simulated: median floor error (m)", c).value, kJskMedianFloorErrorM,
               0.0015);
+}
+
+TEST(StudiesDataTest, VisionOnSimulatedFramesOfTheValidationBuildings) {
+  FLOORNAV_REQUIRE_DATA("maps/strands_g4s");
+  auto splits = LoadSplits(DefaultSplitsPath());
+  ASSERT_TRUE(splits) << splits.error().ToString();
+  SimVisionStudyInputs in;
+  in.data_dir = floornav::testing::SharedDataDir().string();
+  in.worlds = splits->worlds.validation;
+  in.seed = splits->Seeds("validation").first;
+  in.frames_per_world = kSimFrames;
+  in.profiles = {"default", "learned"};
+  auto ms = RunSimVisionStudy(in, RunConfig{});
+  ASSERT_TRUE(ms) << ms.error().ToString();
+  const std::string c = "simulator frames, the split's worlds, its first seed, profile ";
+  const auto& d = Find(*ms, "floor IoU", c + "default, all pixels");
+  EXPECT_EQ(d.items, kSimFrames * static_cast<int>(in.worlds.size()));
+  EXPECT_NEAR(d.value, kSimDefaultIoU, 0.02);
+  EXPECT_NEAR(Find(*ms, "floor IoU", c + "learned, all pixels").value, kSimLearnedIoU, 0.02);
 }
 
 }  // namespace

@@ -16,6 +16,7 @@
 #include "floornav/eval/studies/mission_study.h"
 #include "floornav/eval/studies/planning_study.h"
 #include "floornav/eval/studies/sim_calibration_study.h"
+#include "floornav/eval/studies/sim_vision_study.h"
 #include "floornav/eval/studies/vision_study.h"
 
 namespace floornav::eval::studies {
@@ -24,6 +25,9 @@ namespace {
 // The quick suite's subset: a few planning queries per map, a few photos per calibration set,
 // one world with two goals per split. The vision study is fast enough to run whole.
 constexpr int kQuickQueriesPerMap = 5;
+// The navigator's simulated frames per world: the quick suite's few, the full study's.
+constexpr int kQuickSimVisionFrames = 5;
+constexpr int kFullSimVisionFrames = 100;
 constexpr int kQuickCalibrationImages = 3;
 // Simulated calibrations per world (one per seed of the simulator's noise).
 constexpr int kQuickSimCalibrationSeeds = 2;
@@ -108,6 +112,16 @@ Expected<SuiteResults> RunSuite(const SuiteOptions& o, const Splits& splits,
       return RunVisionStudy({o.data_dir, splits.hospital_floor.Get(split), {}, o.vision}, progress);
     });
     if (!ran_vision) return tl::unexpected(ran_vision.error());
+    auto ran_sim_vision = runner.Run("vision (simulator)", split, [&] {
+      SimVisionStudyInputs in;
+      in.data_dir = o.data_dir;
+      in.worlds = worlds_of(split);
+      in.seed = splits.Seeds(split).first;
+      in.frames_per_world = o.quick ? kQuickSimVisionFrames : kFullSimVisionFrames;
+      in.base = o.vision;
+      return RunSimVisionStudy(in, o.run, progress);
+    });
+    if (!ran_sim_vision) return tl::unexpected(ran_sim_vision.error());
     auto ran_planning = runner.Run("planning", split, [&] {
       return RunPlanningStudy(
           {o.data_dir, splits.moving_ai.Get(split), o.quick ? kQuickQueriesPerMap : 0}, progress);
