@@ -4,10 +4,10 @@ floornav_add_library(localization
   DEPS floornav_core floornav_mapping opencv_core opencv_imgproc)
 
 # Test-only helpers: CARMEN logs (gzip through zlib), local maps from scans, map windows, raw
-# and corrected logs paired.
+# and corrected logs paired, local maps by incremental scan matching.
 find_package(ZLIB REQUIRED)
 add_library(floornav_localization_testing STATIC testing/localization_testing.cc
-  testing/window_trials.cc testing/log_trials.cc)
+  testing/window_trials.cc testing/log_trials.cc testing/scan_matching.cc)
 target_link_libraries(floornav_localization_testing PUBLIC floornav_localization ZLIB::ZLIB)
 
 floornav_add_test(map_matcher_test DEPS floornav_localization_testing)

@@ -17,6 +17,7 @@
 #include "floornav/localization/map_matcher.h"
 #include "floornav/localization/testing/localization_testing.h"
 #include "floornav/localization/testing/log_trials.h"
+#include "floornav/localization/testing/scan_matching.h"
 #include "floornav/mapping/map_io.h"
 
 namespace floornav::localization {
@@ -200,6 +201,115 @@ TEST(LocalizationLogTest, LogHalvesHaveTheSplitFilesNames) {
   auto bad = testing::ParseLogHalf("last_half");
   ASSERT_FALSE(bad);
   EXPECT_EQ(bad.error().code, ErrorCode::kInvalidArgument);
+}
+
+TEST(LocalizationLogTest, LocalMapKindsHaveTheirNames) {
+  EXPECT_EQ(testing::ParseLocalMapKind("odometry").value(), testing::LocalMapKind::kOdometry);
+  EXPECT_EQ(testing::ParseLocalMapKind("scan_matched").value(),
+            testing::LocalMapKind::kScanMatched);
+  auto bad = testing::ParseLocalMapKind("slam");
+  ASSERT_FALSE(bad);
+  EXPECT_EQ(bad.error().code, ErrorCode::kInvalidArgument);
+  EXPECT_EQ(testing::StretchOptions{}.local_map, "odometry");
+}
+
+// --- Scan matching on a synthetic corridor ---
+
+struct Segment {
+  Point2 a, b;
+};
+
+// A 2 m wide corridor along x from -1 to 11 m, closed at both ends, with a 0.6 m deep alcove
+// every 2 m on its left (so it has features along its length).
+std::vector<Segment> AlcoveCorridor() {
+  std::vector<Segment> w = {{{-1, -1}, {11, -1}}, {{-1, -1}, {-1, 1}}, {{11, -1}, {11, 1}}};
+  double x = -1;
+  for (double a = 0.5; a < 11; a += 2.0) {
+    w.push_back({{x, 1}, {a, 1}});
+    w.push_back({{a, 1}, {a, 1.6}});
+    w.push_back({{a, 1.6}, {a + 0.8, 1.6}});
+    w.push_back({{a + 0.8, 1.6}, {a + 0.8, 1}});
+    x = a + 0.8;
+  }
+  w.push_back({{x, 1}, {11, 1}});
+  return w;
+}
+
+// 180 beams over 180 degrees (CARMEN's fan) from `pose`; no return reads 20 m.
+std::vector<double> CastScan(const std::vector<Segment>& walls, const Pose2& pose) {
+  std::vector<double> ranges;
+  for (int k = 0; k < 180; ++k) {
+    const double a = pose.yaw_rad - kPi / 2 + k * kPi / 180;
+    const Point2 d{std::cos(a), std::sin(a)};
+    double best = 20.0;
+    for (const Segment& s : walls) {
+      const Point2 e = s.b - s.a, w = s.a - pose.translation();
+      const double den = d.x * e.y - d.y * e.x;
+      if (std::abs(den) < 1e-12) continue;
+      const double t = (w.x * e.y - w.y * e.x) / den;  // along the beam
+      const double u = (w.x * d.y - w.y * d.x) / den;  // along the segment
+      if (t > 0 && u >= 0 && u <= 1) best = std::min(best, t);
+    }
+    ranges.push_back(best);
+  }
+  return ranges;
+}
+
+// The robot drives 4 m down the corridor in 0.1 m steps, turning a little; its odometry
+// over-reads every step by 5 % and turns 0.4 degrees too far. The scan-matched poses stay
+// near the truth, the odometry's drift away, and the scan-matched map is sharper (fewer
+// occupied cells for the same walls).
+TEST(LocalizationLogTest, ScanMatchingUndoesOdometryDriftOnASyntheticCorridor) {
+  const std::vector<Segment> walls = AlcoveCorridor();
+  std::vector<testing::LaserScan> scans;
+  std::vector<Pose2> truth;
+  Pose2 odometry;
+  for (int i = 0; i <= 40; ++i) {
+    const Pose2 pose{0.1 * i, 0.2 * std::sin(0.1 * i), 0.1 * std::cos(0.1 * i)};
+    if (i > 0) {
+      const Pose2 step = Inverse(truth.back()) * pose;
+      odometry = odometry * Pose2{1.05 * step.x, 1.05 * step.y, step.yaw_rad + DegToRad(0.4)};
+    }
+    truth.push_back(pose);
+    testing::LaserScan s;
+    s.ranges_m = CastScan(walls, pose);
+    s.laser_pose = odometry;
+    scans.push_back(s);
+  }
+  const testing::ScanMatchOptions options;
+  const std::vector<Pose2> poses =
+      testing::ScanMatchedPoses(scans, 0, scans.size(), options, 0.05, 12.0);
+  ASSERT_EQ(poses.size(), scans.size());
+  EXPECT_EQ(poses.front(), Pose2{});
+  double matched_m = 0, matched_deg = 0, odometry_m = 0, odometry_deg = 0;
+  for (std::size_t i = 0; i < scans.size(); ++i) {
+    const Pose2 t = Inverse(truth.front()) * truth[i];
+    const Pose2 o = Inverse(scans.front().laser_pose) * scans[i].laser_pose;
+    matched_m = std::max(matched_m, Distance(poses[i].translation(), t.translation()));
+    matched_deg =
+        std::max(matched_deg, RadToDeg(std::abs(AngleDifference(poses[i].yaw_rad, t.yaw_rad))));
+    odometry_m = std::max(odometry_m, Distance(o.translation(), t.translation()));
+    odometry_deg =
+        std::max(odometry_deg, RadToDeg(std::abs(AngleDifference(o.yaw_rad, t.yaw_rad))));
+  }
+  std::printf("largest error: scan-matched %.3f m, %.2f deg; odometry %.3f m, %.2f deg\n",
+              matched_m, matched_deg, odometry_m, odometry_deg);
+  EXPECT_GT(odometry_m, 0.4);
+  EXPECT_GT(odometry_deg, 15.0);
+  EXPECT_LT(matched_m, 0.05);
+  EXPECT_LT(matched_deg, 1.0);
+  auto occupied = [](const mapping::OccupancyGrid& g) {
+    int n = 0;
+    for (int y = 0; y < g.height(); ++y)
+      for (int x = 0; x < g.width(); ++x) n += g.at(x, y) == mapping::CellState::kOccupied;
+    return n;
+  };
+  const int matched_cells =
+      occupied(testing::BuildScanMatchedMap(scans, 0, scans.size(), options, 0.05, 12.0));
+  const int odometry_cells = occupied(
+      testing::BuildLocalMap(scans, 0, scans.size(), scans.front().laser_pose, 0.05, 12.0));
+  EXPECT_LT(matched_cells, 0.8 * odometry_cells)
+      << matched_cells << " scan-matched, " << odometry_cells << " odometry";
 }
 
 Expected<testing::PairedLog> LoadLog(const std::string& name) {

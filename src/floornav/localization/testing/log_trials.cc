@@ -136,6 +136,13 @@ Expected<PairedLog> LoadPairedLog(const std::string& raw_path, const std::string
   return log;
 }
 
+Expected<LocalMapKind> ParseLocalMapKind(const std::string& name) {
+  if (name == "odometry") return LocalMapKind::kOdometry;
+  if (name == "scan_matched") return LocalMapKind::kScanMatched;
+  return MakeError(ErrorCode::kInvalidArgument,
+                   "unknown local map kind '{}' (odometry or scan_matched)", name);
+}
+
 Expected<LogHalf> ParseLogHalf(const std::string& name) {
   if (name == "first_half") return LogHalf::kFirst;
   if (name == "second_half") return LogHalf::kSecond;
@@ -169,10 +176,17 @@ LogTrial MakeRawLogTrial(const PairedLog& log, std::size_t first, const StretchO
   FLOORNAV_CHECK(first + o.corrected_scans <= index.size());
   const int a = index[first], b = index[first + o.corrected_scans - 1];
   FLOORNAV_CHECK(a >= 0 && b >= a);
+  const auto kind = ParseLocalMapKind(o.local_map);
+  FLOORNAV_CHECK(kind.has_value());
   LogTrial trial;
   trial.T_global_local = log.corrected[first].laser_pose;
-  trial.local =
-      BuildLocalMap(log.raw, a, b + 1, log.raw[a].laser_pose, o.resolution_m, o.max_range_m);
+  if (*kind == LocalMapKind::kOdometry) {
+    trial.local =
+        BuildLocalMap(log.raw, a, b + 1, log.raw[a].laser_pose, o.resolution_m, o.max_range_m);
+  } else {
+    trial.local =
+        BuildScanMatchedMap(log.raw, a, b + 1, o.scan_match, o.resolution_m, o.max_range_m);
+  }
   return trial;
 }
 
@@ -196,6 +210,8 @@ Expected<std::vector<LogTally>> RunRawLogTrials(const PairedLog& log,
                                                 const std::vector<std::size_t>& starts,
                                                 const StretchOptions& options,
                                                 const std::vector<const MapMatcher*>& matchers) {
+  auto kind = ParseLocalMapKind(options.local_map);
+  if (!kind) return tl::unexpected(kind.error());
   std::vector<LogTally> tallies(matchers.size());
   for (const std::size_t first : starts) {
     const LogTrial trial = MakeRawLogTrial(log, first, options);

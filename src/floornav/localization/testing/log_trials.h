@@ -15,6 +15,7 @@
 #include "floornav/core/geometry.h"
 #include "floornav/localization/map_matcher.h"
 #include "floornav/localization/testing/localization_testing.h"
+#include "floornav/localization/testing/scan_matching.h"
 #include "floornav/mapping/occupancy_grid.h"
 
 namespace floornav::localization::testing {
@@ -77,6 +78,11 @@ struct StretchOptions {
   int corrected_scans = 5;
   double resolution_m = 0.05;
   double max_range_m = 12.0;  // longer ranges are no return (BuildLocalMap)
+  // How the stretch's scans are placed (ParseLocalMapKind): "odometry", by the raw odometry
+  // alone; "scan_matched", by incremental scan matching with the odometry as the prior
+  // (ScanMatchedPoses, with scan_match).
+  std::string local_map = "odometry";
+  ScanMatchOptions scan_match;
 };
 
 template <class V>
@@ -84,7 +90,14 @@ void VisitFields(StretchOptions& o, V& v) {
   v("corrected_scans", o.corrected_scans);
   v("resolution_m", o.resolution_m);
   v("max_range_m", o.max_range_m);
+  v("local_map", o.local_map);
+  v("scan_match", o.scan_match);
 }
+
+enum class LocalMapKind { kOdometry, kScanMatched };
+
+// "odometry" / "scan_matched" (StretchOptions::local_map); kInvalidArgument otherwise.
+Expected<LocalMapKind> ParseLocalMapKind(const std::string& name);
 
 // The halves of a log in time: the midpoint of the raw log's earliest and latest timestamps splits
 // it; a stretch belongs to a half when its first and last raw scans do (stretches across it to
@@ -105,7 +118,8 @@ struct LogTrial {
 };
 
 // The local map of the stretch starting at corrected scan `first` (one of StretchStarts), drawn
-// from the raw scans with their odometry poses in the frame of the first raw pose.
+// from the raw scans in the frame of the first raw pose: at their odometry poses, or at their
+// scan-matched poses (options.local_map, which must be a kind ParseLocalMapKind knows).
 LogTrial MakeRawLogTrial(const PairedLog& log, std::size_t first, const StretchOptions& options);
 
 // Every step-th of `starts`, then (max_count > 0) at most max_count of those, spread evenly.
@@ -128,7 +142,7 @@ struct LogTally {
 };
 
 // Draws the stretch of each start once and matches it with every matcher; one tally per
-// matcher. Errors: a matcher's (naming the stretch).
+// matcher. Errors: an unknown options.local_map, a matcher's (naming the stretch).
 Expected<std::vector<LogTally>> RunRawLogTrials(const PairedLog& log,
                                                 const std::vector<std::size_t>& starts,
                                                 const StretchOptions& options,
