@@ -38,6 +38,12 @@ void Emit(const std::string& conditions, const loc::testing::LogTally& t,
                  Median(t.localized_errors_m), static_cast<int>(t.localized_errors_m.size())});
 }
 
+// The conditions' words for a kind of local map.
+std::string LocalMapWords(const std::string& kind) {
+  return kind == "odometry" ? "raw odometry local maps"
+                            : "scan-matched local maps from the raw log";
+}
+
 }  // namespace
 
 Expected<std::vector<Measurement>> RunLogLocalizationStudy(const LogLocalizationStudyInputs& in,
@@ -45,6 +51,10 @@ Expected<std::vector<Measurement>> RunLogLocalizationStudy(const LogLocalization
   auto profile_options = ProfileOptions(in.profiles);
   if (!profile_options) return tl::unexpected(profile_options.error());
   const std::vector<loc::LocalizerOptions>& options = *profile_options;
+  for (const auto& kind : in.local_maps) {
+    auto parsed = loc::testing::ParseLocalMapKind(kind);
+    if (!parsed) return tl::unexpected(parsed.error());
+  }
   std::vector<Measurement> out;
   const fs::path data(in.data_dir);
   for (const auto& item : in.logs) {
@@ -67,13 +77,16 @@ Expected<std::vector<Measurement>> RunLogLocalizationStudy(const LogLocalization
     }
     const auto starts = loc::testing::SelectStretches(
         loc::testing::StretchStarts(*log, in.stretch, *half), in.step, in.max_stretches);
-    auto tallies = loc::testing::RunRawLogTrials(*log, starts, in.stretch, matcher_ptrs);
-    if (!tallies) return tl::unexpected(Annotate(tallies.error(), item.log));
-    for (std::size_t p = 0; p < in.profiles.size(); ++p) {
-      Emit(fmt::format("{}, raw odometry local maps, corrected-log map, stretches of {} corrected "
-                       "scans, profile {}",
-                       item.log, in.stretch.corrected_scans, in.profiles[p]),
-           (*tallies)[p], out);
+    for (const auto& kind : in.local_maps) {
+      loc::testing::StretchOptions stretch = in.stretch;
+      stretch.local_map = kind;
+      auto tallies = loc::testing::RunRawLogTrials(*log, starts, stretch, matcher_ptrs);
+      if (!tallies) return tl::unexpected(Annotate(tallies.error(), item.log));
+      for (std::size_t p = 0; p < in.profiles.size(); ++p) {
+        Emit(fmt::format("{}, {}, corrected-log map, stretches of {} corrected scans, profile {}",
+                         item.log, LocalMapWords(kind), stretch.corrected_scans, in.profiles[p]),
+             (*tallies)[p], out);
+      }
     }
   }
   return out;

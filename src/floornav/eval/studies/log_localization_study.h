@@ -1,5 +1,6 @@
 // Global localization on the real laser logs (Intel, ACES): local maps drawn from stretches of
-// the RAW log with its own odometry (localization/testing/log_trials.h) matched against the map
+// the RAW log (localization/testing/log_trials.h), each scan placed by the log's own odometry
+// or by incremental scan matching with that odometry as the prior, matched against the map
 // built from the SLAM-corrected log (maps/derived_<log>/<log>.yaml), on the half of each log
 // the split names. Per log and localization profile: the fraction of stretches right (localized
 // within 0.15 m and 3 degrees), confidently wrong (localized elsewhere; and of those, how many
@@ -29,13 +30,16 @@ struct LogLocalizationStudyInputs {
   std::string data_dir;               // the shared data folder
   std::vector<LogHalfInput> logs;     // in the order reported
   std::vector<std::string> profiles;  // localization profiles ("paper", "likelihood")
+  // Its local_map is ignored: every kind of local_maps is run in turn.
   localization::testing::StretchOptions stretch;
+  // StretchOptions::local_map kinds, in the order reported.
+  std::vector<std::string> local_maps = {"odometry", "scan_matched"};
   int step = 1;           // every step-th stretch of the half (starts are corrected scans)
   int max_stretches = 0;  // > 0: at most this many of those, spread evenly over the half
 };
 
-// Errors: a log or map that cannot be read, logs that do not pair up, an unknown half or
-// profile.
+// Errors: a log or map that cannot be read, logs that do not pair up, an unknown half, kind of
+// local map or profile.
 Expected<std::vector<Measurement>> RunLogLocalizationStudy(const LogLocalizationStudyInputs& inputs,
                                                            const ProgressFn& progress = {});
 
