@@ -341,8 +341,10 @@ TEST(LocalizationLogTest, RawLogsPairWithEveryCorrectedScan) {
   }
 }
 
-// The default configuration on the validation half of a raw log: every step-th stretch.
-testing::LogTally RunRawValidation(const std::string& name, int step) {
+// The default configuration on the validation half of a raw log, local maps of kind
+// `local_map` (StretchOptions::local_map): every step-th stretch.
+testing::LogTally RunRawValidation(const std::string& name, int step,
+                                   const std::string& local_map) {
   auto log = LoadLog(name);
   EXPECT_TRUE(log) << log.error().ToString();
   auto global = mapping::LoadRosMap(
@@ -350,7 +352,9 @@ testing::LogTally RunRawValidation(const std::string& name, int step) {
   EXPECT_TRUE(global) << global.error().ToString();
   if (!log || !global) return {};
   const MapMatcher matcher(*global, LocalizerOptions{});
-  const testing::StretchOptions stretch;
+  testing::StretchOptions stretch;
+  stretch.local_map = local_map;
+  if (local_map == "scan_matched") stretch.corrected_scans = testing::kScanMatchedCorrectedScans;
   const auto starts = testing::SelectStretches(
       testing::StretchStarts(*log, stretch, testing::LogHalf::kSecond), step, 0);
   auto tallies = testing::RunRawLogTrials(*log, starts, stretch, {&matcher});
@@ -358,9 +362,9 @@ testing::LogTally RunRawValidation(const std::string& name, int step) {
   if (!tallies) return {};
   const testing::LogTally& t = tallies->front();
   std::printf(
-      "%s raw log, validation half, every %d-th stretch: %d trials, right %.1f%%, "
-      "confidently wrong %.1f%% (far %.1f%%), not localized or ambiguous %.1f%%\n",
-      name.c_str(), step, t.trials, 100.0 * t.right / std::max(1, t.trials),
+      "%s raw log, %s local maps, validation half, every %d-th stretch: %d trials, right "
+      "%.1f%%, confidently wrong %.1f%% (far %.1f%%), not localized or ambiguous %.1f%%\n",
+      name.c_str(), local_map.c_str(), step, t.trials, 100.0 * t.right / std::max(1, t.trials),
       100.0 * t.wrong / std::max(1, t.trials), 100.0 * t.wrong_far / std::max(1, t.trials),
       100.0 * t.unsure() / std::max(1, t.trials));
   return t;
@@ -377,8 +381,9 @@ struct RawLogExpectation {
   double wrong_far;  // of the wrong, those beyond LogTally::kFarM or kFarDeg
 };
 
-void ExpectRawLogFigure(const std::string& name, int step, const RawLogExpectation& e) {
-  const testing::LogTally t = RunRawValidation(name, step);
+void ExpectRawLogFigure(const std::string& name, int step, const RawLogExpectation& e,
+                        const std::string& local_map = "odometry") {
+  const testing::LogTally t = RunRawValidation(name, step, local_map);
   ASSERT_EQ(t.trials, e.trials);
   EXPECT_GE(static_cast<double>(t.right) / t.trials, e.right - 0.03);
   EXPECT_LE(static_cast<double>(t.wrong) / t.trials, e.wrong + 0.03);
@@ -404,6 +409,30 @@ TEST(LocalizationLogTest, RawLogAcesValidationHalf) {
     ExpectRawLogFigure("aces", 5, {46, 14.0 / 46, 8.0 / 46, 3.0 / 46});
   } else {
     ExpectRawLogFigure("aces", 2, {113, 42.0 / 113, 8.0 / 113, 4.0 / 113});
+  }
+}
+
+// The scan-matched local maps (StretchOptions::scan_match's defaults) on the study's stretches
+// of kScanMatchedCorrectedScans: every second (every 10th / 5th under the sanitizers).
+TEST(LocalizationLogTest, ScanMatchedLogIntelValidationHalf) {
+  FLOORNAV_REQUIRE_DATA("logs/raw/intel.frombag.log.gz");
+  FLOORNAV_REQUIRE_DATA("logs/corrected/intel-corrected.log.gz");
+  FLOORNAV_REQUIRE_DATA("maps/derived_intel/intel.yaml");
+  if (Sanitized()) {
+    ExpectRawLogFigure("intel", 10, {46, 45.0 / 46, 0.0 / 46, 0.0 / 46}, "scan_matched");
+  } else {
+    ExpectRawLogFigure("intel", 2, {227, 223.0 / 227, 3.0 / 227, 0.0 / 227}, "scan_matched");
+  }
+}
+
+TEST(LocalizationLogTest, ScanMatchedLogAcesValidationHalf) {
+  FLOORNAV_REQUIRE_DATA("logs/raw/aces.frombag.log.gz");
+  FLOORNAV_REQUIRE_DATA("logs/corrected/aces-corrected.log.gz");
+  FLOORNAV_REQUIRE_DATA("maps/derived_aces/aces.yaml");
+  if (Sanitized()) {
+    ExpectRawLogFigure("aces", 5, {44, 35.0 / 44, 5.0 / 44, 1.0 / 44}, "scan_matched");
+  } else {
+    ExpectRawLogFigure("aces", 2, {109, 84.0 / 109, 14.0 / 109, 5.0 / 109}, "scan_matched");
   }
 }
 

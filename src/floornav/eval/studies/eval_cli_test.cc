@@ -30,16 +30,24 @@ TEST(EvalCliTest, QuickSuiteWritesBothSplitsAndEveryStudy) {
       EXPECT_FALSE(j["studies"][study][split].empty()) << study << " " << split;
     }
   }
-  // The real laser logs: each log's rows on both splits, with the same conditions.
+  // The real laser logs: each log's rows on both splits, with the same conditions, for both
+  // kinds of local map.
   for (const char* split : {"tune", "validation"}) {
-    int log_rows = 0;
+    int odometry_rows = 0, scan_matched_rows = 0;
     for (const auto& m : j["studies"]["localization"][split]) {
       if (m["metric"] != "log stretches right") continue;
       const std::string c = m["conditions"];
-      EXPECT_NE(c.find("raw odometry local maps, corrected-log map"), std::string::npos) << c;
-      ++log_rows;
+      const bool odometry =
+          c.find("raw odometry local maps, corrected-log map") != std::string::npos;
+      const bool scan_matched =
+          c.find("scan-matched local maps from the raw log, corrected-log map") !=
+          std::string::npos;
+      EXPECT_TRUE(odometry || scan_matched) << c;
+      odometry_rows += odometry;
+      scan_matched_rows += scan_matched;
     }
-    EXPECT_EQ(log_rows, 4) << split << ": intel and aces, two profiles";
+    EXPECT_EQ(odometry_rows, 4) << split << ": intel and aces, two profiles";
+    EXPECT_EQ(scan_matched_rows, 4) << split << ": intel and aces, two profiles";
   }
   ASSERT_TRUE(j["studies"].contains("calibration"));
   EXPECT_FALSE(j["studies"]["calibration"]["once"].empty());        // the real photos

@@ -75,11 +75,12 @@ Expected<std::vector<Measurement>> RunLogLocalizationStudy(const LogLocalization
       m.Precompute();
       matcher_ptrs.push_back(&m);
     }
-    const auto starts = loc::testing::SelectStretches(
-        loc::testing::StretchStarts(*log, in.stretch, *half), in.step, in.max_stretches);
     for (const auto& kind : in.local_maps) {
       loc::testing::StretchOptions stretch = in.stretch;
       stretch.local_map = kind;
+      if (kind == "scan_matched") stretch.corrected_scans = in.scan_matched_corrected_scans;
+      const auto starts = loc::testing::SelectStretches(
+          loc::testing::StretchStarts(*log, stretch, *half), in.step, in.max_stretches);
       auto tallies = loc::testing::RunRawLogTrials(*log, starts, stretch, matcher_ptrs);
       if (!tallies) return tl::unexpected(Annotate(tallies.error(), item.log));
       for (std::size_t p = 0; p < in.profiles.size(); ++p) {

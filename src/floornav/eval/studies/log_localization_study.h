@@ -34,6 +34,9 @@ struct LogLocalizationStudyInputs {
   localization::testing::StretchOptions stretch;
   // StretchOptions::local_map kinds, in the order reported.
   std::vector<std::string> local_maps = {"odometry", "scan_matched"};
+  // The scan-matched kind's stretch length (its StretchOptions::corrected_scans; the odometry
+  // kind takes stretch's).
+  int scan_matched_corrected_scans = localization::testing::kScanMatchedCorrectedScans;
   int step = 1;           // every step-th stretch of the half (starts are corrected scans)
   int max_stretches = 0;  // > 0: at most this many of those, spread evenly over the half
 };

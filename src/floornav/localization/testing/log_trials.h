@@ -85,6 +85,12 @@ struct StretchOptions {
   ScanMatchOptions scan_match;
 };
 
+// The scan-matched kind's stretch length in the eval study (corrected_scans), chosen on the
+// logs' tune halves among 5, 7, 10 and 14 with the scan-matching defaults: scan matching keeps
+// the drift down, so a longer stretch gathers more of the building without smearing (the
+// odometry kind keeps StretchOptions' 5).
+inline constexpr int kScanMatchedCorrectedScans = 14;
+
 template <class V>
 void VisitFields(StretchOptions& o, V& v) {
   v("corrected_scans", o.corrected_scans);

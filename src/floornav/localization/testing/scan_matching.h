@@ -16,14 +16,18 @@ namespace floornav::localization::testing {
 struct ScanMatchOptions {
   // The refined pose stays within this of the prediction along each axis (metres) and in
   // heading (degrees): the odometry's error between two consecutive scans.
+  // Chosen on the logs' tune halves (window_m among 0.05, 0.1 and 0.2; window_deg among 1 to
+  // 16: the raw logs' odometry turns by several degrees between some consecutive scans).
   double window_m = 0.1;
-  double window_deg = 2.0;
+  double window_deg = 12.0;
   // The likelihood field's spread (internal::FieldScoring::sigma_m): an end point scores
-  // exp(-d^2 / 2 sigma^2) at distance d from the nearest end point already placed.
+  // exp(-d^2 / 2 sigma^2) at distance d from the nearest end point already placed (tune
+  // halves: 0.03, 0.05, 0.1).
   double sigma_m = 0.05;
   // Subtracted from the score at the window's edge (quadratic in the offset per axis), so the
-  // odometry wins where the scan fits equally well anywhere (along a corridor).
-  double prior_weight = 0.02;
+  // odometry wins where the scan fits equally well anywhere (along a corridor). Tune halves:
+  // 0, 0.02, 0.1, 0.2.
+  double prior_weight = 0.1;
   // A scan with fewer end points than this keeps its prediction.
   int min_points = 20;
 };
