@@ -17,6 +17,7 @@
 #include "floornav/localization/map_matcher.h"
 #include "floornav/localization/testing/localization_testing.h"
 #include "floornav/localization/testing/log_trials.h"
+#include "floornav/localization/testing/scan_matching.h"
 #include "floornav/mapping/map_io.h"
 
 namespace floornav::localization {
@@ -202,6 +203,115 @@ TEST(LocalizationLogTest, LogHalvesHaveTheSplitFilesNames) {
   EXPECT_EQ(bad.error().code, ErrorCode::kInvalidArgument);
 }
 
+TEST(LocalizationLogTest, LocalMapKindsHaveTheirNames) {
+  EXPECT_EQ(testing::ParseLocalMapKind("odometry").value(), testing::LocalMapKind::kOdometry);
+  EXPECT_EQ(testing::ParseLocalMapKind("scan_matched").value(),
+            testing::LocalMapKind::kScanMatched);
+  auto bad = testing::ParseLocalMapKind("slam");
+  ASSERT_FALSE(bad);
+  EXPECT_EQ(bad.error().code, ErrorCode::kInvalidArgument);
+  EXPECT_EQ(testing::StretchOptions{}.local_map, "odometry");
+}
+
+// --- Scan matching on a synthetic corridor ---
+
+struct Segment {
+  Point2 a, b;
+};
+
+// A 2 m wide corridor along x from -1 to 11 m, closed at both ends, with a 0.6 m deep alcove
+// every 2 m on its left (so it has features along its length).
+std::vector<Segment> AlcoveCorridor() {
+  std::vector<Segment> w = {{{-1, -1}, {11, -1}}, {{-1, -1}, {-1, 1}}, {{11, -1}, {11, 1}}};
+  double x = -1;
+  for (double a = 0.5; a < 11; a += 2.0) {
+    w.push_back({{x, 1}, {a, 1}});
+    w.push_back({{a, 1}, {a, 1.6}});
+    w.push_back({{a, 1.6}, {a + 0.8, 1.6}});
+    w.push_back({{a + 0.8, 1.6}, {a + 0.8, 1}});
+    x = a + 0.8;
+  }
+  w.push_back({{x, 1}, {11, 1}});
+  return w;
+}
+
+// 180 beams over 180 degrees (CARMEN's fan) from `pose`; no return reads 20 m.
+std::vector<double> CastScan(const std::vector<Segment>& walls, const Pose2& pose) {
+  std::vector<double> ranges;
+  for (int k = 0; k < 180; ++k) {
+    const double a = pose.yaw_rad - kPi / 2 + k * kPi / 180;
+    const Point2 d{std::cos(a), std::sin(a)};
+    double best = 20.0;
+    for (const Segment& s : walls) {
+      const Point2 e = s.b - s.a, w = s.a - pose.translation();
+      const double den = d.x * e.y - d.y * e.x;
+      if (std::abs(den) < 1e-12) continue;
+      const double t = (w.x * e.y - w.y * e.x) / den;  // along the beam
+      const double u = (w.x * d.y - w.y * d.x) / den;  // along the segment
+      if (t > 0 && u >= 0 && u <= 1) best = std::min(best, t);
+    }
+    ranges.push_back(best);
+  }
+  return ranges;
+}
+
+// The robot drives 4 m down the corridor in 0.1 m steps, turning a little; its odometry
+// over-reads every step by 5 % and turns 0.4 degrees too far. The scan-matched poses stay
+// near the truth, the odometry's drift away, and the scan-matched map is sharper (fewer
+// occupied cells for the same walls).
+TEST(LocalizationLogTest, ScanMatchingUndoesOdometryDriftOnASyntheticCorridor) {
+  const std::vector<Segment> walls = AlcoveCorridor();
+  std::vector<testing::LaserScan> scans;
+  std::vector<Pose2> truth;
+  Pose2 odometry;
+  for (int i = 0; i <= 40; ++i) {
+    const Pose2 pose{0.1 * i, 0.2 * std::sin(0.1 * i), 0.1 * std::cos(0.1 * i)};
+    if (i > 0) {
+      const Pose2 step = Inverse(truth.back()) * pose;
+      odometry = odometry * Pose2{1.05 * step.x, 1.05 * step.y, step.yaw_rad + DegToRad(0.4)};
+    }
+    truth.push_back(pose);
+    testing::LaserScan s;
+    s.ranges_m = CastScan(walls, pose);
+    s.laser_pose = odometry;
+    scans.push_back(s);
+  }
+  const testing::ScanMatchOptions options;
+  const std::vector<Pose2> poses =
+      testing::ScanMatchedPoses(scans, 0, scans.size(), options, 0.05, 12.0);
+  ASSERT_EQ(poses.size(), scans.size());
+  EXPECT_EQ(poses.front(), Pose2{});
+  double matched_m = 0, matched_deg = 0, odometry_m = 0, odometry_deg = 0;
+  for (std::size_t i = 0; i < scans.size(); ++i) {
+    const Pose2 t = Inverse(truth.front()) * truth[i];
+    const Pose2 o = Inverse(scans.front().laser_pose) * scans[i].laser_pose;
+    matched_m = std::max(matched_m, Distance(poses[i].translation(), t.translation()));
+    matched_deg =
+        std::max(matched_deg, RadToDeg(std::abs(AngleDifference(poses[i].yaw_rad, t.yaw_rad))));
+    odometry_m = std::max(odometry_m, Distance(o.translation(), t.translation()));
+    odometry_deg =
+        std::max(odometry_deg, RadToDeg(std::abs(AngleDifference(o.yaw_rad, t.yaw_rad))));
+  }
+  std::printf("largest error: scan-matched %.3f m, %.2f deg; odometry %.3f m, %.2f deg\n",
+              matched_m, matched_deg, odometry_m, odometry_deg);
+  EXPECT_GT(odometry_m, 0.4);
+  EXPECT_GT(odometry_deg, 15.0);
+  EXPECT_LT(matched_m, 0.05);
+  EXPECT_LT(matched_deg, 1.0);
+  auto occupied = [](const mapping::OccupancyGrid& g) {
+    int n = 0;
+    for (int y = 0; y < g.height(); ++y)
+      for (int x = 0; x < g.width(); ++x) n += g.at(x, y) == mapping::CellState::kOccupied;
+    return n;
+  };
+  const int matched_cells =
+      occupied(testing::BuildScanMatchedMap(scans, 0, scans.size(), options, 0.05, 12.0));
+  const int odometry_cells = occupied(
+      testing::BuildLocalMap(scans, 0, scans.size(), scans.front().laser_pose, 0.05, 12.0));
+  EXPECT_LT(matched_cells, 0.8 * odometry_cells)
+      << matched_cells << " scan-matched, " << odometry_cells << " odometry";
+}
+
 Expected<testing::PairedLog> LoadLog(const std::string& name) {
   return testing::LoadPairedLog(
       ::floornav::testing::DataPath("logs/raw/" + name + ".frombag.log.gz").string(),
@@ -231,8 +341,10 @@ TEST(LocalizationLogTest, RawLogsPairWithEveryCorrectedScan) {
   }
 }
 
-// The default configuration on the validation half of a raw log: every step-th stretch.
-testing::LogTally RunRawValidation(const std::string& name, int step) {
+// The default configuration on the validation half of a raw log, local maps of kind
+// `local_map` (StretchOptions::local_map): every step-th stretch.
+testing::LogTally RunRawValidation(const std::string& name, int step,
+                                   const std::string& local_map) {
   auto log = LoadLog(name);
   EXPECT_TRUE(log) << log.error().ToString();
   auto global = mapping::LoadRosMap(
@@ -240,7 +352,9 @@ testing::LogTally RunRawValidation(const std::string& name, int step) {
   EXPECT_TRUE(global) << global.error().ToString();
   if (!log || !global) return {};
   const MapMatcher matcher(*global, LocalizerOptions{});
-  const testing::StretchOptions stretch;
+  testing::StretchOptions stretch;
+  stretch.local_map = local_map;
+  if (local_map == "scan_matched") stretch.corrected_scans = testing::kScanMatchedCorrectedScans;
   const auto starts = testing::SelectStretches(
       testing::StretchStarts(*log, stretch, testing::LogHalf::kSecond), step, 0);
   auto tallies = testing::RunRawLogTrials(*log, starts, stretch, {&matcher});
@@ -248,9 +362,9 @@ testing::LogTally RunRawValidation(const std::string& name, int step) {
   if (!tallies) return {};
   const testing::LogTally& t = tallies->front();
   std::printf(
-      "%s raw log, validation half, every %d-th stretch: %d trials, right %.1f%%, "
-      "confidently wrong %.1f%% (far %.1f%%), not localized or ambiguous %.1f%%\n",
-      name.c_str(), step, t.trials, 100.0 * t.right / std::max(1, t.trials),
+      "%s raw log, %s local maps, validation half, every %d-th stretch: %d trials, right "
+      "%.1f%%, confidently wrong %.1f%% (far %.1f%%), not localized or ambiguous %.1f%%\n",
+      name.c_str(), local_map.c_str(), step, t.trials, 100.0 * t.right / std::max(1, t.trials),
       100.0 * t.wrong / std::max(1, t.trials), 100.0 * t.wrong_far / std::max(1, t.trials),
       100.0 * t.unsure() / std::max(1, t.trials));
   return t;
@@ -267,8 +381,9 @@ struct RawLogExpectation {
   double wrong_far;  // of the wrong, those beyond LogTally::kFarM or kFarDeg
 };
 
-void ExpectRawLogFigure(const std::string& name, int step, const RawLogExpectation& e) {
-  const testing::LogTally t = RunRawValidation(name, step);
+void ExpectRawLogFigure(const std::string& name, int step, const RawLogExpectation& e,
+                        const std::string& local_map = "odometry") {
+  const testing::LogTally t = RunRawValidation(name, step, local_map);
   ASSERT_EQ(t.trials, e.trials);
   EXPECT_GE(static_cast<double>(t.right) / t.trials, e.right - 0.03);
   EXPECT_LE(static_cast<double>(t.wrong) / t.trials, e.wrong + 0.03);
@@ -294,6 +409,30 @@ TEST(LocalizationLogTest, RawLogAcesValidationHalf) {
     ExpectRawLogFigure("aces", 5, {46, 14.0 / 46, 8.0 / 46, 3.0 / 46});
   } else {
     ExpectRawLogFigure("aces", 2, {113, 42.0 / 113, 8.0 / 113, 4.0 / 113});
+  }
+}
+
+// The scan-matched local maps (StretchOptions::scan_match's defaults) on the study's stretches
+// of kScanMatchedCorrectedScans: every second (every 10th / 5th under the sanitizers).
+TEST(LocalizationLogTest, ScanMatchedLogIntelValidationHalf) {
+  FLOORNAV_REQUIRE_DATA("logs/raw/intel.frombag.log.gz");
+  FLOORNAV_REQUIRE_DATA("logs/corrected/intel-corrected.log.gz");
+  FLOORNAV_REQUIRE_DATA("maps/derived_intel/intel.yaml");
+  if (Sanitized()) {
+    ExpectRawLogFigure("intel", 10, {46, 45.0 / 46, 0.0 / 46, 0.0 / 46}, "scan_matched");
+  } else {
+    ExpectRawLogFigure("intel", 2, {227, 223.0 / 227, 3.0 / 227, 0.0 / 227}, "scan_matched");
+  }
+}
+
+TEST(LocalizationLogTest, ScanMatchedLogAcesValidationHalf) {
+  FLOORNAV_REQUIRE_DATA("logs/raw/aces.frombag.log.gz");
+  FLOORNAV_REQUIRE_DATA("logs/corrected/aces-corrected.log.gz");
+  FLOORNAV_REQUIRE_DATA("maps/derived_aces/aces.yaml");
+  if (Sanitized()) {
+    ExpectRawLogFigure("aces", 5, {44, 35.0 / 44, 5.0 / 44, 1.0 / 44}, "scan_matched");
+  } else {
+    ExpectRawLogFigure("aces", 2, {109, 84.0 / 109, 14.0 / 109, 5.0 / 109}, "scan_matched");
   }
 }
 
