@@ -1,12 +1,12 @@
 #!/usr/bin/env bash
-# `make train`: renders the simulator frames (tune seeds 1-3, tune worlds) and trains the
+# `make train`: renders the simulator frames (common.sh) and trains the
 # shipped floor segmenter into src/floornav/vision/models/ with train.py's defaults (the shipped
 # configuration). Usage: run.sh BUILD_DIR
 set -euo pipefail
 source "$(dirname "$0")/common.sh" "${1:-build}"
 
 "$python" "$root/train/floor_segmenter/train.py" \
-  --sim "$frames/seed1" "$frames/seed2" "$frames/seed3" \
+  --sim "${randomized[@]}" \
   --photos "$data/vision/hospital-floor" --splits "$root/eval/splits.yaml" \
   --out "$root/src/floornav/vision/models/floor_segmenter.onnx" \
   --record "$root/src/floornav/vision/models/floor_segmenter.json"

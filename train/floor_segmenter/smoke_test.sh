@@ -17,9 +17,10 @@ fi
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 "$python" "$src/train/floor_segmenter/train.py" --photos "$photos" --splits "$src/eval/splits.yaml" \
-  --out "$tmp/model.onnx" --record "$tmp/record.json" --steps 3 --batch 2 --max-photos 2 2>&1 |
+  --out "$tmp/model.onnx" --record "$tmp/record.json" --steps 3 --batch 2 --max-photos 2 \
+  --paste-share 0.5 2>&1 |
   grep -v -i warning
-"$python" -c "import json, sys; r = json.load(open(sys.argv[1])); assert r['steps'] == 3 and r['photos_sha256'] and r['losses'], r" "$tmp/record.json"
+"$python" -c "import json, sys; r = json.load(open(sys.argv[1])); assert r['steps'] == 3 and r['paste_share'] == 0.5 and r['photos_sha256'] and r['losses'], r" "$tmp/record.json"
 "$exe" segment "$photos/images/floor1.png" --profile learned --model "$tmp/model.onnx" \
   --out-dir "$tmp/out"
 test -s "$tmp/out/floor1.png"

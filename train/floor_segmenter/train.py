@@ -283,7 +283,7 @@ def main():
     ap.add_argument("--lr", type=float, default=3e-3)
     ap.add_argument("--width", type=int, default=8, help="channels of the first stage")
     ap.add_argument("--photo-share", type=float, default=0.5, help="share of photos per batch")
-    ap.add_argument("--paste-share", type=float, default=0.0,
+    ap.add_argument("--paste-share", type=float, default=0.3,
                     help="share of photos that get a pasted not-floor blob near the bottom")
     ap.add_argument("--seed", type=int, default=31)
     ap.add_argument("--threads", type=int, default=1, help="torch threads (data: one process)")
