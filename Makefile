@@ -124,8 +124,8 @@ train: configure
 	@bash scripts/install-deps --train
 	bash train/floor_segmenter/run.sh $(BUILD)
 
-# The block cross-validation inside the tune photos that chose the training length and the
-# threshold (docs/vision.md); about 40 minutes on two cores. Writes only under $(BUILD).
+# The block cross-validation inside the tune photos that chose the training data and the
+# threshold (docs/vision.md); about 45 minutes on two cores. Writes only under $(BUILD).
 train-cv: configure
 	@bash scripts/install-deps --train
 	bash train/floor_segmenter/cross_validate.sh $(BUILD)

@@ -90,7 +90,7 @@ TEST(LearnedSegmenterTest, ShippedModelScoresOnTheValidationPhotos) {
   auto f = ScoreProfile(Learned(), *photos);
   ASSERT_TRUE(f.has_value()) << f.error().message;
   EXPECT_EQ(f->images, 30);
-  constexpr double kIou = 0.763, kBottomPrecision = 0.895;
+  constexpr double kIou = 0.7745, kBottomPrecision = 0.8818;
   EXPECT_GT(f->all.iou, kIou - 0.04);
   EXPECT_LT(f->all.iou, kIou + 0.04);  // a changed model must update docs/vision.md too
   EXPECT_GT(f->bottom_third.precision, kBottomPrecision - 0.04);

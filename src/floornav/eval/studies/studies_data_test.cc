@@ -28,7 +28,7 @@ constexpr double kJskMedianFloorErrorM = 0.0065;
 // first kSimFrames of each (the full study's 100 are in docs/results.md): mean floor IoU.
 constexpr int kSimFrames = 30;
 constexpr double kSimDefaultIoU = 0.935;
-constexpr double kSimLearnedIoU = 0.929;
+constexpr double kSimLearnedIoU = 0.939;
 
 const Measurement& Find(const std::vector<Measurement>& ms, const std::string& metric,
                         const std::string& conditions) {
