@@ -255,8 +255,8 @@ std::vector<double> CastScan(const std::vector<Segment>& walls, const Pose2& pos
   return ranges;
 }
 
-// The robot drives 4 m down the corridor in 0.1 m steps, turning a little; its odometry
-// over-reads every step by 5 % and turns 0.4 degrees too far. The scan-matched poses stay
+// The robot drives down the corridor in short steps, turning a little; its odometry over-reads
+// every step's length and turn (the factors below). The scan-matched poses stay
 // near the truth, the odometry's drift away, and the scan-matched map is sharper (fewer
 // occupied cells for the same walls).
 TEST(LocalizationLogTest, ScanMatchingUndoesOdometryDriftOnASyntheticCorridor) {

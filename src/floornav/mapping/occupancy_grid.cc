@@ -47,4 +47,16 @@ CellState OccupancyGrid::StateAt(Point2 p_map) const {
   return c ? at(*c) : CellState::kUnknown;
 }
 
+bool OccupancyGrid::IsFreeAround(Point2 p_map, double clearance_m) const {
+  const int r = static_cast<int>(std::ceil(clearance_m / geometry_.resolution_m));
+  const CellIndex c = geometry_.CellAt(p_map);
+  for (int dy = -r; dy <= r; ++dy) {
+    for (int dx = -r; dx <= r; ++dx) {
+      const CellIndex n{c.x + dx, c.y + dy};
+      if (!geometry_.Contains(n) || at(n) != CellState::kFree) return false;
+    }
+  }
+  return true;
+}
+
 }  // namespace floornav::mapping

@@ -65,6 +65,9 @@ class OccupancyGrid {
   void set(int x, int y, CellState s) { set(CellIndex{x, y}, s); }
   // Unknown for cells outside the grid.
   CellState StateAt(Point2 p_map) const;
+  // True when every cell of the square of cells reaching clearance_m from p's cell (rounded up
+  // to whole cells) is inside the grid and free: a spot where a robot of that half-size fits.
+  bool IsFreeAround(Point2 p_map, double clearance_m) const;
 
   // Row-major, row 0 at the bottom.
   const std::vector<CellState>& cells() const { return cells_; }

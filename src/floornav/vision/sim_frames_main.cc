@@ -153,18 +153,6 @@ sim::SimCameraOptions RandomCamera(int width, int height, Rng& rng) {
   return cam;
 }
 
-bool IsClear(const mapping::OccupancyGrid& grid, Point2 p, double clearance_m) {
-  const int r = static_cast<int>(std::ceil(clearance_m / grid.resolution_m()));
-  const auto c = grid.geometry().CellAt(p);
-  for (int dy = -r; dy <= r; ++dy) {
-    for (int dx = -r; dx <= r; ++dx) {
-      const mapping::CellIndex n{c.x + dx, c.y + dy};
-      if (!grid.geometry().Contains(n) || grid.at(n) != mapping::CellState::kFree) return false;
-    }
-  }
-  return true;
-}
-
 struct Args {
   std::vector<std::string> worlds;
   std::uint64_t seed = 1;
@@ -197,7 +185,7 @@ int Run(const Args& args) {
     const sim::World& base = bases[wi];
     const Point2 p{Uniform(rng, base.bounds_min.x, base.bounds_max.x),
                    Uniform(rng, base.bounds_min.y, base.bounds_max.y)};
-    if (!IsClear(grids[wi], p, 0.35)) continue;
+    if (!grids[wi].IsFreeAround(p, 0.35)) continue;
     const Pose2 pose{p.x, p.y, Uniform(rng, -M_PI, M_PI)};
     sim::World world = base;
     sim::SimCameraOptions camera;

@@ -22,19 +22,6 @@
 namespace floornav::vision {
 namespace {
 
-// A robot pose with free floor within `clearance_m` around it.
-bool IsClear(const mapping::OccupancyGrid& grid, Point2 p, double clearance_m) {
-  const int r = static_cast<int>(std::ceil(clearance_m / grid.resolution_m()));
-  const auto c = grid.geometry().CellAt(p);
-  for (int dy = -r; dy <= r; ++dy) {
-    for (int dx = -r; dx <= r; ++dx) {
-      const mapping::CellIndex n{c.x + dx, c.y + dy};
-      if (!grid.geometry().Contains(n) || grid.at(n) != mapping::CellState::kFree) return false;
-    }
-  }
-  return true;
-}
-
 struct SimFrame {
   cv::Mat bgr;
   cv::Mat truth;  // 255 floor, 0 not floor
@@ -57,7 +44,7 @@ const std::vector<SimFrame>& OfficeFrames(int frames) {
   std::uniform_real_distribution<double> yaw(-M_PI, M_PI);
   while (static_cast<int>(cache.size()) < frames) {
     const Point2 p{ux(rng), uy(rng)};
-    if (!IsClear(grid, p, 0.35)) continue;
+    if (!grid.IsFreeAround(p, 0.35)) continue;
     const Pose2 pose{p.x, p.y, yaw(rng)};
     const sim::RenderOutput frame = renderer.Render(pose, 0.5 * static_cast<double>(cache.size()));
     cv::Mat truth = frame.labels == sim::kLabelFloor;

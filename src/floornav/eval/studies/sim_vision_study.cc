@@ -27,18 +27,6 @@ struct Frame {
   cv::Mat truth;  // 255 floor, 0 not floor
 };
 
-bool IsClear(const mapping::OccupancyGrid& grid, Point2 p) {
-  const int r = static_cast<int>(std::ceil(kClearanceM / grid.resolution_m()));
-  const auto c = grid.geometry().CellAt(p);
-  for (int dy = -r; dy <= r; ++dy) {
-    for (int dx = -r; dx <= r; ++dx) {
-      const mapping::CellIndex n{c.x + dx, c.y + dy};
-      if (!grid.geometry().Contains(n) || grid.at(n) != mapping::CellState::kFree) return false;
-    }
-  }
-  return true;
-}
-
 // The world as acceptance drives it: its own people, and in a ROS map world the default crowd.
 Expected<sim::World> LoadWithPeople(const std::string& data_dir, const std::string& name,
                                     std::uint64_t seed) {
@@ -77,7 +65,7 @@ Expected<std::vector<Frame>> RenderFrames(const sim::World& world, const std::st
     const Point2 p{ux(rng), uy(rng)};
     const double heading = yaw(rng);
     const double t = time_s(rng);
-    if (!IsClear(grid, p)) continue;
+    if (!grid.IsFreeAround(p, kClearanceM)) continue;
     const sim::RenderOutput out = renderer.Render(Pose2{p.x, p.y, heading}, t);
     cv::Mat truth = out.labels == sim::kLabelFloor;
     if (cv::countNonZero(truth) < kMinFloorShare * static_cast<double>(truth.total())) continue;
